@@ -1,0 +1,23 @@
+//! The six-bar tensegrity robot on rapier3d: the physical reservoir of mfprc.
+//!
+//! [`RobotSpec`] holds every parameter (Table 1 of the paper by default, loadable from TOML);
+//! [`passive_equilibrium`] finds Jessen's form and the actuator length L; [`Robot`] is the live
+//! simulation: a resting state on any of the 20 [`Face`]s, control steps with motor commands u,
+//! sensing ([`Observation`]: the 48-dim [`ReservoirMeasurement`], touch, centre of mass, nodes),
+//! snapshots that continue bit-identically, live stiffness changes, and typed [`Divergence`]
+//! errors instead of NaN. No async, no I/O, no clocks.
+
+mod equilibrium;
+mod robot;
+mod sensors;
+mod spec;
+pub mod topology;
+
+pub use equilibrium::{Equilibrium, EquilibriumError, passive_equilibrium};
+pub use robot::{Divergence, DivergenceReason, Robot, RobotError, RobotSnapshot};
+pub use sensors::{Observation, ReservoirMeasurement, TouchCounter, bottom_face};
+pub use spec::{
+    ActuatorSpec, BarSpec, DEFAULT_ROBOT_TOML, GroundSpec, RestingSpec, RobotSpec, SensingSpec,
+    SimulationSpec, SpecError, TendonSpec,
+};
+pub use topology::{Face, FaceKind, MEASUREMENT_DIM};

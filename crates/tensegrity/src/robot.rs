@@ -1,0 +1,665 @@
+//! `Robot`: the live rapier3d simulation of the six-bar tensegrity and its control step.
+//!
+//! One control step holds the actuator rest lengths `L * u` for `steps_per_control` physics
+//! steps. Before every physics step the 26 tendon forces F = -k (x - x_r) - c xdot are computed
+//! in f64 from the bodies' poses and velocities and applied at the nodes (as each bar's net force
+//! and torque about its centre of mass). Rapier integrates in f32 (its fastest build; see
+//! docs/physics.md). The hot loop allocates nothing.
+
+use crate::equilibrium::{Equilibrium, EquilibriumError, passive_equilibrium};
+use crate::sensors::Observation;
+use crate::spec::{RobotSpec, SpecError};
+use crate::topology::{BAR_COUNT, CABLE_COUNT, CABLES, Face, NODE_COUNT};
+use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Why a simulation was declared diverged.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum DivergenceReason {
+    /// A motor command was NaN or infinite.
+    NonFiniteInput {
+        /// The command.
+        u: [f64; 2],
+    },
+    /// A pose, velocity or tendon force became NaN or infinite.
+    NonFiniteState,
+    /// A bar moved faster than `simulation.max_linear_speed`.
+    LinearSpeed {
+        /// The speed, m/s.
+        speed: f64,
+    },
+    /// A bar spun faster than `simulation.max_angular_speed`.
+    AngularSpeed {
+        /// The angular speed, rad/s.
+        speed: f64,
+    },
+    /// A node sank deeper into the floor than a bar radius.
+    ThroughFloor {
+        /// The node's height, m.
+        height: f64,
+    },
+}
+
+impl std::fmt::Display for DivergenceReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DivergenceReason::NonFiniteInput { u } => write!(f, "non-finite motor command {u:?}"),
+            DivergenceReason::NonFiniteState => write!(f, "non-finite state"),
+            DivergenceReason::LinearSpeed { speed } => write!(f, "bar speed {speed:.1} m/s"),
+            DivergenceReason::AngularSpeed { speed } => {
+                write!(f, "bar angular speed {speed:.1} rad/s")
+            }
+            DivergenceReason::ThroughFloor { height } => {
+                write!(f, "node {height:.3} m below the floor")
+            }
+        }
+    }
+}
+
+/// The simulation left the physically meaningful regime; it must not be stepped further.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, thiserror::Error)]
+#[error("simulation diverged at control step {control_step} (physics step {physics_step}): {reason}")]
+pub struct Divergence {
+    /// Control step (counted from the resting state) during which it happened.
+    pub control_step: u64,
+    /// Physics step (counted from the resting state).
+    pub physics_step: u64,
+    /// What was seen.
+    pub reason: DivergenceReason,
+}
+
+/// Failure to build or restore a robot.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotError {
+    /// The spec is invalid.
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    /// The passive equilibrium could not be found.
+    #[error(transparent)]
+    Equilibrium(#[from] EquilibriumError),
+    /// The robot diverged while settling.
+    #[error("while settling the resting state: {0}")]
+    Settling(Divergence),
+    /// A snapshot could not be decoded.
+    #[error("invalid robot snapshot: {0}")]
+    Snapshot(String),
+}
+
+/// A stored simulation state: restoring it continues bit-identically to an uninterrupted run.
+#[derive(Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RobotSnapshot {
+    /// bincode (v2, standard config) encoding of the robot's whole dynamic state.
+    pub bytes: Vec<u8>,
+}
+
+impl std::fmt::Debug for RobotSnapshot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "RobotSnapshot({} bytes)", self.bytes.len())
+    }
+}
+
+/// The parts of a robot's state that are not in the spec; this is what a snapshot encodes.
+#[derive(Serialize, Deserialize)]
+struct RobotState {
+    spec: RobotSpec,
+    world: PhysicsWorld,
+    bars: [RigidBodyHandle; BAR_COUNT],
+    bar_colliders: [ColliderHandle; BAR_COUNT],
+    ground: ColliderHandle,
+    actuator_length: f64,
+    passive_stiffness: f64,
+    actuator_stiffness: f64,
+    u: [f64; 2],
+    control_step: u64,
+    physics_step: u64,
+}
+
+/// Per-node kinematics computed each physics step; kept to avoid reallocation.
+#[derive(Debug, Clone, Copy, Default)]
+struct NodeKinematics {
+    position: [[f64; 3]; NODE_COUNT],
+    velocity: [[f64; 3]; NODE_COUNT],
+}
+
+/// The simulated robot.
+pub struct Robot {
+    state: RobotState,
+    nodes: NodeKinematics,
+    node_forces: [[f64; 3]; NODE_COUNT],
+}
+
+impl std::fmt::Debug for Robot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Robot")
+            .field("control_step", &self.state.control_step)
+            .field("u", &self.state.u)
+            .finish_non_exhaustive()
+    }
+}
+
+fn v3(a: [f64; 3]) -> Vector {
+    Vector::new(a[0] as Real, a[1] as Real, a[2] as Real)
+}
+fn f3(v: Vector) -> [f64; 3] {
+    [f64::from(v.x), f64::from(v.y), f64::from(v.z)]
+}
+
+impl Robot {
+    /// The standard resting state: `spec.resting.face` down, settled, at time 0.
+    pub fn resting(spec: &RobotSpec) -> Result<Robot, RobotError> {
+        Robot::resting_on(spec, spec.resting.face)
+    }
+
+    /// A resting state on `face`: the equilibrium shape placed face-down `drop_height` above
+    /// the floor with u = 1, settled with temporary damping and then left free; time is 0.
+    pub fn resting_on(spec: &RobotSpec, face: Face) -> Result<Robot, RobotError> {
+        let mut robot = Robot::placed(spec, face, spec.resting.drop_height)?;
+        let r = &spec.resting;
+        let dt = spec.simulation.timestep;
+        robot.set_body_damping(r.linear_damping, r.angular_damping);
+        let damped = (r.damped_seconds / dt).round() as u64;
+        let free = (r.free_seconds / dt).round() as u64;
+        for _ in 0..damped {
+            robot.physics_step().map_err(RobotError::Settling)?;
+        }
+        robot.set_body_damping(0.0, 0.0);
+        for _ in 0..free {
+            robot.physics_step().map_err(RobotError::Settling)?;
+        }
+        robot.state.control_step = 0;
+        robot.state.physics_step = 0;
+        Ok(robot)
+    }
+
+    /// The equilibrium shape with `face` pointing down, its lowest point `height` above the
+    /// floor, at rest, u = 1, not settled.
+    pub fn placed(spec: &RobotSpec, face: Face, height: f64) -> Result<Robot, RobotError> {
+        spec.validate()?;
+        let eq = passive_equilibrium(spec)?;
+        let nodes = face_down(&eq, face);
+        Ok(Robot::build(spec, &eq, &nodes, height))
+    }
+
+    fn build(
+        spec: &RobotSpec,
+        eq: &Equilibrium,
+        nodes: &[[f64; 3]; NODE_COUNT],
+        height: f64,
+    ) -> Robot {
+        let sim = &spec.simulation;
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -(sim.gravity as Real));
+        let ip = &mut world.integration_parameters;
+        ip.dt = sim.timestep as Real;
+        ip.num_solver_iterations = sim.solver_iterations as usize;
+        ip.max_ccd_substeps = sim.ccd_substeps as usize;
+        // Recycled contacts may report distances up to 5 cm stale; touch sensing needs fresh ones.
+        ip.contact_recycling = false;
+
+        let half = spec.bars.length / 2.0;
+        let cylinder_half = half - spec.bars.radius;
+        // Lowest capsule point over all bars, to place the robot `height` above the floor.
+        let mut lowest = f64::INFINITY;
+        for b in 0..BAR_COUNT {
+            let (p, q) = (nodes[2 * b], nodes[2 * b + 1]);
+            let c = [0, 1, 2].map(|a| 0.5 * (p[a] + q[a]));
+            let axis_z = (p[2] - q[2]) / spec.bars.length;
+            lowest = lowest.min(c[2] - cylinder_half * axis_z.abs() - spec.bars.radius);
+        }
+        let lift = height - lowest;
+
+        let ground = world.insert_collider(
+            ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
+                .friction(spec.ground.friction as Real)
+                .restitution(spec.ground.restitution as Real)
+                .build(),
+            None,
+        );
+        // Group 1: bars, group 2: ground. Without bar collisions bars only meet the ground.
+        let bar_filter = if sim.bar_collisions {
+            Group::GROUP_1 | Group::GROUP_2
+        } else {
+            Group::GROUP_2
+        };
+        let bar_groups = InteractionGroups::new(Group::GROUP_1, bar_filter, Default::default());
+        let mut bars = [RigidBodyHandle::invalid(); BAR_COUNT];
+        let mut bar_colliders = [ColliderHandle::invalid(); BAR_COUNT];
+        for b in 0..BAR_COUNT {
+            let (p, q) = (nodes[2 * b], nodes[2 * b + 1]);
+            let c = [0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.5 * (p[2] + q[2]) + lift];
+            let axis = v3([p[0] - q[0], p[1] - q[1], p[2] - q[2]]).normalize();
+            let pose = Pose::from_parts(v3(c), Rotation::from_rotation_arc(Vector::Z, axis));
+            let body = RigidBodyBuilder::dynamic()
+                .pose(pose)
+                .can_sleep(false)
+                .build();
+            let collider = ColliderBuilder::capsule_z(cylinder_half as Real, spec.bars.radius as Real)
+                .density(spec.bars.density as Real)
+                .friction(spec.ground.friction as Real)
+                .restitution(spec.ground.restitution as Real)
+                .collision_groups(bar_groups)
+                .build();
+            let (h, ch) = world.insert(body, collider);
+            bars[b] = h;
+            bar_colliders[b] = ch;
+        }
+        let state = RobotState {
+            spec: spec.clone(),
+            world,
+            bars,
+            bar_colliders,
+            ground,
+            actuator_length: eq.actuator_length,
+            passive_stiffness: spec.passive.stiffness,
+            actuator_stiffness: spec.actuators.stiffness,
+            u: [1.0, 1.0],
+            control_step: 0,
+            physics_step: 0,
+        };
+        let mut robot = Robot {
+            state,
+            nodes: NodeKinematics::default(),
+            node_forces: [[0.0; 3]; NODE_COUNT],
+        };
+        robot.update_node_kinematics();
+        robot
+    }
+
+    fn set_body_damping(&mut self, linear: f64, angular: f64) {
+        for &h in &self.state.bars {
+            let body = &mut self.state.world.bodies[h];
+            body.set_linear_damping(linear as Real);
+            body.set_angular_damping(angular as Real);
+        }
+    }
+
+    /// The spec this robot was built from (stiffness may since have been changed live).
+    pub fn spec(&self) -> &RobotSpec {
+        &self.state.spec
+    }
+
+    /// L, the actuator length at the passive equilibrium, m.
+    pub fn actuator_length(&self) -> f64 {
+        self.state.actuator_length
+    }
+
+    /// Control steps taken since the resting state.
+    pub fn control_step(&self) -> u64 {
+        self.state.control_step
+    }
+
+    /// Physics steps taken since the resting state.
+    pub fn physics_steps(&self) -> u64 {
+        self.state.physics_step
+    }
+
+    /// The motor command currently held.
+    pub fn command(&self) -> [f64; 2] {
+        self.state.u
+    }
+
+    /// Stiffness of all passive tendons, N/m.
+    pub fn passive_stiffness(&self) -> f64 {
+        self.state.passive_stiffness
+    }
+
+    /// Stiffness of both actuators, N/m.
+    pub fn actuator_stiffness(&self) -> f64 {
+        self.state.actuator_stiffness
+    }
+
+    /// Changes the stiffness of all passive tendons on the live simulation (the paper's
+    /// post-learning sweeps); the equilibrium length L is not recomputed.
+    pub fn set_passive_stiffness(&mut self, stiffness: f64) {
+        self.state.passive_stiffness = stiffness;
+    }
+
+    /// Changes the stiffness of both actuators on the live simulation.
+    pub fn set_actuator_stiffness(&mut self, stiffness: f64) {
+        self.state.actuator_stiffness = stiffness;
+    }
+
+    /// One control step: holds rest lengths `L * u` for `steps_per_control` physics steps.
+    ///
+    /// After an error the robot is in an unusable state and must be dropped.
+    pub fn step(&mut self, u: [f64; 2]) -> Result<(), Divergence> {
+        if !(u[0].is_finite() && u[1].is_finite()) {
+            return Err(self.divergence(DivergenceReason::NonFiniteInput { u }));
+        }
+        self.state.u = u;
+        for _ in 0..self.state.spec.simulation.steps_per_control {
+            self.physics_step()?;
+        }
+        self.state.control_step += 1;
+        self.check_state()
+    }
+
+    fn divergence(&self, reason: DivergenceReason) -> Divergence {
+        Divergence {
+            control_step: self.state.control_step,
+            physics_step: self.state.physics_step,
+            reason,
+        }
+    }
+
+    fn update_node_kinematics(&mut self) {
+        let half = (self.state.spec.bars.length / 2.0) as Real;
+        for (b, &h) in self.state.bars.iter().enumerate() {
+            let body = &self.state.world.bodies[h];
+            let pose = body.position();
+            let axis = pose.rotation * Vector::Z;
+            let p = pose.translation + axis * half;
+            let q = pose.translation - axis * half;
+            self.nodes.position[2 * b] = f3(p);
+            self.nodes.position[2 * b + 1] = f3(q);
+            self.nodes.velocity[2 * b] = f3(body.velocity_at_point(p));
+            self.nodes.velocity[2 * b + 1] = f3(body.velocity_at_point(q));
+        }
+    }
+
+    /// Adds the force of a spring-damper between nodes i and j to `node_forces`.
+    #[inline]
+    fn add_tendon(&mut self, [i, j]: [usize; 2], stiffness: f64, damping: f64, rest: f64) {
+        let (x, v) = (&self.nodes.position, &self.nodes.velocity);
+        let d = [x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]];
+        let length = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let e = [d[0] / length, d[1] / length, d[2] / length];
+        let rate = (v[j][0] - v[i][0]) * e[0] + (v[j][1] - v[i][1]) * e[1] + (v[j][2] - v[i][2]) * e[2];
+        // Tension (positive when stretched); it pulls i towards j and j towards i.
+        let tension = stiffness * (length - rest) + damping * rate;
+        for a in 0..3 {
+            self.node_forces[i][a] += tension * e[a];
+            self.node_forces[j][a] -= tension * e[a];
+        }
+    }
+
+    fn physics_step(&mut self) -> Result<(), Divergence> {
+        self.update_node_kinematics();
+        self.node_forces = [[0.0; 3]; NODE_COUNT];
+        let (kp, cp, rp) = (
+            self.state.passive_stiffness,
+            self.state.spec.passive.damping,
+            self.state.spec.passive.rest_length,
+        );
+        for cable in CABLES {
+            self.add_tendon(cable, kp, cp, rp);
+        }
+        let (ka, ca, l) = (
+            self.state.actuator_stiffness,
+            self.state.spec.actuators.damping,
+            self.state.actuator_length,
+        );
+        for (k, pair) in self.state.spec.actuators.nodes.into_iter().enumerate() {
+            self.add_tendon(pair, ka, ca, l * self.state.u[k]);
+        }
+        for b in 0..BAR_COUNT {
+            let (p, q) = (2 * b, 2 * b + 1);
+            let (fp, fq) = (self.node_forces[p], self.node_forces[q]);
+            if !fp.iter().chain(&fq).all(|f| f.is_finite()) {
+                return Err(self.divergence(DivergenceReason::NonFiniteState));
+            }
+            let body = &mut self.state.world.bodies[self.state.bars[b]];
+            let com = f3(body.center_of_mass());
+            let (xp, xq) = (self.nodes.position[p], self.nodes.position[q]);
+            let rp = [xp[0] - com[0], xp[1] - com[1], xp[2] - com[2]];
+            let rq = [xq[0] - com[0], xq[1] - com[1], xq[2] - com[2]];
+            let force = [fp[0] + fq[0], fp[1] + fq[1], fp[2] + fq[2]];
+            let torque = [
+                rp[1] * fp[2] - rp[2] * fp[1] + rq[1] * fq[2] - rq[2] * fq[1],
+                rp[2] * fp[0] - rp[0] * fp[2] + rq[2] * fq[0] - rq[0] * fq[2],
+                rp[0] * fp[1] - rp[1] * fp[0] + rq[0] * fq[1] - rq[1] * fq[0],
+            ];
+            body.reset_forces(false);
+            body.reset_torques(false);
+            body.add_force(v3(force), false);
+            body.add_torque(v3(torque), false);
+        }
+        if self.state.spec.ground.emulate_rolling_friction {
+            self.apply_rolling_friction();
+        }
+        self.state.world.step();
+        self.state.physics_step += 1;
+        Ok(())
+    }
+
+    /// MuJoCo-style rolling and torsional friction at floor contacts, as user torques: at each
+    /// contact with normal force N, a torque of at most mu_roll N opposes the bar's angular
+    /// velocity tangent to the floor and at most mu_torsion N opposes its component along the
+    /// normal; each is capped so it cannot reverse that component within one step.
+    fn apply_rolling_friction(&mut self) {
+        let st = &mut self.state;
+        let dt = st.spec.simulation.timestep;
+        let (mu_roll, mu_torsion) = (
+            st.spec.ground.rolling_friction,
+            st.spec.ground.torsional_friction,
+        );
+        for b in 0..BAR_COUNT {
+            let Some(pair) = st.world.narrow_phase.contact_pair(st.ground, st.bar_colliders[b]) else {
+                continue;
+            };
+            let normal_impulse: f64 = pair
+                .solver_manifolds()
+                .iter()
+                .flat_map(|m| m.points.iter())
+                .map(|p| f64::from(p.data.impulse))
+                .sum();
+            if normal_impulse <= 0.0 {
+                continue;
+            }
+            let normal_force = normal_impulse / dt;
+            let body = &mut st.world.bodies[st.bars[b]];
+            let w = f3(body.angvel());
+            let inertia = f64::from(body.mass_properties().local_mprops.principal_inertia().min_element());
+            let cap = |omega: f64| (inertia * omega / dt).max(0.0);
+            let spin = w[2];
+            let rolling = [w[0], w[1], 0.0];
+            let rolling_rate = (rolling[0] * rolling[0] + rolling[1] * rolling[1]).sqrt();
+            let mut torque = [0.0; 3];
+            if rolling_rate > 0.0 {
+                let t = (mu_roll * normal_force).min(cap(rolling_rate));
+                torque[0] -= t * rolling[0] / rolling_rate;
+                torque[1] -= t * rolling[1] / rolling_rate;
+            }
+            if spin != 0.0 {
+                let t = (mu_torsion * normal_force).min(cap(spin.abs()));
+                torque[2] -= t * spin.signum();
+            }
+            body.add_torque(v3(torque), false);
+        }
+    }
+
+    fn check_state(&self) -> Result<(), Divergence> {
+        let sim = &self.state.spec.simulation;
+        let floor = -self.state.spec.bars.radius;
+        for &h in &self.state.bars {
+            let body = &self.state.world.bodies[h];
+            let (x, v, w) = (body.translation(), body.linvel(), body.angvel());
+            if !(x.is_finite() && v.is_finite() && w.is_finite() && body.rotation().is_finite()) {
+                return Err(self.divergence(DivergenceReason::NonFiniteState));
+            }
+            let speed = f64::from(v.length());
+            if speed > sim.max_linear_speed {
+                return Err(self.divergence(DivergenceReason::LinearSpeed { speed }));
+            }
+            let spin = f64::from(w.length());
+            if spin > sim.max_angular_speed {
+                return Err(self.divergence(DivergenceReason::AngularSpeed { speed: spin }));
+            }
+        }
+        let half = (self.state.spec.bars.length / 2.0) as Real;
+        for &h in &self.state.bars {
+            let pose = self.state.world.bodies[h].position();
+            let axis = pose.rotation * Vector::Z;
+            for end in [pose.translation + axis * half, pose.translation - axis * half] {
+                let height = f64::from(end.z);
+                if height < floor {
+                    return Err(self.divergence(DivergenceReason::ThroughFloor { height }));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the sensors at the current state into `out` (allocation-free).
+    pub fn observe(&self, out: &mut Observation) {
+        let half = (self.state.spec.bars.length / 2.0) as Real;
+        let mut com = [0.0; 3];
+        let mut total_mass = 0.0;
+        let mut nodes = [[0.0; 3]; NODE_COUNT];
+        let mut velocities = [[0.0; 3]; NODE_COUNT];
+        for (b, &h) in self.state.bars.iter().enumerate() {
+            let body = &self.state.world.bodies[h];
+            let pose = body.position();
+            let axis = pose.rotation * Vector::Z;
+            let p = pose.translation + axis * half;
+            let q = pose.translation - axis * half;
+            nodes[2 * b] = f3(p);
+            nodes[2 * b + 1] = f3(q);
+            velocities[2 * b] = f3(body.velocity_at_point(p));
+            velocities[2 * b + 1] = f3(body.velocity_at_point(q));
+            let m = f64::from(body.mass());
+            let c = f3(body.center_of_mass());
+            for a in 0..3 {
+                com[a] += m * c[a];
+            }
+            total_mass += m;
+            out.axial_spin[b] = f64::from(body.angvel().dot(axis));
+        }
+        for a in 0..3 {
+            com[a] /= total_mass;
+        }
+        let r = &mut out.measurement.0;
+        for (k, &[i, j]) in CABLES.iter().enumerate() {
+            let d = [0, 1, 2].map(|a| nodes[j][a] - nodes[i][a]);
+            let length = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let rate = (0..3)
+                .map(|a| (velocities[j][a] - velocities[i][a]) * d[a])
+                .sum::<f64>()
+                / length;
+            r[k] = length;
+            r[CABLE_COUNT + k] = rate;
+        }
+        out.nodes = nodes;
+        out.com = com;
+        out.touch = self.touching_nodes();
+    }
+
+    /// Bool per node: a floor contact of its bar within `touch_distance`, on that node's side
+    /// of the bar centre (the MuJoCo reference's rule).
+    fn touching_nodes(&self) -> [bool; NODE_COUNT] {
+        let st = &self.state;
+        let threshold = st.spec.sensing.touch_distance as Real;
+        let mut touch = [false; NODE_COUNT];
+        for b in 0..BAR_COUNT {
+            let bar = st.bar_colliders[b];
+            let Some(pair) = st.world.narrow_phase.contact_pair(st.ground, bar) else {
+                continue;
+            };
+            let bar_is_first = pair.collider1 == bar;
+            for manifold in pair.manifolds() {
+                for point in &manifold.points {
+                    if point.dist > threshold {
+                        continue;
+                    }
+                    let local = if bar_is_first { point.local_p1 } else { point.local_p2 };
+                    touch[2 * b + usize::from(local.z < 0.0)] = true;
+                }
+            }
+        }
+        touch
+    }
+
+    /// Kinetic plus gravitational potential plus elastic energy, J (for tests and diagnostics).
+    pub fn mechanical_energy(&self) -> f64 {
+        let st = &self.state;
+        let g = st.spec.simulation.gravity;
+        let mut energy = 0.0;
+        for &h in &st.bars {
+            let body = &st.world.bodies[h];
+            energy += f64::from(body.kinetic_energy());
+            energy += f64::from(body.mass()) * g * f64::from(body.center_of_mass().z);
+        }
+        let x = &self.nodes.position;
+        let stretch = |[i, j]: [usize; 2], rest: f64| {
+            let d = [0, 1, 2].map(|a| x[j][a] - x[i][a]);
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() - rest
+        };
+        for cable in CABLES {
+            energy += 0.5 * st.passive_stiffness * stretch(cable, st.spec.passive.rest_length).powi(2);
+        }
+        for (k, pair) in st.spec.actuators.nodes.into_iter().enumerate() {
+            energy += 0.5 * st.actuator_stiffness * stretch(pair, st.actuator_length * st.u[k]).powi(2);
+        }
+        energy
+    }
+
+    /// Total kinetic energy of the bars, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.state
+            .bars
+            .iter()
+            .map(|&h| f64::from(self.state.world.bodies[h].kinetic_energy()))
+            .sum()
+    }
+
+    /// Stores the whole dynamic state.
+    pub fn snapshot(&self) -> RobotSnapshot {
+        let bytes = bincode::serde::encode_to_vec(&self.state, bincode::config::standard())
+            .expect("robot state always encodes");
+        RobotSnapshot { bytes }
+    }
+
+    /// Rebuilds a robot from a snapshot; stepping it continues bit-identically.
+    pub fn restore(snapshot: &RobotSnapshot) -> Result<Robot, RobotError> {
+        let (state, _): (RobotState, usize) =
+            bincode::serde::decode_from_slice(&snapshot.bytes, bincode::config::standard())
+                .map_err(|e| RobotError::Snapshot(e.to_string()))?;
+        state.spec.validate()?;
+        let mut robot = Robot {
+            state,
+            nodes: NodeKinematics::default(),
+            node_forces: [[0.0; 3]; NODE_COUNT],
+        };
+        robot.update_node_kinematics();
+        Ok(robot)
+    }
+}
+
+/// The equilibrium nodes rotated so that `face`'s outward normal points down (-z).
+fn face_down(eq: &Equilibrium, face: Face) -> [[f64; 3]; NODE_COUNT] {
+    let [a, b, c] = face.nodes();
+    let x = &eq.nodes;
+    // Nodes are centred on the origin, so the face centroid points along the outward normal.
+    let n = [0, 1, 2].map(|k| (x[a][k] + x[b][k] + x[c][k]) / 3.0);
+    let rot = rotation_between(n, [0.0, 0.0, -1.0]);
+    x.map(|p| {
+        [0, 1, 2].map(|r| rot[r][0] * p[0] + rot[r][1] * p[1] + rot[r][2] * p[2])
+    })
+}
+
+/// Rotation matrix taking direction `from` onto direction `to` (Rodrigues).
+fn rotation_between(from: [f64; 3], to: [f64; 3]) -> [[f64; 3]; 3] {
+    let unit = |v: [f64; 3]| {
+        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        v.map(|c| c / n)
+    };
+    let (a, b) = (unit(from), unit(to));
+    let v = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    let c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    if c < -1.0 + 1e-12 {
+        // Opposite directions: half a turn about any axis perpendicular to `a`.
+        let p = if a[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+        let axis = unit([a[1] * p[2] - a[2] * p[1], a[2] * p[0] - a[0] * p[2], a[0] * p[1] - a[1] * p[0]]);
+        return [0, 1, 2].map(|r| [0, 1, 2].map(|s| 2.0 * axis[r] * axis[s] - identity[r][s]));
+    }
+    let vx = [[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]];
+    let mut vx2 = [[0.0; 3]; 3];
+    for r in 0..3 {
+        for s in 0..3 {
+            vx2[r][s] = (0..3).map(|k| vx[r][k] * vx[k][s]).sum();
+        }
+    }
+    [0, 1, 2].map(|r| [0, 1, 2].map(|s| identity[r][s] + vx[r][s] + vx2[r][s] / (1.0 + c)))
+}

@@ -1,0 +1,147 @@
+//! What the robot reports each control step, and the bottom face derived from touch history.
+
+use crate::topology::{BAR_COUNT, Face, MEASUREMENT_DIM, NODE_COUNT};
+use serde::{Deserialize, Serialize};
+
+/// The 48-dimensional reservoir measurement r(t): the 24 cable lengths (m) in cable order,
+/// then their 24 rates of change (m/s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ReservoirMeasurement(#[serde(with = "measurement_serde")] pub [f64; MEASUREMENT_DIM]);
+
+impl Default for ReservoirMeasurement {
+    fn default() -> Self {
+        ReservoirMeasurement([0.0; MEASUREMENT_DIM])
+    }
+}
+
+impl ReservoirMeasurement {
+    /// The values as a slice.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.0
+    }
+
+    /// Whether every value is finite.
+    pub fn is_finite(&self) -> bool {
+        self.0.iter().all(|v| v.is_finite())
+    }
+}
+
+mod measurement_serde {
+    use super::MEASUREMENT_DIM;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[f64; MEASUREMENT_DIM], s: S) -> Result<S::Ok, S::Error> {
+        v.as_slice().serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; MEASUREMENT_DIM], D::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        v.try_into().map_err(|v: Vec<f64>| {
+            serde::de::Error::custom(format!("expected {MEASUREMENT_DIM} values, got {}", v.len()))
+        })
+    }
+}
+
+/// Everything sensed at one control step, measured at the state s(t) before u(t) acts.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Observation {
+    /// r(t).
+    pub measurement: ReservoirMeasurement,
+    /// Per node: touches the floor.
+    pub touch: [bool; NODE_COUNT],
+    /// Centre of mass, m.
+    pub com: [f64; 3],
+    /// Node positions, m.
+    pub nodes: [[f64; 3]; NODE_COUNT],
+    /// Angular velocity of each bar about its own axis, rad/s (a fidelity diagnostic: nothing
+    /// but contact friction restrains it).
+    pub axial_spin: [f64; BAR_COUNT],
+}
+
+/// Counts touches per node over a window of control steps and names the bottom face.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TouchCounter {
+    counts: [u32; NODE_COUNT],
+    samples: u32,
+}
+
+impl TouchCounter {
+    /// Adds one control step's touch flags.
+    pub fn add(&mut self, touch: &[bool; NODE_COUNT]) {
+        for (c, &t) in self.counts.iter_mut().zip(touch) {
+            *c += u32::from(t);
+        }
+        self.samples += 1;
+    }
+
+    /// Fraction of samples in which each node touched.
+    pub fn rates(&self) -> [f64; NODE_COUNT] {
+        let n = f64::from(self.samples.max(1));
+        self.counts.map(|c| f64::from(c) / n)
+    }
+
+    /// The three most frequently touching nodes, sorted (ties go to the lower node index).
+    pub fn top_three(&self) -> [usize; 3] {
+        let mut order: [usize; NODE_COUNT] = std::array::from_fn(|i| i);
+        order.sort_by(|&a, &b| self.counts[b].cmp(&self.counts[a]).then(a.cmp(&b)));
+        let mut top = [order[0], order[1], order[2]];
+        top.sort_unstable();
+        top
+    }
+
+    /// The bottom face: the face whose corners are the three most frequently touching nodes,
+    /// or `None` if those three do not form a face (or nothing touched).
+    pub fn bottom_face(&self) -> Option<Face> {
+        let top = self.top_three();
+        if self.counts[top[0]].min(self.counts[top[1]]).min(self.counts[top[2]]) == 0 {
+            return None;
+        }
+        Face::from_nodes(top)
+    }
+
+    /// Number of samples added.
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+}
+
+/// The bottom face over the last `window` entries of a touch history.
+pub fn bottom_face(touch: &[[bool; NODE_COUNT]], window: usize) -> Option<Face> {
+    let mut counter = TouchCounter::default();
+    for t in &touch[touch.len().saturating_sub(window)..] {
+        counter.add(t);
+    }
+    counter.bottom_face()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bottom_face_is_the_three_most_touching_nodes() {
+        let mut c = TouchCounter::default();
+        let mut t = [false; NODE_COUNT];
+        t[6] = true;
+        t[9] = true;
+        t[11] = true;
+        c.add(&t);
+        t[0] = true;
+        c.add(&t);
+        assert_eq!(c.bottom_face().map(Face::label), Some(19));
+        assert_eq!(c.rates()[0], 0.5);
+    }
+
+    #[test]
+    fn no_face_when_top_three_are_not_a_face_or_nothing_touches() {
+        let c = TouchCounter::default();
+        assert_eq!(c.bottom_face(), None);
+        let mut c = TouchCounter::default();
+        let mut t = [false; NODE_COUNT];
+        t[0] = true;
+        t[1] = true;
+        t[2] = true;
+        c.add(&t);
+        assert_eq!(c.bottom_face(), None);
+    }
+}
