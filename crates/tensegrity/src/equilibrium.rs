@@ -33,7 +33,9 @@ pub struct Equilibrium {
 
 /// The form finding did not converge (e.g. slack cables in an unusual spec).
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("passive equilibrium did not converge: residual {residual:e} after {iterations} iterations")]
+#[error(
+    "passive equilibrium did not converge: residual {residual:e} after {iterations} iterations"
+)]
 pub struct EquilibriumError {
     /// The residual reached.
     pub residual: f64,
@@ -209,10 +211,22 @@ mod tests {
         for c in eq.cable_lengths {
             assert!(close(c, 0.551, 0.005), "cable {c}");
         }
-        assert!(close(eq.actuator_length, 0.842, 0.005), "L {}", eq.actuator_length);
-        assert!(close(eq.actuator_length, 0.84, 0.005), "paper's L {}", eq.actuator_length);
+        assert!(
+            close(eq.actuator_length, 0.842, 0.005),
+            "L {}",
+            eq.actuator_length
+        );
+        assert!(
+            close(eq.actuator_length, 0.84, 0.005),
+            "paper's L {}",
+            eq.actuator_length
+        );
         // Exact analytic values of Jessen's form: sqrt(3/8) l and sqrt(14)/4 l.
-        assert!(close(eq.cable_lengths[0], (3.0f64 / 8.0).sqrt() * 0.9, 1e-9));
+        assert!(close(
+            eq.cable_lengths[0],
+            (3.0f64 / 8.0).sqrt() * 0.9,
+            1e-9
+        ));
         assert!(close(eq.actuator_length, 14f64.sqrt() / 4.0 * 0.9, 1e-9));
         assert!((eq.actuator_lengths[0] - eq.actuator_lengths[1]).abs() < 1e-9);
     }

@@ -59,7 +59,9 @@ impl std::fmt::Display for DivergenceReason {
 
 /// The simulation left the physically meaningful regime; it must not be stepped further.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, thiserror::Error)]
-#[error("simulation diverged at control step {control_step} (physics step {physics_step}): {reason}")]
+#[error(
+    "simulation diverged at control step {control_step} (physics step {physics_step}): {reason}"
+)]
 pub struct Divergence {
     /// Control step (counted from the resting state) during which it happened.
     pub control_step: u64,
@@ -227,19 +229,24 @@ impl Robot {
         let mut bar_colliders = [ColliderHandle::invalid(); BAR_COUNT];
         for b in 0..BAR_COUNT {
             let (p, q) = (nodes[2 * b], nodes[2 * b + 1]);
-            let c = [0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.5 * (p[2] + q[2]) + lift];
+            let c = [
+                0.5 * (p[0] + q[0]),
+                0.5 * (p[1] + q[1]),
+                0.5 * (p[2] + q[2]) + lift,
+            ];
             let axis = v3([p[0] - q[0], p[1] - q[1], p[2] - q[2]]).normalize();
             let pose = Pose::from_parts(v3(c), Rotation::from_rotation_arc(Vector::Z, axis));
             let body = RigidBodyBuilder::dynamic()
                 .pose(pose)
                 .can_sleep(false)
                 .build();
-            let collider = ColliderBuilder::capsule_z(cylinder_half as Real, spec.bars.radius as Real)
-                .density(spec.bars.density as Real)
-                .friction(spec.ground.friction as Real)
-                .restitution(spec.ground.restitution as Real)
-                .collision_groups(bar_groups)
-                .build();
+            let collider =
+                ColliderBuilder::capsule_z(cylinder_half as Real, spec.bars.radius as Real)
+                    .density(spec.bars.density as Real)
+                    .friction(spec.ground.friction as Real)
+                    .restitution(spec.ground.restitution as Real)
+                    .collision_groups(bar_groups)
+                    .build();
             let (h, ch) = world.insert(body, collider);
             bars[b] = h;
             bar_colliders[b] = ch;
@@ -331,8 +338,9 @@ impl Robot {
         for _ in 0..self.state.spec.simulation.steps_per_control {
             self.physics_step()?;
         }
+        self.check_state()?;
         self.state.control_step += 1;
-        self.check_state()
+        Ok(())
     }
 
     fn divergence(&self, reason: DivergenceReason) -> Divergence {
@@ -365,7 +373,8 @@ impl Robot {
         let d = [x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]];
         let length = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         let e = [d[0] / length, d[1] / length, d[2] / length];
-        let rate = (v[j][0] - v[i][0]) * e[0] + (v[j][1] - v[i][1]) * e[1] + (v[j][2] - v[i][2]) * e[2];
+        let rate =
+            (v[j][0] - v[i][0]) * e[0] + (v[j][1] - v[i][1]) * e[1] + (v[j][2] - v[i][2]) * e[2];
         // Tension (positive when stretched); it pulls i towards j and j towards i.
         let tension = stiffness * (length - rest) + damping * rate;
         for a in 0..3 {
@@ -435,7 +444,11 @@ impl Robot {
             st.spec.ground.torsional_friction,
         );
         for b in 0..BAR_COUNT {
-            let Some(pair) = st.world.narrow_phase.contact_pair(st.ground, st.bar_colliders[b]) else {
+            let Some(pair) = st
+                .world
+                .narrow_phase
+                .contact_pair(st.ground, st.bar_colliders[b])
+            else {
                 continue;
             };
             let normal_impulse: f64 = pair
@@ -450,7 +463,12 @@ impl Robot {
             let normal_force = normal_impulse / dt;
             let body = &mut st.world.bodies[st.bars[b]];
             let w = f3(body.angvel());
-            let inertia = f64::from(body.mass_properties().local_mprops.principal_inertia().min_element());
+            let inertia = f64::from(
+                body.mass_properties()
+                    .local_mprops
+                    .principal_inertia()
+                    .min_element(),
+            );
             let cap = |omega: f64| (inertia * omega / dt).max(0.0);
             let spin = w[2];
             let rolling = [w[0], w[1], 0.0];
@@ -491,7 +509,10 @@ impl Robot {
         for &h in &self.state.bars {
             let pose = self.state.world.bodies[h].position();
             let axis = pose.rotation * Vector::Z;
-            for end in [pose.translation + axis * half, pose.translation - axis * half] {
+            for end in [
+                pose.translation + axis * half,
+                pose.translation - axis * half,
+            ] {
                 let height = f64::from(end.z);
                 if height < floor {
                     return Err(self.divergence(DivergenceReason::ThroughFloor { height }));
@@ -562,7 +583,11 @@ impl Robot {
                     if point.dist > threshold {
                         continue;
                     }
-                    let local = if bar_is_first { point.local_p1 } else { point.local_p2 };
+                    let local = if bar_is_first {
+                        point.local_p1
+                    } else {
+                        point.local_p2
+                    };
                     touch[2 * b + usize::from(local.z < 0.0)] = true;
                 }
             }
@@ -586,10 +611,12 @@ impl Robot {
             (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() - rest
         };
         for cable in CABLES {
-            energy += 0.5 * st.passive_stiffness * stretch(cable, st.spec.passive.rest_length).powi(2);
+            energy +=
+                0.5 * st.passive_stiffness * stretch(cable, st.spec.passive.rest_length).powi(2);
         }
         for (k, pair) in st.spec.actuators.nodes.into_iter().enumerate() {
-            energy += 0.5 * st.actuator_stiffness * stretch(pair, st.actuator_length * st.u[k]).powi(2);
+            energy +=
+                0.5 * st.actuator_stiffness * stretch(pair, st.actuator_length * st.u[k]).powi(2);
         }
         energy
     }
@@ -633,9 +660,7 @@ fn face_down(eq: &Equilibrium, face: Face) -> [[f64; 3]; NODE_COUNT] {
     // Nodes are centred on the origin, so the face centroid points along the outward normal.
     let n = [0, 1, 2].map(|k| (x[a][k] + x[b][k] + x[c][k]) / 3.0);
     let rot = rotation_between(n, [0.0, 0.0, -1.0]);
-    x.map(|p| {
-        [0, 1, 2].map(|r| rot[r][0] * p[0] + rot[r][1] * p[1] + rot[r][2] * p[2])
-    })
+    x.map(|p| [0, 1, 2].map(|r| rot[r][0] * p[0] + rot[r][1] * p[1] + rot[r][2] * p[2]))
 }
 
 /// Rotation matrix taking direction `from` onto direction `to` (Rodrigues).
@@ -645,13 +670,25 @@ fn rotation_between(from: [f64; 3], to: [f64; 3]) -> [[f64; 3]; 3] {
         v.map(|c| c / n)
     };
     let (a, b) = (unit(from), unit(to));
-    let v = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    let v = [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ];
     let c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     if c < -1.0 + 1e-12 {
         // Opposite directions: half a turn about any axis perpendicular to `a`.
-        let p = if a[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-        let axis = unit([a[1] * p[2] - a[2] * p[1], a[2] * p[0] - a[0] * p[2], a[0] * p[1] - a[1] * p[0]]);
+        let p = if a[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let axis = unit([
+            a[1] * p[2] - a[2] * p[1],
+            a[2] * p[0] - a[0] * p[2],
+            a[0] * p[1] - a[1] * p[0],
+        ]);
         return [0, 1, 2].map(|r| [0, 1, 2].map(|s| 2.0 * axis[r] * axis[s] - identity[r][s]));
     }
     let vx = [[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]];

@@ -34,10 +34,15 @@ mod measurement_serde {
         v.as_slice().serialize(s)
     }
 
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; MEASUREMENT_DIM], D::Error> {
+    pub fn deserialize<'de, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<[f64; MEASUREMENT_DIM], D::Error> {
         let v = Vec::<f64>::deserialize(d)?;
         v.try_into().map_err(|v: Vec<f64>| {
-            serde::de::Error::custom(format!("expected {MEASUREMENT_DIM} values, got {}", v.len()))
+            serde::de::Error::custom(format!(
+                "expected {MEASUREMENT_DIM} values, got {}",
+                v.len()
+            ))
         })
     }
 }
@@ -93,7 +98,11 @@ impl TouchCounter {
     /// or `None` if those three do not form a face (or nothing touched).
     pub fn bottom_face(&self) -> Option<Face> {
         let top = self.top_three();
-        if self.counts[top[0]].min(self.counts[top[1]]).min(self.counts[top[2]]) == 0 {
+        if self.counts[top[0]]
+            .min(self.counts[top[1]])
+            .min(self.counts[top[2]])
+            == 0
+        {
             return None;
         }
         Face::from_nodes(top)

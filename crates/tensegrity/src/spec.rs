@@ -109,13 +109,14 @@ pub struct GroundSpec {
     /// Tangential (Coulomb) friction coefficient (default 1.0).
     pub friction: f64,
     /// Torsional friction, m (default 0.005, the paper's value). Rapier has no torsional
-    /// friction: used only when `emulate_rolling_friction` is on.
+    /// friction of this kind: used only when `emulate_rolling_friction` is on.
     pub torsional_friction: f64,
     /// Rolling friction, m (default 0.0001, the paper's value). Rapier has no rolling
     /// friction: used only when `emulate_rolling_friction` is on.
     pub rolling_friction: f64,
     /// Apply MuJoCo-style rolling and torsional friction as user torques at each floor contact
-    /// (default false; see docs/physics.md for the measured effect).
+    /// (default true: without it a passive robot never comes to rest in rapier, its bars keep
+    /// rolling about their axes and it creeps 5 cm/s; see docs/physics.md).
     pub emulate_rolling_friction: bool,
     /// Restitution (default 0, as MuJoCo's soft contacts are inelastic).
     pub restitution: f64,
@@ -127,7 +128,7 @@ impl Default for GroundSpec {
             friction: 1.0,
             torsional_friction: 0.005,
             rolling_friction: 0.0001,
-            emulate_rolling_friction: false,
+            emulate_rolling_friction: true,
             restitution: 0.0,
         }
     }
@@ -384,14 +385,24 @@ mod tests {
     #[test]
     fn defaults_are_table_1() {
         let s = RobotSpec::default();
-        assert_eq!((s.bars.length, s.bars.radius, s.bars.density), (0.9, 0.025, 1000.0));
         assert_eq!(
-            (s.passive.stiffness, s.passive.damping, s.passive.rest_length),
+            (s.bars.length, s.bars.radius, s.bars.density),
+            (0.9, 0.025, 1000.0)
+        );
+        assert_eq!(
+            (
+                s.passive.stiffness,
+                s.passive.damping,
+                s.passive.rest_length
+            ),
             (375.0, 7.5, 0.25)
         );
         assert_eq!((s.actuators.stiffness, s.actuators.damping), (375.0, 7.5));
         assert_eq!(s.ground.friction, 1.0);
-        assert_eq!((s.simulation.timestep, s.simulation.steps_per_control), (0.001, 10));
+        assert_eq!(
+            (s.simulation.timestep, s.simulation.steps_per_control),
+            (0.001, 10)
+        );
         assert_eq!(s.simulation.gravity, 9.81);
         assert!((s.bar_mass() - 1.73442).abs() < 1e-4);
     }
@@ -419,9 +430,15 @@ mod tests {
         let cases = [
             ("[bars]\nradius = 0.5\n", "bars.radius"),
             ("[simulation]\ntimestep = 0.0\n", "simulation.timestep"),
-            ("[simulation]\nsteps_per_control = 0\n", "simulation.steps_per_control"),
+            (
+                "[simulation]\nsteps_per_control = 0\n",
+                "simulation.steps_per_control",
+            ),
             ("[actuators]\nnodes = [[0, 1], [3, 8]]\n", "actuators.nodes"),
-            ("[actuators]\nnodes = [[0, 12], [3, 8]]\n", "actuators.nodes"),
+            (
+                "[actuators]\nnodes = [[0, 12], [3, 8]]\n",
+                "actuators.nodes",
+            ),
             ("[ground]\nrestitution = 2.0\n", "ground.restitution"),
             ("[resting]\nface = 21\n", "21"),
         ];

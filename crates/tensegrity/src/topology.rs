@@ -100,7 +100,9 @@ pub struct Face(u8);
 impl Face {
     /// The face with label `label` (1..=20), or `None`.
     pub fn from_label(label: u8) -> Option<Face> {
-        (1..=FACE_COUNT as u8).contains(&label).then_some(Face(label))
+        (1..=FACE_COUNT as u8)
+            .contains(&label)
+            .then_some(Face(label))
     }
 
     /// The face whose corners are exactly these three nodes (any order), or `None`.
@@ -156,9 +158,8 @@ impl serde::Serialize for Face {
 impl<'de> serde::Deserialize<'de> for Face {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Face, D::Error> {
         let label = u8::deserialize(deserializer)?;
-        Face::from_label(label).ok_or_else(|| {
-            serde::de::Error::custom(format!("face label {label} is not in 1..=20"))
-        })
+        Face::from_label(label)
+            .ok_or_else(|| serde::de::Error::custom(format!("face label {label} is not in 1..=20")))
     }
 }
 

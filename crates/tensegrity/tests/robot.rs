@@ -1,0 +1,192 @@
+//! Behaviour of the simulated robot: resting faces, determinism, snapshots, settling, faults.
+
+use mfprc_tensegrity::{
+    DivergenceReason, Face, Observation, Robot, RobotError, RobotSpec, TouchCounter,
+};
+
+/// A Lissajous drive like the paper's target A.
+fn drive(t: u64) -> [f64; 2] {
+    let s = t as f64 * 0.01;
+    [
+        0.2563 * (42.73 * s + 0.4945).sin() + 0.4467,
+        0.2264 * (45.24 * s + 4.214).sin() + 0.6040,
+    ]
+}
+
+fn bits(obs: &Observation) -> Vec<u64> {
+    let mut out: Vec<u64> = obs.measurement.0.iter().map(|v| v.to_bits()).collect();
+    out.extend(obs.com.iter().map(|v| v.to_bits()));
+    out.extend(obs.nodes.iter().flatten().map(|v| v.to_bits()));
+    out.extend(obs.touch.iter().map(|&t| u64::from(t)));
+    out
+}
+
+fn run(robot: &mut Robot, steps: u64) -> Vec<Vec<u64>> {
+    let mut obs = Observation::default();
+    let mut trace = Vec::new();
+    for _ in 0..steps {
+        let t = robot.control_step();
+        robot.observe(&mut obs);
+        trace.push(bits(&obs));
+        robot.step(drive(t)).unwrap();
+    }
+    trace
+}
+
+#[test]
+fn resting_on_each_face_reports_that_face() {
+    let spec = RobotSpec::default();
+    let mut obs = Observation::default();
+    for face in Face::all() {
+        let mut robot = Robot::resting_on(&spec, face).unwrap();
+        let mut touches = TouchCounter::default();
+        for _ in 0..50 {
+            robot.observe(&mut obs);
+            touches.add(&obs.touch);
+            robot.step([1.0, 1.0]).unwrap();
+        }
+        assert_eq!(
+            touches.bottom_face(),
+            Some(face),
+            "rates {:?}",
+            touches.rates()
+        );
+        assert!(
+            robot.kinetic_energy() < 1e-3,
+            "face {face}: {}",
+            robot.kinetic_energy()
+        );
+    }
+}
+
+#[test]
+fn same_inputs_give_bit_identical_runs() {
+    let spec = RobotSpec::default();
+    let mut a = Robot::resting(&spec).unwrap();
+    let mut b = Robot::resting(&spec).unwrap();
+    assert_eq!(run(&mut a, 300), run(&mut b, 300));
+}
+
+#[test]
+fn snapshot_restore_continues_bit_identically() {
+    let spec = RobotSpec::default();
+    let mut uninterrupted = Robot::resting(&spec).unwrap();
+    let head = run(&mut uninterrupted, 137);
+    let snapshot = uninterrupted.snapshot();
+    let tail = run(&mut uninterrupted, 300);
+
+    let mut restored = Robot::restore(&snapshot).unwrap();
+    assert_eq!(restored.control_step(), 137);
+    assert_eq!(run(&mut restored, 300), tail);
+
+    // A snapshot taken at the resting state replays the head too.
+    let mut fresh = Robot::resting(&spec).unwrap();
+    let mut replay = Robot::restore(&fresh.snapshot()).unwrap();
+    assert_eq!(run(&mut replay, 137), head);
+    assert_eq!(run(&mut fresh, 137), head);
+}
+
+#[test]
+fn snapshot_survives_serde_and_rejects_garbage() {
+    let spec = RobotSpec::default();
+    let mut robot = Robot::resting(&spec).unwrap();
+    run(&mut robot, 20);
+    let json = serde_json::to_string(&robot.snapshot()).unwrap();
+    let back: mfprc_tensegrity::RobotSnapshot = serde_json::from_str(&json).unwrap();
+    let mut restored = Robot::restore(&back).unwrap();
+    assert_eq!(run(&mut restored, 50), run(&mut robot, 50));
+    let garbage = mfprc_tensegrity::RobotSnapshot { bytes: vec![7; 40] };
+    assert!(matches!(
+        Robot::restore(&garbage),
+        Err(RobotError::Snapshot(_))
+    ));
+}
+
+#[test]
+fn dropped_passive_robot_settles() {
+    let spec = RobotSpec::default();
+    let face = Face::from_label(4).unwrap();
+    let mut robot = Robot::placed(&spec, face, 0.05).unwrap();
+    let start = robot.mechanical_energy();
+    let mut peak_kinetic: f64 = 0.0;
+    for _ in 0..100 {
+        robot.step([1.0, 1.0]).unwrap();
+        peak_kinetic = peak_kinetic.max(robot.kinetic_energy());
+    }
+    for _ in 0..400 {
+        robot.step([1.0, 1.0]).unwrap();
+    }
+    let end = robot.mechanical_energy();
+    assert!(
+        peak_kinetic > 1.0,
+        "the drop should move it: {peak_kinetic}"
+    );
+    assert!(end < start - 0.5, "energy should decay: {start} -> {end}");
+    assert!(
+        robot.kinetic_energy() < 1e-3 * peak_kinetic,
+        "still moving: {} of peak {peak_kinetic}",
+        robot.kinetic_energy()
+    );
+}
+
+#[test]
+fn absurd_and_non_finite_inputs_give_a_typed_divergence() {
+    let spec = RobotSpec::default();
+    let mut robot = Robot::resting(&spec).unwrap();
+    run(&mut robot, 5);
+    let err = robot.step([f64::NAN, 1.0]).unwrap_err();
+    assert_eq!(err.control_step, 5);
+    assert!(matches!(
+        err.reason,
+        DivergenceReason::NonFiniteInput { .. }
+    ));
+
+    let mut robot = Robot::resting(&spec).unwrap();
+    let mut diverged = None;
+    for t in 0..100 {
+        if let Err(e) = robot.step([1e6, 1.0]) {
+            diverged = Some((t, e));
+            break;
+        }
+    }
+    let (t, err) = diverged.expect("u = 1e6 must diverge");
+    assert_eq!(err.control_step, t);
+    assert!(!err.to_string().is_empty());
+    let mut obs = Observation::default();
+    robot.observe(&mut obs);
+}
+
+#[test]
+fn live_stiffness_change_alters_the_dynamics() {
+    let spec = RobotSpec::default();
+    let mut base = Robot::resting(&spec).unwrap();
+    let mut softer = Robot::resting(&spec).unwrap();
+    softer.set_passive_stiffness(350.0);
+    softer.set_actuator_stiffness(360.0);
+    assert_eq!(softer.passive_stiffness(), 350.0);
+    let (a, b) = (run(&mut base, 100), run(&mut softer, 100));
+    assert_eq!(a[0], b[0], "same state before the first step");
+    assert_ne!(a[99], b[99]);
+    // The change is part of the snapshot.
+    let restored = Robot::restore(&softer.snapshot()).unwrap();
+    assert_eq!(restored.actuator_stiffness(), 360.0);
+}
+
+#[test]
+fn measurement_is_cable_lengths_then_rates() {
+    let spec = RobotSpec::default();
+    let robot = Robot::resting(&spec).unwrap();
+    let mut obs = Observation::default();
+    robot.observe(&mut obs);
+    for k in 0..24 {
+        let [i, j] = mfprc_tensegrity::topology::CABLES[k];
+        let d: f64 = (0..3)
+            .map(|a| (obs.nodes[i][a] - obs.nodes[j][a]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!((obs.measurement.0[k] - d).abs() < 1e-12);
+        assert!(obs.measurement.0[k] > 0.4 && obs.measurement.0[k] < 0.7);
+        assert!(obs.measurement.0[24 + k].abs() < 0.05, "at rest");
+    }
+    assert!(obs.com[2] > 0.2 && obs.com[2] < 0.45, "com {:?}", obs.com);
+}
