@@ -1,9 +1,195 @@
-//! `mfprc simulate`: open-loop drive of the robot with a Lissajous signal.
+//! `mfprc simulate`: open-loop drive of the robot with a Lissajous signal, CSV plus summary.
+
+use crate::robot_file::load_robot_spec;
+use anyhow::{Context, bail};
+use mfprc_reservoir::metrics::{locomotion_distance, path_length};
+use mfprc_reservoir::{Phenotype, Sinusoid, Target, TargetId};
+use mfprc_tensegrity::{Face, Observation, Robot, TouchCounter, bottom_face};
+use serde::Serialize;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
 
 /// Arguments of `mfprc simulate`.
 #[derive(Debug, clap::Args)]
-pub struct SimulateArgs {}
+pub struct SimulateArgs {
+    /// Robot spec (TOML); default: the built-in robot (robots/default.toml).
+    #[arg(long)]
+    robot: Option<PathBuf>,
+    /// Bottom face label 1..=20 of the resting state; default: the robot spec's.
+    #[arg(long)]
+    face: Option<u8>,
+    /// Control steps (10 ms each).
+    #[arg(long, default_value_t = 20_000)]
+    steps: u64,
+    /// Which Table 2 target drives the robot: a or b.
+    #[arg(long, default_value = "a")]
+    target: String,
+    /// Custom drive instead of Table 2: "a1,omega1,phi1,b1,a2,omega2,phi2,b2".
+    #[arg(long)]
+    lissajous: Option<String>,
+    /// Window (final control steps) for distance, speed, path length and bottom face.
+    #[arg(long, default_value_t = 5_000)]
+    window: usize,
+    /// CSV output: step, time, u, COM, bottom face (trailing 100 steps), touch mask, r1..r48.
+    #[arg(long, default_value = "simulate.csv")]
+    out: PathBuf,
+    /// Also write the summary as JSON to this file.
+    #[arg(long)]
+    summary_json: Option<PathBuf>,
+}
 
-pub fn run(_args: SimulateArgs) -> anyhow::Result<()> {
-    anyhow::bail!("mfprc simulate is not built yet")
+/// What `mfprc simulate` prints.
+#[derive(Debug, Serialize)]
+struct SimulationSummary {
+    control_steps: u64,
+    diverged: Option<String>,
+    window: usize,
+    distance_m: f64,
+    speed_m_s: f64,
+    path_length_m: f64,
+    start_face: u8,
+    bottom_face: Option<u8>,
+    bottom_face_nodes: Option<[usize; 3]>,
+    touch_rates: [f64; 12],
+    max_axial_spin_rad_s: f64,
+    wall_s: f64,
+    physics_steps_per_s: f64,
+}
+
+fn parse_drive(args: &SimulateArgs) -> anyhow::Result<Target> {
+    if let Some(text) = &args.lissajous {
+        let values: Vec<f64> = text
+            .split(',')
+            .map(|v| v.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .context("--lissajous takes 8 comma-separated numbers")?;
+        let [a1, w1, p1, b1, a2, w2, p2, b2] = values[..] else {
+            bail!("--lissajous takes 8 numbers, got {}", values.len());
+        };
+        if values.iter().any(|v| !v.is_finite()) {
+            bail!("--lissajous values must be finite");
+        }
+        let channel = |amplitude, angular_frequency, phase, offset| Sinusoid {
+            amplitude,
+            angular_frequency,
+            phase,
+            offset,
+        };
+        return Ok(Target {
+            channels: [channel(a1, w1, p1, b1), channel(a2, w2, p2, b2)],
+        });
+    }
+    let id = match args.target.to_ascii_lowercase().as_str() {
+        "a" => TargetId::A,
+        "b" => TargetId::B,
+        other => bail!("--target must be a or b, got {other:?}"),
+    };
+    Ok(Target::from_phenotype(&Phenotype::table2(), id))
+}
+
+pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let mut spec = load_robot_spec(args.robot.as_deref())?;
+    if let Some(label) = args.face {
+        spec.resting.face =
+            Face::from_label(label).with_context(|| format!("--face {label} is not in 1..=20"))?;
+    }
+    let drive = parse_drive(&args)?;
+    let started = Instant::now();
+    let mut robot = Robot::resting(&spec).context("building the resting state")?;
+    let file = std::fs::File::create(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let mut csv = std::io::BufWriter::new(file);
+    write!(csv, "step,time_s,u1,u2,com_x,com_y,com_z,bottom_face,touch_mask")?;
+    for k in 1..=48 {
+        write!(csv, ",r{k}")?;
+    }
+    writeln!(csv)?;
+
+    let mut obs = Observation::default();
+    let mut com = Vec::with_capacity(args.steps as usize);
+    let mut touch = Vec::with_capacity(args.steps as usize);
+    let mut max_spin: f64 = 0.0;
+    let mut diverged = None;
+    let physics_start = Instant::now();
+    for t in 0..args.steps {
+        let u = drive.at_step(t as i64);
+        robot.observe(&mut obs);
+        com.push(obs.com);
+        touch.push(obs.touch);
+        max_spin = obs.axial_spin.iter().fold(max_spin, |m, s| m.max(s.abs()));
+        let face = bottom_face(&touch, 100).map_or(0, Face::label);
+        let mask = obs
+            .touch
+            .iter()
+            .enumerate()
+            .fold(0u32, |m, (i, &on)| m | (u32::from(on) << i));
+        write!(
+            csv,
+            "{t},{:.2},{},{},{},{},{},{face},{mask}",
+            t as f64 * spec.control_period(),
+            u[0],
+            u[1],
+            obs.com[0],
+            obs.com[1],
+            obs.com[2]
+        )?;
+        for v in obs.measurement.as_slice() {
+            write!(csv, ",{v}")?;
+        }
+        writeln!(csv)?;
+        if let Err(e) = robot.step(u) {
+            diverged = Some(e.to_string());
+            break;
+        }
+    }
+    csv.flush()?;
+    let physics_wall = physics_start.elapsed().as_secs_f64();
+    let steps_done = robot.control_step();
+    let window = args.window.min(com.len());
+    let distance = locomotion_distance(&com, window);
+    let mut counter = TouchCounter::default();
+    for t in &touch[touch.len() - window..] {
+        counter.add(t);
+    }
+    let face = counter.bottom_face();
+    let summary = SimulationSummary {
+        control_steps: steps_done,
+        diverged,
+        window,
+        distance_m: distance,
+        speed_m_s: distance / (window as f64 * spec.control_period()),
+        path_length_m: path_length(&com, window),
+        start_face: spec.resting.face.label(),
+        bottom_face: face.map(Face::label),
+        bottom_face_nodes: face.map(Face::nodes),
+        touch_rates: counter.rates(),
+        max_axial_spin_rad_s: max_spin,
+        wall_s: started.elapsed().as_secs_f64(),
+        physics_steps_per_s: robot.physics_steps() as f64 / physics_wall,
+    };
+    println!("wrote {}", args.out.display());
+    println!("control steps      {}", summary.control_steps);
+    if let Some(why) = &summary.diverged {
+        println!("DIVERGED           {why}");
+    }
+    println!("final window       {} steps", summary.window);
+    println!("distance           {:.3} m", summary.distance_m);
+    println!("speed              {:.4} m/s", summary.speed_m_s);
+    println!("path length        {:.3} m", summary.path_length_m);
+    match face {
+        Some(f) => println!("bottom face        {f} ({:?})", f.kind()),
+        None => println!("bottom face        none (top three touching nodes are not a face)"),
+    }
+    println!("max axial spin     {:.1} rad/s", summary.max_axial_spin_rad_s);
+    println!("wall time          {:.2} s", summary.wall_s);
+    println!("physics steps/s    {:.0}", summary.physics_steps_per_s);
+    if let Some(path) = &args.summary_json {
+        std::fs::write(path, serde_json::to_string_pretty(&summary)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if summary.diverged.is_some() {
+        bail!("the simulation diverged");
+    }
+    Ok(())
 }

@@ -2,6 +2,7 @@
 
 mod cmd_optimize;
 mod cmd_simulate;
+mod robot_file;
 
 use clap::{Parser, Subcommand};
 
