@@ -1,0 +1,292 @@
+//! Attractor classification of a closed-loop output (Appendix C; reference `classify`):
+//! Attractor A or B (reconstructed target), fixed point, periodic / quasi-periodic, or other.
+//!
+//! # Rules (checked in this order, as in the paper)
+//!
+//! 1. **A / B**: `E_X = min_s E(s)` is the shifted NRMSE ([`crate::metrics::shifted_nrmse`],
+//!    shifts `0..=max_shift`) of the final `T' = 6000` outputs against target X. If
+//!    `min(E_A, E_B) < 0.30`, the class is the target with the smaller error (A on a tie).
+//! 2. **Fixed point**: `E = max_i (max_t y_i - min_t y_i)` over the final 2000 outputs;
+//!    `E < 0.01`.
+//! 3. **Periodic or quasi-periodic**: the channel-mean ACF
+//!    ([`crate::metrics::autocorrelation`]) of the final `T' = 10 000` outputs exceeds 0.95 at
+//!    some lag in `51..=L`, with `L = min(5000, T' / 2)`.
+//! 4. Otherwise **other**.
+//!
+//! All diagnostics are computed whatever the class (as the reference reports them).
+//!
+//! Short series (test runs): each window is `min(configured length, available samples)`, and
+//! the ACF's largest lag is capped at half the ACF window (the reference's default
+//! `max_lag = T // 2`, which is 5000 for `T' = 10 000`). If that leaves no lag `>= 51`, the ACF
+//! peak is reported as 0 with no lag and the series is not called periodic.
+
+use serde::{Deserialize, Serialize};
+
+use crate::metrics::{
+    AcfPeak, MetricError, MetricScratch, ShiftedNrmse, acf_peak, final_window, shifted_nrmse,
+};
+use crate::target::Target;
+
+/// The five attractor groups of Appendix C.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AttractorClass {
+    /// Reconstructs target A.
+    A,
+    /// Reconstructs target B.
+    B,
+    /// Settles to a fixed point.
+    FixedPoint,
+    /// Periodic or quasi-periodic, but neither target.
+    Periodic,
+    /// Anything else (e.g. chaotic).
+    Other,
+}
+
+/// Thresholds and windows of the classifier; `Default` is Appendix C.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClassifierConfig {
+    /// `T'` of the A/B test: final outputs compared with each target (6000).
+    pub reconstruction_window: usize,
+    /// `delta_E` of the A/B test (0.30); strict `<`.
+    pub reconstruction_threshold: f64,
+    /// Largest time shift of the A/B test (500, as for `F3`).
+    pub max_shift: usize,
+    /// `T'` of the fixed-point test (2000).
+    pub fixed_point_window: usize,
+    /// `delta_E` of the fixed-point test (0.01); strict `<`.
+    pub fixed_point_threshold: f64,
+    /// `T'` of the periodicity test (10 000).
+    pub acf_window: usize,
+    /// `delta_ACF` (0.95); strict `>`.
+    pub acf_threshold: f64,
+    /// Smallest lag searched (51, i.e. `lag > 50`).
+    pub acf_min_lag: usize,
+    /// Largest lag searched (5000), further capped at half the ACF window.
+    pub acf_max_lag: usize,
+}
+
+impl Default for ClassifierConfig {
+    fn default() -> Self {
+        ClassifierConfig {
+            reconstruction_window: 6000,
+            reconstruction_threshold: 0.30,
+            max_shift: 500,
+            fixed_point_window: 2000,
+            fixed_point_threshold: 0.01,
+            acf_window: 10_000,
+            acf_threshold: 0.95,
+            acf_min_lag: 51,
+            acf_max_lag: 5000,
+        }
+    }
+}
+
+/// The class with every quantity that decided it.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Classification {
+    /// Shifted NRMSE against target A over the reconstruction window.
+    pub error_a: ShiftedNrmse,
+    /// Shifted NRMSE against target B over the reconstruction window.
+    pub error_b: ShiftedNrmse,
+    /// `max_i range(y_i)` over the fixed-point window.
+    pub output_range: f64,
+    /// ACF peak over the periodicity window and lags.
+    pub acf: AcfPeak,
+    /// The resulting class.
+    pub class: AttractorClass,
+}
+
+/// Classifies the closed-loop output `y`, whose first sample is at global reservoir step
+/// `first_step`, against the two training targets (module docs for the rules).
+pub fn classify(
+    y: &[[f64; 2]],
+    first_step: i64,
+    target_a: &Target,
+    target_b: &Target,
+    config: &ClassifierConfig,
+    scratch: &mut MetricScratch,
+) -> Result<Classification, MetricError> {
+    if y.is_empty() {
+        return Err(MetricError::Empty { series: "output" });
+    }
+    let (window, start) = final_window(y, first_step, config.reconstruction_window);
+    let error_a = shifted_nrmse(window, start, target_a, config.max_shift, scratch)?;
+    let error_b = shifted_nrmse(window, start, target_b, config.max_shift, scratch)?;
+
+    let (window, _) = final_window(y, first_step, config.fixed_point_window);
+    let output_range = (0..2)
+        .map(|c| {
+            let (low, high) = window
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                    (l.min(v[c]), h.max(v[c]))
+                });
+            high - low
+        })
+        .fold(0.0, f64::max);
+
+    let (window, _) = final_window(y, first_step, config.acf_window);
+    let max_lag = config.acf_max_lag.min(window.len() / 2);
+    let acf = if config.acf_min_lag <= max_lag {
+        acf_peak(window, config.acf_min_lag, max_lag, scratch)?
+    } else {
+        AcfPeak {
+            value: 0.0,
+            lag: None,
+        }
+    };
+
+    let class = if error_a.error.min(error_b.error) < config.reconstruction_threshold {
+        if error_a.error <= error_b.error {
+            AttractorClass::A
+        } else {
+            AttractorClass::B
+        }
+    } else if output_range < config.fixed_point_threshold {
+        AttractorClass::FixedPoint
+    } else if acf.value > config.acf_threshold {
+        AttractorClass::Periodic
+    } else {
+        AttractorClass::Other
+    };
+    Ok(Classification {
+        error_a,
+        error_b,
+        output_range,
+        acf,
+        class,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::phenotype::Phenotype;
+
+    /// Small deterministic PRNG (SplitMix64) in [-0.5, 0.5).
+    fn noise(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+
+    const T0: i64 = 20_000;
+    const LEN: usize = 20_000;
+
+    fn run(y: &[[f64; 2]]) -> Classification {
+        let [a, b] = Target::pair(&Phenotype::table2());
+        classify(
+            y,
+            T0,
+            &a,
+            &b,
+            &ClassifierConfig::default(),
+            &mut MetricScratch::default(),
+        )
+        .unwrap()
+    }
+
+    fn series(f: impl FnMut(f64) -> [f64; 2]) -> Vec<[f64; 2]> {
+        (0..LEN).map(|k| k as f64).map(f).collect()
+    }
+
+    #[test]
+    fn reconstructed_targets_are_a_and_b() {
+        let [a, b] = Target::pair(&Phenotype::table2());
+        for (target, class) in [(a, AttractorClass::A), (b, AttractorClass::B)] {
+            // Lagging by 200 steps with a little noise.
+            let mut state = 1u64;
+            let y: Vec<[f64; 2]> = (0..LEN as i64)
+                .map(|k| {
+                    let d = target.at_step(T0 + k - 200);
+                    [
+                        d[0] + 0.01 * noise(&mut state),
+                        d[1] + 0.001 * noise(&mut state),
+                    ]
+                })
+                .collect();
+            let c = run(&y);
+            assert_eq!(c.class, class, "{c:?}");
+        }
+    }
+
+    #[test]
+    fn fixed_point() {
+        // Decays onto (0.4, 0.7): the final 2000 steps vary by far less than 0.01.
+        let y = series(|t| {
+            let e = (-t / 500.0).exp();
+            [0.4 + 0.3 * e * (0.3 * t).sin(), 0.7 + 0.2 * e]
+        });
+        let c = run(&y);
+        assert_eq!(c.class, AttractorClass::FixedPoint, "{c:?}");
+        assert!(c.output_range < 1e-10);
+    }
+
+    #[test]
+    fn periodic() {
+        // A non-sinusoidal periodic orbit with period 300 steps, unrelated to either target.
+        let y = series(|t| {
+            let p = 2.0 * std::f64::consts::PI * t / 300.0;
+            [
+                0.5 + 0.3 * p.sin() + 0.1 * (3.0 * p).cos(),
+                0.8 + 0.2 * (2.0 * p).sin(),
+            ]
+        });
+        let c = run(&y);
+        assert_eq!(c.class, AttractorClass::Periodic, "{c:?}");
+        assert!(c.acf.value > 0.999);
+        assert_eq!(c.acf.lag.unwrap() % 300, 0);
+    }
+
+    #[test]
+    fn quasi_periodic() {
+        // Two incommensurate frequencies (ratio the golden mean): some lag up to 5000 brings both
+        // channels back close to their phase, so the ACF exceeds 0.95.
+        let golden = (1.0 + 5f64.sqrt()) / 2.0;
+        let y = series(|t| {
+            let p = 2.0 * std::f64::consts::PI * t / 130.0;
+            [
+                0.5 + 0.2 * p.sin() + 0.1 * (golden * p).sin(),
+                0.6 + 0.2 * (golden * p).cos(),
+            ]
+        });
+        let c = run(&y);
+        assert_eq!(c.class, AttractorClass::Periodic, "{c:?}");
+        assert!(c.acf.lag.unwrap() > 50);
+    }
+
+    #[test]
+    fn noise_is_other() {
+        let mut state = 42u64;
+        let y = series(|_| [0.5 + 0.3 * noise(&mut state), 0.6 + 0.3 * noise(&mut state)]);
+        let c = run(&y);
+        assert_eq!(c.class, AttractorClass::Other, "{c:?}");
+        assert!(c.acf.value < 0.2);
+        assert!(c.error_a.error > 0.3 && c.error_b.error > 0.3);
+    }
+
+    #[test]
+    fn short_series_use_what_is_available() {
+        let y = series(|t| [0.5 + 0.3 * (t / 20.0).sin(), 0.6]);
+        let [a, b] = Target::pair(&Phenotype::table2());
+        let mut scratch = MetricScratch::default();
+        let config = ClassifierConfig::default();
+        let c = classify(&y[..300], T0, &a, &b, &config, &mut scratch).unwrap();
+        // Channel 2 is constant: the ACF is undefined, so the peak is 0 without a lag.
+        assert_eq!(
+            c.acf,
+            AcfPeak {
+                value: 0.0,
+                lag: None
+            }
+        );
+        assert_eq!(c.class, AttractorClass::Other);
+        let c = classify(&y[..80], T0, &a, &b, &config, &mut scratch).unwrap();
+        assert_eq!(c.acf.lag, None, "max lag 40 < 51: nothing searched");
+        assert!(classify(&[], T0, &a, &b, &config, &mut scratch).is_err());
+    }
+}

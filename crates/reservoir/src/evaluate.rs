@@ -1,0 +1,813 @@
+//! `evaluate`: the whole MF-PRC procedure for one phenotype (paper Sec. III B and C).
+//!
+//! 1. Open loop: from the standard resting state, drive with `d_A` for `T` control steps
+//!    (Simulation A) and likewise `d_B`, recording `r(t)` (measured at the state before `u(t)`
+//!    acts), the centre of mass and the touch flags.
+//! 2. Readout: `W = D R^T (R R^T + beta I)^-1` with `R = [r_A(0..T-1), r_B(0..T-1)]` and
+//!    `D = [d_A(1..T), d_B(1..T)]`.
+//! 3. Closed loop: each simulation continues from its own final state `s^I` for `Tc` steps
+//!    with `y(t) = W r(t - 1)` and `u(t) = y(t)` (or clipped); the first command uses the last
+//!    open-loop measurement `r(T - 1)`. Time keeps counting from `T`, so the target's phase
+//!    carries on (the reference's convention, a 10 ms feedback delay).
+//! 4. Fitness and diagnostics (see [`crate::fitness`] and [`crate::classify`]).
+//!
+//! Failures are outcomes, not errors: an invalid phenotype, a diverged open loop or a failed fit
+//! give [`Fitness::WORST`] in the affected objectives and a recorded [`EvalFailure`]; a diverged
+//! closed loop gives the worst `F3X` for that target only. The returned fitness is always finite.
+//!
+//! Nothing here reads clocks: progress and timings are the caller's, through [`EvalObserver`].
+
+use crate::classify::{Classification, ClassifierConfig, classify};
+use crate::fitness::{Fitness, FitnessConfig, RECONSTRUCTION_ERROR_CAP, locomotion_fitness};
+use crate::metrics::{
+    BehaviorDifference, MetricScratch, ShiftedNrmse, behavior_difference, final_window,
+    locomotion_distance, path_length, shifted_nrmse,
+};
+use crate::phenotype::{Phenotype, PhenotypeBounds};
+use crate::ridge::{Readout, RidgeAccumulator, RidgeConfig, RidgeSolver, teacher_forced_nrmse};
+use crate::target::{Target, TargetId};
+use crate::{RESERVOIR_DIM, ReservoirSample};
+use mfprc_tensegrity::{Divergence, Observation, Robot, RobotSnapshot, RobotSpec, TouchCounter};
+use serde::{Deserialize, Serialize};
+
+/// Clipping of the closed-loop command `u = clip(y)`; the raw `y` is always what is scored.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case", tag = "mode", deny_unknown_fields)]
+pub enum Clipping {
+    /// `u = y` (the paper's default).
+    #[default]
+    Off,
+    /// `u = clamp(y, min, max)` throughout.
+    Always {
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// Run unclipped; if a closed loop diverges, rerun both closed loops from their initial
+    /// states clipped (the MuJoCo reference's policy, with 0.2 and 2.0).
+    AfterDivergence {
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+}
+
+/// Every setting of one evaluation; `Default` is the paper's procedure.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvalConfig {
+    /// The robot.
+    pub robot: RobotSpec,
+    /// `T`: open-loop control steps per simulation (20 000).
+    pub open_loop_steps: usize,
+    /// `Tc`: closed-loop control steps per simulation (20 000).
+    pub closed_loop_steps: usize,
+    /// Ridge regression (beta = 0.01, no bias).
+    pub ridge: RidgeConfig,
+    /// Closed-loop command clipping (off).
+    pub clipping: Clipping,
+    /// A readout output with `|y_i|` above this ends the closed loop as diverged (1000, the
+    /// reference's value; rest lengths of 1000 L are meaningless).
+    pub max_output: f64,
+    /// Windows and shifts of F1, F2, F3.
+    pub fitness: FitnessConfig,
+    /// Appendix C classifier.
+    pub classifier: ClassifierConfig,
+    /// Bounds a phenotype must lie in (Appendix B).
+    pub bounds: PhenotypeBounds,
+}
+
+impl Default for EvalConfig {
+    fn default() -> Self {
+        EvalConfig {
+            robot: RobotSpec::default(),
+            open_loop_steps: 20_000,
+            closed_loop_steps: 20_000,
+            ridge: RidgeConfig::default(),
+            clipping: Clipping::Off,
+            max_output: 1e3,
+            fitness: FitnessConfig::default(),
+            classifier: ClassifierConfig::default(),
+            bounds: PhenotypeBounds::default(),
+        }
+    }
+}
+
+/// Most control steps an evaluation may ask for per stage (10^7 = 28 hours of robot time).
+pub const MAX_STEPS: usize = 10_000_000;
+
+/// An evaluation config that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid evaluation config: `{field}` {reason}")]
+pub struct EvalConfigError {
+    /// Dotted field name.
+    pub field: &'static str,
+    /// What is wrong.
+    pub reason: String,
+}
+
+impl EvalConfig {
+    /// The paper's procedure shortened to `steps` open-loop and `steps` closed-loop steps, for
+    /// tests and quick runs (windows larger than the records use the whole record).
+    pub fn quick(steps: usize) -> EvalConfig {
+        EvalConfig {
+            open_loop_steps: steps,
+            closed_loop_steps: steps,
+            ..EvalConfig::default()
+        }
+    }
+
+    /// Checks every setting; the error names the field.
+    pub fn validate(&self) -> Result<(), EvalConfigError> {
+        let err = |field, reason: String| Err(EvalConfigError { field, reason });
+        for (field, steps) in [
+            ("open_loop_steps", self.open_loop_steps),
+            ("closed_loop_steps", self.closed_loop_steps),
+        ] {
+            if !(2..=MAX_STEPS).contains(&steps) {
+                return err(field, format!("must be in 2..={MAX_STEPS}, got {steps}"));
+            }
+        }
+        if !(self.ridge.beta.is_finite() && self.ridge.beta >= 0.0) {
+            return err(
+                "ridge.beta",
+                format!("must be finite and >= 0, got {}", self.ridge.beta),
+            );
+        }
+        if let Clipping::Always { min, max } | Clipping::AfterDivergence { min, max } =
+            self.clipping
+        {
+            if !(min.is_finite() && max.is_finite() && min < max) {
+                return err(
+                    "clipping",
+                    format!("needs finite min < max, got {min}..{max}"),
+                );
+            }
+        }
+        if !(self.max_output.is_finite() && self.max_output > 0.0) {
+            return err(
+                "max_output",
+                format!("must be finite and > 0, got {}", self.max_output),
+            );
+        }
+        let f = &self.fitness;
+        for (field, value) in [
+            ("fitness.locomotion_window", f.locomotion_window),
+            ("fitness.reconstruction_window", f.reconstruction_window),
+            ("fitness.behavior.window", f.behavior.window),
+            (
+                "classifier.reconstruction_window",
+                self.classifier.reconstruction_window,
+            ),
+            (
+                "classifier.fixed_point_window",
+                self.classifier.fixed_point_window,
+            ),
+            ("classifier.acf_window", self.classifier.acf_window),
+        ] {
+            if !(1..=MAX_STEPS).contains(&value) {
+                return err(field, format!("must be in 1..={MAX_STEPS}, got {value}"));
+            }
+        }
+        self.robot.validate().map_err(|e| EvalConfigError {
+            field: "robot",
+            reason: e.to_string(),
+        })?;
+        let b = &self.bounds;
+        for (field, iv) in [
+            ("bounds.a", b.a),
+            ("bounds.omega", b.omega),
+            ("bounds.phi", b.phi),
+            ("bounds.b", b.b),
+        ] {
+            if !(iv.low.is_finite() && iv.high.is_finite() && iv.low < iv.high) {
+                return err(
+                    field,
+                    format!("needs finite low < high, got {}..{}", iv.low, iv.high),
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What went wrong in an evaluation; each is recorded, none aborts the caller.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum EvalFailure {
+    /// The config is unusable: all objectives worst.
+    InvalidConfig {
+        /// The validation message.
+        message: String,
+    },
+    /// The phenotype is out of bounds or not finite: all objectives worst.
+    InvalidPhenotype {
+        /// The validation message.
+        message: String,
+    },
+    /// The resting state could not be made: all objectives worst.
+    Resting {
+        /// The error.
+        message: String,
+    },
+    /// An open loop diverged: all objectives worst (no training data).
+    OpenLoopDiverged {
+        /// Which simulation.
+        target: TargetId,
+        /// Where and why.
+        divergence: Divergence,
+    },
+    /// The readout could not be fitted: F3 worst.
+    Readout {
+        /// The error.
+        message: String,
+    },
+    /// A closed loop diverged (physics or `|y| > max_output`): that target's F3X is the cap.
+    ClosedLoopDiverged {
+        /// Which simulation.
+        target: TargetId,
+        /// Global control step at which it stopped.
+        step: u64,
+        /// Why.
+        reason: String,
+    },
+    /// A metric could not be computed (e.g. non-finite data): the objective is worst.
+    Metric {
+        /// Which objective or diagnostic.
+        what: String,
+        /// The error.
+        message: String,
+    },
+}
+
+/// Open-loop diagnostics of one simulation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OpenLoopSummary {
+    /// Control steps completed.
+    pub steps: usize,
+    /// COM xy distance over the final `locomotion_window` steps, m.
+    pub distance: f64,
+    /// `distance` over the window's duration, m/s.
+    pub speed: f64,
+    /// Summed xy path over the same window, m.
+    pub path_length: f64,
+    /// Bottom face label over the window (None if the top three touching nodes are no face).
+    pub bottom_face: Option<u8>,
+    /// Largest |axial spin| of any bar, rad/s.
+    pub max_axial_spin: f64,
+}
+
+/// Closed-loop diagnostics of one simulation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClosedLoopSummary {
+    /// Control steps completed.
+    pub steps: usize,
+    /// Whether clipping was applied.
+    pub clipped: bool,
+    /// Fraction of commands changed by clipping.
+    pub clipped_fraction: f64,
+    /// F3X: shifted NRMSE of y against this simulation's own target (None if not computable).
+    pub reconstruction: Option<ShiftedNrmse>,
+    /// Appendix C class of the output (None if diverged or not computable).
+    pub classification: Option<Classification>,
+    /// COM xy distance over the final `locomotion_window` steps, m.
+    pub distance: f64,
+    /// Summed xy path over that window, m.
+    pub path_length: f64,
+    /// Bottom face label over that window.
+    pub bottom_face: Option<u8>,
+    /// Largest |axial spin| of any bar, rad/s.
+    pub max_axial_spin: f64,
+}
+
+/// The trained readout and its diagnostics.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReadoutSummary {
+    /// W (and bias if configured).
+    pub readout: Readout,
+    /// The factorisation used.
+    pub solver: RidgeSolver,
+    /// Relative residual of the solve.
+    pub relative_residual: f64,
+    /// Teacher-forced one-step NRMSE per channel on the A and B training data.
+    pub teacher_forced_nrmse: [[f64; 2]; 2],
+}
+
+/// The result of [`evaluate`]: three finite fitness values and everything behind them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// F1, F2, F3 (all maximised, always finite).
+    pub fitness: Fitness,
+    /// What went wrong, in order; empty for a clean evaluation.
+    pub failures: Vec<EvalFailure>,
+    /// Open-loop A and B (None if not run).
+    pub open_loop: [Option<OpenLoopSummary>; 2],
+    /// F2 with both normalisations.
+    pub behavior_difference: Option<BehaviorDifference>,
+    /// The readout.
+    pub readout: Option<ReadoutSummary>,
+    /// Closed-loop A and B (None if not run).
+    pub closed_loop: [Option<ClosedLoopSummary>; 2],
+    /// Physics steps simulated (a deterministic cost measure).
+    pub physics_steps: u64,
+}
+
+impl Evaluation {
+    fn failed(failure: EvalFailure) -> Evaluation {
+        Evaluation {
+            failures: vec![failure],
+            ..Evaluation::empty()
+        }
+    }
+
+    fn empty() -> Evaluation {
+        Evaluation {
+            fitness: Fitness::WORST,
+            failures: Vec::new(),
+            open_loop: [None, None],
+            behavior_difference: None,
+            readout: None,
+            closed_loop: [None, None],
+            physics_steps: 0,
+        }
+    }
+
+    /// Whether nothing went wrong.
+    pub fn is_clean(&self) -> bool {
+        self.failures.is_empty()
+    }
+}
+
+/// Where an evaluation is; reported to [`EvalObserver::stage`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    /// Settling the resting state (skipped when cached).
+    Resting,
+    /// Open loop of a target.
+    OpenLoop(TargetId),
+    /// Fitting the readout.
+    Training,
+    /// Closed loop of a target.
+    ClosedLoop(TargetId),
+    /// Computing F2, F3 and the classes.
+    Metrics,
+    /// Finished.
+    Done,
+}
+
+/// Callbacks during an evaluation, for progress bars, timings and trace recording. Every
+/// method has an empty default; `()` observes nothing.
+pub trait EvalObserver {
+    /// A new stage starts.
+    fn stage(&mut self, _stage: Stage) {}
+    /// Open-loop step `step`: `observation` is s(step), `u` the command about to act.
+    fn open_loop_step(
+        &mut self,
+        _target: TargetId,
+        _step: u64,
+        _observation: &Observation,
+        _u: [f64; 2],
+    ) {
+    }
+    /// Closed-loop step `step` (global): `y` the readout output, `u` the applied command.
+    fn closed_loop_step(
+        &mut self,
+        _target: TargetId,
+        _step: u64,
+        _observation: &Observation,
+        _y: [f64; 2],
+        _u: [f64; 2],
+    ) {
+    }
+    /// The final open-loop state of a simulation, s^I (called only if
+    /// [`EvalObserver::wants_initial_states`]).
+    fn initial_state(&mut self, _target: TargetId, _state: &RobotSnapshot) {}
+    /// Whether to snapshot s_A^I and s_B^I for [`EvalObserver::initial_state`].
+    fn wants_initial_states(&self) -> bool {
+        false
+    }
+}
+
+impl EvalObserver for () {}
+
+/// Reusable evaluation state: metric scratch, record buffers, and the resting state of the
+/// last robot spec seen (settling costs about 7 000 physics steps, so it is cached).
+#[derive(Debug, Default)]
+pub struct Evaluator {
+    scratch: MetricScratch,
+    resting: Option<(RobotSpec, RobotSnapshot)>,
+    records: [Record; 2],
+}
+
+#[derive(Debug, Default)]
+struct Record {
+    r: Vec<ReservoirSample>,
+    com: Vec<[f64; 3]>,
+    touch: Vec<[bool; 12]>,
+    y: Vec<[f64; 2]>,
+    closed_com: Vec<[f64; 3]>,
+    closed_touch: Vec<[bool; 12]>,
+}
+
+impl Record {
+    fn clear(&mut self) {
+        self.r.clear();
+        self.com.clear();
+        self.touch.clear();
+        self.y.clear();
+        self.closed_com.clear();
+        self.closed_touch.clear();
+    }
+}
+
+/// Evaluates one phenotype with a fresh [`Evaluator`] and no observer.
+pub fn evaluate(phenotype: &Phenotype, config: &EvalConfig) -> Evaluation {
+    Evaluator::default().evaluate(phenotype, config, &mut ())
+}
+
+fn index(target: TargetId) -> usize {
+    match target {
+        TargetId::A => 0,
+        TargetId::B => 1,
+    }
+}
+
+fn bottom_face_label(touch: &[[bool; 12]], window: usize) -> Option<u8> {
+    let mut counter = TouchCounter::default();
+    for t in &touch[touch.len().saturating_sub(window)..] {
+        counter.add(t);
+    }
+    counter.bottom_face().map(|f| f.label())
+}
+
+fn max_spin(current: f64, observation: &Observation) -> f64 {
+    observation
+        .axial_spin
+        .iter()
+        .fold(current, |m, s| m.max(s.abs()))
+}
+
+/// How a closed loop ended.
+struct ClosedLoopRun {
+    robot: Robot,
+    diverged: Option<(u64, String)>,
+    clipped_steps: usize,
+    max_axial_spin: f64,
+}
+
+impl Evaluator {
+    /// An evaluator with empty caches.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn resting_state(&mut self, spec: &RobotSpec) -> Result<RobotSnapshot, String> {
+        if let Some((cached, snapshot)) = &self.resting {
+            if cached == spec {
+                return Ok(snapshot.clone());
+            }
+        }
+        let robot = Robot::resting(spec).map_err(|e| e.to_string())?;
+        let snapshot = robot.snapshot();
+        self.resting = Some((spec.clone(), snapshot.clone()));
+        Ok(snapshot)
+    }
+
+    /// Runs the whole procedure (module docs). Deterministic: the same phenotype and config
+    /// give the same bits, whatever this evaluator evaluated before.
+    pub fn evaluate(
+        &mut self,
+        phenotype: &Phenotype,
+        config: &EvalConfig,
+        observer: &mut dyn EvalObserver,
+    ) -> Evaluation {
+        if let Err(e) = config.validate() {
+            return Evaluation::failed(EvalFailure::InvalidConfig {
+                message: e.to_string(),
+            });
+        }
+        if let Err(e) = phenotype.validate(&config.bounds) {
+            return Evaluation::failed(EvalFailure::InvalidPhenotype {
+                message: e.to_string(),
+            });
+        }
+        observer.stage(Stage::Resting);
+        let resting = match self.resting_state(&config.robot) {
+            Ok(s) => s,
+            Err(message) => return Evaluation::failed(EvalFailure::Resting { message }),
+        };
+        let targets = Target::pair(phenotype);
+        let mut evaluation = Evaluation::empty();
+        // Physics steps of the open loops, then of every closed loop run (reruns included).
+        let mut open_physics = [0u64; 2];
+        let mut physics_steps = 0;
+
+        // 1. Open loops.
+        let mut robots: [Option<Robot>; 2] = [None, None];
+        let mut initial_states: [Option<RobotSnapshot>; 2] = [None, None];
+        let window = config.fitness.locomotion_window;
+        for id in TargetId::BOTH {
+            observer.stage(Stage::OpenLoop(id));
+            let k = index(id);
+            let record = &mut self.records[k];
+            record.clear();
+            let mut robot = match Robot::restore(&resting) {
+                Ok(r) => r,
+                Err(e) => {
+                    return Evaluation::failed(EvalFailure::Resting {
+                        message: e.to_string(),
+                    });
+                }
+            };
+            let mut observation = Observation::default();
+            let mut spin: f64 = 0.0;
+            let mut diverged = None;
+            for t in 0..config.open_loop_steps {
+                let u = targets[k].at_step(t as i64);
+                robot.observe(&mut observation);
+                record.r.push(observation.measurement.0);
+                record.com.push(observation.com);
+                record.touch.push(observation.touch);
+                spin = max_spin(spin, &observation);
+                observer.open_loop_step(id, t as u64, &observation, u);
+                if let Err(d) = robot.step(u) {
+                    diverged = Some(d);
+                    break;
+                }
+            }
+            open_physics[k] = robot.physics_steps();
+            physics_steps += open_physics[k];
+            let distance = locomotion_distance(&record.com, window);
+            let duration = window.min(record.com.len()) as f64 * config.robot.control_period();
+            evaluation.open_loop[k] = Some(OpenLoopSummary {
+                steps: record.r.len(),
+                distance,
+                speed: if duration > 0.0 {
+                    distance / duration
+                } else {
+                    0.0
+                },
+                path_length: path_length(&record.com, window),
+                bottom_face: bottom_face_label(&record.touch, window),
+                max_axial_spin: spin,
+            });
+            if let Some(divergence) = diverged {
+                evaluation.fitness = Fitness::WORST;
+                evaluation.physics_steps = physics_steps;
+                evaluation.failures.push(EvalFailure::OpenLoopDiverged {
+                    target: id,
+                    divergence,
+                });
+                observer.stage(Stage::Done);
+                return evaluation;
+            }
+            if observer.wants_initial_states()
+                || matches!(config.clipping, Clipping::AfterDivergence { .. })
+            {
+                let state = robot.snapshot();
+                if observer.wants_initial_states() {
+                    observer.initial_state(id, &state);
+                }
+                initial_states[k] = Some(state);
+            }
+            robots[k] = Some(robot);
+        }
+
+        // F1 and F2 from the open loops.
+        let [rec_a, rec_b] = &self.records;
+        let f1 = locomotion_fitness(&rec_a.com, &rec_b.com, &config.fitness);
+        observer.stage(Stage::Metrics);
+        let f2 = match behavior_difference(
+            &rec_a.r,
+            &rec_b.r,
+            &config.fitness.behavior,
+            &mut self.scratch,
+        ) {
+            Ok(bd) => {
+                evaluation.behavior_difference = Some(bd);
+                bd.value(config.fitness.behavior.normalisation)
+            }
+            Err(e) => {
+                evaluation.failures.push(EvalFailure::Metric {
+                    what: "behavior_difference".into(),
+                    message: e.to_string(),
+                });
+                Fitness::WORST.behavior_difference
+            }
+        };
+
+        // 2. Readout.
+        observer.stage(Stage::Training);
+        let readout = match self.fit_readout(&targets, config) {
+            Ok(summary) => {
+                let readout = summary.readout.clone();
+                evaluation.readout = Some(summary);
+                readout
+            }
+            Err(message) => {
+                evaluation.failures.push(EvalFailure::Readout { message });
+                evaluation.fitness = Fitness::new(f1, f2, Fitness::WORST.reconstruction);
+                evaluation.physics_steps = physics_steps;
+                observer.stage(Stage::Done);
+                return evaluation;
+            }
+        };
+
+        // 3. Closed loops.
+        let clip_first = match config.clipping {
+            Clipping::Always { min, max } => Some([min, max]),
+            _ => None,
+        };
+        let mut runs: [Option<ClosedLoopRun>; 2] = [None, None];
+        for id in TargetId::BOTH {
+            let k = index(id);
+            let robot = robots[k].take().expect("open loop left a robot");
+            observer.stage(Stage::ClosedLoop(id));
+            runs[k] = Some(self.closed_loop(id, robot, &readout, clip_first, config, observer));
+        }
+        let any_diverged = runs.iter().flatten().any(|r| r.diverged.is_some());
+        let mut clipped = clip_first.is_some();
+        if let (true, Clipping::AfterDivergence { min, max }) = (any_diverged, config.clipping) {
+            for (k, run) in runs.iter_mut().enumerate() {
+                let id = TargetId::BOTH[k];
+                if let Some(r) = run.take() {
+                    physics_steps += r.robot.physics_steps() - open_physics[k];
+                }
+                let state = initial_states[k]
+                    .as_ref()
+                    .expect("snapshotted for this policy");
+                let robot = match Robot::restore(state) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        evaluation.failures.push(EvalFailure::Resting {
+                            message: e.to_string(),
+                        });
+                        evaluation.fitness = Fitness::new(f1, f2, Fitness::WORST.reconstruction);
+                        return evaluation;
+                    }
+                };
+                observer.stage(Stage::ClosedLoop(id));
+                *run =
+                    Some(self.closed_loop(id, robot, &readout, Some([min, max]), config, observer));
+            }
+            clipped = true;
+        }
+
+        // F3 and diagnostics.
+        observer.stage(Stage::Metrics);
+        let mut errors = [RECONSTRUCTION_ERROR_CAP; 2];
+        for id in TargetId::BOTH {
+            let k = index(id);
+            let run = runs[k].take().expect("closed loop ran");
+            physics_steps += run.robot.physics_steps() - open_physics[k];
+            let record = &self.records[k];
+            let first_step = config.open_loop_steps as i64;
+            let mut summary = ClosedLoopSummary {
+                steps: record.y.len(),
+                clipped,
+                clipped_fraction: run.clipped_steps as f64 / record.y.len().max(1) as f64,
+                reconstruction: None,
+                classification: None,
+                distance: locomotion_distance(&record.closed_com, window),
+                path_length: path_length(&record.closed_com, window),
+                bottom_face: bottom_face_label(&record.closed_touch, window),
+                max_axial_spin: run.max_axial_spin,
+            };
+            if let Some((step, reason)) = run.diverged {
+                evaluation.failures.push(EvalFailure::ClosedLoopDiverged {
+                    target: id,
+                    step,
+                    reason,
+                });
+            } else {
+                let (y, start) =
+                    final_window(&record.y, first_step, config.fitness.reconstruction_window);
+                match shifted_nrmse(
+                    y,
+                    start,
+                    &targets[k],
+                    config.fitness.reconstruction_max_shift,
+                    &mut self.scratch,
+                ) {
+                    Ok(e) => {
+                        errors[k] = if e.error.is_finite() {
+                            e.error.min(RECONSTRUCTION_ERROR_CAP)
+                        } else {
+                            RECONSTRUCTION_ERROR_CAP
+                        };
+                        summary.reconstruction = Some(e);
+                    }
+                    Err(e) => evaluation.failures.push(EvalFailure::Metric {
+                        what: format!("reconstruction {id:?}"),
+                        message: e.to_string(),
+                    }),
+                }
+                match classify(
+                    &record.y,
+                    first_step,
+                    &targets[0],
+                    &targets[1],
+                    &config.classifier,
+                    &mut self.scratch,
+                ) {
+                    Ok(c) => summary.classification = Some(c),
+                    Err(e) => evaluation.failures.push(EvalFailure::Metric {
+                        what: format!("classification {id:?}"),
+                        message: e.to_string(),
+                    }),
+                }
+            }
+            evaluation.closed_loop[k] = Some(summary);
+        }
+        evaluation.fitness = Fitness::new(f1, f2, -(errors[0] + errors[1]));
+        evaluation.physics_steps = physics_steps;
+        observer.stage(Stage::Done);
+        evaluation
+    }
+
+    fn fit_readout(
+        &mut self,
+        targets: &[Target; 2],
+        config: &EvalConfig,
+    ) -> Result<ReadoutSummary, String> {
+        let mut accumulator = RidgeAccumulator::new(config.ridge);
+        let mut next_targets: [Vec<[f64; 2]>; 2] = [Vec::new(), Vec::new()];
+        for (k, record) in self.records.iter().enumerate() {
+            // D holds d(t + 1) for each r(t).
+            let d = &mut next_targets[k];
+            d.resize(record.r.len(), [0.0; 2]);
+            targets[k].fill(1, d);
+            accumulator.add(&record.r, d).map_err(|e| e.to_string())?;
+        }
+        let fit = accumulator.fit().map_err(|e| e.to_string())?;
+        let mut teacher = [[f64::NAN; 2]; 2];
+        for (k, record) in self.records.iter().enumerate() {
+            teacher[k] = teacher_forced_nrmse(&fit.readout, &record.r, &next_targets[k])
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(ReadoutSummary {
+            readout: fit.readout,
+            solver: fit.solver,
+            relative_residual: fit.relative_residual,
+            teacher_forced_nrmse: teacher,
+        })
+    }
+
+    fn closed_loop(
+        &mut self,
+        id: TargetId,
+        mut robot: Robot,
+        readout: &Readout,
+        clip: Option<[f64; 2]>,
+        config: &EvalConfig,
+        observer: &mut dyn EvalObserver,
+    ) -> ClosedLoopRun {
+        let record = &mut self.records[index(id)];
+        record.y.clear();
+        record.closed_com.clear();
+        record.closed_touch.clear();
+        let start = config.open_loop_steps as u64;
+        let mut previous: [f64; RESERVOIR_DIM] = *record.r.last().expect("open loop recorded");
+        let mut observation = Observation::default();
+        let mut diverged = None;
+        let mut clipped_steps = 0;
+        let mut max_axial_spin: f64 = 0.0;
+        for t in start..start + config.closed_loop_steps as u64 {
+            let y = readout.apply(&previous);
+            if !(y[0].is_finite() && y[1].is_finite())
+                || y[0].abs() > config.max_output
+                || y[1].abs() > config.max_output
+            {
+                diverged = Some((
+                    t,
+                    format!("readout output {y:?} beyond {}", config.max_output),
+                ));
+                break;
+            }
+            let u = match clip {
+                Some([lo, hi]) => [y[0].clamp(lo, hi), y[1].clamp(lo, hi)],
+                None => y,
+            };
+            clipped_steps += usize::from(u != y);
+            robot.observe(&mut observation);
+            record.y.push(y);
+            record.closed_com.push(observation.com);
+            record.closed_touch.push(observation.touch);
+            max_axial_spin = max_spin(max_axial_spin, &observation);
+            observer.closed_loop_step(id, t, &observation, y, u);
+            if let Err(d) = robot.step(u) {
+                diverged = Some((t, d.to_string()));
+                break;
+            }
+            previous = observation.measurement.0;
+        }
+        ClosedLoopRun {
+            robot,
+            diverged,
+            clipped_steps,
+            max_axial_spin,
+        }
+    }
+}

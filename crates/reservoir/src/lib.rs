@@ -1,0 +1,44 @@
+//! Multifunctional physical reservoir computing (MF-PRC) maths: the phenotype and its target
+//! signals, the ridge-regression readout, the analysis metrics of the paper (shifted NRMSE,
+//! autocorrelation, locomotion distance, behaviour difference), the Appendix C attractor
+//! classifier and the three fitness objectives.
+//!
+//! Conventions shared by every module (the paper, Sec. III B, and the MuJoCo reference):
+//!
+//! * Time is counted in reservoir steps `t` (`i64`, the *global* step index since the start of
+//!   the open loop); step `t` is at `t * tau` seconds with `tau = 0.01` s
+//!   ([`target::RESERVOIR_STEP_SECONDS`]).
+//! * A reservoir sample `r(t)` is a `[f64; 48]` ([`ReservoirSample`]): the 24 passive tendon
+//!   lengths followed by their 24 velocities. Sample sequences are slices of samples, i.e.
+//!   column-major `R` (48 x N) with one contiguous column per step.
+//! * Readout outputs and targets are `[f64; 2]` per step.
+//!
+//! Nothing here simulates, reads files or looks at clocks: the simulation loops live in the
+//! robot crate and in the closed-loop evaluation that drives it.
+
+pub mod classify;
+pub mod evaluate;
+pub mod fitness;
+pub mod metrics;
+pub mod phenotype;
+pub mod ridge;
+pub mod target;
+
+/// Dimension of a reservoir measurement: 24 passive tendon lengths + 24 tendon velocities.
+pub const RESERVOIR_DIM: usize = 48;
+
+/// One reservoir measurement `r(t)` (lengths `r_1..r_24`, then velocities `r_25..r_48`).
+pub type ReservoirSample = [f64; RESERVOIR_DIM];
+
+pub use classify::{AttractorClass, Classification, ClassifierConfig, classify};
+pub use evaluate::{
+    Clipping, EvalConfig, EvalConfigError, EvalFailure, EvalObserver, Evaluation, Evaluator, Stage,
+    evaluate,
+};
+pub use fitness::{Fitness, FitnessConfig, RECONSTRUCTION_ERROR_CAP};
+pub use metrics::{MetricError, MetricScratch};
+pub use phenotype::{
+    GENE_COUNT, Gene, GeneKind, Interval, Phenotype, PhenotypeBounds, PhenotypeError,
+};
+pub use ridge::{Readout, RidgeAccumulator, RidgeConfig, RidgeError, RidgeFit, RidgeSolver};
+pub use target::{RESERVOIR_STEP_SECONDS, Sinusoid, Target, TargetId};
