@@ -45,6 +45,7 @@ pub enum AttractorClass {
 
 /// Thresholds and windows of the classifier; `Default` is Appendix C.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ClassifierConfig {
     /// `T'` of the A/B test: final outputs compared with each target (6000).
     pub reconstruction_window: usize,

@@ -138,13 +138,12 @@ impl EvalConfig {
         }
         if let Clipping::Always { min, max } | Clipping::AfterDivergence { min, max } =
             self.clipping
+            && !(min.is_finite() && max.is_finite() && min < max)
         {
-            if !(min.is_finite() && max.is_finite() && min < max) {
-                return err(
-                    "clipping",
-                    format!("needs finite min < max, got {min}..{max}"),
-                );
-            }
+            return err(
+                "clipping",
+                format!("needs finite min < max, got {min}..{max}"),
+            );
         }
         if !(self.max_output.is_finite() && self.max_output > 0.0) {
             return err(
@@ -464,10 +463,10 @@ impl Evaluator {
     }
 
     fn resting_state(&mut self, spec: &RobotSpec) -> Result<RobotSnapshot, String> {
-        if let Some((cached, snapshot)) = &self.resting {
-            if cached == spec {
-                return Ok(snapshot.clone());
-            }
+        if let Some((cached, snapshot)) = &self.resting
+            && cached == spec
+        {
+            return Ok(snapshot.clone());
         }
         let robot = Robot::resting(spec).map_err(|e| e.to_string())?;
         let snapshot = robot.snapshot();

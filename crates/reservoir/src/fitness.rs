@@ -86,6 +86,7 @@ impl Fitness {
 
 /// Windows and shifts of the objectives; `Default` is the paper's (and the reference's).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FitnessConfig {
     /// Final open-loop steps over which `F1` measures the distance (5000).
     pub locomotion_window: usize,

@@ -138,6 +138,7 @@ impl fmt::Display for FourDigits {
 
 /// A closed interval `[low, high]`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Interval {
     /// Smallest allowed value.
     pub low: f64,
@@ -162,6 +163,7 @@ impl Interval {
 /// `Default` is the paper's Appendix B: `a in [0.01, 0.3]`, `omega in [2 pi, 40 pi]` (1 to 20 Hz),
 /// `phi in [0, 2 pi]`, `b in [0.4, 1.0]`, the same for all four channels.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct PhenotypeBounds {
     /// Range of the amplitudes `a_i`.
     pub a: Interval,

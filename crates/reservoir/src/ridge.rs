@@ -24,6 +24,7 @@ const MAX_RELATIVE_RESIDUAL: f64 = 1e-8;
 
 /// Ridge-regression settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct RidgeConfig {
     /// Regularisation `beta`; the paper uses `0.01` (the default). Must be finite and `>= 0`.
     pub beta: f64,

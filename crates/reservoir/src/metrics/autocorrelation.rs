@@ -26,10 +26,7 @@
 //! `IFFT(|FFT(w)|^2)` at lag `l` is `sum_t z_1(t) z_1(t+l) + z_2(t) z_2(t+l)`, so one forward and
 //! one inverse transform give the sum of both normalised autocorrelations.
 
-use std::sync::Arc;
-
 use rustfft::num_complex::Complex;
-use rustfft::{Fft, FftPlanner};
 
 use crate::metrics::{MetricError, MetricScratch, first_non_finite};
 
@@ -42,50 +39,12 @@ pub struct AcfPeak {
     pub lag: Option<usize>,
 }
 
-/// Reused FFT buffers and cached plans.
-#[derive(Default)]
+/// Reused FFT buffers.
+#[derive(Debug, Default)]
 pub(crate) struct Buffers {
-    planner: Option<FftPlanner<f64>>,
-    /// Plans for the current transform length.
-    plans: Option<CachedPlans>,
     signal: Vec<Complex<f64>>,
     fft_scratch: Vec<Complex<f64>>,
     acf: Vec<f64>,
-}
-
-/// Forward and inverse plans of one transform length.
-struct CachedPlans {
-    len: usize,
-    forward: Arc<dyn Fft<f64>>,
-    inverse: Arc<dyn Fft<f64>>,
-}
-
-impl std::fmt::Debug for Buffers {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("autocorrelation::Buffers")
-            .field("fft_len", &self.plans.as_ref().map(|p| p.len))
-            .field("signal_capacity", &self.signal.capacity())
-            .finish()
-    }
-}
-
-impl Buffers {
-    fn plans(&mut self, len: usize) -> (Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>) {
-        match &self.plans {
-            Some(plans) if plans.len == len => (plans.forward.clone(), plans.inverse.clone()),
-            _ => {
-                let planner = self.planner.get_or_insert_with(FftPlanner::new);
-                let forward = planner.plan_fft_forward(len);
-                let inverse = planner.plan_fft_inverse(len);
-                self.plans = Some(CachedPlans {
-                    len,
-                    forward: forward.clone(),
-                    inverse: inverse.clone(),
-                });
-                (forward, inverse)
-            }
-        }
-    }
 }
 
 /// The mean ACF (module docs) of `y` for lags `0..=max_lag`, or `Ok(None)` when a channel is
@@ -131,8 +90,8 @@ pub fn mean_acf<'s>(
         scale[c] = 1.0 / variance.sqrt();
     }
     let buffers = &mut scratch.acf;
-    let fft_len = (len + max_lag).next_power_of_two();
-    let (forward, inverse) = buffers.plans(fft_len);
+    let fft_len = super::fast_fft_len(len + max_lag);
+    let (forward, inverse) = scratch.fft.get(fft_len);
     buffers.signal.clear();
     buffers.signal.extend(
         y.iter()

@@ -27,20 +27,32 @@
 //! # Computation
 //!
 //! Expanding `sum_t (a(t) - b(t+s))^2 = sum_t a(t)^2 + sum_t b(t+s)^2 - 2 c(s)` leaves the cross
-//! term `c_j(s) = sum_t z_Aj(t) z_Bj(t+s)` as the only O(n) work per shift and dimension. For
-//! one dimension, all `c_j(s)` form the product of the row `z_Aj` with the n x (S+1) Hankel matrix
-//! `H[t][s] = z_Bj(t + s)`, which is a strided view (row and column stride 1) of `z_Bj` itself, so
-//! faer's SIMD matrix product computes it without copying. The `sum_t b(t+s)^2` are sliding
-//! sums. The cancellation in the expanded form (relative error about 1e-12 of the z-score
-//! energy) only affects which of two near-equal shifts is chosen; the reported values are
-//! recomputed directly at the chosen shifts, so identical series give exactly 0.
+//! term `c_j(s) = sum_{t<n} z_Aj(t) z_Bj(t+s)` as the only O(n) work per shift and dimension
+//! (501 x 4500 x 48 = 1.1e8 products done directly). The cross terms are cross-correlations,
+//! computed by FFT of length `N = next_pow2(W)` (8192): with `z_Aj` zero-padded beyond `n` and
+//! `z_Bj` beyond `W`, `t + s <= W - 1 < N`, so the circular correlation equals the linear one.
+//! Per pair of dimensions (j, j'): one forward FFT of `z_Aj + i z_Bj` yields both spectra
+//! (`A(k) = (U(k) + conj U(-k)) / 2`, `B(k) = (U(k) - conj U(-k)) / 2i`), the same for `j'`, and
+//! since `c_j` and `c_j'` are real, a single inverse FFT of `conj(A_j) B_j + i conj(A_j') B_j'`
+//! returns `c_j + i c_j'`: 72 transforms of 8192 points for all 48 dimensions. The
+//! `sum_t z_Bj(t+s)^2` are sliding sums.
+//!
+//! The FFT and the expanded form carry a rounding error of about `1e-12` of the z-score energy,
+//! which only affects which of two near-equal shifts is chosen; the reported values are
+//! recomputed directly (plain sums of squared differences) at the chosen shifts, so identical
+//! series give exactly 0.
 
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
+use std::sync::Arc;
+
+use rustfft::Fft;
+use rustfft::num_complex::Complex;
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::{MetricError, MetricScratch};
 use crate::{RESERVOIR_DIM, ReservoirSample};
+
+// Dimensions are cross-correlated in pairs.
+const _: () = assert!(RESERVOIR_DIM % 2 == 0);
 
 /// How the shifted difference of the z-scored records is normalised (module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -55,6 +67,7 @@ pub enum BehaviorNormalisation {
 
 /// Settings of `F2`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct BehaviorDifferenceConfig {
     /// Final samples of each record used (paper: 5000 steps).
     pub window: usize,
@@ -115,6 +128,11 @@ pub(crate) struct Buffers {
     cross: Vec<f64>,
     /// `sum_t z_Bj(t+s)^2` at `[j * (S+1) + s]`.
     energy_b: Vec<f64>,
+    /// FFT work: the two packed spectra of a dimension pair, the combined cross spectrum.
+    spectrum_j: Vec<Complex<f64>>,
+    spectrum_k: Vec<Complex<f64>>,
+    cross_spectrum: Vec<Complex<f64>>,
+    fft_scratch: Vec<Complex<f64>>,
 }
 
 /// `F2` of the two open-loop records (module docs). The records may differ in length; each
@@ -152,21 +170,16 @@ pub fn behavior_difference(
     buffers.cross.resize(RESERVOIR_DIM * shifts, 0.0);
     buffers.energy_b.clear();
     buffers.energy_b.resize(RESERVOIR_DIM * shifts, 0.0);
+    let fft_len = super::fast_fft_len(window);
+    let (forward, inverse) = scratch.fft.get(fft_len);
+    for j in (0..RESERVOIR_DIM).step_by(2) {
+        cross_correlate_pair(buffers, j, window, n, shifts, &forward, &inverse);
+    }
     let mut energy_a = [0.0; RESERVOIR_DIM];
     let mut range = [0.0; RESERVOIR_DIM];
     for j in 0..RESERVOIR_DIM {
         let a = &buffers.z_a[j * window..j * window + n];
         let b = &buffers.z_b[j * window..(j + 1) * window];
-        let lhs = MatRef::from_row_major_slice(a, 1, n);
-        // H[t][s] = b[t + s]: n x (S+1), row stride 1 and column stride 1 over `b`.
-        let hankel = MatRef::from_column_major_slice_with_stride(b, n, shifts, 1);
-        let dst = MatMut::from_row_major_slice_mut(
-            &mut buffers.cross[j * shifts..(j + 1) * shifts],
-            1,
-            shifts,
-        );
-        matmul(dst, Accum::Replace, lhs, hankel, 1.0, Par::Seq);
-
         energy_a[j] = a.iter().map(|x| x * x).sum();
         let (low, high) = a
             .iter()
@@ -243,6 +256,60 @@ pub fn behavior_difference(
         window,
         max_shift,
     })
+}
+
+/// Writes `c_d(s) = sum_{t<n} z_Ad(t) z_Bd(t+s)`, `s = 0..shifts`, for dimensions `d = j, j+1`
+/// into `buffers.cross` (module docs, "Computation").
+fn cross_correlate_pair(
+    buffers: &mut Buffers,
+    j: usize,
+    window: usize,
+    n: usize,
+    shifts: usize,
+    forward: &Arc<dyn Fft<f64>>,
+    inverse: &Arc<dyn Fft<f64>>,
+) {
+    let fft_len = forward.len();
+    let zero = Complex::new(0.0, 0.0);
+    let scratch_len = forward
+        .get_inplace_scratch_len()
+        .max(inverse.get_inplace_scratch_len());
+    buffers.fft_scratch.resize(scratch_len, zero);
+    for (d, spectrum) in [&mut buffers.spectrum_j, &mut buffers.spectrum_k]
+        .into_iter()
+        .enumerate()
+    {
+        let a = &buffers.z_a[(j + d) * window..(j + d) * window + n];
+        let b = &buffers.z_b[(j + d) * window..(j + d + 1) * window];
+        spectrum.clear();
+        spectrum.extend(
+            b.iter()
+                .enumerate()
+                .map(|(t, &bt)| Complex::new(a.get(t).copied().unwrap_or(0.0), bt)),
+        );
+        spectrum.resize(fft_len, zero);
+        forward.process_with_scratch(spectrum, &mut buffers.fft_scratch);
+    }
+    // conj(A(k)) B(k) from the packed spectrum U: with p = U(k), q = conj U(-k),
+    // A = (p + q) / 2 and B = (p - q) / 2i, so conj(A) B = -i conj(p + q) (p - q) / 4.
+    let correlation = |p: Complex<f64>, minus: Complex<f64>| -> Complex<f64> {
+        let q = minus.conj();
+        (p + q).conj() * (p - q) * Complex::new(0.0, -0.25)
+    };
+    buffers.cross_spectrum.clear();
+    buffers.cross_spectrum.extend((0..fft_len).map(|k| {
+        let minus_k = (fft_len - k) % fft_len;
+        let x_j = correlation(buffers.spectrum_j[k], buffers.spectrum_j[minus_k]);
+        let x_k = correlation(buffers.spectrum_k[k], buffers.spectrum_k[minus_k]);
+        x_j + Complex::new(0.0, 1.0) * x_k
+    }));
+    inverse.process_with_scratch(&mut buffers.cross_spectrum, &mut buffers.fft_scratch);
+    let norm = 1.0 / fft_len as f64;
+    for s in 0..shifts {
+        let c = buffers.cross_spectrum[s];
+        buffers.cross[j * shifts + s] = c.re * norm;
+        buffers.cross[(j + 1) * shifts + s] = c.im * norm;
+    }
 }
 
 /// z-scores the final `window` samples of `record` per dimension into `out`, dimension-major

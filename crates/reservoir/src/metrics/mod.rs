@@ -3,6 +3,10 @@
 //! and path length, and the behaviour difference `F2`; plus their shared error type and the
 //! reusable scratch space that keeps them allocation-free after the first call.
 
+use std::sync::Arc;
+
+use rustfft::{Fft, FftPlanner};
+
 pub mod autocorrelation;
 pub mod behavior_difference;
 pub mod locomotion;
@@ -63,6 +67,7 @@ pub enum MetricError {
 /// repeated evaluations allocate nothing.
 #[derive(Debug, Default)]
 pub struct MetricScratch {
+    pub(crate) fft: FftPlans,
     pub(crate) nrmse: shifted_nrmse::Buffers,
     pub(crate) acf: autocorrelation::Buffers,
     pub(crate) behavior: behavior_difference::Buffers,
@@ -72,6 +77,53 @@ impl MetricScratch {
     /// Empty scratch; same as `Default`.
     pub fn new() -> Self {
         Self::default()
+    }
+}
+
+/// FFT plans cached per transform length (the ACF and `F2` use different lengths, so a
+/// single-entry cache would re-plan on every call).
+#[derive(Default)]
+pub(crate) struct FftPlans {
+    planner: Option<FftPlanner<f64>>,
+    plans: Vec<(usize, Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>)>,
+}
+
+impl std::fmt::Debug for FftPlans {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let lens: Vec<usize> = self.plans.iter().map(|p| p.0).collect();
+        f.debug_struct("FftPlans").field("lengths", &lens).finish()
+    }
+}
+
+impl FftPlans {
+    /// Forward and (unnormalised) inverse plans of length `len`.
+    pub(crate) fn get(&mut self, len: usize) -> (Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>) {
+        if let Some((_, forward, inverse)) = self.plans.iter().find(|p| p.0 == len) {
+            return (forward.clone(), inverse.clone());
+        }
+        let planner = self.planner.get_or_insert_with(FftPlanner::new);
+        let forward = planner.plan_fft_forward(len);
+        let inverse = planner.plan_fft_inverse(len);
+        self.plans.push((len, forward.clone(), inverse.clone()));
+        (forward, inverse)
+    }
+}
+
+/// The smallest `2^a 3^b 5^c >= min`: FFT lengths that rustfft transforms fastest, without
+/// the up-to-2x padding of the next power of two.
+pub(crate) fn fast_fft_len(min: usize) -> usize {
+    let mut len = min.max(1);
+    loop {
+        let mut rest = len;
+        for p in [2, 3, 5] {
+            while rest % p == 0 {
+                rest /= p;
+            }
+        }
+        if rest == 1 {
+            return len;
+        }
+        len += 1;
     }
 }
 
@@ -92,6 +144,15 @@ pub(crate) fn first_non_finite(series: &[[f64; 2]]) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_fft_lengths() {
+        assert_eq!(fast_fft_len(5000), 5000);
+        assert_eq!(fast_fft_len(5001), 5120);
+        assert_eq!(fast_fft_len(15_000), 15_000);
+        assert_eq!(fast_fft_len(7), 8);
+        assert_eq!(fast_fft_len(0), 1);
+    }
 
     #[test]
     fn final_window_clips_and_offsets() {

@@ -1,0 +1,443 @@
+//! `mfprc reproduce`: the whole MF-PRC procedure on Table 2's phenotype, with a results folder
+//! (summary.json, CSV time series, PNG and SVG figures in the spirit of the paper's Fig. 3).
+
+use crate::plots::{Chart, PALETTE, Series, save};
+use crate::robot_file::load_robot_spec;
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use mfprc_reservoir::{
+    EvalConfig, EvalObserver, Evaluation, Evaluator, Phenotype, RESERVOIR_STEP_SECONDS, Stage,
+    Target, TargetId,
+};
+use mfprc_tensegrity::Observation;
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `mfprc reproduce`.
+#[derive(Debug, clap::Args)]
+pub struct ReproduceArgs {
+    /// Results folder (created).
+    #[arg(long, default_value = "results/table2")]
+    out: PathBuf,
+    /// Evaluation config (TOML, see `EvalConfig`); default: the paper's procedure.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Robot spec (TOML); overrides the config's robot.
+    #[arg(long)]
+    robot: Option<PathBuf>,
+    /// Phenotype (JSON `{"a": [..4], "omega": [..], "phi": [..], "b": [..]}`); default Table 2.
+    #[arg(long)]
+    phenotype: Option<PathBuf>,
+    /// Shorten both T and Tc to this many control steps (a quick look; default the config's).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Write all 48 reservoir channels to the CSVs (default: r1-r4 and r25-r28).
+    #[arg(long)]
+    all_channels: bool,
+}
+
+/// Channels written by default: four lengths and their four velocities.
+const DEFAULT_CHANNELS: [usize; 8] = [0, 1, 2, 3, 24, 25, 26, 27];
+
+#[derive(Default)]
+struct Trace {
+    step: Vec<u64>,
+    u: Vec<[f64; 2]>,
+    y: Vec<[f64; 2]>,
+    com: Vec<[f64; 3]>,
+    r: Vec<[f64; 48]>,
+}
+
+impl Trace {
+    fn push(&mut self, step: u64, observation: &Observation, u: [f64; 2], y: [f64; 2]) {
+        self.step.push(step);
+        self.u.push(u);
+        self.y.push(y);
+        self.com.push(observation.com);
+        self.r.push(observation.measurement.0);
+    }
+}
+
+struct Recorder {
+    open: [Trace; 2],
+    closed: [Trace; 2],
+    progress: ProgressBar,
+    stage_started: Instant,
+    current: Option<Stage>,
+    timings: Vec<(String, f64)>,
+}
+
+impl Recorder {
+    fn tick(&self, step: u64) {
+        if step % 200 == 0 {
+            self.progress.inc(200);
+        }
+    }
+}
+
+fn k(target: TargetId) -> usize {
+    match target {
+        TargetId::A => 0,
+        TargetId::B => 1,
+    }
+}
+
+impl EvalObserver for Recorder {
+    fn stage(&mut self, stage: Stage) {
+        if let Some(previous) = self.current.take() {
+            let seconds = self.stage_started.elapsed().as_secs_f64();
+            self.timings.push((format!("{previous:?}"), seconds));
+        }
+        self.stage_started = Instant::now();
+        self.current = (stage != Stage::Done).then_some(stage);
+        self.progress.set_message(format!("{stage:?}"));
+    }
+
+    fn open_loop_step(
+        &mut self,
+        target: TargetId,
+        step: u64,
+        observation: &Observation,
+        u: [f64; 2],
+    ) {
+        self.open[k(target)].push(step, observation, u, [f64::NAN; 2]);
+        self.tick(step);
+    }
+
+    fn closed_loop_step(
+        &mut self,
+        target: TargetId,
+        step: u64,
+        observation: &Observation,
+        y: [f64; 2],
+        u: [f64; 2],
+    ) {
+        self.closed[k(target)].push(step, observation, u, y);
+        self.tick(step);
+    }
+}
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    phenotype: &'a Phenotype,
+    config: &'a EvalConfig,
+    evaluation: &'a Evaluation,
+    stage_wall_s: Vec<(String, f64)>,
+    total_wall_s: f64,
+    physics_steps_per_s: f64,
+}
+
+pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
+    let mut config: EvalConfig = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            toml::from_str(&text).with_context(|| format!("in {}", path.display()))?
+        }
+        None => EvalConfig::default(),
+    };
+    if args.robot.is_some() {
+        config.robot = load_robot_spec(args.robot.as_deref())?;
+    }
+    if let Some(steps) = args.steps {
+        config.open_loop_steps = steps;
+        config.closed_loop_steps = steps;
+    }
+    config.validate()?;
+    let phenotype = match &args.phenotype {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            serde_json::from_str(&text).with_context(|| format!("in {}", path.display()))?
+        }
+        None => Phenotype::table2(),
+    };
+    phenotype.validate(&config.bounds)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+
+    let total = 2 * (config.open_loop_steps + config.closed_loop_steps) as u64;
+    let progress = ProgressBar::new(total);
+    progress.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} steps  {msg}",
+        )
+        .expect("valid template"),
+    );
+    let mut recorder = Recorder {
+        open: Default::default(),
+        closed: Default::default(),
+        progress,
+        stage_started: Instant::now(),
+        current: None,
+        timings: Vec::new(),
+    };
+    let started = Instant::now();
+    let evaluation = Evaluator::new().evaluate(&phenotype, &config, &mut recorder);
+    let total_wall = started.elapsed().as_secs_f64();
+    recorder.progress.finish_and_clear();
+
+    let summary = Summary {
+        phenotype: &phenotype,
+        config: &config,
+        evaluation: &evaluation,
+        stage_wall_s: recorder.timings.clone(),
+        total_wall_s: total_wall,
+        physics_steps_per_s: evaluation.physics_steps as f64 / total_wall,
+    };
+    let summary_path = args.out.join("summary.json");
+    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("writing {}", summary_path.display()))?;
+
+    let channels: Vec<usize> = if args.all_channels {
+        (0..48).collect()
+    } else {
+        DEFAULT_CHANNELS.to_vec()
+    };
+    let targets = Target::pair(&phenotype);
+    for id in TargetId::BOTH {
+        let name = match id {
+            TargetId::A => "a",
+            TargetId::B => "b",
+        };
+        let i = k(id);
+        write_csv(
+            &args.out.join(format!("open_loop_{name}.csv")),
+            &recorder.open[i],
+            &targets[i],
+            &channels,
+        )?;
+        write_csv(
+            &args.out.join(format!("closed_loop_{name}.csv")),
+            &recorder.closed[i],
+            &targets[i],
+            &channels,
+        )?;
+    }
+    draw_figures(&args.out, &recorder, &targets)?;
+    print_summary(&evaluation, total_wall, &args.out);
+    Ok(())
+}
+
+fn write_csv(
+    path: &Path,
+    trace: &Trace,
+    target: &Target,
+    channels: &[usize],
+) -> anyhow::Result<()> {
+    let file =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut out = std::io::BufWriter::new(file);
+    write!(out, "step,time_s,d1,d2,u1,u2,y1,y2,com_x,com_y,com_z")?;
+    for c in channels {
+        write!(out, ",r{}", c + 1)?;
+    }
+    writeln!(out)?;
+    for (n, &step) in trace.step.iter().enumerate() {
+        let d = target.at_step(step as i64);
+        let (u, y, c) = (trace.u[n], trace.y[n], trace.com[n]);
+        write!(
+            out,
+            "{step},{:.2},{},{},{},{},{},{},{},{},{}",
+            step as f64 * RESERVOIR_STEP_SECONDS,
+            d[0],
+            d[1],
+            u[0],
+            u[1],
+            y[0],
+            y[1],
+            c[0],
+            c[1],
+            c[2]
+        )?;
+        for &ch in channels {
+            write!(out, ",{}", trace.r[n][ch])?;
+        }
+        writeln!(out)?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+fn draw_figures(dir: &Path, recorder: &Recorder, targets: &[Target; 2]) -> anyhow::Result<()> {
+    let names = ["A", "B"];
+    for i in 0..2 {
+        let trace = &recorder.closed[i];
+        if trace.step.is_empty() {
+            continue;
+        }
+        // Output against target over the last 2 s of the closed loop.
+        let tail = trace.step.len().saturating_sub(200);
+        let time = |n: usize| trace.step[n] as f64 * RESERVOIR_STEP_SECONDS;
+        let mut series = Vec::new();
+        for ch in 0..2 {
+            series.push(Series {
+                label: if ch == 0 { "y1" } else { "y2" },
+                points: (tail..trace.step.len())
+                    .map(|n| (time(n), trace.y[n][ch]))
+                    .collect(),
+                color: PALETTE[ch],
+                dashed: false,
+            });
+            series.push(Series {
+                label: if ch == 0 {
+                    "d1 (target)"
+                } else {
+                    "d2 (target)"
+                },
+                points: (tail..trace.step.len())
+                    .map(|n| (time(n), targets[i].at_step(trace.step[n] as i64)[ch]))
+                    .collect(),
+                color: PALETTE[ch],
+                dashed: true,
+            });
+        }
+        save(
+            dir,
+            &format!("output_{}", names[i].to_lowercase()),
+            &Chart {
+                title: format!("closed loop {}: output y and target d (last 2 s)", names[i]),
+                x_label: "time (s)",
+                y_label: "u",
+                series,
+                equal_axes: false,
+            },
+            (1000, 500),
+        )?;
+        // A few reservoir channels.
+        let series = [0usize, 5, 24, 29]
+            .iter()
+            .enumerate()
+            .map(|(c, &ch)| Series {
+                label: [
+                    "r1 (length)",
+                    "r6 (length)",
+                    "r25 (velocity)",
+                    "r30 (velocity)",
+                ][c],
+                points: (tail..trace.step.len())
+                    .map(|n| (time(n), trace.r[n][ch]))
+                    .collect(),
+                color: PALETTE[c + 2],
+                dashed: false,
+            })
+            .collect();
+        save(
+            dir,
+            &format!("reservoir_{}", names[i].to_lowercase()),
+            &Chart {
+                title: format!("closed loop {}: reservoir channels (last 2 s)", names[i]),
+                x_label: "time (s)",
+                y_label: "m, m/s",
+                series,
+                equal_axes: false,
+            },
+            (1000, 500),
+        )?;
+    }
+    // (y1, y2) plane over the final 5000 closed-loop steps, with the targets.
+    let mut series = Vec::new();
+    for i in 0..2 {
+        let trace = &recorder.closed[i];
+        let tail = trace.step.len().saturating_sub(5000);
+        series.push(Series {
+            label: ["closed loop A", "closed loop B"][i],
+            points: trace.y[tail..].iter().map(|y| (y[0], y[1])).collect(),
+            color: PALETTE[i],
+            dashed: false,
+        });
+        series.push(Series {
+            label: ["target A", "target B"][i],
+            points: (0..1000)
+                .map(|t| {
+                    let d = targets[i].at_step(t);
+                    (d[0], d[1])
+                })
+                .collect(),
+            color: PALETTE[i + 2],
+            dashed: true,
+        });
+    }
+    save(
+        dir,
+        "phase_plane",
+        &Chart {
+            title: "readout output in the (y1, y2) plane".into(),
+            x_label: "y1",
+            y_label: "y2",
+            series,
+            equal_axes: false,
+        },
+        (700, 700),
+    )?;
+    // Centre of mass seen from above, open then closed loop.
+    let mut series = Vec::new();
+    for i in 0..2 {
+        for (loop_name, trace, shade) in [
+            ("open", &recorder.open[i], 0),
+            ("closed", &recorder.closed[i], 2),
+        ] {
+            series.push(Series {
+                label: match (i, loop_name) {
+                    (0, "open") => "A open loop",
+                    (0, _) => "A closed loop",
+                    (_, "open") => "B open loop",
+                    _ => "B closed loop",
+                },
+                points: trace.com.iter().step_by(5).map(|c| (c[0], c[1])).collect(),
+                color: PALETTE[i + shade],
+                dashed: false,
+            });
+        }
+    }
+    save(
+        dir,
+        "com_path",
+        &Chart {
+            title: "centre of mass from above".into(),
+            x_label: "x (m)",
+            y_label: "y (m)",
+            series,
+            equal_axes: true,
+        },
+        (800, 800),
+    )?;
+    Ok(())
+}
+
+fn print_summary(evaluation: &Evaluation, wall: f64, dir: &Path) {
+    let f = &evaluation.fitness;
+    println!("results in {}", dir.display());
+    println!(
+        "F1 = {:.4} m   F2 = {:.4}   F3 = {:.4}",
+        f.locomotion, f.behavior_difference, f.reconstruction
+    );
+    for (i, name) in ["A", "B"].iter().enumerate() {
+        if let Some(o) = &evaluation.open_loop[i] {
+            println!(
+                "open loop {name}:   distance {:.3} m, speed {:.4} m/s, path {:.2} m, bottom face {:?}",
+                o.distance, o.speed, o.path_length, o.bottom_face
+            );
+        }
+    }
+    for (i, name) in ["A", "B"].iter().enumerate() {
+        if let Some(c) = &evaluation.closed_loop[i] {
+            let error = c.reconstruction.map(|e| e.error);
+            let class = c.classification.map(|c| c.class);
+            println!(
+                "closed loop {name}: F3{name} {:?}, class {:?}, distance {:.3} m, bottom face {:?}",
+                error, class, c.distance, c.bottom_face
+            );
+        }
+    }
+    for failure in &evaluation.failures {
+        println!("failure: {failure:?}");
+    }
+    println!(
+        "{} physics steps in {wall:.2} s ({:.0} steps/s)",
+        evaluation.physics_steps,
+        evaluation.physics_steps as f64 / wall
+    );
+}
