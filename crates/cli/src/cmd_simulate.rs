@@ -100,7 +100,10 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let file = std::fs::File::create(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let mut csv = std::io::BufWriter::new(file);
-    write!(csv, "step,time_s,u1,u2,com_x,com_y,com_z,bottom_face,touch_mask")?;
+    write!(
+        csv,
+        "step,time_s,u1,u2,com_x,com_y,com_z,bottom_face,touch_mask"
+    )?;
     for k in 1..=48 {
         write!(csv, ",r{k}")?;
     }
@@ -181,7 +184,10 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         Some(f) => println!("bottom face        {f} ({:?})", f.kind()),
         None => println!("bottom face        none (top three touching nodes are not a face)"),
     }
-    println!("max axial spin     {:.1} rad/s", summary.max_axial_spin_rad_s);
+    println!(
+        "max axial spin     {:.1} rad/s",
+        summary.max_axial_spin_rad_s
+    );
     println!("wall time          {:.2} s", summary.wall_s);
     println!("physics steps/s    {:.0}", summary.physics_steps_per_s);
     if let Some(path) = &args.summary_json {

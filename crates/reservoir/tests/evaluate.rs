@@ -18,7 +18,14 @@ struct Recorder {
 }
 
 impl EvalObserver for Recorder {
-    fn closed_loop_step(&mut self, target: TargetId, step: u64, _o: &Observation, y: [f64; 2], _u: [f64; 2]) {
+    fn closed_loop_step(
+        &mut self,
+        target: TargetId,
+        step: u64,
+        _o: &Observation,
+        y: [f64; 2],
+        _u: [f64; 2],
+    ) {
         self.outputs.push((target, step, y.map(f64::to_bits)));
     }
     fn initial_state(&mut self, target: TargetId, state: &RobotSnapshot) {
@@ -111,7 +118,10 @@ fn exploding_readout_diverges_the_closed_loop_only() {
         .filter(|f| matches!(f, EvalFailure::ClosedLoopDiverged { step: 300, .. }))
         .collect();
     assert_eq!(failures.len(), 2, "{:?}", evaluation.failures);
-    assert_eq!(evaluation.fitness.reconstruction, Fitness::WORST.reconstruction);
+    assert_eq!(
+        evaluation.fitness.reconstruction,
+        Fitness::WORST.reconstruction
+    );
     assert!(evaluation.fitness.locomotion > 0.0);
 }
 
@@ -123,7 +133,9 @@ fn invalid_phenotype_and_config_are_recorded_not_panics() {
     let evaluation = evaluate(&bad, &config);
     assert_eq!(evaluation.fitness, Fitness::WORST);
     match &evaluation.failures[..] {
-        [EvalFailure::InvalidPhenotype { message }] => assert!(message.contains("omega"), "{message}"),
+        [EvalFailure::InvalidPhenotype { message }] => {
+            assert!(message.contains("omega"), "{message}")
+        }
         other => panic!("{other:?}"),
     }
     let mut config = EvalConfig::quick(300);
@@ -145,4 +157,27 @@ fn eval_config_toml_rejects_unknown_keys_and_round_trips() {
     assert_eq!(back, config);
     let err = toml::from_str::<EvalConfig>("open_loop_step = 3\n").unwrap_err();
     assert!(err.to_string().contains("open_loop_step"), "{err}");
+    for nested in [
+        "[fitness]\nlocomotion_windw = 3\n",
+        "[ridge]\nbetta = 0.1\n",
+        "[classifier]\nacf_treshold = 0.9\n",
+        "[robot.passive]\nstifness = 3.0\n",
+        "[bounds.a]\nlow = 0.1\nhigh = 0.2\nmid = 0.15\n",
+    ] {
+        let err = toml::from_str::<EvalConfig>(nested)
+            .unwrap_err()
+            .to_string();
+        let key = nested
+            .split('\n')
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap();
+        let key = if nested.contains("mid") { "mid" } else { key };
+        assert!(err.contains(key), "{nested:?}: {err}");
+    }
+    let partial: EvalConfig = toml::from_str("[fitness]\nlocomotion_window = 100\n").unwrap();
+    assert_eq!(partial.fitness.locomotion_window, 100);
+    assert_eq!(partial.fitness.reconstruction_window, 5000);
 }
