@@ -280,6 +280,7 @@ fn draw_figures(dir: &Path, recorder: &Recorder, targets: &[Target; 2]) -> anyho
                     .collect(),
                 color: PALETTE[ch],
                 dashed: false,
+                mark_last: false,
             });
             series.push(Series {
                 label: if ch == 0 {
@@ -292,6 +293,7 @@ fn draw_figures(dir: &Path, recorder: &Recorder, targets: &[Target; 2]) -> anyho
                     .collect(),
                 color: PALETTE[ch],
                 dashed: true,
+                mark_last: false,
             });
         }
         save(
@@ -322,6 +324,7 @@ fn draw_figures(dir: &Path, recorder: &Recorder, targets: &[Target; 2]) -> anyho
                     .collect(),
                 color: PALETTE[c + 2],
                 dashed: false,
+                mark_last: false,
             })
             .collect();
         save(
@@ -337,17 +340,9 @@ fn draw_figures(dir: &Path, recorder: &Recorder, targets: &[Target; 2]) -> anyho
             (1000, 500),
         )?;
     }
-    // (y1, y2) plane over the final 5000 closed-loop steps, with the targets.
+    // (y1, y2) plane over the final 1000 closed-loop steps, drawn over the targets.
     let mut series = Vec::new();
     for i in 0..2 {
-        let trace = &recorder.closed[i];
-        let tail = trace.step.len().saturating_sub(5000);
-        series.push(Series {
-            label: ["closed loop A", "closed loop B"][i],
-            points: trace.y[tail..].iter().map(|y| (y[0], y[1])).collect(),
-            color: PALETTE[i],
-            dashed: false,
-        });
         series.push(Series {
             label: ["target A", "target B"][i],
             points: (0..1000)
@@ -358,6 +353,21 @@ fn draw_figures(dir: &Path, recorder: &Recorder, targets: &[Target; 2]) -> anyho
                 .collect(),
             color: PALETTE[i + 2],
             dashed: true,
+            mark_last: false,
+        });
+    }
+    for i in 0..2 {
+        let trace = &recorder.closed[i];
+        let tail = trace.step.len().saturating_sub(1000);
+        series.push(Series {
+            label: [
+                "closed loop A (final 1000 steps)",
+                "closed loop B (final 1000 steps)",
+            ][i],
+            points: trace.y[tail..].iter().map(|y| (y[0], y[1])).collect(),
+            color: PALETTE[i],
+            dashed: false,
+            mark_last: true,
         });
     }
     save(
@@ -389,6 +399,7 @@ fn draw_figures(dir: &Path, recorder: &Recorder, targets: &[Target; 2]) -> anyho
                 points: trace.com.iter().step_by(5).map(|c| (c[0], c[1])).collect(),
                 color: PALETTE[i + shade],
                 dashed: false,
+                mark_last: false,
             });
         }
     }

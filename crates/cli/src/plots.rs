@@ -26,6 +26,8 @@ pub struct Series<'a> {
     pub color: RGBColor,
     /// A reference curve (thin and light) instead of a data line.
     pub dashed: bool,
+    /// Mark the last point (makes a fixed point visible).
+    pub mark_last: bool,
 }
 
 /// A chart with a title, axis labels and several series.
@@ -112,6 +114,12 @@ where
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
             });
+        }
+    }
+    for s in chart.series.iter().filter(|s| s.mark_last) {
+        if let Some(&last) = s.points.last() {
+            ctx.draw_series(std::iter::once(Circle::new(last, 5, s.color.filled())))
+                .map_err(|e| anyhow::anyhow!("{e:?}"))?;
         }
     }
     ctx.configure_series_labels()
