@@ -22,6 +22,9 @@ use crate::{RESERVOIR_DIM, ReservoirSample};
 /// `49 * 2^-52 = 1e-14`; anything above `1e-8` means the factorisation broke down.
 const MAX_RELATIVE_RESIDUAL: f64 = 1e-8;
 
+/// Samples per accumulation chunk: 1024 x 48 x 8 B = 384 KiB, within L2.
+const GRAM_CHUNK: usize = 1024;
+
 /// Ridge-regression settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -288,27 +291,32 @@ impl RidgeAccumulator {
         if n == 0 {
             return Ok(());
         }
-        let r = MatRef::from_column_major_slice(samples.as_flattened(), RESERVOIR_DIM, n);
-        let d = MatRef::from_column_major_slice(targets.as_flattened(), 2, n);
-        triangular::matmul(
-            self.gram.as_mut(),
-            BlockStructure::TriangularLower,
-            Accum::Add,
-            r,
-            BlockStructure::Rectangular,
-            r.transpose(),
-            BlockStructure::Rectangular,
-            1.0,
-            Par::Seq,
-        );
-        matmul(
-            self.cross.as_mut(),
-            Accum::Add,
-            r,
-            d.transpose(),
-            1.0,
-            Par::Seq,
-        );
+        // Chunks small enough to stay in L2 between the two products, so R is read from
+        // memory once (the 2-column product alone is memory-bound).
+        for (samples, targets) in samples.chunks(GRAM_CHUNK).zip(targets.chunks(GRAM_CHUNK)) {
+            let k = samples.len();
+            let r = MatRef::from_column_major_slice(samples.as_flattened(), RESERVOIR_DIM, k);
+            let d = MatRef::from_column_major_slice(targets.as_flattened(), 2, k);
+            triangular::matmul(
+                self.gram.as_mut(),
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                r,
+                BlockStructure::Rectangular,
+                r.transpose(),
+                BlockStructure::Rectangular,
+                1.0,
+                Par::Seq,
+            );
+            matmul(
+                self.cross.as_mut(),
+                Accum::Add,
+                r,
+                d.transpose(),
+                1.0,
+                Par::Seq,
+            );
+        }
         if self.config.bias {
             for (sample, target) in samples.iter().zip(targets) {
                 for (sum, x) in self.sum_samples.iter_mut().zip(sample) {

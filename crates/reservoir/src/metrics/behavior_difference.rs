@@ -48,11 +48,11 @@ use rustfft::Fft;
 use rustfft::num_complex::Complex;
 use serde::{Deserialize, Serialize};
 
-use crate::metrics::{MetricError, MetricScratch};
+use crate::metrics::{MetricError, MetricScratch, min_max, squared_distance, sum_of_squares};
 use crate::{RESERVOIR_DIM, ReservoirSample};
 
 // Dimensions are cross-correlated in pairs.
-const _: () = assert!(RESERVOIR_DIM % 2 == 0);
+const _: () = assert!(RESERVOIR_DIM.is_multiple_of(2));
 
 /// How the shifted difference of the z-scored records is normalised (module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -180,15 +180,11 @@ pub fn behavior_difference(
     for j in 0..RESERVOIR_DIM {
         let a = &buffers.z_a[j * window..j * window + n];
         let b = &buffers.z_b[j * window..(j + 1) * window];
-        energy_a[j] = a.iter().map(|x| x * x).sum();
-        let (low, high) = a
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
-                (l.min(x), h.max(x))
-            });
+        energy_a[j] = sum_of_squares(a);
+        let (low, high) = min_max(a);
         range[j] = high - low;
         let energy = &mut buffers.energy_b[j * shifts..(j + 1) * shifts];
-        let mut sliding: f64 = b[..n].iter().map(|x| x * x).sum();
+        let mut sliding = sum_of_squares(&b[..n]);
         for (s, e) in energy.iter_mut().enumerate() {
             *e = sliding;
             if s + 1 < shifts {
@@ -229,7 +225,7 @@ pub fn behavior_difference(
     let squared_difference = |j: usize, s: usize| -> f64 {
         let a = &buffers.z_a[j * window..j * window + n];
         let b = &buffers.z_b[j * window + s..j * window + s + n];
-        a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+        squared_distance(a, b)
     };
     let s = best_rmse.1;
     let total: f64 = (0..RESERVOIR_DIM).map(|j| squared_difference(j, s)).sum();
@@ -282,11 +278,8 @@ fn cross_correlate_pair(
         let a = &buffers.z_a[(j + d) * window..(j + d) * window + n];
         let b = &buffers.z_b[(j + d) * window..(j + d + 1) * window];
         spectrum.clear();
-        spectrum.extend(
-            b.iter()
-                .enumerate()
-                .map(|(t, &bt)| Complex::new(a.get(t).copied().unwrap_or(0.0), bt)),
-        );
+        spectrum.extend(a.iter().zip(b).map(|(&at, &bt)| Complex::new(at, bt)));
+        spectrum.extend(b[n..].iter().map(|&bt| Complex::new(0.0, bt)));
         spectrum.resize(fft_len, zero);
         forward.process_with_scratch(spectrum, &mut buffers.fft_scratch);
     }
@@ -322,21 +315,23 @@ fn z_score(
 ) -> Result<(), MetricError> {
     let start = record.len() - window;
     let samples = &record[start..];
-    if let Some(k) = samples
-        .iter()
-        .position(|r| r.iter().any(|x| !x.is_finite()))
-    {
-        return Err(MetricError::NonFinite {
-            series,
-            index: start + k,
-        });
-    }
     let w = window as f64;
     let mut mean = [0.0; RESERVOIR_DIM];
     for r in samples {
         for (m, x) in mean.iter_mut().zip(r) {
             *m += x;
         }
+    }
+    // A NaN or infinity anywhere makes its dimension's sum non-finite; only then scan for it.
+    if mean.iter().any(|m| !m.is_finite()) {
+        let k = samples
+            .iter()
+            .position(|r| r.iter().any(|x| !x.is_finite()))
+            .unwrap_or(0);
+        return Err(MetricError::NonFinite {
+            series,
+            index: start + k,
+        });
     }
     mean.iter_mut().for_each(|m| *m /= w);
     let mut variance = [0.0; RESERVOIR_DIM];
@@ -348,14 +343,19 @@ fn z_score(
     let std = variance.map(|v| (v / w).sqrt());
     out.clear();
     out.resize(RESERVOIR_DIM * window, 0.0);
-    for (t, r) in samples.iter().enumerate() {
-        for j in 0..RESERVOIR_DIM {
-            // A constant dimension has no spread to normalise by: z = 0 rather than 0/0.
-            out[j * window + t] = if std[j] > 0.0 {
-                (r[j] - mean[j]) / std[j]
-            } else {
-                0.0
-            };
+    // Transpose in blocks of 8 dimensions (one cache line of a sample) so each pass reads every
+    // sample's line once and writes 8 contiguous streams.
+    for block in (0..RESERVOIR_DIM).step_by(8) {
+        let dims = block..(block + 8).min(RESERVOIR_DIM);
+        for (t, r) in samples.iter().enumerate() {
+            for j in dims.clone() {
+                // A constant dimension has no spread to normalise by: z = 0 rather than 0/0.
+                out[j * window + t] = if std[j] > 0.0 {
+                    (r[j] - mean[j]) / std[j]
+                } else {
+                    0.0
+                };
+            }
         }
     }
     Ok(())

@@ -85,12 +85,19 @@ impl MetricScratch {
 #[derive(Default)]
 pub(crate) struct FftPlans {
     planner: Option<FftPlanner<f64>>,
-    plans: Vec<(usize, Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>)>,
+    plans: Vec<CachedPlan>,
+}
+
+/// Forward and inverse plans of one length.
+struct CachedPlan {
+    len: usize,
+    forward: Arc<dyn Fft<f64>>,
+    inverse: Arc<dyn Fft<f64>>,
 }
 
 impl std::fmt::Debug for FftPlans {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let lens: Vec<usize> = self.plans.iter().map(|p| p.0).collect();
+        let lens: Vec<usize> = self.plans.iter().map(|p| p.len).collect();
         f.debug_struct("FftPlans").field("lengths", &lens).finish()
     }
 }
@@ -98,15 +105,78 @@ impl std::fmt::Debug for FftPlans {
 impl FftPlans {
     /// Forward and (unnormalised) inverse plans of length `len`.
     pub(crate) fn get(&mut self, len: usize) -> (Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>) {
-        if let Some((_, forward, inverse)) = self.plans.iter().find(|p| p.0 == len) {
-            return (forward.clone(), inverse.clone());
+        if let Some(plan) = self.plans.iter().find(|p| p.len == len) {
+            return (plan.forward.clone(), plan.inverse.clone());
         }
         let planner = self.planner.get_or_insert_with(FftPlanner::new);
         let forward = planner.plan_fft_forward(len);
         let inverse = planner.plan_fft_inverse(len);
-        self.plans.push((len, forward.clone(), inverse.clone()));
+        self.plans.push(CachedPlan {
+            len,
+            forward: forward.clone(),
+            inverse: inverse.clone(),
+        });
         (forward, inverse)
     }
+}
+
+/// Lanes of the reductions below: independent partial sums let the compiler vectorise them
+/// (a single running sum is a serial chain of dependent adds, about 4x slower).
+const LANES: usize = 8;
+
+/// `sum_i x_i^2`, summed in `LANES` interleaved partial sums.
+pub(crate) fn sum_of_squares(x: &[f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    let chunks = x.chunks_exact(LANES);
+    let tail: f64 = chunks.remainder().iter().map(|v| v * v).sum();
+    for chunk in chunks {
+        for (a, v) in acc.iter_mut().zip(chunk) {
+            *a += v * v;
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+/// `sum_i (x_i - y_i)^2` over the common length, summed in `LANES` interleaved partial sums.
+pub(crate) fn squared_distance(x: &[f64], y: &[f64]) -> f64 {
+    let len = x.len().min(y.len());
+    let (x, y) = (&x[..len], &y[..len]);
+    let mut acc = [0.0; LANES];
+    let (xc, yc) = (x.chunks_exact(LANES), y.chunks_exact(LANES));
+    let tail: f64 = xc
+        .remainder()
+        .iter()
+        .zip(yc.remainder())
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum();
+    for (cx, cy) in xc.zip(yc) {
+        for ((a, u), v) in acc.iter_mut().zip(cx).zip(cy) {
+            *a += (u - v) * (u - v);
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+/// `(min, max)` of a non-empty slice (`(inf, -inf)` if empty), in `LANES` interleaved lanes.
+pub(crate) fn min_max(x: &[f64]) -> (f64, f64) {
+    let mut low = [f64::INFINITY; LANES];
+    let mut high = [f64::NEG_INFINITY; LANES];
+    let chunks = x.chunks_exact(LANES);
+    let tail = chunks.remainder();
+    for chunk in chunks {
+        for ((l, h), &v) in low.iter_mut().zip(high.iter_mut()).zip(chunk) {
+            *l = l.min(v);
+            *h = h.max(v);
+        }
+    }
+    let fold = |init: (f64, f64), v: &f64| (init.0.min(*v), init.1.max(*v));
+    let lanes = low
+        .iter()
+        .zip(&high)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), (a, b)| {
+            (l.min(*a), h.max(*b))
+        });
+    tail.iter().fold(lanes, fold)
 }
 
 /// The smallest `2^a 3^b 5^c >= min`: FFT lengths that rustfft transforms fastest, without
@@ -116,7 +186,7 @@ pub(crate) fn fast_fft_len(min: usize) -> usize {
     loop {
         let mut rest = len;
         for p in [2, 3, 5] {
-            while rest % p == 0 {
+            while rest.is_multiple_of(p) {
                 rest /= p;
             }
         }
@@ -144,6 +214,23 @@ pub(crate) fn first_non_finite(series: &[[f64; 2]]) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reductions_match_plain_loops() {
+        let x: Vec<f64> = (0..37)
+            .map(|k| ((k * 7919) % 101) as f64 / 13.0 - 3.0)
+            .collect();
+        let y: Vec<f64> = (0..40).map(|k| (k as f64 * 0.37).sin()).collect();
+        let plain: f64 = x.iter().map(|v| v * v).sum();
+        assert!((sum_of_squares(&x) - plain).abs() < 1e-12 * plain);
+        let plain: f64 = x.iter().zip(&y).map(|(a, b)| (a - b) * (a - b)).sum();
+        assert!((squared_distance(&x, &y) - plain).abs() < 1e-12 * plain);
+        let lo = x.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = x.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(min_max(&x), (lo, hi));
+        assert_eq!(min_max(&x[..3]), min_max(&[x[0], x[1], x[2]]));
+        assert_eq!(sum_of_squares(&[]), 0.0);
+    }
 
     #[test]
     fn fast_fft_lengths() {
