@@ -26,8 +26,20 @@ fn simulate_is_bit_identical_across_processes() {
     let dir = temp_dir("simulate");
     let (a, b) = (dir.join("a.csv"), dir.join("b.csv"));
     for out in [&a, &b] {
-        let run = mfprc(&["simulate", "--steps", "300", "--window", "100", "--out", out.to_str().unwrap()]);
-        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let run = mfprc(&[
+            "simulate",
+            "--steps",
+            "300",
+            "--window",
+            "100",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
         let stdout = String::from_utf8_lossy(&run.stdout);
         assert!(stdout.contains("physics steps/s"), "{stdout}");
     }
@@ -60,12 +72,26 @@ fn simulate_rejects_bad_input_with_a_clear_message() {
 #[test]
 fn reproduce_writes_summary_series_and_figures() {
     let dir = temp_dir("reproduce");
-    let run = mfprc(&["reproduce", "--steps", "400", "--out", dir.to_str().unwrap()]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let summary: serde_json::Value = serde_json::from_str(&text(&dir.join("summary.json"))).unwrap();
+    let run = mfprc(&[
+        "reproduce",
+        "--steps",
+        "400",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&text(&dir.join("summary.json"))).unwrap();
     let fitness = &summary["evaluation"]["fitness"];
     for key in ["locomotion", "behavior_difference", "reconstruction"] {
-        assert!(fitness[key].as_f64().unwrap().is_finite(), "{key}: {fitness}");
+        assert!(
+            fitness[key].as_f64().unwrap().is_finite(),
+            "{key}: {fitness}"
+        );
     }
     assert_eq!(summary["config"]["open_loop_steps"], 400);
     for file in [
@@ -79,7 +105,9 @@ fn reproduce_writes_summary_series_and_figures() {
         "com_path.svg",
         "reservoir_a.png",
     ] {
-        let len = std::fs::metadata(dir.join(file)).map(|m| m.len()).unwrap_or(0);
+        let len = std::fs::metadata(dir.join(file))
+            .map(|m| m.len())
+            .unwrap_or(0);
         assert!(len > 1000, "{file}: {len} bytes");
     }
     assert_eq!(text(&dir.join("closed_loop_a.csv")).lines().count(), 401);
