@@ -1,8 +1,12 @@
 //! The `mfprc` command: a thin shell over the domain crates (argument parsing, files, progress).
 
+mod cmd_client;
+mod cmd_evolve;
 mod cmd_optimize;
 mod cmd_reproduce;
 mod cmd_simulate;
+#[allow(dead_code)]
+mod logging;
 mod plots;
 mod robot_file;
 
@@ -24,6 +28,20 @@ enum Command {
     Reproduce(cmd_reproduce::ReproduceArgs),
     /// Run an NSGA-II preset on a standard test problem and write the final objectives as CSV.
     Optimize(cmd_optimize::OptimizeArgs),
+    /// Evolve target signals with NSGA-II in one process (embedded coordinator and workers).
+    Evolve(cmd_evolve::EvolveArgs),
+    /// Submit a run spec to a coordinator.
+    Submit(cmd_client::SubmitArgs),
+    /// Follow a run on a coordinator: a progress bar per generation, best/mean and hypervolume.
+    Watch(cmd_client::RunArgs),
+    /// List the runs on a coordinator.
+    Runs(cmd_client::RunsArgs),
+    /// Show a run's state and Pareto front.
+    Show(cmd_client::ShowArgs),
+    /// Cancel a run.
+    Cancel(cmd_client::RunArgs),
+    /// Write a run's front, population and every evaluation as CSV and JSON.
+    Export(cmd_client::ExportArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -32,5 +50,12 @@ fn main() -> anyhow::Result<()> {
         Command::Simulate(args) => cmd_simulate::run(args),
         Command::Reproduce(args) => cmd_reproduce::run(args),
         Command::Optimize(args) => cmd_optimize::run(args),
+        Command::Evolve(args) => cmd_evolve::run(args),
+        Command::Submit(args) => cmd_client::run_submit(args),
+        Command::Watch(args) => cmd_client::run_watch(args),
+        Command::Runs(args) => cmd_client::run_runs(args),
+        Command::Show(args) => cmd_client::run_show(args),
+        Command::Cancel(args) => cmd_client::run_cancel(args),
+        Command::Export(args) => cmd_client::run_export(args),
     }
 }

@@ -1,0 +1,120 @@
+//! `mfprc-coordinator`: the coordinator daemon (a thin shell over `mfprc_coordinator`).
+//!
+//! Settings come from the TOML file (`--config`), then `MFPRC_*` environment variables, then
+//! flags. `--addr-file` writes the bound address once listening (useful with port 0).
+
+#[path = "../logging.rs"]
+mod logging;
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Parser;
+use mfprc_coordinator::{Coordinator, CoordinatorConfig, LogFormat, TlsConfig};
+
+/// Runs NSGA-II for submitted runs and dispatches evaluations to workers over gRPC.
+#[derive(Debug, Parser)]
+#[command(name = "mfprc-coordinator", version, about)]
+struct Args {
+    /// TOML configuration file (unknown keys are refused).
+    #[arg(long, env = "MFPRC_COORDINATOR_CONFIG")]
+    config: Option<PathBuf>,
+    /// Address to listen on (default 127.0.0.1:50051; port 0 picks a free one).
+    #[arg(long)]
+    listen: Option<SocketAddr>,
+    /// SQLite database path.
+    #[arg(long)]
+    database: Option<PathBuf>,
+    /// Shared token (prefer MFPRC_TOKEN or a token file: flags show in `ps`).
+    #[arg(long)]
+    token: Option<String>,
+    /// File whose first line is the shared token.
+    #[arg(long)]
+    token_file: Option<PathBuf>,
+    /// Seconds without heartbeat before a lease is revoked.
+    #[arg(long)]
+    lease_timeout_s: Option<f64>,
+    /// Seconds between worker heartbeats.
+    #[arg(long)]
+    heartbeat_interval_s: Option<f64>,
+    /// Disable the result cache.
+    #[arg(long)]
+    no_cache: bool,
+    /// Log format: human or json.
+    #[arg(long)]
+    log_format: Option<LogFormat>,
+    /// TLS certificate chain (PEM); needs --tls-key.
+    #[arg(long, requires = "tls_key")]
+    tls_cert: Option<PathBuf>,
+    /// TLS private key (PEM).
+    #[arg(long, requires = "tls_cert")]
+    tls_key: Option<PathBuf>,
+    /// CA whose client certificates are required (mutual TLS).
+    #[arg(long, requires = "tls_cert")]
+    tls_client_ca: Option<PathBuf>,
+    /// Write the bound address (host:port) to this file once listening.
+    #[arg(long)]
+    addr_file: Option<PathBuf>,
+}
+
+fn config(args: &Args) -> anyhow::Result<CoordinatorConfig> {
+    let mut c = match &args.config {
+        Some(path) => CoordinatorConfig::from_file(path)?,
+        None => CoordinatorConfig::default(),
+    };
+    c.apply_env(|k| std::env::var(k).ok())?;
+    if let Some(v) = args.listen {
+        c.listen = v;
+    }
+    if let Some(v) = &args.database {
+        c.database = v.clone();
+    }
+    if let Some(v) = &args.token {
+        c.token = Some(v.clone());
+    }
+    if let Some(v) = &args.token_file {
+        c.token_file = Some(v.clone());
+    }
+    if let Some(v) = args.lease_timeout_s {
+        c.lease_timeout_s = v;
+    }
+    if let Some(v) = args.heartbeat_interval_s {
+        c.heartbeat_interval_s = v;
+    }
+    if args.no_cache {
+        c.result_cache = false;
+    }
+    if let Some(v) = args.log_format {
+        c.log_format = v;
+    }
+    if let (Some(cert), Some(key)) = (&args.tls_cert, &args.tls_key) {
+        c.tls = Some(TlsConfig {
+            cert: cert.clone(),
+            key: key.clone(),
+            client_ca: args.tls_client_ca.clone(),
+        });
+    }
+    Ok(c.finish()?)
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let config = config(&args)?;
+    logging::init(config.log_format == LogFormat::Json);
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    runtime.block_on(async {
+        let coordinator = Coordinator::start(config).await?;
+        if let Some(path) = &args.addr_file {
+            let tmp = path.with_extension("tmp");
+            std::fs::write(&tmp, coordinator.local_addr().to_string())
+                .with_context(|| format!("writing {}", tmp.display()))?;
+            std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+        }
+        coordinator.run_until(logging::shutdown_signal()).await?;
+        Ok(())
+    })
+}

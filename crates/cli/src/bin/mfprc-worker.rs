@@ -1,0 +1,106 @@
+//! `mfprc-worker`: the worker daemon (a thin shell over `mfprc_worker`).
+//!
+//! Settings come from the TOML file (`--config`), then `MFPRC_*` environment variables, then
+//! flags. On SIGTERM it stops taking work, finishes what it runs (up to the drain timeout)
+//! or hands it back, and exits 0.
+
+#[path = "../logging.rs"]
+mod logging;
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Parser;
+use mfprc_worker::{WorkerConfig, WorkerTls};
+
+/// Pulls leased MF-PRC evaluations from a coordinator and runs them.
+#[derive(Debug, Parser)]
+#[command(name = "mfprc-worker", version, about)]
+struct Args {
+    /// TOML configuration file (unknown keys are refused).
+    #[arg(long, env = "MFPRC_WORKER_CONFIG")]
+    config: Option<PathBuf>,
+    /// Coordinator address (http://host:port, https://host:port or host:port).
+    #[arg(long)]
+    coordinator: Option<String>,
+    /// Shared token (prefer MFPRC_TOKEN or a token file: flags show in `ps`).
+    #[arg(long)]
+    token: Option<String>,
+    /// File whose first line is the shared token.
+    #[arg(long)]
+    token_file: Option<PathBuf>,
+    /// Evaluations at once (default: one per core).
+    #[arg(long)]
+    capacity: Option<u32>,
+    /// Name shown in the coordinator's logs.
+    #[arg(long)]
+    name: Option<String>,
+    /// Seconds to finish running evaluations after SIGTERM before handing them back.
+    #[arg(long)]
+    drain_timeout_s: Option<f64>,
+    /// Log format: human or json.
+    #[arg(long)]
+    log_format: Option<String>,
+    /// CA certificate (PEM) of the coordinator's TLS certificate.
+    #[arg(long)]
+    tls_ca: Option<PathBuf>,
+    /// Name to check in the coordinator's certificate.
+    #[arg(long, requires = "tls_ca")]
+    tls_domain: Option<String>,
+}
+
+fn config(args: &Args) -> anyhow::Result<WorkerConfig> {
+    let mut c = match &args.config {
+        Some(path) => WorkerConfig::from_file(path)?,
+        None => WorkerConfig::default(),
+    };
+    c.apply_env(|k| std::env::var(k).ok())?;
+    if let Some(v) = &args.coordinator {
+        c.coordinator = v.clone();
+    }
+    if let Some(v) = &args.token {
+        c.token = Some(v.clone());
+    }
+    if let Some(v) = &args.token_file {
+        c.token_file = Some(v.clone());
+    }
+    if let Some(v) = args.capacity {
+        c.capacity = Some(v);
+    }
+    if let Some(v) = &args.name {
+        c.name = Some(v.clone());
+    }
+    if let Some(v) = args.drain_timeout_s {
+        c.drain_timeout_s = v;
+    }
+    if let Some(v) = &args.log_format {
+        c.log_format = v.clone();
+    }
+    if let Some(ca) = &args.tls_ca {
+        c.tls = Some(WorkerTls {
+            ca_cert: ca.clone(),
+            domain: args.tls_domain.clone(),
+        });
+    }
+    Ok(c.finish()?)
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let config = config(&args)?;
+    logging::init(config.log_format == "json");
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    let stats = runtime.block_on(mfprc_worker::run(config, logging::shutdown_signal()))?;
+    tracing::info!(
+        sessions = stats.sessions,
+        evaluated = stats.evaluated,
+        accepted = stats.accepted,
+        handed_back = stats.handed_back,
+        "worker exits"
+    );
+    Ok(())
+}

@@ -1,0 +1,719 @@
+//! The coordinator client commands: `mfprc submit`, `watch`, `runs`, `show`, `cancel`,
+//! `export`; and the pieces `mfprc evolve` shares with them (run spec flags, the live
+//! progress display, the exported files).
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use mfprc_nsga2::{Direction, GenerationStats, Individual};
+use mfprc_proto::client::{ClientTls, connect};
+use mfprc_proto::convert::evaluation_from_pb;
+use mfprc_proto::{CoordinatorClient, RunResults, RunSpec, RunState, RunSummary, pb};
+use serde::Serialize;
+
+/// How to reach the coordinator.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ConnectArgs {
+    /// Coordinator address (http://host:port, https://host:port or host:port).
+    #[arg(
+        long,
+        env = "MFPRC_COORDINATOR",
+        default_value = "http://127.0.0.1:50051"
+    )]
+    pub coordinator: String,
+    /// Shared token, if the coordinator requires one.
+    #[arg(long, env = "MFPRC_TOKEN", hide_env_values = true)]
+    pub token: Option<String>,
+    /// CA certificate (PEM) of the coordinator's TLS certificate.
+    #[arg(long, env = "MFPRC_TLS_CA")]
+    pub tls_ca: Option<PathBuf>,
+    /// Name to check in the coordinator's certificate.
+    #[arg(long, requires = "tls_ca")]
+    pub tls_domain: Option<String>,
+}
+
+impl ConnectArgs {
+    pub async fn client(&self) -> anyhow::Result<CoordinatorClient> {
+        let tls = self.tls_ca.as_ref().map(|ca| ClientTls {
+            ca_cert: ca.clone(),
+            domain: self.tls_domain.clone(),
+        });
+        let channel = connect(&self.coordinator, self.token.as_deref(), tls.as_ref()).await?;
+        Ok(CoordinatorClient::new(channel))
+    }
+}
+
+/// A run spec from a file and flags (flags win).
+#[derive(Debug, Clone, clap::Args)]
+pub struct SpecArgs {
+    /// Run spec (TOML); omitted: the paper's run (64 x 100 generations, full MF-PRC).
+    pub spec: Option<PathBuf>,
+    /// Small settings for a laptop: population 16, 8 generations, T = Tc = 1000 steps.
+    #[arg(long)]
+    pub quick: bool,
+    /// Run name.
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Population size (even).
+    #[arg(long)]
+    pub population: Option<i64>,
+    /// Generations after the initial population.
+    #[arg(long)]
+    pub generations: Option<i64>,
+    /// NSGA-II preset: paper or default.
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Open-loop and closed-loop steps (T = Tc).
+    #[arg(long)]
+    pub steps: Option<i64>,
+    /// Robot spec (TOML, see robots/default.toml), inlined into the run spec.
+    #[arg(long)]
+    pub robot: Option<PathBuf>,
+    /// Evaluate a test problem (zdt1 .. dtlz7) instead of MF-PRC.
+    #[arg(long)]
+    pub problem: Option<String>,
+    /// Objectives of a DTLZ problem.
+    #[arg(long, requires = "problem")]
+    pub n_obj: Option<i64>,
+    /// Artificial cost of a test-problem evaluation, ms.
+    #[arg(long, requires = "problem")]
+    pub cost_ms: Option<i64>,
+    /// Any key: `--set evolution.preset=\"default\"` (the value is TOML).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+fn table_at<'a>(table: &'a mut toml::Table, key: &str) -> anyhow::Result<&'a mut toml::Table> {
+    let v = table
+        .entry(key.to_string())
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    v.as_table_mut()
+        .with_context(|| format!("`{key}` in the run spec is not a table"))
+}
+
+impl SpecArgs {
+    /// The spec as a TOML table: the file, the `--quick` preset, then the flags.
+    pub fn table(&self) -> anyhow::Result<toml::Table> {
+        let mut t: toml::Table = match &self.spec {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading {}", path.display()))?;
+                toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
+            }
+            None => toml::Table::new(),
+        };
+        if self.quick {
+            let evo = table_at(&mut t, "evolution")?;
+            evo.insert("population_size".into(), 16.into());
+            evo.insert("generations".into(), 8.into());
+            let ev = table_at(&mut t, "evaluation")?;
+            if !ev.contains_key("kind") {
+                ev.insert("kind".into(), "mfprc".into());
+            }
+            if ev.get("kind").and_then(|k| k.as_str()) == Some("mfprc") {
+                ev.insert("open_loop_steps".into(), 1000.into());
+                ev.insert("closed_loop_steps".into(), 1000.into());
+            }
+        }
+        if let Some(v) = &self.name {
+            t.insert("name".into(), v.clone().into());
+        }
+        if let Some(v) = self.seed {
+            let v = i64::try_from(v).context("--seed must fit a TOML integer (below 2^63)")?;
+            t.insert("seed".into(), v.into());
+        }
+        if let Some(v) = self.population {
+            table_at(&mut t, "evolution")?.insert("population_size".into(), v.into());
+        }
+        if let Some(v) = self.generations {
+            table_at(&mut t, "evolution")?.insert("generations".into(), v.into());
+        }
+        if let Some(v) = &self.preset {
+            table_at(&mut t, "evolution")?.insert("preset".into(), v.clone().into());
+        }
+        if let Some(p) = &self.problem {
+            let ev = table_at(&mut t, "evaluation")?;
+            ev.clear();
+            ev.insert("kind".into(), "test_problem".into());
+            ev.insert("problem".into(), p.clone().into());
+            if let Some(m) = self.n_obj {
+                ev.insert("n_obj".into(), m.into());
+            }
+            if let Some(c) = self.cost_ms {
+                ev.insert("cost_ms".into(), c.into());
+            }
+        }
+        if let Some(v) = self.steps {
+            let ev = table_at(&mut t, "evaluation")?;
+            ev.entry("kind").or_insert_with(|| "mfprc".into());
+            ev.insert("open_loop_steps".into(), v.into());
+            ev.insert("closed_loop_steps".into(), v.into());
+        }
+        if let Some(path) = &self.robot {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading the robot spec {}", path.display()))?;
+            let robot: toml::Table = toml::from_str(&text)
+                .with_context(|| format!("parsing the robot spec {}", path.display()))?;
+            let ev = table_at(&mut t, "evaluation")?;
+            ev.entry("kind").or_insert_with(|| "mfprc".into());
+            ev.insert("robot".into(), toml::Value::Table(robot));
+        }
+        for set in &self.sets {
+            let (key, value) = set
+                .split_once('=')
+                .with_context(|| format!("--set {set}: expected KEY=VALUE"))?;
+            let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+                .map(|mut t| t.remove("v").expect("parsed"))
+                .unwrap_or_else(|_| toml::Value::String(value.to_string()));
+            let mut parts: Vec<&str> = key.split('.').collect();
+            let last = parts.pop().context("--set with an empty key")?;
+            let mut cur = &mut t;
+            for p in parts {
+                cur = table_at(cur, p)?;
+            }
+            cur.insert(last.to_string(), value);
+        }
+        Ok(t)
+    }
+
+    /// The spec as TOML text.
+    pub fn text(&self) -> anyhow::Result<String> {
+        Ok(toml::to_string(&self.table()?)?)
+    }
+}
+
+/// Arguments of `mfprc submit`.
+#[derive(Debug, clap::Args)]
+pub struct SubmitArgs {
+    #[command(flatten)]
+    pub spec: SpecArgs,
+    #[command(flatten)]
+    pub connect: ConnectArgs,
+    /// Watch the run after submitting it.
+    #[arg(long)]
+    pub watch: bool,
+    /// Print only the run id.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Arguments naming a run.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Run id.
+    pub run_id: u64,
+    #[command(flatten)]
+    pub connect: ConnectArgs,
+}
+
+/// Arguments of `mfprc runs`.
+#[derive(Debug, clap::Args)]
+pub struct RunsArgs {
+    #[command(flatten)]
+    pub connect: ConnectArgs,
+}
+
+/// Arguments of `mfprc show`.
+#[derive(Debug, clap::Args)]
+pub struct ShowArgs {
+    /// Run id.
+    pub run_id: u64,
+    #[command(flatten)]
+    pub connect: ConnectArgs,
+    /// Print the run's results as JSON instead of a summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `mfprc export`.
+#[derive(Debug, clap::Args)]
+pub struct ExportArgs {
+    /// Run id.
+    pub run_id: u64,
+    #[command(flatten)]
+    pub connect: ConnectArgs,
+    /// Output folder (front.csv, population.csv, evaluations.csv, results.json).
+    #[arg(long, default_value = ".")]
+    pub out: PathBuf,
+}
+
+fn status_error(s: tonic::Status) -> anyhow::Error {
+    anyhow::anyhow!("{:?}: {}", s.code(), s.message())
+}
+
+pub fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
+    let text = args.spec.text()?;
+    runtime()?.block_on(async {
+        let mut client = args.connect.client().await?;
+        let run = client
+            .submit_run(pb::SubmitRunRequest { spec_toml: text })
+            .await
+            .map_err(status_error)?
+            .into_inner()
+            .run
+            .context("the coordinator answered without a run")?;
+        if args.quiet {
+            println!("{}", run.run_id);
+        } else {
+            println!(
+                "submitted run {} ({} evaluations)",
+                run.run_id, run.evaluations_total
+            );
+        }
+        if args.watch {
+            let end = watch(&mut client, run.run_id).await?;
+            print_summary(&end);
+        }
+        Ok(())
+    })
+}
+
+pub fn run_watch(args: RunArgs) -> anyhow::Result<()> {
+    runtime()?.block_on(async {
+        let mut client = args.connect.client().await?;
+        let end = watch(&mut client, args.run_id).await?;
+        print_summary(&end);
+        Ok(())
+    })
+}
+
+pub fn run_runs(args: RunsArgs) -> anyhow::Result<()> {
+    runtime()?.block_on(async {
+        let mut client = args.connect.client().await?;
+        let runs = client
+            .list_runs(pb::ListRunsRequest {})
+            .await
+            .map_err(status_error)?
+            .into_inner()
+            .runs;
+        println!(
+            "{:>6}  {:<10}  {:>9}  {:>15}  {:>10}  name",
+            "run", "state", "gen", "evaluations", "hv"
+        );
+        for r in &runs {
+            let r = RunSummary::try_from(r)?;
+            let hv = r
+                .history
+                .last()
+                .and_then(|h| h.hypervolume)
+                .map_or("-".into(), |h| format!("{h:.4}"));
+            println!(
+                "{:>6}  {:<10}  {:>4}/{:<4}  {:>7}/{:<7}  {:>10}  {}",
+                r.run_id,
+                r.state.as_str(),
+                r.generation,
+                r.generations,
+                r.evaluations,
+                r.evaluations_total,
+                hv,
+                r.name
+            );
+        }
+        Ok(())
+    })
+}
+
+pub fn run_show(args: ShowArgs) -> anyhow::Result<()> {
+    runtime()?.block_on(async {
+        let mut client = args.connect.client().await?;
+        let results = fetch_results(&mut client, args.run_id, args.json).await?;
+        if args.json {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&ResultsJson::new(&results))?
+            );
+        } else {
+            print_summary(&results.summary);
+            print_front(&results);
+        }
+        Ok(())
+    })
+}
+
+pub fn run_cancel(args: RunArgs) -> anyhow::Result<()> {
+    runtime()?.block_on(async {
+        let mut client = args.connect.client().await?;
+        let run = client
+            .cancel_run(pb::CancelRunRequest {
+                run_id: args.run_id,
+            })
+            .await
+            .map_err(status_error)?
+            .into_inner();
+        println!(
+            "run {} cancelled at generation {}",
+            run.run_id, run.generation
+        );
+        Ok(())
+    })
+}
+
+pub fn run_export(args: ExportArgs) -> anyhow::Result<()> {
+    runtime()?.block_on(async {
+        let mut client = args.connect.client().await?;
+        let results = fetch_results(&mut client, args.run_id, true).await?;
+        write_results(&results, &args.out)?;
+        println!(
+            "wrote {} (front: {}, evaluations: {})",
+            args.out.display(),
+            results.pareto_front.len(),
+            results.evaluations.len()
+        );
+        Ok(())
+    })
+}
+
+pub fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")
+}
+
+/// The run's results (with every evaluation if asked).
+pub async fn fetch_results(
+    client: &mut CoordinatorClient,
+    run_id: u64,
+    include_evaluations: bool,
+) -> anyhow::Result<RunResults> {
+    let r = client
+        .get_results(pb::GetResultsRequest {
+            run_id,
+            include_evaluations,
+        })
+        .await
+        .map_err(status_error)?
+        .into_inner();
+    let mut results = RunResults::try_from(&r)?;
+    results.evaluations = r
+        .evaluations
+        .iter()
+        .map(|e| evaluation_from_pb(run_id, e))
+        .collect();
+    Ok(results)
+}
+
+/// Directions of a run's objectives (from its spec).
+fn directions(summary: &RunSummary) -> Vec<Direction> {
+    RunSpec::from_toml_str(&summary.spec_toml)
+        .map(|s| s.engine_config().directions)
+        .unwrap_or_default()
+}
+
+/// One line per completed generation: best and mean of each objective, front size, HV.
+pub fn generation_line(stats: &GenerationStats, names: &[String], dirs: &[Direction]) -> String {
+    let mut line = format!("gen {:>4}", stats.generation);
+    for (i, o) in stats.objectives.iter().enumerate() {
+        let name = names.get(i).map_or("f", String::as_str);
+        let best = match dirs.get(i) {
+            Some(Direction::Minimize) => o.min,
+            _ => o.max,
+        };
+        line.push_str(&format!("  {name} best {best:.4} mean {:.4}", o.mean));
+    }
+    line.push_str(&format!("  front {}", stats.front_size));
+    if let Some(hv) = stats.hypervolume {
+        line.push_str(&format!("  hv {hv:.5}"));
+    }
+    if stats.failed > 0 {
+        line.push_str(&format!("  failed {}", stats.failed));
+    }
+    line
+}
+
+/// Follows a run until it ends, with a progress bar per generation; returns its end state.
+pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Result<RunSummary> {
+    let mut stream = client
+        .watch_run(pb::WatchRunRequest { run_id })
+        .await
+        .map_err(status_error)?
+        .into_inner();
+    let tty = std::io::stderr().is_terminal();
+    let style = ProgressStyle::with_template(
+        "{prefix} [{bar:30}] {pos}/{len} evaluations  {elapsed_precise} (eta {eta})",
+    )
+    .expect("valid template")
+    .progress_chars("=> ");
+    let new_bar = |generation: u32, len: u64| {
+        let bar = if tty {
+            ProgressBar::new(len)
+        } else {
+            ProgressBar::hidden()
+        };
+        bar.set_style(style.clone());
+        bar.set_prefix(format!("gen {generation:>4}"));
+        bar
+    };
+    let mut names = Vec::new();
+    let mut dirs = Vec::new();
+    let mut bar: Option<ProgressBar> = None;
+    let mut shown_generation: Option<u32> = None;
+    let mut last: Option<RunSummary> = None;
+    let say = |bar: &Option<ProgressBar>, line: String| match bar {
+        Some(b) if tty => b.println(line),
+        _ => eprintln!("{line}"),
+    };
+    while let Some(event) = stream.message().await.map_err(status_error)? {
+        match event.event {
+            Some(pb::run_event::Event::Snapshot(run)) => {
+                let summary = RunSummary::try_from(&run)?;
+                names = summary.objective_names.clone();
+                dirs = directions(&summary);
+                eprintln!(
+                    "run {} {:?}: generation {}/{}, {}/{} evaluations",
+                    summary.run_id,
+                    summary.name,
+                    summary.generation,
+                    summary.generations,
+                    summary.evaluations,
+                    summary.evaluations_total
+                );
+                for h in &summary.history {
+                    eprintln!("{}", generation_line(h, &names, &dirs));
+                }
+                if !summary.state.is_terminal() {
+                    let b = new_bar(summary.generation, summary.population_size as u64);
+                    let told = summary
+                        .evaluations
+                        .saturating_sub(summary.population_size as u64 * summary.generation as u64);
+                    b.set_position(told);
+                    bar = Some(b);
+                    shown_generation = Some(summary.generation);
+                }
+                last = Some(summary);
+            }
+            Some(pb::run_event::Event::Progress(p)) => {
+                if shown_generation != Some(p.generation) {
+                    if let Some(b) = bar.take() {
+                        b.finish_and_clear();
+                    }
+                    bar = Some(new_bar(p.generation, p.total as u64));
+                    shown_generation = Some(p.generation);
+                }
+                if let Some(b) = &bar {
+                    b.set_position(p.done as u64);
+                }
+            }
+            Some(pb::run_event::Event::GenerationCompleted(stats)) => {
+                let stats = GenerationStats::from(&stats);
+                say(&bar, generation_line(&stats, &names, &dirs));
+                if let Some(b) = bar.take() {
+                    b.finish_and_clear();
+                }
+                shown_generation = None;
+            }
+            Some(pb::run_event::Event::Ended(run)) => {
+                if let Some(b) = bar.take() {
+                    b.finish_and_clear();
+                }
+                return Ok(RunSummary::try_from(&run)?);
+            }
+            None => {}
+        }
+    }
+    if let Some(b) = bar.take() {
+        b.finish_and_clear();
+    }
+    match last {
+        Some(s) if s.state.is_terminal() => Ok(s),
+        _ => bail!("the watch stream ended before the run did (the coordinator stopped?)"),
+    }
+}
+
+pub fn print_summary(s: &RunSummary) {
+    println!(
+        "run {} {:?}: {} at generation {}/{}, {}/{} evaluations ({} from the cache)",
+        s.run_id,
+        s.name,
+        s.state.as_str(),
+        s.generation,
+        s.generations,
+        s.evaluations,
+        s.evaluations_total,
+        s.cache_hits
+    );
+    if let Some(e) = &s.error {
+        println!("error: {e}");
+    }
+    if let Some(h) = s.history.last() {
+        println!("{}", generation_line(h, &s.objective_names, &directions(s)));
+    }
+    if s.state == RunState::Finished {
+        println!("population digest {}", s.population_digest);
+    }
+}
+
+fn print_front(r: &RunResults) {
+    println!("Pareto front ({} members):", r.pareto_front.len());
+    println!("{:>8}  {}", "id", r.summary.objective_names.join("  "));
+    for i in &r.pareto_front {
+        let objs: Vec<String> = i
+            .outcome
+            .objectives()
+            .unwrap_or(&[])
+            .iter()
+            .map(|x| format!("{x:.6}"))
+            .collect();
+        println!("{:>8}  {}", i.id.0, objs.join("  "));
+    }
+}
+
+/// JSON form of a run's results (floats in shortest round-trip form).
+#[derive(Debug, Serialize)]
+pub struct ResultsJson {
+    pub run_id: u64,
+    pub name: String,
+    pub state: String,
+    pub generation: u32,
+    pub generations: u32,
+    pub population_digest: String,
+    pub objective_names: Vec<String>,
+    pub spec_toml: String,
+    pub history: Vec<GenerationStats>,
+    pub pareto_front: Vec<Individual>,
+    pub population: Vec<Individual>,
+    pub evaluations: Vec<EvaluationJson>,
+}
+
+/// One evaluation in [`ResultsJson`].
+#[derive(Debug, Serialize)]
+pub struct EvaluationJson {
+    pub candidate_id: u64,
+    pub generation: u32,
+    pub genes: Vec<f64>,
+    pub objectives: Option<Vec<f64>>,
+    pub failure: Option<String>,
+    pub worker_id: String,
+    pub duration_s: f64,
+    pub cached: bool,
+}
+
+impl ResultsJson {
+    pub fn new(r: &RunResults) -> ResultsJson {
+        let s = &r.summary;
+        ResultsJson {
+            run_id: s.run_id,
+            name: s.name.clone(),
+            state: s.state.as_str().into(),
+            generation: s.generation,
+            generations: s.generations,
+            population_digest: s.population_digest.clone(),
+            objective_names: s.objective_names.clone(),
+            spec_toml: s.spec_toml.clone(),
+            history: s.history.clone(),
+            pareto_front: r.pareto_front.clone(),
+            population: r.population.clone(),
+            evaluations: r
+                .evaluations
+                .iter()
+                .map(|e| EvaluationJson {
+                    candidate_id: e.candidate_id.0,
+                    generation: e.generation,
+                    genes: e.genes.clone(),
+                    objectives: e.outcome.objectives().map(<[f64]>::to_vec),
+                    failure: e.failure.clone(),
+                    worker_id: e.worker_id.clone(),
+                    duration_s: e.duration_s,
+                    cached: e.cached,
+                })
+                .collect(),
+        }
+    }
+}
+
+fn gene_names(n: usize, is_mfprc: bool) -> Vec<String> {
+    if is_mfprc && n == mfprc_reservoir::GENE_COUNT {
+        (0..n)
+            .filter_map(mfprc_reservoir::Gene::from_index)
+            .map(|g| format!("{}{}", g.kind.symbol(), g.channel))
+            .collect()
+    } else {
+        (1..=n).map(|i| format!("x{i}")).collect()
+    }
+}
+
+fn write_individuals(path: &Path, inds: &[Individual], r: &RunResults) -> anyhow::Result<()> {
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    let n = inds.first().map_or(0, |i| i.genes.len());
+    let mfprc =
+        r.summary.objective_names.len() == 3 && r.summary.objective_names[0] == "locomotion";
+    let mut header = vec!["candidate_id".to_string(), "rank".into(), "crowding".into()];
+    header.extend(r.summary.objective_names.iter().cloned());
+    header.extend(gene_names(n, mfprc));
+    writeln!(f, "{}", header.join(","))?;
+    for i in inds {
+        let mut row = vec![
+            i.id.0.to_string(),
+            i.rank.to_string(),
+            i.crowding.to_string(),
+        ];
+        match i.outcome.objectives() {
+            Some(o) => row.extend(o.iter().map(f64::to_string)),
+            None => row.extend(r.summary.objective_names.iter().map(|_| String::new())),
+        }
+        row.extend(i.genes.iter().map(f64::to_string));
+        writeln!(f, "{}", row.join(","))?;
+    }
+    f.flush()?;
+    Ok(())
+}
+
+/// Writes front.csv, population.csv, evaluations.csv and results.json into `out`.
+pub fn write_results(r: &RunResults, out: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    write_individuals(&out.join("front.csv"), &r.pareto_front, r)?;
+    write_individuals(&out.join("population.csv"), &r.population, r)?;
+    let path = out.join("evaluations.csv");
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    let n = r.evaluations.first().map_or(0, |e| e.genes.len());
+    let mfprc = r.summary.objective_names.first().map(String::as_str) == Some("locomotion");
+    let mut header: Vec<String> = [
+        "candidate_id",
+        "generation",
+        "cached",
+        "worker_id",
+        "duration_s",
+        "failure",
+    ]
+    .map(String::from)
+    .to_vec();
+    header.extend(r.summary.objective_names.iter().cloned());
+    header.extend(gene_names(n, mfprc));
+    writeln!(f, "{}", header.join(","))?;
+    for e in &r.evaluations {
+        let failure = e
+            .failure
+            .clone()
+            .unwrap_or_default()
+            .replace(['"', ','], ";");
+        let mut row = vec![
+            e.candidate_id.0.to_string(),
+            e.generation.to_string(),
+            e.cached.to_string(),
+            e.worker_id.clone(),
+            e.duration_s.to_string(),
+            format!("\"{failure}\""),
+        ];
+        match e.outcome.objectives() {
+            Some(o) => row.extend(o.iter().map(f64::to_string)),
+            None => row.extend(r.summary.objective_names.iter().map(|_| String::new())),
+        }
+        row.extend(e.genes.iter().map(f64::to_string));
+        writeln!(f, "{}", row.join(","))?;
+    }
+    f.flush()?;
+    let json = serde_json::to_string_pretty(&ResultsJson::new(r))?;
+    std::fs::write(out.join("results.json"), json)
+        .with_context(|| format!("writing {}", out.join("results.json").display()))?;
+    Ok(())
+}

@@ -1,0 +1,163 @@
+//! `mfprc evolve`: a whole NSGA-II run in one process, with an embedded coordinator (on
+//! 127.0.0.1, a random token, its SQLite database in the output folder) and in-process
+//! workers: the same code paths as the cluster, no daemons to start. Running the same
+//! command again resumes an interrupted run from its database (or just re-exports a
+//! finished one).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use mfprc_coordinator::{Coordinator, CoordinatorConfig};
+use mfprc_proto::client::connect;
+use mfprc_proto::{CoordinatorClient, RunSpec, RunState, RunSummary, pb};
+use mfprc_worker::WorkerConfig;
+
+use crate::cmd_client::{SpecArgs, fetch_results, print_summary, watch, write_results};
+
+/// Arguments of `mfprc evolve`.
+#[derive(Debug, clap::Args)]
+pub struct EvolveArgs {
+    #[command(flatten)]
+    pub spec: SpecArgs,
+    /// Output folder: front.csv, population.csv, evaluations.csv, results.json, run.sqlite.
+    #[arg(long, default_value = "evolve-out")]
+    pub out: PathBuf,
+    /// Evaluations at once (default: one per core).
+    #[arg(long)]
+    pub workers: Option<u32>,
+    /// Database (default: OUT/run.sqlite); an unfinished identical run in it is resumed.
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// Log coordinator and worker events (as `RUST_LOG`, e.g. `info`).
+    #[arg(long)]
+    pub verbose: bool,
+}
+
+fn random_token() -> String {
+    use std::hash::{BuildHasher, Hasher};
+    let mut s = String::new();
+    for _ in 0..2 {
+        let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+        h.write_u128(
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos()),
+        );
+        s.push_str(&format!("{:016x}", h.finish()));
+    }
+    s
+}
+
+pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
+    let text = args.spec.text()?;
+    let spec = RunSpec::from_toml_str(&text).map_err(|e| anyhow::anyhow!("{e}"))?;
+    if args.verbose {
+        crate::logging::init(false);
+    }
+    let db = args
+        .db
+        .clone()
+        .unwrap_or_else(|| args.out.join("run.sqlite"));
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let token = random_token();
+    let config = CoordinatorConfig {
+        listen: "127.0.0.1:0".parse().expect("valid address"),
+        database: db.clone(),
+        token: Some(token.clone()),
+        ..CoordinatorConfig::default()
+    }
+    .finish()?;
+    let start = Instant::now();
+    crate::cmd_client::runtime()?.block_on(async {
+        let coordinator = Coordinator::start(config).await?;
+        let address = format!("http://{}", coordinator.local_addr());
+        let worker_config = WorkerConfig {
+            coordinator: address.clone(),
+            token: Some(token.clone()),
+            capacity: args.workers,
+            name: Some("evolve".into()),
+            drain_timeout_s: 0.0,
+            ..WorkerConfig::default()
+        }
+        .finish()?;
+        let capacity = worker_config.capacity();
+        let (stop_worker, worker_stopped) = tokio::sync::oneshot::channel::<()>();
+        let worker = tokio::spawn(mfprc_worker::run(worker_config, async {
+            let _ = worker_stopped.await;
+        }));
+        let mut client = CoordinatorClient::new(connect(&address, Some(&token), None).await?);
+        let run_id = find_or_submit(&mut client, &spec, text).await?;
+        eprintln!(
+            "evolving run {run_id}: population {}, {} generations, {} evaluations, {capacity} at once; database {}",
+            spec.evolution.population_size,
+            spec.evolution.generations,
+            spec.total_evaluations(),
+            db.display()
+        );
+        let watched = tokio::select! {
+            r = watch(&mut client, run_id) => r,
+            _ = tokio::signal::ctrl_c() => {
+                eprintln!("interrupted: the run stays in {} and resumes when the same command runs again", db.display());
+                Err(anyhow::anyhow!("interrupted"))
+            }
+        };
+        let results = match &watched {
+            Ok(_) => Some(fetch_results(&mut client, run_id, true).await?),
+            Err(_) => None,
+        };
+        let _ = stop_worker.send(());
+        let _ = worker.await;
+        coordinator.shutdown().await?;
+        let end = watched?;
+        let results = results.expect("fetched when the watch succeeded");
+        write_results(&results, &args.out)?;
+        print_summary(&end);
+        println!(
+            "wrote {} in {:.1} s (front: {} members)",
+            args.out.display(),
+            start.elapsed().as_secs_f64(),
+            results.pareto_front.len()
+        );
+        if end.state != RunState::Finished {
+            bail!("the run ended {}", end.state.as_str());
+        }
+        Ok(())
+    })
+}
+
+/// The id of an unfinished or finished run with this exact spec in the database, or of a
+/// newly submitted one.
+async fn find_or_submit(
+    client: &mut CoordinatorClient,
+    spec: &RunSpec,
+    text: String,
+) -> anyhow::Result<u64> {
+    let runs = client
+        .list_runs(pb::ListRunsRequest {})
+        .await
+        .map_err(|s| anyhow::anyhow!("{}", s.message()))?
+        .into_inner()
+        .runs;
+    for r in runs.iter().rev() {
+        let summary = RunSummary::try_from(r)?;
+        if matches!(summary.state, RunState::Running | RunState::Finished)
+            && RunSpec::from_toml_str(&summary.spec_toml).is_ok_and(|s| &s == spec)
+        {
+            eprintln!(
+                "resuming run {} from the database ({}/{} evaluations stored)",
+                summary.run_id, summary.evaluations, summary.evaluations_total
+            );
+            return Ok(summary.run_id);
+        }
+    }
+    let run = client
+        .submit_run(pb::SubmitRunRequest { spec_toml: text })
+        .await
+        .map_err(|s| anyhow::anyhow!("{}", s.message()))?
+        .into_inner()
+        .run
+        .context("the coordinator answered without a run")?;
+    Ok(run.run_id)
+}

@@ -1,0 +1,575 @@
+//! The driver: one dedicated OS thread that owns the [`Core`] and the [`Store`], takes
+//! commands from the async services over a channel, persists what each batch of commands
+//! produced in one transaction, and only then answers them (persist before acknowledge) and
+//! publishes the runs' events. Nothing here runs on the async runtime.
+
+use std::collections::{HashMap, VecDeque};
+use std::sync::mpsc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use mfprc_proto::{JobResult, RunEvent, RunId, RunResults, RunSpec, RunSummary};
+use thiserror::Error;
+use tokio::sync::{broadcast, oneshot};
+
+use crate::core::{Action, Assignment, Core, CoreError, CoreStats, LeaseId, ReportAck, WorkerId};
+use crate::store::{Store, StoreError};
+
+/// Events buffered per watched run before slow watchers skip some.
+const EVENT_BUFFER: usize = 4096;
+/// Most commands handled (and committed) together.
+const MAX_BATCH: usize = 512;
+
+/// Why a command failed.
+#[derive(Debug, Error)]
+pub enum DriverError {
+    #[error(transparent)]
+    Core(#[from] CoreError),
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("the coordinator is shutting down")]
+    Stopped,
+}
+
+/// What [`Handle::register`] tells a worker.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Registration {
+    pub worker_id: WorkerId,
+    pub heartbeat_interval: Duration,
+    pub lease_timeout: Duration,
+}
+
+/// A watch subscription: the run now, and its future events (none once it has ended).
+#[derive(Debug)]
+pub struct Subscription {
+    pub snapshot: RunSummary,
+    pub events: Option<broadcast::Receiver<RunEvent>>,
+}
+
+type Reply<T> = oneshot::Sender<Result<T, DriverError>>;
+
+enum Command {
+    Submit {
+        spec: Box<RunSpec>,
+        spec_toml: String,
+        reply: Reply<RunSummary>,
+    },
+    GetRun {
+        run_id: RunId,
+        reply: Reply<RunSummary>,
+    },
+    ListRuns {
+        reply: Reply<Vec<RunSummary>>,
+    },
+    Watch {
+        run_id: RunId,
+        reply: Reply<Subscription>,
+    },
+    Cancel {
+        run_id: RunId,
+        reply: Reply<RunSummary>,
+    },
+    Results {
+        run_id: RunId,
+        include_evaluations: bool,
+        reply: Reply<RunResults>,
+    },
+    Register {
+        name: String,
+        capacity: u32,
+        reply: Reply<Registration>,
+    },
+    Acquire {
+        worker: WorkerId,
+        max: u32,
+        wait: Duration,
+        reply: Reply<Vec<Assignment>>,
+    },
+    Heartbeat {
+        worker: WorkerId,
+        leases: Vec<LeaseId>,
+        reply: Reply<Vec<LeaseId>>,
+    },
+    Report {
+        worker: WorkerId,
+        lease_id: LeaseId,
+        result: Box<JobResult>,
+        reply: Reply<ReportAck>,
+    },
+    Release {
+        worker: WorkerId,
+        leases: Vec<LeaseId>,
+        reply: Reply<()>,
+    },
+    Deregister {
+        worker: WorkerId,
+        reply: Reply<()>,
+    },
+    Stats {
+        reply: Reply<CoreStats>,
+    },
+    /// Ends every watch stream and long poll, and refuses new leases (graceful shutdown).
+    Drain {
+        reply: Reply<()>,
+    },
+    Stop,
+}
+
+/// The async side's handle on the driver (cheap to clone).
+#[derive(Clone, Debug)]
+pub struct Handle {
+    tx: mpsc::Sender<Command>,
+}
+
+impl std::fmt::Debug for Command {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Command")
+    }
+}
+
+macro_rules! call {
+    ($self:ident, $variant:ident { $($field:ident),* }) => {{
+        let (reply, rx) = oneshot::channel();
+        $self
+            .tx
+            .send(Command::$variant { $($field,)* reply })
+            .map_err(|_| DriverError::Stopped)?;
+        rx.await.map_err(|_| DriverError::Stopped)?
+    }};
+}
+
+impl Handle {
+    pub async fn submit(
+        &self,
+        spec: RunSpec,
+        spec_toml: String,
+    ) -> Result<RunSummary, DriverError> {
+        let spec = Box::new(spec);
+        call!(self, Submit { spec, spec_toml })
+    }
+    pub async fn get_run(&self, run_id: RunId) -> Result<RunSummary, DriverError> {
+        call!(self, GetRun { run_id })
+    }
+    pub async fn list_runs(&self) -> Result<Vec<RunSummary>, DriverError> {
+        call!(self, ListRuns {})
+    }
+    pub async fn watch(&self, run_id: RunId) -> Result<Subscription, DriverError> {
+        call!(self, Watch { run_id })
+    }
+    pub async fn cancel(&self, run_id: RunId) -> Result<RunSummary, DriverError> {
+        call!(self, Cancel { run_id })
+    }
+    pub async fn results(
+        &self,
+        run_id: RunId,
+        include_evaluations: bool,
+    ) -> Result<RunResults, DriverError> {
+        call!(
+            self,
+            Results {
+                run_id,
+                include_evaluations
+            }
+        )
+    }
+    pub async fn register(&self, name: String, capacity: u32) -> Result<Registration, DriverError> {
+        call!(self, Register { name, capacity })
+    }
+    pub async fn acquire(
+        &self,
+        worker: WorkerId,
+        max: u32,
+        wait: Duration,
+    ) -> Result<Vec<Assignment>, DriverError> {
+        call!(self, Acquire { worker, max, wait })
+    }
+    pub async fn heartbeat(
+        &self,
+        worker: WorkerId,
+        leases: Vec<LeaseId>,
+    ) -> Result<Vec<LeaseId>, DriverError> {
+        call!(self, Heartbeat { worker, leases })
+    }
+    pub async fn report(
+        &self,
+        worker: WorkerId,
+        lease_id: LeaseId,
+        result: JobResult,
+    ) -> Result<ReportAck, DriverError> {
+        let result = Box::new(result);
+        call!(
+            self,
+            Report {
+                worker,
+                lease_id,
+                result
+            }
+        )
+    }
+    pub async fn release(&self, worker: WorkerId, leases: Vec<LeaseId>) -> Result<(), DriverError> {
+        call!(self, Release { worker, leases })
+    }
+    pub async fn deregister(&self, worker: WorkerId) -> Result<(), DriverError> {
+        call!(self, Deregister { worker })
+    }
+    pub async fn stats(&self) -> Result<CoreStats, DriverError> {
+        call!(self, Stats {})
+    }
+    /// Ends watch streams and long polls; new leases are refused from now on.
+    pub async fn drain(&self) -> Result<(), DriverError> {
+        call!(self, Drain {})
+    }
+}
+
+/// The driver thread.
+#[derive(Debug)]
+pub struct Driver {
+    thread: Option<JoinHandle<Result<(), StoreError>>>,
+    tx: mpsc::Sender<Command>,
+}
+
+impl Driver {
+    /// Starts the thread with a restored core and its store.
+    pub fn start(core: Core, store: Store) -> (Driver, Handle) {
+        let (tx, rx) = mpsc::channel();
+        let thread = std::thread::Builder::new()
+            .name("mfprc-driver".into())
+            .spawn(move || DriverLoop::new(core, store).run(rx))
+            .expect("the driver thread starts");
+        (
+            Driver {
+                thread: Some(thread),
+                tx: tx.clone(),
+            },
+            Handle { tx },
+        )
+    }
+
+    /// Stops the thread after the commands already sent, and waits for it (blocking).
+    pub fn stop(mut self) -> Result<(), StoreError> {
+        let _ = self.tx.send(Command::Stop);
+        match self.thread.take().map(JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => {
+                tracing::error!("the driver thread panicked");
+                Ok(())
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// `true` once the thread has ended (a store failure ends it).
+    pub fn is_finished(&self) -> bool {
+        self.thread.as_ref().is_none_or(JoinHandle::is_finished)
+    }
+}
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.tx.send(Command::Stop);
+    }
+}
+
+struct Parked {
+    worker: WorkerId,
+    max: u32,
+    deadline: Instant,
+    reply: Reply<Vec<Assignment>>,
+}
+
+/// Answers are sent after the batch is persisted.
+type Deferred = Box<dyn FnOnce() + Send>;
+
+fn defer<T: Send + 'static>(reply: Reply<T>, value: Result<T, DriverError>) -> Deferred {
+    Box::new(move || {
+        let _ = reply.send(value);
+    })
+}
+
+struct DriverLoop {
+    core: Core,
+    store: Store,
+    parked: VecDeque<Parked>,
+    watchers: HashMap<RunId, broadcast::Sender<RunEvent>>,
+    draining: bool,
+    /// Actions already committed within the current batch whose events are unpublished.
+    committed: Vec<Action>,
+}
+
+fn unix_ms() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as i64)
+}
+
+impl DriverLoop {
+    fn new(core: Core, store: Store) -> DriverLoop {
+        DriverLoop {
+            core,
+            store,
+            parked: VecDeque::new(),
+            watchers: HashMap::new(),
+            draining: false,
+            committed: Vec::new(),
+        }
+    }
+
+    fn run(mut self, rx: mpsc::Receiver<Command>) -> Result<(), StoreError> {
+        // Actions of the restore (runs failed or finished while restoring) go first.
+        let restored = self.core.drain_actions();
+        self.store.apply(&restored)?;
+        loop {
+            let now = Instant::now();
+            let next = [
+                self.core.next_deadline(),
+                self.parked.iter().map(|p| p.deadline).min(),
+            ]
+            .into_iter()
+            .flatten()
+            .min()
+            .map_or(Duration::from_secs(1), |d| d.saturating_duration_since(now))
+            .min(Duration::from_secs(1));
+            let mut batch = Vec::new();
+            match rx.recv_timeout(next) {
+                Ok(c) => batch.push(c),
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => return Ok(()),
+            }
+            while batch.len() < MAX_BATCH {
+                match rx.try_recv() {
+                    Ok(c) => batch.push(c),
+                    Err(_) => break,
+                }
+            }
+            let now = Instant::now();
+            let now_ms = unix_ms();
+            self.core.tick(now, now_ms);
+            let mut replies: Vec<Deferred> = Vec::new();
+            let mut watches = Vec::new();
+            let mut stop = false;
+            for command in batch {
+                match command {
+                    Command::Watch { run_id, reply } => watches.push((run_id, reply)),
+                    Command::Stop => stop = true,
+                    c => self.handle(c, now, now_ms, &mut replies),
+                }
+            }
+            self.serve_parked(now, &mut replies);
+            let actions = self.core.drain_actions();
+            if let Err(e) = self.store.apply(&actions) {
+                tracing::error!(error = %e, "cannot persist; the coordinator stops (a restart resumes from the database)");
+                return Err(e);
+            }
+            for reply in replies {
+                reply();
+            }
+            let early = std::mem::take(&mut self.committed);
+            self.publish(early);
+            self.publish(actions);
+            for (run_id, reply) in watches {
+                let r = self.subscribe(run_id);
+                let _ = reply.send(r);
+            }
+            if stop {
+                for p in self.parked.drain(..) {
+                    let _ = p.reply.send(Ok(Vec::new()));
+                }
+                return Ok(());
+            }
+        }
+    }
+
+    fn handle(&mut self, command: Command, now: Instant, now_ms: i64, replies: &mut Vec<Deferred>) {
+        let core = &mut self.core;
+        match command {
+            Command::Submit {
+                spec,
+                spec_toml,
+                reply,
+            } => {
+                let r = core
+                    .submit(now_ms, *spec, spec_toml)
+                    .map(|id| core.summary(id).expect("just submitted"))
+                    .map_err(DriverError::from);
+                replies.push(defer(reply, r));
+            }
+            Command::GetRun { run_id, reply } => {
+                let r = core
+                    .summary(run_id)
+                    .ok_or(DriverError::Core(CoreError::UnknownRun(run_id)));
+                replies.push(defer(reply, r));
+            }
+            Command::ListRuns { reply } => replies.push(defer(reply, Ok(core.summaries()))),
+            Command::Cancel { run_id, reply } => {
+                let r = core.cancel(run_id, now_ms).map_err(DriverError::from);
+                replies.push(defer(reply, r));
+            }
+            Command::Results {
+                run_id,
+                include_evaluations,
+                reply,
+            } => {
+                let r = match core.results(run_id) {
+                    None => Err(DriverError::Core(CoreError::UnknownRun(run_id))),
+                    Some(mut results) => {
+                        if include_evaluations {
+                            // Rows of this batch are not committed yet: commit what the
+                            // batch has produced so far first, so the answer is current.
+                            let pending = core.drain_actions();
+                            match self.store.apply(&pending) {
+                                Ok(()) => {
+                                    self.committed.extend(pending);
+                                    self.store
+                                        .evaluations(run_id)
+                                        .map(|e| {
+                                            results.evaluations = e;
+                                            results
+                                        })
+                                        .map_err(DriverError::from)
+                                }
+                                Err(e) => Err(DriverError::from(e)),
+                            }
+                        } else {
+                            Ok(results)
+                        }
+                    }
+                };
+                replies.push(defer(reply, r));
+            }
+            Command::Register {
+                name,
+                capacity,
+                reply,
+            } => {
+                let worker_id = core.register(now, &name, capacity);
+                let r = Registration {
+                    worker_id,
+                    heartbeat_interval: core.config().heartbeat_interval,
+                    lease_timeout: core.config().lease_timeout,
+                };
+                replies.push(defer(reply, Ok(r)));
+            }
+            Command::Acquire {
+                worker,
+                max,
+                wait,
+                reply,
+            } => {
+                if self.draining {
+                    replies.push(defer(reply, Ok(Vec::new())));
+                    return;
+                }
+                match core.acquire(now, &worker, max) {
+                    Ok(items) if items.is_empty() && !wait.is_zero() => {
+                        self.parked.push_back(Parked {
+                            worker,
+                            max,
+                            deadline: now + wait,
+                            reply,
+                        });
+                    }
+                    r => replies.push(defer(reply, r.map_err(DriverError::from))),
+                }
+            }
+            Command::Heartbeat {
+                worker,
+                leases,
+                reply,
+            } => {
+                let r = core
+                    .heartbeat(now, &worker, &leases)
+                    .map_err(DriverError::from);
+                replies.push(defer(reply, r));
+            }
+            Command::Report {
+                worker,
+                lease_id,
+                result,
+                reply,
+            } => {
+                let r = core
+                    .report(now, now_ms, &worker, lease_id, *result)
+                    .map_err(DriverError::from);
+                replies.push(defer(reply, r));
+            }
+            Command::Release {
+                worker,
+                leases,
+                reply,
+            } => {
+                let r = core.release(&worker, &leases).map_err(DriverError::from);
+                replies.push(defer(reply, r));
+            }
+            Command::Deregister { worker, reply } => {
+                let r = core.deregister(&worker).map_err(DriverError::from);
+                replies.push(defer(reply, r));
+            }
+            Command::Stats { reply } => replies.push(defer(reply, Ok(core.stats()))),
+            Command::Drain { reply } => {
+                self.draining = true;
+                self.watchers.clear();
+                for p in self.parked.drain(..) {
+                    replies.push(defer(p.reply, Ok(Vec::new())));
+                }
+                replies.push(defer(reply, Ok(())));
+            }
+            Command::Watch { .. } | Command::Stop => unreachable!("handled by the loop"),
+        }
+    }
+
+    /// Answers parked long polls that now have work, or whose wait is over.
+    fn serve_parked(&mut self, now: Instant, replies: &mut Vec<Deferred>) {
+        let mut still = VecDeque::new();
+        while let Some(p) = self.parked.pop_front() {
+            if p.reply.is_closed() {
+                continue;
+            }
+            if self.core.has_queued_work() {
+                match self.core.acquire(now, &p.worker, p.max) {
+                    Ok(items) if items.is_empty() && p.deadline > now => still.push_back(p),
+                    r => replies.push(defer(p.reply, r.map_err(DriverError::from))),
+                }
+            } else if p.deadline <= now {
+                replies.push(defer(p.reply, Ok(Vec::new())));
+            } else {
+                still.push_back(p);
+            }
+        }
+        self.parked = still;
+    }
+
+    fn publish(&mut self, actions: Vec<Action>) {
+        for action in actions {
+            if let Action::Event { run_id, event } = action {
+                let ended = matches!(event, RunEvent::Ended(_));
+                if let Some(tx) = self.watchers.get(&run_id) {
+                    let _ = tx.send(event);
+                }
+                if ended {
+                    self.watchers.remove(&run_id);
+                }
+            }
+        }
+    }
+
+    fn subscribe(&mut self, run_id: RunId) -> Result<Subscription, DriverError> {
+        let snapshot = self
+            .core
+            .summary(run_id)
+            .ok_or(DriverError::Core(CoreError::UnknownRun(run_id)))?;
+        if snapshot.state.is_terminal() || self.draining {
+            return Ok(Subscription {
+                snapshot,
+                events: None,
+            });
+        }
+        let tx = self
+            .watchers
+            .entry(run_id)
+            .or_insert_with(|| broadcast::channel(EVENT_BUFFER).0);
+        Ok(Subscription {
+            snapshot,
+            events: Some(tx.subscribe()),
+        })
+    }
+}

@@ -1,0 +1,22 @@
+//! The mfprc coordinator: runs NSGA-II for every submitted run and dispatches candidate
+//! evaluations to workers under leases.
+//!
+//! * [`core`]: the sans-io state machine (engines, work queue, leases, result cache).
+//! * [`store`]: the embedded SQLite store (runs, evaluations, checkpoints).
+//! * [`driver`]: the thread that owns both and persists before it acknowledges.
+//! * [`service`]: the gRPC services and the one error-to-status mapping.
+//! * [`server`]: start-up (restore), health, reflection, TLS, token, graceful shutdown.
+//! * [`config`]: the daemon's configuration (TOML + environment).
+
+pub mod config;
+pub mod core;
+pub mod driver;
+pub mod server;
+pub mod service;
+pub mod store;
+
+pub use config::{ConfigError, CoordinatorConfig, LogFormat, TlsConfig};
+pub use core::{Action, Assignment, Core, CoreConfig, CoreError, CoreStats, LeaseId, WorkerId};
+pub use driver::{DriverError, Handle};
+pub use server::{Coordinator, CoordinatorError};
+pub use store::{Durability, Store, StoreError};

@@ -1,0 +1,399 @@
+//! The embedded SQLite store: run specs, every evaluation, and engine checkpoints.
+//!
+//! Reals are stored losslessly: vectors of f64 (genes, objectives) as BLOBs of little-endian
+//! bit patterns, scalars as REAL (IEEE doubles). The database runs in WAL mode with
+//! `synchronous = NORMAL` by default (a committed transaction survives the process being
+//! killed; `durability = "full"` also survives power loss).
+
+use std::path::Path;
+
+use mfprc_nsga2::{CandidateId, Outcome};
+use mfprc_proto::{CacheKey, EvaluationRecord, RunId, RunState};
+use rusqlite::{Connection, OptionalExtension, params};
+use thiserror::Error;
+
+use crate::core::{Action, StoredRun};
+
+const SCHEMA_VERSION: i64 = 1;
+
+const SCHEMA: &str = "
+CREATE TABLE IF NOT EXISTS meta (
+    key   TEXT PRIMARY KEY,
+    value TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS runs (
+    run_id           INTEGER PRIMARY KEY,
+    name             TEXT NOT NULL,
+    spec_toml        TEXT NOT NULL,
+    spec_json        TEXT NOT NULL,
+    state            TEXT NOT NULL,
+    created_unix_ms  INTEGER NOT NULL,
+    finished_unix_ms INTEGER,
+    error            TEXT
+);
+CREATE TABLE IF NOT EXISTS evaluations (
+    run_id           INTEGER NOT NULL REFERENCES runs(run_id),
+    candidate_id     INTEGER NOT NULL,
+    generation       INTEGER NOT NULL,
+    genes            BLOB NOT NULL,
+    objectives       BLOB,
+    failure          TEXT,
+    worker_id        TEXT NOT NULL,
+    lease_id         INTEGER NOT NULL,
+    duration_s       REAL NOT NULL,
+    cached           INTEGER NOT NULL,
+    diagnostics_json TEXT NOT NULL,
+    cache_key        BLOB NOT NULL,
+    PRIMARY KEY (run_id, candidate_id)
+);
+CREATE TABLE IF NOT EXISTS checkpoints (
+    run_id     INTEGER NOT NULL REFERENCES runs(run_id),
+    generation INTEGER NOT NULL,
+    engine     BLOB NOT NULL,
+    PRIMARY KEY (run_id, generation)
+);
+";
+
+/// How hard a commit is made durable.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Durability {
+    /// Survives the process being killed (WAL, `synchronous = NORMAL`).
+    #[default]
+    Normal,
+    /// Also survives power loss (`synchronous = FULL`).
+    Full,
+}
+
+/// A failed database operation.
+#[derive(Debug, Error)]
+pub enum StoreError {
+    #[error("database: {0}")]
+    Sqlite(#[from] rusqlite::Error),
+    #[error("database {path}: schema version {found}, this coordinator uses {expected}")]
+    Schema {
+        path: String,
+        found: i64,
+        expected: i64,
+    },
+    #[error("corrupt row in {table}: {reason}")]
+    Corrupt { table: &'static str, reason: String },
+}
+
+/// The store (one connection; the coordinator's driver thread owns it).
+#[derive(Debug)]
+pub struct Store {
+    conn: Connection,
+}
+
+fn f64s_to_blob(v: &[f64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_bits().to_le_bytes()).collect()
+}
+
+fn blob_to_f64s(b: &[u8]) -> Result<Vec<f64>, StoreError> {
+    if !b.len().is_multiple_of(8) {
+        return Err(StoreError::Corrupt {
+            table: "evaluations",
+            reason: format!("a vector blob of {} bytes", b.len()),
+        });
+    }
+    Ok(b.chunks_exact(8)
+        .map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes"))))
+        .collect())
+}
+
+impl Store {
+    /// Opens (creating if needed) the database at `path`.
+    pub fn open(path: &Path, durability: Durability) -> Result<Store, StoreError> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            let _ = std::fs::create_dir_all(dir);
+        }
+        let conn = Connection::open(path)?;
+        Store::init(conn, durability, &path.display().to_string())
+    }
+
+    /// A database in memory (tests, benchmarks).
+    pub fn open_in_memory() -> Result<Store, StoreError> {
+        Store::init(
+            Connection::open_in_memory()?,
+            Durability::Normal,
+            ":memory:",
+        )
+    }
+
+    fn init(conn: Connection, durability: Durability, path: &str) -> Result<Store, StoreError> {
+        conn.busy_timeout(std::time::Duration::from_secs(10))?;
+        conn.pragma_update(None, "journal_mode", "WAL")?;
+        conn.pragma_update(
+            None,
+            "synchronous",
+            match durability {
+                Durability::Normal => "NORMAL",
+                Durability::Full => "FULL",
+            },
+        )?;
+        conn.pragma_update(None, "foreign_keys", "ON")?;
+        conn.execute_batch(SCHEMA)?;
+        let found: Option<String> = conn
+            .query_row(
+                "SELECT value FROM meta WHERE key = 'schema_version'",
+                [],
+                |r| r.get(0),
+            )
+            .optional()?;
+        match found {
+            None => {
+                conn.execute(
+                    "INSERT INTO meta (key, value) VALUES ('schema_version', ?1)",
+                    [SCHEMA_VERSION.to_string()],
+                )?;
+            }
+            Some(v) => {
+                let found = v.parse::<i64>().unwrap_or(-1);
+                if found != SCHEMA_VERSION {
+                    return Err(StoreError::Schema {
+                        path: path.to_string(),
+                        found,
+                        expected: SCHEMA_VERSION,
+                    });
+                }
+            }
+        }
+        Ok(Store { conn })
+    }
+
+    /// Carries out the persisting actions in one transaction (events are skipped).
+    pub fn apply(&mut self, actions: &[Action]) -> Result<(), StoreError> {
+        if !actions.iter().any(|a| !matches!(a, Action::Event { .. })) {
+            return Ok(());
+        }
+        let tx = self.conn.transaction()?;
+        for action in actions {
+            match action {
+                Action::InsertRun {
+                    run_id,
+                    name,
+                    spec_toml,
+                    spec_json,
+                    created_unix_ms,
+                } => {
+                    tx.prepare_cached(
+                        "INSERT INTO runs (run_id, name, spec_toml, spec_json, state, created_unix_ms)
+                         VALUES (?1, ?2, ?3, ?4, 'running', ?5)",
+                    )?
+                    .execute(params![*run_id as i64, name, spec_toml, spec_json, created_unix_ms])?;
+                }
+                Action::UpdateRun {
+                    run_id,
+                    state,
+                    finished_unix_ms,
+                    error,
+                } => {
+                    tx.prepare_cached(
+                        "UPDATE runs SET state = ?2, finished_unix_ms = ?3, error = ?4 WHERE run_id = ?1",
+                    )?
+                    .execute(params![*run_id as i64, state.as_str(), finished_unix_ms, error])?;
+                }
+                Action::StoreEvaluation(e) => {
+                    tx.prepare_cached(
+                        "INSERT OR IGNORE INTO evaluations (run_id, candidate_id, generation, genes,
+                             objectives, failure, worker_id, lease_id, duration_s, cached,
+                             diagnostics_json, cache_key)
+                         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
+                    )?
+                    .execute(params![
+                        e.run_id as i64,
+                        e.candidate_id.0 as i64,
+                        e.generation,
+                        f64s_to_blob(&e.genes),
+                        e.outcome.objectives().map(f64s_to_blob),
+                        e.failure,
+                        e.worker_id,
+                        e.lease_id as i64,
+                        e.duration_s,
+                        e.cached,
+                        e.diagnostics_json,
+                        &e.cache_key.0[..],
+                    ])?;
+                }
+                Action::StoreCheckpoint {
+                    run_id,
+                    generation,
+                    engine,
+                } => {
+                    tx.prepare_cached(
+                        "INSERT OR REPLACE INTO checkpoints (run_id, generation, engine) VALUES (?1, ?2, ?3)",
+                    )?
+                    .execute(params![*run_id as i64, generation, engine])?;
+                }
+                Action::Event { .. } => {}
+            }
+        }
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// Every stored run with its latest checkpoint and evaluations, in run-id order.
+    pub fn load_runs(&self) -> Result<Vec<StoredRun>, StoreError> {
+        let mut stmt = self.conn.prepare(
+            "SELECT run_id, spec_json, spec_toml, state, created_unix_ms, finished_unix_ms, error
+             FROM runs ORDER BY run_id",
+        )?;
+        let rows = stmt.query_map([], |r| {
+            Ok((
+                r.get::<_, i64>(0)?,
+                r.get::<_, String>(1)?,
+                r.get::<_, String>(2)?,
+                r.get::<_, String>(3)?,
+                r.get::<_, i64>(4)?,
+                r.get::<_, Option<i64>>(5)?,
+                r.get::<_, Option<String>>(6)?,
+            ))
+        })?;
+        let mut out = Vec::new();
+        for row in rows {
+            let (run_id, spec_json, spec_toml, state, created, finished, error) = row?;
+            let run_id = run_id as RunId;
+            let state = RunState::parse(&state).ok_or_else(|| StoreError::Corrupt {
+                table: "runs",
+                reason: format!("run {run_id} has state {state:?}"),
+            })?;
+            let checkpoint: Option<Vec<u8>> = self
+                .conn
+                .query_row(
+                    "SELECT engine FROM checkpoints WHERE run_id = ?1 ORDER BY generation DESC LIMIT 1",
+                    [run_id as i64],
+                    |r| r.get(0),
+                )
+                .optional()?;
+            out.push(StoredRun {
+                run_id,
+                spec_json,
+                spec_toml,
+                state,
+                created_unix_ms: created,
+                finished_unix_ms: finished,
+                error,
+                checkpoint,
+                evaluations: self.evaluations(run_id)?,
+            });
+        }
+        Ok(out)
+    }
+
+    /// Every stored evaluation of a run, in candidate order.
+    pub fn evaluations(&self, run_id: RunId) -> Result<Vec<EvaluationRecord>, StoreError> {
+        let mut stmt = self.conn.prepare_cached(
+            "SELECT candidate_id, generation, genes, objectives, failure, worker_id, lease_id,
+                    duration_s, cached, diagnostics_json, cache_key
+             FROM evaluations WHERE run_id = ?1 ORDER BY candidate_id",
+        )?;
+        let rows = stmt.query_map([run_id as i64], |r| {
+            Ok((
+                r.get::<_, i64>(0)?,
+                r.get::<_, u32>(1)?,
+                r.get::<_, Vec<u8>>(2)?,
+                r.get::<_, Option<Vec<u8>>>(3)?,
+                r.get::<_, Option<String>>(4)?,
+                r.get::<_, String>(5)?,
+                r.get::<_, i64>(6)?,
+                r.get::<_, f64>(7)?,
+                r.get::<_, bool>(8)?,
+                r.get::<_, String>(9)?,
+                r.get::<_, Vec<u8>>(10)?,
+            ))
+        })?;
+        let mut out = Vec::new();
+        for row in rows {
+            let (
+                cand,
+                generation,
+                genes,
+                objectives,
+                failure,
+                worker_id,
+                lease,
+                dur,
+                cached,
+                diag,
+                key,
+            ) = row?;
+            let cache_key: [u8; 32] =
+                key.as_slice().try_into().map_err(|_| StoreError::Corrupt {
+                    table: "evaluations",
+                    reason: format!("cache key of {} bytes", key.len()),
+                })?;
+            out.push(EvaluationRecord {
+                run_id,
+                candidate_id: CandidateId(cand as u64),
+                generation,
+                genes: blob_to_f64s(&genes)?,
+                outcome: match objectives {
+                    Some(b) => Outcome::Objectives(blob_to_f64s(&b)?),
+                    None => Outcome::Failed,
+                },
+                failure,
+                worker_id,
+                lease_id: lease as u64,
+                duration_s: dur,
+                cached,
+                diagnostics_json: diag,
+                cache_key: CacheKey(cache_key),
+            });
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn evaluations_round_trip_bit_for_bit() {
+        let mut store = Store::open_in_memory().unwrap();
+        let record = EvaluationRecord {
+            run_id: 1,
+            candidate_id: CandidateId(7),
+            generation: 0,
+            genes: vec![0.1, -0.0, 1e-310, f64::MAX],
+            outcome: Outcome::Objectives(vec![f64::MIN_POSITIVE, 2.5, -20.0]),
+            failure: Some("diverged".into()),
+            worker_id: "w1".into(),
+            lease_id: u64::MAX - 3,
+            duration_s: 0.125,
+            cached: false,
+            diagnostics_json: "{}".into(),
+            cache_key: CacheKey([9; 32]),
+        };
+        store
+            .apply(&[
+                Action::InsertRun {
+                    run_id: 1,
+                    name: "t".into(),
+                    spec_toml: String::new(),
+                    spec_json: "{}".into(),
+                    created_unix_ms: 5,
+                },
+                Action::StoreEvaluation(Box::new(record.clone())),
+                Action::StoreCheckpoint {
+                    run_id: 1,
+                    generation: 0,
+                    engine: vec![1, 2, 3],
+                },
+                Action::StoreCheckpoint {
+                    run_id: 1,
+                    generation: 1,
+                    engine: vec![4],
+                },
+            ])
+            .unwrap();
+        let runs = store.load_runs().unwrap();
+        assert_eq!(runs.len(), 1);
+        assert_eq!(runs[0].checkpoint.as_deref(), Some(&[4u8][..]));
+        let back = &runs[0].evaluations[0];
+        assert_eq!(back, &record);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&back.genes), bits(&record.genes));
+    }
+}

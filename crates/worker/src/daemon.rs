@@ -1,0 +1,402 @@
+//! The worker loop: connect (with backoff), register, pull leased jobs up to capacity, run
+//! them on blocking threads, report results, heartbeat; on shutdown stop pulling, finish or
+//! hand back what is held, and deregister.
+
+use std::collections::BTreeSet;
+use std::future::Future;
+use std::pin::Pin;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use mfprc_proto::client::connect;
+use mfprc_proto::{Job, JobResult, WorkerHubClient, pb};
+use thiserror::Error;
+use tokio::sync::watch;
+use tokio::task::JoinSet;
+use tonic::{Code, Status};
+
+use crate::config::WorkerConfig;
+use crate::execute::execute;
+
+/// Why a worker gave up.
+#[derive(Debug, Error)]
+pub enum WorkerError {
+    #[error("the coordinator refused the token")]
+    Unauthenticated,
+    #[error("invalid setup: {0}")]
+    Setup(String),
+}
+
+/// Counters of a worker's life, returned when it stops.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WorkerStats {
+    pub sessions: u64,
+    pub evaluated: u64,
+    pub accepted: u64,
+    pub handed_back: u64,
+}
+
+enum SessionEnd {
+    Stopped,
+    Lost(String),
+}
+
+/// Exponential backoff with jitter between `min` and `max`.
+struct Backoff {
+    min: Duration,
+    max: Duration,
+    current: Duration,
+    seed: u64,
+}
+
+impl Backoff {
+    fn new(min: Duration, max: Duration) -> Backoff {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos() as u64);
+        let seed = ((std::process::id() as u64) << 32) ^ nanos;
+        Backoff {
+            min,
+            max,
+            current: min,
+            seed: seed | 1,
+        }
+    }
+
+    fn next(&mut self) -> Duration {
+        // xorshift for jitter in [0.5, 1.0) of the current step.
+        self.seed ^= self.seed << 13;
+        self.seed ^= self.seed >> 7;
+        self.seed ^= self.seed << 17;
+        let jitter = 0.5 + (self.seed >> 11) as f64 / (1u64 << 53) as f64 * 0.5;
+        let d = self.current.mul_f64(jitter);
+        self.current = (self.current * 2).min(self.max);
+        d
+    }
+
+    fn reset(&mut self) {
+        self.current = self.min;
+    }
+}
+
+/// Runs a worker until `shutdown` resolves (then drains and returns) or the coordinator
+/// refuses its token. Coordinator outages are waited out with backoff.
+pub async fn run(
+    config: WorkerConfig,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> Result<WorkerStats, WorkerError> {
+    let (stop_tx, stop_rx) = watch::channel(false);
+    tokio::spawn(async move {
+        shutdown.await;
+        let _ = stop_tx.send(true);
+    });
+    let mut stats = WorkerStats::default();
+    let mut backoff = Backoff::new(
+        Duration::from_millis(50),
+        Duration::from_secs_f64(config.reconnect_max_s),
+    );
+    let tls = config.client_tls();
+    let name = config.name.clone().unwrap_or_else(|| "worker".into());
+    loop {
+        if *stop_rx.borrow() {
+            return Ok(stats);
+        }
+        let channel = match connect(&config.coordinator, config.token.as_deref(), tls.as_ref())
+            .await
+        {
+            Ok(c) => c,
+            Err(mfprc_proto::ConnectError::Connect { reason, .. }) => {
+                tracing::warn!(coordinator = %config.coordinator, %reason, "coordinator unreachable; retrying");
+                if wait_or_stop(backoff.next(), &stop_rx).await {
+                    return Ok(stats);
+                }
+                continue;
+            }
+            Err(e) => return Err(WorkerError::Setup(e.to_string())),
+        };
+        let mut client = WorkerHubClient::new(channel);
+        let registration = client
+            .register(pb::RegisterRequest {
+                name: name.clone(),
+                capacity: config.capacity(),
+                version: concat!("mfprc-worker ", env!("CARGO_PKG_VERSION")).into(),
+            })
+            .await;
+        let reg = match registration {
+            Ok(r) => r.into_inner(),
+            Err(s) if s.code() == Code::Unauthenticated => {
+                return Err(WorkerError::Unauthenticated);
+            }
+            Err(s) => {
+                tracing::warn!(code = ?s.code(), message = s.message(), "registration failed; retrying");
+                if wait_or_stop(backoff.next(), &stop_rx).await {
+                    return Ok(stats);
+                }
+                continue;
+            }
+        };
+        backoff.reset();
+        stats.sessions += 1;
+        tracing::info!(worker_id = %reg.worker_id, coordinator = %config.coordinator, capacity = config.capacity(), "registered");
+        let session = Session {
+            client,
+            worker_id: reg.worker_id,
+            heartbeat_interval: Duration::from_millis(reg.heartbeat_interval_ms.max(10) as u64),
+            lease_timeout: Duration::from_millis(reg.lease_timeout_ms.max(20) as u64),
+            capacity: config.capacity() as usize,
+            poll_wait_ms: config.poll_wait_ms,
+            drain_timeout: config.drain_timeout(),
+        };
+        match session.run(stop_rx.clone(), &mut stats).await {
+            SessionEnd::Stopped => return Ok(stats),
+            SessionEnd::Lost(reason) => {
+                tracing::warn!(%reason, "lost the coordinator; reconnecting");
+                if wait_or_stop(backoff.next(), &stop_rx).await {
+                    return Ok(stats);
+                }
+            }
+        }
+    }
+}
+
+/// Sleeps `d`; `true` when shutdown was asked for meanwhile.
+async fn wait_or_stop(d: Duration, stop: &watch::Receiver<bool>) -> bool {
+    let mut stop = stop.clone();
+    if *stop.borrow() {
+        return true;
+    }
+    tokio::select! {
+        _ = tokio::time::sleep(d) => *stop.borrow(),
+        _ = stop.changed() => true,
+    }
+}
+
+struct Session {
+    client: WorkerHubClient,
+    worker_id: String,
+    heartbeat_interval: Duration,
+    lease_timeout: Duration,
+    capacity: usize,
+    poll_wait_ms: u32,
+    drain_timeout: Duration,
+}
+
+type Acquire =
+    Pin<Box<dyn Future<Output = Result<tonic::Response<pb::AcquireWorkResponse>, Status>> + Send>>;
+
+fn is_connection_error(s: &Status) -> bool {
+    matches!(
+        s.code(),
+        Code::Unavailable | Code::Unknown | Code::Cancelled | Code::DeadlineExceeded
+    )
+}
+
+impl Session {
+    async fn run(self, mut stop: watch::Receiver<bool>, stats: &mut WorkerStats) -> SessionEnd {
+        let held: Arc<Mutex<BTreeSet<u64>>> = Arc::default();
+        let (lost_tx, mut lost_rx) = watch::channel::<Option<String>>(None);
+        let heartbeat = tokio::spawn(heartbeat_loop(
+            self.client.clone(),
+            self.worker_id.clone(),
+            held.clone(),
+            self.heartbeat_interval,
+            self.lease_timeout,
+            lost_tx,
+        ));
+        let mut jobs: JoinSet<(u64, Option<JobResult>)> = JoinSet::new();
+        let mut acquiring: Option<Acquire> = None;
+        let mut draining = *stop.borrow();
+        let mut drain_deadline: Option<tokio::time::Instant> =
+            draining.then(|| tokio::time::Instant::now() + self.drain_timeout);
+        let mut lost: Option<String> = None;
+        let mut handed_back = false;
+        loop {
+            if !draining && lost.is_none() && acquiring.is_none() && jobs.len() < self.capacity {
+                let mut client = self.client.clone();
+                let request = pb::AcquireWorkRequest {
+                    worker_id: self.worker_id.clone(),
+                    max_jobs: (self.capacity - jobs.len()) as u32,
+                    wait_ms: self.poll_wait_ms,
+                };
+                acquiring = Some(Box::pin(async move { client.acquire_work(request).await }));
+            }
+            if (draining || lost.is_some()) && jobs.is_empty() {
+                break;
+            }
+            tokio::select! {
+                r = async { acquiring.as_mut().expect("guarded").await }, if acquiring.is_some() => {
+                    acquiring = None;
+                    match r {
+                        Ok(response) => {
+                            for item in response.into_inner().items {
+                                self.start_job(item, &held, &mut jobs);
+                            }
+                        }
+                        Err(s) if s.code() == Code::NotFound => {
+                            lost = Some("the coordinator does not know this worker".into());
+                        }
+                        Err(s) if is_connection_error(&s) => {
+                            lost = Some(format!("acquire: {}", s.message()));
+                        }
+                        Err(s) => {
+                            tracing::warn!(worker_id = %self.worker_id, code = ?s.code(), message = s.message(), "acquire refused");
+                            tokio::time::sleep(Duration::from_millis(200)).await;
+                        }
+                    }
+                }
+                Some(done) = jobs.join_next(), if !jobs.is_empty() => {
+                    let Ok((lease_id, result)) = done else {
+                        tracing::error!(worker_id = %self.worker_id, "an evaluation task failed");
+                        continue;
+                    };
+                    let Some(result) = result else {
+                        // The evaluation panicked: keep no claim on the lease; it expires.
+                        held.lock().expect("lock").remove(&lease_id);
+                        continue;
+                    };
+                    stats.evaluated += 1;
+                    if self.report(lease_id, &result).await {
+                        stats.accepted += 1;
+                    }
+                    held.lock().expect("lock").remove(&lease_id);
+                }
+                _ = stop.changed(), if !draining => {
+                    draining = true;
+                    acquiring = None;
+                    drain_deadline = Some(tokio::time::Instant::now() + self.drain_timeout);
+                    tracing::info!(worker_id = %self.worker_id, running = jobs.len(), "stopping: finishing running evaluations");
+                }
+                _ = async { tokio::time::sleep_until(drain_deadline.expect("guarded")).await }, if draining && drain_deadline.is_some() => {
+                    let leases: Vec<u64> = held.lock().expect("lock").iter().copied().collect();
+                    tracing::info!(worker_id = %self.worker_id, leases = leases.len(), "drain timeout: handing back running evaluations");
+                    stats.handed_back += leases.len() as u64;
+                    let mut client = self.client.clone();
+                    let _ = client
+                        .release_work(pb::ReleaseWorkRequest { worker_id: self.worker_id.clone(), lease_ids: leases })
+                        .await;
+                    jobs.detach_all();
+                    handed_back = true;
+                    break;
+                }
+                _ = lost_rx.changed() => {
+                    if let Some(reason) = lost_rx.borrow().clone() {
+                        acquiring = None;
+                        lost.get_or_insert(reason);
+                    }
+                }
+            }
+        }
+        heartbeat.abort();
+        if draining {
+            let mut client = self.client.clone();
+            let _ = client
+                .deregister(pb::DeregisterRequest {
+                    worker_id: self.worker_id.clone(),
+                })
+                .await;
+            tracing::info!(worker_id = %self.worker_id, handed_back, "worker stopped");
+            SessionEnd::Stopped
+        } else {
+            SessionEnd::Lost(lost.unwrap_or_else(|| "session ended".into()))
+        }
+    }
+
+    fn start_job(
+        &self,
+        item: pb::WorkItem,
+        held: &Arc<Mutex<BTreeSet<u64>>>,
+        jobs: &mut JoinSet<(u64, Option<JobResult>)>,
+    ) {
+        let lease_id = item.lease_id;
+        held.lock().expect("lock").insert(lease_id);
+        let job: Result<Job, _> = item
+            .job
+            .ok_or(mfprc_proto::ConvertError::Missing("job"))
+            .and_then(Job::try_from);
+        tracing::debug!(worker_id = %self.worker_id, lease_id, run_id = item.run_id, candidate = item.candidate_id, "job leased");
+        jobs.spawn_blocking(move || {
+            let result = match job {
+                Ok(job) => {
+                    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(&job))).ok()
+                }
+                Err(e) => Some(JobResult {
+                    objectives: Vec::new(),
+                    failure: Some(e.to_string()),
+                    duration_s: 0.0,
+                    diagnostics_json: String::new(),
+                    unsupported: true,
+                }),
+            };
+            (lease_id, result)
+        });
+    }
+
+    /// Reports a result (retrying connection errors a few times); `true` when accepted.
+    async fn report(&self, lease_id: u64, result: &JobResult) -> bool {
+        let mut client = self.client.clone();
+        let request = pb::ReportResultRequest {
+            worker_id: self.worker_id.clone(),
+            lease_id,
+            result: Some(result.into()),
+        };
+        for attempt in 0..4u32 {
+            match client.report_result(request.clone()).await {
+                Ok(r) => {
+                    let r = r.into_inner();
+                    if !r.accepted {
+                        tracing::info!(worker_id = %self.worker_id, lease_id, reason = %r.reason, "result not accepted");
+                    }
+                    return r.accepted;
+                }
+                Err(s) if is_connection_error(&s) && attempt < 3 => {
+                    tokio::time::sleep(Duration::from_millis(100 << attempt)).await;
+                }
+                Err(s) => {
+                    tracing::warn!(worker_id = %self.worker_id, lease_id, code = ?s.code(), message = s.message(), "result refused");
+                    return false;
+                }
+            }
+        }
+        false
+    }
+}
+
+async fn heartbeat_loop(
+    mut client: WorkerHubClient,
+    worker_id: String,
+    held: Arc<Mutex<BTreeSet<u64>>>,
+    interval: Duration,
+    lease_timeout: Duration,
+    lost: watch::Sender<Option<String>>,
+) {
+    let mut last_ok = Instant::now();
+    loop {
+        tokio::time::sleep(interval).await;
+        let lease_ids: Vec<u64> = held.lock().expect("lock").iter().copied().collect();
+        match client
+            .heartbeat(pb::HeartbeatRequest {
+                worker_id: worker_id.clone(),
+                lease_ids,
+            })
+            .await
+        {
+            Ok(r) => {
+                last_ok = Instant::now();
+                let revoked = r.into_inner().revoked_lease_ids;
+                if !revoked.is_empty() {
+                    tracing::debug!(worker_id = %worker_id, ?revoked, "leases revoked by the coordinator");
+                }
+            }
+            Err(s) if s.code() == Code::NotFound => {
+                let _ = lost.send(Some("the coordinator forgot this worker".into()));
+                return;
+            }
+            Err(s) => {
+                if last_ok.elapsed() > lease_timeout {
+                    let _ = lost.send(Some(format!("heartbeat: {}", s.message())));
+                    return;
+                }
+            }
+        }
+    }
+}
