@@ -110,9 +110,65 @@ fn benches(c: &mut Criterion) {
     });
 }
 
+/// Baselines the fast paths replace, written out as the reference computes them.
+fn baselines(c: &mut Criterion) {
+    let [target_a, _] = Target::pair(&Phenotype::table2());
+    let y = outputs(&target_a, 35_000, 5000);
+    c.bench_function(
+        "baseline: direct shifted nrmse (sine per sample and shift)",
+        |b| {
+            b.iter(|| {
+                let mut best = f64::INFINITY;
+                for s in 0..=500i64 {
+                    let mut e = 0.0;
+                    for ch in 0..2 {
+                        let (mut sq, mut lo, mut hi) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
+                        for (k, yk) in y.iter().enumerate() {
+                            let d = target_a.channels[ch].at_step(35_000 + k as i64 - s);
+                            sq += (yk[ch] - d) * (yk[ch] - d);
+                            lo = lo.min(d);
+                            hi = hi.max(d);
+                        }
+                        e += 0.5 * (sq / y.len() as f64).sqrt() / (hi - lo);
+                    }
+                    best = best.min(e);
+                }
+                black_box(best)
+            })
+        },
+    );
+    let y = outputs(&target_a, 30_000, 10_000);
+    c.bench_function("baseline: direct acf double loop, lags 51..=5000", |b| {
+        b.iter(|| {
+            let t = y.len();
+            let mut acf = vec![0.0; 5001];
+            for ch in 0..2 {
+                let mean = y.iter().map(|v| v[ch]).sum::<f64>() / t as f64;
+                let z: Vec<f64> = y.iter().map(|v| v[ch] - mean).collect();
+                let var = z.iter().map(|x| x * x).sum::<f64>() / t as f64;
+                for (lag, a) in acf.iter_mut().enumerate().skip(51) {
+                    let s: f64 = z[..t - lag].iter().zip(&z[lag..]).map(|(p, q)| p * q).sum();
+                    *a += 0.5 * s / ((t - lag) as f64 * var);
+                }
+            }
+            black_box(
+                acf.iter()
+                    .skip(51)
+                    .cloned()
+                    .fold(f64::NEG_INFINITY, f64::max),
+            )
+        })
+    });
+}
+
 criterion_group! {
     name = metrics;
     config = Criterion::default().warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
     targets = benches
 }
-criterion_main!(metrics);
+criterion_group! {
+    name = reference_baselines;
+    config = Criterion::default().sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
+    targets = baselines
+}
+criterion_main!(metrics, reference_baselines);

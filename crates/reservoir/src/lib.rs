@@ -13,8 +13,8 @@
 //!   column-major `R` (48 x N) with one contiguous column per step.
 //! * Readout outputs and targets are `[f64; 2]` per step.
 //!
-//! Nothing here simulates, reads files or looks at clocks: the simulation loops live in the
-//! robot crate and in the closed-loop evaluation that drives it.
+//! Everything except [`evaluate`] is pure maths: no simulation, I/O, clocks or environment. The
+//! simulation loops live in the robot crate and in [`evaluate`], which drives them.
 
 pub mod classify;
 pub mod evaluate;

@@ -54,7 +54,8 @@ impl GeneKind {
     }
 }
 
-/// One named phenotype parameter, e.g. `omega_3`; `channel` is the paper's 1-based `i`.
+/// One named phenotype parameter, e.g. `omega_3`; `channel` is the paper's 1-based `i` and must
+/// be in `1..=4` ([`Gene::from_index`] only makes such genes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Gene {
     /// Which parameter family.
@@ -72,13 +73,14 @@ impl Gene {
         })
     }
 
-    /// Position of this gene in the gene vector: `4 * kind + (channel - 1)`.
+    /// Position of this gene in the gene vector: `4 * kind + (channel - 1)` (meaningful for
+    /// `channel` in `1..=4`).
     pub fn index(self) -> usize {
         let kind = GeneKind::ALL
             .iter()
             .position(|k| *k == self.kind)
             .unwrap_or(0);
-        4 * kind + (self.channel - 1)
+        4 * kind + self.channel.saturating_sub(1)
     }
 }
 
@@ -237,6 +239,10 @@ impl Phenotype {
     }
 
     /// The value of one named parameter.
+    ///
+    /// # Panics
+    ///
+    /// If `gene.channel` is not in `1..=4`.
     pub fn get(&self, gene: Gene) -> f64 {
         let i = gene.channel - 1;
         match gene.kind {

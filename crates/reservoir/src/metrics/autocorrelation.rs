@@ -21,8 +21,9 @@
 //!
 //! By FFT, not the O(T * lags) double loop (10 000 x 5 000 = 5e7 products per channel): both
 //! channels, each divided by its standard deviation, are packed into one complex signal
-//! `w = z_1 + i z_2`, zero-padded to `N >= T + max_lag` (a power of two, so the circular
-//! correlation equals the linear one for every lag asked for). The real part of
+//! `w = z_1 + i z_2`, zero-padded to the smallest `N = 2^a 3^b 5^c >= T + max_lag` (15 000 for
+//! the classifier): with `N >= T + max_lag` the circular correlation equals the linear one for
+//! every lag asked for. The real part of
 //! `IFFT(|FFT(w)|^2)` at lag `l` is `sum_t z_1(t) z_1(t+l) + z_2(t) z_2(t+l)`, so one forward and
 //! one inverse transform give the sum of both normalised autocorrelations.
 

@@ -29,12 +29,12 @@
 //! Expanding `sum_t (a(t) - b(t+s))^2 = sum_t a(t)^2 + sum_t b(t+s)^2 - 2 c(s)` leaves the cross
 //! term `c_j(s) = sum_{t<n} z_Aj(t) z_Bj(t+s)` as the only O(n) work per shift and dimension
 //! (501 x 4500 x 48 = 1.1e8 products done directly). The cross terms are cross-correlations,
-//! computed by FFT of length `N = next_pow2(W)` (8192): with `z_Aj` zero-padded beyond `n` and
+//! computed by FFT of length `N`, the smallest `2^a 3^b 5^c >= W` (5000 itself): with `z_Aj` zero-padded beyond `n` and
 //! `z_Bj` beyond `W`, `t + s <= W - 1 < N`, so the circular correlation equals the linear one.
 //! Per pair of dimensions (j, j'): one forward FFT of `z_Aj + i z_Bj` yields both spectra
 //! (`A(k) = (U(k) + conj U(-k)) / 2`, `B(k) = (U(k) - conj U(-k)) / 2i`), the same for `j'`, and
 //! since `c_j` and `c_j'` are real, a single inverse FFT of `conj(A_j) B_j + i conj(A_j') B_j'`
-//! returns `c_j + i c_j'`: 72 transforms of 8192 points for all 48 dimensions. The
+//! returns `c_j + i c_j'`: 72 transforms of 5000 points for all 48 dimensions. The
 //! `sum_t z_Bj(t+s)^2` are sliding sums.
 //!
 //! The FFT and the expanded form carry a rounding error of about `1e-12` of the z-score energy,
