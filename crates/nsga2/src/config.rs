@@ -178,6 +178,10 @@ pub enum Truncation {
     /// distances after each removal (normalisation ranges fixed by the whole front; ties:
     /// the latest pool member goes first). Spreads the kept members much more evenly.
     IterativeCrowding,
+    /// Nearest-neighbour pruning (Kukkonen & Deb 2006): remove, one at a time, the member whose
+    /// `M` nearest neighbours (objectives normalised by the front's ranges) are closest (by the
+    /// product of the distances), keeping every objective's extremes. `O(N^2 M)`.
+    NearestNeighbour,
 }
 
 /// How members are ordered within a front; it only decides ties (equal crowding distances,
@@ -230,11 +234,11 @@ impl Algorithm {
         }
     }
 
-    /// The stronger default, see the crate documentation for the measurements behind it:
-    /// binary tournament on rank and crowding, SBX (`eta = 15`, crossover probability 0.9,
-    /// per-gene probability 0.5) followed by polynomial mutation (`eta = 20`, per-gene
-    /// probability `1 / n`) with both children kept, duplicate elimination, and iterative
-    /// crowding truncation.
+    /// The stronger default (see the crate README for the measurements behind it): binary
+    /// tournament on rank then crowding distance for mating, SBX (`eta = 20`, crossover
+    /// probability 0.9, per-gene probability 0.5) followed by polynomial mutation (`eta = 5`,
+    /// per-gene probability `1 / n`) with both children kept, elimination of duplicate
+    /// offspring, and nearest-neighbour pruning of the last front.
     pub fn recommended() -> Algorithm {
         Algorithm {
             mating: Mating::Tournament,
@@ -242,15 +246,15 @@ impl Algorithm {
                 crossover_prob: 0.9,
             },
             crossover: Crossover::Sbx {
-                eta: 15.0,
+                eta: 20.0,
                 gene_prob: 0.5,
             },
             mutation: Mutation::Polynomial {
-                eta: 20.0,
+                eta: 5.0,
                 gene_prob: None,
             },
             eliminate_duplicates: true,
-            truncation: Truncation::IterativeCrowding,
+            truncation: Truncation::NearestNeighbour,
             front_order: FrontOrder::Index,
         }
     }

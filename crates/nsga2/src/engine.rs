@@ -130,6 +130,54 @@ pub enum StateError {
     Inconsistent(&'static str),
 }
 
+/// This generation's untold candidates in id order: `items[start..]`. Removing one moves the
+/// shorter side, so telling in (or against) id order costs O(1) per tell.
+#[derive(Clone, Debug, Default)]
+struct PendingList {
+    items: Vec<Candidate>,
+    start: usize,
+}
+
+impl PendingList {
+    fn new(items: Vec<Candidate>) -> PendingList {
+        PendingList { items, start: 0 }
+    }
+
+    fn as_slice(&self) -> &[Candidate] {
+        &self.items[self.start..]
+    }
+
+    fn len(&self) -> usize {
+        self.items.len() - self.start
+    }
+
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn remove(&mut self, pos: usize) -> Candidate {
+        if pos < self.len() / 2 {
+            let abs = self.start + pos;
+            let placeholder = Candidate {
+                id: self.items[abs].id,
+                genes: Vec::new(),
+            };
+            let taken = std::mem::replace(&mut self.items[abs], placeholder);
+            self.items[self.start..=abs].rotate_right(1);
+            self.start += 1;
+            taken
+        } else {
+            self.items.remove(self.start + pos)
+        }
+    }
+}
+
+impl Serialize for PendingList {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.as_slice().serialize(s)
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct Told {
     candidate: Candidate,
@@ -153,7 +201,7 @@ pub struct Engine {
     batch_start: u64,
     evaluations: u64,
     population: Vec<Individual>,
-    pending: Vec<Candidate>,
+    pending: PendingList,
     told: Vec<Option<Told>>,
     history: Vec<GenerationStats>,
 }
@@ -231,7 +279,7 @@ impl TryFrom<EngineState> for Engine {
             batch_start: s.batch_start,
             evaluations: s.evaluations,
             population: s.population,
-            pending: s.pending,
+            pending: PendingList::new(s.pending),
             told: s.told,
             history: s.history,
         })
@@ -259,7 +307,7 @@ impl Engine {
             evaluations: 0,
             population: Vec::new(),
             told: vec![None; mu],
-            pending,
+            pending: PendingList::new(pending),
             history: Vec::new(),
             config,
         })
@@ -272,12 +320,12 @@ impl Engine {
 
     /// This generation's candidates not yet told, in candidate-id order.
     pub fn pending(&self) -> &[Candidate] {
-        &self.pending
+        self.pending.as_slice()
     }
 
     /// `pending().to_vec()`.
     pub fn ask(&self) -> Vec<Candidate> {
-        self.pending.to_vec()
+        self.pending.as_slice().to_vec()
     }
 
     /// The generation being evaluated: 0 for the initial population, then `1..=generations`.
@@ -327,7 +375,7 @@ impl Engine {
         if self.is_finished() {
             return Err(TellError::Finished);
         }
-        let pos = match self.pending.binary_search_by_key(&id, |c| c.id) {
+        let pos = match self.pending.as_slice().binary_search_by_key(&id, |c| c.id) {
             Ok(pos) => pos,
             Err(_) => {
                 let in_batch =
@@ -557,14 +605,16 @@ impl Engine {
             }
         }
         self.batch_start = self.next_id;
-        self.pending = children
-            .into_iter()
-            .enumerate()
-            .map(|(i, genes)| Candidate {
-                id: CandidateId(self.batch_start + i as u64),
-                genes,
-            })
-            .collect();
+        self.pending = PendingList::new(
+            children
+                .into_iter()
+                .enumerate()
+                .map(|(i, genes)| Candidate {
+                    id: CandidateId(self.batch_start + i as u64),
+                    genes,
+                })
+                .collect(),
+        );
         self.next_id = self.batch_start + lambda as u64;
         self.told = vec![None; lambda];
     }

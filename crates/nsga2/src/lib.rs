@@ -33,7 +33,9 @@
 mod config;
 mod engine;
 pub mod hypervolume;
+pub mod math;
 pub mod problems;
+mod prune;
 pub mod rng;
 mod serde_float;
 pub mod sort;

@@ -144,7 +144,7 @@ impl Problem {
             Kind::Dtlz1 => vec![0.55; self.n_obj],
             Kind::Dtlz7 => {
                 let mut r = vec![1.1; self.n_obj];
-                r[self.n_obj - 1] = 2.2 * self.n_obj as f64;
+                r[self.n_obj - 1] = (22 * self.n_obj) as f64 / 10.0;
                 r
             }
             _ => vec![1.1; self.n_obj],

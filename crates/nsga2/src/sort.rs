@@ -380,7 +380,10 @@ pub fn select_with<P: AsRef<[f64]>, Q: AsRef<[f64]>>(
         "both views of the pool must have the same length"
     );
     let pool = crowd_points;
-    let iterative = truncation == Truncation::IterativeCrowding;
+    let iterative = matches!(
+        truncation,
+        Truncation::IterativeCrowding | Truncation::NearestNeighbour
+    );
     let ranks = non_dominated_ranks(rank_points);
     let fronts = match order {
         FrontOrder::Index => fronts_from_ranks(&ranks),
@@ -422,6 +425,13 @@ pub fn select_with<P: AsRef<[f64]>, Q: AsRef<[f64]>>(
                         crowding,
                     }),
             );
+        } else if truncation == Truncation::NearestNeighbour && valid && front.len() > need {
+            let keep = crate::prune::nearest_neighbour_keep(&points, need);
+            chosen.extend(keep.into_iter().map(|j| Selected {
+                index: front[j],
+                rank,
+                crowding: buf_dist[j],
+            }));
         } else if iterative && valid && front.len() > need {
             let keep = iterative_keep(&points, &sorted, &buf_dist, need);
             chosen.extend(keep.into_iter().map(|j| Selected {

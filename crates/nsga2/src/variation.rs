@@ -2,6 +2,7 @@
 //! (same random draws in the same order, with this crate's [`Rng`]).
 
 use crate::config::{Bounds, Crossover, Mutation};
+use crate::math::pow;
 use crate::rng::Rng;
 
 /// Applies `op` to two children in place (they start as copies of the two parents).
@@ -49,11 +50,11 @@ pub fn sbx(
         let x2 = c1[i].max(c2[i]);
         let rand = rng.next_f64();
         let spread = |beta: f64| {
-            let alpha = 2.0 - beta.powf(-(eta + 1.0));
+            let alpha = 2.0 - pow(beta, -(eta + 1.0));
             if rand <= 1.0 / alpha {
-                (rand * alpha).powf(exp)
+                pow(rand * alpha, exp)
             } else {
-                (1.0 / (2.0 - rand * alpha)).powf(exp)
+                pow(1.0 / (2.0 - rand * alpha), exp)
             }
         };
         let beta_q = spread(1.0 + 2.0 * (x1 - xl) / (x2 - x1));
@@ -109,12 +110,12 @@ pub fn polynomial(genes: &mut [f64], bounds: &Bounds, eta: f64, gene_prob: f64, 
         let rand = rng.next_f64();
         let delta_q = if rand < 0.5 {
             let xy = 1.0 - delta_1;
-            let val = 2.0 * rand + (1.0 - 2.0 * rand) * xy.powf(eta + 1.0);
-            val.powf(mut_pow) - 1.0
+            let val = 2.0 * rand + (1.0 - 2.0 * rand) * pow(xy, eta + 1.0);
+            pow(val, mut_pow) - 1.0
         } else {
             let xy = 1.0 - delta_2;
-            let val = 2.0 * (1.0 - rand) + 2.0 * (rand - 0.5) * xy.powf(eta + 1.0);
-            1.0 - val.powf(mut_pow)
+            let val = 2.0 * (1.0 - rand) + 2.0 * (rand - 0.5) * pow(xy, eta + 1.0);
+            1.0 - pow(val, mut_pow)
         };
         *g = (x + delta_q * (xu - xl)).max(xl).min(xu);
     }
