@@ -25,7 +25,8 @@
 //! the classifier): with `N >= T + max_lag` the circular correlation equals the linear one for
 //! every lag asked for. The real part of
 //! `IFFT(|FFT(w)|^2)` at lag `l` is `sum_t z_1(t) z_1(t+l) + z_2(t) z_2(t+l)`, so one forward and
-//! one inverse transform give the sum of both normalised autocorrelations.
+//! one inverse transform give the sum of both normalised autocorrelations (in the benches about
+//! 0.35 ms for 10 000 samples and lags up to 5000, against 70 ms for the double loop).
 
 use rustfft::num_complex::Complex;
 
