@@ -71,7 +71,7 @@ struct Recorder {
 
 impl Recorder {
     fn tick(&self, step: u64) {
-        if step % 200 == 0 {
+        if step.is_multiple_of(200) {
             self.progress.inc(200);
         }
     }
