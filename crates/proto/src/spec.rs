@@ -150,7 +150,20 @@ impl SpecError {
 impl RunSpec {
     /// Parses and validates a run spec from TOML (omitted keys take their defaults).
     pub fn from_toml_str(text: &str) -> Result<RunSpec, SpecError> {
-        let value: toml::Table = toml::from_str(text).map_err(|e| parse_error(&e, None))?;
+        let value: toml::Table = toml::from_str(text).map_err(|e| {
+            SpecError::new(
+                "spec",
+                format!("is not valid TOML: {}", e.to_string().trim()),
+            )
+        })?;
+        // Parsing the text directly gives errors with positions, hence field names.
+        if let Err(e) = toml::from_str::<RunSpec>(text) {
+            let mut err = parse_error(&e, Some(&value));
+            if err.field == "spec" {
+                err = text_error(&e, text);
+            }
+            return Err(err);
+        }
         RunSpec::from_table(value)
     }
 
@@ -363,6 +376,43 @@ fn parse_error(e: &toml::de::Error, given: Option<&toml::Table>) -> SpecError {
     SpecError::new(field, message)
 }
 
+/// A TOML error with a position: the field is the dotted key at that position.
+fn text_error(e: &toml::de::Error, text: &str) -> SpecError {
+    let message = e.message().trim().to_string();
+    let field = e
+        .span()
+        .and_then(|span| key_at(text, span.start))
+        .unwrap_or_else(|| "spec".to_string());
+    SpecError::new(field, message)
+}
+
+/// The dotted key whose line holds byte `offset` of `text` (with its `[table]` prefix).
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let before = text.get(..offset.min(text.len()))?;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[line_start..]
+        .find('\n')
+        .map_or(text.len(), |i| line_start + i);
+    let line = text[line_start..line_end].trim();
+    let header = |l: &str| {
+        let l = l.trim();
+        (l.starts_with('[') && !l.starts_with("[["))
+            .then(|| l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
+    };
+    let table = text[..line_start].lines().rev().find_map(header);
+    if let Some(h) = header(line) {
+        return Some(h);
+    }
+    let key = line.split('=').next()?.trim().trim_matches('"');
+    if key.is_empty() {
+        return table;
+    }
+    Some(match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key.to_string(),
+    })
+}
+
 /// The dotted path of the first key called `key` in `table` (depth first).
 fn find_key(table: &toml::Table, key: &str, prefix: &str) -> Option<String> {
     for (k, v) in table {
@@ -447,6 +497,21 @@ mod tests {
 
     fn field_of(text: &str) -> String {
         RunSpec::from_toml_str(text).unwrap_err().field
+    }
+
+    #[test]
+    fn type_errors_name_the_field() {
+        assert_eq!(field_of("seed = \"one\""), "seed");
+        assert_eq!(
+            field_of("[evolution]\npopulation_size = -8"),
+            "evolution.population_size"
+        );
+        assert_eq!(
+            field_of("[evolution]\npreset = \"fancy\""),
+            "evolution.preset"
+        );
+        assert!(field_of("[evaluation]\nkind = \"teleport\"").starts_with("evaluation"));
+        assert_eq!(field_of("this is not toml"), "spec");
     }
 
     #[test]

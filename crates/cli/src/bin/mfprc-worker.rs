@@ -94,7 +94,10 @@ fn main() -> anyhow::Result<()> {
         .enable_all()
         .build()
         .context("starting the async runtime")?;
-    let stats = runtime.block_on(mfprc_worker::run(config, logging::shutdown_signal()))?;
+    let stats = runtime.block_on(mfprc_worker::run(config, logging::shutdown_signal()));
+    // Evaluations handed back may still be running on blocking threads: do not wait for them.
+    runtime.shutdown_background();
+    let stats = stats?;
     tracing::info!(
         sessions = stats.sessions,
         evaluated = stats.evaluated,

@@ -1,0 +1,368 @@
+//! Helpers of the end-to-end tests: real `mfprc-coordinator` / `mfprc-worker` / `mfprc`
+//! processes on 127.0.0.1 (port 0 or a port from an earlier run), readiness by the address
+//! file and the gRPC health service, never by fixed sleeps.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use mfprc_nsga2::{Engine, Outcome, run_serial};
+use mfprc_proto::client::connect;
+use mfprc_proto::convert::evaluation_from_pb;
+use mfprc_proto::{
+    CoordinatorClient, EvaluationRecord, EvaluationSpec, RunSpec, RunSummary, WorkerHubClient, pb,
+    population_digest,
+};
+
+pub const COORDINATOR: &str = env!("CARGO_BIN_EXE_mfprc-coordinator");
+pub const WORKER: &str = env!("CARGO_BIN_EXE_mfprc-worker");
+pub const MFPRC: &str = env!("CARGO_BIN_EXE_mfprc");
+
+/// A child process killed (SIGKILL) when dropped.
+#[derive(Debug)]
+pub struct Proc {
+    pub child: Child,
+    pub name: String,
+}
+
+impl Proc {
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    pub fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+
+    /// SIGTERM, then waits for the exit; returns whether it exited successfully.
+    pub fn terminate(&mut self, timeout: Duration) -> bool {
+        let _ = Command::new("kill")
+            .arg("-TERM")
+            .arg(self.pid().to_string())
+            .status();
+        let start = Instant::now();
+        while start.elapsed() < timeout {
+            if let Ok(Some(status)) = self.child.try_wait() {
+                return status.success();
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        self.kill();
+        false
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// A scratch folder kept when the test fails (its path is printed).
+pub struct Scratch {
+    pub dir: tempfile::TempDir,
+}
+
+impl Scratch {
+    pub fn new(name: &str) -> Scratch {
+        let dir = tempfile::Builder::new()
+            .prefix(&format!("mfprc-e2e-{name}-"))
+            .tempdir()
+            .expect("a temporary folder");
+        Scratch { dir }
+    }
+
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            let kept = self.dir.path().to_path_buf();
+            eprintln!("test failed; logs kept in {}", kept.display());
+            std::mem::forget(std::mem::replace(
+                &mut self.dir,
+                tempfile::tempdir().expect("a temporary folder"),
+            ));
+        }
+    }
+}
+
+/// Options of a coordinator process.
+#[derive(Clone, Debug)]
+pub struct CoordinatorOptions {
+    pub token: Option<String>,
+    pub lease_timeout_s: f64,
+    pub heartbeat_interval_s: f64,
+    /// 0: any free port.
+    pub port: u16,
+}
+
+impl Default for CoordinatorOptions {
+    fn default() -> CoordinatorOptions {
+        CoordinatorOptions {
+            token: None,
+            lease_timeout_s: 1.0,
+            heartbeat_interval_s: 0.2,
+            port: 0,
+        }
+    }
+}
+
+/// A running coordinator.
+pub struct CoordinatorProc {
+    pub proc: Proc,
+    pub addr: String,
+    pub port: u16,
+}
+
+/// Starts a coordinator on `db` and waits until its health service says SERVING.
+pub async fn start_coordinator(
+    scratch: &Scratch,
+    db: &Path,
+    opts: &CoordinatorOptions,
+    tag: &str,
+) -> CoordinatorProc {
+    let addr_file = scratch.path(&format!("addr-{tag}"));
+    let _ = std::fs::remove_file(&addr_file);
+    let log = std::fs::File::create(scratch.path(&format!("coordinator-{tag}.log"))).unwrap();
+    let mut cmd = Command::new(COORDINATOR);
+    cmd.arg("--listen")
+        .arg(format!("127.0.0.1:{}", opts.port))
+        .arg("--database")
+        .arg(db)
+        .arg("--addr-file")
+        .arg(&addr_file)
+        .arg("--lease-timeout-s")
+        .arg(opts.lease_timeout_s.to_string())
+        .arg("--heartbeat-interval-s")
+        .arg(opts.heartbeat_interval_s.to_string())
+        .arg("--log-format")
+        .arg("json")
+        .env_remove("MFPRC_TOKEN")
+        .env("RUST_LOG", "info")
+        .stdout(Stdio::null())
+        .stderr(log);
+    if let Some(t) = &opts.token {
+        cmd.env("MFPRC_TOKEN", t);
+    }
+    let mut proc = Proc {
+        child: cmd.spawn().expect("the coordinator starts"),
+        name: format!("coordinator-{tag}"),
+    };
+    let start = Instant::now();
+    let addr = loop {
+        if let Ok(a) = std::fs::read_to_string(&addr_file) {
+            break a;
+        }
+        if let Ok(Some(status)) = proc.child.try_wait() {
+            panic!("the coordinator exited early: {status}");
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "coordinator not ready"
+        );
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    };
+    let port = addr.rsplit(':').next().unwrap().parse().unwrap();
+    let addr = format!("http://{addr}");
+    wait_healthy(&addr).await;
+    CoordinatorProc { proc, addr, port }
+}
+
+/// Waits until `grpc.health.v1.Health/Check` answers SERVING.
+pub async fn wait_healthy(addr: &str) {
+    let start = Instant::now();
+    loop {
+        if let Ok(channel) = mfprc_proto::client::endpoint(addr, None)
+            .unwrap()
+            .connect()
+            .await
+        {
+            let mut health = tonic_health::pb::health_client::HealthClient::new(channel);
+            if let Ok(r) = health
+                .check(tonic_health::pb::HealthCheckRequest {
+                    service: String::new(),
+                })
+                .await
+                && r.into_inner().status
+                    == tonic_health::pb::health_check_response::ServingStatus::Serving as i32
+            {
+                return;
+            }
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "coordinator not healthy"
+        );
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+}
+
+/// Starts a worker process.
+pub fn start_worker(
+    scratch: &Scratch,
+    addr: &str,
+    token: Option<&str>,
+    capacity: u32,
+    tag: &str,
+) -> Proc {
+    let log = std::fs::File::create(scratch.path(&format!("worker-{tag}.log"))).unwrap();
+    let mut cmd = Command::new(WORKER);
+    cmd.arg("--coordinator")
+        .arg(addr)
+        .arg("--capacity")
+        .arg(capacity.to_string())
+        .arg("--name")
+        .arg(tag)
+        .arg("--drain-timeout-s")
+        .arg("0")
+        .arg("--log-format")
+        .arg("json")
+        .env_remove("MFPRC_TOKEN")
+        .env("RUST_LOG", "info")
+        .stdout(Stdio::null())
+        .stderr(log);
+    if let Some(t) = token {
+        cmd.env("MFPRC_TOKEN", t);
+    }
+    Proc {
+        child: cmd.spawn().expect("the worker starts"),
+        name: format!("worker-{tag}"),
+    }
+}
+
+pub async fn client(addr: &str, token: Option<&str>) -> CoordinatorClient {
+    CoordinatorClient::new(connect(addr, token, None).await.expect("connects"))
+}
+
+pub async fn worker_client(addr: &str, token: Option<&str>) -> WorkerHubClient {
+    WorkerHubClient::new(connect(addr, token, None).await.expect("connects"))
+}
+
+pub async fn submit(client: &mut CoordinatorClient, spec_toml: &str) -> u64 {
+    client
+        .submit_run(pb::SubmitRunRequest {
+            spec_toml: spec_toml.to_string(),
+        })
+        .await
+        .expect("the spec is accepted")
+        .into_inner()
+        .run
+        .unwrap()
+        .run_id
+}
+
+/// Follows the run's events, calling `on_progress(generation, done)` on each; returns the
+/// run when it ends.
+pub async fn follow(
+    client: &mut CoordinatorClient,
+    run_id: u64,
+    mut on_progress: impl FnMut(u32, u32),
+) -> RunSummary {
+    let mut stream = client
+        .watch_run(pb::WatchRunRequest { run_id })
+        .await
+        .expect("watch")
+        .into_inner();
+    while let Some(event) = stream.message().await.expect("the stream continues") {
+        match event.event {
+            Some(pb::run_event::Event::Progress(p)) => on_progress(p.generation, p.done),
+            Some(pb::run_event::Event::Ended(run)) => {
+                return RunSummary::try_from(&run).unwrap();
+            }
+            _ => {}
+        }
+    }
+    panic!("the watch stream ended before the run");
+}
+
+/// Waits for the run to end, reconnecting while the coordinator is away.
+pub async fn wait_finished(addr: &str, token: Option<&str>, run_id: u64) -> RunSummary {
+    let start = Instant::now();
+    loop {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "run {run_id} did not finish"
+        );
+        let Ok(channel) = connect(addr, token, None).await else {
+            tokio::time::sleep(Duration::from_millis(20)).await;
+            continue;
+        };
+        let mut c = CoordinatorClient::new(channel);
+        let Ok(stream) = c.watch_run(pb::WatchRunRequest { run_id }).await else {
+            tokio::time::sleep(Duration::from_millis(20)).await;
+            continue;
+        };
+        let mut stream = stream.into_inner();
+        while let Ok(Some(event)) = stream.message().await {
+            match event.event {
+                Some(pb::run_event::Event::Ended(run)) => {
+                    return RunSummary::try_from(&run).unwrap();
+                }
+                Some(pb::run_event::Event::Snapshot(run))
+                    if run.state != pb::RunState::Running as i32 =>
+                {
+                    return RunSummary::try_from(&run).unwrap();
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// The run's front and evaluations.
+pub async fn results(
+    client: &mut CoordinatorClient,
+    run_id: u64,
+) -> (Vec<pb::Individual>, Vec<EvaluationRecord>) {
+    let r = client
+        .get_results(pb::GetResultsRequest {
+            run_id,
+            include_evaluations: true,
+        })
+        .await
+        .expect("results")
+        .into_inner();
+    let evals = r
+        .evaluations
+        .iter()
+        .map(|e| evaluation_from_pb(run_id, e))
+        .collect();
+    (r.pareto_front, evals)
+}
+
+/// The digest of a test-problem run evaluated serially in this process.
+pub fn reference_digest(spec_toml: &str) -> String {
+    let spec = RunSpec::from_toml_str(spec_toml).unwrap();
+    let EvaluationSpec::TestProblem(tp) = &spec.evaluation else {
+        panic!("not a test problem");
+    };
+    let problem = tp.problem().unwrap();
+    let mut engine = Engine::new(spec.engine_config()).unwrap();
+    run_serial(&mut engine, |x| Outcome::Objectives(problem.evaluate(x))).unwrap();
+    population_digest(engine.population())
+}
+
+/// A test-problem spec.
+pub fn test_problem_spec(
+    problem: &str,
+    pop: usize,
+    generations: u32,
+    seed: u64,
+    cost_ms: u32,
+) -> String {
+    format!(
+        "name = \"{problem}-e2e\"\nseed = {seed}\n[evolution]\npopulation_size = {pop}\ngenerations = {generations}\n\
+         [evaluation]\nkind = \"test_problem\"\nproblem = \"{problem}\"\ncost_ms = {cost_ms}\n"
+    )
+}
+
+pub fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
