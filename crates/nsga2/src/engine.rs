@@ -462,10 +462,11 @@ impl Engine {
             .iter()
             .map(|i| i.objectives().unwrap_or(&nan))
             .collect();
-        let min: Vec<Vec<f64>> = raw
+        let flat: Vec<f64> = raw
             .iter()
-            .map(|o| o.iter().zip(dirs).map(|(&x, d)| d.to_min(x)).collect())
+            .flat_map(|o| o.iter().zip(dirs).map(|(&x, d)| d.to_min(x)))
             .collect();
+        let min: Vec<&[f64]> = flat.chunks_exact(m).collect();
         let selected = sort::select_with(
             &min,
             &raw,

@@ -16,6 +16,10 @@ use std::collections::{BinaryHeap, HashMap};
 /// Fronts at least this large (with at most three objectives) find neighbours on a grid.
 const GRID_MIN: usize = 256;
 
+/// Each member keeps this many neighbours beyond the `k` it needs, so that most removals
+/// only shorten neighbour lists instead of triggering a new search.
+const SPARE: usize = 4;
+
 /// Positions (ascending) of the `keep` members of `points` that survive the pruning.
 pub(crate) fn nearest_neighbour_keep(points: &[&[f64]], keep: usize) -> Vec<usize> {
     let n = points.len();
@@ -59,18 +63,36 @@ pub(crate) fn nearest_neighbour_keep_with(
             z[i * m + obj] = (points[i][obj] - min) * scale;
         }
     }
+    let cap = k + SPARE;
     let mut search = if use_grid {
         Search::Grid(Grid::new(&z, m, n))
     } else {
         Search::Brute
     };
     let mut alive = vec![true; n];
-    let mut knn: Vec<Vec<(f64, usize)>> = vec![Vec::new(); n];
+    // knn[i]: up to `cap` nearest alive neighbours (squared distance, index), ascending. While
+    // it holds at least `k` entries its first `k` are the `k` nearest: members only leave.
+    let mut knn: Vec<Vec<(f64, usize)>> = vec![Vec::with_capacity(cap + 1); n];
+    match &search {
+        Search::Brute => {
+            for i in 0..n {
+                for j in i + 1..n {
+                    let d = distance2(&z, m, i, j);
+                    offer(&mut knn[i], cap, d, j);
+                    offer(&mut knn[j], cap, d, i);
+                }
+            }
+        }
+        Search::Grid(g) => {
+            for (i, list) in knn.iter_mut().enumerate() {
+                g.neighbours(&z, m, i, cap, list);
+            }
+        }
+    }
     let mut listed_by: Vec<Vec<usize>> = vec![Vec::new(); n];
     let mut val = vec![0.0; n];
     for i in 0..n {
-        search.neighbours(&z, m, i, k, &alive, &mut knn[i]);
-        val[i] = product(&knn[i]);
+        val[i] = value(&knn[i], k);
         for &(_, j) in &knn[i] {
             listed_by[j].push(i);
         }
@@ -94,18 +116,22 @@ pub(crate) fn nearest_neighbour_keep_with(
         remaining -= 1;
         let affected = std::mem::take(&mut listed_by[victim]);
         for i in affected {
-            if !alive[i] || !knn[i].iter().any(|&(_, j)| j == victim) {
+            if !alive[i] {
                 continue;
             }
-            let mut list = std::mem::take(&mut knn[i]);
-            search.neighbours(&z, m, i, k, &alive, &mut list);
-            for &(_, j) in &list {
-                if !listed_by[j].contains(&i) {
+            let Some(pos) = knn[i].iter().position(|&(_, j)| j == victim) else {
+                continue;
+            };
+            knn[i].remove(pos);
+            if knn[i].len() < k && knn[i].len() < remaining - 1 {
+                let mut list = std::mem::take(&mut knn[i]);
+                search.neighbours(&z, m, i, cap, &alive, &mut list);
+                for &(_, j) in &list {
                     listed_by[j].push(i);
                 }
+                knn[i] = list;
             }
-            knn[i] = list;
-            let v = product(&knn[i]);
+            let v = value(&knn[i], k);
             if key(v) != key(val[i]) {
                 val[i] = v;
                 heaps[usize::from(protected[i])].push((Reverse(key(v)), i));
@@ -115,8 +141,9 @@ pub(crate) fn nearest_neighbour_keep_with(
     (0..n).filter(|&j| alive[j]).collect()
 }
 
-fn product(list: &[(f64, usize)]) -> f64 {
-    list.iter().map(|&(d, _)| d).product()
+/// Product of the distances to the (at most) `k` nearest neighbours.
+fn value(list: &[(f64, usize)], k: usize) -> f64 {
+    list.iter().take(k).map(|&(d2, _)| d2.sqrt()).product()
 }
 
 /// Order-preserving key of a non-negative, non-NaN `f64`.
@@ -124,16 +151,17 @@ fn key(x: f64) -> u64 {
     (x + 0.0).to_bits()
 }
 
-fn distance(z: &[f64], m: usize, a: usize, b: usize) -> f64 {
+fn distance2(z: &[f64], m: usize, a: usize, b: usize) -> f64 {
     let mut d = 0.0;
     for obj in 0..m {
         let t = z[a * m + obj] - z[b * m + obj];
         d += t * t;
     }
-    d.sqrt()
+    d
 }
 
-/// Inserts `(d, j)` into the ascending list of at most `k` nearest neighbours.
+/// Inserts `(d, j)` into the ascending list of at most `k` nearest neighbours (ties keep the
+/// earlier entry).
 fn offer(list: &mut Vec<(f64, usize)>, k: usize, d: f64, j: usize) {
     if list.len() < k || d < list[list.len() - 1].0 {
         let pos = list.partition_point(|&(e, _)| e <= d);
@@ -162,7 +190,7 @@ impl Search {
             Search::Brute => {
                 for j in 0..alive.len() {
                     if j != i && alive[j] {
-                        offer(out, k, distance(z, m, i, j), j);
+                        offer(out, k, distance2(z, m, i, j), j);
                     }
                 }
             }
@@ -234,10 +262,11 @@ impl Grid {
         loop {
             self.visit_ring(&c, m, r, &mut |j| {
                 if j != i {
-                    offer(out, k, distance(z, m, i, j), j);
+                    offer(out, k, distance2(z, m, i, j), j);
                 }
             });
-            if out.len() == k && out[k - 1].0 <= r as f64 * self.side {
+            let reach = r as f64 * self.side;
+            if out.len() == k && out[k - 1].0 <= reach * reach {
                 return;
             }
             if r >= max_r {

@@ -5,7 +5,7 @@
 //! every valid point, in one last front of its own, and never takes part in a comparison, so
 //! the sort cannot panic or be corrupted by it.
 
-use std::collections::{BTreeMap, BinaryHeap, HashMap};
+use std::collections::{BTreeMap, BinaryHeap};
 
 pub use crate::config::{FrontOrder, Truncation};
 
@@ -131,6 +131,7 @@ pub fn non_dominated_ranks<P: AsRef<[f64]>>(points: &[P]) -> Vec<usize> {
                     .is_some_and(|(_, &fz)| fz <= z)
             };
             let mut prev: Option<usize> = None;
+            let mut removed: Vec<u64> = Vec::new();
             for &i in &valid {
                 if let Some(p) = prev
                     && row(p) == row(i)
@@ -145,13 +146,15 @@ pub fn non_dominated_ranks<P: AsRef<[f64]>>(points: &[P]) -> Vec<usize> {
                     fronts.push(BTreeMap::new());
                 }
                 let front = &mut fronts[r];
-                let removed: Vec<u64> = front
-                    .range(y..)
-                    .take_while(|&(_, &fz)| fz >= z)
-                    .map(|(&fy, _)| fy)
-                    .collect();
-                for fy in removed {
-                    front.remove(&fy);
+                removed.clear();
+                removed.extend(
+                    front
+                        .range(y..)
+                        .take_while(|&(_, &fz)| fz >= z)
+                        .map(|(&fy, _)| fy),
+                );
+                for fy in &removed {
+                    front.remove(fy);
                 }
                 front.insert(y, z);
                 ranks[i] = r;
@@ -218,31 +221,55 @@ fn fronts_from_ranks(ranks: &[usize]) -> Vec<Vec<usize>> {
 /// individuals in pool order.
 pub fn deap_fronts<P: AsRef<[f64]>>(points: &[P], ranks: &[usize], k: usize) -> Vec<Vec<usize>> {
     let n = points.len();
-    // Fit numbers by first appearance of each distinct valid objective vector.
-    let mut fit_of = vec![usize::MAX; n];
-    let mut members: Vec<Vec<usize>> = Vec::new();
-    let mut fit_rep: Vec<usize> = Vec::new();
-    let mut by_key: HashMap<Vec<u64>, usize> = HashMap::new();
+    let row = |i: usize| points[i].as_ref();
+    let same = |a: usize, b: usize| row(a).iter().zip(row(b)).all(|(x, y)| x == y);
     let mut invalid = Vec::new();
-    for (i, p) in points.iter().enumerate() {
-        let p = p.as_ref();
-        if !is_valid(p) {
+    let mut order: Vec<usize> = Vec::with_capacity(n);
+    for i in 0..n {
+        if is_valid(row(i)) {
+            order.push(i);
+        } else {
             invalid.push(i);
-            continue;
         }
-        let key: Vec<u64> = p.iter().map(|&x| ord_key(x)).collect();
-        let f = *by_key.entry(key).or_insert_with(|| {
-            members.push(Vec::new());
-            fit_rep.push(i);
-            members.len() - 1
-        });
-        fit_of[i] = f;
-        members[f].push(i);
     }
-    let n_fronts = fit_rep.iter().map(|&i| ranks[i] + 1).max().unwrap_or(0);
+    // Group equal vectors (`-0.0 == 0.0`, as Python): sort by value, then index.
+    order.sort_unstable_by(|&a, &b| {
+        row(a)
+            .iter()
+            .zip(row(b))
+            .map(|(x, y)| cmp_f64(*x, *y))
+            .find(|o| o.is_ne())
+            .unwrap_or(std::cmp::Ordering::Equal)
+            .then(a.cmp(&b))
+    });
+    // rep[i]: the first index with i's value; a fit is named by its representative.
+    let mut rep = vec![usize::MAX; n];
+    for w in 0..order.len() {
+        let i = order[w];
+        rep[i] = if w > 0 && same(order[w - 1], i) {
+            rep[order[w - 1]]
+        } else {
+            i
+        };
+    }
+    // Members of each fit in index order, fits in order of first appearance: sort by
+    // (representative, index).
+    let mut members: Vec<usize> = order.clone();
+    members.sort_unstable_by_key(|&i| (rep[i], i));
+    let mut fit_start = vec![usize::MAX; n];
+    let mut fit_end = vec![0usize; n];
+    for (pos, &i) in members.iter().enumerate() {
+        let r = rep[i];
+        if fit_start[r] == usize::MAX {
+            fit_start[r] = pos;
+        }
+        fit_end[r] = pos + 1;
+    }
+    let reps: Vec<usize> = members.iter().copied().filter(|&i| rep[i] == i).collect();
+    let n_fronts = reps.iter().map(|&i| ranks[i] + 1).max().unwrap_or(0);
     let mut fits_by_rank: Vec<Vec<usize>> = vec![Vec::new(); n_fronts];
-    for (f, &i) in fit_rep.iter().enumerate() {
-        fits_by_rank[ranks[i]].push(f);
+    for &r in &reps {
+        fits_by_rank[ranks[r]].push(r);
     }
     let mut fronts: Vec<Vec<usize>> = Vec::new();
     let mut sorted = 0usize;
@@ -258,10 +285,9 @@ pub fn deap_fronts<P: AsRef<[f64]>>(points: &[P], ranks: &[usize], k: usize) -> 
             let mut keyed: Vec<(usize, usize)> = fits
                 .into_iter()
                 .map(|d| {
-                    let pd = points[fit_rep[d]].as_ref();
                     let pos = prev
                         .iter()
-                        .rposition(|&p| dominates(points[fit_rep[p]].as_ref(), pd))
+                        .rposition(|&p| dominates(row(p), row(d)))
                         .expect("a fit of rank r + 1 has a dominator of rank r");
                     (pos, d)
                 })
@@ -271,7 +297,7 @@ pub fn deap_fronts<P: AsRef<[f64]>>(points: &[P], ranks: &[usize], k: usize) -> 
         };
         let front: Vec<usize> = current
             .iter()
-            .flat_map(|&f| members[f].iter().copied())
+            .flat_map(|&f| members[fit_start[f]..fit_end[f]].iter().copied())
             .collect();
         sorted += front.len();
         fronts.push(front);
