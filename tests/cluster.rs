@@ -568,3 +568,35 @@ async fn sigterm_hands_back_running_work() {
         "handed-back work was re-queued at once"
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn tls_and_token_end_to_end() {
+    let scratch = Scratch::new("tls");
+    let pki = make_pki(&scratch);
+    let token = "tls-token";
+    let opts = CoordinatorOptions {
+        token: Some(token.into()),
+        tls: Some(pki.clone()),
+        ..CoordinatorOptions::default()
+    };
+    let c = start_coordinator(&scratch, &scratch.path("db.sqlite"), &opts, "a").await;
+    assert!(c.addr.starts_with("https://"));
+    let ca = pki.ca.to_str().unwrap();
+    let _w = start_worker_with(&scratch, &c.addr, Some(token), 2, "w", &["--tls-ca", ca]);
+    let tls = c.tls.clone().unwrap();
+    let mut cl = client_tls(&c.addr, Some(token), &tls).await;
+    let spec = test_problem_spec("zdt3", 8, 2, 6, 0);
+    let run_id = submit(&mut cl, &spec).await;
+    let end = follow(&mut cl, run_id, |_, _| {}).await;
+    assert_eq!(end.population_digest, reference_digest(&spec));
+    // Plain HTTP/2 to a TLS port gets nowhere.
+    let plain = c.addr.replacen("https://", "http://", 1);
+    if let Ok(channel) = mfprc_proto::client::connect(&plain, Some(token), None).await {
+        let mut cl = mfprc_proto::CoordinatorClient::new(channel);
+        assert!(cl.list_runs(pb::ListRunsRequest {}).await.is_err());
+    }
+    // TLS without the token is still refused.
+    let mut cl = client_tls(&c.addr, None, &tls).await;
+    let e = cl.list_runs(pb::ListRunsRequest {}).await.unwrap_err();
+    assert_eq!(e.code(), Code::Unauthenticated);
+}

@@ -9,7 +9,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use mfprc_nsga2::{Engine, Outcome, run_serial};
-use mfprc_proto::client::connect;
+use mfprc_proto::client::{ClientTls, connect};
 use mfprc_proto::convert::evaluation_from_pb;
 use mfprc_proto::{
     CoordinatorClient, EvaluationRecord, EvaluationSpec, RunSpec, RunSummary, WorkerHubClient, pb,
@@ -101,6 +101,49 @@ pub struct CoordinatorOptions {
     pub heartbeat_interval_s: f64,
     /// 0: any free port.
     pub port: u16,
+    /// Serve TLS with this certificate and key; clients trust `ca`.
+    pub tls: Option<TlsFiles>,
+}
+
+/// PEM files of a test PKI.
+#[derive(Clone, Debug)]
+pub struct TlsFiles {
+    pub ca: PathBuf,
+    pub cert: PathBuf,
+    pub key: PathBuf,
+}
+
+impl TlsFiles {
+    pub fn client(&self) -> ClientTls {
+        ClientTls {
+            ca_cert: self.ca.clone(),
+            domain: None,
+        }
+    }
+}
+
+/// A CA and a certificate it signed for localhost and 127.0.0.1, written to `scratch`.
+pub fn make_pki(scratch: &Scratch) -> TlsFiles {
+    use rcgen::{BasicConstraints, CertificateParams, IsCa, Issuer, KeyPair, KeyUsagePurpose};
+    let ca_key = KeyPair::generate().unwrap();
+    let mut ca_params = CertificateParams::new(Vec::<String>::new()).unwrap();
+    ca_params.is_ca = IsCa::Ca(BasicConstraints::Unconstrained);
+    ca_params.key_usages = vec![KeyUsagePurpose::KeyCertSign, KeyUsagePurpose::CrlSign];
+    let ca_cert = ca_params.self_signed(&ca_key).unwrap();
+    let issuer = Issuer::new(ca_params, &ca_key);
+    let key = KeyPair::generate().unwrap();
+    let params =
+        CertificateParams::new(vec!["localhost".to_string(), "127.0.0.1".to_string()]).unwrap();
+    let cert = params.signed_by(&key, &issuer).unwrap();
+    let files = TlsFiles {
+        ca: scratch.path("ca.pem"),
+        cert: scratch.path("coordinator.pem"),
+        key: scratch.path("coordinator.key"),
+    };
+    std::fs::write(&files.ca, ca_cert.pem()).unwrap();
+    std::fs::write(&files.cert, cert.pem()).unwrap();
+    std::fs::write(&files.key, key.serialize_pem()).unwrap();
+    files
 }
 
 impl Default for CoordinatorOptions {
@@ -110,6 +153,7 @@ impl Default for CoordinatorOptions {
             lease_timeout_s: 1.0,
             heartbeat_interval_s: 0.2,
             port: 0,
+            tls: None,
         }
     }
 }
@@ -119,6 +163,7 @@ pub struct CoordinatorProc {
     pub proc: Proc,
     pub addr: String,
     pub port: u16,
+    pub tls: Option<ClientTls>,
 }
 
 /// Starts a coordinator on `db` and waits until its health service says SERVING.
@@ -151,6 +196,12 @@ pub async fn start_coordinator(
     if let Some(t) = &opts.token {
         cmd.env("MFPRC_TOKEN", t);
     }
+    if let Some(tls) = &opts.tls {
+        cmd.arg("--tls-cert")
+            .arg(&tls.cert)
+            .arg("--tls-key")
+            .arg(&tls.key);
+    }
     let mut proc = Proc {
         child: cmd.spawn().expect("the coordinator starts"),
         name: format!("coordinator-{tag}"),
@@ -170,16 +221,23 @@ pub async fn start_coordinator(
         tokio::time::sleep(Duration::from_millis(10)).await;
     };
     let port = addr.rsplit(':').next().unwrap().parse().unwrap();
-    let addr = format!("http://{addr}");
-    wait_healthy(&addr).await;
-    CoordinatorProc { proc, addr, port }
+    let scheme = if opts.tls.is_some() { "https" } else { "http" };
+    let addr = format!("{scheme}://{addr}");
+    let tls = opts.tls.as_ref().map(TlsFiles::client);
+    wait_healthy(&addr, tls.as_ref()).await;
+    CoordinatorProc {
+        proc,
+        addr,
+        port,
+        tls,
+    }
 }
 
 /// Waits until `grpc.health.v1.Health/Check` answers SERVING.
-pub async fn wait_healthy(addr: &str) {
+pub async fn wait_healthy(addr: &str, tls: Option<&ClientTls>) {
     let start = Instant::now();
     loop {
-        if let Ok(channel) = mfprc_proto::client::endpoint(addr, None)
+        if let Ok(channel) = mfprc_proto::client::endpoint(addr, tls)
             .unwrap()
             .connect()
             .await
@@ -212,6 +270,18 @@ pub fn start_worker(
     capacity: u32,
     tag: &str,
 ) -> Proc {
+    start_worker_with(scratch, addr, token, capacity, tag, &[])
+}
+
+/// Starts a worker process with extra flags.
+pub fn start_worker_with(
+    scratch: &Scratch,
+    addr: &str,
+    token: Option<&str>,
+    capacity: u32,
+    tag: &str,
+    extra: &[&str],
+) -> Proc {
     let log = std::fs::File::create(scratch.path(&format!("worker-{tag}.log"))).unwrap();
     let mut cmd = Command::new(WORKER);
     cmd.arg("--coordinator")
@@ -224,6 +294,7 @@ pub fn start_worker(
         .arg("0")
         .arg("--log-format")
         .arg("json")
+        .args(extra)
         .env_remove("MFPRC_TOKEN")
         .env("RUST_LOG", "info")
         .stdout(Stdio::null())
@@ -239,6 +310,10 @@ pub fn start_worker(
 
 pub async fn client(addr: &str, token: Option<&str>) -> CoordinatorClient {
     CoordinatorClient::new(connect(addr, token, None).await.expect("connects"))
+}
+
+pub async fn client_tls(addr: &str, token: Option<&str>, tls: &ClientTls) -> CoordinatorClient {
+    CoordinatorClient::new(connect(addr, token, Some(tls)).await.expect("connects"))
 }
 
 pub async fn worker_client(addr: &str, token: Option<&str>) -> WorkerHubClient {

@@ -230,6 +230,16 @@ pub struct ShowArgs {
     pub json: bool,
 }
 
+/// Arguments of `mfprc health`.
+#[derive(Debug, clap::Args)]
+pub struct HealthArgs {
+    #[command(flatten)]
+    pub connect: ConnectArgs,
+    /// Service to ask about (empty: the whole server).
+    #[arg(long, default_value = "")]
+    pub service: String,
+}
+
 /// Arguments of `mfprc export`.
 #[derive(Debug, clap::Args)]
 pub struct ExportArgs {
@@ -349,6 +359,35 @@ pub fn run_cancel(args: RunArgs) -> anyhow::Result<()> {
             "run {} cancelled at generation {}",
             run.run_id, run.generation
         );
+        Ok(())
+    })
+}
+
+/// Exits 0 when the coordinator's grpc.health.v1 service answers SERVING.
+pub fn run_health(args: HealthArgs) -> anyhow::Result<()> {
+    use tonic_health::pb::health_check_response::ServingStatus;
+    runtime()?.block_on(async {
+        let tls = args.connect.tls_ca.as_ref().map(|ca| ClientTls {
+            ca_cert: ca.clone(),
+            domain: args.connect.tls_domain.clone(),
+        });
+        let channel = mfprc_proto::client::endpoint(&args.connect.coordinator, tls.as_ref())?
+            .connect()
+            .await
+            .with_context(|| format!("connecting to {}", args.connect.coordinator))?;
+        let mut health = tonic_health::pb::health_client::HealthClient::new(channel);
+        let status = health
+            .check(tonic_health::pb::HealthCheckRequest {
+                service: args.service.clone(),
+            })
+            .await
+            .map_err(status_error)?
+            .into_inner()
+            .status();
+        println!("{}", status.as_str_name());
+        if status != ServingStatus::Serving {
+            bail!("not serving");
+        }
         Ok(())
     })
 }

@@ -42,6 +42,8 @@ enum Command {
     Cancel(cmd_client::RunArgs),
     /// Write a run's front, population and every evaluation as CSV and JSON.
     Export(cmd_client::ExportArgs),
+    /// Ask a coordinator's grpc.health.v1 service whether it is serving (exit 0 if so).
+    Health(cmd_client::HealthArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -57,5 +59,6 @@ fn main() -> anyhow::Result<()> {
         Command::Show(args) => cmd_client::run_show(args),
         Command::Cancel(args) => cmd_client::run_cancel(args),
         Command::Export(args) => cmd_client::run_export(args),
+        Command::Health(args) => cmd_client::run_health(args),
     }
 }

@@ -222,6 +222,14 @@ mod tests {
     }
 
     #[test]
+    fn the_deploy_example_parses() {
+        let c: CoordinatorConfig =
+            toml::from_str(include_str!("../../../deploy/config/coordinator.toml")).unwrap();
+        assert_eq!(c.lease_timeout_s, 30.0);
+        assert_eq!(c.listen, CoordinatorConfig::default().listen);
+    }
+
+    #[test]
     fn env_overrides_file() {
         let mut c: CoordinatorConfig = toml::from_str("database = \"a.sqlite\"").unwrap();
         c.apply_env(|k| (k == "MFPRC_DATABASE").then(|| "b.sqlite".to_string()))

@@ -203,6 +203,13 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_deploy_example_parses() {
+        let c: WorkerConfig =
+            toml::from_str(include_str!("../../../deploy/config/worker.toml")).unwrap();
+        assert_eq!(c.drain_timeout_s, 60.0);
+    }
+
+    #[test]
     fn unknown_keys_are_refused_and_env_wins() {
         assert!(toml::from_str::<WorkerConfig>("capacty = 2").is_err());
         let mut c: WorkerConfig = toml::from_str("capacity = 2").unwrap();
