@@ -264,7 +264,7 @@ async fn calls_without_the_token_are_refused() {
             .register(pb::RegisterRequest {
                 name: "intruder".into(),
                 capacity: 1,
-                version: String::new(),
+                ..Default::default()
             })
             .await
             .unwrap_err();
@@ -289,6 +289,18 @@ async fn calls_without_the_token_are_refused() {
             .runs
             .is_empty()
     );
+    // A worker built from other evaluation code is refused even with the token.
+    let mut wc = worker_client(&c.addr, Some("correct horse")).await;
+    let e = wc
+        .register(pb::RegisterRequest {
+            name: "other build".into(),
+            capacity: 1,
+            evaluator_id: "mfprc-evaluator/0.0.0/0000000000000000".into(),
+            ..Default::default()
+        })
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::FailedPrecondition);
     let _w = start_worker(&scratch, &c.addr, Some("correct horse"), 1, "w");
     let run_id = submit(&mut cl, &test_problem_spec("zdt1", 8, 1, 1, 0)).await;
     let end = follow(&mut cl, run_id, |_, _| {}).await;
@@ -424,7 +436,8 @@ async fn a_worker_reporting_garbage_does_not_change_the_outcome() {
         .register(pb::RegisterRequest {
             name: "saboteur".into(),
             capacity: 2,
-            version: String::new(),
+            evaluator_id: mfprc_proto::EVALUATOR_ID.into(),
+            ..Default::default()
         })
         .await
         .unwrap()
@@ -599,4 +612,57 @@ async fn tls_and_token_end_to_end() {
     let mut cl = client_tls(&c.addr, None, &tls).await;
     let e = cl.list_runs(pb::ListRunsRequest {}).await.unwrap_err();
     assert_eq!(e.code(), Code::Unauthenticated);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn reflection_lists_the_services_as_grpcurl_sees_them() {
+    use tonic_reflection::pb::v1::ServerReflectionRequest;
+    use tonic_reflection::pb::v1::server_reflection_client::ServerReflectionClient;
+    use tonic_reflection::pb::v1::server_reflection_request::MessageRequest;
+    use tonic_reflection::pb::v1::server_reflection_response::MessageResponse;
+
+    let scratch = Scratch::new("reflection");
+    let opts = CoordinatorOptions {
+        token: Some("t".into()),
+        ..CoordinatorOptions::default()
+    };
+    let c = start_coordinator(&scratch, &scratch.path("db.sqlite"), &opts, "a").await;
+    let channel = mfprc_proto::client::endpoint(&c.addr, None)
+        .unwrap()
+        .connect()
+        .await
+        .unwrap();
+    let mut reflection = ServerReflectionClient::new(channel);
+    let request = ServerReflectionRequest {
+        host: String::new(),
+        message_request: Some(MessageRequest::ListServices(String::new())),
+    };
+    let mut responses = reflection
+        .server_reflection_info(tokio_stream::iter(vec![request]))
+        .await
+        .unwrap()
+        .into_inner();
+    let response = responses.message().await.unwrap().unwrap();
+    let Some(MessageResponse::ListServicesResponse(list)) = response.message_response else {
+        panic!("not a service list");
+    };
+    let names: Vec<String> = list.service.into_iter().map(|s| s.name).collect();
+    for expected in [
+        "mfprc.v1.Coordinator",
+        "mfprc.v1.WorkerHub",
+        "grpc.health.v1.Health",
+    ] {
+        assert!(
+            names.iter().any(|n| n == expected),
+            "{expected} in {names:?}"
+        );
+    }
+    // The health service answers without the token (for probes); the mfprc services do not.
+    let out = Command::new(MFPRC)
+        .args(["health", "--coordinator", &c.addr])
+        .env_remove("MFPRC_TOKEN")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), "SERVING");
 }

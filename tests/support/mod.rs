@@ -309,11 +309,13 @@ pub fn start_worker_with(
 }
 
 pub async fn client(addr: &str, token: Option<&str>) -> CoordinatorClient {
-    CoordinatorClient::new(connect(addr, token, None).await.expect("connects"))
+    mfprc_proto::client::coordinator_client(connect(addr, token, None).await.expect("connects"))
 }
 
 pub async fn client_tls(addr: &str, token: Option<&str>, tls: &ClientTls) -> CoordinatorClient {
-    CoordinatorClient::new(connect(addr, token, Some(tls)).await.expect("connects"))
+    mfprc_proto::client::coordinator_client(
+        connect(addr, token, Some(tls)).await.expect("connects"),
+    )
 }
 
 pub async fn worker_client(addr: &str, token: Option<&str>) -> WorkerHubClient {
@@ -369,7 +371,7 @@ pub async fn wait_finished(addr: &str, token: Option<&str>, run_id: u64) -> RunS
             tokio::time::sleep(Duration::from_millis(20)).await;
             continue;
         };
-        let mut c = CoordinatorClient::new(channel);
+        let mut c = mfprc_proto::client::coordinator_client(channel);
         let Ok(stream) = c.watch_run(pb::WatchRunRequest { run_id }).await else {
             tokio::time::sleep(Duration::from_millis(20)).await;
             continue;

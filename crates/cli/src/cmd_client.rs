@@ -41,7 +41,7 @@ impl ConnectArgs {
             domain: self.tls_domain.clone(),
         });
         let channel = connect(&self.coordinator, self.token.as_deref(), tls.as_ref()).await?;
-        Ok(CoordinatorClient::new(channel))
+        Ok(mfprc_proto::client::coordinator_client(channel))
     }
 }
 

@@ -87,7 +87,7 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
         let worker = tokio::spawn(mfprc_worker::run(worker_config, async {
             let _ = worker_stopped.await;
         }));
-        let mut client = CoordinatorClient::new(connect(&address, Some(&token), None).await?);
+        let mut client = mfprc_proto::client::coordinator_client(connect(&address, Some(&token), None).await?);
         let run_id = find_or_submit(&mut client, &spec, text).await?;
         eprintln!(
             "evolving run {run_id}: population {}, {} generations, {} evaluations, {capacity} at once; database {}",

@@ -26,6 +26,7 @@ pub enum ServiceError {
     Spec(SpecError),
     Driver(DriverError),
     BadRequest(String),
+    Precondition(String),
 }
 
 impl From<DriverError> for ServiceError {
@@ -45,6 +46,7 @@ pub fn to_status(e: ServiceError) -> Status {
     match e {
         ServiceError::Spec(e) => Status::invalid_argument(e.to_string()),
         ServiceError::BadRequest(m) => Status::invalid_argument(m),
+        ServiceError::Precondition(m) => Status::failed_precondition(m),
         ServiceError::Driver(DriverError::Core(e)) => {
             let m = e.to_string();
             match e {
@@ -200,6 +202,14 @@ impl pb::worker_hub_server::WorkerHub for WorkerService {
                 return Err(ServiceError::BadRequest(format!(
                     "capacity must be in 1..=4096, got {}",
                     r.capacity
+                )));
+            }
+            if !r.evaluator_id.is_empty() && r.evaluator_id != mfprc_proto::EVALUATOR_ID {
+                tracing::warn!(name = %r.name, worker_evaluator = %r.evaluator_id, evaluator = mfprc_proto::EVALUATOR_ID, "worker with other evaluation code refused");
+                return Err(ServiceError::Precondition(format!(
+                    "the worker's evaluation code ({}) differs from the coordinator's ({}): run the same build",
+                    r.evaluator_id,
+                    mfprc_proto::EVALUATOR_ID
                 )));
             }
             let name: String = r.name.chars().take(200).collect();

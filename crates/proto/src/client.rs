@@ -142,6 +142,15 @@ pub fn endpoint(address: &str, tls: Option<&ClientTls>) -> Result<Endpoint, Conn
     Ok(ep)
 }
 
+/// Largest message a client accepts (a run's every evaluation with diagnostics can exceed
+/// tonic's default of 4 MiB).
+pub const MAX_MESSAGE_BYTES: usize = 1 << 30;
+
+/// A client of the client-facing service on `channel`, accepting large results.
+pub fn coordinator_client(channel: AuthChannel) -> CoordinatorClient {
+    CoordinatorClient::new(channel).max_decoding_message_size(MAX_MESSAGE_BYTES)
+}
+
 /// Connects to the coordinator at `address` and wraps the channel with the token.
 pub async fn connect(
     address: &str,

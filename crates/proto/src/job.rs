@@ -6,10 +6,16 @@ use sha2::{Digest, Sha256};
 
 use crate::spec::{EvaluationSpec, RunSpec};
 
-/// Identifies an evaluation's code for the result cache: results computed by an evaluator
-/// whose numbers differ must not be reused. Bump the suffix when `evaluate` (or a test
-/// problem) changes its results.
-pub const EVALUATOR_ID: &str = concat!("mfprc-evaluator/", env!("CARGO_PKG_VERSION"), "/1");
+/// Identifies the evaluation code: a fingerprint of the sources of the robot, the reservoir
+/// pipeline and the test problems, and of Cargo.lock, taken at build time. It is part of
+/// every result-cache key (results of different code are never reused), and a coordinator
+/// refuses workers built from other evaluation code (their numbers could differ).
+pub const EVALUATOR_ID: &str = concat!(
+    "mfprc-evaluator/",
+    env!("CARGO_PKG_VERSION"),
+    "/",
+    env!("MFPRC_EVALUATOR_FINGERPRINT")
+);
 
 /// One unit of work.
 #[derive(Clone, Debug, PartialEq)]

@@ -25,6 +25,8 @@ pub enum WorkerError {
     Unauthenticated,
     #[error("invalid setup: {0}")]
     Setup(String),
+    #[error("the coordinator refused this worker: {0}")]
+    Refused(String),
 }
 
 /// Counters of a worker's life, returned when it stops.
@@ -120,6 +122,7 @@ pub async fn run(
                 name: name.clone(),
                 capacity: config.capacity(),
                 version: concat!("mfprc-worker ", env!("CARGO_PKG_VERSION")).into(),
+                evaluator_id: mfprc_proto::EVALUATOR_ID.into(),
             })
             .await;
         let reg = match registration {
