@@ -2,7 +2,7 @@
 //! (default 10) for operator variants, on the problems given as arguments (default: the
 //! quality-table problems).
 //!
-//! `cargo run --release -p mfprc-nsga2 --example tune [problem ...]`; environment: `SEEDS=n`,
+//! `cargo run --release -p mfprc-nsga2 --example ablation [problem ...]`; environment: `SEEDS=n`,
 //! `GRID=1` for the (truncation x SBX eta x PM eta) grid, `PRINT=1` for per-seed values.
 use mfprc_nsga2::*;
 
@@ -99,10 +99,6 @@ fn main() {
             (
                 "iterative crowding".into(),
                 with(&base, |a| a.truncation = Truncation::IterativeCrowding),
-            ),
-            (
-                "nn pruning".into(),
-                with(&base, |a| a.truncation = Truncation::NearestNeighbour),
             ),
             (
                 "no duplicate elimination".into(),

@@ -1,7 +1,8 @@
 //! The ask/tell engine.
 
-use std::collections::HashSet;
+use std::collections::HashMap;
 use std::fmt;
+use std::hash::{BuildHasherDefault, DefaultHasher};
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -531,19 +532,37 @@ impl Engine {
         let rng = &mut self.rng;
         let mu = parents.len();
         let mut children: Vec<Vec<f64>> = Vec::with_capacity(lambda);
-        let mut seen: Option<HashSet<Vec<u64>>> = algorithm
-            .eliminate_duplicates
-            .then(|| parents.iter().map(|p| gene_bits(&p.genes)).collect());
+        // Duplicate detection by a 64-bit fingerprint of the genes' bits, confirmed by an exact
+        // comparison with the first vector seen with that fingerprint. The map uses a
+        // fixed-key hasher (no OS randomness) and is only queried, never iterated.
+        let mut seen: HashMap<u64, usize, BuildHasherDefault<DefaultHasher>> = HashMap::default();
+        if algorithm.eliminate_duplicates {
+            seen.reserve(mu + lambda);
+            for (i, p) in parents.iter().enumerate() {
+                seen.entry(fingerprint(&p.genes)).or_insert(i);
+            }
+        }
         let mut rejections = 0usize;
         let max_rejections = 100 * lambda;
         let mut accept = |child: Vec<f64>, children: &mut Vec<Vec<f64>>| {
-            if let Some(seen) = seen.as_mut() {
-                let bits = gene_bits(&child);
-                if seen.contains(&bits) && rejections < max_rejections {
-                    rejections += 1;
-                    return;
+            if algorithm.eliminate_duplicates {
+                let f = fingerprint(&child);
+                match seen.get(&f) {
+                    Some(&at) => {
+                        let other = if at < mu {
+                            &parents[at].genes
+                        } else {
+                            &children[at - mu]
+                        };
+                        if same_genes(other, &child) && rejections < max_rejections {
+                            rejections += 1;
+                            return;
+                        }
+                    }
+                    None => {
+                        seen.insert(f, mu + children.len());
+                    }
                 }
-                seen.insert(bits);
             }
             children.push(child);
         };
@@ -621,9 +640,21 @@ impl Engine {
     }
 }
 
-/// Bit patterns of genes for duplicate detection (`-0.0` counts as `0.0`).
-fn gene_bits(genes: &[f64]) -> Vec<u64> {
-    genes.iter().map(|&g| (g + 0.0).to_bits()).collect()
+/// FNV-1a over the genes' bit patterns (`-0.0` counts as `0.0`).
+fn fingerprint(genes: &[f64]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for &g in genes {
+        h = (h ^ (g + 0.0).to_bits()).wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+/// Bitwise equality of two gene vectors (`-0.0` equals `0.0`).
+fn same_genes(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(&x, &y)| (x + 0.0).to_bits() == (y + 0.0).to_bits())
 }
 
 /// Drives `engine` to the end, evaluating each pending candidate with `evaluate` in id

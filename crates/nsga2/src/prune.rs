@@ -12,6 +12,7 @@
 
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
+use std::hash::{BuildHasherDefault, DefaultHasher};
 
 /// Fronts at least this large (with at most three objectives) find neighbours on a grid.
 const GRID_MIN: usize = 256;
@@ -89,14 +90,19 @@ pub(crate) fn nearest_neighbour_keep_with(
             }
         }
     }
-    let mut listed_by: Vec<Vec<usize>> = vec![Vec::new(); n];
+    // With the grid, who lists whom (may hold stale entries, checked on use); brute force
+    // simply scans every list, which is cheaper for small fronts.
+    let mut listed_by: Vec<Vec<usize>> = vec![Vec::new(); if use_grid { n } else { 0 }];
     let mut val = vec![0.0; n];
     for i in 0..n {
         val[i] = value(&knn[i], k);
-        for &(_, j) in &knn[i] {
-            listed_by[j].push(i);
+        if use_grid {
+            for &(_, j) in &knn[i] {
+                listed_by[j].push(i);
+            }
         }
     }
+    let mut affected: Vec<usize> = Vec::with_capacity(n);
     // Max-heaps on (smallest value, latest position), lazily invalidated.
     let mut heaps = [BinaryHeap::new(), BinaryHeap::new()];
     for i in 0..n {
@@ -114,8 +120,13 @@ pub(crate) fn nearest_neighbour_keep_with(
         alive[victim] = false;
         search.remove(&z, m, victim);
         remaining -= 1;
-        let affected = std::mem::take(&mut listed_by[victim]);
-        for i in affected {
+        affected.clear();
+        if use_grid {
+            affected.append(&mut listed_by[victim]);
+        } else {
+            affected.extend(0..n);
+        }
+        for &i in &affected {
             if !alive[i] {
                 continue;
             }
@@ -126,8 +137,10 @@ pub(crate) fn nearest_neighbour_keep_with(
             if knn[i].len() < k && knn[i].len() < remaining - 1 {
                 let mut list = std::mem::take(&mut knn[i]);
                 search.neighbours(&z, m, i, cap, &alive, &mut list);
-                for &(_, j) in &list {
-                    listed_by[j].push(i);
+                if use_grid {
+                    for &(_, j) in &list {
+                        listed_by[j].push(i);
+                    }
                 }
                 knn[i] = list;
             }
@@ -162,11 +175,19 @@ fn distance2(z: &[f64], m: usize, a: usize, b: usize) -> f64 {
 
 /// Inserts `(d, j)` into the ascending list of at most `k` nearest neighbours (ties keep the
 /// earlier entry).
+#[inline]
 fn offer(list: &mut Vec<(f64, usize)>, k: usize, d: f64, j: usize) {
-    if list.len() < k || d < list[list.len() - 1].0 {
-        let pos = list.partition_point(|&(e, _)| e <= d);
-        list.insert(pos, (d, j));
-        list.truncate(k);
+    if list.len() == k {
+        if d >= list[k - 1].0 {
+            return;
+        }
+        list.pop();
+    }
+    list.push((d, j));
+    let mut p = list.len() - 1;
+    while p > 0 && list[p - 1].0 > d {
+        list.swap(p - 1, p);
+        p -= 1;
     }
 }
 
@@ -210,7 +231,8 @@ impl Search {
 struct Grid {
     side: f64,
     cells_per_dim: i64,
-    cells: HashMap<u64, Vec<usize>>,
+    /// Fixed-key hasher (no OS randomness); cells are only looked up, never iterated.
+    cells: HashMap<u64, Vec<usize>, BuildHasherDefault<DefaultHasher>>,
 }
 
 impl Grid {
@@ -220,7 +242,7 @@ impl Grid {
         let mut g = Grid {
             side: 1.0 / per_dim as f64,
             cells_per_dim: per_dim,
-            cells: HashMap::new(),
+            cells: HashMap::default(),
         };
         for i in 0..n {
             let c = g.cell_of(z, m, i);

@@ -3,7 +3,7 @@
 //! zero ranges; one maximised objective in the 3-objective cases).
 
 use mfprc_nsga2::Direction;
-use mfprc_nsga2::sort::{FrontOrder, Truncation, select_with};
+use mfprc_nsga2::sort::{FrontOrder, Truncation, crowding_distances, select, select_with};
 use serde::Deserialize;
 
 #[derive(Deserialize)]
@@ -65,7 +65,70 @@ fn selection_matches_deap_bit_for_bit() {
 }
 
 #[test]
-#[ignore = "needs /tmp/deap_cases.json from the generator"]
+#[ignore = "needs DEAP_CASES=file.json written by tests/data/gen_deap_selection.py 5000"]
 fn selection_matches_deap_large() {
-    check(&std::env::var("DEAP_CASES").unwrap_or("/tmp/ref/deap_cases.json".into()));
+    check(&std::env::var("DEAP_CASES").expect("DEAP_CASES=path"));
+}
+
+/// Small cases worked by hand from DEAP 1.4.4's `assignCrowdingDist` / `selNSGA2` source and
+/// confirmed against DEAP itself.
+#[test]
+fn hand_checked_crowding_ties_duplicates_zero_range() {
+    let inf = f64::INFINITY;
+    // Objective 0 sorts (stably) to P0 P1 P2 P3 P4, norm 2 * 4 = 8:
+    //   P1 += (1 - 0) / 8, P2 += (3 - 1) / 8, P3 += (4 - 1) / 8; P0, P4 = inf.
+    // Objective 1 re-sorts that order to P4 P3 P1 P2 P0 (the duplicates P1, P2 keep their
+    // order), norm 8: P3 += (2 - 0) / 8, P1 += (2 - 1) / 8, P2 += (4 - 2) / 8.
+    // So the duplicates get different distances, as in DEAP.
+    let front = [[0.0, 4.0], [1.0, 2.0], [1.0, 2.0], [3.0, 1.0], [4.0, 0.0]];
+    assert_eq!(crowding_distances(&front), [inf, 0.25, 0.5, 0.625, inf]);
+    // Zero range in objective 1: its ends are still infinite, nothing else is added.
+    assert_eq!(
+        crowding_distances(&[[1.0, 5.0], [2.0, 5.0], [3.0, 5.0]]),
+        [inf, 0.5, inf]
+    );
+    // All equal: both ends infinite, the middle 0.
+    assert_eq!(crowding_distances(&[[1.0, 1.0]; 3]), [inf, 0.0, inf]);
+    assert_eq!(crowding_distances(&[[2.0, 2.0]]), [inf]);
+    // Cutting 3 of that front: descending crowding, stable (P0 before P4).
+    let sel = select(&front, 3, Truncation::Crowding, FrontOrder::Deap);
+    assert_eq!(sel.iter().map(|s| s.index).collect::<Vec<_>>(), [0, 4, 3]);
+}
+
+#[test]
+fn hand_checked_selection() {
+    let inf = f64::INFINITY;
+    // Fronts: {0, 1, 2, 3, 6, 7} (2 and 3 are duplicates), {5}, {4, 8} (duplicates), {9}.
+    let pool = [
+        [1.0, 3.0],
+        [3.0, 1.0],
+        [2.0, 2.0],
+        [2.0, 2.0],
+        [4.0, 4.0],
+        [3.0, 3.0],
+        [5.0, 0.5],
+        [0.5, 5.0],
+        [4.0, 4.0],
+        [6.0, 6.0],
+    ];
+    let pick = |k| {
+        let s = select(&pool, k, Truncation::Crowding, FrontOrder::Deap);
+        (
+            s.iter().map(|s| s.index).collect::<Vec<_>>(),
+            s.iter().map(|s| s.crowding).collect::<Vec<_>>(),
+        )
+    };
+    // The first front is cut: its ends (6, 7) first, then 0 and 1 (0.5 each, pool order),
+    // then the duplicates 2 and 3 (2/9 each).
+    assert_eq!(pick(3), (vec![6, 7, 0], vec![inf, inf, 0.5]));
+    assert_eq!(
+        pick(5),
+        (vec![6, 7, 0, 1, 2], vec![inf, inf, 0.5, 0.5, 2.0 / 9.0])
+    );
+    // The first front fits exactly: DEAP still sorts it by crowding.
+    assert_eq!(pick(6).0, vec![6, 7, 0, 1, 2, 3]);
+    // Whole first front in front order, then {5}; then one of the duplicates {4, 8}: both
+    // are ends (infinite), the earlier (the parent) wins.
+    assert_eq!(pick(7).0, vec![0, 1, 2, 3, 6, 7, 5]);
+    assert_eq!(pick(8).0, vec![0, 1, 2, 3, 6, 7, 5, 4]);
 }
