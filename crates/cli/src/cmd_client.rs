@@ -83,7 +83,7 @@ pub struct SpecArgs {
     /// Artificial cost of a test-problem evaluation, ms.
     #[arg(long, requires = "problem")]
     pub cost_ms: Option<i64>,
-    /// Any key: `--set evolution.preset=\"default\"` (the value is TOML).
+    /// Any key, e.g. `--set evaluation.ridge.beta=0.02` (the value is TOML; bare words are strings).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
 }

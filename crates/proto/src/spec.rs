@@ -486,6 +486,24 @@ mod tests {
     }
 
     #[test]
+    fn the_robot_files_fit_into_a_spec() {
+        for text in [include_str!("../../../robots/default.toml")] {
+            let robot: toml::Table = toml::from_str(text).unwrap();
+            let mut t: toml::Table =
+                toml::from_str("[evaluation]\nkind = \"mfprc\"\nopen_loop_steps = 300\n").unwrap();
+            t["evaluation"]
+                .as_table_mut()
+                .unwrap()
+                .insert("robot".into(), toml::Value::Table(robot));
+            let spec = RunSpec::from_table(t).unwrap();
+            let EvaluationSpec::Mfprc(config) = &spec.evaluation else {
+                panic!("mfprc")
+            };
+            assert_eq!(config.robot, mfprc_tensegrity::RobotSpec::default());
+        }
+    }
+
+    #[test]
     fn test_problem_spec() {
         let spec = RunSpec::from_toml_str(
             "[evaluation]\nkind = \"test_problem\"\nproblem = \"dtlz2\"\nn_obj = 3\n",
