@@ -486,21 +486,20 @@ mod tests {
     }
 
     #[test]
-    fn the_robot_files_fit_into_a_spec() {
-        for text in [include_str!("../../../robots/default.toml")] {
-            let robot: toml::Table = toml::from_str(text).unwrap();
-            let mut t: toml::Table =
-                toml::from_str("[evaluation]\nkind = \"mfprc\"\nopen_loop_steps = 300\n").unwrap();
-            t["evaluation"]
-                .as_table_mut()
-                .unwrap()
-                .insert("robot".into(), toml::Value::Table(robot));
-            let spec = RunSpec::from_table(t).unwrap();
-            let EvaluationSpec::Mfprc(config) = &spec.evaluation else {
-                panic!("mfprc")
-            };
-            assert_eq!(config.robot, mfprc_tensegrity::RobotSpec::default());
-        }
+    fn the_robot_file_fits_into_a_spec() {
+        let robot: toml::Table =
+            toml::from_str(include_str!("../../../robots/default.toml")).unwrap();
+        let mut t: toml::Table =
+            toml::from_str("[evaluation]\nkind = \"mfprc\"\nopen_loop_steps = 300\n").unwrap();
+        t["evaluation"]
+            .as_table_mut()
+            .unwrap()
+            .insert("robot".into(), toml::Value::Table(robot));
+        let spec = RunSpec::from_table(t).unwrap();
+        let EvaluationSpec::Mfprc(config) = &spec.evaluation else {
+            panic!("mfprc")
+        };
+        assert_eq!(config.robot, mfprc_tensegrity::RobotSpec::default());
     }
 
     #[test]
