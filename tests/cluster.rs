@@ -169,7 +169,12 @@ async fn sigkilled_coordinator_resumes_from_its_database() {
     let spec = test_problem_spec("zdt2", 8, 4, 12, 30);
     let expected = reference_digest(&spec);
     let db = scratch.path("db.sqlite");
-    let opts = CoordinatorOptions::default();
+    // Long leases: nothing may expire and be dispatched twice (the test counts dispatches).
+    let opts = CoordinatorOptions {
+        lease_timeout_s: 10.0,
+        heartbeat_interval_s: 0.5,
+        ..CoordinatorOptions::default()
+    };
     let mut c = start_coordinator(&scratch, &db, &opts, "first").await;
     let _w1 = start_worker(&scratch, &c.addr, None, 1, "w1");
     let _w2 = start_worker(&scratch, &c.addr, None, 1, "w2");
