@@ -56,13 +56,13 @@ pub struct OptimizeArgs {
     history: Option<PathBuf>,
 }
 
-fn open(path: &PathBuf) -> anyhow::Result<Box<dyn Write>> {
+fn open(path: &PathBuf) -> std::io::Result<Box<dyn Write>> {
     if path.as_os_str() == "-" {
         return Ok(Box::new(std::io::stdout().lock()));
     }
-    let file =
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    Ok(Box::new(std::io::BufWriter::new(file)))
+    Ok(Box::new(std::io::BufWriter::new(std::fs::File::create(
+        path,
+    )?)))
 }
 
 pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
@@ -107,18 +107,24 @@ pub fn run(args: OptimizeArgs) -> anyhow::Result<()> {
         .filter(|i| !args.front_only || i.rank == 0)
         .filter_map(|i| i.objectives())
         .collect();
-    let mut out = open(&args.out)?;
-    let header: Vec<String> = (1..=p.n_obj()).map(|j| format!("f{j}")).collect();
-    writeln!(out, "{}", header.join(","))?;
-    for f in &members {
-        let row: Vec<String> = f.iter().map(|v| format!("{v:?}")).collect();
-        writeln!(out, "{}", row.join(","))?;
+    let write_csv = || -> std::io::Result<()> {
+        let mut out = open(&args.out)?;
+        let header: Vec<String> = (1..=p.n_obj()).map(|j| format!("f{j}")).collect();
+        writeln!(out, "{}", header.join(","))?;
+        for f in &members {
+            let row: Vec<String> = f.iter().map(|v| format!("{v:?}")).collect();
+            writeln!(out, "{}", row.join(","))?;
+        }
+        out.flush()
+    };
+    match write_csv() {
+        // A closed pipe (e.g. `| head`) is not an error.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+        r => r.with_context(|| format!("cannot write {}", args.out.display()))?,
     }
-    out.flush()?;
-    drop(out);
 
     if let Some(path) = &args.history {
-        let mut h = open(path)?;
+        let mut h = open(path).with_context(|| format!("cannot create {}", path.display()))?;
         let mut cols = vec![
             "generation".to_string(),
             "evaluations".into(),

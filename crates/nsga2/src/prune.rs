@@ -44,7 +44,8 @@ pub(crate) fn nearest_neighbour_keep_with(
     }
     let m = points[0].len();
     let k = m.max(2).min(n - 1);
-    let mut z = vec![0.0; n * m];
+    let stride = if m <= 4 { 4 } else { m };
+    let mut z = vec![0.0; n * stride];
     let mut protected = vec![false; n];
     for obj in 0..m {
         let (mut lo, mut hi) = (0usize, 0usize);
@@ -61,12 +62,13 @@ pub(crate) fn nearest_neighbour_keep_with(
         let (min, range) = (points[lo][obj], points[hi][obj] - points[lo][obj]);
         let scale = if range > 0.0 { 1.0 / range } else { 0.0 };
         for i in 0..n {
-            z[i * m + obj] = (points[i][obj] - min) * scale;
+            z[i * stride + obj] = (points[i][obj] - min) * scale;
         }
     }
+    let pts = Coords { z, stride, dims: m };
     let cap = k + SPARE;
     let mut search = if use_grid {
-        Search::Grid(Grid::new(&z, m, n))
+        Search::Grid(Grid::new(&pts, n))
     } else {
         Search::Brute
     };
@@ -78,7 +80,7 @@ pub(crate) fn nearest_neighbour_keep_with(
         Search::Brute => {
             for i in 0..n {
                 for j in i + 1..n {
-                    let d = distance2(&z, m, i, j);
+                    let d = pts.dist2(i, j);
                     offer(&mut knn[i], cap, d, j);
                     offer(&mut knn[j], cap, d, i);
                 }
@@ -86,7 +88,7 @@ pub(crate) fn nearest_neighbour_keep_with(
         }
         Search::Grid(g) => {
             for (i, list) in knn.iter_mut().enumerate() {
-                g.neighbours(&z, m, i, cap, list);
+                g.neighbours(&pts, i, cap, list);
             }
         }
     }
@@ -118,7 +120,7 @@ pub(crate) fn nearest_neighbour_keep_with(
             }
         };
         alive[victim] = false;
-        search.remove(&z, m, victim);
+        search.remove(&pts, victim);
         remaining -= 1;
         affected.clear();
         if use_grid {
@@ -136,7 +138,7 @@ pub(crate) fn nearest_neighbour_keep_with(
             knn[i].remove(pos);
             if knn[i].len() < k && knn[i].len() < remaining - 1 {
                 let mut list = std::mem::take(&mut knn[i]);
-                search.neighbours(&z, m, i, cap, &alive, &mut list);
+                search.neighbours(&pts, i, cap, &alive, &mut list);
                 if use_grid {
                     for &(_, j) in &list {
                         listed_by[j].push(i);
@@ -164,13 +166,38 @@ fn key(x: f64) -> u64 {
     (x + 0.0).to_bits()
 }
 
-fn distance2(z: &[f64], m: usize, a: usize, b: usize) -> f64 {
-    let mut d = 0.0;
-    for obj in 0..m {
-        let t = z[a * m + obj] - z[b * m + obj];
-        d += t * t;
+/// Normalised objective vectors, padded with zeros to a stride of 4 when `M <= 4` so the
+/// distance is a fixed, unrolled sum (the zero terms do not change it).
+struct Coords {
+    z: Vec<f64>,
+    stride: usize,
+    dims: usize,
+}
+
+impl Coords {
+    #[inline]
+    fn get(&self, i: usize, obj: usize) -> f64 {
+        self.z[i * self.stride + obj]
     }
-    d
+
+    /// Squared Euclidean distance, summed in objective order.
+    #[inline]
+    fn dist2(&self, a: usize, b: usize) -> f64 {
+        if self.stride == 4 {
+            let x: &[f64; 4] = self.z[a * 4..a * 4 + 4].try_into().expect("stride 4");
+            let y: &[f64; 4] = self.z[b * 4..b * 4 + 4].try_into().expect("stride 4");
+            let d = [x[0] - y[0], x[1] - y[1], x[2] - y[2], x[3] - y[3]];
+            d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3]
+        } else {
+            let s = self.stride;
+            let mut d = 0.0;
+            for obj in 0..s {
+                let t = self.z[a * s + obj] - self.z[b * s + obj];
+                d += t * t;
+            }
+            d
+        }
+    }
 }
 
 /// Inserts `(d, j)` into the ascending list of at most `k` nearest neighbours (ties keep the
@@ -199,8 +226,7 @@ enum Search {
 impl Search {
     fn neighbours(
         &mut self,
-        z: &[f64],
-        m: usize,
+        pts: &Coords,
         i: usize,
         k: usize,
         alive: &[bool],
@@ -211,17 +237,17 @@ impl Search {
             Search::Brute => {
                 for j in 0..alive.len() {
                     if j != i && alive[j] {
-                        offer(out, k, distance2(z, m, i, j), j);
+                        offer(out, k, pts.dist2(i, j), j);
                     }
                 }
             }
-            Search::Grid(g) => g.neighbours(z, m, i, k, out),
+            Search::Grid(g) => g.neighbours(pts, i, k, out),
         }
     }
 
-    fn remove(&mut self, z: &[f64], m: usize, i: usize) {
+    fn remove(&mut self, pts: &Coords, i: usize) {
         if let Search::Grid(g) = self {
-            g.remove(z, m, i);
+            g.remove(pts, i);
         }
     }
 }
@@ -236,7 +262,8 @@ struct Grid {
 }
 
 impl Grid {
-    fn new(z: &[f64], m: usize, n: usize) -> Grid {
+    fn new(pts: &Coords, n: usize) -> Grid {
+        let m = pts.dims;
         let per_dim =
             ((n as f64 / 3.0).powf(1.0 / (m as f64 - 1.0)).ceil() as i64).clamp(1, 1 << 20);
         let mut g = Grid {
@@ -245,16 +272,16 @@ impl Grid {
             cells: HashMap::default(),
         };
         for i in 0..n {
-            let c = g.cell_of(z, m, i);
+            let c = g.cell_of(pts, i);
             g.cells.entry(g.pack(&c)).or_default().push(i);
         }
         g
     }
 
-    fn cell_of(&self, z: &[f64], m: usize, i: usize) -> [i64; 3] {
+    fn cell_of(&self, pts: &Coords, i: usize) -> [i64; 3] {
         let mut c = [0i64; 3];
-        for obj in 0..m {
-            c[obj] = ((z[i * m + obj] / self.side) as i64).clamp(0, self.cells_per_dim - 1);
+        for (obj, cell) in c.iter_mut().enumerate().take(pts.dims) {
+            *cell = ((pts.get(i, obj) / self.side) as i64).clamp(0, self.cells_per_dim - 1);
         }
         c
     }
@@ -263,8 +290,8 @@ impl Grid {
         (c[0] as u64) | ((c[1] as u64) << 21) | ((c[2] as u64) << 42)
     }
 
-    fn remove(&mut self, z: &[f64], m: usize, i: usize) {
-        let key = self.pack(&self.cell_of(z, m, i));
+    fn remove(&mut self, pts: &Coords, i: usize) {
+        let key = self.pack(&self.cell_of(pts, i));
         if let Some(v) = self.cells.get_mut(&key) {
             if let Some(pos) = v.iter().position(|&j| j == i) {
                 v.swap_remove(pos);
@@ -277,14 +304,15 @@ impl Grid {
 
     /// Visits rings of cells around `i`'s cell until the `k`-th neighbour found is provably
     /// the `k`-th nearest: after ring `r`, every member closer than `r * side` was seen.
-    fn neighbours(&self, z: &[f64], m: usize, i: usize, k: usize, out: &mut Vec<(f64, usize)>) {
-        let c = self.cell_of(z, m, i);
+    fn neighbours(&self, pts: &Coords, i: usize, k: usize, out: &mut Vec<(f64, usize)>) {
+        let m = pts.dims;
+        let c = self.cell_of(pts, i);
         let max_r = self.cells_per_dim;
         let mut r = 0i64;
         loop {
             self.visit_ring(&c, m, r, &mut |j| {
                 if j != i {
-                    offer(out, k, distance2(z, m, i, j), j);
+                    offer(out, k, pts.dist2(i, j), j);
                 }
             });
             let reach = r as f64 * self.side;
