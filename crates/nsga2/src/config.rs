@@ -176,7 +176,7 @@ pub enum Truncation {
     Crowding,
     /// Remove the least crowded member one at a time, updating its neighbours' crowding
     /// distances after each removal (normalisation ranges fixed by the whole front; ties:
-    /// the latest pool member goes first). Spreads the kept members much more evenly.
+    /// the latest pool member goes first).
     IterativeCrowding,
     /// Nearest-neighbour pruning (Kukkonen & Deb 2006): remove, one at a time, the member whose
     /// `M` nearest neighbours (objectives normalised by the front's ranges) are closest (by the

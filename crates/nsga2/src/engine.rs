@@ -442,6 +442,11 @@ impl Engine {
             self.config.population_size
         };
         self.population = self.survive(pool, keep, &algorithm);
+        if self.generation == 0 {
+            // As DEAP's eaMuPlusLambda, the initial population is not reordered by a
+            // selection: it stays in creation (id) order, ranks and crowding assigned.
+            self.population.sort_by_key(|i| i.id);
+        }
         let stats = self.statistics(failed);
         self.history.push(stats);
         if self.generation < self.config.generations {

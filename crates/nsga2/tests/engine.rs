@@ -128,7 +128,6 @@ fn tell_order_does_not_matter() {
         for f in [eval as fn(&[f64]) -> Outcome, flaky] {
             let mut a = Engine::new(zdt1_config(preset.clone(), 7)).unwrap();
             let mut b = Engine::new(zdt1_config(preset.clone(), 7)).unwrap();
-            let mut shuffle = Rng::seed_from_u64(99);
             while !a.is_finished() {
                 tell_generation(&mut a, f, &|n| (0..n).collect());
                 tell_generation(&mut b, f, &|n| {
@@ -140,7 +139,6 @@ fn tell_order_does_not_matter() {
                     }
                     v
                 });
-                let _ = shuffle.next_u64();
                 assert_eq!(
                     state(&a),
                     state(&b),
@@ -439,7 +437,46 @@ fn pinned_trajectory() {
     }
     assert_eq!(
         (h, hd),
-        (15632323585728868096, 11021830414041520792),
+        (12138115493497383997, 8849956624448106147),
         "update the pinned hashes only for an intended change"
     );
+}
+
+#[test]
+fn degenerate_objectives_and_other_objective_counts() {
+    // Constant objectives (everything ties), one objective, and four objectives with a
+    // 4-D hypervolume in the statistics: all run to the end in both presets.
+    let bounds = Bounds::uniform(4, -1.0, 1.0).unwrap();
+    for preset in [Preset::Paper, Preset::Default] {
+        let cfg = EngineConfig::paper(bounds.clone(), vec![Direction::Minimize; 2], 1)
+            .with_preset(preset.clone())
+            .with_generations(5)
+            .with_reference_point(vec![2.0, 2.0]);
+        let mut e = Engine::new(cfg).unwrap();
+        run_serial(&mut e, |_| Outcome::Objectives(vec![1.0, 1.0])).unwrap();
+        assert_eq!(e.pareto_front().len(), 64);
+        assert_eq!(e.history().last().unwrap().hypervolume, Some(1.0));
+
+        let cfg = EngineConfig::paper(bounds.clone(), vec![Direction::Minimize], 2)
+            .with_preset(preset.clone())
+            .with_generations(30)
+            .with_reference_point(vec![10.0]);
+        let mut e = Engine::new(cfg).unwrap();
+        run_serial(&mut e, |x| {
+            Outcome::Objectives(vec![x.iter().map(|v| v * v).sum()])
+        })
+        .unwrap();
+        let best = e.history().last().unwrap().objectives[0].min;
+        assert!(best < 0.05, "{preset:?}: {best}");
+
+        let p = problem("dtlz2", Some(4)).unwrap();
+        let cfg = EngineConfig::paper(p.bounds().clone(), p.directions(), 3)
+            .with_preset(preset.clone())
+            .with_generations(10)
+            .with_reference_point(p.reference_point());
+        let mut e = Engine::new(cfg).unwrap();
+        run_serial(&mut e, |x| Outcome::Objectives(p.evaluate(x))).unwrap();
+        let hv: Vec<f64> = e.history().iter().map(|h| h.hypervolume.unwrap()).collect();
+        assert!(hv[10] > hv[0], "{preset:?}: {hv:?}");
+    }
 }
