@@ -240,11 +240,25 @@ async fn main() -> anyhow::Result<()> {
                 let mut c = client(&cluster.addr).await?;
                 warm_up(&mut c).await?;
                 let (run, wall) = submit_and_wait(&mut c, spec.clone()).await?;
+                let busy: f64 = c
+                    .get_results(pb::GetResultsRequest {
+                        run_id: run.run_id,
+                        include_evaluations: true,
+                    })
+                    .await?
+                    .into_inner()
+                    .evaluations
+                    .iter()
+                    .filter(|e| !e.cached)
+                    .map(|e| e.duration_s)
+                    .sum();
                 println!(
-                    "speedup: {workers} worker process(es): {} evaluations ({} dispatched) in {:.2} s",
+                    "speedup: {workers} worker process(es): {} evaluations ({} dispatched) in {:.2} s; \
+                     evaluation time {busy:.2} s; worker utilisation {:.1} %",
                     run.evaluations,
                     run.dispatched,
-                    wall.as_secs_f64()
+                    wall.as_secs_f64(),
+                    100.0 * busy / (workers as f64 * wall.as_secs_f64())
                 );
                 walls.push(wall.as_secs_f64());
                 digests.push(run.population_digest);
