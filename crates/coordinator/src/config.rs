@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
-use thiserror::Error;
 
 use crate::core::CoreConfig;
 use crate::store::Durability;
@@ -90,21 +89,7 @@ impl Default for CoordinatorConfig {
     }
 }
 
-/// A configuration that cannot be used.
-#[derive(Debug, Error)]
-pub enum ConfigError {
-    #[error("cannot read {path}: {source}")]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("{path}: {message}")]
-    Parse { path: PathBuf, message: String },
-    #[error("environment variable {name}: {message}")]
-    Env { name: String, message: String },
-    #[error("`{field}` {reason}")]
-    Invalid { field: &'static str, reason: String },
-}
+pub use mfprc_proto::daemon_config::ConfigError;
 
 /// Environment variables the coordinator reads (names and what they set).
 pub const ENV_VARS: &[(&str, &str)] = &[
@@ -119,14 +104,7 @@ pub const ENV_VARS: &[(&str, &str)] = &[
 impl CoordinatorConfig {
     /// The defaults overlaid with the TOML file at `path`.
     pub fn from_file(path: &Path) -> Result<CoordinatorConfig, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        toml::from_str(&text).map_err(|e| ConfigError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+        mfprc_proto::daemon_config::read_toml(path)
     }
 
     /// Applies the [`ENV_VARS`] found by `var` (e.g. `|k| std::env::var(k).ok()`).
@@ -184,19 +162,7 @@ impl CoordinatorConfig {
                 reason: "must be at least 1".into(),
             });
         }
-        if let Some(path) = self.token_file.take() {
-            let text = std::fs::read_to_string(&path).map_err(|source| ConfigError::Read {
-                path: path.clone(),
-                source,
-            })?;
-            self.token = text.lines().next().map(|l| l.trim().to_string());
-        }
-        if self.token.as_deref() == Some("") {
-            return Err(ConfigError::Invalid {
-                field: "token",
-                reason: "is empty".into(),
-            });
-        }
+        mfprc_proto::daemon_config::resolve_token(&mut self.token, &mut self.token_file)?;
         Ok(self)
     }
 

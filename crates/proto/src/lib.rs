@@ -6,6 +6,7 @@
 
 pub mod client;
 pub mod convert;
+pub mod daemon_config;
 pub mod job;
 pub mod run;
 pub mod spec;

@@ -17,180 +17,21 @@
 //!
 //! Nothing here reads clocks: progress and timings are the caller's, through [`EvalObserver`].
 
-use crate::classify::{Classification, ClassifierConfig, classify};
-use crate::fitness::{Fitness, FitnessConfig, RECONSTRUCTION_ERROR_CAP, locomotion_fitness};
+use crate::classify::{Classification, classify};
+pub use crate::eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS};
+use crate::fitness::{Fitness, RECONSTRUCTION_ERROR_CAP, locomotion_fitness};
 use crate::metrics::{
     BehaviorDifference, MetricScratch, ShiftedNrmse, behavior_difference, final_window,
     locomotion_distance, path_length, shifted_nrmse,
 };
-use crate::phenotype::{Phenotype, PhenotypeBounds};
-use crate::ridge::{Readout, RidgeAccumulator, RidgeConfig, RidgeSolver, teacher_forced_nrmse};
+use crate::phenotype::Phenotype;
+use crate::ridge::{Readout, RidgeAccumulator, RidgeSolver, teacher_forced_nrmse};
 use crate::target::{Target, TargetId};
 use crate::{RESERVOIR_DIM, ReservoirSample};
-use mfprc_tensegrity::{Divergence, Observation, Robot, RobotSnapshot, RobotSpec, TouchCounter};
+use mfprc_tensegrity::{
+    Divergence, Observation, ReservoirMeasurement, Robot, RobotSnapshot, RobotSpec, bottom_face,
+};
 use serde::{Deserialize, Serialize};
-
-/// Clipping of the closed-loop command `u = clip(y)`; the raw `y` is always what is scored.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case", tag = "mode", deny_unknown_fields)]
-pub enum Clipping {
-    /// `u = y` (the paper's default).
-    #[default]
-    Off,
-    /// `u = clamp(y, min, max)` throughout.
-    Always {
-        /// Lower bound.
-        min: f64,
-        /// Upper bound.
-        max: f64,
-    },
-    /// Run unclipped; if a closed loop diverges, rerun both closed loops from their initial
-    /// states clipped (the MuJoCo reference's policy, with 0.2 and 2.0).
-    AfterDivergence {
-        /// Lower bound.
-        min: f64,
-        /// Upper bound.
-        max: f64,
-    },
-}
-
-/// Every setting of one evaluation; `Default` is the paper's procedure.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct EvalConfig {
-    /// The robot.
-    pub robot: RobotSpec,
-    /// `T`: open-loop control steps per simulation (20 000).
-    pub open_loop_steps: usize,
-    /// `Tc`: closed-loop control steps per simulation (20 000).
-    pub closed_loop_steps: usize,
-    /// Ridge regression (beta = 0.01, no bias).
-    pub ridge: RidgeConfig,
-    /// Closed-loop command clipping (off).
-    pub clipping: Clipping,
-    /// A readout output with `|y_i|` above this ends the closed loop as diverged (1000, the
-    /// reference's value; rest lengths of 1000 L are meaningless).
-    pub max_output: f64,
-    /// Windows and shifts of F1, F2, F3.
-    pub fitness: FitnessConfig,
-    /// Appendix C classifier.
-    pub classifier: ClassifierConfig,
-    /// Bounds a phenotype must lie in (Appendix B).
-    pub bounds: PhenotypeBounds,
-}
-
-impl Default for EvalConfig {
-    fn default() -> Self {
-        EvalConfig {
-            robot: RobotSpec::default(),
-            open_loop_steps: 20_000,
-            closed_loop_steps: 20_000,
-            ridge: RidgeConfig::default(),
-            clipping: Clipping::Off,
-            max_output: 1e3,
-            fitness: FitnessConfig::default(),
-            classifier: ClassifierConfig::default(),
-            bounds: PhenotypeBounds::default(),
-        }
-    }
-}
-
-/// Most control steps an evaluation may ask for per stage (10^7 = 28 hours of robot time).
-pub const MAX_STEPS: usize = 10_000_000;
-
-/// An evaluation config that cannot be used.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("invalid evaluation config: `{field}` {reason}")]
-pub struct EvalConfigError {
-    /// Dotted field name.
-    pub field: &'static str,
-    /// What is wrong.
-    pub reason: String,
-}
-
-impl EvalConfig {
-    /// The paper's procedure shortened to `steps` open-loop and `steps` closed-loop steps, for
-    /// tests and quick runs (windows larger than the records use the whole record).
-    pub fn quick(steps: usize) -> EvalConfig {
-        EvalConfig {
-            open_loop_steps: steps,
-            closed_loop_steps: steps,
-            ..EvalConfig::default()
-        }
-    }
-
-    /// Checks every setting; the error names the field.
-    pub fn validate(&self) -> Result<(), EvalConfigError> {
-        let err = |field, reason: String| Err(EvalConfigError { field, reason });
-        for (field, steps) in [
-            ("open_loop_steps", self.open_loop_steps),
-            ("closed_loop_steps", self.closed_loop_steps),
-        ] {
-            if !(2..=MAX_STEPS).contains(&steps) {
-                return err(field, format!("must be in 2..={MAX_STEPS}, got {steps}"));
-            }
-        }
-        if !(self.ridge.beta.is_finite() && self.ridge.beta >= 0.0) {
-            return err(
-                "ridge.beta",
-                format!("must be finite and >= 0, got {}", self.ridge.beta),
-            );
-        }
-        if let Clipping::Always { min, max } | Clipping::AfterDivergence { min, max } =
-            self.clipping
-            && !(min.is_finite() && max.is_finite() && min < max)
-        {
-            return err(
-                "clipping",
-                format!("needs finite min < max, got {min}..{max}"),
-            );
-        }
-        if !(self.max_output.is_finite() && self.max_output > 0.0) {
-            return err(
-                "max_output",
-                format!("must be finite and > 0, got {}", self.max_output),
-            );
-        }
-        let f = &self.fitness;
-        for (field, value) in [
-            ("fitness.locomotion_window", f.locomotion_window),
-            ("fitness.reconstruction_window", f.reconstruction_window),
-            ("fitness.behavior.window", f.behavior.window),
-            (
-                "classifier.reconstruction_window",
-                self.classifier.reconstruction_window,
-            ),
-            (
-                "classifier.fixed_point_window",
-                self.classifier.fixed_point_window,
-            ),
-            ("classifier.acf_window", self.classifier.acf_window),
-        ] {
-            if !(1..=MAX_STEPS).contains(&value) {
-                return err(field, format!("must be in 1..={MAX_STEPS}, got {value}"));
-            }
-        }
-        self.robot.validate().map_err(|e| EvalConfigError {
-            field: "robot",
-            reason: e.to_string(),
-        })?;
-        let b = &self.bounds;
-        for (field, iv) in [
-            ("bounds.a", b.a),
-            ("bounds.omega", b.omega),
-            ("bounds.phi", b.phi),
-            ("bounds.b", b.b),
-        ] {
-            if !(iv.low.is_finite() && iv.high.is_finite() && iv.low < iv.high) {
-                return err(
-                    field,
-                    format!("needs finite low < high, got {}..{}", iv.low, iv.high),
-                );
-            }
-        }
-        Ok(())
-    }
-}
 
 /// What went wrong in an evaluation; each is recorded, none aborts the caller.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -434,11 +275,7 @@ fn index(target: TargetId) -> usize {
 }
 
 fn bottom_face_label(touch: &[[bool; 12]], window: usize) -> Option<u8> {
-    let mut counter = TouchCounter::default();
-    for t in &touch[touch.len().saturating_sub(window)..] {
-        counter.add(t);
-    }
-    counter.bottom_face().map(|f| f.label())
+    bottom_face(touch, window).map(|f| f.label())
 }
 
 fn max_spin(current: f64, observation: &Observation) -> f64 {
@@ -446,6 +283,34 @@ fn max_spin(current: f64, observation: &Observation) -> f64 {
         .axial_spin
         .iter()
         .fold(current, |m, s| m.max(s.abs()))
+}
+
+/// Touch samples over which [`Training::final_bottom_faces`] is taken (the final 10 s).
+pub const TRAINING_FACE_WINDOW: usize = 1000;
+
+/// What [`Evaluator::train`] returns: the trained readout and where each open loop ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Training {
+    /// The readout and its diagnostics.
+    pub readout: ReadoutSummary,
+    /// `s_A^I`, `s_B^I`: the robot after each open loop.
+    pub final_states: [RobotSnapshot; 2],
+    /// `r_A(T - 1)`, `r_B(T - 1)`: the last samples, from which the first closed-loop
+    /// commands are computed.
+    pub last_samples: [ReservoirMeasurement; 2],
+    /// Open-loop diagnostics (as in [`Evaluation::open_loop`]).
+    pub open_loop: [OpenLoopSummary; 2],
+    /// Bottom face over the final [`TRAINING_FACE_WINDOW`] open-loop steps.
+    pub final_bottom_faces: [Option<u8>; 2],
+    /// Physics steps simulated.
+    pub physics_steps: u64,
+}
+
+/// How an open loop ended: the robot, or the failure that ended it.
+struct OpenLoopRun {
+    robot: Result<Robot, EvalFailure>,
+    summary: Option<OpenLoopSummary>,
+    physics_steps: u64,
 }
 
 /// How a closed loop ended.
@@ -506,62 +371,22 @@ impl Evaluator {
         // 1. Open loops.
         let mut robots: [Option<Robot>; 2] = [None, None];
         let mut initial_states: [Option<RobotSnapshot>; 2] = [None, None];
-        let window = config.fitness.locomotion_window;
         for id in TargetId::BOTH {
-            observer.stage(Stage::OpenLoop(id));
             let k = index(id);
-            let record = &mut self.records[k];
-            record.clear();
-            let mut robot = match Robot::restore(&resting) {
-                Ok(r) => r,
-                Err(e) => {
-                    return Evaluation::failed(EvalFailure::Resting {
-                        message: e.to_string(),
-                    });
+            let run = self.open_loop(id, &resting, &targets[k], config, observer);
+            open_physics[k] = run.physics_steps;
+            physics_steps += run.physics_steps;
+            evaluation.open_loop[k] = run.summary;
+            let robot = match run.robot {
+                Ok(robot) => robot,
+                Err(failure) => {
+                    evaluation.fitness = Fitness::WORST;
+                    evaluation.physics_steps = physics_steps;
+                    evaluation.failures.push(failure);
+                    observer.stage(Stage::Done);
+                    return evaluation;
                 }
             };
-            let mut observation = Observation::default();
-            let mut spin: f64 = 0.0;
-            let mut diverged = None;
-            for t in 0..config.open_loop_steps {
-                let u = targets[k].at_step(t as i64);
-                robot.observe(&mut observation);
-                record.r.push(observation.measurement.0);
-                record.com.push(observation.com);
-                record.touch.push(observation.touch);
-                spin = max_spin(spin, &observation);
-                observer.open_loop_step(id, t as u64, &observation, u);
-                if let Err(d) = robot.step(u) {
-                    diverged = Some(d);
-                    break;
-                }
-            }
-            open_physics[k] = robot.physics_steps();
-            physics_steps += open_physics[k];
-            let distance = locomotion_distance(&record.com, window);
-            let duration = window.min(record.com.len()) as f64 * config.robot.control_period();
-            evaluation.open_loop[k] = Some(OpenLoopSummary {
-                steps: record.r.len(),
-                distance,
-                speed: if duration > 0.0 {
-                    distance / duration
-                } else {
-                    0.0
-                },
-                path_length: path_length(&record.com, window),
-                bottom_face: bottom_face_label(&record.touch, window),
-                max_axial_spin: spin,
-            });
-            if let Some(divergence) = diverged {
-                evaluation.fitness = Fitness::WORST;
-                evaluation.physics_steps = physics_steps;
-                evaluation.failures.push(EvalFailure::OpenLoopDiverged {
-                    target: id,
-                    divergence,
-                });
-                observer.stage(Stage::Done);
-                return evaluation;
-            }
             if observer.wants_initial_states()
                 || matches!(config.clipping, Clipping::AfterDivergence { .. })
             {
@@ -575,6 +400,7 @@ impl Evaluator {
         }
 
         // F1 and F2 from the open loops.
+        let window = config.fitness.locomotion_window;
         let [rec_a, rec_b] = &self.records;
         let f1 = locomotion_fitness(&rec_a.com, &rec_b.com, &config.fitness);
         observer.stage(Stage::Metrics);
@@ -724,6 +550,132 @@ impl Evaluator {
         evaluation.physics_steps = physics_steps;
         observer.stage(Stage::Done);
         evaluation
+    }
+
+    /// Stages 1 and 2 only: both open loops and the readout, without closed loops or
+    /// fitness. The readout has the same bits as [`Evaluator::evaluate`]'s for the same
+    /// inputs, and a closed loop continued from [`Training::final_states`] with
+    /// [`Training::last_samples`] continues exactly like `evaluate`'s.
+    pub fn train(
+        &mut self,
+        phenotype: &Phenotype,
+        config: &EvalConfig,
+        observer: &mut dyn EvalObserver,
+    ) -> Result<Training, EvalFailure> {
+        config.validate().map_err(|e| EvalFailure::InvalidConfig {
+            message: e.to_string(),
+        })?;
+        phenotype
+            .validate(&config.bounds)
+            .map_err(|e| EvalFailure::InvalidPhenotype {
+                message: e.to_string(),
+            })?;
+        observer.stage(Stage::Resting);
+        let resting = self
+            .resting_state(&config.robot)
+            .map_err(|message| EvalFailure::Resting { message })?;
+        let targets = Target::pair(phenotype);
+        let mut physics_steps = 0;
+        let mut finals = Vec::with_capacity(2);
+        for id in TargetId::BOTH {
+            let k = index(id);
+            let run = self.open_loop(id, &resting, &targets[k], config, observer);
+            physics_steps += run.physics_steps;
+            let robot = run.robot?;
+            let record = &self.records[k];
+            finals.push((
+                robot.snapshot(),
+                ReservoirMeasurement(*record.r.last().expect("open loop recorded")),
+                run.summary.expect("a finished open loop has a summary"),
+                bottom_face_label(&record.touch, TRAINING_FACE_WINDOW),
+            ));
+        }
+        observer.stage(Stage::Training);
+        let readout = self
+            .fit_readout(&targets, config)
+            .map_err(|message| EvalFailure::Readout { message })?;
+        observer.stage(Stage::Done);
+        let [
+            (state_a, last_a, open_a, face_a),
+            (state_b, last_b, open_b, face_b),
+        ]: [_; 2] = finals.try_into().expect("two open loops");
+        Ok(Training {
+            readout,
+            final_states: [state_a, state_b],
+            last_samples: [last_a, last_b],
+            open_loop: [open_a, open_b],
+            final_bottom_faces: [face_a, face_b],
+            physics_steps,
+        })
+    }
+
+    /// One open loop from the resting state, recorded into this target's record.
+    fn open_loop(
+        &mut self,
+        id: TargetId,
+        resting: &RobotSnapshot,
+        target: &Target,
+        config: &EvalConfig,
+        observer: &mut dyn EvalObserver,
+    ) -> OpenLoopRun {
+        observer.stage(Stage::OpenLoop(id));
+        let window = config.fitness.locomotion_window;
+        let record = &mut self.records[index(id)];
+        record.clear();
+        let mut robot = match Robot::restore(resting) {
+            Ok(r) => r,
+            Err(e) => {
+                return OpenLoopRun {
+                    robot: Err(EvalFailure::Resting {
+                        message: e.to_string(),
+                    }),
+                    summary: None,
+                    physics_steps: 0,
+                };
+            }
+        };
+        let mut observation = Observation::default();
+        let mut spin: f64 = 0.0;
+        let mut diverged = None;
+        for t in 0..config.open_loop_steps {
+            let u = target.at_step(t as i64);
+            robot.observe(&mut observation);
+            record.r.push(observation.measurement.0);
+            record.com.push(observation.com);
+            record.touch.push(observation.touch);
+            spin = max_spin(spin, &observation);
+            observer.open_loop_step(id, t as u64, &observation, u);
+            if let Err(d) = robot.step(u) {
+                diverged = Some(d);
+                break;
+            }
+        }
+        let distance = locomotion_distance(&record.com, window);
+        let duration = window.min(record.com.len()) as f64 * config.robot.control_period();
+        let summary = OpenLoopSummary {
+            steps: record.r.len(),
+            distance,
+            speed: if duration > 0.0 {
+                distance / duration
+            } else {
+                0.0
+            },
+            path_length: path_length(&record.com, window),
+            bottom_face: bottom_face_label(&record.touch, window),
+            max_axial_spin: spin,
+        };
+        let physics_steps = robot.physics_steps();
+        OpenLoopRun {
+            robot: match diverged {
+                None => Ok(robot),
+                Some(divergence) => Err(EvalFailure::OpenLoopDiverged {
+                    target: id,
+                    divergence,
+                }),
+            },
+            summary: Some(summary),
+            physics_steps,
+        }
     }
 
     fn fit_readout(

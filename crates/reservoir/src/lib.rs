@@ -17,6 +17,7 @@
 //! simulation loops live in the robot crate and in [`evaluate`], which drives them.
 
 pub mod classify;
+pub mod eval_config;
 pub mod evaluate;
 pub mod fitness;
 pub mod metrics;
@@ -31,9 +32,10 @@ pub const RESERVOIR_DIM: usize = 48;
 pub type ReservoirSample = [f64; RESERVOIR_DIM];
 
 pub use classify::{AttractorClass, Classification, ClassifierConfig, classify};
+pub use eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS};
 pub use evaluate::{
-    Clipping, EvalConfig, EvalConfigError, EvalFailure, EvalObserver, Evaluation, Evaluator, Stage,
-    evaluate,
+    ClosedLoopSummary, EvalFailure, EvalObserver, Evaluation, Evaluator, OpenLoopSummary,
+    ReadoutSummary, Stage, TRAINING_FACE_WINDOW, Training, evaluate,
 };
 pub use fitness::{Fitness, FitnessConfig, RECONSTRUCTION_ERROR_CAP};
 pub use metrics::{MetricError, MetricScratch};

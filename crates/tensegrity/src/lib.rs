@@ -20,4 +20,4 @@ pub use spec::{
     ActuatorSpec, BarSpec, DEFAULT_ROBOT_TOML, GroundSpec, RestingSpec, RobotSpec, SensingSpec,
     SimulationSpec, SpecError, TendonSpec,
 };
-pub use topology::{Face, FaceKind, MEASUREMENT_DIM};
+pub use topology::{Face, FaceKind, MEASUREMENT_DIM, NODE_COUNT};

@@ -86,6 +86,9 @@ pub enum RobotError {
     /// A snapshot could not be decoded.
     #[error("invalid robot snapshot: {0}")]
     Snapshot(String),
+    /// A perturbation cannot be applied.
+    #[error("invalid perturbation: {0}")]
+    Perturbation(String),
 }
 
 /// A stored simulation state: restoring it continues bit-identically to an uninterrupted run.
@@ -327,6 +330,27 @@ impl Robot {
         self.state.actuator_stiffness = stiffness;
     }
 
+    /// An external impulse `impulse` (N s, world frame) on node `node` (0..12, a bar tip),
+    /// applied at once to the bar's velocities: a scripted perturbation (a kick, a push that
+    /// rolls the robot onto another face). Errors on a bad node or a non-finite impulse.
+    pub fn apply_node_impulse(&mut self, node: usize, impulse: [f64; 3]) -> Result<(), RobotError> {
+        if node >= NODE_COUNT {
+            return Err(RobotError::Perturbation(format!(
+                "node must be in 0..{NODE_COUNT}, got {node}"
+            )));
+        }
+        if !impulse.iter().all(|x| x.is_finite()) {
+            return Err(RobotError::Perturbation(format!(
+                "impulse must be finite, got {impulse:?}"
+            )));
+        }
+        let point = v3(self.node_kinematics().position[node]);
+        let body = &mut self.state.world.bodies[self.state.bars[node / 2]];
+        body.apply_impulse_at_point(v3(impulse), point, true);
+        self.update_node_kinematics();
+        Ok(())
+    }
+
     /// One control step: holds rest lengths `L * u` for `steps_per_control` physics steps.
     ///
     /// After an error the robot is in an unusable state and must be dropped.
@@ -351,19 +375,26 @@ impl Robot {
         }
     }
 
-    fn update_node_kinematics(&mut self) {
+    /// Node positions and velocities of the current state (the one place they are derived).
+    fn node_kinematics(&self) -> NodeKinematics {
         let half = (self.state.spec.bars.length / 2.0) as Real;
+        let mut nodes = NodeKinematics::default();
         for (b, &h) in self.state.bars.iter().enumerate() {
             let body = &self.state.world.bodies[h];
             let pose = body.position();
             let axis = pose.rotation * Vector::Z;
             let p = pose.translation + axis * half;
             let q = pose.translation - axis * half;
-            self.nodes.position[2 * b] = f3(p);
-            self.nodes.position[2 * b + 1] = f3(q);
-            self.nodes.velocity[2 * b] = f3(body.velocity_at_point(p));
-            self.nodes.velocity[2 * b + 1] = f3(body.velocity_at_point(q));
+            nodes.position[2 * b] = f3(p);
+            nodes.position[2 * b + 1] = f3(q);
+            nodes.velocity[2 * b] = f3(body.velocity_at_point(p));
+            nodes.velocity[2 * b + 1] = f3(body.velocity_at_point(q));
         }
+        nodes
+    }
+
+    fn update_node_kinematics(&mut self) {
+        self.nodes = self.node_kinematics();
     }
 
     /// Adds the force of a spring-damper between nodes i and j to `node_forces`.
@@ -505,18 +536,9 @@ impl Robot {
                 return Err(self.divergence(DivergenceReason::AngularSpeed { speed: spin }));
             }
         }
-        let half = (self.state.spec.bars.length / 2.0) as Real;
-        for &h in &self.state.bars {
-            let pose = self.state.world.bodies[h].position();
-            let axis = pose.rotation * Vector::Z;
-            for end in [
-                pose.translation + axis * half,
-                pose.translation - axis * half,
-            ] {
-                let height = f64::from(end.z);
-                if height < floor {
-                    return Err(self.divergence(DivergenceReason::ThroughFloor { height }));
-                }
+        for node in self.node_kinematics().position {
+            if node[2] < floor {
+                return Err(self.divergence(DivergenceReason::ThroughFloor { height: node[2] }));
             }
         }
         Ok(())
@@ -524,28 +546,21 @@ impl Robot {
 
     /// Reads the sensors at the current state into `out` (allocation-free).
     pub fn observe(&self, out: &mut Observation) {
-        let half = (self.state.spec.bars.length / 2.0) as Real;
+        let NodeKinematics {
+            position: nodes,
+            velocity: velocities,
+        } = self.node_kinematics();
         let mut com = [0.0; 3];
         let mut total_mass = 0.0;
-        let mut nodes = [[0.0; 3]; NODE_COUNT];
-        let mut velocities = [[0.0; 3]; NODE_COUNT];
         for (b, &h) in self.state.bars.iter().enumerate() {
             let body = &self.state.world.bodies[h];
-            let pose = body.position();
-            let axis = pose.rotation * Vector::Z;
-            let p = pose.translation + axis * half;
-            let q = pose.translation - axis * half;
-            nodes[2 * b] = f3(p);
-            nodes[2 * b + 1] = f3(q);
-            velocities[2 * b] = f3(body.velocity_at_point(p));
-            velocities[2 * b + 1] = f3(body.velocity_at_point(q));
             let m = f64::from(body.mass());
             let c = f3(body.center_of_mass());
             for a in 0..3 {
                 com[a] += m * c[a];
             }
             total_mass += m;
-            out.axial_spin[b] = f64::from(body.angvel().dot(axis));
+            out.axial_spin[b] = f64::from(body.angvel().dot(body.rotation() * Vector::Z));
         }
         for a in 0..3 {
             com[a] /= total_mass;
@@ -605,7 +620,8 @@ impl Robot {
             energy += f64::from(body.kinetic_energy());
             energy += f64::from(body.mass()) * g * f64::from(body.center_of_mass().z);
         }
-        let x = &self.nodes.position;
+        // Fresh kinematics: `self.nodes` is from before the last physics step.
+        let x = &self.node_kinematics().position;
         let stretch = |[i, j]: [usize; 2], rest: f64| {
             let d = [0, 1, 2].map(|a| x[j][a] - x[i][a]);
             (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() - rest

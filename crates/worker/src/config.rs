@@ -6,7 +6,6 @@ use std::time::Duration;
 
 use mfprc_proto::ClientTls;
 use serde::{Deserialize, Serialize};
-use thiserror::Error;
 
 /// Every setting of a worker daemon.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -60,21 +59,7 @@ impl Default for WorkerConfig {
     }
 }
 
-/// A configuration that cannot be used.
-#[derive(Debug, Error)]
-pub enum ConfigError {
-    #[error("cannot read {path}: {source}")]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("{path}: {message}")]
-    Parse { path: PathBuf, message: String },
-    #[error("environment variable {name}: {message}")]
-    Env { name: String, message: String },
-    #[error("`{field}` {reason}")]
-    Invalid { field: &'static str, reason: String },
-}
+pub use mfprc_proto::daemon_config::ConfigError;
 
 /// Environment variables the worker reads.
 pub const ENV_VARS: &[(&str, &str)] = &[
@@ -89,14 +74,7 @@ pub const ENV_VARS: &[(&str, &str)] = &[
 impl WorkerConfig {
     /// The defaults overlaid with the TOML file at `path`.
     pub fn from_file(path: &Path) -> Result<WorkerConfig, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        toml::from_str(&text).map_err(|e| ConfigError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+        mfprc_proto::daemon_config::read_toml(path)
     }
 
     /// Applies the [`ENV_VARS`] found by `var`.
@@ -127,19 +105,7 @@ impl WorkerConfig {
 
     /// Checks the values, resolves `token_file`, the default capacity and name.
     pub fn finish(mut self) -> Result<WorkerConfig, ConfigError> {
-        if let Some(path) = self.token_file.take() {
-            let text = std::fs::read_to_string(&path).map_err(|source| ConfigError::Read {
-                path: path.clone(),
-                source,
-            })?;
-            self.token = text.lines().next().map(|l| l.trim().to_string());
-        }
-        if self.token.as_deref() == Some("") {
-            return Err(ConfigError::Invalid {
-                field: "token",
-                reason: "is empty".into(),
-            });
-        }
+        mfprc_proto::daemon_config::resolve_token(&mut self.token, &mut self.token_file)?;
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get() as u32);
         let capacity = self.capacity.unwrap_or(cores);
         if !(1..=4096).contains(&capacity) {

@@ -1,0 +1,451 @@
+//! Studies: a deterministic list of closed loops of one subject (paper Sec. IV B-D).
+//!
+//! | kind | jobs, in order |
+//! | --- | --- |
+//! | `persistence` | from `s_A^I`, then from `s_B^I` (Fig. 3: both trained attractors held) |
+//! | `faces` | from rest on each face in `faces` (Fig. 5) |
+//! | `basin` | from the end of a drive by `u_{p,q}` for each grid point, `q` rows outer, `p` inner (Figs. 7, 11) |
+//! | `switch` | from `s_X^I` (`from`) unperturbed, then the same with the `pushes` (Fig. 6) |
+//!
+//! Job `i` is candidate `i` of the study run; its result depends only on the subject and the
+//! job, so a study's results are the same however and wherever its jobs run.
+
+use mfprc_reservoir::{AttractorClass, Clipping, MAX_STEPS, TargetId};
+use serde::{Deserialize, Serialize};
+
+use crate::closed_loop::{
+    ClosedLoopResult, ClosedLoopSpec, InitialCondition, Push, Stiffness, validate_clipping,
+    validate_face, validate_stiffness,
+};
+
+/// Largest basin grid side (10^6 closed loops).
+pub const MAX_GRID: usize = 1000;
+
+/// What a study varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StudyKind {
+    /// Both trained initial conditions for a long closed loop.
+    Persistence,
+    /// Rest on each bottom face.
+    Faces,
+    /// Drives interpolating the targets over a `(p, q)` grid.
+    Basin,
+    /// A trained attractor, with and without a scripted perturbation.
+    Switch,
+}
+
+impl StudyKind {
+    /// The name used in specs and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StudyKind::Persistence => "persistence",
+            StudyKind::Faces => "faces",
+            StudyKind::Basin => "basin",
+            StudyKind::Switch => "switch",
+        }
+    }
+}
+
+/// A study (the `[study]` table of a study run spec). Fields that another kind uses are
+/// ignored; every field has the documented default.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StudySpec {
+    /// What is varied.
+    pub kind: StudyKind,
+    /// Closed-loop steps of every job (80 000).
+    pub steps: usize,
+    /// Command clipping of every job (after divergence, 0.2..2.0).
+    pub clipping: Clipping,
+    /// Stiffness changed after training, for every job (None: unchanged).
+    pub stiffness: Option<Stiffness>,
+    /// Final window of distance, path and bottom face (1000).
+    pub final_window: usize,
+    /// Final outputs kept per job for figures (1000).
+    pub tail: usize,
+    /// Trace decimation (0: none; `persistence` and `switch` figures use it when set).
+    pub trace_every: usize,
+    /// `faces`: the faces (all 20).
+    pub faces: Vec<u8>,
+    /// `basin`: the range of `p` (0..1).
+    pub p: [f64; 2],
+    /// `basin`: the range of `q` (0..1).
+    pub q: [f64; 2],
+    /// `basin`: points per axis (12); the ends of each range are included.
+    pub grid: usize,
+    /// `basin`: resting face the drives start from (None: the subject's `robot.resting.face`,
+    /// as the paper keeps one start state for all drives).
+    pub drive_face: Option<u8>,
+    /// `basin`: drive length (20 000).
+    pub drive_steps: usize,
+    /// `switch`: which trained initial condition (B).
+    pub from: TargetId,
+    /// `switch`: the perturbation script.
+    pub pushes: Vec<Push>,
+}
+
+impl Default for StudySpec {
+    fn default() -> Self {
+        let job = ClosedLoopSpec::default();
+        StudySpec {
+            kind: StudyKind::Faces,
+            steps: job.steps,
+            clipping: job.clipping,
+            stiffness: None,
+            final_window: job.final_window,
+            tail: job.tail,
+            trace_every: 0,
+            faces: (1..=20).collect(),
+            p: [0.0, 1.0],
+            q: [0.0, 1.0],
+            grid: 12,
+            drive_face: None,
+            drive_steps: 20_000,
+            from: TargetId::B,
+            pushes: Vec::new(),
+        }
+    }
+}
+
+/// A study spec that cannot be used; `field` is dotted from the `study` table.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("`{field}` {reason}")]
+pub struct StudyError {
+    /// The field, e.g. `study.grid`.
+    pub field: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+fn bad(field: &str, reason: impl Into<String>) -> StudyError {
+    StudyError {
+        field: format!("study.{field}"),
+        reason: reason.into(),
+    }
+}
+
+impl StudySpec {
+    /// A study of `kind` with every other field at its default.
+    pub fn new(kind: StudyKind) -> StudySpec {
+        StudySpec {
+            kind,
+            ..StudySpec::default()
+        }
+    }
+
+    /// Checks every field the kind uses; the error names it.
+    pub fn validate(&self) -> Result<(), StudyError> {
+        if !(2..=MAX_STEPS).contains(&self.steps) {
+            return Err(bad(
+                "steps",
+                format!("must be in 2..={MAX_STEPS}, got {}", self.steps),
+            ));
+        }
+        validate_clipping("clipping", &self.clipping).map_err(|e| bad(&e.field, e.reason))?;
+        if let Some(s) = &self.stiffness {
+            validate_stiffness("stiffness", s).map_err(|e| bad(&e.field, e.reason))?;
+        }
+        match self.kind {
+            StudyKind::Persistence => {}
+            StudyKind::Faces => {
+                if self.faces.is_empty() {
+                    return Err(bad("faces", "must name at least one face"));
+                }
+                for (i, &f) in self.faces.iter().enumerate() {
+                    validate_face("", f).map_err(|e| bad(&format!("faces[{i}]"), e.reason))?;
+                }
+                let mut sorted = self.faces.clone();
+                sorted.sort_unstable();
+                sorted.dedup();
+                if sorted.len() != self.faces.len() {
+                    return Err(bad("faces", "names a face twice"));
+                }
+            }
+            StudyKind::Basin => {
+                for (name, r) in [("p", self.p), ("q", self.q)] {
+                    if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
+                        return Err(bad(
+                            name,
+                            format!("needs finite low < high, got {}..{}", r[0], r[1]),
+                        ));
+                    }
+                    if r[0] < -10.0 || r[1] > 10.0 {
+                        return Err(bad(name, "must lie in [-10, 10]"));
+                    }
+                }
+                if !(1..=MAX_GRID).contains(&self.grid) {
+                    return Err(bad(
+                        "grid",
+                        format!("must be in 1..={MAX_GRID}, got {}", self.grid),
+                    ));
+                }
+                if let Some(f) = self.drive_face {
+                    validate_face("", f).map_err(|e| bad("drive_face", e.reason))?;
+                }
+                if !(1..=MAX_STEPS).contains(&self.drive_steps) {
+                    return Err(bad(
+                        "drive_steps",
+                        format!("must be in 1..={MAX_STEPS}, got {}", self.drive_steps),
+                    ));
+                }
+            }
+            StudyKind::Switch => {
+                if self.pushes.is_empty() {
+                    return Err(bad("pushes", "must hold at least one push"));
+                }
+            }
+        }
+        // What every job shares (steps, windows, trace, pushes) must be valid on its own.
+        let pushes = match self.kind {
+            StudyKind::Switch => self.pushes.clone(),
+            _ => Vec::new(),
+        };
+        self.job(InitialCondition::Trained { target: self.from }, pushes)
+            .validate()
+            .map_err(|e| bad(&e.field, e.reason))?;
+        Ok(())
+    }
+
+    /// The grid coordinates of `basin` (ends included; a grid of 1 is the low end).
+    pub fn axis(range: [f64; 2], grid: usize) -> Vec<f64> {
+        if grid <= 1 {
+            return vec![range[0]];
+        }
+        (0..grid)
+            .map(|i| range[0] + (range[1] - range[0]) * i as f64 / (grid - 1) as f64)
+            .collect()
+    }
+
+    fn job(&self, initial: InitialCondition, pushes: Vec<Push>) -> ClosedLoopSpec {
+        ClosedLoopSpec {
+            initial,
+            steps: self.steps,
+            clipping: self.clipping,
+            stiffness: self.stiffness,
+            pushes,
+            final_window: self.final_window,
+            tail: self.tail,
+            trace_every: self.trace_every,
+            ..ClosedLoopSpec::default()
+        }
+    }
+
+    /// The jobs, in candidate order (module docs); `default_face` is the subject's resting
+    /// face, used by `basin` without `drive_face`.
+    pub fn jobs(&self, default_face: u8) -> Vec<ClosedLoopSpec> {
+        match self.kind {
+            StudyKind::Persistence => TargetId::BOTH
+                .map(|target| self.job(InitialCondition::Trained { target }, Vec::new()))
+                .to_vec(),
+            StudyKind::Faces => self
+                .faces
+                .iter()
+                .map(|&face| self.job(InitialCondition::Rest { face }, Vec::new()))
+                .collect(),
+            StudyKind::Basin => {
+                let face = self.drive_face.unwrap_or(default_face);
+                let ps = StudySpec::axis(self.p, self.grid);
+                let qs = StudySpec::axis(self.q, self.grid);
+                let mut jobs = Vec::with_capacity(ps.len() * qs.len());
+                for &q in &qs {
+                    for &p in &ps {
+                        jobs.push(self.job(
+                            InitialCondition::Drive {
+                                p,
+                                q,
+                                face,
+                                steps: self.drive_steps,
+                            },
+                            Vec::new(),
+                        ));
+                    }
+                }
+                jobs
+            }
+            StudyKind::Switch => {
+                let initial = InitialCondition::Trained { target: self.from };
+                vec![
+                    self.job(initial, Vec::new()),
+                    self.job(initial, self.pushes.clone()),
+                ]
+            }
+        }
+    }
+
+    /// Number of jobs.
+    pub fn job_count(&self) -> usize {
+        match self.kind {
+            StudyKind::Persistence | StudyKind::Switch => 2,
+            StudyKind::Faces => self.faces.len(),
+            StudyKind::Basin => self.grid * self.grid,
+        }
+    }
+}
+
+/// The attractor a result converged to, as a label for grouping: `A` and `B` for the trained
+/// attractors, otherwise the class with the final bottom face (`periodic@16`), since the
+/// paper finds one attractor per bottom face; `diverged` and `unclassified` for the rest.
+pub fn attractor_label(result: &ClosedLoopResult) -> String {
+    if result.diverged.is_some() {
+        return "diverged".into();
+    }
+    let Some(c) = &result.classification else {
+        return "unclassified".into();
+    };
+    let face = result
+        .final_bottom_face
+        .map_or_else(|| "none".to_string(), |f| f.to_string());
+    match c.class {
+        AttractorClass::A => "A".into(),
+        AttractorClass::B => "B".into(),
+        AttractorClass::FixedPoint => format!("fixed_point@{face}"),
+        AttractorClass::Periodic => format!("periodic@{face}"),
+        AttractorClass::Other => format!("other@{face}"),
+    }
+}
+
+/// The black-box rule of the zoomed basin maps: the `size x size` block of grid cells (the
+/// next level's region, `size = ceil(grid / factor)`) holding the most class changes between
+/// 4-neighbours, ties broken by the lowest `(row, column)`. `classes[q_index][p_index]`.
+/// Returns `(p range, q range)` of the block's points, or None when nothing changes.
+pub fn zoom_box(
+    classes: &[Vec<i64>],
+    ps: &[f64],
+    qs: &[f64],
+    factor: usize,
+) -> Option<([f64; 2], [f64; 2])> {
+    let rows = classes.len();
+    let cols = classes.first()?.len();
+    if rows < 2 || cols < 2 || factor < 2 {
+        return None;
+    }
+    let size = rows.min(cols).div_ceil(factor).max(2);
+    let mut best: Option<(usize, usize, usize)> = None;
+    for r in 0..=rows - size {
+        for c in 0..=cols - size {
+            let mut n = 0;
+            for rr in r..r + size {
+                for cc in c..c + size {
+                    // Count only changes inside the block.
+                    if cc + 1 < c + size && classes[rr][cc] != classes[rr][cc + 1] {
+                        n += 1;
+                    }
+                    if rr + 1 < r + size && classes[rr][cc] != classes[rr + 1][cc] {
+                        n += 1;
+                    }
+                }
+            }
+            if n > 0 && best.is_none_or(|(b, _, _)| n > b) {
+                best = Some((n, r, c));
+            }
+        }
+    }
+    let (_, r, c) = best?;
+    Some(([ps[c], ps[c + size - 1]], [qs[r], qs[r + size - 1]]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn basin_jobs_are_q_major_with_ends() {
+        let spec = StudySpec {
+            kind: StudyKind::Basin,
+            grid: 3,
+            ..StudySpec::default()
+        };
+        spec.validate().unwrap();
+        let jobs = spec.jobs(19);
+        assert_eq!(jobs.len(), 9);
+        let pq: Vec<(f64, f64)> = jobs
+            .iter()
+            .map(|j| match j.initial {
+                InitialCondition::Drive { p, q, face, steps } => {
+                    assert_eq!((face, steps), (19, 20_000));
+                    (p, q)
+                }
+                _ => panic!("not a drive"),
+            })
+            .collect();
+        assert_eq!(pq[0], (0.0, 0.0));
+        assert_eq!(pq[1], (0.5, 0.0));
+        assert_eq!(pq[3], (0.0, 0.5));
+        assert_eq!(pq[8], (1.0, 1.0));
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let field = |s: StudySpec| s.validate().unwrap_err().field;
+        let basin = StudySpec::new(StudyKind::Basin);
+        assert_eq!(
+            field(StudySpec {
+                grid: 0,
+                ..basin.clone()
+            }),
+            "study.grid"
+        );
+        assert_eq!(
+            field(StudySpec {
+                p: [1.0, 0.0],
+                ..basin.clone()
+            }),
+            "study.p"
+        );
+        assert_eq!(
+            field(StudySpec {
+                drive_face: Some(21),
+                ..basin.clone()
+            }),
+            "study.drive_face"
+        );
+        assert_eq!(
+            field(StudySpec {
+                faces: vec![3, 0],
+                ..StudySpec::new(StudyKind::Faces)
+            }),
+            "study.faces[1]"
+        );
+        assert_eq!(
+            field(StudySpec {
+                steps: 1,
+                ..StudySpec::new(StudyKind::Persistence)
+            }),
+            "study.steps"
+        );
+        assert_eq!(
+            field(StudySpec {
+                pushes: vec![Push {
+                    step: 90_000,
+                    node: 0,
+                    impulse: [1.0, 0.0, 0.0]
+                }],
+                ..StudySpec::new(StudyKind::Switch)
+            }),
+            "study.pushes[0].step"
+        );
+        assert_eq!(
+            field(StudySpec {
+                clipping: Clipping::Always { min: 2.0, max: 1.0 },
+                ..StudySpec::new(StudyKind::Persistence)
+            }),
+            "study.clipping"
+        );
+    }
+
+    #[test]
+    fn zoom_box_finds_the_boundary() {
+        // Class 0 left of p index 5, class 1 right of it, on a 8 x 8 grid.
+        let classes: Vec<Vec<i64>> = (0..8)
+            .map(|_| (0..8).map(|c| i64::from(c >= 5)).collect())
+            .collect();
+        let axis: Vec<f64> = (0..8).map(|i| i as f64 / 7.0).collect();
+        let (p, q) = zoom_box(&classes, &axis, &axis, 4).unwrap();
+        // A 2 x 2 block straddling columns 4 and 5, lowest rows.
+        assert_eq!(p, [axis[4], axis[5]]);
+        assert_eq!(q, [axis[0], axis[1]]);
+        let uniform = vec![vec![0i64; 8]; 8];
+        assert!(zoom_box(&uniform, &axis, &axis, 4).is_none());
+    }
+}

@@ -1,0 +1,291 @@
+//! A trained system ("subject"): a phenotype and its evaluation config, the readout `W`
+//! trained on its two open loops, the open-loop end states `s_A^I`, `s_B^I` and their last
+//! reservoir samples. Made once by [`Subject::train`], then carried by every closed-loop job
+//! as bytes ([`Subject::encode`]) and named by the SHA-256 of those bytes ([`SubjectId`]).
+//!
+//! The encoding is versioned ([`SUBJECT_FORMAT`]); decoding checks everything a closed loop
+//! relies on (config, phenotype, finite weights, restorable snapshots), so a corrupt or
+//! foreign file is refused with a message instead of failing later on a worker.
+
+use mfprc_reservoir::{
+    EvalConfig, EvalFailure, EvalObserver, Evaluator, GENE_COUNT, Phenotype, RESERVOIR_DIM,
+    Readout, TargetId,
+};
+use mfprc_tensegrity::{ReservoirMeasurement, Robot, RobotSnapshot};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+/// Version of [`Subject::encode`]'s format; a decoder refuses any other.
+pub const SUBJECT_FORMAT: u32 = 1;
+
+/// Largest encoded subject accepted (two snapshots are about 30 KB).
+pub const MAX_SUBJECT_BYTES: usize = 4 << 20;
+
+/// A trained MF-PRC system (module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Subject {
+    /// Where it came from, for people (`table2`, `evolve-out:17`, a file name).
+    pub source: String,
+    /// The targets `d_A`, `d_B`.
+    pub phenotype: Phenotype,
+    /// The procedure it was trained with (robot, `T`, ridge, classifier, `max_output`).
+    pub config: EvalConfig,
+    /// The trained readout `W`.
+    pub readout: Readout,
+    /// `s_A^I`, `s_B^I`.
+    pub initial_states: [RobotSnapshot; 2],
+    /// `r_A(T - 1)`, `r_B(T - 1)`: the first closed-loop commands are `W` times these.
+    pub last_samples: [ReservoirMeasurement; 2],
+    /// Bottom face over the final 1000 open-loop steps of A and B.
+    pub initial_bottom_faces: [Option<u8>; 2],
+    /// Teacher-forced one-step NRMSE per channel on the A and B training data.
+    pub teacher_forced_nrmse: [[f64; 2]; 2],
+}
+
+/// SHA-256 of a subject's encoding: its content address.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct SubjectId(pub [u8; 32]);
+
+impl SubjectId {
+    /// The id of encoded bytes.
+    pub fn of(bytes: &[u8]) -> SubjectId {
+        SubjectId(Sha256::digest(bytes).into())
+    }
+
+    /// 64 lowercase hex digits.
+    pub fn to_hex(&self) -> String {
+        self.0.iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// Parses [`SubjectId::to_hex`]'s form.
+    pub fn from_hex(text: &str) -> Option<SubjectId> {
+        let text = text.trim();
+        if text.len() != 64 || !text.is_ascii() {
+            return None;
+        }
+        let mut out = [0u8; 32];
+        for (i, b) in out.iter_mut().enumerate() {
+            *b = u8::from_str_radix(&text[2 * i..2 * i + 2], 16).ok()?;
+        }
+        Some(SubjectId(out))
+    }
+}
+
+impl std::fmt::Debug for SubjectId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "SubjectId({})", &self.to_hex()[..16])
+    }
+}
+
+impl std::fmt::Display for SubjectId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.to_hex())
+    }
+}
+
+/// Why a subject cannot be made or read.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SubjectError {
+    /// Training failed (invalid phenotype or config, diverged open loop, failed fit).
+    #[error("training failed: {0}")]
+    Training(String),
+    /// The bytes are not a subject of this format.
+    #[error("not a subject: {0}")]
+    Decode(String),
+    /// The bytes decode but a part is unusable; `field` names it.
+    #[error("subject `{field}` {reason}")]
+    Invalid {
+        /// The part.
+        field: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// The stored form: plain types only (bincode cannot read serde's tagged enums, so the
+/// config travels as its JSON, which round-trips floats exactly).
+#[derive(Serialize, Deserialize)]
+struct SubjectWire {
+    format: u32,
+    source: String,
+    genes: [f64; GENE_COUNT],
+    config_json: String,
+    weights: Vec<f64>,
+    bias: [f64; 2],
+    initial_states: [Vec<u8>; 2],
+    last_samples: [Vec<f64>; 2],
+    initial_bottom_faces: [Option<u8>; 2],
+    teacher_forced_nrmse: [[f64; 2]; 2],
+}
+
+impl Subject {
+    /// Runs stages 1-2 of the procedure ([`Evaluator::train`]): the same `W` bits as
+    /// `evaluate` computes for the same inputs, and states from which a closed loop continues
+    /// exactly like `evaluate`'s.
+    pub fn train(
+        source: impl Into<String>,
+        phenotype: &Phenotype,
+        config: &EvalConfig,
+        evaluator: &mut Evaluator,
+        observer: &mut dyn EvalObserver,
+    ) -> Result<Subject, SubjectError> {
+        let training = evaluator
+            .train(phenotype, config, observer)
+            .map_err(|f| SubjectError::Training(describe_failure(&f)))?;
+        Ok(Subject {
+            source: source.into(),
+            phenotype: *phenotype,
+            config: config.clone(),
+            readout: training.readout.readout,
+            initial_states: training.final_states,
+            last_samples: training.last_samples,
+            initial_bottom_faces: training.final_bottom_faces,
+            teacher_forced_nrmse: training.readout.teacher_forced_nrmse,
+        })
+    }
+
+    /// The target index of `id` (0 for A, 1 for B).
+    pub fn index(id: TargetId) -> usize {
+        match id {
+            TargetId::A => 0,
+            TargetId::B => 1,
+        }
+    }
+
+    /// The versioned binary form; deterministic (the same subject gives the same bytes).
+    pub fn encode(&self) -> Vec<u8> {
+        let wire = SubjectWire {
+            format: SUBJECT_FORMAT,
+            source: self.source.clone(),
+            genes: self.phenotype.to_genes(),
+            config_json: serde_json::to_string(&self.config).expect("a config serialises"),
+            weights: self.readout.weights.iter().flatten().copied().collect(),
+            bias: self.readout.bias,
+            initial_states: self.initial_states.clone().map(|s| s.bytes),
+            last_samples: self.last_samples.map(|s| s.0.to_vec()),
+            initial_bottom_faces: self.initial_bottom_faces,
+            teacher_forced_nrmse: self.teacher_forced_nrmse,
+        };
+        bincode::serde::encode_to_vec(&wire, bincode::config::standard())
+            .expect("a subject encodes")
+    }
+
+    /// Reads [`Subject::encode`]'s bytes and checks every part.
+    pub fn decode(bytes: &[u8]) -> Result<Subject, SubjectError> {
+        if bytes.len() > MAX_SUBJECT_BYTES {
+            return Err(SubjectError::Decode(format!(
+                "{} bytes, more than the {MAX_SUBJECT_BYTES} a subject may have",
+                bytes.len()
+            )));
+        }
+        let (wire, used): (SubjectWire, usize) =
+            bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+                .map_err(|e| SubjectError::Decode(e.to_string()))?;
+        if wire.format != SUBJECT_FORMAT {
+            return Err(SubjectError::Invalid {
+                field: "format",
+                reason: format!("is {}, this build reads {SUBJECT_FORMAT}", wire.format),
+            });
+        }
+        if used != bytes.len() {
+            return Err(SubjectError::Decode(format!(
+                "{} trailing bytes",
+                bytes.len() - used
+            )));
+        }
+        let invalid = |field, reason: String| SubjectError::Invalid { field, reason };
+        let config: EvalConfig = serde_json::from_str(&wire.config_json)
+            .map_err(|e| invalid("config", e.to_string()))?;
+        config
+            .validate()
+            .map_err(|e| invalid("config", e.to_string()))?;
+        let phenotype = Phenotype::from_genes(&wire.genes);
+        phenotype
+            .validate(&config.bounds)
+            .map_err(|e| invalid("phenotype", e.to_string()))?;
+        if wire.weights.len() != 2 * RESERVOIR_DIM {
+            return Err(invalid(
+                "readout",
+                format!(
+                    "has {} weights, expected {}",
+                    wire.weights.len(),
+                    2 * RESERVOIR_DIM
+                ),
+            ));
+        }
+        if !wire.weights.iter().chain(&wire.bias).all(|w| w.is_finite()) {
+            return Err(invalid("readout", "has non-finite weights".into()));
+        }
+        let mut readout = Readout::zeros();
+        for (c, row) in readout.weights.iter_mut().enumerate() {
+            row.copy_from_slice(&wire.weights[c * RESERVOIR_DIM..(c + 1) * RESERVOIR_DIM]);
+        }
+        readout.bias = wire.bias;
+        let mut last_samples = [ReservoirMeasurement([0.0; RESERVOIR_DIM]); 2];
+        for (k, s) in wire.last_samples.iter().enumerate() {
+            if s.len() != RESERVOIR_DIM || !s.iter().all(|x| x.is_finite()) {
+                return Err(invalid(
+                    "last_samples",
+                    format!("needs {RESERVOIR_DIM} finite values per target"),
+                ));
+            }
+            last_samples[k].0.copy_from_slice(s);
+        }
+        let initial_states = wire.initial_states.map(|bytes| RobotSnapshot { bytes });
+        for state in &initial_states {
+            let robot =
+                Robot::restore(state).map_err(|e| invalid("initial_states", e.to_string()))?;
+            if robot.spec() != &config.robot {
+                return Err(invalid(
+                    "initial_states",
+                    "were made with another robot than the config's".into(),
+                ));
+            }
+        }
+        if let Some(face) = wire
+            .initial_bottom_faces
+            .iter()
+            .flatten()
+            .find(|f| !(1..=20).contains(*f))
+        {
+            return Err(invalid(
+                "initial_bottom_faces",
+                format!("face {face} is not in 1..=20"),
+            ));
+        }
+        Ok(Subject {
+            source: wire.source,
+            phenotype,
+            config,
+            readout,
+            initial_states,
+            last_samples,
+            initial_bottom_faces: wire.initial_bottom_faces,
+            teacher_forced_nrmse: wire.teacher_forced_nrmse,
+        })
+    }
+
+    /// The content address of this subject's encoding.
+    pub fn id(&self) -> SubjectId {
+        SubjectId::of(&self.encode())
+    }
+}
+
+/// A one-line description of an evaluation failure for people.
+pub fn describe_failure(failure: &EvalFailure) -> String {
+    match failure {
+        EvalFailure::InvalidConfig { message }
+        | EvalFailure::InvalidPhenotype { message }
+        | EvalFailure::Resting { message }
+        | EvalFailure::Readout { message } => message.clone(),
+        EvalFailure::OpenLoopDiverged { target, divergence } => {
+            format!("open loop {target:?} diverged: {divergence}")
+        }
+        EvalFailure::ClosedLoopDiverged {
+            target,
+            step,
+            reason,
+        } => format!("closed loop {target:?} diverged at step {step}: {reason}"),
+        EvalFailure::Metric { what, message } => format!("{what}: {message}"),
+    }
+}

@@ -1,0 +1,171 @@
+//! `EvalConfig`: every setting of the MF-PRC procedure (paper defaults), its closed-loop
+//! clipping policy, and its validation (errors name the dotted field).
+
+use crate::classify::ClassifierConfig;
+use crate::fitness::FitnessConfig;
+use crate::phenotype::PhenotypeBounds;
+use crate::ridge::RidgeConfig;
+use mfprc_tensegrity::RobotSpec;
+use serde::{Deserialize, Serialize};
+
+/// Clipping of the closed-loop command `u = clip(y)`; the raw `y` is always what is scored.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case", tag = "mode", deny_unknown_fields)]
+pub enum Clipping {
+    /// `u = y` (the paper's default).
+    #[default]
+    Off,
+    /// `u = clamp(y, min, max)` throughout.
+    Always {
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// Run unclipped; if a closed loop diverges, rerun both closed loops from their initial
+    /// states clipped (the MuJoCo reference's policy, with 0.2 and 2.0).
+    AfterDivergence {
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+}
+
+/// Every setting of one evaluation; `Default` is the paper's procedure.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvalConfig {
+    /// The robot.
+    pub robot: RobotSpec,
+    /// `T`: open-loop control steps per simulation (20 000).
+    pub open_loop_steps: usize,
+    /// `Tc`: closed-loop control steps per simulation (20 000).
+    pub closed_loop_steps: usize,
+    /// Ridge regression (beta = 0.01, no bias).
+    pub ridge: RidgeConfig,
+    /// Closed-loop command clipping (off).
+    pub clipping: Clipping,
+    /// A readout output with `|y_i|` above this ends the closed loop as diverged (1000, the
+    /// reference's value; rest lengths of 1000 L are meaningless).
+    pub max_output: f64,
+    /// Windows and shifts of F1, F2, F3.
+    pub fitness: FitnessConfig,
+    /// Appendix C classifier.
+    pub classifier: ClassifierConfig,
+    /// Bounds a phenotype must lie in (Appendix B).
+    pub bounds: PhenotypeBounds,
+}
+
+impl Default for EvalConfig {
+    fn default() -> Self {
+        EvalConfig {
+            robot: RobotSpec::default(),
+            open_loop_steps: 20_000,
+            closed_loop_steps: 20_000,
+            ridge: RidgeConfig::default(),
+            clipping: Clipping::Off,
+            max_output: 1e3,
+            fitness: FitnessConfig::default(),
+            classifier: ClassifierConfig::default(),
+            bounds: PhenotypeBounds::default(),
+        }
+    }
+}
+
+/// Most control steps an evaluation may ask for per stage (10^7 = 28 hours of robot time).
+pub const MAX_STEPS: usize = 10_000_000;
+
+/// An evaluation config that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid evaluation config: `{field}` {reason}")]
+pub struct EvalConfigError {
+    /// Dotted field name.
+    pub field: &'static str,
+    /// What is wrong.
+    pub reason: String,
+}
+
+impl EvalConfig {
+    /// The paper's procedure shortened to `steps` open-loop and `steps` closed-loop steps, for
+    /// tests and quick runs (windows larger than the records use the whole record).
+    pub fn quick(steps: usize) -> EvalConfig {
+        EvalConfig {
+            open_loop_steps: steps,
+            closed_loop_steps: steps,
+            ..EvalConfig::default()
+        }
+    }
+
+    /// Checks every setting; the error names the field.
+    pub fn validate(&self) -> Result<(), EvalConfigError> {
+        let err = |field, reason: String| Err(EvalConfigError { field, reason });
+        for (field, steps) in [
+            ("open_loop_steps", self.open_loop_steps),
+            ("closed_loop_steps", self.closed_loop_steps),
+        ] {
+            if !(2..=MAX_STEPS).contains(&steps) {
+                return err(field, format!("must be in 2..={MAX_STEPS}, got {steps}"));
+            }
+        }
+        if !(self.ridge.beta.is_finite() && self.ridge.beta >= 0.0) {
+            return err(
+                "ridge.beta",
+                format!("must be finite and >= 0, got {}", self.ridge.beta),
+            );
+        }
+        if let Clipping::Always { min, max } | Clipping::AfterDivergence { min, max } =
+            self.clipping
+            && !(min.is_finite() && max.is_finite() && min < max)
+        {
+            return err(
+                "clipping",
+                format!("needs finite min < max, got {min}..{max}"),
+            );
+        }
+        if !(self.max_output.is_finite() && self.max_output > 0.0) {
+            return err(
+                "max_output",
+                format!("must be finite and > 0, got {}", self.max_output),
+            );
+        }
+        let f = &self.fitness;
+        for (field, value) in [
+            ("fitness.locomotion_window", f.locomotion_window),
+            ("fitness.reconstruction_window", f.reconstruction_window),
+            ("fitness.behavior.window", f.behavior.window),
+            (
+                "classifier.reconstruction_window",
+                self.classifier.reconstruction_window,
+            ),
+            (
+                "classifier.fixed_point_window",
+                self.classifier.fixed_point_window,
+            ),
+            ("classifier.acf_window", self.classifier.acf_window),
+        ] {
+            if !(1..=MAX_STEPS).contains(&value) {
+                return err(field, format!("must be in 1..={MAX_STEPS}, got {value}"));
+            }
+        }
+        self.robot.validate().map_err(|e| EvalConfigError {
+            field: "robot",
+            reason: e.to_string(),
+        })?;
+        let b = &self.bounds;
+        for (field, iv) in [
+            ("bounds.a", b.a),
+            ("bounds.omega", b.omega),
+            ("bounds.phi", b.phi),
+            ("bounds.b", b.b),
+        ] {
+            if !(iv.low.is_finite() && iv.high.is_finite() && iv.low < iv.high) {
+                return err(
+                    field,
+                    format!("needs finite low < high, got {}..{}", iv.low, iv.high),
+                );
+            }
+        }
+        Ok(())
+    }
+}
