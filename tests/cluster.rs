@@ -255,6 +255,7 @@ async fn calls_without_the_token_are_refused() {
         let e = cl
             .submit_run(pb::SubmitRunRequest {
                 spec_toml: test_problem_spec("zdt1", 8, 1, 1, 0),
+                subject: Vec::new(),
             })
             .await
             .unwrap_err();
@@ -396,6 +397,7 @@ async fn malformed_run_specs_are_refused_and_nothing_is_stored() {
         let e = cl
             .submit_run(pb::SubmitRunRequest {
                 spec_toml: spec.clone(),
+                subject: Vec::new(),
             })
             .await
             .expect_err(spec);

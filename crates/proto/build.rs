@@ -1,6 +1,6 @@
 //! Generates the gRPC code of `proto/mfprc/v1` with protox (no system `protoc`), writes
 //! the file descriptor set that server reflection serves, and fingerprints the evaluation
-//! code (the sources of the robot, the reservoir pipeline and the test problems, and
+//! code (the sources of the robot, the reservoir pipeline, the attractor studies and the test problems, and
 //! Cargo.lock) for the result cache's evaluator id.
 
 use std::path::Path;
@@ -31,6 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for p in [
         "../tensegrity/src",
         "../reservoir/src",
+        "../attractor/src",
         "../nsga2/src/problems.rs",
         "../../Cargo.lock",
     ] {

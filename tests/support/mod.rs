@@ -326,6 +326,7 @@ pub async fn submit(client: &mut CoordinatorClient, spec_toml: &str) -> u64 {
     client
         .submit_run(pb::SubmitRunRequest {
             spec_toml: spec_toml.to_string(),
+            subject: Vec::new(),
         })
         .await
         .expect("the spec is accepted")

@@ -165,7 +165,10 @@ async fn submit_and_wait(
 ) -> anyhow::Result<(pb::Run, Duration)> {
     let t = Instant::now();
     let run_id = c
-        .submit_run(pb::SubmitRunRequest { spec_toml: spec })
+        .submit_run(pb::SubmitRunRequest {
+            spec_toml: spec,
+            subject: Vec::new(),
+        })
         .await?
         .into_inner()
         .run
@@ -280,7 +283,10 @@ async fn main() -> anyhow::Result<()> {
                  [evaluation]\nkind = \"mfprc\"\nopen_loop_steps = {steps}\nclosed_loop_steps = {steps}\n"
             );
             let run_id = c
-                .submit_run(pb::SubmitRunRequest { spec_toml: spec })
+                .submit_run(pb::SubmitRunRequest {
+                    spec_toml: spec,
+                    subject: Vec::new(),
+                })
                 .await?
                 .into_inner()
                 .run

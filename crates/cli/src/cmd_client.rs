@@ -261,7 +261,10 @@ pub fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let mut client = args.connect.client().await?;
         let run = client
-            .submit_run(pb::SubmitRunRequest { spec_toml: text })
+            .submit_run(pb::SubmitRunRequest {
+                spec_toml: text,
+                subject: Vec::new(),
+            })
             .await
             .map_err(status_error)?
             .into_inner()

@@ -153,7 +153,10 @@ async fn find_or_submit(
         }
     }
     let run = client
-        .submit_run(pb::SubmitRunRequest { spec_toml: text })
+        .submit_run(pb::SubmitRunRequest {
+            spec_toml: text,
+            subject: Vec::new(),
+        })
         .await
         .map_err(|s| anyhow::anyhow!("{}", s.message()))?
         .into_inner()

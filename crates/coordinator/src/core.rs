@@ -26,11 +26,16 @@
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::time::{Duration, Instant};
 
-use mfprc_nsga2::{Candidate, CandidateId, Engine, Outcome, TellProgress};
+use std::sync::Arc;
+
+use mfprc_nsga2::{CandidateId, Engine, Outcome, TellProgress};
 use mfprc_proto::{
-    CacheKey, EvaluationRecord, Job, JobResult, JobTemplate, RunEvent, RunId, RunResults, RunSpec,
-    RunState, RunSummary, population_digest,
+    CacheKey, EvaluationRecord, Job, JobResult, RunEvent, RunId, RunPlan, RunResults, RunState,
+    RunSummary,
 };
+
+use crate::plan::Plan;
+pub use crate::plan::{decode_engine, encode_engine};
 use thiserror::Error;
 
 /// A lease's id: the coordinator process's epoch in the high 32 bits, a counter below, so
@@ -146,10 +151,8 @@ pub enum CoreError {
 
 #[derive(Debug)]
 struct Run {
-    spec: RunSpec,
+    plan: Plan,
     spec_toml: String,
-    template: JobTemplate,
-    engine: Engine,
     state: RunState,
     created_unix_ms: i64,
     finished_unix_ms: Option<i64>,
@@ -193,6 +196,18 @@ struct Worker {
 struct Cached {
     outcome: Outcome,
     failure: Option<String>,
+    /// The evaluation's diagnostics, so that a cached answer shows what the evaluation showed.
+    diagnostics: Arc<str>,
+}
+
+impl Cached {
+    fn of(record: &EvaluationRecord) -> Cached {
+        Cached {
+            outcome: record.outcome.clone(),
+            failure: record.failure.clone(),
+            diagnostics: Arc::from(record.diagnostics_json.as_str()),
+        }
+    }
 }
 
 /// Counters over the core's lifetime (this process).
@@ -223,19 +238,6 @@ pub struct Core {
     next_worker: u64,
     actions: Vec<Action>,
     stats: CoreStats,
-}
-
-/// Encodes an engine as a checkpoint.
-pub fn encode_engine(engine: &Engine) -> Vec<u8> {
-    bincode::serde::encode_to_vec(engine, bincode::config::standard())
-        .expect("an engine always encodes")
-}
-
-/// Decodes a checkpoint.
-pub fn decode_engine(bytes: &[u8]) -> Result<Engine, String> {
-    bincode::serde::decode_from_slice(bytes, bincode::config::standard())
-        .map(|(e, _)| e)
-        .map_err(|e| e.to_string())
 }
 
 impl Core {
@@ -307,33 +309,34 @@ impl Core {
     pub fn submit(
         &mut self,
         now_unix_ms: i64,
-        spec: RunSpec,
+        spec: impl Into<RunPlan>,
         spec_toml: String,
     ) -> Result<RunId, CoreError> {
-        let engine =
-            Engine::new(spec.engine_config()).map_err(|e| CoreError::Engine(e.to_string()))?;
+        let spec: RunPlan = spec.into();
+        let spec_json = spec.to_json();
+        let plan = Plan::new(spec, None).map_err(CoreError::Engine)?;
         let run_id = self.next_run_id;
         self.next_run_id += 1;
         self.actions.push(Action::InsertRun {
             run_id,
-            name: spec.name.clone(),
+            name: plan.name().to_string(),
             spec_toml: spec_toml.clone(),
-            spec_json: spec.to_json(),
+            spec_json,
             created_unix_ms: now_unix_ms,
         });
-        self.actions.push(Action::StoreCheckpoint {
-            run_id,
-            generation: 0,
-            engine: encode_engine(&engine),
-        });
-        tracing::info!(run_id, name = %spec.name, evaluations = spec.total_evaluations(), "run submitted");
+        if let Some(engine) = plan.checkpoint() {
+            self.actions.push(Action::StoreCheckpoint {
+                run_id,
+                generation: 0,
+                engine,
+            });
+        }
+        tracing::info!(run_id, name = %plan.name(), kind = plan.kind(), evaluations = plan.total_evaluations(), "run submitted");
         self.runs.insert(
             run_id,
             Run {
-                template: JobTemplate::new(&spec),
-                spec,
+                plan,
                 spec_toml,
-                engine,
                 state: RunState::Running,
                 created_unix_ms: now_unix_ms,
                 finished_unix_ms: None,
@@ -356,10 +359,7 @@ impl Core {
                 if record.outcome.is_valid() {
                     self.cache
                         .entry(record.cache_key)
-                        .or_insert_with(|| Cached {
-                            outcome: record.outcome.clone(),
-                            failure: record.failure.clone(),
-                        });
+                        .or_insert_with(|| Cached::of(record));
                 }
             }
         }
@@ -375,44 +375,20 @@ impl Core {
     pub fn restore_run(&mut self, stored: StoredRun, now_unix_ms: i64) -> RunId {
         let run_id = stored.run_id;
         self.next_run_id = self.next_run_id.max(run_id + 1);
-        let spec = match RunSpec::from_json(&stored.spec_json) {
-            Ok(s) => s,
+        let plan = RunPlan::from_json(&stored.spec_json)
+            .map_err(|e| format!("stored spec: {e}"))
+            .and_then(|spec| Plan::new(spec, stored.checkpoint.as_deref()));
+        let plan = match plan {
+            Ok(plan) => plan,
             Err(e) => {
                 // Keep a placeholder so the run is listed; it cannot continue.
-                let spec = RunSpec::default();
-                let engine = Engine::new(spec.engine_config()).expect("the default spec is valid");
-                self.insert_failed(run_id, spec, engine, &stored, format!("stored spec: {e}"));
-                return run_id;
-            }
-        };
-        let engine = match &stored.checkpoint {
-            Some(bytes) => decode_engine(bytes),
-            None => Engine::new(spec.engine_config()).map_err(|e| e.to_string()),
-        };
-        let engine = match engine {
-            Ok(e) if *e.config() == spec.engine_config() => e,
-            Ok(_) => {
-                let engine = Engine::new(spec.engine_config()).expect("a stored spec is valid");
-                self.insert_failed(
-                    run_id,
-                    spec,
-                    engine,
-                    &stored,
-                    "checkpoint does not match the spec".into(),
-                );
-                return run_id;
-            }
-            Err(e) => {
-                let engine = Engine::new(spec.engine_config()).expect("a stored spec is valid");
-                self.insert_failed(run_id, spec, engine, &stored, format!("checkpoint: {e}"));
+                self.insert_failed(run_id, &stored, e);
                 return run_id;
             }
         };
         let mut run = Run {
-            template: JobTemplate::new(&spec),
-            spec,
+            plan,
             spec_toml: stored.spec_toml,
-            engine,
             state: stored.state,
             created_unix_ms: stored.created_unix_ms,
             finished_unix_ms: stored.finished_unix_ms,
@@ -429,10 +405,7 @@ impl Core {
             if self.config.result_cache && record.outcome.is_valid() {
                 self.cache
                     .entry(record.cache_key)
-                    .or_insert_with(|| Cached {
-                        outcome: record.outcome.clone(),
-                        failure: record.failure.clone(),
-                    });
+                    .or_insert_with(|| Cached::of(&record));
             }
             run.stored.insert(record.candidate_id, record);
         }
@@ -443,13 +416,13 @@ impl Core {
         tracing::info!(
             run_id,
             state = run.state.as_str(),
-            generation = run.engine.generation(),
+            generation = run.plan.generation(),
             stored = run.stored.len(),
             "run restored"
         );
         self.runs.insert(run_id, run);
         if running {
-            if self.runs[&run_id].engine.is_finished() {
+            if self.runs[&run_id].plan.is_finished() {
                 self.finish(run_id, now_unix_ms);
             } else {
                 self.schedule(run_id, now_unix_ms);
@@ -461,14 +434,7 @@ impl Core {
         run_id
     }
 
-    fn insert_failed(
-        &mut self,
-        run_id: RunId,
-        spec: RunSpec,
-        engine: Engine,
-        stored: &StoredRun,
-        error: String,
-    ) {
+    fn insert_failed(&mut self, run_id: RunId, stored: &StoredRun, error: String) {
         tracing::error!(run_id, %error, "run cannot be restored");
         if stored.state == RunState::Running {
             self.actions.push(Action::UpdateRun {
@@ -486,10 +452,8 @@ impl Core {
         self.runs.insert(
             run_id,
             Run {
-                template: JobTemplate::new(&spec),
-                spec,
+                plan: Plan::placeholder(),
                 spec_toml: stored.spec_toml.clone(),
-                engine,
                 state,
                 created_unix_ms: stored.created_unix_ms,
                 finished_unix_ms: stored.finished_unix_ms,
@@ -556,24 +520,24 @@ impl Core {
     /// Summary of one run.
     pub fn summary(&self, run_id: RunId) -> Option<RunSummary> {
         let run = self.runs.get(&run_id)?;
-        let e = &run.engine;
+        let p = &run.plan;
         Some(RunSummary {
             run_id,
-            name: run.spec.name.clone(),
+            name: p.name().to_string(),
             state: run.state,
-            generation: e.generation(),
-            generations: e.config().generations,
-            population_size: e.config().population_size as u32,
-            evaluations: e.evaluations(),
-            evaluations_total: run.spec.total_evaluations(),
+            generation: p.generation(),
+            generations: p.generations(),
+            population_size: p.population_size(),
+            evaluations: p.evaluations(),
+            evaluations_total: p.total_evaluations(),
             cache_hits: run.cache_hits,
             spec_toml: run.spec_toml.clone(),
             created_unix_ms: run.created_unix_ms,
             finished_unix_ms: run.finished_unix_ms,
             error: run.error.clone(),
-            objective_names: run.spec.objective_names(),
-            history: e.history().to_vec(),
-            population_digest: population_digest(e.population()),
+            objective_names: p.objective_names(),
+            history: p.history(),
+            population_digest: p.digest(),
             dispatched: run.dispatched,
         })
     }
@@ -591,15 +555,15 @@ impl Core {
         let run = self.runs.get(&run_id)?;
         Some(RunResults {
             summary: self.summary(run_id)?,
-            population: run.engine.population().to_vec(),
-            pareto_front: run.engine.pareto_front(),
+            population: run.plan.population(),
+            pareto_front: run.plan.pareto_front(),
             evaluations: Vec::new(),
         })
     }
 
-    /// The run's engine.
+    /// The run's engine (None for a study).
     pub fn engine(&self, run_id: RunId) -> Option<&Engine> {
-        self.runs.get(&run_id).map(|r| &r.engine)
+        self.runs.get(&run_id).and_then(|r| r.plan.engine())
     }
 
     /// Ids of every run.
@@ -617,61 +581,60 @@ impl Core {
             if run.state != RunState::Running {
                 return;
             }
-            let pending: Vec<Candidate> = run
-                .engine
+            let pending: Vec<(CandidateId, Vec<f64>)> = run
+                .plan
                 .pending()
-                .iter()
-                .filter(|c| !run.tracked.contains(&c.id))
-                .cloned()
+                .into_iter()
+                .filter(|(id, _)| !run.tracked.contains(id))
                 .collect();
             let mut answers: Vec<(CandidateId, EvaluationRecord, bool)> = Vec::new();
-            let mut misses: Vec<(Candidate, CacheKey)> = Vec::new();
-            for c in pending {
-                let key = run.template.cache_key(&c.genes);
-                if let Some(record) = run.stored.remove(&c.id) {
-                    if record.cache_key == key && bits_equal(&record.genes, &c.genes) {
-                        answers.push((c.id, record, false));
+            let mut misses: Vec<((CandidateId, Vec<f64>), CacheKey)> = Vec::new();
+            for (id, genes) in pending {
+                let key = run.plan.cache_key(id, &genes);
+                if let Some(record) = run.stored.remove(&id) {
+                    if record.cache_key == key && bits_equal(&record.genes, &genes) {
+                        answers.push((id, record, false));
                         continue;
                     }
                     tracing::warn!(
                         run_id,
-                        candidate = c.id.0,
+                        candidate = id.0,
                         "stored evaluation does not match the candidate; evaluating again"
                     );
                 }
                 if let Some(hit) = self.cache.get(&key) {
                     let record = EvaluationRecord {
                         run_id,
-                        candidate_id: c.id,
-                        generation: run.engine.generation(),
-                        genes: c.genes.clone(),
+                        candidate_id: id,
+                        generation: run.plan.generation(),
+                        genes: genes.clone(),
                         outcome: hit.outcome.clone(),
                         failure: hit.failure.clone(),
                         worker_id: String::new(),
                         lease_id: 0,
                         duration_s: 0.0,
                         cached: true,
-                        diagnostics_json: String::new(),
+                        diagnostics_json: hit.diagnostics.to_string(),
                         cache_key: key,
                     };
-                    answers.push((c.id, record, true));
+                    answers.push((id, record, true));
                 } else {
-                    misses.push((c, key));
+                    misses.push(((id, genes), key));
                 }
             }
-            for (c, key) in misses {
-                run.tracked.insert(c.id);
+            for ((id, genes), key) in misses {
+                run.tracked.insert(id);
                 match self.work.get_mut(&key) {
-                    Some(entry) => entry.waiters.push((run_id, c.id)),
+                    Some(entry) => entry.waiters.push((run_id, id)),
                     None => {
                         let seq = self.next_seq;
                         self.next_seq += 1;
                         self.work.insert(
                             key,
                             WorkEntry {
-                                job: run.template.job(&c.genes),
-                                n_objectives: run.template.n_objectives(),
-                                waiters: vec![(run_id, c.id)],
+                                job: run.plan.job(id, &genes),
+                                n_objectives: run.plan.n_objectives(),
+                                waiters: vec![(run_id, id)],
                                 lease: None,
                                 seq,
                                 attempts: 0,
@@ -716,15 +679,15 @@ impl Core {
         if run.state != RunState::Running {
             return false;
         }
-        let outcome = record.outcome.clone();
+        let generation = run.plan.generation();
+        let progress = run.plan.tell(id, &record);
         if store {
             self.actions.push(Action::StoreEvaluation(Box::new(record)));
         }
         run.tracked.remove(&id);
-        let generation = run.engine.generation();
-        match run.engine.tell(id, outcome) {
+        match progress {
             Ok(TellProgress::Waiting { remaining }) => {
-                let total = run.engine.config().population_size as u32;
+                let total = run.plan.population_size();
                 self.actions.push(Action::Event {
                     run_id,
                     event: RunEvent::Progress {
@@ -736,18 +699,20 @@ impl Core {
                 false
             }
             Ok(TellProgress::Advanced { completed }) => {
-                let stats = run.engine.history().last().cloned();
+                let stats = run.plan.history().last().cloned();
                 tracing::info!(
                     run_id,
                     generation = completed,
                     hypervolume = stats.as_ref().and_then(|s| s.hypervolume),
                     "generation completed"
                 );
-                self.actions.push(Action::StoreCheckpoint {
-                    run_id,
-                    generation: run.engine.generation(),
-                    engine: encode_engine(&run.engine),
-                });
+                if let Some(engine) = run.plan.checkpoint() {
+                    self.actions.push(Action::StoreCheckpoint {
+                        run_id,
+                        generation: run.plan.generation(),
+                        engine,
+                    });
+                }
                 if let Some(stats) = stats {
                     self.actions.push(Action::Event {
                         run_id,
@@ -757,7 +722,7 @@ impl Core {
                 true
             }
             Ok(TellProgress::Finished) => {
-                if let Some(stats) = run.engine.history().last().cloned() {
+                if let Some(stats) = run.plan.history().last().cloned() {
                     self.actions.push(Action::Event {
                         run_id,
                         event: RunEvent::GenerationCompleted(stats),
@@ -785,11 +750,13 @@ impl Core {
         };
         run.state = RunState::Finished;
         run.finished_unix_ms = Some(now_unix_ms);
-        self.actions.push(Action::StoreCheckpoint {
-            run_id,
-            generation: run.engine.generation() + 1,
-            engine: encode_engine(&run.engine),
-        });
+        if let Some(engine) = run.plan.checkpoint() {
+            self.actions.push(Action::StoreCheckpoint {
+                run_id,
+                generation: run.plan.generation() + 1,
+                engine,
+            });
+        }
         self.actions.push(Action::UpdateRun {
             run_id,
             state: RunState::Finished,
@@ -1046,6 +1013,7 @@ impl Core {
                 Cached {
                     outcome: outcome.clone(),
                     failure: result.failure.clone(),
+                    diagnostics: Arc::from(result.diagnostics_json.as_str()),
                 },
             );
         }
@@ -1093,7 +1061,7 @@ impl Core {
             let record = EvaluationRecord {
                 run_id,
                 candidate_id,
-                generation: run.engine.generation(),
+                generation: run.plan.generation(),
                 genes: entry.job.genes().to_vec(),
                 outcome: outcome.clone(),
                 failure: failure.clone(),
@@ -1101,11 +1069,8 @@ impl Core {
                 lease_id,
                 duration_s,
                 cached: !first,
-                diagnostics_json: if first {
-                    diagnostics_json.clone()
-                } else {
-                    String::new()
-                },
+                // Every candidate answered by this evaluation shows its diagnostics.
+                diagnostics_json: diagnostics_json.clone(),
                 cache_key: key,
             };
             if self.tell(run_id, candidate_id, record, true, now_unix_ms) {

@@ -8,7 +8,7 @@ use std::sync::mpsc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use mfprc_proto::{JobResult, RunEvent, RunId, RunResults, RunSpec, RunSummary};
+use mfprc_proto::{JobResult, RunEvent, RunId, RunPlan, RunResults, RunSummary};
 use thiserror::Error;
 use tokio::sync::{broadcast, oneshot};
 
@@ -50,7 +50,7 @@ type Reply<T> = oneshot::Sender<Result<T, DriverError>>;
 
 enum Command {
     Submit {
-        spec: Box<RunSpec>,
+        spec: Box<RunPlan>,
         spec_toml: String,
         reply: Reply<RunSummary>,
     },
@@ -141,7 +141,7 @@ macro_rules! call {
 impl Handle {
     pub async fn submit(
         &self,
-        spec: RunSpec,
+        spec: RunPlan,
         spec_toml: String,
     ) -> Result<RunSummary, DriverError> {
         let spec = Box::new(spec);

@@ -11,6 +11,7 @@
 pub mod config;
 pub mod core;
 pub mod driver;
+mod plan;
 pub mod server;
 pub mod service;
 pub mod store;

@@ -6,7 +6,7 @@ use std::pin::Pin;
 use std::time::Duration;
 
 use mfprc_proto::convert::{event_to_pb, snapshot_to_pb};
-use mfprc_proto::{JobResult, RunEvent, RunSpec, SpecError, pb};
+use mfprc_proto::{JobResult, RunEvent, RunPlan, SpecError, pb};
 use tokio::sync::broadcast::error::RecvError;
 use tokio_stream::Stream;
 use tokio_stream::wrappers::ReceiverStream;
@@ -103,14 +103,15 @@ impl pb::coordinator_server::Coordinator for ClientService {
         &self,
         request: Request<pb::SubmitRunRequest>,
     ) -> Result<pb::SubmitRunResponse> {
-        let text = request.into_inner().spec_toml;
+        let request = request.into_inner();
+        let (text, subject) = (request.spec_toml, request.subject);
         ok(async {
             if text.len() > MAX_SPEC_BYTES {
                 return Err(ServiceError::BadRequest(format!(
                     "run spec is larger than {MAX_SPEC_BYTES} bytes"
                 )));
             }
-            let spec = RunSpec::from_toml_str(&text).inspect_err(|e| {
+            let spec = RunPlan::from_submission(&text, &subject).inspect_err(|e| {
                 tracing::info!(field = %e.field, reason = %e.reason, "run spec refused");
             })?;
             let summary = self.handle.submit(spec, text).await?;

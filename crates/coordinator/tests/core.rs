@@ -42,7 +42,7 @@ fn evaluate(job: &Job) -> JobResult {
             diagnostics_json: String::new(),
             unsupported: false,
         },
-        Job::Mfprc { .. } => unreachable!("no MF-PRC here"),
+        Job::Mfprc { .. } | Job::ClosedLoop { .. } => unreachable!("no MF-PRC here"),
     }
 }
 

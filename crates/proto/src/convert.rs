@@ -8,6 +8,7 @@ use thiserror::Error;
 use crate::job::{CacheKey, Job, JobResult};
 use crate::pb;
 use crate::run::{EvaluationRecord, RunEvent, RunResults, RunState, RunSummary};
+use crate::study_run::EncodedSubject;
 
 /// A message that does not make a valid domain value.
 #[derive(Clone, Debug, PartialEq, Eq, Error)]
@@ -25,6 +26,12 @@ impl From<&Job> for pb::Job {
                 genes: genes.clone(),
                 eval_config_json: config_json.to_string(),
             }),
+            Job::ClosedLoop { subject, spec_json } => {
+                pb::job::Kind::ClosedLoop(pb::ClosedLoopJob {
+                    subject: subject.bytes.clone(),
+                    spec_json: spec_json.to_string(),
+                })
+            }
             Job::TestProblem {
                 problem,
                 n_obj,
@@ -48,6 +55,15 @@ impl TryFrom<pb::Job> for Job {
             pb::job::Kind::Mfprc(m) => Ok(Job::Mfprc {
                 genes: m.genes,
                 config_json: Arc::from(m.eval_config_json),
+            }),
+            pb::job::Kind::ClosedLoop(c) => Ok(Job::ClosedLoop {
+                subject: Arc::new(EncodedSubject::new(c.subject).map_err(|e| {
+                    ConvertError::Invalid {
+                        field: "job.closed_loop.subject",
+                        reason: e.reason,
+                    }
+                })?),
+                spec_json: Arc::from(c.spec_json),
             }),
             pb::job::Kind::TestProblem(t) => Ok(Job::TestProblem {
                 problem: t.problem,

@@ -5,6 +5,7 @@ use std::sync::Arc;
 use sha2::{Digest, Sha256};
 
 use crate::spec::{EvaluationSpec, RunSpec};
+use crate::study_run::EncodedSubject;
 
 /// Identifies the evaluation code: a fingerprint of the sources of the robot, the reservoir
 /// pipeline and the test problems, and of Cargo.lock, taken at build time. It is part of
@@ -26,6 +27,12 @@ pub enum Job {
         genes: Vec<f64>,
         config_json: Arc<str>,
     },
+    /// A closed loop of a trained subject (`mfprc_attractor::run_closed_loop`) under the
+    /// `mfprc_attractor::ClosedLoopSpec` in `spec_json`.
+    ClosedLoop {
+        subject: Arc<EncodedSubject>,
+        spec_json: Arc<str>,
+    },
     /// A test problem from `mfprc_nsga2::problems`, taking `cost_ms` of wall time.
     TestProblem {
         problem: String,
@@ -40,13 +47,26 @@ impl Job {
     pub fn genes(&self) -> &[f64] {
         match self {
             Job::Mfprc { genes, .. } | Job::TestProblem { genes, .. } => genes,
+            Job::ClosedLoop { .. } => &[],
         }
+    }
+
+    /// The result-cache key of a closed-loop job: SHA-256 of the evaluator id, the subject's
+    /// id and the job spec. (Evaluations get theirs from [`JobTemplate::cache_key`].)
+    pub fn closed_loop_key(subject: &EncodedSubject, spec_json: &str) -> CacheKey {
+        let mut h = Sha256::new();
+        h.update(EVALUATOR_ID.as_bytes());
+        h.update(b"\0closed_loop\0");
+        h.update(subject.id.0);
+        h.update(spec_json.as_bytes());
+        CacheKey(h.finalize().into())
     }
 
     /// A short kind name for logs.
     pub fn kind(&self) -> &'static str {
         match self {
             Job::Mfprc { .. } => "mfprc",
+            Job::ClosedLoop { .. } => "closed_loop",
             Job::TestProblem { .. } => "test_problem",
         }
     }

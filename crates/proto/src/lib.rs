@@ -10,6 +10,7 @@ pub mod daemon_config;
 pub mod job;
 pub mod run;
 pub mod spec;
+pub mod study_run;
 
 /// Generated messages, clients and servers of `mfprc.v1`.
 #[allow(missing_docs, missing_debug_implementations, clippy::all)]
@@ -28,3 +29,4 @@ pub use run::{
     EvaluationRecord, RunEvent, RunId, RunResults, RunState, RunSummary, population_digest,
 };
 pub use spec::{EvaluationSpec, EvolutionSpec, RunSpec, SpecError, TestProblemSpec};
+pub use study_run::{EncodedSubject, MAX_STUDY_JOBS, RunPlan, StudyRun};

@@ -139,7 +139,7 @@ pub struct SpecError {
 }
 
 impl SpecError {
-    fn new(field: impl Into<String>, reason: impl Into<String>) -> SpecError {
+    pub(crate) fn new(field: impl Into<String>, reason: impl Into<String>) -> SpecError {
         SpecError {
             field: field.into(),
             reason: reason.into(),
@@ -362,7 +362,7 @@ impl RunSpec {
 
 /// A TOML error as a [`SpecError`]: the field is the unknown key serde names (as a dotted
 /// path when `given` has it), else `spec`; the reason is serde's message.
-fn parse_error(e: &toml::de::Error, given: Option<&toml::Table>) -> SpecError {
+pub(crate) fn parse_error(e: &toml::de::Error, given: Option<&toml::Table>) -> SpecError {
     let message = e.message().trim().to_string();
     let field = message
         .strip_prefix("unknown field `")
@@ -377,7 +377,7 @@ fn parse_error(e: &toml::de::Error, given: Option<&toml::Table>) -> SpecError {
 }
 
 /// A TOML error with a position: the field is the dotted key at that position.
-fn text_error(e: &toml::de::Error, text: &str) -> SpecError {
+pub(crate) fn text_error(e: &toml::de::Error, text: &str) -> SpecError {
     let message = e.message().trim().to_string();
     let field = e
         .span()
@@ -434,7 +434,11 @@ fn find_key(table: &toml::Table, key: &str, prefix: &str) -> Option<String> {
 }
 
 /// The dotted path of the first key in `given` that `known` lacks.
-fn unknown_key(given: &toml::Table, known: &toml::Table, prefix: &str) -> Option<String> {
+pub(crate) fn unknown_key(
+    given: &toml::Table,
+    known: &toml::Table,
+    prefix: &str,
+) -> Option<String> {
     for (key, value) in given {
         let path = if prefix.is_empty() {
             key.clone()

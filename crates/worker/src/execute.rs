@@ -5,17 +5,65 @@ use std::cell::RefCell;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use mfprc_proto::{Job, JobResult};
+use mfprc_attractor::{ClosedLoopScratch, ClosedLoopSpec, Subject, SubjectId, run_closed_loop};
+use mfprc_proto::{EncodedSubject, Job, JobResult};
 use mfprc_reservoir::{EvalConfig, Evaluator, GENE_COUNT, Phenotype};
 
 /// A thread's evaluator and the last evaluation config it parsed (with its JSON).
 type ThreadEvaluator = (Evaluator, Option<(Arc<str>, EvalConfig)>);
+
+/// A thread's closed-loop buffers and the last subject it decoded.
+type ThreadClosedLoop = (ClosedLoopScratch, Option<(SubjectId, Subject)>);
 
 thread_local! {
     /// Each blocking thread keeps an evaluator (its resting-state cache saves about 7 000
     /// physics steps per evaluation) and the last evaluation config it parsed.
     static EVALUATOR: RefCell<ThreadEvaluator> =
         RefCell::new((Evaluator::new(), None));
+    /// Each blocking thread keeps closed-loop scratch and the last decoded subject (a study
+    /// sends the same subject with every job).
+    static CLOSED_LOOP: RefCell<ThreadClosedLoop> =
+        RefCell::new((ClosedLoopScratch::default(), None));
+}
+
+/// Runs a closed-loop job: objectives `[class code, E_A, E_B, distance]`, the whole result as
+/// diagnostics. An invalid spec is a recorded failure with the worst values, not unsupported:
+/// it is a property of the job, and every worker would answer the same.
+fn closed_loop(subject: &EncodedSubject, spec_json: &str, start: Instant) -> JobResult {
+    let spec: ClosedLoopSpec = match serde_json::from_str(spec_json) {
+        Ok(s) => s,
+        Err(e) => return unsupported(format!("unreadable closed-loop spec: {e}"), start),
+    };
+    CLOSED_LOOP.with(|cell| {
+        let mut guard = cell.borrow_mut();
+        let (scratch, cached) = &mut *guard;
+        if !matches!(cached, Some((id, _)) if *id == subject.id) {
+            match Subject::decode(&subject.bytes) {
+                Ok(s) => *cached = Some((subject.id, s)),
+                Err(e) => return unsupported(format!("unreadable subject: {e}"), start),
+            }
+        }
+        let decoded = &cached.as_ref().expect("decoded above").1;
+        match run_closed_loop(decoded, &spec, scratch) {
+            Ok(result) => JobResult {
+                objectives: result.objectives().to_vec(),
+                failure: result
+                    .diverged
+                    .as_ref()
+                    .map(|d| format!("closed loop diverged at step {}: {}", d.step, d.reason)),
+                duration_s: start.elapsed().as_secs_f64(),
+                diagnostics_json: serde_json::to_string(&result).unwrap_or_default(),
+                unsupported: false,
+            },
+            Err(e) => JobResult {
+                objectives: vec![6.0, 10.0, 10.0, 0.0],
+                failure: Some(format!("invalid closed-loop job: {e}")),
+                duration_s: start.elapsed().as_secs_f64(),
+                diagnostics_json: String::new(),
+                unsupported: false,
+            },
+        }
+    })
 }
 
 fn unsupported(reason: String, start: Instant) -> JobResult {
@@ -59,6 +107,7 @@ pub fn execute(job: &Job) -> JobResult {
                 unsupported: false,
             }
         }
+        Job::ClosedLoop { subject, spec_json } => closed_loop(subject, spec_json, start),
         Job::Mfprc { genes, config_json } => {
             let Ok(genes16) = <[f64; GENE_COUNT]>::try_from(genes.as_slice()) else {
                 return unsupported(
