@@ -286,6 +286,8 @@ pub struct ClosedLoopDivergence {
 /// What a closed loop shows.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ClosedLoopResult {
+    /// The initial condition it ran from (echoed from the spec).
+    pub initial: InitialCondition,
     /// Closed-loop steps completed.
     pub steps: usize,
     /// The policy asked for.
@@ -636,6 +638,7 @@ fn closed_loop(
     let distance = window_first_com.map_or(0.0, |f| (last_com[0] - f[0]).hypot(last_com[1] - f[1]));
     let window_len = done.saturating_sub(window_start).max(1);
     ClosedLoopResult {
+        initial: spec.initial,
         steps: done,
         clipping: spec.clipping,
         clipped: clip.is_some(),

@@ -18,8 +18,8 @@ use crate::closed_loop::{
     validate_face, validate_stiffness,
 };
 
-/// Largest basin grid side (10^6 closed loops).
-pub const MAX_GRID: usize = 1000;
+/// Largest basin grid side (90 000 closed loops).
+pub const MAX_GRID: usize = 300;
 
 /// What a study varies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

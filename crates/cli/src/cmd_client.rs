@@ -399,6 +399,15 @@ pub fn run_export(args: ExportArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let mut client = args.connect.client().await?;
         let results = fetch_results(&mut client, args.run_id, true).await?;
+        if is_study(&results.summary) {
+            let rows = crate::study_files::write_study_files(&results, &args.out)?;
+            println!(
+                "wrote {} (study: {} closed loops)",
+                args.out.display(),
+                rows.len()
+            );
+            return Ok(());
+        }
         write_results(&results, &args.out)?;
         println!(
             "wrote {} (front: {}, evaluations: {})",
@@ -408,6 +417,11 @@ pub fn run_export(args: ExportArgs) -> anyhow::Result<()> {
         );
         Ok(())
     })
+}
+
+/// Whether a run is a study (its objectives are a closed loop's).
+pub fn is_study(summary: &RunSummary) -> bool {
+    summary.objective_names == mfprc_proto::StudyRun::objective_names()
 }
 
 pub fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {

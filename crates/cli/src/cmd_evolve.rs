@@ -8,12 +8,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use mfprc_coordinator::{Coordinator, CoordinatorConfig};
-use mfprc_proto::client::connect;
 use mfprc_proto::{CoordinatorClient, RunSpec, RunState, RunSummary, pb};
-use mfprc_worker::WorkerConfig;
 
 use crate::cmd_client::{SpecArgs, fetch_results, print_summary, watch, write_results};
+use crate::embedded::Embedded;
 
 /// Arguments of `mfprc evolve`.
 #[derive(Debug, clap::Args)]
@@ -34,21 +32,6 @@ pub struct EvolveArgs {
     pub verbose: bool,
 }
 
-fn random_token() -> String {
-    use std::hash::{BuildHasher, Hasher};
-    let mut s = String::new();
-    for _ in 0..2 {
-        let mut h = std::collections::hash_map::RandomState::new().build_hasher();
-        h.write_u128(
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_nanos()),
-        );
-        s.push_str(&format!("{:016x}", h.finish()));
-    }
-    s
-}
-
 pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
     let text = args.spec.text()?;
     let spec = RunSpec::from_toml_str(&text).map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -61,33 +44,11 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|| args.out.join("run.sqlite"));
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let token = random_token();
-    let config = CoordinatorConfig {
-        listen: "127.0.0.1:0".parse().expect("valid address"),
-        database: db.clone(),
-        token: Some(token.clone()),
-        ..CoordinatorConfig::default()
-    }
-    .finish()?;
     let start = Instant::now();
     crate::cmd_client::runtime()?.block_on(async {
-        let coordinator = Coordinator::start(config).await?;
-        let address = format!("http://{}", coordinator.local_addr());
-        let worker_config = WorkerConfig {
-            coordinator: address.clone(),
-            token: Some(token.clone()),
-            capacity: args.workers,
-            name: Some("evolve".into()),
-            drain_timeout_s: 0.0,
-            ..WorkerConfig::default()
-        }
-        .finish()?;
-        let capacity = worker_config.capacity();
-        let (stop_worker, worker_stopped) = tokio::sync::oneshot::channel::<()>();
-        let worker = tokio::spawn(mfprc_worker::run(worker_config, async {
-            let _ = worker_stopped.await;
-        }));
-        let mut client = mfprc_proto::client::coordinator_client(connect(&address, Some(&token), None).await?);
+        let embedded = Embedded::start(db.clone(), args.workers).await?;
+        let capacity = embedded.capacity;
+        let mut client = embedded.client.clone();
         let run_id = find_or_submit(&mut client, &spec, text).await?;
         eprintln!(
             "evolving run {run_id}: population {}, {} generations, {} evaluations, {capacity} at once; database {}",
@@ -107,9 +68,7 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
             Ok(_) => Some(fetch_results(&mut client, run_id, true).await?),
             Err(_) => None,
         };
-        let _ = stop_worker.send(());
-        let _ = worker.await;
-        coordinator.shutdown().await?;
+        embedded.shutdown().await?;
         let end = watched?;
         let results = results.expect("fetched when the watch succeeded");
         write_results(&results, &args.out)?;

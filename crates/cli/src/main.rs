@@ -5,9 +5,13 @@ mod cmd_evolve;
 mod cmd_optimize;
 mod cmd_reproduce;
 mod cmd_simulate;
+mod cmd_study;
+mod embedded;
 #[allow(dead_code)]
 mod logging;
 mod plots;
+mod study_files;
+mod study_plots;
 mod robot_file;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +34,9 @@ enum Command {
     Optimize(cmd_optimize::OptimizeArgs),
     /// Evolve target signals with NSGA-II in one process (embedded coordinator and workers).
     Evolve(cmd_evolve::EvolveArgs),
+    /// Attractor studies of a trained system (persistence, faces, basin, switch), embedded or
+    /// on a coordinator.
+    Study(cmd_study::StudyArgs),
     /// Submit a run spec to a coordinator.
     Submit(cmd_client::SubmitArgs),
     /// Follow a run on a coordinator: a progress bar per generation, best/mean and hypervolume.
@@ -53,6 +60,7 @@ fn main() -> anyhow::Result<()> {
         Command::Reproduce(args) => cmd_reproduce::run(args),
         Command::Optimize(args) => cmd_optimize::run(args),
         Command::Evolve(args) => cmd_evolve::run(args),
+        Command::Study(args) => cmd_study::run(args),
         Command::Submit(args) => cmd_client::run_submit(args),
         Command::Watch(args) => cmd_client::run_watch(args),
         Command::Runs(args) => cmd_client::run_runs(args),

@@ -1,0 +1,683 @@
+//! `mfprc study persistence|faces|basin|switch`: the paper's attractor studies of a trained
+//! system as study runs, embedded (a coordinator and in-process workers, like `mfprc evolve`)
+//! or on a cluster (`--coordinator`). Writes the subject, a CSV per study level with only
+//! deterministic columns (so 1 worker, N workers and embedded give the same bytes), the full
+//! results as JSON, the job log, and the figures.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use mfprc_attractor::{
+    ClosedLoopResult, InitialCondition, Push, Stiffness, StudyKind, StudySpec, Subject,
+    class_code, zoom_box,
+};
+use mfprc_proto::{
+    CoordinatorClient, EncodedSubject, EvaluationSpec, RunResults, RunSpec, RunState, RunSummary,
+    StudyRun, pb,
+};
+use mfprc_reservoir::{Clipping, EvalConfig, Evaluator, Phenotype, TargetId};
+use serde::Serialize;
+
+use crate::cmd_client::{ConnectArgs, fetch_results, watch};
+use crate::embedded::Embedded;
+use crate::study_files::{StudyRow, opt, write_study_files};
+use crate::study_plots::{self, BasinLevel};
+
+/// Which study.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum KindArg {
+    /// Both trained attractors from s_A^I and s_B^I over a long closed loop (Fig. 3).
+    Persistence,
+    /// From rest on each of the 20 bottom faces (Fig. 5).
+    Faces,
+    /// From the end of drives u_{p,q} over a (p, q) grid, with zoom levels (Figs. 7, 11).
+    Basin,
+    /// A trained attractor, then a scripted push (Fig. 6).
+    Switch,
+}
+
+/// Arguments of `mfprc study`.
+#[derive(Debug, clap::Args)]
+pub struct StudyArgs {
+    /// The study.
+    #[arg(value_enum)]
+    pub kind: KindArg,
+    /// The trained system: `table2`, a phenotype JSON file, a subject file (`.subject`, as
+    /// written by this command), `DIR:CANDIDATE` of an `mfprc evolve` output, or
+    /// `RUN_ID:CANDIDATE` of a run on `--coordinator`.
+    #[arg(long, default_value = "table2")]
+    pub subject: String,
+    /// Training procedure (an `EvalConfig` TOML); default: the run's own for a candidate,
+    /// else the paper's.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Shorten training: T = Tc = this many steps.
+    #[arg(long)]
+    pub train_steps: Option<usize>,
+    /// Closed-loop steps of every job.
+    #[arg(long, default_value_t = 80_000)]
+    pub steps: usize,
+    /// Command clipping: `off`, `MIN,MAX` (always) or `after:MIN,MAX` (raw, rerun clipped if
+    /// the closed loop diverges; the MuJoCo reference's policy).
+    #[arg(long, default_value = "after:0.2,2.0")]
+    pub clip: String,
+    /// Stiffness after training, `K_PAS,K_ACT` in N/m (default unchanged).
+    #[arg(long)]
+    pub stiffness: Option<String>,
+    /// `faces`: the faces (default all 20), e.g. `1,5,17`.
+    #[arg(long)]
+    pub faces: Option<String>,
+    /// `basin`: range of p, `LO,HI`.
+    #[arg(long, default_value = "0,1")]
+    pub p: String,
+    /// `basin`: range of q, `LO,HI`.
+    #[arg(long, default_value = "0,1")]
+    pub q: String,
+    /// `basin`: points per axis.
+    #[arg(long, default_value_t = 12)]
+    pub grid: usize,
+    /// `basin`: further zoom levels, each the black box of the one before.
+    #[arg(long, default_value_t = 0)]
+    pub zoom: usize,
+    /// `basin`: each zoom level's side is the previous one's divided by this.
+    #[arg(long, default_value_t = 4)]
+    pub zoom_factor: usize,
+    /// `basin`: drive length.
+    #[arg(long, default_value_t = 20_000)]
+    pub drive_steps: usize,
+    /// `basin`: resting face the drives start from (default: the subject robot's).
+    #[arg(long)]
+    pub drive_face: Option<u8>,
+    /// `switch`: the trained initial condition, `a` or `b`.
+    #[arg(long, default_value = "b")]
+    pub from: String,
+    /// `switch`: a push `STEP:NODE:X,Y,Z` (impulse in N s on node 0..11 before closed-loop
+    /// step STEP); repeat for a script.
+    #[arg(long = "push")]
+    pub pushes: Vec<String>,
+    /// Trace decimation in steps (default 10 for persistence and switch, else none).
+    #[arg(long)]
+    pub trace_every: Option<usize>,
+    /// Output folder (default `study-out/KIND`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Embedded: jobs at once (default one per core).
+    #[arg(long)]
+    pub workers: Option<u32>,
+    /// Run on this coordinator instead of an embedded one.
+    #[arg(long)]
+    pub coordinator: Option<String>,
+    /// Shared token of `--coordinator`.
+    #[arg(long, env = "MFPRC_TOKEN", hide_env_values = true)]
+    pub token: Option<String>,
+    /// CA certificate (PEM) of `--coordinator`'s TLS certificate.
+    #[arg(long)]
+    pub tls_ca: Option<PathBuf>,
+    /// Log coordinator and worker events.
+    #[arg(long)]
+    pub verbose: bool,
+}
+
+fn pair(field: &str, text: &str) -> anyhow::Result<[f64; 2]> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|s| s.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow::anyhow!("--{field} must be two numbers `A,B`, got {text:?}"))?;
+    match v.as_slice() {
+        [a, b] => Ok([*a, *b]),
+        _ => bail!("--{field} must be two numbers `A,B`, got {text:?}"),
+    }
+}
+
+fn parse_clip(text: &str) -> anyhow::Result<Clipping> {
+    if text == "off" {
+        return Ok(Clipping::Off);
+    }
+    if let Some(rest) = text.strip_prefix("after:") {
+        let [min, max] = pair("clip", rest)?;
+        return Ok(Clipping::AfterDivergence { min, max });
+    }
+    let [min, max] = pair("clip", text)?;
+    Ok(Clipping::Always { min, max })
+}
+
+/// How a clipping policy reads in titles and notes.
+pub fn clipping_note(c: &Clipping) -> String {
+    match c {
+        Clipping::Off => "clipping off (u = y)".into(),
+        Clipping::Always { min, max } => format!("u clipped to [{min}, {max}]"),
+        Clipping::AfterDivergence { min, max } => {
+            format!("raw u, rerun clipped to [{min}, {max}] after a divergence")
+        }
+    }
+}
+
+fn parse_push(text: &str) -> anyhow::Result<Push> {
+    let parts: Vec<&str> = text.splitn(3, ':').collect();
+    let err = || anyhow::anyhow!("--push must be `STEP:NODE:X,Y,Z`, got {text:?}");
+    let [step, node, xyz] = parts.as_slice() else {
+        return Err(err());
+    };
+    let impulse: Vec<f64> = xyz
+        .split(',')
+        .map(|s| s.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| err())?;
+    let impulse: [f64; 3] = impulse.try_into().map_err(|_| err())?;
+    Ok(Push {
+        step: step.trim().parse().map_err(|_| err())?,
+        node: node.trim().parse().map_err(|_| err())?,
+        impulse,
+    })
+}
+
+/// The study the flags describe (validated).
+fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
+    let kind = match args.kind {
+        KindArg::Persistence => StudyKind::Persistence,
+        KindArg::Faces => StudyKind::Faces,
+        KindArg::Basin => StudyKind::Basin,
+        KindArg::Switch => StudyKind::Switch,
+    };
+    let mut spec = StudySpec::new(kind);
+    spec.steps = args.steps;
+    spec.clipping = parse_clip(&args.clip)?;
+    if let Some(s) = &args.stiffness {
+        let [passive, actuator] = pair("stiffness", s)?;
+        spec.stiffness = Some(Stiffness { passive, actuator });
+    }
+    if let Some(f) = &args.faces {
+        spec.faces = f
+            .split(',')
+            .map(|s| s.trim().parse::<u8>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| anyhow::anyhow!("--faces must be face labels like `1,5,17`, got {f:?}"))?;
+    }
+    spec.p = pair("p", &args.p)?;
+    spec.q = pair("q", &args.q)?;
+    spec.grid = args.grid;
+    spec.drive_steps = args.drive_steps;
+    spec.drive_face = args.drive_face;
+    spec.from = match args.from.to_ascii_lowercase().as_str() {
+        "a" => TargetId::A,
+        "b" => TargetId::B,
+        other => bail!("--from must be `a` or `b`, got {other:?}"),
+    };
+    spec.pushes = args
+        .pushes
+        .iter()
+        .map(|p| parse_push(p))
+        .collect::<anyhow::Result<_>>()?;
+    spec.trace_every = args.trace_every.unwrap_or(match kind {
+        StudyKind::Persistence | StudyKind::Switch => 10,
+        _ => 0,
+    });
+    if kind == StudyKind::Switch && spec.pushes.is_empty() {
+        bail!("`mfprc study switch` needs at least one --push STEP:NODE:X,Y,Z");
+    }
+    if args.zoom > 0 && (kind != StudyKind::Basin || args.zoom_factor < 2) {
+        bail!("--zoom is for `basin`, with --zoom-factor of at least 2");
+    }
+    spec.validate()
+        .map_err(|e| anyhow::anyhow!("invalid study: {e}"))?;
+    Ok(spec)
+}
+
+fn read_config(path: &Path) -> anyhow::Result<EvalConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    toml::from_str(&text).with_context(|| format!("in {}", path.display()))
+}
+
+/// A candidate's genes and its run's evaluation config, from a run's results.
+fn candidate(
+    results_spec_toml: &str,
+    evaluations: impl Iterator<Item = (u64, Vec<f64>)>,
+    id: u64,
+    what: &str,
+) -> anyhow::Result<(Phenotype, EvalConfig)> {
+    let genes = evaluations
+        .filter(|(c, _)| *c == id)
+        .map(|(_, g)| g)
+        .next()
+        .with_context(|| format!("{what} has no candidate {id}"))?;
+    let phenotype = Phenotype::try_from_gene_slice(&genes)
+        .map_err(|e| anyhow::anyhow!("candidate {id} of {what}: {e}"))?;
+    let spec = RunSpec::from_toml_str(results_spec_toml)
+        .map_err(|e| anyhow::anyhow!("the spec of {what}: {e}"))?;
+    let EvaluationSpec::Mfprc(config) = spec.evaluation else {
+        bail!("{what} is not an MF-PRC evolution");
+    };
+    Ok((phenotype, *config))
+}
+
+/// The trained system the flags name.
+async fn resolve_subject(args: &StudyArgs) -> anyhow::Result<Subject> {
+    let source = args.subject.clone();
+    let (phenotype, run_config) = if source == "table2" {
+        (Phenotype::table2(), None)
+    } else if source.ends_with(".subject") {
+        let bytes = std::fs::read(&source).with_context(|| format!("reading {source}"))?;
+        if args.config.is_some() || args.train_steps.is_some() {
+            bail!("a .subject file is already trained: --config and --train-steps do not apply");
+        }
+        return Subject::decode(&bytes).map_err(|e| anyhow::anyhow!("{source}: {e}"));
+    } else if let Some((left, id)) = source.rsplit_once(':')
+        && let Ok(id) = id.parse::<u64>()
+    {
+        if Path::new(left).is_dir() {
+            let path = Path::new(left).join("results.json");
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            let json: serde_json::Value = serde_json::from_str(&text)
+                .with_context(|| format!("in {}", path.display()))?;
+            let spec_toml = json["spec_toml"].as_str().unwrap_or_default().to_string();
+            let evaluations = json["evaluations"]
+                .as_array()
+                .cloned()
+                .unwrap_or_default()
+                .into_iter()
+                .filter_map(|e| {
+                    let c = e["candidate_id"].as_u64()?;
+                    let g: Vec<f64> = serde_json::from_value(e["genes"].clone()).ok()?;
+                    Some((c, g))
+                });
+            let (p, c) = candidate(&spec_toml, evaluations, id, &path.display().to_string())?;
+            (p, Some(c))
+        } else if let Ok(run_id) = left.parse::<u64>() {
+            let mut client = connect_args(args)
+                .context("`RUN_ID:CANDIDATE` needs --coordinator")?
+                .client()
+                .await?;
+            let results = fetch_results(&mut client, run_id, true).await?;
+            let (p, c) = candidate(
+                &results.summary.spec_toml,
+                results
+                    .evaluations
+                    .iter()
+                    .map(|e| (e.candidate_id.0, e.genes.clone())),
+                id,
+                &format!("run {run_id}"),
+            )?;
+            (p, Some(c))
+        } else {
+            bail!("--subject {source:?}: {left:?} is neither a folder nor a run id");
+        }
+    } else {
+        let text = std::fs::read_to_string(&source)
+            .with_context(|| format!("reading the phenotype file {source}"))?;
+        let p: Phenotype =
+            serde_json::from_str(&text).with_context(|| format!("in {source}"))?;
+        (p, None)
+    };
+    let mut config = match &args.config {
+        Some(path) => read_config(path)?,
+        None => run_config.unwrap_or_default(),
+    };
+    if let Some(steps) = args.train_steps {
+        config.open_loop_steps = steps;
+        config.closed_loop_steps = steps;
+    }
+    config
+        .validate()
+        .map_err(|e| anyhow::anyhow!("training config: {e}"))?;
+    phenotype
+        .validate(&config.bounds)
+        .map_err(|e| anyhow::anyhow!("phenotype of {source}: {e}"))?;
+    eprintln!(
+        "training {source}: 2 open loops of {} steps and the ridge readout",
+        config.open_loop_steps
+    );
+    let t = Instant::now();
+    let subject = tokio::task::spawn_blocking(move || {
+        Subject::train(source, &phenotype, &config, &mut Evaluator::new(), &mut ())
+    })
+    .await
+    .context("training thread")?
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    eprintln!("trained in {:.1} s", t.elapsed().as_secs_f64());
+    Ok(subject)
+}
+
+fn connect_args(args: &StudyArgs) -> Option<ConnectArgs> {
+    args.coordinator.as_ref().map(|c| ConnectArgs {
+        coordinator: c.clone(),
+        token: args.token.clone(),
+        tls_ca: args.tls_ca.clone(),
+        tls_domain: None,
+    })
+}
+
+/// A human-readable description of the subject, written beside its bytes.
+#[derive(Serialize)]
+struct SubjectJson<'a> {
+    id: String,
+    source: &'a str,
+    phenotype: &'a Phenotype,
+    open_loop_steps: usize,
+    readout: &'a mfprc_reservoir::Readout,
+    initial_bottom_faces: [Option<u8>; 2],
+    teacher_forced_nrmse: [[f64; 2]; 2],
+}
+
+fn write_subject(out: &Path, subject: &Subject, bytes: &[u8]) -> anyhow::Result<()> {
+    std::fs::write(out.join("subject.subject"), bytes)
+        .with_context(|| format!("writing {}", out.join("subject.subject").display()))?;
+    let json = SubjectJson {
+        id: mfprc_attractor::SubjectId::of(bytes).to_hex(),
+        source: &subject.source,
+        phenotype: &subject.phenotype,
+        open_loop_steps: subject.config.open_loop_steps,
+        readout: &subject.readout,
+        initial_bottom_faces: subject.initial_bottom_faces,
+        teacher_forced_nrmse: subject.teacher_forced_nrmse,
+    };
+    std::fs::write(
+        out.join("subject.json"),
+        serde_json::to_string_pretty(&json)?,
+    )?;
+    Ok(())
+}
+
+/// Finds an unfinished or finished run of this exact study text, or submits it.
+async fn find_or_submit(
+    client: &mut CoordinatorClient,
+    text: &str,
+    subject: &[u8],
+) -> anyhow::Result<u64> {
+    let runs = client
+        .list_runs(pb::ListRunsRequest {})
+        .await
+        .map_err(|s| anyhow::anyhow!("{}", s.message()))?
+        .into_inner()
+        .runs;
+    for r in runs.iter().rev() {
+        let summary = RunSummary::try_from(r)?;
+        if matches!(summary.state, RunState::Running | RunState::Finished)
+            && summary.spec_toml == text
+        {
+            eprintln!(
+                "resuming study run {} ({}/{} closed loops stored)",
+                summary.run_id, summary.evaluations, summary.evaluations_total
+            );
+            return Ok(summary.run_id);
+        }
+    }
+    let run = client
+        .submit_run(pb::SubmitRunRequest {
+            spec_toml: text.to_string(),
+            subject: subject.to_vec(),
+        })
+        .await
+        .map_err(|s| anyhow::anyhow!("the coordinator refused the study: {}", s.message()))?
+        .into_inner()
+        .run
+        .context("the coordinator answered without a run")?;
+    Ok(run.run_id)
+}
+
+/// A coordinator to run on: embedded or remote.
+enum Cluster {
+    Embedded(Embedded),
+    Remote(CoordinatorClient),
+}
+
+impl Cluster {
+    fn client(&self) -> CoordinatorClient {
+        match self {
+            Cluster::Embedded(e) => e.client.clone(),
+            Cluster::Remote(c) => c.clone(),
+        }
+    }
+
+    async fn close(self) -> anyhow::Result<()> {
+        match self {
+            Cluster::Embedded(e) => e.shutdown().await,
+            Cluster::Remote(_) => Ok(()),
+        }
+    }
+}
+
+/// Runs one study level to its end and returns its results.
+async fn run_level(
+    cluster: &Cluster,
+    run: &StudyRun,
+    label: &str,
+) -> anyhow::Result<(RunSummary, RunResults)> {
+    let mut client = cluster.client();
+    let text = run.to_toml_string();
+    let run_id = find_or_submit(&mut client, &text, &run.subject.bytes).await?;
+    eprintln!(
+        "{label}: study run {run_id}, {} closed loops of {} steps ({})",
+        run.study.job_count(),
+        run.study.steps,
+        clipping_note(&run.study.clipping)
+    );
+    let end = watch(&mut client, run_id).await?;
+    if end.state != RunState::Finished {
+        bail!(
+            "study run {run_id} ended {}{}",
+            end.state.as_str(),
+            end.error.as_deref().map(|e| format!(": {e}")).unwrap_or_default()
+        );
+    }
+    let results = fetch_results(&mut client, run_id, true).await?;
+    Ok((end, results))
+}
+
+fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
+    println!(
+        "{:>4}  {:<9} {:>5} {:>5} {:<16} {:>8} {:>8} {:>6} {:>6} {:>9}  clip",
+        "job", "initial", "p", "q", "attractor", "E_A", "E_B", "face0", "face", "speed m/s"
+    );
+    for row in rows {
+        let r = &row.result;
+        let (initial, p, q) = match r.initial {
+            InitialCondition::Trained { target } => (format!("s_{target:?}^I"), None, None),
+            InitialCondition::Rest { face } => (format!("rest {face}"), None, None),
+            InitialCondition::Drive { p, q, .. } => ("drive".to_string(), Some(p), Some(q)),
+        };
+        let c = r.classification.as_ref();
+        let f = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.3}"));
+        println!(
+            "{:>4}  {:<9} {:>5} {:>5} {:<16} {:>8} {:>8} {:>6} {:>6} {:>9.3}  {}",
+            row.job,
+            initial,
+            p.map_or_else(|| "-".into(), |v| format!("{v:.3}")),
+            q.map_or_else(|| "-".into(), |v| format!("{v:.3}")),
+            row.attractor,
+            f(c.map(|c| c.error_a.error)),
+            f(c.map(|c| c.error_b.error)),
+            opt(r.initial_bottom_face),
+            opt(r.final_bottom_face),
+            r.speed,
+            if r.clip_triggered {
+                "rerun clipped"
+            } else if r.clipped {
+                "clipped"
+            } else {
+                "raw"
+            }
+        );
+    }
+    let mut labels: Vec<&str> = rows.iter().map(|r| r.attractor.as_str()).collect();
+    labels.sort_unstable();
+    labels.dedup();
+    println!(
+        "{} {}: {} distinct attractor{} ({})",
+        rows.len(),
+        match kind {
+            StudyKind::Faces => "faces",
+            _ => "closed loops",
+        },
+        labels.len(),
+        if labels.len() == 1 { "" } else { "s" },
+        labels.join(", ")
+    );
+}
+
+/// The basin level of a grid's rows (q-major).
+fn basin_level(spec: &StudySpec, rows: &[StudyRow]) -> BasinLevel {
+    let ps = StudySpec::axis(spec.p, spec.grid);
+    let qs = StudySpec::axis(spec.q, spec.grid);
+    let n = ps.len();
+    let mut classes = vec![vec![6i64; n]; qs.len()];
+    let mut faces = vec![vec![None; n]; qs.len()];
+    for row in rows {
+        let (i, j) = (row.job as usize / n, row.job as usize % n);
+        if i < qs.len() {
+            classes[i][j] = class_code(&row.result) as i64;
+            faces[i][j] = row.result.initial_bottom_face;
+        }
+    }
+    BasinLevel {
+        ps,
+        qs,
+        classes,
+        faces,
+        next_box: None,
+    }
+}
+
+pub fn run(args: StudyArgs) -> anyhow::Result<()> {
+    let spec = study_spec(&args)?;
+    if args.verbose {
+        crate::logging::init(false);
+    }
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("study-out").join(spec.kind.as_str()));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let start = Instant::now();
+    crate::cmd_client::runtime()?.block_on(async {
+        let subject = resolve_subject(&args).await?;
+        let bytes = subject.encode();
+        write_subject(&out, &subject, &bytes)?;
+        let encoded = std::sync::Arc::new(
+            EncodedSubject::new(bytes).map_err(|e| anyhow::anyhow!("{e}"))?,
+        );
+        let cluster = match connect_args(&args) {
+            Some(c) => Cluster::Remote(c.client().await?),
+            None => {
+                let db = out.join("study.sqlite");
+                let e = Embedded::start(db.clone(), args.workers).await?;
+                eprintln!(
+                    "embedded coordinator, {} closed loops at once; database {}",
+                    e.capacity,
+                    db.display()
+                );
+                Cluster::Embedded(e)
+            }
+        };
+        let outcome = tokio::select! {
+            r = run_all(&cluster, &spec, &encoded, &args, &out) => r,
+            _ = tokio::signal::ctrl_c() => {
+                eprintln!("interrupted: the study resumes when the same command runs again");
+                Err(anyhow::anyhow!("interrupted"))
+            }
+        };
+        cluster.close().await?;
+        outcome?;
+        println!(
+            "wrote {} in {:.1} s",
+            out.display(),
+            start.elapsed().as_secs_f64()
+        );
+        Ok(())
+    })
+}
+
+async fn run_all(
+    cluster: &Cluster,
+    spec: &StudySpec,
+    subject: &std::sync::Arc<EncodedSubject>,
+    args: &StudyArgs,
+    out: &Path,
+) -> anyhow::Result<()> {
+    let note = format!(
+        "{}, {} closed-loop steps, subject {}",
+        clipping_note(&spec.clipping),
+        spec.steps,
+        subject.source
+    );
+    let levels = if spec.kind == StudyKind::Basin {
+        args.zoom + 1
+    } else {
+        1
+    };
+    let mut level_spec = spec.clone();
+    let mut basin_levels: Vec<BasinLevel> = Vec::new();
+    for level in 0..levels {
+        let run = StudyRun {
+            name: format!(
+                "{} of {}{}",
+                spec.kind.as_str(),
+                subject.source,
+                if levels > 1 {
+                    format!(", level {level}")
+                } else {
+                    String::new()
+                }
+            ),
+            study: level_spec.clone(),
+            subject: subject.clone(),
+        };
+        let dir = if levels > 1 {
+            out.join(format!("level-{level}"))
+        } else {
+            out.to_path_buf()
+        };
+        let label = if levels > 1 {
+            format!(
+                "level {level}: p {}..{}, q {}..{}",
+                level_spec.p[0], level_spec.p[1], level_spec.q[0], level_spec.q[1]
+            )
+        } else {
+            spec.kind.as_str().to_string()
+        };
+        let (_, results) = run_level(cluster, &run, &label).await?;
+        let rows = write_study_files(&results, &dir)?;
+        print_rows(spec.kind, &rows);
+        let results_only: Vec<ClosedLoopResult> = rows.iter().map(|r| r.result.clone()).collect();
+        match spec.kind {
+            StudyKind::Persistence => {
+                study_plots::persistence_figures(&dir, &results_only, &note)?;
+            }
+            StudyKind::Faces => {
+                study_plots::faces_figures(&dir, &level_spec.faces, &results_only, &note)?;
+            }
+            StudyKind::Switch => {
+                let steps: Vec<usize> = level_spec.pushes.iter().map(|p| p.step).collect();
+                study_plots::switch_figures(&dir, &results_only, &steps, &note)?;
+            }
+            StudyKind::Basin => {
+                let mut b = basin_level(&level_spec, &rows);
+                b.next_box = if level + 1 < levels {
+                    zoom_box(&b.classes, &b.ps, &b.qs, args.zoom_factor)
+                } else {
+                    None
+                };
+                let next = b.next_box;
+                basin_levels.push(b);
+                study_plots::basin_figures(out, &basin_levels, &note)?;
+                match next {
+                    Some((p, q)) => {
+                        level_spec.p = p;
+                        level_spec.q = q;
+                    }
+                    None if level + 1 < levels => {
+                        eprintln!(
+                            "level {level} has no class boundary to zoom into; stopping here"
+                        );
+                        break;
+                    }
+                    None => {}
+                }
+            }
+        }
+    }
+    Ok(())
+}

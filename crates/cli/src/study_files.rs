@@ -1,0 +1,165 @@
+//! The files of a finished study run: `study.csv` (deterministic columns only, so 1 worker,
+//! N workers and embedded give the same bytes), `study.json` (every result in full),
+//! `jobs.csv` (who ran what, how long) and `tails.csv` (final outputs, small studies).
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::Context;
+use mfprc_attractor::{ClosedLoopResult, InitialCondition, attractor_label, class_code};
+use mfprc_proto::RunResults;
+use mfprc_reservoir::Clipping;
+use serde::Serialize;
+
+/// One result row of a study.
+#[derive(Debug, Serialize)]
+pub struct StudyRow {
+    /// Job index (candidate id).
+    pub job: u64,
+    /// `mfprc_attractor::attractor_label`.
+    pub attractor: String,
+    /// Everything the closed loop showed.
+    pub result: ClosedLoopResult,
+}
+
+/// The rows of a finished study run, in job order; errors if a job has no result.
+pub fn study_rows(results: &RunResults) -> anyhow::Result<Vec<StudyRow>> {
+    let mut evaluations: Vec<_> = results.evaluations.iter().collect();
+    evaluations.sort_by_key(|e| e.candidate_id.0);
+    let mut rows = Vec::with_capacity(evaluations.len());
+    for e in evaluations {
+        let result: ClosedLoopResult =
+            serde_json::from_str(&e.diagnostics_json).with_context(|| {
+                format!(
+                    "job {} has no closed-loop result ({})",
+                    e.candidate_id.0,
+                    e.failure.as_deref().unwrap_or("no diagnostics")
+                )
+            })?;
+        rows.push(StudyRow {
+            job: e.candidate_id.0,
+            attractor: attractor_label(&result),
+            result,
+        });
+    }
+    Ok(rows)
+}
+
+pub fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map_or_else(String::new, |v| v.to_string())
+}
+
+/// Writes `study.csv` (deterministic columns only), `study.json` (every row in full),
+/// `jobs.csv` (worker, duration, cached: these differ between runs) and, for small studies,
+/// `tails.csv` (the final outputs of every job).
+pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec<StudyRow>> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let rows = study_rows(results)?;
+    let path = out.join("study.csv");
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    writeln!(
+        f,
+        "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps"
+    )?;
+    for row in &rows {
+        let r = &row.result;
+        let (initial, target, face, p, q) = match r.initial {
+            InitialCondition::Trained { target } => (
+                "trained",
+                format!("{target:?}"),
+                String::new(),
+                String::new(),
+                String::new(),
+            ),
+            InitialCondition::Rest { face } => (
+                "rest",
+                String::new(),
+                face.to_string(),
+                String::new(),
+                String::new(),
+            ),
+            InitialCondition::Drive { p, q, face, .. } => (
+                "drive",
+                String::new(),
+                face.to_string(),
+                p.to_string(),
+                q.to_string(),
+            ),
+        };
+        let c = r.classification.as_ref();
+        let clipping = match r.clipping {
+            Clipping::Off => "off".to_string(),
+            Clipping::Always { min, max } => format!("always {min}..{max}"),
+            Clipping::AfterDivergence { min, max } => format!("after_divergence {min}..{max}"),
+        };
+        let cells = [
+            row.job.to_string(),
+            initial.to_string(),
+            target,
+            face,
+            p,
+            q,
+            r.steps.to_string(),
+            clipping,
+            r.clipped.to_string(),
+            r.clip_triggered.to_string(),
+            r.clipped_fraction.to_string(),
+            opt(r.diverged.as_ref().map(|d| d.step)),
+            (class_code(r) as i64).to_string(),
+            row.attractor.clone(),
+            opt(c.map(|c| c.error_a.error)),
+            opt(c.map(|c| c.error_b.error)),
+            opt(c.map(|c| c.output_range)),
+            opt(c.map(|c| c.acf.value)),
+            opt(c.and_then(|c| c.acf.lag)),
+            opt(r.initial_bottom_face),
+            opt(r.final_bottom_face),
+            r.distance.to_string(),
+            r.speed.to_string(),
+            r.path_length.to_string(),
+            r.y1_maxima.len().to_string(),
+            r.y1_minima.len().to_string(),
+            r.physics_steps.to_string(),
+        ];
+        writeln!(f, "{}", cells.join(","))?;
+    }
+    f.flush()?;
+    std::fs::write(out.join("study.json"), serde_json::to_string(&rows)?)
+        .with_context(|| format!("writing {}", out.join("study.json").display()))?;
+    let path = out.join("jobs.csv");
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    writeln!(f, "job,worker_id,duration_s,cached,failure")?;
+    let mut evaluations: Vec<_> = results.evaluations.iter().collect();
+    evaluations.sort_by_key(|e| e.candidate_id.0);
+    for e in evaluations {
+        writeln!(
+            f,
+            "{},{},{},{},\"{}\"",
+            e.candidate_id.0,
+            e.worker_id,
+            e.duration_s,
+            e.cached,
+            e.failure.clone().unwrap_or_default().replace(['"', ','], ";")
+        )?;
+    }
+    f.flush()?;
+    if rows.len() <= 100 {
+        let path = out.join("tails.csv");
+        let mut f = std::io::BufWriter::new(
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+        );
+        writeln!(f, "job,k,y1,y2")?;
+        for row in &rows {
+            for (k, y) in row.result.tail.iter().enumerate() {
+                writeln!(f, "{},{k},{},{}", row.job, y[0], y[1])?;
+            }
+        }
+        f.flush()?;
+    }
+    Ok(rows)
+}
+

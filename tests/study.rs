@@ -1,0 +1,282 @@
+//! End-to-end tests of the attractor studies (`mfprc study`): real processes on 127.0.0.1.
+//!
+//! The property that matters: a study's `study.csv` has the same bytes whether it ran
+//! embedded or on a coordinator with worker processes, one of them SIGKILLed mid-study; and
+//! every malformed study is refused with INVALID_ARGUMENT naming the field, storing nothing.
+
+mod support;
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use mfprc_attractor::{Subject, SubjectId};
+use mfprc_proto::pb;
+use mfprc_reservoir::{EvalConfig, Evaluator, Phenotype};
+use support::*;
+use tonic::Code;
+
+/// Short procedure lengths: the study is about the plumbing, not the physics.
+const SHORT: &[&str] = &["--train-steps", "300", "--steps", "1500"];
+
+fn study(args: &[&str]) -> std::process::Output {
+    let output = Command::new(MFPRC)
+        .arg("study")
+        .args(args)
+        .env_remove("MFPRC_TOKEN")
+        .output()
+        .expect("mfprc study runs");
+    assert!(
+        output.status.success(),
+        "mfprc study {args:?} failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn basin_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
+    let scratch = Scratch::new("basin");
+    let basin = ["basin", "--grid", "4", "--drive-steps", "500"];
+    let embedded = scratch.path("embedded");
+    let mut args: Vec<&str> = basin.to_vec();
+    args.extend(SHORT);
+    args.extend(["--workers", "2", "--out", embedded.to_str().unwrap()]);
+    study(&args);
+    let expected = std::fs::read(embedded.join("study.csv")).unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&expected).lines().count(),
+        17,
+        "a header and 16 grid points"
+    );
+    for figure in ["basin.png", "basin.svg"] {
+        assert!(embedded.join(figure).is_file(), "{figure} written");
+    }
+
+    let c = start_coordinator(
+        &scratch,
+        &scratch.path("db.sqlite"),
+        &CoordinatorOptions {
+            lease_timeout_s: 2.0,
+            heartbeat_interval_s: 0.5,
+            ..CoordinatorOptions::default()
+        },
+        "a",
+    )
+    .await;
+    let mut victim = start_worker(&scratch, &c.addr, None, 1, "victim");
+    let _survivor = start_worker(&scratch, &c.addr, None, 1, "survivor");
+    let cluster = scratch.path("cluster");
+    let mut args: Vec<&str> = basin.to_vec();
+    args.extend(SHORT);
+    args.extend([
+        "--coordinator",
+        &c.addr,
+        "--out",
+        cluster.to_str().unwrap(),
+    ]);
+    let mut child = Command::new(MFPRC)
+        .arg("study")
+        .args(&args)
+        .env_remove("MFPRC_TOKEN")
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(scratch.path("study-cluster.log")).unwrap())
+        .spawn()
+        .expect("mfprc study starts");
+    // Find the run the command submitted, then kill a worker once two jobs are in.
+    let mut cl = client(&c.addr, None).await;
+    let start = Instant::now();
+    let run_id = loop {
+        let runs = cl
+            .list_runs(pb::ListRunsRequest {})
+            .await
+            .unwrap()
+            .into_inner()
+            .runs;
+        if let Some(r) = runs.first() {
+            break r.run_id;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "no study run");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    };
+    let mut killed = false;
+    let end = follow(&mut cl, run_id, |_, done| {
+        if !killed && done >= 2 {
+            victim.kill();
+            killed = true;
+        }
+    })
+    .await;
+    assert!(killed, "the worker was killed mid-study");
+    assert_eq!(end.state, mfprc_proto::RunState::Finished);
+    let status = child.wait().unwrap();
+    assert!(status.success(), "mfprc study --coordinator failed");
+    let got = std::fs::read(cluster.join("study.csv")).unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&got),
+        String::from_utf8_lossy(&expected),
+        "cluster and embedded study.csv differ"
+    );
+
+    // `mfprc export` of the study run writes the same CSV.
+    let exported = scratch.path("exported");
+    let output = Command::new(MFPRC)
+        .args(["export", &run_id.to_string(), "--coordinator", &c.addr, "--out"])
+        .arg(&exported)
+        .env_remove("MFPRC_TOKEN")
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert_eq!(std::fs::read(exported.join("study.csv")).unwrap(), expected);
+}
+
+#[test]
+fn faces_study_embedded_resumes_and_reuses_its_subject() {
+    let scratch = Scratch::new("faces");
+    let out = scratch.path("faces");
+    let mut args = vec!["faces", "--faces", "1,7,19"];
+    args.extend(SHORT);
+    args.extend(["--out", out.to_str().unwrap()]);
+    let first = study(&args);
+    let stdout = String::from_utf8_lossy(&first.stdout);
+    assert!(stdout.contains("3 faces:"), "{stdout}");
+    let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4);
+    for file in ["attractors.png", "attractors.svg", "subject.subject", "subject.json"] {
+        assert!(out.join(file).is_file(), "{file} written");
+    }
+    // The same command again finds the finished run in its database.
+    let again = study(&args);
+    assert!(
+        String::from_utf8_lossy(&again.stderr).contains("resuming study run"),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(out.join("study.csv")).unwrap(), csv);
+    // The saved subject gives the same study without training.
+    let other = scratch.path("from-file");
+    let subject = out.join("subject.subject");
+    study(&[
+        "faces",
+        "--faces",
+        "1,7,19",
+        "--steps",
+        "1500",
+        "--subject",
+        subject.to_str().unwrap(),
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    assert_eq!(std::fs::read_to_string(other.join("study.csv")).unwrap(), csv);
+}
+
+#[test]
+fn bad_study_flags_are_clear_errors() {
+    for (args, needle) in [
+        (vec!["basin", "--grid", "0"], "study.grid"),
+        (vec!["basin", "--p", "1,0"], "study.p"),
+        (vec!["faces", "--faces", "1,21"], "study.faces[1]"),
+        (vec!["switch"], "--push"),
+        (vec!["switch", "--push", "5:3"], "--push"),
+        (vec!["persistence", "--clip", "2,1"], "study.clipping"),
+        (vec!["persistence", "--subject", "no-such-file.json"], "no-such-file.json"),
+    ] {
+        let output = Command::new(MFPRC)
+            .arg("study")
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(!output.status.success(), "{args:?} was accepted");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn malformed_studies_are_refused_and_nothing_is_stored() {
+    let scratch = Scratch::new("study-specs");
+    let c = start_coordinator(
+        &scratch,
+        &scratch.path("db.sqlite"),
+        &CoordinatorOptions::default(),
+        "a",
+    )
+    .await;
+    let mut cl = client(&c.addr, None).await;
+    let bytes = Subject::train(
+        "table2",
+        &Phenotype::table2(),
+        &EvalConfig::quick(50),
+        &mut Evaluator::new(),
+        &mut (),
+    )
+    .unwrap()
+    .encode();
+    let id = SubjectId::of(&bytes).to_hex();
+    let head = format!("subject = \"{id}\"\n[study]\n");
+    let wrong_id = "ab".repeat(32);
+    let cases: Vec<(String, Vec<u8>, &str)> = vec![
+        (format!("{head}kind = \"basin\"\ngrid = 0\n"), bytes.clone(), "study.grid"),
+        (format!("{head}kind = \"basin\"\ngrid = 400\n"), bytes.clone(), "study.grid"),
+        (format!("{head}kind = \"basin\"\nq = [0.5, 0.5]\n"), bytes.clone(), "study.q"),
+        (format!("{head}kind = \"basin\"\ndrive_face = 30\n"), bytes.clone(), "study.drive_face"),
+        (format!("{head}kind = \"faces\"\nfaces = [4, 4]\n"), bytes.clone(), "study.faces"),
+        (format!("{head}kind = \"faces\"\nsteps = 1\n"), bytes.clone(), "study.steps"),
+        (format!("{head}kind = \"bifurcation\"\n"), bytes.clone(), "study.kind"),
+        (format!("{head}kind = \"faces\"\ncolour = 1\n"), bytes.clone(), "study.colour"),
+        (
+            format!("{head}kind = \"switch\"\npushes = [{{ step = 5, node = 12, impulse = [1.0, 0.0, 0.0] }}]\n"),
+            bytes.clone(),
+            "study.pushes[0].node",
+        ),
+        (
+            format!("{head}kind = \"persistence\"\nstiffness = {{ passive = -1.0, actuator = 375.0 }}\n"),
+            bytes.clone(),
+            "study.stiffness.passive",
+        ),
+        (format!("{head}kind = \"faces\"\n"), Vec::new(), "subject"),
+        (format!("{head}kind = \"faces\"\n"), b"not a subject".to_vec(), "subject"),
+        (format!("{head}kind = \"faces\"\n"), bytes[..bytes.len() - 3].to_vec(), "subject"),
+        (
+            format!("subject = \"{wrong_id}\"\n[study]\nkind = \"faces\"\n"),
+            bytes.clone(),
+            "subject",
+        ),
+        ("subject = \"xyz\"\n[study]\nkind = \"faces\"\n".into(), bytes.clone(), "subject"),
+        ("[evolution]\ngenerations = 2\n".into(), bytes.clone(), "subject"),
+    ];
+    for (spec_toml, subject, field) in cases {
+        let e = cl
+            .submit_run(pb::SubmitRunRequest {
+                spec_toml: spec_toml.clone(),
+                subject,
+            })
+            .await
+            .unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument, "{spec_toml}: {e:?}");
+        assert!(
+            e.message().contains(&format!("`{field}`")),
+            "{spec_toml}: expected `{field}` in {:?}",
+            e.message()
+        );
+    }
+    let runs = cl
+        .list_runs(pb::ListRunsRequest {})
+        .await
+        .unwrap()
+        .into_inner()
+        .runs;
+    assert!(runs.is_empty(), "nothing is stored: {runs:?}");
+    // A good study is accepted.
+    let ok = cl
+        .submit_run(pb::SubmitRunRequest {
+            spec_toml: format!("{head}kind = \"faces\"\nfaces = [1]\nsteps = 10\n"),
+            subject: bytes,
+        })
+        .await
+        .unwrap()
+        .into_inner()
+        .run
+        .unwrap();
+    assert_eq!(ok.evaluations_total, 1);
+}
