@@ -68,12 +68,7 @@ async fn basin_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
     let cluster = scratch.path("cluster");
     let mut args: Vec<&str> = basin.to_vec();
     args.extend(SHORT);
-    args.extend([
-        "--coordinator",
-        &c.addr,
-        "--out",
-        cluster.to_str().unwrap(),
-    ]);
+    args.extend(["--coordinator", &c.addr, "--out", cluster.to_str().unwrap()]);
     let mut child = Command::new(MFPRC)
         .arg("study")
         .args(&args)
@@ -120,12 +115,22 @@ async fn basin_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
     // `mfprc export` of the study run writes the same CSV.
     let exported = scratch.path("exported");
     let output = Command::new(MFPRC)
-        .args(["export", &run_id.to_string(), "--coordinator", &c.addr, "--out"])
+        .args([
+            "export",
+            &run_id.to_string(),
+            "--coordinator",
+            &c.addr,
+            "--out",
+        ])
         .arg(&exported)
         .env_remove("MFPRC_TOKEN")
         .output()
         .unwrap();
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     assert_eq!(std::fs::read(exported.join("study.csv")).unwrap(), expected);
 }
 
@@ -141,7 +146,12 @@ fn faces_study_embedded_resumes_and_reuses_its_subject() {
     assert!(stdout.contains("3 faces:"), "{stdout}");
     let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4);
-    for file in ["attractors.png", "attractors.svg", "subject.subject", "subject.json"] {
+    for file in [
+        "attractors.png",
+        "attractors.svg",
+        "subject.subject",
+        "subject.json",
+    ] {
         assert!(out.join(file).is_file(), "{file} written");
     }
     // The same command again finds the finished run in its database.
@@ -166,7 +176,10 @@ fn faces_study_embedded_resumes_and_reuses_its_subject() {
         "--out",
         other.to_str().unwrap(),
     ]);
-    assert_eq!(std::fs::read_to_string(other.join("study.csv")).unwrap(), csv);
+    assert_eq!(
+        std::fs::read_to_string(other.join("study.csv")).unwrap(),
+        csv
+    );
 }
 
 #[test]
@@ -178,7 +191,10 @@ fn bad_study_flags_are_clear_errors() {
         (vec!["switch"], "--push"),
         (vec!["switch", "--push", "5:3"], "--push"),
         (vec!["persistence", "--clip", "2,1"], "study.clipping"),
-        (vec!["persistence", "--subject", "no-such-file.json"], "no-such-file.json"),
+        (
+            vec!["persistence", "--subject", "no-such-file.json"],
+            "no-such-file.json",
+        ),
     ] {
         let output = Command::new(MFPRC)
             .arg("study")
@@ -216,34 +232,86 @@ async fn malformed_studies_are_refused_and_nothing_is_stored() {
     let head = format!("subject = \"{id}\"\n[study]\n");
     let wrong_id = "ab".repeat(32);
     let cases: Vec<(String, Vec<u8>, &str)> = vec![
-        (format!("{head}kind = \"basin\"\ngrid = 0\n"), bytes.clone(), "study.grid"),
-        (format!("{head}kind = \"basin\"\ngrid = 400\n"), bytes.clone(), "study.grid"),
-        (format!("{head}kind = \"basin\"\nq = [0.5, 0.5]\n"), bytes.clone(), "study.q"),
-        (format!("{head}kind = \"basin\"\ndrive_face = 30\n"), bytes.clone(), "study.drive_face"),
-        (format!("{head}kind = \"faces\"\nfaces = [4, 4]\n"), bytes.clone(), "study.faces"),
-        (format!("{head}kind = \"faces\"\nsteps = 1\n"), bytes.clone(), "study.steps"),
-        (format!("{head}kind = \"bifurcation\"\n"), bytes.clone(), "study.kind"),
-        (format!("{head}kind = \"faces\"\ncolour = 1\n"), bytes.clone(), "study.colour"),
         (
-            format!("{head}kind = \"switch\"\npushes = [{{ step = 5, node = 12, impulse = [1.0, 0.0, 0.0] }}]\n"),
+            format!("{head}kind = \"basin\"\ngrid = 0\n"),
+            bytes.clone(),
+            "study.grid",
+        ),
+        (
+            format!("{head}kind = \"basin\"\ngrid = 400\n"),
+            bytes.clone(),
+            "study.grid",
+        ),
+        (
+            format!("{head}kind = \"basin\"\nq = [0.5, 0.5]\n"),
+            bytes.clone(),
+            "study.q",
+        ),
+        (
+            format!("{head}kind = \"basin\"\ndrive_face = 30\n"),
+            bytes.clone(),
+            "study.drive_face",
+        ),
+        (
+            format!("{head}kind = \"faces\"\nfaces = [4, 4]\n"),
+            bytes.clone(),
+            "study.faces",
+        ),
+        (
+            format!("{head}kind = \"faces\"\nsteps = 1\n"),
+            bytes.clone(),
+            "study.steps",
+        ),
+        (
+            format!("{head}kind = \"bifurcation\"\n"),
+            bytes.clone(),
+            "study.kind",
+        ),
+        (
+            format!("{head}kind = \"faces\"\ncolour = 1\n"),
+            bytes.clone(),
+            "study.colour",
+        ),
+        (
+            format!(
+                "{head}kind = \"switch\"\npushes = [{{ step = 5, node = 12, impulse = [1.0, 0.0, 0.0] }}]\n"
+            ),
             bytes.clone(),
             "study.pushes[0].node",
         ),
         (
-            format!("{head}kind = \"persistence\"\nstiffness = {{ passive = -1.0, actuator = 375.0 }}\n"),
+            format!(
+                "{head}kind = \"persistence\"\nstiffness = {{ passive = -1.0, actuator = 375.0 }}\n"
+            ),
             bytes.clone(),
             "study.stiffness.passive",
         ),
         (format!("{head}kind = \"faces\"\n"), Vec::new(), "subject"),
-        (format!("{head}kind = \"faces\"\n"), b"not a subject".to_vec(), "subject"),
-        (format!("{head}kind = \"faces\"\n"), bytes[..bytes.len() - 3].to_vec(), "subject"),
+        (
+            format!("{head}kind = \"faces\"\n"),
+            b"not a subject".to_vec(),
+            "subject",
+        ),
+        (
+            format!("{head}kind = \"faces\"\n"),
+            bytes[..bytes.len() - 3].to_vec(),
+            "subject",
+        ),
         (
             format!("subject = \"{wrong_id}\"\n[study]\nkind = \"faces\"\n"),
             bytes.clone(),
             "subject",
         ),
-        ("subject = \"xyz\"\n[study]\nkind = \"faces\"\n".into(), bytes.clone(), "subject"),
-        ("[evolution]\ngenerations = 2\n".into(), bytes.clone(), "subject"),
+        (
+            "subject = \"xyz\"\n[study]\nkind = \"faces\"\n".into(),
+            bytes.clone(),
+            "subject",
+        ),
+        (
+            "[evolution]\ngenerations = 2\n".into(),
+            bytes.clone(),
+            "subject",
+        ),
     ];
     for (spec_toml, subject, field) in cases {
         let e = cl

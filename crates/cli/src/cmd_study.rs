@@ -9,8 +9,8 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use mfprc_attractor::{
-    ClosedLoopResult, InitialCondition, Push, Stiffness, StudyKind, StudySpec, Subject,
-    class_code, zoom_box,
+    ClosedLoopResult, InitialCondition, Push, Stiffness, StudyKind, StudySpec, Subject, class_code,
+    zoom_box,
 };
 use mfprc_proto::{
     CoordinatorClient, EncodedSubject, EvaluationSpec, RunResults, RunSpec, RunState, RunSummary,
@@ -271,8 +271,8 @@ async fn resolve_subject(args: &StudyArgs) -> anyhow::Result<Subject> {
             let path = Path::new(left).join("results.json");
             let text = std::fs::read_to_string(&path)
                 .with_context(|| format!("reading {}", path.display()))?;
-            let json: serde_json::Value = serde_json::from_str(&text)
-                .with_context(|| format!("in {}", path.display()))?;
+            let json: serde_json::Value =
+                serde_json::from_str(&text).with_context(|| format!("in {}", path.display()))?;
             let spec_toml = json["spec_toml"].as_str().unwrap_or_default().to_string();
             let evaluations = json["evaluations"]
                 .as_array()
@@ -308,8 +308,7 @@ async fn resolve_subject(args: &StudyArgs) -> anyhow::Result<Subject> {
     } else {
         let text = std::fs::read_to_string(&source)
             .with_context(|| format!("reading the phenotype file {source}"))?;
-        let p: Phenotype =
-            serde_json::from_str(&text).with_context(|| format!("in {source}"))?;
+        let p: Phenotype = serde_json::from_str(&text).with_context(|| format!("in {source}"))?;
         (p, None)
     };
     let mut config = match &args.config {
@@ -460,7 +459,10 @@ async fn run_level(
         bail!(
             "study run {run_id} ended {}{}",
             end.state.as_str(),
-            end.error.as_deref().map(|e| format!(": {e}")).unwrap_or_default()
+            end.error
+                .as_deref()
+                .map(|e| format!(": {e}"))
+                .unwrap_or_default()
         );
     }
     let results = fetch_results(&mut client, run_id, true).await?;
@@ -556,9 +558,8 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         let subject = resolve_subject(&args).await?;
         let bytes = subject.encode();
         write_subject(&out, &subject, &bytes)?;
-        let encoded = std::sync::Arc::new(
-            EncodedSubject::new(bytes).map_err(|e| anyhow::anyhow!("{e}"))?,
-        );
+        let encoded =
+            std::sync::Arc::new(EncodedSubject::new(bytes).map_err(|e| anyhow::anyhow!("{e}"))?);
         let cluster = match connect_args(&args) {
             Some(c) => Cluster::Remote(c.client().await?),
             None => {

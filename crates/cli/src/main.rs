@@ -10,9 +10,9 @@ mod embedded;
 #[allow(dead_code)]
 mod logging;
 mod plots;
+mod robot_file;
 mod study_files;
 mod study_plots;
-mod robot_file;
 
 use clap::{Parser, Subcommand};
 

@@ -143,7 +143,10 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
             e.worker_id,
             e.duration_s,
             e.cached,
-            e.failure.clone().unwrap_or_default().replace(['"', ','], ";")
+            e.failure
+                .clone()
+                .unwrap_or_default()
+                .replace(['"', ','], ";")
         )?;
     }
     f.flush()?;
@@ -162,4 +165,3 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
     }
     Ok(rows)
 }
-

@@ -299,8 +299,12 @@ struct Panel {
     equal_axes: bool,
     /// Fixed y range (else from the data).
     y_range: Option<(f64, f64)>,
+    /// Fixed x range (else from the data and `vlines`).
+    x_range: Option<(f64, f64)>,
     /// Integer y labels, this many.
     integer_y_labels: Option<usize>,
+    /// Integer x labels (steps).
+    integer_x_labels: bool,
 }
 
 fn finite(p: &(f64, f64)) -> bool {
@@ -308,7 +312,12 @@ fn finite(p: &(f64, f64)) -> bool {
 }
 
 fn pad((lo, hi): (f64, f64)) -> (f64, f64) {
-    let span = (hi - lo).max(1e-9 * lo.abs().max(hi.abs()).max(1.0));
+    let scale = lo.abs().max(hi.abs()).max(1.0);
+    if hi - lo <= 1e-9 * scale {
+        // A constant: centre it in a range of its own size.
+        return (lo - 0.5 * scale, hi + 0.5 * scale);
+    }
+    let span = hi - lo;
     (lo - 0.05 * span, hi + 0.05 * span)
 }
 
@@ -336,6 +345,9 @@ fn panel_bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
         x = (cx - half, cx + half);
         y = (cy - half, cy + half);
     }
+    if let Some(r) = panel.x_range {
+        x = r;
+    }
     if let Some(r) = panel.y_range {
         y = r;
     }
@@ -361,7 +373,12 @@ fn draw_panel<DB: DrawingBackend>(
             .y_desc(panel.y_label.as_str())
             .label_style(("sans-serif", 12))
             .axis_desc_style(("sans-serif", 13))
+            .bold_line_style(BLACK.mix(0.12))
+            .light_line_style(BLACK.mix(0.03))
             .x_labels(6);
+        if panel.integer_x_labels {
+            mesh.x_label_formatter(&integer);
+        }
         if let Some(n) = panel.integer_y_labels {
             mesh.y_labels(n).y_label_formatter(&integer);
         } else {
@@ -482,7 +499,7 @@ struct Grid {
     panel: (u32, u32),
 }
 
-const FIGURE_TITLE_PX: u32 = 40;
+const FIGURE_TITLE_PX: u32 = 64;
 const ROW_TITLE_PX: u32 = 30;
 
 impl Grid {
@@ -513,7 +530,7 @@ impl Figure for Grid {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> anyhow::Result<()> {
         root.fill(&WHITE).map_err(err)?;
-        let body = root.titled(&self.title, ("sans-serif", 20)).map_err(err)?;
+        let body = draw_title(root, &self.title)?;
         if self.rows.is_empty() {
             body.draw_text(
                 "no results",
@@ -539,6 +556,20 @@ impl Figure for Grid {
         }
         Ok(())
     }
+}
+
+/// Draws a figure title, its first line large and any further lines (the note) smaller;
+/// returns the area below.
+fn draw_title<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> anyhow::Result<DrawingArea<DB, Shift>> {
+    let mut area = root.clone();
+    for (i, line) in title.lines().enumerate() {
+        let size = if i == 0 { 20 } else { 15 };
+        area = area.titled(line, ("sans-serif", size)).map_err(err)?;
+    }
+    Ok(area)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -659,7 +690,7 @@ pub fn faces_figures(
         .collect();
     let grid = Grid {
         title: format!(
-            "Closed loops from rest on {} bottom faces ({note})",
+            "Closed loops from rest on {} bottom faces\n{note}",
             results.len()
         ),
         rows,
@@ -701,6 +732,7 @@ pub fn persistence_figures(
                         title,
                         x_label: "closed-loop step".into(),
                         y_label: name.into(),
+                        integer_x_labels: true,
                         curves: vec![Curve::line("", points, color)],
                         ..Panel::default()
                     }
@@ -716,7 +748,7 @@ pub fn persistence_figures(
         dir,
         "persistence_outputs",
         &Grid {
-            title: format!("Persistence of the trained attractors: outputs ({note})"),
+            title: format!("Persistence of the trained attractors: outputs\n{note}"),
             rows,
             panel: (620, 280),
         },
@@ -758,7 +790,7 @@ pub fn persistence_figures(
         dir,
         "persistence_plane",
         &Grid {
-            title: format!("Persistence: (y1, y2) over the final outputs ({note})"),
+            title: format!("Persistence: (y1, y2) over the final outputs\n{note}"),
             rows: vec![Row {
                 title: None,
                 panels: planes,
@@ -786,7 +818,7 @@ pub fn persistence_figures(
             dir,
             "persistence_com",
             &Grid {
-                title: format!("Persistence: centre of mass seen from above ({note})"),
+                title: format!("Persistence: centre of mass seen from above\n{note}"),
                 rows: vec![Row {
                     title: None,
                     panels: vec![panel],
@@ -902,7 +934,7 @@ impl Figure for BasinFigure<'_> {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> anyhow::Result<()> {
         root.fill(&WHITE).map_err(err)?;
-        let body = root.titled(&self.title, ("sans-serif", 20)).map_err(err)?;
+        let body = draw_title(root, &self.title)?;
         let (_, h) = body.dim_in_pixel();
         let (maps, legend) = body.split_vertically(h.saturating_sub(BASIN_LEGEND_PX));
         draw_basin_legend(&legend)?;
@@ -946,7 +978,10 @@ fn draw_basin_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> anyho
         .map_err(err)?;
         area.draw_text(name, &font.color(&BLACK), (x + 20, y))
             .map_err(err)?;
-        x += 28 + 8 * name.len() as i32 + 12;
+        let (w, _) = area
+            .estimate_text_size(name, &font.color(&BLACK))
+            .map_err(err)?;
+        x += 20 + i32::try_from(w).unwrap_or(100) + 18;
     }
     let y = 44;
     let mut x = 16;
@@ -1108,7 +1143,7 @@ pub fn basin_figures(dir: &Path, levels: &[BasinLevel], note: &str) -> anyhow::R
         dir,
         "basin",
         &BasinFigure {
-            title: format!("Basins of attraction over (p, q) ({note})"),
+            title: format!("Basins of attraction over (p, q)\n{note}"),
             levels,
         },
     )
@@ -1139,12 +1174,25 @@ pub fn switch_figures(
         (result_color(r), alpha, width)
     };
     let vlines: Vec<f64> = push_steps.iter().map(|&s| s as f64).collect();
+    let series: Vec<[Vec<(f64, f64)>; 2]> = results.iter().map(output_series).collect();
+    // One step axis for all three panels: the outputs and the pushes.
+    let steps = series
+        .iter()
+        .flat_map(|s| s[0].iter().map(|p| p.0))
+        .chain(vlines.iter().copied())
+        .filter(|v| v.is_finite())
+        .fold(None, |r: Option<(f64, f64)>, v| {
+            Some(r.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))))
+        })
+        .map(pad);
 
     let mut outputs = [0, 1].map(|c| Panel {
         title: format!("y{}", c + 1),
         x_label: "closed-loop step".into(),
         y_label: format!("y{}", c + 1),
         vlines: vlines.clone(),
+        x_range: steps,
+        integer_x_labels: true,
         ..Panel::default()
     });
     let mut faces = Panel {
@@ -1152,14 +1200,16 @@ pub fn switch_figures(
         x_label: "closed-loop step".into(),
         y_label: "face".into(),
         vlines: vlines.clone(),
+        x_range: steps,
+        integer_x_labels: true,
         y_range: Some((0.5, 20.5)),
         integer_y_labels: Some(20),
         ..Panel::default()
     };
-    for (i, r) in results.iter().enumerate() {
+    for (i, (r, series)) in results.iter().zip(series).enumerate() {
         let (color, alpha, width) = style(i, r);
         let label = format!("{}: {}", name(i), short_outcome(r));
-        for (panel, points) in outputs.iter_mut().zip(output_series(r)) {
+        for (panel, points) in outputs.iter_mut().zip(series) {
             panel.curves.push(Curve {
                 label: label.clone(),
                 points,
@@ -1180,8 +1230,9 @@ pub fn switch_figures(
             .iter()
             .filter_map(|t| touch_face(t.touch).map(|f| (t.step as f64, f64::from(f) + offset)))
             .collect();
+        // No legend here: it would hide faces; the output panels above name the runs.
         faces.curves.push(Curve {
-            label,
+            label: String::new(),
             points,
             color,
             alpha,
@@ -1201,7 +1252,7 @@ pub fn switch_figures(
         dir,
         "switch",
         &Grid {
-            title: format!("Switching attractors by pushes ({note})"),
+            title: format!("Switching attractors by pushes\n{note}"),
             rows,
             panel: (1100, 300),
         },
@@ -1237,7 +1288,7 @@ pub fn switch_figures(
             dir,
             "switch_com",
             &Grid {
-                title: format!("Switching: centre of mass seen from above ({note})"),
+                title: format!("Switching: centre of mass seen from above\n{note}"),
                 rows: vec![Row {
                     title: None,
                     panels: vec![panel],
@@ -1288,6 +1339,11 @@ mod tests {
                 [1.0 + 0.4 * t.sin(), 1.0 + 0.3 * (2.0 * t).cos()]
             })
             .collect();
+        let face_mask = Face::from_label(face)
+            .unwrap()
+            .nodes()
+            .iter()
+            .fold(0u16, |m, &n| m | (1 << n));
         let trace = if trace {
             (0..steps)
                 .step_by(20)
@@ -1297,9 +1353,8 @@ mod tests {
                         step: s,
                         y: [t.sin(), t.cos()],
                         com: [0.001 * s as f64, 0.1 * t.sin(), 0.2],
-                        // Nodes 0, 2, 4 (a face or not, both cases are handled) or a
-                        // two-node contact.
-                        touch: if s % 200 < 100 { 0b10101 } else { 0b11 },
+                        // On `face`, or a two-node contact (no face).
+                        touch: if s % 200 < 100 { face_mask } else { 0b11 },
                     }
                 })
                 .collect()
@@ -1336,8 +1391,6 @@ mod tests {
                 .len();
             assert!(len > 0, "{} is empty", path.display());
         }
-        let _ = std::fs::create_dir_all("/tmp/sp_view");
-        for ext in ["png", "svg"] { let _ = std::fs::copy(dir.join(format!("{stem}.{ext}")), format!("/tmp/sp_view/{stem}.{ext}")); }
         std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap()
     }
 
@@ -1425,13 +1478,17 @@ mod tests {
             })
             .collect();
         let classes = (0..n)
-            .map(|qi| (0..n).map(|pi| ((qi + 2 * pi) % 8) as i64 - 1).collect())
+            .map(|qi| {
+                (0..n)
+                    .map(|pi| ((qi + 2 * pi + 1) % 8) as i64 - 1)
+                    .collect()
+            })
             .collect();
         let faces = if with_faces {
             (0..n)
                 .map(|qi| {
                     (0..n)
-                        .map(|pi| ((qi * n + pi) % 22 != 0).then_some(((qi + pi) % 20 + 1) as u8))
+                        .map(|pi| ((qi * n + pi) % 22 != 5).then_some(((qi + pi) % 20 + 1) as u8))
                         .collect()
                 })
                 .collect()

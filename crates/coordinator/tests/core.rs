@@ -42,7 +42,16 @@ fn evaluate(job: &Job) -> JobResult {
             diagnostics_json: String::new(),
             unsupported: false,
         },
-        Job::Mfprc { .. } | Job::ClosedLoop { .. } => unreachable!("no MF-PRC here"),
+        // The core does not look inside a result: a deterministic stand-in of the job's
+        // outcome is enough to test scheduling (the physics is tested in mfprc-attractor).
+        Job::ClosedLoop { spec_json, .. } => JobResult {
+            objectives: vec![spec_json.len() as f64, 0.5, 0.25, 0.0],
+            failure: None,
+            duration_s: 0.001,
+            diagnostics_json: spec_json.to_string(),
+            unsupported: false,
+        },
+        Job::Mfprc { .. } => unreachable!("no MF-PRC here"),
     }
 }
 
@@ -344,4 +353,77 @@ fn restart_from_the_store_resumes_without_recomputing() {
     assert_eq!(s2.state, RunState::Finished);
     assert_eq!(s2.population_digest, expected);
     assert!(!again.has_queued_work());
+}
+
+fn study(faces: &str) -> mfprc_proto::StudyRun {
+    let bytes = mfprc_attractor::Subject::train(
+        "table2",
+        &mfprc_reservoir::Phenotype::table2(),
+        &mfprc_reservoir::EvalConfig::quick(50),
+        &mut mfprc_reservoir::Evaluator::new(),
+        &mut (),
+    )
+    .unwrap()
+    .encode();
+    let id = mfprc_attractor::SubjectId::of(&bytes).to_hex();
+    let text = format!("subject = \"{id}\"\n[study]\nkind = \"faces\"\nfaces = [{faces}]\n");
+    match mfprc_proto::RunPlan::from_submission(&text, &bytes).unwrap() {
+        mfprc_proto::RunPlan::Study(s) => s,
+        _ => unreachable!(),
+    }
+}
+
+#[test]
+fn studies_are_independent_of_order_survive_restarts_and_hit_the_cache() {
+    let s = study("1, 5, 9, 13, 17");
+    let mut digests = Vec::new();
+    for (workers, seed) in [(1, 1), (3, 5)] {
+        let mut core = Core::new(config(), 1);
+        let run = core.submit(0, s.clone(), String::new()).unwrap();
+        drive(&mut core, workers, seed, Instant::now());
+        let summary = core.summary(run).unwrap();
+        assert_eq!(summary.state, RunState::Finished);
+        assert_eq!((summary.evaluations, summary.evaluations_total), (5, 5));
+        digests.push(summary.population_digest);
+    }
+    assert_eq!(digests[0], digests[1]);
+
+    // Two of five stored, then a crash: the restored core dispatches only the other three.
+    let mut store = Store::open_in_memory().unwrap();
+    let t0 = Instant::now();
+    let mut core = Core::new(config(), 7);
+    let run = core.submit(0, s.clone(), String::new()).unwrap();
+    store.apply(&core.drain_actions()).unwrap();
+    let w = core.register(t0, "w", 2);
+    for a in core.acquire(t0, &w, 2).unwrap() {
+        core.report(t0, 0, &w, a.lease_id, evaluate(&a.job))
+            .unwrap();
+        store.apply(&core.drain_actions()).unwrap();
+    }
+    let _lost = core.acquire(t0, &w, 1).unwrap();
+    drop(core);
+    let mut restored = Core::new(config(), 8);
+    restored.restore_all(store.load_runs().unwrap(), 0);
+    store.apply(&restored.drain_actions()).unwrap();
+    assert_eq!(restored.summary(run).unwrap().evaluations, 2);
+    let w = restored.register(t0, "w", 5);
+    let items = restored.acquire(t0, &w, 5).unwrap();
+    assert_eq!(items.len(), 3, "only the jobs not stored are dispatched");
+    for a in items {
+        restored
+            .report(t0, 0, &w, a.lease_id, evaluate(&a.job))
+            .unwrap();
+    }
+    store.apply(&restored.drain_actions()).unwrap();
+    let summary = restored.summary(run).unwrap();
+    assert_eq!(summary.state, RunState::Finished);
+    assert_eq!(summary.population_digest, digests[0]);
+
+    // The same study again is answered from the cache, diagnostics included.
+    let again = restored.submit(0, s, String::new()).unwrap();
+    assert!(!restored.has_queued_work());
+    let summary = restored.summary(again).unwrap();
+    assert_eq!(summary.state, RunState::Finished);
+    assert_eq!(summary.cache_hits, 5);
+    assert_eq!(summary.population_digest, digests[0]);
 }
