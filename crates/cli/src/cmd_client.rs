@@ -200,6 +200,10 @@ pub struct SubmitArgs {
     /// Print only the run id.
     #[arg(long)]
     pub quiet: bool,
+    /// A study's trained subject (a `.subject` file written by `mfprc study`), sent with a
+    /// study spec (one with a `[study]` table naming the subject's SHA-256).
+    #[arg(long)]
+    pub subject: Option<PathBuf>,
 }
 
 /// Arguments naming a run.
@@ -258,12 +262,16 @@ fn status_error(s: tonic::Status) -> anyhow::Error {
 
 pub fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
     let text = args.spec.text()?;
+    let subject = match &args.subject {
+        Some(path) => std::fs::read(path).with_context(|| format!("reading {}", path.display()))?,
+        None => Vec::new(),
+    };
     runtime()?.block_on(async {
         let mut client = args.connect.client().await?;
         let run = client
             .submit_run(pb::SubmitRunRequest {
                 spec_toml: text,
-                subject: Vec::new(),
+                subject,
             })
             .await
             .map_err(status_error)?
@@ -491,19 +499,27 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
         .map_err(status_error)?
         .into_inner();
     let tty = std::io::stderr().is_terminal();
-    let style = ProgressStyle::with_template(
-        "{prefix} [{bar:30}] {pos}/{len} evaluations  {elapsed_precise} (eta {eta})",
-    )
-    .expect("valid template")
-    .progress_chars("=> ");
-    let new_bar = |generation: u32, len: u64| {
+    let style = |unit: &str| {
+        ProgressStyle::with_template(&format!(
+            "{{prefix}} [{{bar:30}}] {{pos}}/{{len}} {unit}  {{elapsed_precise}} (eta {{eta}})"
+        ))
+        .expect("valid template")
+        .progress_chars("=> ")
+    };
+    let mut study = false;
+    let new_bar = |generation: u32, len: u64, study: bool| {
         let bar = if tty {
             ProgressBar::new(len)
         } else {
             ProgressBar::hidden()
         };
-        bar.set_style(style.clone());
-        bar.set_prefix(format!("gen {generation:>4}"));
+        if study {
+            bar.set_style(style("closed loops"));
+            bar.set_prefix("study");
+        } else {
+            bar.set_style(style("evaluations"));
+            bar.set_prefix(format!("gen {generation:>4}"));
+        }
         bar
     };
     let mut names = Vec::new();
@@ -521,20 +537,31 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
                 let summary = RunSummary::try_from(&run)?;
                 names = summary.objective_names.clone();
                 dirs = directions(&summary);
-                eprintln!(
-                    "run {} {:?}: generation {}/{}, {}/{} evaluations",
-                    summary.run_id,
-                    summary.name,
-                    summary.generation,
-                    summary.generations,
-                    summary.evaluations,
-                    summary.evaluations_total
-                );
+                study = is_study(&summary);
+                if study {
+                    eprintln!(
+                        "run {} {:?}: {}/{} closed loops",
+                        summary.run_id,
+                        summary.name,
+                        summary.evaluations,
+                        summary.evaluations_total
+                    );
+                } else {
+                    eprintln!(
+                        "run {} {:?}: generation {}/{}, {}/{} evaluations",
+                        summary.run_id,
+                        summary.name,
+                        summary.generation,
+                        summary.generations,
+                        summary.evaluations,
+                        summary.evaluations_total
+                    );
+                }
                 for h in &summary.history {
                     eprintln!("{}", generation_line(h, &names, &dirs));
                 }
                 if !summary.state.is_terminal() {
-                    let b = new_bar(summary.generation, summary.population_size as u64);
+                    let b = new_bar(summary.generation, summary.population_size as u64, study);
                     let told = summary
                         .evaluations
                         .saturating_sub(summary.population_size as u64 * summary.generation as u64);
@@ -549,7 +576,7 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
                     if let Some(b) = bar.take() {
                         b.finish_and_clear();
                     }
-                    bar = Some(new_bar(p.generation, p.total as u64));
+                    bar = Some(new_bar(p.generation, p.total as u64, study));
                     shown_generation = Some(p.generation);
                 }
                 if let Some(b) = &bar {
