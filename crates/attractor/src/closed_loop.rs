@@ -341,6 +341,39 @@ pub fn class_code(result: &ClosedLoopResult) -> f64 {
 }
 
 impl ClosedLoopResult {
+    /// The result of a job whose initial drive diverged before the closed loop began
+    /// (`steps` 0, `diverged` at step 0 naming the drive step).
+    fn drive_diverged(
+        spec: &ClosedLoopSpec,
+        drive_step: usize,
+        reason: String,
+        physics_steps: u64,
+    ) -> ClosedLoopResult {
+        ClosedLoopResult {
+            initial: spec.initial,
+            steps: 0,
+            clipping: spec.clipping,
+            clipped: false,
+            clip_triggered: false,
+            clipped_fraction: 0.0,
+            diverged: Some(ClosedLoopDivergence {
+                step: 0,
+                reason: format!("the open-loop drive diverged at its step {drive_step}: {reason}"),
+            }),
+            initial_bottom_face: None,
+            final_bottom_face: None,
+            distance: 0.0,
+            speed: 0.0,
+            path_length: 0.0,
+            classification: None,
+            y1_maxima: Vec::new(),
+            y1_minima: Vec::new(),
+            tail: Vec::new(),
+            trace: Vec::new(),
+            physics_steps,
+        }
+    }
+
     /// Names of [`ClosedLoopResult::objectives`].
     pub const OBJECTIVE_NAMES: [&'static str; 4] = ["class", "error_a", "error_b", "distance"];
 
@@ -399,7 +432,23 @@ struct Start {
     physics_steps: u64,
 }
 
-fn prepare(subject: &Subject, spec: &ClosedLoopSpec) -> Result<Start, ClosedLoopError> {
+/// Why no closed loop could start: a bad spec, or a drive that diverged (a result).
+enum NoStart {
+    Invalid(ClosedLoopError),
+    DriveDiverged {
+        step: usize,
+        reason: String,
+        physics_steps: u64,
+    },
+}
+
+impl From<ClosedLoopError> for NoStart {
+    fn from(e: ClosedLoopError) -> NoStart {
+        NoStart::Invalid(e)
+    }
+}
+
+fn prepare(subject: &Subject, spec: &ClosedLoopSpec) -> Result<Start, NoStart> {
     let robot_spec = &subject.config.robot;
     let mut observation = Observation::default();
     let start = match spec.initial {
@@ -443,9 +492,13 @@ fn prepare(subject: &Subject, spec: &ClosedLoopSpec) -> Result<Start, ClosedLoop
                     touch.add(&observation.touch);
                 }
                 previous = observation.measurement.0;
-                robot
-                    .step(drive.at_step(t as i64))
-                    .map_err(|d| bad("initial", format!("the drive diverged: {d}")))?;
+                if let Err(d) = robot.step(drive.at_step(t as i64)) {
+                    return Err(NoStart::DriveDiverged {
+                        step: t,
+                        reason: d.to_string(),
+                        physics_steps: robot.physics_steps(),
+                    });
+                }
             }
             let physics_steps = robot.physics_steps();
             Start {
@@ -468,7 +521,22 @@ pub fn run_closed_loop(
     scratch: &mut ClosedLoopScratch,
 ) -> Result<ClosedLoopResult, ClosedLoopError> {
     spec.validate()?;
-    let start = prepare(subject, spec)?;
+    let start = match prepare(subject, spec) {
+        Ok(start) => start,
+        Err(NoStart::Invalid(e)) => return Err(e),
+        Err(NoStart::DriveDiverged {
+            step,
+            reason,
+            physics_steps,
+        }) => {
+            return Ok(ClosedLoopResult::drive_diverged(
+                spec,
+                step,
+                reason,
+                physics_steps,
+            ));
+        }
+    };
     let ic_physics = start.physics_steps;
     let bounds = match spec.clipping {
         Clipping::Always { min, max } => Some([min, max]),

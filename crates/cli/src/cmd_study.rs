@@ -475,7 +475,14 @@ fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
         "job", "initial", "p", "q", "attractor", "E_A", "E_B", "face0", "face", "speed m/s"
     );
     for row in rows {
-        let r = &row.result;
+        let Some(r) = &row.result else {
+            println!(
+                "{:>4}  failed: {}",
+                row.job,
+                row.failure.as_deref().unwrap_or("no result")
+            );
+            continue;
+        };
         let (initial, p, q) = match r.initial {
             InitialCondition::Trained { target } => (format!("s_{target:?}^I"), None, None),
             InitialCondition::Rest { face } => (format!("rest {face}"), None, None),
@@ -530,8 +537,10 @@ fn basin_level(spec: &StudySpec, rows: &[StudyRow]) -> BasinLevel {
     for row in rows {
         let (i, j) = (row.job as usize / n, row.job as usize % n);
         if i < qs.len() {
-            classes[i][j] = class_code(&row.result) as i64;
-            faces[i][j] = row.result.initial_bottom_face;
+            if let Some(r) = &row.result {
+                classes[i][j] = class_code(r) as i64;
+                faces[i][j] = r.initial_bottom_face;
+            }
         }
     }
     BasinLevel {
@@ -642,17 +651,34 @@ async fn run_all(
         let (_, results) = run_level(cluster, &run, &label).await?;
         let rows = write_study_files(&results, &dir)?;
         print_rows(spec.kind, &rows);
-        let results_only: Vec<ClosedLoopResult> = rows.iter().map(|r| r.result.clone()).collect();
+        let results_only: Vec<ClosedLoopResult> =
+            rows.iter().filter_map(|r| r.result.clone()).collect();
+        if results_only.len() < rows.len() {
+            eprintln!(
+                "{} of {} jobs have no result; the figures leave them out",
+                rows.len() - results_only.len(),
+                rows.len()
+            );
+        }
         match spec.kind {
             StudyKind::Persistence => {
-                study_plots::persistence_figures(&dir, &results_only, &note)?;
+                if results_only.len() == 2 {
+                    study_plots::persistence_figures(&dir, &results_only, &note)?;
+                }
             }
             StudyKind::Faces => {
-                study_plots::faces_figures(&dir, &level_spec.faces, &results_only, &note)?;
+                let faces: Vec<u8> = rows
+                    .iter()
+                    .filter(|r| r.result.is_some())
+                    .filter_map(|r| level_spec.faces.get(r.job as usize).copied())
+                    .collect();
+                study_plots::faces_figures(&dir, &faces, &results_only, &note)?;
             }
             StudyKind::Switch => {
                 let steps: Vec<usize> = level_spec.pushes.iter().map(|p| p.step).collect();
-                study_plots::switch_figures(&dir, &results_only, &steps, &note)?;
+                if results_only.len() == 2 {
+                    study_plots::switch_figures(&dir, &results_only, &steps, &note)?;
+                }
             }
             StudyKind::Basin => {
                 let mut b = basin_level(&level_spec, &rows);

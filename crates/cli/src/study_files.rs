@@ -18,31 +18,31 @@ pub struct StudyRow {
     pub job: u64,
     /// `mfprc_attractor::attractor_label`.
     pub attractor: String,
-    /// Everything the closed loop showed.
-    pub result: ClosedLoopResult,
+    /// Everything the closed loop showed (None: the job has no result, see `failure`).
+    pub result: Option<ClosedLoopResult>,
+    /// The recorded failure (a diverged loop, or a job abandoned after repeated lease expiry).
+    pub failure: Option<String>,
 }
 
-/// The rows of a finished study run, in job order; errors if a job has no result.
-pub fn study_rows(results: &RunResults) -> anyhow::Result<Vec<StudyRow>> {
+/// The rows of a finished study run, in job order. A job without a closed-loop result (one
+/// abandoned after repeated lease expiry) is a row with attractor `failed`.
+pub fn study_rows(results: &RunResults) -> Vec<StudyRow> {
     let mut evaluations: Vec<_> = results.evaluations.iter().collect();
     evaluations.sort_by_key(|e| e.candidate_id.0);
-    let mut rows = Vec::with_capacity(evaluations.len());
-    for e in evaluations {
-        let result: ClosedLoopResult =
-            serde_json::from_str(&e.diagnostics_json).with_context(|| {
-                format!(
-                    "job {} has no closed-loop result ({})",
-                    e.candidate_id.0,
-                    e.failure.as_deref().unwrap_or("no diagnostics")
-                )
-            })?;
-        rows.push(StudyRow {
-            job: e.candidate_id.0,
-            attractor: attractor_label(&result),
-            result,
-        });
-    }
-    Ok(rows)
+    evaluations
+        .into_iter()
+        .map(|e| {
+            let result = serde_json::from_str::<ClosedLoopResult>(&e.diagnostics_json).ok();
+            StudyRow {
+                job: e.candidate_id.0,
+                attractor: result
+                    .as_ref()
+                    .map_or_else(|| "failed".to_string(), attractor_label),
+                result,
+                failure: e.failure.clone(),
+            }
+        })
+        .collect()
 }
 
 pub fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
@@ -54,7 +54,7 @@ pub fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
 /// `tails.csv` (the final outputs of every job).
 pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec<StudyRow>> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let rows = study_rows(results)?;
+    let rows = study_rows(results);
     let path = out.join("study.csv");
     let mut f = std::io::BufWriter::new(
         std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
@@ -64,7 +64,10 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
         "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps"
     )?;
     for row in &rows {
-        let r = &row.result;
+        let Some(r) = &row.result else {
+            writeln!(f, "{},{}{}", row.job, ",".repeat(12), "failed,,,,,,,,,,,,,")?;
+            continue;
+        };
         let (initial, target, face, p, q) = match r.initial {
             InitialCondition::Trained { target } => (
                 "trained",
@@ -157,7 +160,8 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
         );
         writeln!(f, "job,k,y1,y2")?;
         for row in &rows {
-            for (k, y) in row.result.tail.iter().enumerate() {
+            let Some(r) = &row.result else { continue };
+            for (k, y) in r.tail.iter().enumerate() {
                 writeln!(f, "{},{k},{},{}", row.job, y[0], y[1])?;
             }
         }

@@ -168,9 +168,9 @@ pub(super) fn draw_basin_map<DB: DrawingBackend>(
     let (y0, y1) = extent_range(&qx);
     let has_faces = !level.faces.is_empty();
     let title = match map {
-        BasinMap::Class => format!("level {}: attractor class ({cols} x {rows})", index + 1),
-        BasinMap::Face if has_faces => format!("level {}: bottom face at start", index + 1),
-        BasinMap::Face => format!("level {}: bottom face (not recorded)", index + 1),
+        BasinMap::Class => format!("level {index}: attractor class ({cols} x {rows})"),
+        BasinMap::Face if has_faces => format!("level {index}: bottom face at start"),
+        BasinMap::Face => format!("level {index}: bottom face (not recorded)"),
     };
     let mut ctx = ChartBuilder::on(area)
         .caption(&title, ("sans-serif", 15))

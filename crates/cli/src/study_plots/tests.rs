@@ -214,7 +214,7 @@ fn basin_figure_levels_of_any_size() {
     ];
     basin_figures(dir.path(), &levels, NOTE).unwrap();
     let svg = assert_written(dir.path(), "basin");
-    assert!(svg.contains("level 3: attractor class (120 x 120)"));
+    assert!(svg.contains("level 2: attractor class (120 x 120)"));
     assert!(svg.contains("fixed point") && svg.contains("unclassified"));
 
     let mut bad = level(4, true, false);
