@@ -8,10 +8,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use mfprc_proto::{CoordinatorClient, RunSpec, RunState, RunSummary, pb};
+use mfprc_proto::{RunSpec, RunState, pb};
 
 use crate::cmd_client::{SpecArgs, fetch_results, print_summary, watch, write_results};
-use crate::embedded::Embedded;
+use crate::embedded::{Embedded, find_or_submit};
 
 /// Arguments of `mfprc evolve`.
 #[derive(Debug, clap::Args)]
@@ -49,7 +49,21 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
         let embedded = Embedded::start(db.clone(), args.workers).await?;
         let capacity = embedded.capacity;
         let mut client = embedded.client.clone();
-        let run_id = find_or_submit(&mut client, &spec, text).await?;
+        let (run_id, resumed) = find_or_submit(
+            &mut client,
+            |s| RunSpec::from_toml_str(&s.spec_toml).is_ok_and(|s| s == spec),
+            pb::SubmitRunRequest {
+                spec_toml: text,
+                subject: Vec::new(),
+            },
+        )
+        .await?;
+        if let Some(s) = resumed {
+            eprintln!(
+                "resuming run {run_id} from the database ({}/{} evaluations stored)",
+                s.evaluations, s.evaluations_total
+            );
+        }
         eprintln!(
             "evolving run {run_id}: population {}, {} generations, {} evaluations, {capacity} at once; database {}",
             spec.evolution.population_size,
@@ -84,42 +98,4 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
         }
         Ok(())
     })
-}
-
-/// The id of an unfinished or finished run with this exact spec in the database, or of a
-/// newly submitted one.
-async fn find_or_submit(
-    client: &mut CoordinatorClient,
-    spec: &RunSpec,
-    text: String,
-) -> anyhow::Result<u64> {
-    let runs = client
-        .list_runs(pb::ListRunsRequest {})
-        .await
-        .map_err(|s| anyhow::anyhow!("{}", s.message()))?
-        .into_inner()
-        .runs;
-    for r in runs.iter().rev() {
-        let summary = RunSummary::try_from(r)?;
-        if matches!(summary.state, RunState::Running | RunState::Finished)
-            && RunSpec::from_toml_str(&summary.spec_toml).is_ok_and(|s| &s == spec)
-        {
-            eprintln!(
-                "resuming run {} from the database ({}/{} evaluations stored)",
-                summary.run_id, summary.evaluations, summary.evaluations_total
-            );
-            return Ok(summary.run_id);
-        }
-    }
-    let run = client
-        .submit_run(pb::SubmitRunRequest {
-            spec_toml: text,
-            subject: Vec::new(),
-        })
-        .await
-        .map_err(|s| anyhow::anyhow!("{}", s.message()))?
-        .into_inner()
-        .run
-        .context("the coordinator answered without a run")?;
-    Ok(run.run_id)
 }

@@ -20,7 +20,7 @@ use mfprc_reservoir::{Clipping, EvalConfig, Evaluator, Phenotype, TargetId};
 use serde::Serialize;
 
 use crate::cmd_client::{ConnectArgs, fetch_results, watch};
-use crate::embedded::Embedded;
+use crate::embedded::{Embedded, find_or_submit};
 use crate::study_files::{StudyRow, opt, write_study_files};
 use crate::study_plots::{self, BasinLevel};
 
@@ -380,43 +380,6 @@ fn write_subject(out: &Path, subject: &Subject, bytes: &[u8]) -> anyhow::Result<
     Ok(())
 }
 
-/// Finds an unfinished or finished run of this exact study text, or submits it.
-async fn find_or_submit(
-    client: &mut CoordinatorClient,
-    text: &str,
-    subject: &[u8],
-) -> anyhow::Result<u64> {
-    let runs = client
-        .list_runs(pb::ListRunsRequest {})
-        .await
-        .map_err(|s| anyhow::anyhow!("{}", s.message()))?
-        .into_inner()
-        .runs;
-    for r in runs.iter().rev() {
-        let summary = RunSummary::try_from(r)?;
-        if matches!(summary.state, RunState::Running | RunState::Finished)
-            && summary.spec_toml == text
-        {
-            eprintln!(
-                "resuming study run {} ({}/{} closed loops stored)",
-                summary.run_id, summary.evaluations, summary.evaluations_total
-            );
-            return Ok(summary.run_id);
-        }
-    }
-    let run = client
-        .submit_run(pb::SubmitRunRequest {
-            spec_toml: text.to_string(),
-            subject: subject.to_vec(),
-        })
-        .await
-        .map_err(|s| anyhow::anyhow!("the coordinator refused the study: {}", s.message()))?
-        .into_inner()
-        .run
-        .context("the coordinator answered without a run")?;
-    Ok(run.run_id)
-}
-
 /// A coordinator to run on: embedded or remote.
 enum Cluster {
     Embedded(Embedded),
@@ -447,7 +410,21 @@ async fn run_level(
 ) -> anyhow::Result<(RunSummary, RunResults)> {
     let mut client = cluster.client();
     let text = run.to_toml_string();
-    let run_id = find_or_submit(&mut client, &text, &run.subject.bytes).await?;
+    let (run_id, resumed) = find_or_submit(
+        &mut client,
+        |s| s.spec_toml == text,
+        pb::SubmitRunRequest {
+            spec_toml: text.clone(),
+            subject: run.subject.bytes.clone(),
+        },
+    )
+    .await?;
+    if let Some(s) = resumed {
+        eprintln!(
+            "resuming study run {run_id} ({}/{} closed loops stored)",
+            s.evaluations, s.evaluations_total
+        );
+    }
     eprintln!(
         "{label}: study run {run_id}, {} closed loops of {} steps ({})",
         run.study.job_count(),
@@ -536,11 +513,11 @@ fn basin_level(spec: &StudySpec, rows: &[StudyRow]) -> BasinLevel {
     let mut faces = vec![vec![None; n]; qs.len()];
     for row in rows {
         let (i, j) = (row.job as usize / n, row.job as usize % n);
-        if i < qs.len() {
-            if let Some(r) = &row.result {
-                classes[i][j] = class_code(r) as i64;
-                faces[i][j] = r.initial_bottom_face;
-            }
+        if i < qs.len()
+            && let Some(r) = &row.result
+        {
+            classes[i][j] = class_code(r) as i64;
+            faces[i][j] = r.initial_bottom_face;
         }
     }
     BasinLevel {

@@ -4,9 +4,10 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use mfprc_coordinator::{Coordinator, CoordinatorConfig};
-use mfprc_proto::CoordinatorClient;
 use mfprc_proto::client::connect;
+use mfprc_proto::{CoordinatorClient, RunState, RunSummary, pb};
 use mfprc_worker::WorkerConfig;
 
 /// A running embedded coordinator and worker, and a client of them.
@@ -96,4 +97,33 @@ impl Embedded {
         self.coordinator.shutdown().await?;
         Ok(())
     }
+}
+
+/// The newest unfinished or finished run for which `same` holds (a command run again resumes
+/// it, or re-exports it), else a newly submitted one: `(run id, the summary if resumed)`.
+pub async fn find_or_submit(
+    client: &mut CoordinatorClient,
+    same: impl Fn(&RunSummary) -> bool,
+    request: pb::SubmitRunRequest,
+) -> anyhow::Result<(u64, Option<RunSummary>)> {
+    let runs = client
+        .list_runs(pb::ListRunsRequest {})
+        .await
+        .map_err(|s| anyhow::anyhow!("{}", s.message()))?
+        .into_inner()
+        .runs;
+    for r in runs.iter().rev() {
+        let summary = RunSummary::try_from(r)?;
+        if matches!(summary.state, RunState::Running | RunState::Finished) && same(&summary) {
+            return Ok((summary.run_id, Some(summary)));
+        }
+    }
+    let run = client
+        .submit_run(request)
+        .await
+        .map_err(|s| anyhow::anyhow!("the coordinator refused the run: {}", s.message()))?
+        .into_inner()
+        .run
+        .context("the coordinator answered without a run")?;
+    Ok((run.run_id, None))
 }

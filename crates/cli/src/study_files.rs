@@ -65,7 +65,8 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
     )?;
     for row in &rows {
         let Some(r) = &row.result else {
-            writeln!(f, "{},{}{}", row.job, ",".repeat(12), "failed,,,,,,,,,,,,,")?;
+            // The job, 12 empty cells, the attractor `failed`, 13 empty cells.
+            writeln!(f, "{}{}failed{}", row.job, ",".repeat(13), ",".repeat(13))?;
             continue;
         };
         let (initial, target, face, p, q) = match r.initial {

@@ -204,15 +204,7 @@ impl RunSpec {
 
     /// Checks every value; the error names the first bad field.
     pub fn validate(&self) -> Result<(), SpecError> {
-        if self.name.chars().count() > MAX_NAME_LEN {
-            return Err(SpecError::new(
-                "name",
-                format!("is longer than {MAX_NAME_LEN} characters"),
-            ));
-        }
-        if self.name.chars().any(char::is_control) {
-            return Err(SpecError::new("name", "contains control characters"));
-        }
+        validate_name(&self.name)?;
         let evo = &self.evolution;
         let pop = evo.population_size;
         if !(4..=MAX_POPULATION).contains(&pop) {
@@ -358,6 +350,20 @@ impl RunSpec {
     pub fn total_evaluations(&self) -> u64 {
         self.evolution.population_size as u64 * (self.evolution.generations as u64 + 1)
     }
+}
+
+/// Checks a run name (evolution or study).
+pub(crate) fn validate_name(name: &str) -> Result<(), SpecError> {
+    if name.chars().count() > MAX_NAME_LEN {
+        return Err(SpecError::new(
+            "name",
+            format!("is longer than {MAX_NAME_LEN} characters"),
+        ));
+    }
+    if name.chars().any(char::is_control) {
+        return Err(SpecError::new("name", "contains control characters"));
+    }
+    Ok(())
 }
 
 /// A TOML error as a [`SpecError`]: the field is the unknown key serde names (as a dotted

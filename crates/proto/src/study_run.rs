@@ -21,7 +21,7 @@ use mfprc_attractor::{ClosedLoopResult, StudySpec, Subject, SubjectId};
 use serde::{Deserialize, Serialize};
 
 use crate::job::Job;
-use crate::spec::{MAX_NAME_LEN, RunSpec, SpecError, parse_error, text_error, unknown_key};
+use crate::spec::{RunSpec, SpecError, parse_error, text_error, unknown_key, validate_name};
 
 /// Most closed loops one study may hold (a 300 x 300 basin).
 pub const MAX_STUDY_JOBS: usize = 90_000;
@@ -147,15 +147,7 @@ impl StudyRun {
     }
 
     fn validate(&self) -> Result<(), SpecError> {
-        if self.name.chars().count() > MAX_NAME_LEN {
-            return Err(SpecError::new(
-                "name",
-                format!("is longer than {MAX_NAME_LEN} characters"),
-            ));
-        }
-        if self.name.chars().any(char::is_control) {
-            return Err(SpecError::new("name", "contains control characters"));
-        }
+        validate_name(&self.name)?;
         self.study
             .validate()
             .map_err(|e| SpecError::new(e.field, e.reason))?;
