@@ -32,17 +32,7 @@ wait $STUDY; log "cluster study exit $?"
 kill $SPID $CPID; wait
 if cmp $R/table2-basin-embedded/study.csv $R/table2-basin-cluster/study.csv; then log "study.csv identical"; else log "study.csv DIFFERS"; fi
 sha256sum $R/table2-basin-embedded/study.csv $R/table2-basin-cluster/study.csv
-log "worker RSS at N = 10^6"
-rm -rf $R/rss; mkdir -p $R/rss
-./target/release/mfprc-coordinator --listen 127.0.0.1:0 --database $R/rss/coordinator.sqlite --addr-file $R/rss/addr > $R/rss/coordinator.log 2>&1 &
-CPID=$!
-while [ ! -s $R/rss/addr ]; do sleep 0.2; done
-ADDR=http://$(cat $R/rss/addr)
-/usr/bin/time -v ./target/release/mfprc-worker --coordinator $ADDR --capacity 2 --name rss > $R/rss/worker.log 2>&1 &
-WPID=$!
-$M study persistence --steps 1000000 --trace-every 0 --coordinator $ADDR --out $R/rss/study > $R/rss/study.out 2>&1
-pkill -TERM -f "mfprc-worker --coordinator $ADDR --capacity 2 --name rss"; wait $WPID; kill $CPID; wait
-grep -E "Maximum resident|Elapsed" $R/rss/worker.log
+log "worker RSS at N = 10^6"; bash docs/studies-rss.sh
 log "evolved basin grid 12, one zoom level"; $M study basin --grid 12 --zoom 1 --subject phenotypes/evolved-s1-c261.json --out $R/evolved-basin > $R/evolved-basin.out 2>&1
 log "switch search and switch"
 cargo run --release -p mfprc-attractor --example switch_search -- phenotypes/evolved-s1-c261.json b a 10000 > $R/switch_search.out
