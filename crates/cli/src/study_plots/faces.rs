@@ -55,7 +55,8 @@ pub(super) fn attractor_panels(
                         .into_iter()
                         .collect();
                     let mut curve = Curve::line("", points, color);
-                    curve.width = 2;
+                    // Thick polylines get miter spikes at the sharp turns of noisy data.
+                    curve.width = 1;
                     (format!("{name}{from}"), vec![curve], marks)
                 }
             };
@@ -205,7 +206,7 @@ pub fn persistence_figures(
                 format!("from {}: {}", start_name(r), short_outcome(r))
             };
             let mut curve = Curve::line("", points, color);
-            curve.width = 2;
+            curve.width = 1;
             Panel {
                 title,
                 x_label: "y1".into(),
