@@ -23,11 +23,14 @@ fn main() {
     let steps: usize = args
         .next()
         .map_or(80_000, |s| s.parse().expect("STEPS is a number"));
-    let initial = match args.next().as_deref() {
-        Some("rest") => InitialCondition::Rest { face: 19 },
-        _ => InitialCondition::Trained {
-            target: TargetId::A,
-        },
+    let (initial, from) = match args.next().as_deref() {
+        Some("rest") => (InitialCondition::Rest { face: 19 }, "rest on face 19"),
+        _ => (
+            InitialCondition::Trained {
+                target: TargetId::A,
+            },
+            "s_A^I",
+        ),
     };
     let t = Instant::now();
     let subject = Subject::train(
@@ -49,11 +52,15 @@ fn main() {
         run_closed_loop(&subject, &spec, &mut ClosedLoopScratch::default()).expect("a valid job");
     let wall = t.elapsed().as_secs_f64();
     println!(
-        "{steps} closed-loop steps from {initial:?}: {wall:.2} s wall, {} physics steps ({:.0} steps/s), class {:?}, clip triggered {}",
+        "{steps} closed-loop steps from {from}: {wall:.2} s wall, {} physics steps ({:.0} steps/s), attractor {}, clipped rerun {}",
         result.physics_steps,
         result.physics_steps as f64 / wall,
-        result.classification.map(|c| c.class),
-        result.clip_triggered
+        mfprc_attractor::attractor_label(&result),
+        if result.clip_triggered {
+            "needed"
+        } else {
+            "not needed"
+        }
     );
     if let Some(kib) = peak_rss_kib() {
         println!("peak RSS {:.1} MiB", kib as f64 / 1024.0);

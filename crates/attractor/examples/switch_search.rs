@@ -56,12 +56,18 @@ fn main() {
                 if class == Some(want) {
                     found += 1;
                     println!(
-                        "1000:{node}:{:.4},{:.4},0  -> {class:?}, final face {:?}",
-                        impulse[0], impulse[1], r.final_bottom_face
+                        "--push 1000:{node}:{:.4},{:.4},0  -> {}, final face {}",
+                        impulse[0],
+                        impulse[1],
+                        mfprc_attractor::attractor_label(&r),
+                        r.final_bottom_face.map_or("none".into(), |f| f.to_string())
                     );
                 }
             }
         }
     }
-    println!("{found} of 288 pushes end in {want:?}");
+    println!(
+        "{found} of 288 pushes end in {}",
+        if want == AttractorClass::A { "A" } else { "B" }
+    );
 }
