@@ -1,6 +1,7 @@
 //! The files of a finished study run: `study.csv` (deterministic columns only, so 1 worker,
 //! N workers and embedded give the same bytes), `study.json` (every result in full),
-//! `jobs.csv` (who ran what, how long) and `tails.csv` (final outputs, small studies).
+//! `jobs.csv` (who ran what, how long), `tails.csv` (final outputs, small studies) and
+//! `traces.csv` (the decimated traces, when recorded).
 
 use std::io::Write;
 use std::path::Path;
@@ -50,8 +51,8 @@ pub fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
 }
 
 /// Writes `study.csv` (deterministic columns only), `study.json` (every row in full),
-/// `jobs.csv` (worker, duration, cached: these differ between runs) and, for small studies,
-/// `tails.csv` (the final outputs of every job).
+/// `jobs.csv` (worker, duration, cached: these differ between runs), for small studies
+/// `tails.csv` (the final outputs of every job), and `traces.csv` when traces were recorded.
 pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec<StudyRow>> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let rows = study_rows(results);
@@ -154,6 +155,27 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
         )?;
     }
     f.flush()?;
+    if rows
+        .iter()
+        .any(|r| r.result.as_ref().is_some_and(|r| !r.trace.is_empty()))
+    {
+        let path = out.join("traces.csv");
+        let mut f = std::io::BufWriter::new(
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+        );
+        writeln!(f, "job,step,y1,y2,com_x,com_y,com_z,touch_mask")?;
+        for row in &rows {
+            let Some(r) = &row.result else { continue };
+            for t in &r.trace {
+                writeln!(
+                    f,
+                    "{},{},{},{},{},{},{},{}",
+                    row.job, t.step, t.y[0], t.y[1], t.com[0], t.com[1], t.com[2], t.touch
+                )?;
+            }
+        }
+        f.flush()?;
+    }
     if rows.len() <= 100 {
         let path = out.join("tails.csv");
         let mut f = std::io::BufWriter::new(
