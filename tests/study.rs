@@ -348,3 +348,68 @@ async fn malformed_studies_are_refused_and_nothing_is_stored() {
         .unwrap();
     assert_eq!(ok.evaluations_total, 1);
 }
+
+#[test]
+fn a_candidate_of_an_evolve_output_is_a_subject() {
+    let scratch = Scratch::new("candidate");
+    let spec = scratch.path("spec.toml");
+    std::fs::write(
+        &spec,
+        "[evolution]\npopulation_size = 4\ngenerations = 1\n\
+         [evaluation]\nkind = \"mfprc\"\nopen_loop_steps = 300\nclosed_loop_steps = 300\n",
+    )
+    .unwrap();
+    let evolved = scratch.path("evolve");
+    let output = Command::new(MFPRC)
+        .arg("evolve")
+        .arg(&spec)
+        .arg("--out")
+        .arg(&evolved)
+        .env_remove("MFPRC_TOKEN")
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(evolved.join("results.json")).unwrap())
+            .unwrap();
+    let genes: Vec<f64> = results["evaluations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["candidate_id"] == 5)
+        .map(|e| serde_json::from_value(e["genes"].clone()).unwrap())
+        .expect("candidate 5 was evaluated");
+    let out = scratch.path("study");
+    let source = format!("{}:5", evolved.display());
+    study(&[
+        "persistence",
+        "--subject",
+        &source,
+        "--steps",
+        "300",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // Trained with the run's own config (T = 300) on candidate 5's genes.
+    let subject = std::fs::read(out.join("subject.subject")).unwrap();
+    let subject = Subject::decode(&subject).unwrap();
+    assert_eq!(subject.config.open_loop_steps, 300);
+    assert_eq!(subject.phenotype.to_genes().to_vec(), genes);
+    assert_eq!(subject.source, source);
+    // An unknown candidate is a clear error.
+    let output = Command::new(MFPRC)
+        .args(["study", "persistence", "--subject"])
+        .arg(format!("{}:999", evolved.display()))
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    assert!(
+        String::from_utf8_lossy(&output.stderr).contains("has no candidate 999"),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
