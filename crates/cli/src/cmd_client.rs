@@ -342,8 +342,20 @@ pub fn run_runs(args: RunsArgs) -> anyhow::Result<()> {
 pub fn run_show(args: ShowArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let mut client = args.connect.client().await?;
-        let results = fetch_results(&mut client, args.run_id, args.json).await?;
-        if args.json {
+        let study = {
+            let run = client
+                .get_run(pb::GetRunRequest {
+                    run_id: args.run_id,
+                })
+                .await
+                .map_err(status_error)?
+                .into_inner();
+            is_study(&RunSummary::try_from(&run)?)
+        };
+        let results = fetch_results(&mut client, args.run_id, args.json || study).await?;
+        if study && !args.json {
+            print_study(&results);
+        } else if args.json {
             println!(
                 "{}",
                 serde_json::to_string_pretty(&ResultsJson::new(&results))?
@@ -606,6 +618,33 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
     match last {
         Some(s) if s.state.is_terminal() => Ok(s),
         _ => bail!("the watch stream ended before the run did (the coordinator stopped?)"),
+    }
+}
+
+/// A study run for people: state, progress, digest, and how many loops reached each attractor.
+fn print_study(r: &RunResults) {
+    let s = &r.summary;
+    println!(
+        "study run {} {:?}: {}, {}/{} closed loops ({} from the cache)",
+        s.run_id,
+        s.name,
+        s.state.as_str(),
+        s.evaluations,
+        s.evaluations_total,
+        s.cache_hits
+    );
+    if let Some(e) = &s.error {
+        println!("error: {e}");
+    }
+    let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+    for row in crate::study_files::study_rows(r) {
+        *counts.entry(row.attractor).or_default() += 1;
+    }
+    for (label, n) in &counts {
+        println!("  {label:<20} {n:>6}");
+    }
+    if s.state == RunState::Finished {
+        println!("result digest {}", s.population_digest);
     }
 }
 

@@ -411,6 +411,17 @@ impl Core {
         }
         let running = run.state == RunState::Running;
         if !running {
+            // An evolution's checkpoint holds its final state; a study's state is its told
+            // results, so an ended study is rebuilt from what is stored.
+            if run.plan.engine().is_none() {
+                let mut stored: Vec<_> = run.stored.drain().collect();
+                stored.sort_by_key(|(id, _)| id.0);
+                for (id, record) in stored {
+                    if let Err(e) = run.plan.tell(id, &record) {
+                        tracing::warn!(run_id, candidate = id.0, error = %e, "stored result not restored");
+                    }
+                }
+            }
             run.stored.clear();
         }
         tracing::info!(

@@ -419,6 +419,14 @@ fn studies_are_independent_of_order_survive_restarts_and_hit_the_cache() {
     assert_eq!(summary.state, RunState::Finished);
     assert_eq!(summary.population_digest, digests[0]);
 
+    // A finished study restores finished, with every result (its digest is over them).
+    let mut again = Core::new(config(), 9);
+    again.restore_all(store.load_runs().unwrap(), 0);
+    let s2 = again.summary(run).unwrap();
+    assert_eq!(s2.state, RunState::Finished);
+    assert_eq!(s2.evaluations, 5);
+    assert_eq!(s2.population_digest, digests[0]);
+
     // The same study again is answered from the cache, diagnostics included.
     let again = restored.submit(0, s, String::new()).unwrap();
     assert!(!restored.has_queued_work());
