@@ -245,17 +245,12 @@ pub fn persistence_figures(
                 })
                 .collect(),
         );
-        save(
+        save_panel(
             dir,
             "persistence_com",
-            &Grid {
-                title: format!("Persistence: centre of mass seen from above\n{note}"),
-                rows: vec![Row {
-                    title: None,
-                    panels: vec![panel],
-                }],
-                panel: (640, 600),
-            },
+            format!("Persistence: centre of mass seen from above\n{note}"),
+            panel,
+            (640, 600),
         )?;
     }
     Ok(())

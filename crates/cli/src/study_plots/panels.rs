@@ -226,6 +226,28 @@ pub(super) trait Figure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> anyhow::Result<()>;
 }
 
+/// Writes a figure of one panel as `stem.png` and `stem.svg` in `dir`.
+pub(super) fn save_panel(
+    dir: &Path,
+    stem: &str,
+    title: String,
+    panel: Panel,
+    size: (u32, u32),
+) -> anyhow::Result<()> {
+    save(
+        dir,
+        stem,
+        &Grid {
+            title,
+            rows: vec![Row {
+                title: None,
+                panels: vec![panel],
+            }],
+            panel: size,
+        },
+    )
+}
+
 /// Writes `stem.png` and `stem.svg` in `dir`.
 pub(super) fn save<F: Figure>(dir: &Path, stem: &str, figure: &F) -> anyhow::Result<()> {
     plots::register_font();

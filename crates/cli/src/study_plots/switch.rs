@@ -133,17 +133,12 @@ pub fn switch_figures(
                 }
             }
         }
-        save(
+        save_panel(
             dir,
             "switch_com",
-            &Grid {
-                title: format!("Switching: centre of mass seen from above\n{note}"),
-                rows: vec![Row {
-                    title: None,
-                    panels: vec![panel],
-                }],
-                panel: (640, 600),
-            },
+            format!("Switching: centre of mass seen from above\n{note}"),
+            panel,
+            (640, 600),
         )?;
     }
     Ok(())
