@@ -230,7 +230,10 @@ impl ClosedLoopSpec {
             if !p.impulse.iter().all(|x| x.is_finite() && x.abs() <= 1e3) {
                 return Err(bad(
                     format!("pushes[{i}].impulse"),
-                    format!("must be finite, at most 1000 N s each, got {:?}", p.impulse),
+                    format!(
+                        "must be finite, at most 1000 N s each, got {}, {}, {}",
+                        p.impulse[0], p.impulse[1], p.impulse[2]
+                    ),
                 ));
             }
         }

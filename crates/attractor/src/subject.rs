@@ -279,13 +279,13 @@ pub fn describe_failure(failure: &EvalFailure) -> String {
         | EvalFailure::Resting { message }
         | EvalFailure::Readout { message } => message.clone(),
         EvalFailure::OpenLoopDiverged { target, divergence } => {
-            format!("open loop {target:?} diverged: {divergence}")
+            format!("open loop {target} diverged: {divergence}")
         }
         EvalFailure::ClosedLoopDiverged {
             target,
             step,
             reason,
-        } => format!("closed loop {target:?} diverged at step {step}: {reason}"),
+        } => format!("closed loop {target} diverged at step {step}: {reason}"),
         EvalFailure::Metric { what, message } => format!("{what}: {message}"),
     }
 }

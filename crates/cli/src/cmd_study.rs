@@ -461,7 +461,7 @@ fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
             continue;
         };
         let (initial, p, q) = match r.initial {
-            InitialCondition::Trained { target } => (format!("s_{target:?}^I"), None, None),
+            InitialCondition::Trained { target } => (format!("s_{target}^I"), None, None),
             InitialCondition::Rest { face } => (format!("rest {face}"), None, None),
             InitialCondition::Drive { p, q, .. } => ("drive".to_string(), Some(p), Some(q)),
         };
@@ -544,8 +544,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         let subject = resolve_subject(&args).await?;
         let bytes = subject.encode();
         write_subject(&out, &subject, &bytes)?;
-        let encoded =
-            std::sync::Arc::new(EncodedSubject::new(bytes).map_err(|e| anyhow::anyhow!("{e}"))?);
+        let encoded = std::sync::Arc::new(EncodedSubject::new(bytes));
         let cluster = match connect_args(&args) {
             Some(c) => Cluster::Remote(c.client().await?),
             None => {
@@ -560,7 +559,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             }
         };
         let outcome = tokio::select! {
-            r = run_all(&cluster, &spec, &encoded, &args, &out) => r,
+            r = run_all(&cluster, &spec, &encoded, &subject.source, &args, &out) => r,
             _ = tokio::signal::ctrl_c() => {
                 eprintln!("interrupted: the study resumes when the same command runs again");
                 Err(anyhow::anyhow!("interrupted"))
@@ -581,6 +580,7 @@ async fn run_all(
     cluster: &Cluster,
     spec: &StudySpec,
     subject: &std::sync::Arc<EncodedSubject>,
+    source: &str,
     args: &StudyArgs,
     out: &Path,
 ) -> anyhow::Result<()> {
@@ -588,7 +588,7 @@ async fn run_all(
         "{}, {} closed-loop steps, subject {}",
         clipping_note(&spec.clipping),
         spec.steps,
-        subject.source
+        source
     );
     let levels = if spec.kind == StudyKind::Basin {
         args.zoom + 1
@@ -598,20 +598,17 @@ async fn run_all(
     let mut level_spec = spec.clone();
     let mut basin_levels: Vec<BasinLevel> = Vec::new();
     for level in 0..levels {
-        let run = StudyRun {
-            name: format!(
-                "{} of {}{}",
-                spec.kind.as_str(),
-                subject.source,
-                if levels > 1 {
-                    format!(", level {level}")
-                } else {
-                    String::new()
-                }
-            ),
-            study: level_spec.clone(),
-            subject: subject.clone(),
-        };
+        let name = format!(
+            "{} of {source}{}",
+            spec.kind.as_str(),
+            if levels > 1 {
+                format!(", level {level}")
+            } else {
+                String::new()
+            }
+        );
+        let run = StudyRun::new(name, level_spec.clone(), subject.clone())
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
         let dir = if levels > 1 {
             out.join(format!("level-{level}"))
         } else {

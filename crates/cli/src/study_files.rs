@@ -73,7 +73,7 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
         let (initial, target, face, p, q) = match r.initial {
             InitialCondition::Trained { target } => (
                 "trained",
-                format!("{target:?}"),
+                target.to_string(),
                 String::new(),
                 String::new(),
                 String::new(),

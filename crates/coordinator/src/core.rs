@@ -547,7 +547,7 @@ impl Core {
             finished_unix_ms: run.finished_unix_ms,
             error: run.error.clone(),
             objective_names: p.objective_names(),
-            history: p.history(),
+            history: p.history().to_vec(),
             population_digest: p.digest(),
             dispatched: run.dispatched,
         })

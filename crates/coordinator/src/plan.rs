@@ -157,10 +157,10 @@ impl Plan {
         }
     }
 
-    pub(crate) fn history(&self) -> Vec<GenerationStats> {
+    pub(crate) fn history(&self) -> &[GenerationStats] {
         match self {
-            Plan::Evolution { engine, .. } => engine.history().to_vec(),
-            Plan::Study(_) => Vec::new(),
+            Plan::Evolution { engine, .. } => engine.history(),
+            Plan::Study(_) => &[],
         }
     }
 

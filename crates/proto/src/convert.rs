@@ -57,12 +57,7 @@ impl TryFrom<pb::Job> for Job {
                 config_json: Arc::from(m.eval_config_json),
             }),
             pb::job::Kind::ClosedLoop(c) => Ok(Job::ClosedLoop {
-                subject: Arc::new(EncodedSubject::new(c.subject).map_err(|e| {
-                    ConvertError::Invalid {
-                        field: "job.closed_loop.subject",
-                        reason: e.reason,
-                    }
-                })?),
+                subject: Arc::new(EncodedSubject::new(c.subject)),
                 spec_json: Arc::from(c.spec_json),
             }),
             pb::job::Kind::TestProblem(t) => Ok(Job::TestProblem {

@@ -26,18 +26,14 @@ use crate::spec::{RunSpec, SpecError, parse_error, text_error, unknown_key, vali
 /// Most closed loops one study may hold (a 300 x 300 basin).
 pub const MAX_STUDY_JOBS: usize = 90_000;
 
-/// A subject as it travels: its bytes, their id, and what jobs need to know without
-/// decoding it.
+/// A subject as it travels: its bytes and their id. Wrapping does not decode them (a worker
+/// decodes each subject once per thread); [`StudyRun::new`] checks them at submission.
 #[derive(Clone, PartialEq, Eq)]
 pub struct EncodedSubject {
     /// [`Subject::encode`]'s bytes.
     pub bytes: Vec<u8>,
     /// Their SHA-256.
     pub id: SubjectId,
-    /// The subject robot's resting face label (the default start of basin drives).
-    pub resting_face: u8,
-    /// Where the subject came from.
-    pub source: String,
 }
 
 impl std::fmt::Debug for EncodedSubject {
@@ -52,16 +48,12 @@ impl std::fmt::Debug for EncodedSubject {
 }
 
 impl EncodedSubject {
-    /// Checks and wraps a subject's bytes.
-    pub fn new(bytes: Vec<u8>) -> Result<EncodedSubject, SpecError> {
-        let subject =
-            Subject::decode(&bytes).map_err(|e| SpecError::new("subject", e.to_string()))?;
-        Ok(EncodedSubject {
+    /// Wraps a subject's bytes (unchecked).
+    pub fn new(bytes: Vec<u8>) -> EncodedSubject {
+        EncodedSubject {
             id: SubjectId::of(&bytes),
-            resting_face: subject.config.robot.resting.face.label(),
-            source: subject.source,
             bytes,
-        })
+        }
     }
 }
 
@@ -74,6 +66,10 @@ pub struct StudyRun {
     pub study: StudySpec,
     /// The subject.
     pub subject: Arc<EncodedSubject>,
+    /// The subject robot's resting face label (the default start of basin drives).
+    pub resting_face: u8,
+    /// Where the subject came from (`Subject::source`).
+    pub source: String,
 }
 
 /// The TOML a client submits.
@@ -117,6 +113,25 @@ fn unhex(text: &str) -> Option<Vec<u8>> {
 }
 
 impl StudyRun {
+    /// A checked study run: the subject must decode and the study be valid.
+    pub fn new(
+        name: String,
+        study: StudySpec,
+        subject: Arc<EncodedSubject>,
+    ) -> Result<StudyRun, SpecError> {
+        let decoded = Subject::decode(&subject.bytes)
+            .map_err(|e| SpecError::new("subject", e.to_string()))?;
+        let run = StudyRun {
+            name,
+            study,
+            subject,
+            resting_face: decoded.config.robot.resting.face.label(),
+            source: decoded.source,
+        };
+        run.validate()?;
+        Ok(run)
+    }
+
     /// The names of the objective vector a closed-loop job returns.
     pub fn objective_names() -> Vec<String> {
         ClosedLoopResult::OBJECTIVE_NAMES.map(String::from).to_vec()
@@ -125,7 +140,7 @@ impl StudyRun {
     /// The jobs, in candidate order.
     pub fn jobs(&self) -> Vec<Job> {
         self.study
-            .jobs(self.subject.resting_face)
+            .jobs(self.resting_face)
             .into_iter()
             .map(|spec| Job::ClosedLoop {
                 subject: self.subject.clone(),
@@ -238,7 +253,7 @@ impl RunPlan {
                 "names a subject whose bytes were not sent (SubmitRunRequest.subject)",
             ));
         }
-        let encoded = EncodedSubject::new(subject.to_vec())?;
+        let encoded = EncodedSubject::new(subject.to_vec());
         if encoded.id != id {
             return Err(SpecError::new(
                 "subject",
@@ -249,13 +264,7 @@ impl RunPlan {
                 ),
             ));
         }
-        let run = StudyRun {
-            name: parsed.name,
-            study: parsed.study,
-            subject: Arc::new(encoded),
-        };
-        run.validate()?;
-        Ok(RunPlan::Study(run))
+        StudyRun::new(parsed.name, parsed.study, Arc::new(encoded)).map(RunPlan::Study)
     }
 
     /// The stored form (lossless JSON; an evolution's is [`RunSpec::to_json`]'s).
@@ -282,13 +291,12 @@ impl RunPlan {
             serde_json::from_str(json).map_err(|e| SpecError::new("spec", e.to_string()))?;
         let bytes = unhex(&stored.study_run.subject_hex)
             .ok_or_else(|| SpecError::new("subject", "stored bytes are not hex"))?;
-        let run = StudyRun {
-            name: stored.study_run.name,
-            study: stored.study_run.study,
-            subject: Arc::new(EncodedSubject::new(bytes)?),
-        };
-        run.validate()?;
-        Ok(RunPlan::Study(run))
+        StudyRun::new(
+            stored.study_run.name,
+            stored.study_run.study,
+            Arc::new(EncodedSubject::new(bytes)),
+        )
+        .map(RunPlan::Study)
     }
 
     /// The run's name.

@@ -54,6 +54,16 @@ pub enum TargetId {
     B,
 }
 
+impl std::fmt::Display for TargetId {
+    /// `A` or `B`, as the paper writes them.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            TargetId::A => "A",
+            TargetId::B => "B",
+        })
+    }
+}
+
 impl TargetId {
     /// Both, in order.
     pub const BOTH: [TargetId; 2] = [TargetId::A, TargetId::B];

@@ -2,6 +2,19 @@
 
 use super::*;
 
+/// A dot where a curve ends (a fixed point is otherwise one pixel).
+fn end_mark(points: &[(f64, f64)], color: RGBColor) -> Vec<Mark> {
+    points
+        .last()
+        .map(|&at| Mark {
+            at,
+            color,
+            shape: MarkShape::Dot,
+        })
+        .into_iter()
+        .collect()
+}
+
 /// The three panels of one attractor: (y1, y2) plane and the two delay embeddings.
 pub(super) fn attractor_panels(
     r: &ClosedLoopResult,
@@ -45,15 +58,7 @@ pub(super) fn attractor_panels(
                 Some(s) => (format!("{name}: {s}"), Vec::new(), Vec::new()),
                 None => {
                     // A fixed point is one pixel; mark where the output ended.
-                    let marks = points
-                        .last()
-                        .map(|&at| Mark {
-                            at,
-                            color,
-                            shape: MarkShape::Dot,
-                        })
-                        .into_iter()
-                        .collect();
+                    let marks = end_mark(&points, color);
                     let mut curve = Curve::line("", points, color);
                     // Thick polylines get miter spikes at the sharp turns of noisy data.
                     curve.width = 1;
@@ -191,15 +196,7 @@ pub fn persistence_figures(
         .map(|(i, r)| {
             let color = start_color(r, i);
             let points: Vec<(f64, f64)> = r.tail.iter().map(|y| (y[0], y[1])).collect();
-            let marks = points
-                .last()
-                .map(|&at| Mark {
-                    at,
-                    color,
-                    shape: MarkShape::Dot,
-                })
-                .into_iter()
-                .collect();
+            let marks = end_mark(&points, color);
             let title = if points.is_empty() {
                 format!("from {}: no outputs", start_name(r))
             } else {
