@@ -197,8 +197,8 @@ async fn sigkilled_coordinator_resumes_from_its_database() {
     drop(stream);
     // What the dead coordinator had stored.
     let before = {
-        let store =
-            mfprc_coordinator::Store::open(&db, mfprc_coordinator::Durability::Normal).unwrap();
+        let store = mfprc_coordinator::Store::open(&db, mfprc_coordinator::StoreOptions::default())
+            .unwrap();
         store.evaluations(run_id).unwrap()
     };
     assert!(
@@ -256,6 +256,7 @@ async fn calls_without_the_token_are_refused() {
             .submit_run(pb::SubmitRunRequest {
                 spec_toml: test_problem_spec("zdt1", 8, 1, 1, 0),
                 subject: Vec::new(),
+                ..Default::default()
             })
             .await
             .unwrap_err();
@@ -398,6 +399,7 @@ async fn malformed_run_specs_are_refused_and_nothing_is_stored() {
             .submit_run(pb::SubmitRunRequest {
                 spec_toml: spec.clone(),
                 subject: Vec::new(),
+                ..Default::default()
             })
             .await
             .expect_err(spec);
@@ -417,7 +419,7 @@ async fn malformed_run_specs_are_refused_and_nothing_is_stored() {
     assert!(runs.is_empty(), "a refused spec left a run behind");
     let store = mfprc_coordinator::Store::open(
         &scratch.path("db.sqlite"),
-        mfprc_coordinator::Durability::Normal,
+        mfprc_coordinator::StoreOptions::default(),
     )
     .unwrap();
     assert!(store.load_runs().unwrap().is_empty());

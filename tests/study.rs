@@ -318,6 +318,7 @@ async fn malformed_studies_are_refused_and_nothing_is_stored() {
             .submit_run(pb::SubmitRunRequest {
                 spec_toml: spec_toml.clone(),
                 subject,
+                ..Default::default()
             })
             .await
             .unwrap_err();
@@ -340,6 +341,7 @@ async fn malformed_studies_are_refused_and_nothing_is_stored() {
         .submit_run(pb::SubmitRunRequest {
             spec_toml: format!("{head}kind = \"faces\"\nfaces = [1]\nsteps = 10\n"),
             subject: bytes,
+            ..Default::default()
         })
         .await
         .unwrap()

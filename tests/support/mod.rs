@@ -117,7 +117,7 @@ impl TlsFiles {
     pub fn client(&self) -> ClientTls {
         ClientTls {
             ca_cert: self.ca.clone(),
-            domain: None,
+            ..ClientTls::default()
         }
     }
 }
@@ -327,6 +327,7 @@ pub async fn submit(client: &mut CoordinatorClient, spec_toml: &str) -> u64 {
         .submit_run(pb::SubmitRunRequest {
             spec_toml: spec_toml.to_string(),
             subject: Vec::new(),
+            ..Default::default()
         })
         .await
         .expect("the spec is accepted")

@@ -2,15 +2,19 @@
 //! `export`; and the pieces `mfprc evolve` shares with them (run spec flags, the live
 //! progress display, the exported files).
 
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use indicatif::{ProgressBar, ProgressStyle};
-use mfprc_nsga2::{Direction, GenerationStats, Individual};
+
+use crate::cli_error::{
+    EXIT_DISCONNECTED, EXIT_RUN_CANCELLED, EXIT_RUN_FAILED, exit, status_error,
+};
+pub use crate::watch::{directions, generation_line, watch};
+use mfprc_nsga2::{GenerationStats, Individual};
 use mfprc_proto::client::{ClientTls, connect};
 use mfprc_proto::convert::evaluation_from_pb;
-use mfprc_proto::{CoordinatorClient, RunResults, RunSpec, RunState, RunSummary, pb};
+use mfprc_proto::{CoordinatorClient, RunResults, RunState, RunSummary, pb};
 use serde::Serialize;
 
 /// How to reach the coordinator.
@@ -32,15 +36,49 @@ pub struct ConnectArgs {
     /// Name to check in the coordinator's certificate.
     #[arg(long, requires = "tls_ca")]
     pub tls_domain: Option<String>,
+    /// Client certificate (PEM) for a coordinator that requires one (mutual TLS).
+    #[arg(long, env = "MFPRC_TLS_CERT", requires_all = ["tls_key", "tls_ca"])]
+    pub tls_cert: Option<PathBuf>,
+    /// The client certificate's private key (PEM).
+    #[arg(long, env = "MFPRC_TLS_KEY", requires = "tls_cert")]
+    pub tls_key: Option<PathBuf>,
+    /// File whose first line is the shared token (instead of --token).
+    #[arg(long, env = "MFPRC_TOKEN_FILE", conflicts_with = "token")]
+    pub token_file: Option<PathBuf>,
 }
 
 impl ConnectArgs {
-    pub async fn client(&self) -> anyhow::Result<CoordinatorClient> {
-        let tls = self.tls_ca.as_ref().map(|ca| ClientTls {
+    /// The TLS settings the flags ask for.
+    pub fn tls(&self) -> Option<ClientTls> {
+        self.tls_ca.as_ref().map(|ca| ClientTls {
             ca_cert: ca.clone(),
             domain: self.tls_domain.clone(),
-        });
-        let channel = connect(&self.coordinator, self.token.as_deref(), tls.as_ref()).await?;
+            cert: self.tls_cert.clone(),
+            key: self.tls_key.clone(),
+        })
+    }
+
+    /// The token from --token or --token-file.
+    pub fn token(&self) -> anyhow::Result<Option<String>> {
+        if let Some(path) = &self.token_file {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading the token file {}", path.display()))?;
+            let token = text.lines().next().unwrap_or("").trim().to_string();
+            if token.is_empty() {
+                bail!("the token file {} is empty", path.display());
+            }
+            return Ok(Some(token));
+        }
+        Ok(self.token.clone())
+    }
+
+    pub async fn client(&self) -> anyhow::Result<CoordinatorClient> {
+        let channel = connect(
+            &self.coordinator,
+            self.token()?.as_deref(),
+            self.tls().as_ref(),
+        )
+        .await?;
         Ok(mfprc_proto::client::coordinator_client(channel))
     }
 }
@@ -204,6 +242,10 @@ pub struct SubmitArgs {
     /// study spec (one with a `[study]` table naming the subject's SHA-256).
     #[arg(long)]
     pub subject: Option<PathBuf>,
+    /// Idempotency key: submitting again with the same key and spec answers the run the
+    /// first submit created (default: a fresh key, reused for this command's retries).
+    #[arg(long)]
+    pub idempotency_key: Option<String>,
 }
 
 /// Arguments naming a run.
@@ -256,8 +298,45 @@ pub struct ExportArgs {
     pub out: PathBuf,
 }
 
-fn status_error(s: tonic::Status) -> anyhow::Error {
-    anyhow::anyhow!("{:?}: {}", s.code(), s.message())
+/// Ok when the watched run finished; otherwise an error with the run's exit code.
+pub fn ended_ok(end: &RunSummary) -> anyhow::Result<()> {
+    let why = end
+        .error
+        .as_deref()
+        .map_or(String::new(), |e| format!(": {e}"));
+    match end.state {
+        RunState::Finished => Ok(()),
+        RunState::Failed => Err(exit(
+            EXIT_RUN_FAILED,
+            format!("run {} failed{why}", end.run_id),
+        )),
+        RunState::Cancelled => Err(exit(
+            EXIT_RUN_CANCELLED,
+            format!("run {} was cancelled", end.run_id),
+        )),
+        RunState::Running => Err(exit(
+            EXIT_DISCONNECTED,
+            format!("run {} is still running", end.run_id),
+        )),
+    }
+}
+
+/// A fresh idempotency key: 128 bits from the process's randomly keyed hasher, the time
+/// and the process id (no global state; unique per invocation).
+fn new_request_id() -> String {
+    use std::hash::{BuildHasher, Hasher};
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let mut halves = [0u64; 2];
+    for (i, h) in halves.iter_mut().enumerate() {
+        let mut hasher = std::collections::hash_map::RandomState::new().build_hasher();
+        hasher.write_u128(nanos);
+        hasher.write_u32(std::process::id());
+        hasher.write_usize(i);
+        *h = hasher.finish();
+    }
+    format!("mfprc-{:016x}{:016x}", halves[0], halves[1])
 }
 
 pub fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
@@ -266,18 +345,28 @@ pub fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
         Some(path) => std::fs::read(path).with_context(|| format!("reading {}", path.display()))?,
         None => Vec::new(),
     };
+    let request = pb::SubmitRunRequest {
+        spec_toml: text,
+        subject,
+        request_id: args.idempotency_key.clone().unwrap_or_else(new_request_id),
+    };
     runtime()?.block_on(async {
         let mut client = args.connect.client().await?;
-        let run = client
-            .submit_run(pb::SubmitRunRequest {
-                spec_toml: text,
-                subject,
-            })
-            .await
-            .map_err(status_error)?
-            .into_inner()
-            .run
-            .context("the coordinator answered without a run")?;
+        // A lost reply is retried with the same key: the coordinator answers the run the
+        // first attempt created instead of starting a second one.
+        let mut attempt = 0;
+        let run = loop {
+            match client.submit_run(request.clone()).await {
+                Ok(r) => break r.into_inner(),
+                Err(s) if s.code() == tonic::Code::Unavailable && attempt < 3 => {
+                    attempt += 1;
+                    tokio::time::sleep(std::time::Duration::from_millis(500 << attempt)).await;
+                }
+                Err(s) => return Err(status_error(s)),
+            }
+        }
+        .run
+        .context("the coordinator answered without a run")?;
         if args.quiet {
             println!("{}", run.run_id);
         } else {
@@ -289,17 +378,19 @@ pub fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
         if args.watch {
             let end = watch(&mut client, run.run_id).await?;
             print_summary(&end);
+            ended_ok(&end)?;
         }
         Ok(())
     })
 }
 
+/// Exits 0 only when the run finished (see `cli_error` for the codes).
 pub fn run_watch(args: RunArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let mut client = args.connect.client().await?;
         let end = watch(&mut client, args.run_id).await?;
         print_summary(&end);
-        Ok(())
+        ended_ok(&end)
     })
 }
 
@@ -386,14 +477,25 @@ pub fn run_cancel(args: RunArgs) -> anyhow::Result<()> {
     })
 }
 
+pub fn run_delete(args: RunArgs) -> anyhow::Result<()> {
+    runtime()?.block_on(async {
+        let mut client = args.connect.client().await?;
+        client
+            .delete_run(pb::DeleteRunRequest {
+                run_id: args.run_id,
+            })
+            .await
+            .map_err(status_error)?;
+        println!("run {} deleted", args.run_id);
+        Ok(())
+    })
+}
+
 /// Exits 0 when the coordinator's grpc.health.v1 service answers SERVING.
 pub fn run_health(args: HealthArgs) -> anyhow::Result<()> {
     use tonic_health::pb::health_check_response::ServingStatus;
     runtime()?.block_on(async {
-        let tls = args.connect.tls_ca.as_ref().map(|ca| ClientTls {
-            ca_cert: ca.clone(),
-            domain: args.connect.tls_domain.clone(),
-        });
+        let tls = args.connect.tls();
         let channel = mfprc_proto::client::endpoint(&args.connect.coordinator, tls.as_ref())?
             .connect()
             .await
@@ -476,151 +578,6 @@ pub async fn fetch_results(
 }
 
 /// Directions of a run's objectives (from its spec).
-fn directions(summary: &RunSummary) -> Vec<Direction> {
-    RunSpec::from_toml_str(&summary.spec_toml)
-        .map(|s| s.engine_config().directions)
-        .unwrap_or_default()
-}
-
-/// One line per completed generation: best and mean of each objective, front size, HV.
-pub fn generation_line(stats: &GenerationStats, names: &[String], dirs: &[Direction]) -> String {
-    let mut line = format!("gen {:>4}", stats.generation);
-    for (i, o) in stats.objectives.iter().enumerate() {
-        let name = names.get(i).map_or("f", String::as_str);
-        let best = match dirs.get(i) {
-            Some(Direction::Minimize) => o.min,
-            _ => o.max,
-        };
-        line.push_str(&format!("  {name} best {best:.4} mean {:.4}", o.mean));
-    }
-    line.push_str(&format!("  front {}", stats.front_size));
-    if let Some(hv) = stats.hypervolume {
-        line.push_str(&format!("  hv {hv:.5}"));
-    }
-    if stats.failed > 0 {
-        line.push_str(&format!("  failed {}", stats.failed));
-    }
-    line
-}
-
-/// Follows a run until it ends, with a progress bar per generation; returns its end state.
-pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Result<RunSummary> {
-    let mut stream = client
-        .watch_run(pb::WatchRunRequest { run_id })
-        .await
-        .map_err(status_error)?
-        .into_inner();
-    let tty = std::io::stderr().is_terminal();
-    let style = |unit: &str| {
-        ProgressStyle::with_template(&format!(
-            "{{prefix}} [{{bar:30}}] {{pos}}/{{len}} {unit}  {{elapsed_precise}} (eta {{eta}})"
-        ))
-        .expect("valid template")
-        .progress_chars("=> ")
-    };
-    let mut study = false;
-    let new_bar = |generation: u32, len: u64, study: bool| {
-        let bar = if tty {
-            ProgressBar::new(len)
-        } else {
-            ProgressBar::hidden()
-        };
-        if study {
-            bar.set_style(style("closed loops"));
-            bar.set_prefix("study");
-        } else {
-            bar.set_style(style("evaluations"));
-            bar.set_prefix(format!("gen {generation:>4}"));
-        }
-        bar
-    };
-    let mut names = Vec::new();
-    let mut dirs = Vec::new();
-    let mut bar: Option<ProgressBar> = None;
-    let mut shown_generation: Option<u32> = None;
-    let mut last: Option<RunSummary> = None;
-    let say = |bar: &Option<ProgressBar>, line: String| match bar {
-        Some(b) if tty => b.println(line),
-        _ => eprintln!("{line}"),
-    };
-    while let Some(event) = stream.message().await.map_err(status_error)? {
-        match event.event {
-            Some(pb::run_event::Event::Snapshot(run)) => {
-                let summary = RunSummary::try_from(&run)?;
-                names = summary.objective_names.clone();
-                dirs = directions(&summary);
-                study = is_study(&summary);
-                if study {
-                    eprintln!(
-                        "run {} {:?}: {}/{} closed loops",
-                        summary.run_id,
-                        summary.name,
-                        summary.evaluations,
-                        summary.evaluations_total
-                    );
-                } else {
-                    eprintln!(
-                        "run {} {:?}: generation {}/{}, {}/{} evaluations",
-                        summary.run_id,
-                        summary.name,
-                        summary.generation,
-                        summary.generations,
-                        summary.evaluations,
-                        summary.evaluations_total
-                    );
-                }
-                for h in &summary.history {
-                    eprintln!("{}", generation_line(h, &names, &dirs));
-                }
-                if !summary.state.is_terminal() {
-                    let b = new_bar(summary.generation, summary.population_size as u64, study);
-                    let told = summary
-                        .evaluations
-                        .saturating_sub(summary.population_size as u64 * summary.generation as u64);
-                    b.set_position(told);
-                    bar = Some(b);
-                    shown_generation = Some(summary.generation);
-                }
-                last = Some(summary);
-            }
-            Some(pb::run_event::Event::Progress(p)) => {
-                if shown_generation != Some(p.generation) {
-                    if let Some(b) = bar.take() {
-                        b.finish_and_clear();
-                    }
-                    bar = Some(new_bar(p.generation, p.total as u64, study));
-                    shown_generation = Some(p.generation);
-                }
-                if let Some(b) = &bar {
-                    b.set_position(p.done as u64);
-                }
-            }
-            Some(pb::run_event::Event::GenerationCompleted(stats)) => {
-                let stats = GenerationStats::from(&stats);
-                say(&bar, generation_line(&stats, &names, &dirs));
-                if let Some(b) = bar.take() {
-                    b.finish_and_clear();
-                }
-                shown_generation = None;
-            }
-            Some(pb::run_event::Event::Ended(run)) => {
-                if let Some(b) = bar.take() {
-                    b.finish_and_clear();
-                }
-                return Ok(RunSummary::try_from(&run)?);
-            }
-            None => {}
-        }
-    }
-    if let Some(b) = bar.take() {
-        b.finish_and_clear();
-    }
-    match last {
-        Some(s) if s.state.is_terminal() => Ok(s),
-        _ => bail!("the watch stream ended before the run did (the coordinator stopped?)"),
-    }
-}
-
 /// A study run for people: state, progress, digest, and how many loops reached each attractor.
 fn print_study(r: &RunResults) {
     let s = &r.summary;

@@ -55,6 +55,7 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
             pb::SubmitRunRequest {
                 spec_toml: text,
                 subject: Vec::new(),
+                ..Default::default()
             },
         )
         .await?;

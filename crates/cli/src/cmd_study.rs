@@ -346,6 +346,9 @@ fn connect_args(args: &StudyArgs) -> Option<ConnectArgs> {
         token: args.token.clone(),
         tls_ca: args.tls_ca.clone(),
         tls_domain: None,
+        tls_cert: None,
+        tls_key: None,
+        token_file: None,
     })
 }
 
@@ -416,6 +419,7 @@ async fn run_level(
         pb::SubmitRunRequest {
             spec_toml: text.clone(),
             subject: run.subject.bytes.clone(),
+            ..Default::default()
         },
     )
     .await?;

@@ -1,5 +1,6 @@
 //! The `mfprc` command: a thin shell over the domain crates (argument parsing, files, progress).
 
+mod cli_error;
 mod cmd_client;
 mod cmd_evolve;
 mod cmd_optimize;
@@ -13,6 +14,7 @@ mod plots;
 mod robot_file;
 mod study_files;
 mod study_plots;
+mod watch;
 
 use clap::{Parser, Subcommand};
 
@@ -47,14 +49,19 @@ enum Command {
     Show(cmd_client::ShowArgs),
     /// Cancel a run.
     Cancel(cmd_client::RunArgs),
+    /// Delete an ended run and everything the coordinator stored of it.
+    Delete(cmd_client::RunArgs),
     /// Write a run's front, population and every evaluation as CSV and JSON.
     Export(cmd_client::ExportArgs),
     /// Ask a coordinator's grpc.health.v1 service whether it is serving (exit 0 if so).
     Health(cmd_client::HealthArgs),
 }
 
-fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+fn main() -> std::process::ExitCode {
+    cli_error::finish(run(Cli::parse()))
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate(args) => cmd_simulate::run(args),
         Command::Reproduce(args) => cmd_reproduce::run(args),
@@ -66,6 +73,7 @@ fn main() -> anyhow::Result<()> {
         Command::Runs(args) => cmd_client::run_runs(args),
         Command::Show(args) => cmd_client::run_show(args),
         Command::Cancel(args) => cmd_client::run_cancel(args),
+        Command::Delete(args) => cmd_client::run_delete(args),
         Command::Export(args) => cmd_client::run_export(args),
         Command::Health(args) => cmd_client::run_health(args),
     }

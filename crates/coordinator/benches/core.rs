@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use mfprc_coordinator::core::{Core, CoreConfig};
-use mfprc_coordinator::store::{Durability, Store};
+use mfprc_coordinator::store::{Store, StoreOptions};
 use mfprc_proto::{Job, JobResult, RunSpec};
 
 fn spec(pop: usize, generations: u32) -> RunSpec {
@@ -67,7 +67,8 @@ fn bench(c: &mut Criterion) {
         b.iter_batched(
             || {
                 let dir = tempfile::tempdir().unwrap();
-                let store = Store::open(&dir.path().join("b.sqlite"), Durability::Normal).unwrap();
+                let store =
+                    Store::open(&dir.path().join("b.sqlite"), StoreOptions::default()).unwrap();
                 (dir, store)
             },
             |(_dir, mut store)| run(64, 20, Some(&mut store)),

@@ -8,7 +8,7 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 
 use crate::core::CoreConfig;
-use crate::store::Durability;
+use crate::store::{Durability, StoreOptions};
 
 /// Every setting of a coordinator daemon.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -32,6 +32,13 @@ pub struct CoordinatorConfig {
     pub max_attempts: u32,
     /// Answer identical phenotypes under identical evaluation configs from earlier results.
     pub result_cache: bool,
+    /// Most results held in the cache (least recently used evicted; each holds its
+    /// diagnostics, ~1-2 KB for an MF-PRC evaluation).
+    pub cache_entries: usize,
+    /// Engine checkpoints kept per run (the newest; older ones are deleted).
+    pub checkpoints_kept: u32,
+    /// Serve Prometheus metrics (`/metrics`) and `/healthz` over HTTP here; none: off.
+    pub metrics_listen: Option<SocketAddr>,
     /// `human` or `json` log lines.
     pub log_format: LogFormat,
     /// TLS (rustls); absent: plain HTTP/2.
@@ -83,6 +90,9 @@ impl Default for CoordinatorConfig {
             heartbeat_interval_s: 5.0,
             max_attempts: 5,
             result_cache: true,
+            cache_entries: 20_000,
+            checkpoints_kept: 2,
+            metrics_listen: None,
             log_format: LogFormat::Human,
             tls: None,
         }
@@ -99,6 +109,7 @@ pub const ENV_VARS: &[(&str, &str)] = &[
     ("MFPRC_TOKEN_FILE", "token_file"),
     ("MFPRC_LEASE_TIMEOUT_S", "lease_timeout_s"),
     ("MFPRC_LOG_FORMAT", "log_format"),
+    ("MFPRC_METRICS_LISTEN", "metrics_listen"),
 ];
 
 impl CoordinatorConfig {
@@ -133,6 +144,12 @@ impl CoordinatorConfig {
         if let Some(v) = var("MFPRC_LOG_FORMAT") {
             self.log_format = v.parse().map_err(|e: String| bad("MFPRC_LOG_FORMAT", e))?;
         }
+        if let Some(v) = var("MFPRC_METRICS_LISTEN") {
+            self.metrics_listen = Some(
+                v.parse()
+                    .map_err(|e| bad("MFPRC_METRICS_LISTEN", format!("{e}")))?,
+            );
+        }
         Ok(())
     }
 
@@ -156,6 +173,12 @@ impl CoordinatorConfig {
                 reason: "must be at most half of lease_timeout_s".into(),
             });
         }
+        if self.checkpoints_kept == 0 {
+            return Err(ConfigError::Invalid {
+                field: "checkpoints_kept",
+                reason: "must be at least 1 (a run resumes from its newest checkpoint)".into(),
+            });
+        }
         if self.max_attempts == 0 {
             return Err(ConfigError::Invalid {
                 field: "max_attempts",
@@ -166,6 +189,14 @@ impl CoordinatorConfig {
         Ok(self)
     }
 
+    /// The store's settings.
+    pub fn store(&self) -> StoreOptions {
+        StoreOptions {
+            durability: self.durability,
+            checkpoints_kept: self.checkpoints_kept,
+        }
+    }
+
     /// The core's settings.
     pub fn core(&self) -> CoreConfig {
         CoreConfig {
@@ -173,6 +204,7 @@ impl CoordinatorConfig {
             heartbeat_interval: Duration::from_secs_f64(self.heartbeat_interval_s),
             max_attempts: self.max_attempts,
             result_cache: self.result_cache,
+            cache_entries: self.cache_entries,
         }
     }
 }

@@ -2,9 +2,14 @@
 //! commands from the async services over a channel, persists what each batch of commands
 //! produced in one transaction, and only then answers them (persist before acknowledge) and
 //! publishes the runs' events. Nothing here runs on the async runtime.
+//!
+//! Time that the process did not run is not held against workers: each batch handles every
+//! queued command (heartbeats included) before leases are checked, and a wake-up later than
+//! the loop asked for (the process was stopped, swapped out or starved) is measured and
+//! forgiven ([`Core::forgive`]), so a pause never evicts healthy workers.
 
 use std::collections::{HashMap, VecDeque};
-use std::sync::mpsc;
+use std::sync::{Arc, Mutex, mpsc};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -13,12 +18,17 @@ use thiserror::Error;
 use tokio::sync::{broadcast, oneshot};
 
 use crate::core::{Action, Assignment, Core, CoreError, CoreStats, LeaseId, ReportAck, WorkerId};
-use crate::store::{Store, StoreError};
+use crate::metrics::CoordinatorMetrics;
+use crate::store::{Store, StoreError, StoreReader};
 
 /// Events buffered per watched run before slow watchers skip some.
 const EVENT_BUFFER: usize = 4096;
 /// Most commands handled (and committed) together.
 const MAX_BATCH: usize = 512;
+/// Longest the loop sleeps without a command (bounds how much a pause is over-forgiven).
+const MAX_SLEEP: Duration = Duration::from_millis(250);
+/// A wake-up this much later than asked counts as a stall.
+const STALL_SLACK: Duration = Duration::from_millis(100);
 
 /// Why a command failed.
 #[derive(Debug, Error)]
@@ -52,7 +62,12 @@ enum Command {
     Submit {
         spec: Box<RunPlan>,
         spec_toml: String,
+        request_id: Option<String>,
         reply: Reply<RunSummary>,
+    },
+    Delete {
+        run_id: RunId,
+        reply: Reply<()>,
     },
     GetRun {
         run_id: RunId,
@@ -71,7 +86,10 @@ enum Command {
     },
     Results {
         run_id: RunId,
-        include_evaluations: bool,
+        /// Read the evaluations here (no reader connection).
+        on_driver: bool,
+        /// Commit what is pending before answering.
+        flush: bool,
         reply: Reply<RunResults>,
     },
     Register {
@@ -106,7 +124,7 @@ enum Command {
         reply: Reply<()>,
     },
     Stats {
-        reply: Reply<CoreStats>,
+        reply: Reply<DriverStats>,
     },
     /// Ends every watch stream and long poll, and refuses new leases (graceful shutdown).
     Drain {
@@ -115,10 +133,24 @@ enum Command {
     Stop,
 }
 
+/// The core's counters and gauges, for metrics and the health check.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DriverStats {
+    pub core: CoreStats,
+    /// Runs by state name (`running`, `finished`, `failed`, `cancelled`).
+    pub runs: Vec<(&'static str, u64)>,
+    pub queued: usize,
+    pub leases: usize,
+    pub workers: usize,
+    pub cached: usize,
+}
+
 /// The async side's handle on the driver (cheap to clone).
 #[derive(Clone, Debug)]
 pub struct Handle {
     tx: mpsc::Sender<Command>,
+    reader: Option<Arc<Mutex<StoreReader>>>,
+    metrics: Arc<CoordinatorMetrics>,
 }
 
 impl std::fmt::Debug for Command {
@@ -144,8 +176,33 @@ impl Handle {
         spec: RunPlan,
         spec_toml: String,
     ) -> Result<RunSummary, DriverError> {
+        self.submit_keyed(spec, spec_toml, None).await
+    }
+    /// Submits with an idempotency key: a retry with the same key and text answers the
+    /// same run.
+    pub async fn submit_keyed(
+        &self,
+        spec: RunPlan,
+        spec_toml: String,
+        request_id: Option<String>,
+    ) -> Result<RunSummary, DriverError> {
         let spec = Box::new(spec);
-        call!(self, Submit { spec, spec_toml })
+        call!(
+            self,
+            Submit {
+                spec,
+                spec_toml,
+                request_id
+            }
+        )
+    }
+    /// Deletes an ended run and its stored rows.
+    pub async fn delete(&self, run_id: RunId) -> Result<(), DriverError> {
+        call!(self, Delete { run_id })
+    }
+    /// The metrics the driver keeps.
+    pub fn metrics(&self) -> &Arc<CoordinatorMetrics> {
+        &self.metrics
     }
     pub async fn get_run(&self, run_id: RunId) -> Result<RunSummary, DriverError> {
         call!(self, GetRun { run_id })
@@ -159,18 +216,33 @@ impl Handle {
     pub async fn cancel(&self, run_id: RunId) -> Result<RunSummary, DriverError> {
         call!(self, Cancel { run_id })
     }
+    /// The run's results; its evaluations (possibly many rows) are read on a blocking
+    /// thread through the read-only connection, not on the driver thread.
     pub async fn results(
         &self,
         run_id: RunId,
         include_evaluations: bool,
     ) -> Result<RunResults, DriverError> {
-        call!(
+        let reader = self.reader.clone().filter(|_| include_evaluations);
+        let on_driver = include_evaluations && reader.is_none();
+        // The driver commits what is pending first, so the reader sees every accepted row.
+        let flush = include_evaluations;
+        let mut results = call!(
             self,
             Results {
                 run_id,
-                include_evaluations
+                on_driver,
+                flush
             }
-        )
+        )?;
+        if let Some(reader) = reader {
+            results.evaluations = tokio::task::spawn_blocking(move || {
+                reader.lock().expect("the reader lock").evaluations(run_id)
+            })
+            .await
+            .map_err(|_| DriverError::Stopped)??;
+        }
+        Ok(results)
     }
     pub async fn register(&self, name: String, capacity: u32) -> Result<Registration, DriverError> {
         call!(self, Register { name, capacity })
@@ -212,7 +284,7 @@ impl Handle {
     pub async fn deregister(&self, worker: WorkerId) -> Result<(), DriverError> {
         call!(self, Deregister { worker })
     }
-    pub async fn stats(&self) -> Result<CoreStats, DriverError> {
+    pub async fn stats(&self) -> Result<DriverStats, DriverError> {
         call!(self, Stats {})
     }
     /// Ends watch streams and long polls; new leases are refused from now on.
@@ -232,16 +304,29 @@ impl Driver {
     /// Starts the thread with a restored core and its store.
     pub fn start(core: Core, store: Store) -> (Driver, Handle) {
         let (tx, rx) = mpsc::channel();
+        let reader = match store.reader() {
+            Ok(r) => r.map(|r| Arc::new(Mutex::new(r))),
+            Err(e) => {
+                tracing::warn!(error = %e, "no read-only connection; results are read on the driver thread");
+                None
+            }
+        };
+        let metrics = Arc::new(CoordinatorMetrics::default());
+        let loop_metrics = metrics.clone();
         let thread = std::thread::Builder::new()
             .name("mfprc-driver".into())
-            .spawn(move || DriverLoop::new(core, store).run(rx))
+            .spawn(move || DriverLoop::new(core, store, loop_metrics).run(rx))
             .expect("the driver thread starts");
         (
             Driver {
                 thread: Some(thread),
                 tx: tx.clone(),
             },
-            Handle { tx },
+            Handle {
+                tx,
+                reader,
+                metrics,
+            },
         )
     }
 
@@ -294,6 +379,7 @@ struct DriverLoop {
     draining: bool,
     /// Actions already committed within the current batch whose events are unpublished.
     committed: Vec<Action>,
+    metrics: Arc<CoordinatorMetrics>,
 }
 
 fn unix_ms() -> i64 {
@@ -303,7 +389,7 @@ fn unix_ms() -> i64 {
 }
 
 impl DriverLoop {
-    fn new(core: Core, store: Store) -> DriverLoop {
+    fn new(core: Core, store: Store, metrics: Arc<CoordinatorMetrics>) -> DriverLoop {
         DriverLoop {
             core,
             store,
@@ -311,6 +397,7 @@ impl DriverLoop {
             watchers: HashMap::new(),
             draining: false,
             committed: Vec::new(),
+            metrics,
         }
     }
 
@@ -318,8 +405,9 @@ impl DriverLoop {
         // Actions of the restore (runs failed or finished while restoring) go first.
         let restored = self.core.drain_actions();
         self.store.apply(&restored)?;
+        // When the loop last finished a batch, and how long it then meant to sleep at most.
+        let mut mark = Instant::now();
         loop {
-            let now = Instant::now();
             let next = [
                 self.core.next_deadline(),
                 self.parked.iter().map(|p| p.deadline).min(),
@@ -327,23 +415,34 @@ impl DriverLoop {
             .into_iter()
             .flatten()
             .min()
-            .map_or(Duration::from_secs(1), |d| d.saturating_duration_since(now))
-            .min(Duration::from_secs(1));
+            .map_or(MAX_SLEEP, |d| d.saturating_duration_since(mark))
+            .min(MAX_SLEEP);
             let mut batch = Vec::new();
             match rx.recv_timeout(next) {
                 Ok(c) => batch.push(c),
                 Err(mpsc::RecvTimeoutError::Timeout) => {}
                 Err(mpsc::RecvTimeoutError::Disconnected) => return Ok(()),
             }
+            let woke = Instant::now();
+            // Later than asked for: nothing ran meanwhile, so no heartbeat could be heard.
+            // The whole gap is forgiven (over-forgiving by at most MAX_SLEEP is harmless).
+            let gap = woke.saturating_duration_since(mark);
+            if gap > next + STALL_SLACK {
+                self.core.forgive(gap);
+                self.metrics.stalls.inc();
+            }
+            let mut drained = false;
             while batch.len() < MAX_BATCH {
                 match rx.try_recv() {
                     Ok(c) => batch.push(c),
-                    Err(_) => break,
+                    Err(_) => {
+                        drained = true;
+                        break;
+                    }
                 }
             }
             let now = Instant::now();
             let now_ms = unix_ms();
-            self.core.tick(now, now_ms);
             let mut replies: Vec<Deferred> = Vec::new();
             let mut watches = Vec::new();
             let mut stop = false;
@@ -353,6 +452,10 @@ impl DriverLoop {
                     Command::Stop => stop = true,
                     c => self.handle(c, now, now_ms, &mut replies),
                 }
+            }
+            // Leases are checked only once every queued heartbeat has been handled.
+            if drained {
+                self.core.tick(now, now_ms);
             }
             self.serve_parked(now, &mut replies);
             let actions = self.core.drain_actions();
@@ -370,6 +473,10 @@ impl DriverLoop {
                 let r = self.subscribe(run_id);
                 let _ = reply.send(r);
             }
+            self.metrics
+                .batch_seconds
+                .observe(now.elapsed().as_secs_f64());
+            mark = Instant::now();
             if stop {
                 for p in self.parked.drain(..) {
                     let _ = p.reply.send(Ok(Vec::new()));
@@ -385,12 +492,18 @@ impl DriverLoop {
             Command::Submit {
                 spec,
                 spec_toml,
+                request_id,
                 reply,
             } => {
                 let r = core
-                    .submit(now_ms, *spec, spec_toml)
-                    .map(|id| core.summary(id).expect("just submitted"))
+                    .submit_keyed(now_ms, *spec, spec_toml, request_id)
+                    .map(|(id, _)| core.summary(id).expect("just submitted"))
                     .map_err(DriverError::from);
+                replies.push(defer(reply, r));
+            }
+            Command::Delete { run_id, reply } => {
+                let r = core.delete(run_id).map_err(DriverError::from);
+                self.watchers.remove(&run_id);
                 replies.push(defer(reply, r));
             }
             Command::GetRun { run_id, reply } => {
@@ -406,26 +519,31 @@ impl DriverLoop {
             }
             Command::Results {
                 run_id,
-                include_evaluations,
+                on_driver,
+                flush,
                 reply,
             } => {
                 let r = match core.results(run_id) {
                     None => Err(DriverError::Core(CoreError::UnknownRun(run_id))),
                     Some(mut results) => {
-                        if include_evaluations {
+                        if on_driver || flush {
                             // Rows of this batch are not committed yet: commit what the
                             // batch has produced so far first, so the answer is current.
                             let pending = core.drain_actions();
                             match self.store.apply(&pending) {
                                 Ok(()) => {
                                     self.committed.extend(pending);
-                                    self.store
-                                        .evaluations(run_id)
-                                        .map(|e| {
-                                            results.evaluations = e;
-                                            results
-                                        })
-                                        .map_err(DriverError::from)
+                                    if on_driver {
+                                        self.store
+                                            .evaluations(run_id)
+                                            .map(|e| {
+                                                results.evaluations = e;
+                                                results
+                                            })
+                                            .map_err(DriverError::from)
+                                    } else {
+                                        Ok(results)
+                                    }
                                 }
                                 Err(e) => Err(DriverError::from(e)),
                             }
@@ -487,9 +605,13 @@ impl DriverLoop {
                 result,
                 reply,
             } => {
+                let duration_s = result.duration_s;
                 let r = core
                     .report(now, now_ms, &worker, lease_id, *result)
                     .map_err(DriverError::from);
+                if matches!(&r, Ok(ack) if ack.accepted) {
+                    self.metrics.evaluation_seconds.observe(duration_s);
+                }
                 replies.push(defer(reply, r));
             }
             Command::Release {
@@ -504,7 +626,18 @@ impl DriverLoop {
                 let r = core.deregister(&worker).map_err(DriverError::from);
                 replies.push(defer(reply, r));
             }
-            Command::Stats { reply } => replies.push(defer(reply, Ok(core.stats()))),
+            Command::Stats { reply } => {
+                let (queued, leases) = core.queue_len();
+                let stats = DriverStats {
+                    core: core.stats(),
+                    runs: core.run_counts(),
+                    queued,
+                    leases,
+                    workers: core.worker_count(),
+                    cached: core.cache_len(),
+                };
+                replies.push(defer(reply, Ok(stats)));
+            }
             Command::Drain { reply } => {
                 self.draining = true;
                 self.watchers.clear();

@@ -7,10 +7,12 @@
 //! * [`service`]: the gRPC services and the one error-to-status mapping.
 //! * [`server`]: start-up (restore), health, reflection, TLS, token, graceful shutdown.
 //! * [`config`]: the daemon's configuration (TOML + environment).
+//! * [`metrics`]: the Prometheus metrics (served by `mfprc_ops` when enabled).
 
 pub mod config;
 pub mod core;
 pub mod driver;
+pub mod metrics;
 mod plan;
 pub mod server;
 pub mod service;
@@ -20,4 +22,4 @@ pub use config::{ConfigError, CoordinatorConfig, LogFormat, TlsConfig};
 pub use core::{Action, Assignment, Core, CoreConfig, CoreError, CoreStats, LeaseId, WorkerId};
 pub use driver::{DriverError, Handle};
 pub use server::{Coordinator, CoordinatorError};
-pub use store::{Durability, Store, StoreError};
+pub use store::{Durability, Store, StoreError, StoreOptions};

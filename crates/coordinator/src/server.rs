@@ -1,10 +1,18 @@
 //! Starting and stopping a coordinator: open and restore the store, start the driver,
 //! serve both services with health and reflection (optionally over TLS, optionally behind a
 //! token), and shut down gracefully.
+//!
+//! A probe task asks the driver for its stats every second: while it does not answer within
+//! [`DRIVER_PROBE_TIMEOUT`], health says NOT_SERVING, `/healthz` 503 and the systemd
+//! watchdog is not fed (so systemd restarts a coordinator whose driver is stuck).
 
 use std::future::Future;
 use std::net::SocketAddr;
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use mfprc_ops::Notifier;
 
 use mfprc_proto::client::has_token;
 use mfprc_proto::pb;
@@ -20,8 +28,13 @@ use tonic_health::ServingStatus;
 use crate::config::CoordinatorConfig;
 use crate::core::Core;
 use crate::driver::{Driver, Handle};
+use crate::metrics::CoordinatorMetricsSource;
 use crate::service::{ClientService, WorkerService};
 use crate::store::{Store, StoreError};
+
+/// How long the driver may take to answer a probe before the coordinator reports itself
+/// not serving.
+pub const DRIVER_PROBE_TIMEOUT: Duration = Duration::from_secs(2);
 
 /// Why a coordinator could not start or stopped with an error.
 #[derive(Debug, Error)]
@@ -44,18 +57,24 @@ pub enum CoordinatorError {
     Transport(String),
     #[error("the store failed; the coordinator stopped")]
     DriverStopped,
+    #[error("cannot serve metrics on {addr}: {source}")]
+    Metrics {
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
 }
 
 /// A running coordinator (its server runs on the current tokio runtime).
 #[derive(Debug)]
 pub struct Coordinator {
     local_addr: SocketAddr,
+    metrics_addr: Option<SocketAddr>,
     handle: Handle,
     stop: Option<oneshot::Sender<()>>,
     task: JoinHandle<Result<(), CoordinatorError>>,
 }
 
-fn epoch() -> u32 {
+fn epoch() -> u64 {
     let nanos = SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());
@@ -64,7 +83,7 @@ fn epoch() -> u32 {
     let mut z = mixed.wrapping_add(0x9e37_79b9_7f4a_7c15);
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    (z ^ (z >> 31)) as u32
+    z ^ (z >> 31)
 }
 
 fn unix_ms() -> i64 {
@@ -75,9 +94,13 @@ fn unix_ms() -> i64 {
 
 /// Opens the database and restores every stored run into a new core (blocking).
 pub fn restore(config: &CoordinatorConfig) -> Result<(Core, Store), StoreError> {
-    let store = Store::open(&config.database, config.durability)?;
+    let store = Store::open(&config.database, config.store())?;
     let runs = store.load_runs()?;
     let mut core = Core::new(config.core(), epoch());
+    if config.result_cache {
+        let recent = store.recent_evaluations(config.cache_entries)?;
+        core.warm_cache(&recent);
+    }
     core.restore_all(runs, unix_ms());
     Ok((core, store))
 }
@@ -92,6 +115,14 @@ fn read(path: &std::path::Path) -> Result<Vec<u8>, CoordinatorError> {
 impl Coordinator {
     /// Binds `config.listen`, restores the database and starts serving.
     pub async fn start(config: CoordinatorConfig) -> Result<Coordinator, CoordinatorError> {
+        Coordinator::start_with(config, Notifier::default()).await
+    }
+
+    /// Like [`Coordinator::start`], notifying systemd (see [`Coordinator::start_on`]).
+    pub async fn start_with(
+        config: CoordinatorConfig,
+        notifier: Notifier,
+    ) -> Result<Coordinator, CoordinatorError> {
         let listener =
             TcpListener::bind(config.listen)
                 .await
@@ -99,13 +130,15 @@ impl Coordinator {
                     addr: config.listen,
                     source,
                 })?;
-        Coordinator::start_on(config, listener).await
+        Coordinator::start_on(config, listener, notifier).await
     }
 
-    /// Like [`Coordinator::start`] on an already bound listener.
+    /// Like [`Coordinator::start`] on an already bound listener, telling systemd through
+    /// `notifier` when it serves and feeding its watchdog while the driver answers.
     pub async fn start_on(
         config: CoordinatorConfig,
         listener: TcpListener,
+        notifier: Notifier,
     ) -> Result<Coordinator, CoordinatorError> {
         let local_addr = listener
             .local_addr()
@@ -143,6 +176,28 @@ impl Coordinator {
             .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
             .build_v1()
             .map_err(|e| CoordinatorError::Transport(e.to_string()))?;
+
+        let metrics_server = match config.metrics_listen {
+            None => None,
+            Some(addr) => Some(
+                mfprc_ops::serve_metrics(
+                    addr,
+                    Arc::new(CoordinatorMetricsSource {
+                        handle: handle.clone(),
+                    }),
+                )
+                .await
+                .map_err(|source| CoordinatorError::Metrics { addr, source })?,
+            ),
+        };
+        let metrics_addr = metrics_server
+            .as_ref()
+            .map(mfprc_ops::MetricsServer::local_addr);
+        let probe = tokio::spawn(probe_driver(
+            handle.clone(),
+            reporter.clone(),
+            notifier.clone(),
+        ));
 
         let token = config.token.clone();
         let auth = move |request: Request<()>| -> Result<Request<()>, Status> {
@@ -187,7 +242,9 @@ impl Coordinator {
             token = config.token.is_some(),
             "coordinator listening"
         );
+        notifier.ready("serving");
         let task = tokio::spawn(async move {
+            let _metrics_server = metrics_server;
             let mut driver = Some(driver);
             let driver_died = async {
                 loop {
@@ -204,6 +261,8 @@ impl Coordinator {
                     _ = driver_died => { failed = true; }
                 }
                 tracing::info!("shutting down: no new leases, closing streams");
+                probe.abort();
+                notifier.stopping();
                 for name in ["", "mfprc.v1.Coordinator", "mfprc.v1.WorkerHub"] {
                     reporter
                         .set_service_status(name, ServingStatus::NotServing)
@@ -227,10 +286,16 @@ impl Coordinator {
         });
         Ok(Coordinator {
             local_addr,
+            metrics_addr,
             handle,
             stop: Some(stop_tx),
             task,
         })
+    }
+
+    /// The address of its metrics endpoint, when it serves one.
+    pub fn metrics_addr(&self) -> Option<SocketAddr> {
+        self.metrics_addr
     }
 
     /// The address it listens on.
@@ -262,6 +327,52 @@ impl Coordinator {
         tokio::select! {
             _ = signal => self.shutdown().await,
             r = &mut self.task => r.unwrap_or_else(|e| Err(CoordinatorError::Transport(e.to_string()))),
+        }
+    }
+}
+
+/// Asks the driver for its stats every second: health and the systemd watchdog follow
+/// whether it answers in time.
+async fn probe_driver(
+    handle: Handle,
+    reporter: tonic_health::server::HealthReporter,
+    notifier: Notifier,
+) {
+    let mut serving = true;
+    let mut last_watchdog = tokio::time::Instant::now();
+    let watchdog = notifier.watchdog_interval();
+    loop {
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        let answered = matches!(
+            tokio::time::timeout(DRIVER_PROBE_TIMEOUT, handle.stats()).await,
+            Ok(Ok(_))
+        );
+        handle
+            .metrics()
+            .driver_responsive
+            .store(answered, Ordering::Relaxed);
+        if answered != serving {
+            serving = answered;
+            let status = if answered {
+                tracing::info!("the driver answers again: serving");
+                ServingStatus::Serving
+            } else {
+                tracing::error!(
+                    timeout_s = DRIVER_PROBE_TIMEOUT.as_secs_f64(),
+                    "the driver does not answer: health says NOT_SERVING"
+                );
+                ServingStatus::NotServing
+            };
+            for name in ["", "mfprc.v1.Coordinator", "mfprc.v1.WorkerHub"] {
+                reporter.set_service_status(name, status).await;
+            }
+        }
+        if answered
+            && let Some(every) = watchdog
+            && last_watchdog.elapsed() >= every.saturating_sub(Duration::from_millis(500))
+        {
+            notifier.watchdog();
+            last_watchdog = tokio::time::Instant::now();
         }
     }
 }

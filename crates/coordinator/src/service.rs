@@ -56,6 +56,8 @@ pub fn to_status(e: ServiceError) -> Status {
                     Status::invalid_argument(m)
                 }
                 CoreError::NotYourLease { .. } => Status::permission_denied(m),
+                CoreError::RequestIdReused { .. } => Status::already_exists(m),
+                CoreError::RunNotEnded(_) => Status::failed_precondition(m),
             }
         }
         ServiceError::Driver(DriverError::Store(e)) => Status::internal(e.to_string()),
@@ -105,16 +107,22 @@ impl pb::coordinator_server::Coordinator for ClientService {
     ) -> Result<pb::SubmitRunResponse> {
         let request = request.into_inner();
         let (text, subject) = (request.spec_toml, request.subject);
+        let request_id = Some(request.request_id).filter(|k| !k.is_empty());
         ok(async {
             if text.len() > MAX_SPEC_BYTES {
                 return Err(ServiceError::BadRequest(format!(
                     "run spec is larger than {MAX_SPEC_BYTES} bytes"
                 )));
             }
+            if request_id.as_ref().is_some_and(|k| k.chars().count() > 200) {
+                return Err(ServiceError::BadRequest(
+                    "`request_id` is longer than 200 characters".into(),
+                ));
+            }
             let spec = RunPlan::from_submission(&text, &subject).inspect_err(|e| {
                 tracing::info!(field = %e.field, reason = %e.reason, "run spec refused");
             })?;
-            let summary = self.handle.submit(spec, text).await?;
+            let summary = self.handle.submit_keyed(spec, text, request_id).await?;
             Ok(pb::SubmitRunResponse {
                 run: Some((&summary).into()),
             })
@@ -181,6 +189,18 @@ impl pb::coordinator_server::Coordinator for ClientService {
         ok(async { Ok((&self.handle.cancel(run_id).await?).into()) }.await)
     }
 
+    async fn delete_run(
+        &self,
+        request: Request<pb::DeleteRunRequest>,
+    ) -> Result<pb::DeleteRunResponse> {
+        let run_id = request.into_inner().run_id;
+        ok(async {
+            self.handle.delete(run_id).await?;
+            Ok(pb::DeleteRunResponse {})
+        }
+        .await)
+    }
+
     async fn get_results(&self, request: Request<pb::GetResultsRequest>) -> Result<pb::RunResults> {
         let r = request.into_inner();
         ok(async {
@@ -205,7 +225,12 @@ impl pb::worker_hub_server::WorkerHub for WorkerService {
                     r.capacity
                 )));
             }
-            if !r.evaluator_id.is_empty() && r.evaluator_id != mfprc_proto::EVALUATOR_ID {
+            if r.evaluator_id.is_empty() {
+                return Err(ServiceError::Precondition(
+                    "the worker sent no evaluator id: run an mfprc-worker of the coordinator's build".into(),
+                ));
+            }
+            if r.evaluator_id != mfprc_proto::EVALUATOR_ID {
                 tracing::warn!(name = %r.name, worker_evaluator = %r.evaluator_id, evaluator = mfprc_proto::EVALUATOR_ID, "worker with other evaluation code refused");
                 return Err(ServiceError::Precondition(format!(
                     "the worker's evaluation code ({}) differs from the coordinator's ({}): run the same build",

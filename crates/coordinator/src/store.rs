@@ -4,6 +4,16 @@
 //! bit patterns, scalars as REAL (IEEE doubles). The database runs in WAL mode with
 //! `synchronous = NORMAL` by default (a committed transaction survives the process being
 //! killed; `durability = "full"` also survives power loss).
+//!
+//! Storage stays bounded: only the last [`StoreOptions::checkpoints_kept`] engine
+//! checkpoints of a run are kept, ended runs can be deleted, and new databases use
+//! `auto_vacuum = INCREMENTAL` so that a deletion gives its pages back to the file system.
+//! Start-up reads evaluations only of running runs and of ended studies (whose results are
+//! their evaluations); an ended evolution is restored from its final checkpoint, and its
+//! evaluations are read when asked for.
+//!
+//! Schema versions: 1 (the first), 2 adds `runs.request_id` (idempotent submits). A
+//! version-1 database is migrated in place on open; a newer version is refused.
 
 use std::path::Path;
 
@@ -14,7 +24,7 @@ use thiserror::Error;
 
 use crate::core::{Action, StoredRun};
 
-const SCHEMA_VERSION: i64 = 1;
+const SCHEMA_VERSION: i64 = 2;
 
 const SCHEMA: &str = "
 CREATE TABLE IF NOT EXISTS meta (
@@ -29,7 +39,8 @@ CREATE TABLE IF NOT EXISTS runs (
     state            TEXT NOT NULL,
     created_unix_ms  INTEGER NOT NULL,
     finished_unix_ms INTEGER,
-    error            TEXT
+    error            TEXT,
+    request_id       TEXT
 );
 CREATE TABLE IF NOT EXISTS evaluations (
     run_id           INTEGER NOT NULL REFERENCES runs(run_id),
@@ -52,7 +63,25 @@ CREATE TABLE IF NOT EXISTS checkpoints (
     engine     BLOB NOT NULL,
     PRIMARY KEY (run_id, generation)
 );
+CREATE UNIQUE INDEX IF NOT EXISTS runs_request_id ON runs(request_id);
 ";
+
+/// Storage settings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StoreOptions {
+    pub durability: Durability,
+    /// Engine checkpoints kept per run (the newest; at least 1).
+    pub checkpoints_kept: u32,
+}
+
+impl Default for StoreOptions {
+    fn default() -> StoreOptions {
+        StoreOptions {
+            durability: Durability::Normal,
+            checkpoints_kept: 2,
+        }
+    }
+}
 
 /// How hard a commit is made durable.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
@@ -84,6 +113,16 @@ pub enum StoreError {
 #[derive(Debug)]
 pub struct Store {
     conn: Connection,
+    options: StoreOptions,
+    /// The database file (None: in memory).
+    path: Option<std::path::PathBuf>,
+}
+
+/// A second, read-only connection for answers that read many rows (a run's evaluations)
+/// without holding up the driver thread; WAL lets it read while the driver writes.
+#[derive(Debug)]
+pub struct StoreReader {
+    conn: Connection,
 }
 
 fn f64s_to_blob(v: &[f64]) -> Vec<u8> {
@@ -104,35 +143,62 @@ fn blob_to_f64s(b: &[u8]) -> Result<Vec<f64>, StoreError> {
 
 impl Store {
     /// Opens (creating if needed) the database at `path`.
-    pub fn open(path: &Path, durability: Durability) -> Result<Store, StoreError> {
+    pub fn open(path: &Path, options: StoreOptions) -> Result<Store, StoreError> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             let _ = std::fs::create_dir_all(dir);
         }
         let conn = Connection::open(path)?;
-        Store::init(conn, durability, &path.display().to_string())
+        let mut store = Store::init(conn, options, &path.display().to_string())?;
+        store.path = Some(path.to_path_buf());
+        Ok(store)
+    }
+
+    /// A read-only connection to the same database (None for one in memory).
+    pub fn reader(&self) -> Result<Option<StoreReader>, StoreError> {
+        let Some(path) = &self.path else {
+            return Ok(None);
+        };
+        let conn = Connection::open_with_flags(
+            path,
+            rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX,
+        )?;
+        conn.busy_timeout(std::time::Duration::from_secs(10))?;
+        Ok(Some(StoreReader { conn }))
     }
 
     /// A database in memory (tests, benchmarks).
     pub fn open_in_memory() -> Result<Store, StoreError> {
         Store::init(
             Connection::open_in_memory()?,
-            Durability::Normal,
+            StoreOptions::default(),
             ":memory:",
         )
     }
 
-    fn init(conn: Connection, durability: Durability, path: &str) -> Result<Store, StoreError> {
+    fn init(conn: Connection, options: StoreOptions, path: &str) -> Result<Store, StoreError> {
         conn.busy_timeout(std::time::Duration::from_secs(10))?;
+        // Only takes effect on a new, empty database (before the first table).
+        conn.pragma_update(None, "auto_vacuum", "INCREMENTAL")?;
         conn.pragma_update(None, "journal_mode", "WAL")?;
         conn.pragma_update(
             None,
             "synchronous",
-            match durability {
+            match options.durability {
                 Durability::Normal => "NORMAL",
                 Durability::Full => "FULL",
             },
         )?;
         conn.pragma_update(None, "foreign_keys", "ON")?;
+        let had_runs: bool = conn
+            .query_row(
+                "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name = 'runs'",
+                [],
+                |r| r.get::<_, i64>(0),
+            )
+            .map(|n| n > 0)?;
+        if had_runs {
+            migrate_v1(&conn)?;
+        }
         conn.execute_batch(SCHEMA)?;
         let found: Option<String> = conn
             .query_row(
@@ -150,7 +216,13 @@ impl Store {
             }
             Some(v) => {
                 let found = v.parse::<i64>().unwrap_or(-1);
-                if found != SCHEMA_VERSION {
+                if found == 1 {
+                    conn.execute(
+                        "UPDATE meta SET value = ?1 WHERE key = 'schema_version'",
+                        [SCHEMA_VERSION.to_string()],
+                    )?;
+                    tracing::info!(database = path, "schema migrated from version 1 to 2");
+                } else if found != SCHEMA_VERSION {
                     return Err(StoreError::Schema {
                         path: path.to_string(),
                         found,
@@ -159,7 +231,11 @@ impl Store {
                 }
             }
         }
-        Ok(Store { conn })
+        Ok(Store {
+            conn,
+            options,
+            path: None,
+        })
     }
 
     /// Carries out the persisting actions in one transaction (events are skipped).
@@ -167,6 +243,7 @@ impl Store {
         if !actions.iter().any(|a| !matches!(a, Action::Event { .. })) {
             return Ok(());
         }
+        let mut deleted = false;
         let tx = self.conn.transaction()?;
         for action in actions {
             match action {
@@ -176,12 +253,22 @@ impl Store {
                     spec_toml,
                     spec_json,
                     created_unix_ms,
+                    request_id,
                 } => {
                     tx.prepare_cached(
-                        "INSERT INTO runs (run_id, name, spec_toml, spec_json, state, created_unix_ms)
-                         VALUES (?1, ?2, ?3, ?4, 'running', ?5)",
+                        "INSERT INTO runs (run_id, name, spec_toml, spec_json, state, created_unix_ms, request_id)
+                         VALUES (?1, ?2, ?3, ?4, 'running', ?5, ?6)",
                     )?
-                    .execute(params![*run_id as i64, name, spec_toml, spec_json, created_unix_ms])?;
+                    .execute(params![*run_id as i64, name, spec_toml, spec_json, created_unix_ms, request_id])?;
+                }
+                Action::DeleteRun { run_id } => {
+                    for table in ["evaluations", "checkpoints", "runs"] {
+                        tx.execute(
+                            &format!("DELETE FROM {table} WHERE run_id = ?1"),
+                            [*run_id as i64],
+                        )?;
+                    }
+                    deleted = true;
                 }
                 Action::UpdateRun {
                     run_id,
@@ -225,18 +312,28 @@ impl Store {
                         "INSERT OR REPLACE INTO checkpoints (run_id, generation, engine) VALUES (?1, ?2, ?3)",
                     )?
                     .execute(params![*run_id as i64, generation, engine])?;
+                    let keep = self.options.checkpoints_kept.max(1);
+                    tx.prepare_cached(
+                        "DELETE FROM checkpoints WHERE run_id = ?1 AND generation + ?2 <= ?3",
+                    )?
+                    .execute(params![*run_id as i64, keep, generation])?;
                 }
                 Action::Event { .. } => {}
             }
         }
         tx.commit()?;
+        if deleted {
+            // Hands freed pages back to the file system (a no-op without auto_vacuum).
+            self.conn.execute_batch("PRAGMA incremental_vacuum;")?;
+        }
         Ok(())
     }
 
     /// Every stored run with its latest checkpoint and evaluations, in run-id order.
     pub fn load_runs(&self) -> Result<Vec<StoredRun>, StoreError> {
         let mut stmt = self.conn.prepare(
-            "SELECT run_id, spec_json, spec_toml, state, created_unix_ms, finished_unix_ms, error
+            "SELECT run_id, spec_json, spec_toml, state, created_unix_ms, finished_unix_ms, error,
+                    request_id, (SELECT COUNT(*) FROM evaluations e WHERE e.run_id = runs.run_id AND e.cached)
              FROM runs ORDER BY run_id",
         )?;
         let rows = stmt.query_map([], |r| {
@@ -248,11 +345,14 @@ impl Store {
                 r.get::<_, i64>(4)?,
                 r.get::<_, Option<i64>>(5)?,
                 r.get::<_, Option<String>>(6)?,
+                r.get::<_, Option<String>>(7)?,
+                r.get::<_, i64>(8)?,
             ))
         })?;
         let mut out = Vec::new();
         for row in rows {
-            let (run_id, spec_json, spec_toml, state, created, finished, error) = row?;
+            let (run_id, spec_json, spec_toml, state, created, finished, error, request_id, hits) =
+                row?;
             let run_id = run_id as RunId;
             let state = RunState::parse(&state).ok_or_else(|| StoreError::Corrupt {
                 table: "runs",
@@ -266,6 +366,14 @@ impl Store {
                     |r| r.get(0),
                 )
                 .optional()?;
+            // An ended evolution is whole in its final checkpoint: its evaluations are
+            // read only when a client asks for them.
+            let lazy = state.is_terminal() && checkpoint.is_some();
+            let evaluations = if lazy {
+                Vec::new()
+            } else {
+                self.evaluations(run_id)?
+            };
             out.push(StoredRun {
                 run_id,
                 spec_json,
@@ -274,8 +382,10 @@ impl Store {
                 created_unix_ms: created,
                 finished_unix_ms: finished,
                 error,
+                request_id,
+                cache_hits: hits as u64,
                 checkpoint,
-                evaluations: self.evaluations(run_id)?,
+                evaluations,
             });
         }
         Ok(out)
@@ -283,66 +393,126 @@ impl Store {
 
     /// Every stored evaluation of a run, in candidate order.
     pub fn evaluations(&self, run_id: RunId) -> Result<Vec<EvaluationRecord>, StoreError> {
-        let mut stmt = self.conn.prepare_cached(
-            "SELECT candidate_id, generation, genes, objectives, failure, worker_id, lease_id,
-                    duration_s, cached, diagnostics_json, cache_key
-             FROM evaluations WHERE run_id = ?1 ORDER BY candidate_id",
+        evaluations(&self.conn, run_id)
+    }
+
+    /// The newest `limit` valid evaluations, newest first (to warm the result cache).
+    pub fn recent_evaluations(&self, limit: usize) -> Result<Vec<EvaluationRecord>, StoreError> {
+        let mut stmt = self.conn.prepare(
+            "SELECT run_id, candidate_id FROM evaluations WHERE objectives IS NOT NULL
+             ORDER BY rowid DESC LIMIT ?1",
         )?;
-        let rows = stmt.query_map([run_id as i64], |r| {
-            Ok((
-                r.get::<_, i64>(0)?,
-                r.get::<_, u32>(1)?,
-                r.get::<_, Vec<u8>>(2)?,
-                r.get::<_, Option<Vec<u8>>>(3)?,
-                r.get::<_, Option<String>>(4)?,
-                r.get::<_, String>(5)?,
-                r.get::<_, i64>(6)?,
-                r.get::<_, f64>(7)?,
-                r.get::<_, bool>(8)?,
-                r.get::<_, String>(9)?,
-                r.get::<_, Vec<u8>>(10)?,
-            ))
-        })?;
-        let mut out = Vec::new();
-        for row in rows {
-            let (
-                cand,
-                generation,
-                genes,
-                objectives,
-                failure,
-                worker_id,
-                lease,
-                dur,
-                cached,
-                diag,
-                key,
-            ) = row?;
-            let cache_key: [u8; 32] =
-                key.as_slice().try_into().map_err(|_| StoreError::Corrupt {
-                    table: "evaluations",
-                    reason: format!("cache key of {} bytes", key.len()),
-                })?;
-            out.push(EvaluationRecord {
-                run_id,
-                candidate_id: CandidateId(cand as u64),
-                generation,
-                genes: blob_to_f64s(&genes)?,
-                outcome: match objectives {
-                    Some(b) => Outcome::Objectives(blob_to_f64s(&b)?),
-                    None => Outcome::Failed,
-                },
-                failure,
-                worker_id,
-                lease_id: lease as u64,
-                duration_s: dur,
-                cached,
-                diagnostics_json: diag,
-                cache_key: CacheKey(cache_key),
-            });
+        let keys: Vec<(i64, i64)> = stmt
+            .query_map([limit as i64], |r| Ok((r.get(0)?, r.get(1)?)))?
+            .collect::<Result<_, _>>()?;
+        let mut out = Vec::with_capacity(keys.len());
+        for (run_id, candidate) in keys {
+            out.extend(evaluation_rows(
+                &self.conn,
+                "WHERE run_id = ?1 AND candidate_id = ?2",
+                params![run_id, candidate],
+                run_id as RunId,
+            )?);
         }
         Ok(out)
     }
+
+    /// Number of checkpoints stored for a run.
+    pub fn checkpoint_count(&self, run_id: RunId) -> Result<u64, StoreError> {
+        Ok(self.conn.query_row(
+            "SELECT COUNT(*) FROM checkpoints WHERE run_id = ?1",
+            [run_id as i64],
+            |r| r.get::<_, i64>(0),
+        )? as u64)
+    }
+}
+
+impl StoreReader {
+    /// Every stored evaluation of a run, in candidate order.
+    pub fn evaluations(&self, run_id: RunId) -> Result<Vec<EvaluationRecord>, StoreError> {
+        evaluations(&self.conn, run_id)
+    }
+}
+
+/// Adds `runs.request_id` to a version-1 database (idempotent).
+fn migrate_v1(conn: &Connection) -> Result<(), StoreError> {
+    let has: bool = conn
+        .prepare("SELECT 1 FROM pragma_table_info('runs') WHERE name = 'request_id'")?
+        .exists([])?;
+    if !has {
+        conn.execute_batch("ALTER TABLE runs ADD COLUMN request_id TEXT;")?;
+    }
+    Ok(())
+}
+
+fn evaluations(conn: &Connection, run_id: RunId) -> Result<Vec<EvaluationRecord>, StoreError> {
+    evaluation_rows(conn, "WHERE run_id = ?1", params![run_id as i64], run_id)
+}
+
+fn evaluation_rows(
+    conn: &Connection,
+    filter: &str,
+    args: &[&dyn rusqlite::ToSql],
+    run_id: RunId,
+) -> Result<Vec<EvaluationRecord>, StoreError> {
+    let mut stmt = conn.prepare_cached(&format!(
+        "SELECT candidate_id, generation, genes, objectives, failure, worker_id, lease_id,
+                    duration_s, cached, diagnostics_json, cache_key
+             FROM evaluations {filter} ORDER BY candidate_id"
+    ))?;
+    let rows = stmt.query_map(args, |r| {
+        Ok((
+            r.get::<_, i64>(0)?,
+            r.get::<_, u32>(1)?,
+            r.get::<_, Vec<u8>>(2)?,
+            r.get::<_, Option<Vec<u8>>>(3)?,
+            r.get::<_, Option<String>>(4)?,
+            r.get::<_, String>(5)?,
+            r.get::<_, i64>(6)?,
+            r.get::<_, f64>(7)?,
+            r.get::<_, bool>(8)?,
+            r.get::<_, String>(9)?,
+            r.get::<_, Vec<u8>>(10)?,
+        ))
+    })?;
+    let mut out = Vec::new();
+    for row in rows {
+        let (
+            cand,
+            generation,
+            genes,
+            objectives,
+            failure,
+            worker_id,
+            lease,
+            dur,
+            cached,
+            diag,
+            key,
+        ) = row?;
+        let cache_key: [u8; 32] = key.as_slice().try_into().map_err(|_| StoreError::Corrupt {
+            table: "evaluations",
+            reason: format!("cache key of {} bytes", key.len()),
+        })?;
+        out.push(EvaluationRecord {
+            run_id,
+            candidate_id: CandidateId(cand as u64),
+            generation,
+            genes: blob_to_f64s(&genes)?,
+            outcome: match objectives {
+                Some(b) => Outcome::Objectives(blob_to_f64s(&b)?),
+                None => Outcome::Failed,
+            },
+            failure,
+            worker_id,
+            lease_id: lease as u64,
+            duration_s: dur,
+            cached,
+            diagnostics_json: diag,
+            cache_key: CacheKey(cache_key),
+        });
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -374,6 +544,7 @@ mod tests {
                     spec_toml: String::new(),
                     spec_json: "{}".into(),
                     created_unix_ms: 5,
+                    request_id: None,
                 },
                 Action::StoreEvaluation(Box::new(record.clone())),
                 Action::StoreCheckpoint {

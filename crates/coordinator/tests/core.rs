@@ -76,6 +76,7 @@ fn config() -> CoreConfig {
         heartbeat_interval: Duration::from_secs(2),
         max_attempts: 5,
         result_cache: true,
+        cache_entries: 100_000,
     }
 }
 

@@ -75,12 +75,17 @@ pub fn has_token<T>(request: &Request<T>, token: &str) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
-/// TLS settings of a client: the CA that signed the coordinator's certificate and, when the
-/// address is not the certificate's name, the name to check.
+/// TLS settings of a client: the CA that signed the coordinator's certificate, when the
+/// address is not the certificate's name the name to check, and for a coordinator that
+/// requires client certificates (mutual TLS) this client's certificate and key.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ClientTls {
     pub ca_cert: PathBuf,
     pub domain: Option<String>,
+    /// PEM certificate chain presented to the coordinator.
+    pub cert: Option<PathBuf>,
+    /// PEM private key of `cert`.
+    pub key: Option<PathBuf>,
 }
 
 /// Why a channel could not be set up.
@@ -134,6 +139,20 @@ pub fn endpoint(address: &str, tls: Option<&ClientTls>) -> Result<Endpoint, Conn
             ClientTlsConfig::new().ca_certificate(Certificate::from_pem(read_pem(&tls.ca_cert)?));
         if let Some(d) = &tls.domain {
             config = config.domain_name(d.clone());
+        }
+        match (&tls.cert, &tls.key) {
+            (Some(cert), Some(key)) => {
+                config = config.identity(tonic::transport::Identity::from_pem(
+                    read_pem(cert)?,
+                    read_pem(key)?,
+                ));
+            }
+            (None, None) => {}
+            _ => {
+                return Err(ConnectError::Tls(
+                    "a client certificate needs both the certificate and its key".into(),
+                ));
+            }
         }
         ep = ep
             .tls_config(config)

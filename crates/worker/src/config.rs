@@ -29,8 +29,11 @@ pub struct WorkerConfig {
     pub poll_wait_ms: u32,
     /// `human` or `json` log lines (read by the binary).
     pub log_format: String,
-    /// TLS: the CA of the coordinator's certificate (and the name to check).
+    /// TLS: the CA of the coordinator's certificate (and the name to check), and this
+    /// worker's certificate for a coordinator that requires one (mutual TLS).
     pub tls: Option<WorkerTls>,
+    /// Serve Prometheus metrics (`/metrics`) and `/healthz` over HTTP here; none: off.
+    pub metrics_listen: Option<std::net::SocketAddr>,
 }
 
 /// TLS settings of a worker.
@@ -40,6 +43,12 @@ pub struct WorkerTls {
     pub ca_cert: PathBuf,
     #[serde(default)]
     pub domain: Option<String>,
+    /// PEM client certificate (mutual TLS); needs `key`.
+    #[serde(default)]
+    pub cert: Option<PathBuf>,
+    /// PEM private key of `cert`.
+    #[serde(default)]
+    pub key: Option<PathBuf>,
 }
 
 impl Default for WorkerConfig {
@@ -55,6 +64,7 @@ impl Default for WorkerConfig {
             poll_wait_ms: 5000,
             log_format: "human".into(),
             tls: None,
+            metrics_listen: None,
         }
     }
 }
@@ -69,6 +79,7 @@ pub const ENV_VARS: &[(&str, &str)] = &[
     ("MFPRC_CAPACITY", "capacity"),
     ("MFPRC_WORKER_NAME", "name"),
     ("MFPRC_LOG_FORMAT", "log_format"),
+    ("MFPRC_METRICS_LISTEN", "metrics_listen"),
 ];
 
 impl WorkerConfig {
@@ -99,6 +110,12 @@ impl WorkerConfig {
         }
         if let Some(v) = var("MFPRC_LOG_FORMAT") {
             self.log_format = v;
+        }
+        if let Some(v) = var("MFPRC_METRICS_LISTEN") {
+            self.metrics_listen = Some(v.parse().map_err(|e| ConfigError::Env {
+                name: "MFPRC_METRICS_LISTEN".into(),
+                message: format!("{e}"),
+            })?);
         }
         Ok(())
     }
@@ -133,6 +150,14 @@ impl WorkerConfig {
                 reason: format!("must be human or json, got {:?}", self.log_format),
             });
         }
+        if let Some(t) = &self.tls
+            && t.cert.is_some() != t.key.is_some()
+        {
+            return Err(ConfigError::Invalid {
+                field: "tls.cert",
+                reason: "a client certificate needs both `tls.cert` and `tls.key`".into(),
+            });
+        }
         if self.name.is_none() {
             let host = std::fs::read_to_string("/etc/hostname")
                 .ok()
@@ -160,6 +185,8 @@ impl WorkerConfig {
         self.tls.as_ref().map(|t| ClientTls {
             ca_cert: t.ca_cert.clone(),
             domain: t.domain.clone(),
+            cert: t.cert.clone(),
+            key: t.key.clone(),
         })
     }
 }

@@ -1,6 +1,10 @@
 //! The worker loop: connect (with backoff), register, pull leased jobs up to capacity, run
 //! them on blocking threads, report results, heartbeat; on shutdown stop pulling, finish or
 //! hand back what is held, and deregister.
+//!
+//! It gives up (returns an error, so the binary exits non-zero) only when retrying cannot
+//! help: the token or certificate is refused, or the coordinator refuses this worker's
+//! build; an unreachable or restarting coordinator is waited out.
 
 use std::collections::BTreeSet;
 use std::future::Future;
@@ -8,6 +12,7 @@ use std::pin::Pin;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use mfprc_ops::{Counter, Exposition, Gauge, Histogram, MetricsSource, Notifier};
 use mfprc_proto::client::connect;
 use mfprc_proto::{Job, JobResult, WorkerHubClient, pb};
 use thiserror::Error;
@@ -27,6 +32,78 @@ pub enum WorkerError {
     Setup(String),
     #[error("the coordinator refused this worker: {0}")]
     Refused(String),
+    #[error("cannot serve metrics on {addr}: {source}")]
+    Metrics {
+        addr: std::net::SocketAddr,
+        source: std::io::Error,
+    },
+}
+
+/// What a worker exposes while it runs (its `/metrics` when enabled).
+#[derive(Debug)]
+pub struct WorkerMetrics {
+    pub capacity: Gauge,
+    pub busy_slots: Gauge,
+    pub evaluations: Counter,
+    pub accepted: Counter,
+    pub evaluation_seconds: Histogram,
+    pub connected: Gauge,
+}
+
+impl Default for WorkerMetrics {
+    fn default() -> WorkerMetrics {
+        WorkerMetrics {
+            capacity: Gauge::default(),
+            busy_slots: Gauge::default(),
+            evaluations: Counter::default(),
+            accepted: Counter::default(),
+            evaluation_seconds: Histogram::new(mfprc_ops::metrics::EVALUATION_BUCKETS),
+            connected: Gauge::default(),
+        }
+    }
+}
+
+impl MetricsSource for WorkerMetrics {
+    fn render(&self) -> Pin<Box<dyn Future<Output = String> + Send + '_>> {
+        Box::pin(async move {
+            Exposition::default()
+                .gauge(
+                    "mfprc_worker_capacity",
+                    "Evaluations this worker runs at once.",
+                    self.capacity.get() as f64,
+                )
+                .gauge(
+                    "mfprc_worker_busy_slots",
+                    "Evaluations running now.",
+                    self.busy_slots.get() as f64,
+                )
+                .gauge(
+                    "mfprc_worker_connected",
+                    "1 while registered with a coordinator.",
+                    self.connected.get() as f64,
+                )
+                .counter(
+                    "mfprc_worker_evaluations_total",
+                    "Evaluations finished.",
+                    self.evaluations.get(),
+                )
+                .counter(
+                    "mfprc_worker_accepted_total",
+                    "Results the coordinator accepted.",
+                    self.accepted.get(),
+                )
+                .histogram(
+                    "mfprc_worker_evaluation_seconds",
+                    "Seconds per evaluation.",
+                    &self.evaluation_seconds,
+                )
+                .finish()
+        })
+    }
+
+    fn healthy(&self) -> bool {
+        true
+    }
 }
 
 /// Counters of a worker's life, returned when it stops.
@@ -87,6 +164,50 @@ pub async fn run(
     config: WorkerConfig,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> Result<WorkerStats, WorkerError> {
+    run_notifying(config, shutdown, Notifier::default()).await
+}
+
+/// Like [`run`], telling systemd through `notifier` once first registered and feeding its
+/// watchdog while the worker loop runs.
+pub async fn run_notifying(
+    config: WorkerConfig,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+    notifier: Notifier,
+) -> Result<WorkerStats, WorkerError> {
+    let metrics = Arc::new(WorkerMetrics::default());
+    metrics.capacity.set(config.capacity() as u64);
+    let _metrics_server = match config.metrics_listen {
+        None => None,
+        Some(addr) => Some(
+            mfprc_ops::serve_metrics(addr, metrics.clone())
+                .await
+                .map_err(|source| WorkerError::Metrics { addr, source })?,
+        ),
+    };
+    let _watchdog = notifier.watchdog_interval().map(|every| {
+        let notifier = notifier.clone();
+        tokio::spawn(async move {
+            loop {
+                tokio::time::sleep(every).await;
+                notifier.watchdog();
+            }
+        })
+    });
+    let result = run_loop(config, shutdown, &notifier, &metrics).await;
+    notifier.stopping();
+    if let Some(w) = _watchdog {
+        w.abort();
+    }
+    result
+}
+
+async fn run_loop(
+    config: WorkerConfig,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+    notifier: &Notifier,
+    metrics: &Arc<WorkerMetrics>,
+) -> Result<WorkerStats, WorkerError> {
+    let mut ready = false;
     let (stop_tx, stop_rx) = watch::channel(false);
     tokio::spawn(async move {
         shutdown.await;
@@ -130,6 +251,16 @@ pub async fn run(
             Err(s) if s.code() == Code::Unauthenticated => {
                 return Err(WorkerError::Unauthenticated);
             }
+            // Another build, or a malformed registration: retrying cannot help.
+            Err(s)
+                if matches!(
+                    s.code(),
+                    Code::FailedPrecondition | Code::InvalidArgument | Code::PermissionDenied
+                ) =>
+            {
+                tracing::error!(message = s.message(), "the coordinator refused this worker");
+                return Err(WorkerError::Refused(s.message().to_string()));
+            }
             Err(s) => {
                 tracing::warn!(code = ?s.code(), message = s.message(), "registration failed; retrying");
                 if wait_or_stop(backoff.next(), &stop_rx).await {
@@ -140,6 +271,11 @@ pub async fn run(
         };
         backoff.reset();
         stats.sessions += 1;
+        if !ready {
+            ready = true;
+            notifier.ready("registered");
+        }
+        metrics.connected.set(1);
         tracing::info!(worker_id = %reg.worker_id, coordinator = %config.coordinator, capacity = config.capacity(), "registered");
         let session = Session {
             client,
@@ -149,8 +285,11 @@ pub async fn run(
             capacity: config.capacity() as usize,
             poll_wait_ms: config.poll_wait_ms,
             drain_timeout: config.drain_timeout(),
+            metrics: metrics.clone(),
         };
-        match session.run(stop_rx.clone(), &mut stats).await {
+        let end = session.run(stop_rx.clone(), &mut stats).await;
+        metrics.connected.set(0);
+        match end {
             SessionEnd::Stopped => return Ok(stats),
             SessionEnd::Lost(reason) => {
                 tracing::warn!(%reason, "lost the coordinator; reconnecting");
@@ -182,6 +321,7 @@ struct Session {
     capacity: usize,
     poll_wait_ms: u32,
     drain_timeout: Duration,
+    metrics: Arc<WorkerMetrics>,
 }
 
 type Acquire =
@@ -252,14 +392,18 @@ impl Session {
                         tracing::error!(worker_id = %self.worker_id, "an evaluation task failed");
                         continue;
                     };
+                    self.metrics.busy_slots.dec();
                     let Some(result) = result else {
                         // The evaluation panicked: keep no claim on the lease; it expires.
                         held.lock().expect("lock").remove(&lease_id);
                         continue;
                     };
                     stats.evaluated += 1;
+                    self.metrics.evaluations.inc();
+                    self.metrics.evaluation_seconds.observe(result.duration_s);
                     if self.report(lease_id, &result).await {
                         stats.accepted += 1;
+                        self.metrics.accepted.inc();
                     }
                     held.lock().expect("lock").remove(&lease_id);
                 }
@@ -312,6 +456,7 @@ impl Session {
     ) {
         let lease_id = item.lease_id;
         held.lock().expect("lock").insert(lease_id);
+        self.metrics.busy_slots.inc();
         let job: Result<Job, _> = item
             .job
             .ok_or(mfprc_proto::ConvertError::Missing("job"))

@@ -10,5 +10,5 @@ pub mod daemon;
 pub mod execute;
 
 pub use config::{ConfigError, WorkerConfig, WorkerTls};
-pub use daemon::{WorkerError, WorkerStats, run};
+pub use daemon::{WorkerError, WorkerMetrics, WorkerStats, run, run_notifying};
 pub use execute::execute;

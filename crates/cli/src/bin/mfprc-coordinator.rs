@@ -3,6 +3,9 @@
 //! Settings come from the TOML file (`--config`), then `MFPRC_*` environment variables, then
 //! flags. `--addr-file` writes the bound address once listening (useful with port 0).
 
+#[allow(dead_code)]
+#[path = "../cli_error.rs"]
+mod cli_error;
 #[path = "../logging.rs"]
 mod logging;
 
@@ -56,6 +59,9 @@ struct Args {
     /// Write the bound address (host:port) to this file once listening.
     #[arg(long)]
     addr_file: Option<PathBuf>,
+    /// Serve Prometheus metrics at http://ADDR/metrics (and /healthz); off by default.
+    #[arg(long)]
+    metrics_listen: Option<SocketAddr>,
 }
 
 fn config(args: &Args) -> anyhow::Result<CoordinatorConfig> {
@@ -88,6 +94,9 @@ fn config(args: &Args) -> anyhow::Result<CoordinatorConfig> {
     if let Some(v) = args.log_format {
         c.log_format = v;
     }
+    if let Some(v) = args.metrics_listen {
+        c.metrics_listen = Some(v);
+    }
     if let (Some(cert), Some(key)) = (&args.tls_cert, &args.tls_key) {
         c.tls = Some(TlsConfig {
             cert: cert.clone(),
@@ -98,16 +107,20 @@ fn config(args: &Args) -> anyhow::Result<CoordinatorConfig> {
     Ok(c.finish()?)
 }
 
-fn main() -> anyhow::Result<()> {
-    let args = Args::parse();
+fn main() -> std::process::ExitCode {
+    cli_error::finish(run(Args::parse()))
+}
+
+fn run(args: Args) -> anyhow::Result<()> {
     let config = config(&args)?;
+    let notifier = mfprc_ops::Notifier::from_env(|k| std::env::var(k).ok());
     logging::init(config.log_format == LogFormat::Json);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
         .context("starting the async runtime")?;
     runtime.block_on(async {
-        let coordinator = Coordinator::start(config).await?;
+        let coordinator = Coordinator::start_with(config, notifier).await?;
         if let Some(path) = &args.addr_file {
             let tmp = path.with_extension("tmp");
             std::fs::write(&tmp, coordinator.local_addr().to_string())

@@ -2,8 +2,12 @@
 //!
 //! Settings come from the TOML file (`--config`), then `MFPRC_*` environment variables, then
 //! flags. On SIGTERM it stops taking work, finishes what it runs (up to the drain timeout)
-//! or hands it back, and exits 0.
+//! or hands it back, and exits 0. It exits 1 with the reason when the coordinator refuses
+//! it (token, certificate, another build): restarting would not help.
 
+#[allow(dead_code)]
+#[path = "../cli_error.rs"]
+mod cli_error;
 #[path = "../logging.rs"]
 mod logging;
 
@@ -47,6 +51,15 @@ struct Args {
     /// Name to check in the coordinator's certificate.
     #[arg(long, requires = "tls_ca")]
     tls_domain: Option<String>,
+    /// Client certificate (PEM) for a coordinator that requires one (mutual TLS).
+    #[arg(long, requires_all = ["tls_key", "tls_ca"])]
+    tls_cert: Option<PathBuf>,
+    /// The client certificate's private key (PEM).
+    #[arg(long, requires = "tls_cert")]
+    tls_key: Option<PathBuf>,
+    /// Serve Prometheus metrics at http://ADDR/metrics (and /healthz); off by default.
+    #[arg(long)]
+    metrics_listen: Option<std::net::SocketAddr>,
 }
 
 fn config(args: &Args) -> anyhow::Result<WorkerConfig> {
@@ -80,21 +93,34 @@ fn config(args: &Args) -> anyhow::Result<WorkerConfig> {
         c.tls = Some(WorkerTls {
             ca_cert: ca.clone(),
             domain: args.tls_domain.clone(),
+            cert: args.tls_cert.clone(),
+            key: args.tls_key.clone(),
         });
+    }
+    if let Some(v) = args.metrics_listen {
+        c.metrics_listen = Some(v);
     }
     Ok(c.finish()?)
 }
 
-fn main() -> anyhow::Result<()> {
-    let args = Args::parse();
+fn main() -> std::process::ExitCode {
+    cli_error::finish(run(Args::parse()))
+}
+
+fn run(args: Args) -> anyhow::Result<()> {
     let config = config(&args)?;
+    let notifier = mfprc_ops::Notifier::from_env(|k| std::env::var(k).ok());
     logging::init(config.log_format == "json");
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
         .context("starting the async runtime")?;
-    let stats = runtime.block_on(mfprc_worker::run(config, logging::shutdown_signal()));
+    let stats = runtime.block_on(mfprc_worker::run_notifying(
+        config,
+        logging::shutdown_signal(),
+        notifier,
+    ));
     // Evaluations handed back may still be running on blocking threads: do not wait for them.
     runtime.shutdown_background();
     let stats = stats?;

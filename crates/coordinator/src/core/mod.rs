@@ -24,22 +24,25 @@
 //!   evaluated what, or on restarts.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
-use std::time::{Duration, Instant};
-
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use mfprc_nsga2::{CandidateId, Engine, Outcome, TellProgress};
 use mfprc_proto::{
-    CacheKey, EvaluationRecord, Job, JobResult, RunEvent, RunId, RunPlan, RunResults, RunState,
-    RunSummary,
+    CacheKey, EvaluationRecord, Job, RunEvent, RunId, RunPlan, RunResults, RunState, RunSummary,
 };
 
 use crate::plan::Plan;
 pub use crate::plan::{decode_engine, encode_engine};
+use cache::ResultCache;
 use thiserror::Error;
 
-/// A lease's id: the coordinator process's epoch in the high 32 bits, a counter below, so
-/// ids from before a restart never match.
+mod cache;
+mod workers;
+
+/// A lease's id: a bijective 64-bit mix of the coordinator process's epoch plus a 64-bit
+/// counter, so ids never repeat within a process and ids from before a restart do not
+/// match (barring a 2^-64 coincidence).
 pub type LeaseId = u64;
 
 /// A worker's id as handed out by [`Core::register`].
@@ -56,6 +59,8 @@ pub struct CoreConfig {
     pub max_attempts: u32,
     /// Answer identical phenotypes under identical configs from earlier results.
     pub result_cache: bool,
+    /// Most results the cache holds (least recently used evicted first).
+    pub cache_entries: usize,
 }
 
 impl Default for CoreConfig {
@@ -65,6 +70,7 @@ impl Default for CoreConfig {
             heartbeat_interval: Duration::from_secs(5),
             max_attempts: 5,
             result_cache: true,
+            cache_entries: 100_000,
         }
     }
 }
@@ -79,7 +85,11 @@ pub enum Action {
         spec_toml: String,
         spec_json: String,
         created_unix_ms: i64,
+        /// The client's idempotency key, if it sent one.
+        request_id: Option<String>,
     },
+    /// Remove an ended run and everything stored of it.
+    DeleteRun { run_id: RunId },
     /// A run changed state.
     UpdateRun {
         run_id: RunId,
@@ -125,6 +135,10 @@ pub struct StoredRun {
     pub created_unix_ms: i64,
     pub finished_unix_ms: Option<i64>,
     pub error: Option<String>,
+    /// The idempotency key it was submitted with.
+    pub request_id: Option<String>,
+    /// Its stored evaluations answered from the cache.
+    pub cache_hits: u64,
     /// The latest engine checkpoint (None: the run's initial engine).
     pub checkpoint: Option<Vec<u8>>,
     /// Every stored evaluation of the run.
@@ -147,12 +161,17 @@ pub enum CoreError {
     InvalidResult { lease_id: LeaseId, reason: String },
     #[error("lease {lease_id} belongs to another worker")]
     NotYourLease { lease_id: LeaseId },
+    #[error("request id {request_id:?} was used for run {run_id} with a different spec")]
+    RequestIdReused { request_id: String, run_id: RunId },
+    #[error("run {0} is still running: cancel it first")]
+    RunNotEnded(RunId),
 }
 
 #[derive(Debug)]
 struct Run {
     plan: Plan,
     spec_toml: String,
+    request_id: Option<String>,
     state: RunState,
     created_unix_ms: i64,
     finished_unix_ms: Option<i64>,
@@ -173,8 +192,15 @@ struct WorkEntry {
     waiters: Vec<(RunId, CandidateId)>,
     lease: Option<LeaseId>,
     seq: u64,
+    /// Leases that expired (the worker went silent or died).
     attempts: u32,
+    /// Results refused (malformed or `unsupported`), and the last reason.
+    refusals: u32,
+    refusal: Option<String>,
+    /// Workers that must not get this entry again (they sent a refused result).
     excluded: HashSet<WorkerId>,
+    /// Since when every registered worker is excluded (the entry cannot be served).
+    stuck_since: Option<Instant>,
 }
 
 #[derive(Debug)]
@@ -219,22 +245,26 @@ pub struct CoreStats {
     pub refused_reports: u64,
     pub expired_leases: u64,
     pub cache_hits: u64,
+    /// Times the driver found it had not run (the process paused) and forgave the time.
+    pub stalls: u64,
 }
 
 /// The coordinator's state machine (module docs).
 #[derive(Debug)]
 pub struct Core {
     config: CoreConfig,
-    epoch: u32,
+    epoch: u64,
     runs: BTreeMap<RunId, Run>,
     work: HashMap<CacheKey, WorkEntry>,
     queue: BTreeSet<(u64, CacheKey)>,
     next_seq: u64,
     leases: HashMap<LeaseId, Lease>,
     workers: BTreeMap<WorkerId, Worker>,
-    cache: HashMap<CacheKey, Cached>,
+    cache: ResultCache,
+    /// Idempotency keys of submitted runs.
+    request_ids: HashMap<String, RunId>,
     next_run_id: RunId,
-    next_lease: u32,
+    next_lease: u64,
     next_worker: u64,
     actions: Vec<Action>,
     stats: CoreStats,
@@ -243,7 +273,12 @@ pub struct Core {
 impl Core {
     /// An empty core. `epoch` tells this process's lease and worker ids apart from those of
     /// earlier processes (the shell picks it at random).
-    pub fn new(config: CoreConfig, epoch: u32) -> Core {
+    pub fn new(config: CoreConfig, epoch: u64) -> Core {
+        let cache_entries = if config.result_cache {
+            config.cache_entries
+        } else {
+            0
+        };
         Core {
             config,
             epoch,
@@ -253,7 +288,8 @@ impl Core {
             next_seq: 0,
             leases: HashMap::new(),
             workers: BTreeMap::new(),
-            cache: HashMap::new(),
+            cache: ResultCache::new(cache_entries),
+            request_ids: HashMap::new(),
             next_run_id: 1,
             next_lease: 0,
             next_worker: 0,
@@ -287,6 +323,27 @@ impl Core {
         (self.queue.len(), self.leases.len())
     }
 
+    /// Runs by state, every state listed.
+    pub fn run_counts(&self) -> Vec<(&'static str, u64)> {
+        [
+            RunState::Running,
+            RunState::Finished,
+            RunState::Failed,
+            RunState::Cancelled,
+        ]
+        .into_iter()
+        .map(|state| {
+            let n = self.runs.values().filter(|r| r.state == state).count();
+            (state.as_str(), n as u64)
+        })
+        .collect()
+    }
+
+    /// Results held in the cache.
+    pub fn cache_len(&self) -> usize {
+        self.cache.len()
+    }
+
     /// Registered workers.
     pub fn worker_count(&self) -> usize {
         self.workers.len()
@@ -300,7 +357,13 @@ impl Core {
             .values()
             .map(|w| w.last_seen + self.config.lease_timeout)
             .min();
-        lease.into_iter().chain(worker).min()
+        let stuck = self
+            .work
+            .values()
+            .filter_map(|e| e.stuck_since)
+            .map(|t| t + self.config.lease_timeout)
+            .min();
+        lease.into_iter().chain(worker).chain(stuck).min()
     }
 
     // ----- runs -----
@@ -312,6 +375,31 @@ impl Core {
         spec: impl Into<RunPlan>,
         spec_toml: String,
     ) -> Result<RunId, CoreError> {
+        self.submit_keyed(now_unix_ms, spec, spec_toml, None)
+            .map(|(id, _)| id)
+    }
+
+    /// Like [`Core::submit`] with the client's idempotency key: a key seen before with the
+    /// same spec text answers the run it created (`false`: not new); with another text it
+    /// is refused.
+    pub fn submit_keyed(
+        &mut self,
+        now_unix_ms: i64,
+        spec: impl Into<RunPlan>,
+        spec_toml: String,
+        request_id: Option<String>,
+    ) -> Result<(RunId, bool), CoreError> {
+        if let Some(key) = &request_id
+            && let Some(&run_id) = self.request_ids.get(key)
+        {
+            return match self.runs.get(&run_id) {
+                Some(run) if run.spec_toml == spec_toml => Ok((run_id, false)),
+                _ => Err(CoreError::RequestIdReused {
+                    request_id: key.clone(),
+                    run_id,
+                }),
+            };
+        }
         let spec: RunPlan = spec.into();
         let spec_json = spec.to_json();
         let plan = Plan::new(spec, None).map_err(CoreError::Engine)?;
@@ -323,6 +411,7 @@ impl Core {
             spec_toml: spec_toml.clone(),
             spec_json,
             created_unix_ms: now_unix_ms,
+            request_id: request_id.clone(),
         });
         if let Some(engine) = plan.checkpoint() {
             self.actions.push(Action::StoreCheckpoint {
@@ -332,11 +421,15 @@ impl Core {
             });
         }
         tracing::info!(run_id, name = %plan.name(), kind = plan.kind(), evaluations = plan.total_evaluations(), "run submitted");
+        if let Some(key) = &request_id {
+            self.request_ids.insert(key.clone(), run_id);
+        }
         self.runs.insert(
             run_id,
             Run {
                 plan,
                 spec_toml,
+                request_id,
                 state: RunState::Running,
                 created_unix_ms: now_unix_ms,
                 finished_unix_ms: None,
@@ -348,23 +441,25 @@ impl Core {
             },
         );
         self.schedule(run_id, now_unix_ms);
-        Ok(run_id)
+        Ok((run_id, true))
     }
 
     /// Restores every stored run (at start-up): first the result cache from all of them,
     /// then each run in id order (see [`Core::restore_run`]).
     pub fn restore_all(&mut self, runs: Vec<StoredRun>, now_unix_ms: i64) {
-        if self.config.result_cache {
-            for record in runs.iter().flat_map(|r| &r.evaluations) {
-                if record.outcome.is_valid() {
-                    self.cache
-                        .entry(record.cache_key)
-                        .or_insert_with(|| Cached::of(record));
-                }
-            }
-        }
+        self.warm_cache(runs.iter().rev().flat_map(|r| r.evaluations.iter().rev()));
         for run in runs {
             self.restore_run(run, now_unix_ms);
+        }
+    }
+
+    /// Fills the result cache from stored evaluations, newest first, up to its capacity.
+    pub fn warm_cache<'a>(&mut self, newest_first: impl IntoIterator<Item = &'a EvaluationRecord>) {
+        for record in newest_first {
+            if record.outcome.is_valid() {
+                self.cache
+                    .insert_if_absent(record.cache_key, || Cached::of(record));
+            }
         }
     }
 
@@ -386,27 +481,23 @@ impl Core {
                 return run_id;
             }
         };
+        if let Some(key) = &stored.request_id {
+            self.request_ids.insert(key.clone(), run_id);
+        }
         let mut run = Run {
             plan,
             spec_toml: stored.spec_toml,
+            request_id: stored.request_id,
             state: stored.state,
             created_unix_ms: stored.created_unix_ms,
             finished_unix_ms: stored.finished_unix_ms,
             error: stored.error,
-            cache_hits: 0,
+            cache_hits: stored.cache_hits,
             dispatched: 0,
             tracked: HashSet::new(),
             stored: HashMap::new(),
         };
         for record in stored.evaluations {
-            if record.cached {
-                run.cache_hits += 1;
-            }
-            if self.config.result_cache && record.outcome.is_valid() {
-                self.cache
-                    .entry(record.cache_key)
-                    .or_insert_with(|| Cached::of(&record));
-            }
             run.stored.insert(record.candidate_id, record);
         }
         let running = run.state == RunState::Running;
@@ -465,6 +556,7 @@ impl Core {
             Run {
                 plan: Plan::placeholder(),
                 spec_toml: stored.spec_toml.clone(),
+                request_id: stored.request_id.clone(),
                 state,
                 created_unix_ms: stored.created_unix_ms,
                 finished_unix_ms: stored.finished_unix_ms,
@@ -488,18 +580,7 @@ impl Core {
         }
         run.state = RunState::Cancelled;
         run.finished_unix_ms = Some(now_unix_ms);
-        run.tracked.clear();
-        let orphaned: Vec<CacheKey> = self
-            .work
-            .iter_mut()
-            .filter_map(|(key, entry)| {
-                entry.waiters.retain(|(r, _)| *r != run_id);
-                entry.waiters.is_empty().then_some(*key)
-            })
-            .collect();
-        for key in orphaned {
-            self.drop_entry(key);
-        }
+        self.drop_work_of(run_id);
         self.actions.push(Action::UpdateRun {
             run_id,
             state: RunState::Cancelled,
@@ -513,6 +594,42 @@ impl Core {
         });
         tracing::info!(run_id, "run cancelled");
         Ok(summary)
+    }
+
+    /// Deletes an ended run: it is forgotten and its rows removed from the store.
+    pub fn delete(&mut self, run_id: RunId) -> Result<(), CoreError> {
+        let run = self
+            .runs
+            .get(&run_id)
+            .ok_or(CoreError::UnknownRun(run_id))?;
+        if !run.state.is_terminal() {
+            return Err(CoreError::RunNotEnded(run_id));
+        }
+        if let Some(key) = &run.request_id {
+            self.request_ids.remove(key);
+        }
+        self.runs.remove(&run_id);
+        self.actions.push(Action::DeleteRun { run_id });
+        tracing::info!(run_id, "run deleted");
+        Ok(())
+    }
+
+    /// Drops the run's queued and leased work (entries others wait for stay).
+    fn drop_work_of(&mut self, run_id: RunId) {
+        if let Some(run) = self.runs.get_mut(&run_id) {
+            run.tracked.clear();
+        }
+        let orphaned: Vec<CacheKey> = self
+            .work
+            .iter_mut()
+            .filter_map(|(key, entry)| {
+                entry.waiters.retain(|(r, _)| *r != run_id);
+                entry.waiters.is_empty().then_some(*key)
+            })
+            .collect();
+        for key in orphaned {
+            self.drop_entry(key);
+        }
     }
 
     /// Removes an entry nobody waits for, revoking its lease.
@@ -614,6 +731,7 @@ impl Core {
                     );
                 }
                 if let Some(hit) = self.cache.get(&key) {
+                    let hit = &hit;
                     let record = EvaluationRecord {
                         run_id,
                         candidate_id: id,
@@ -649,7 +767,10 @@ impl Core {
                                 lease: None,
                                 seq,
                                 attempts: 0,
+                                refusals: 0,
+                                refusal: None,
                                 excluded: HashSet::new(),
+                                stuck_since: None,
                             },
                         );
                         self.queue.insert((seq, key));
@@ -789,6 +910,8 @@ impl Core {
         run.state = RunState::Failed;
         run.finished_unix_ms = Some(now_unix_ms);
         run.error = Some(error.clone());
+        tracing::error!(run_id, %error, "run failed");
+        self.drop_work_of(run_id);
         self.actions.push(Action::UpdateRun {
             run_id,
             state: RunState::Failed,
@@ -800,356 +923,6 @@ impl Core {
             run_id,
             event: RunEvent::Ended(Box::new(summary)),
         });
-    }
-
-    // ----- workers -----
-
-    /// Registers a worker that evaluates `capacity` jobs at once.
-    pub fn register(&mut self, now: Instant, name: &str, capacity: u32) -> WorkerId {
-        self.next_worker += 1;
-        let id = format!("w{}-{:08x}", self.next_worker, self.epoch);
-        tracing::info!(worker_id = %id, name, capacity, "worker registered");
-        self.workers.insert(
-            id.clone(),
-            Worker {
-                name: name.to_string(),
-                capacity: capacity.max(1),
-                last_seen: now,
-                leases: BTreeSet::new(),
-            },
-        );
-        id
-    }
-
-    /// Removes a worker; its leases are re-queued.
-    pub fn deregister(&mut self, worker: &str) -> Result<(), CoreError> {
-        let w = self
-            .workers
-            .remove(worker)
-            .ok_or_else(|| CoreError::UnknownWorker(worker.to_string()))?;
-        tracing::info!(worker_id = %worker, name = %w.name, leases = w.leases.len(), "worker left");
-        for lease_id in w.leases {
-            self.revoke(lease_id, false);
-        }
-        Ok(())
-    }
-
-    /// Leases up to `max` jobs (bounded by the worker's free capacity), oldest first.
-    pub fn acquire(
-        &mut self,
-        now: Instant,
-        worker: &str,
-        max: u32,
-    ) -> Result<Vec<Assignment>, CoreError> {
-        let w = self
-            .workers
-            .get_mut(worker)
-            .ok_or_else(|| CoreError::UnknownWorker(worker.to_string()))?;
-        w.last_seen = now;
-        let free = (w.capacity as usize).saturating_sub(w.leases.len());
-        let want = free.min(max as usize);
-        let mut out = Vec::new();
-        if want == 0 {
-            return Ok(out);
-        }
-        let mut chosen = Vec::new();
-        for &(seq, key) in &self.queue {
-            if chosen.len() == want {
-                break;
-            }
-            if self.work[&key].excluded.contains(worker) {
-                continue;
-            }
-            chosen.push((seq, key));
-        }
-        let deadline = now + self.config.lease_timeout;
-        for (seq, key) in chosen {
-            self.queue.remove(&(seq, key));
-            self.next_lease = self.next_lease.wrapping_add(1);
-            let lease_id = ((self.epoch as u64) << 32) | self.next_lease as u64;
-            let entry = self.work.get_mut(&key).expect("queued entries exist");
-            entry.lease = Some(lease_id);
-            let (run_id, candidate_id) = entry.waiters[0];
-            self.leases.insert(
-                lease_id,
-                Lease {
-                    key,
-                    worker: worker.to_string(),
-                    deadline,
-                },
-            );
-            if let Some(run) = self.runs.get_mut(&run_id) {
-                run.dispatched += 1;
-            }
-            self.stats.dispatched += 1;
-            out.push(Assignment {
-                lease_id,
-                run_id,
-                candidate_id,
-                job: entry.job.clone(),
-            });
-        }
-        let w = self.workers.get_mut(worker).expect("checked above");
-        for a in &out {
-            w.leases.insert(a.lease_id);
-        }
-        Ok(out)
-    }
-
-    /// Extends the listed leases the worker holds; returns those it no longer holds.
-    pub fn heartbeat(
-        &mut self,
-        now: Instant,
-        worker: &str,
-        leases: &[LeaseId],
-    ) -> Result<Vec<LeaseId>, CoreError> {
-        let w = self
-            .workers
-            .get_mut(worker)
-            .ok_or_else(|| CoreError::UnknownWorker(worker.to_string()))?;
-        w.last_seen = now;
-        let deadline = now + self.config.lease_timeout;
-        let mut revoked = Vec::new();
-        for id in leases {
-            match self.leases.get_mut(id) {
-                Some(l) if l.worker == worker => l.deadline = deadline,
-                _ => revoked.push(*id),
-            }
-        }
-        Ok(revoked)
-    }
-
-    /// Hands leases back (a worker shutting down): their entries are re-queued at once.
-    pub fn release(&mut self, worker: &str, leases: &[LeaseId]) -> Result<(), CoreError> {
-        if !self.workers.contains_key(worker) {
-            return Err(CoreError::UnknownWorker(worker.to_string()));
-        }
-        for id in leases {
-            if self.leases.get(id).is_some_and(|l| l.worker == worker) {
-                self.revoke(*id, false);
-            }
-        }
-        Ok(())
-    }
-
-    /// Revokes a lease and re-queues its entry; `expired` counts an attempt.
-    fn revoke(&mut self, lease_id: LeaseId, expired: bool) -> Option<CacheKey> {
-        let lease = self.leases.remove(&lease_id)?;
-        if let Some(w) = self.workers.get_mut(&lease.worker) {
-            w.leases.remove(&lease_id);
-        }
-        let entry = self.work.get_mut(&lease.key)?;
-        if entry.lease == Some(lease_id) {
-            entry.lease = None;
-            if expired {
-                entry.attempts += 1;
-            }
-            self.queue.insert((entry.seq, lease.key));
-        }
-        Some(lease.key)
-    }
-
-    /// Takes a worker's result for a lease (see the module docs for the rules).
-    pub fn report(
-        &mut self,
-        now: Instant,
-        now_unix_ms: i64,
-        worker: &str,
-        lease_id: LeaseId,
-        result: JobResult,
-    ) -> Result<ReportAck, CoreError> {
-        if let Some(w) = self.workers.get_mut(worker) {
-            w.last_seen = now;
-        }
-        let Some(lease) = self.leases.get(&lease_id) else {
-            self.stats.stale_reports += 1;
-            tracing::debug!(worker_id = %worker, lease_id, "report for an unknown lease ignored");
-            return Ok(ReportAck {
-                accepted: false,
-                reason: "unknown lease (expired, released, revoked or already reported)".into(),
-            });
-        };
-        if lease.worker != worker {
-            self.stats.refused_reports += 1;
-            tracing::warn!(worker_id = %worker, lease_id, owner = %lease.worker, "report for another worker's lease refused");
-            return Err(CoreError::NotYourLease { lease_id });
-        }
-        let key = lease.key;
-        let Some(entry) = self.work.get(&key) else {
-            self.leases.remove(&lease_id);
-            return Ok(ReportAck {
-                accepted: false,
-                reason: "nobody waits for this result any more".into(),
-            });
-        };
-        let problem = if result.unsupported {
-            Some("the worker cannot run this job kind".to_string())
-        } else if result.objectives.len() != entry.n_objectives {
-            Some(format!(
-                "{} objectives, expected {}",
-                result.objectives.len(),
-                entry.n_objectives
-            ))
-        } else if let Some(i) = result.objectives.iter().position(|x| !x.is_finite()) {
-            Some(format!(
-                "objective {i} is not finite ({})",
-                result.objectives[i]
-            ))
-        } else if !(result.duration_s.is_finite() && result.duration_s >= 0.0) {
-            Some(format!("duration {} is not a time", result.duration_s))
-        } else {
-            None
-        };
-        if let Some(reason) = problem {
-            self.stats.refused_reports += 1;
-            tracing::warn!(worker_id = %worker, lease_id, %reason, "malformed result refused; job re-queued");
-            self.revoke(lease_id, false);
-            if let Some(entry) = self.work.get_mut(&key) {
-                entry.excluded.insert(worker.to_string());
-            }
-            return Err(CoreError::InvalidResult { lease_id, reason });
-        }
-        // Accept.
-        self.stats.accepted += 1;
-        self.leases.remove(&lease_id);
-        if let Some(w) = self.workers.get_mut(worker) {
-            w.leases.remove(&lease_id);
-        }
-        let entry = self.work.remove(&key).expect("checked above");
-        self.queue.remove(&(entry.seq, key));
-        let outcome = Outcome::Objectives(result.objectives);
-        if self.config.result_cache {
-            self.cache.insert(
-                key,
-                Cached {
-                    outcome: outcome.clone(),
-                    failure: result.failure.clone(),
-                    diagnostics: Arc::from(result.diagnostics_json.as_str()),
-                },
-            );
-        }
-        self.resolve(
-            entry,
-            key,
-            outcome,
-            result.failure,
-            worker,
-            lease_id,
-            result.duration_s,
-            result.diagnostics_json,
-            now_unix_ms,
-        );
-        Ok(ReportAck {
-            accepted: true,
-            reason: String::new(),
-        })
-    }
-
-    /// Tells an entry's outcome to every candidate waiting for it.
-    #[allow(clippy::too_many_arguments)]
-    fn resolve(
-        &mut self,
-        entry: WorkEntry,
-        key: CacheKey,
-        outcome: Outcome,
-        failure: Option<String>,
-        worker: &str,
-        lease_id: LeaseId,
-        duration_s: f64,
-        diagnostics_json: String,
-        now_unix_ms: i64,
-    ) {
-        let mut advanced_runs = Vec::new();
-        for (i, &(run_id, candidate_id)) in entry.waiters.iter().enumerate() {
-            let Some(run) = self.runs.get_mut(&run_id) else {
-                continue;
-            };
-            let first = i == 0;
-            if !first {
-                run.cache_hits += 1;
-                self.stats.cache_hits += 1;
-            }
-            let record = EvaluationRecord {
-                run_id,
-                candidate_id,
-                generation: run.plan.generation(),
-                genes: entry.job.genes().to_vec(),
-                outcome: outcome.clone(),
-                failure: failure.clone(),
-                worker_id: worker.to_string(),
-                lease_id,
-                duration_s,
-                cached: !first,
-                // Every candidate answered by this evaluation shows its diagnostics.
-                diagnostics_json: diagnostics_json.clone(),
-                cache_key: key,
-            };
-            if self.tell(run_id, candidate_id, record, true, now_unix_ms) {
-                advanced_runs.push(run_id);
-            }
-        }
-        for run_id in advanced_runs {
-            self.schedule(run_id, now_unix_ms);
-        }
-    }
-
-    /// Revokes expired leases and forgets silent workers; entries leased too often are
-    /// recorded failed.
-    pub fn tick(&mut self, now: Instant, now_unix_ms: i64) {
-        let gone: Vec<WorkerId> = self
-            .workers
-            .iter()
-            .filter(|(_, w)| w.last_seen + self.config.lease_timeout <= now)
-            .map(|(id, _)| id.clone())
-            .collect();
-        for id in gone {
-            tracing::warn!(worker_id = %id, "worker stopped heartbeating; its leases are re-queued");
-            if let Some(w) = self.workers.remove(&id) {
-                for lease_id in w.leases {
-                    self.stats.expired_leases += 1;
-                    self.expire(lease_id, now_unix_ms);
-                }
-            }
-        }
-        let expired: Vec<LeaseId> = self
-            .leases
-            .iter()
-            .filter(|(_, l)| l.deadline <= now)
-            .map(|(id, _)| *id)
-            .collect();
-        for lease_id in expired {
-            tracing::warn!(lease_id, "lease expired; job re-queued");
-            self.stats.expired_leases += 1;
-            self.expire(lease_id, now_unix_ms);
-        }
-    }
-
-    fn expire(&mut self, lease_id: LeaseId, now_unix_ms: i64) {
-        let Some(key) = self.revoke(lease_id, true) else {
-            return;
-        };
-        let attempts = self.work.get(&key).map_or(0, |e| e.attempts);
-        if attempts >= self.config.max_attempts {
-            let entry = self.work.remove(&key).expect("revoke found it");
-            self.queue.remove(&(entry.seq, key));
-            tracing::error!(
-                lease_id,
-                attempts,
-                "job abandoned after repeated lease expiry; its candidates are recorded failed"
-            );
-            let failure = Some(format!("abandoned after {attempts} expired leases"));
-            self.resolve(
-                entry,
-                key,
-                Outcome::Failed,
-                failure,
-                "",
-                lease_id,
-                0.0,
-                String::new(),
-                now_unix_ms,
-            );
-        }
     }
 }
 

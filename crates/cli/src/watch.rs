@@ -1,0 +1,167 @@
+//! Following a run live: a progress bar per generation (or for the whole study), a line per
+//! completed generation with best/mean of each objective and the hypervolume.
+
+use std::io::IsTerminal;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use mfprc_nsga2::{Direction, GenerationStats};
+use mfprc_proto::{CoordinatorClient, RunSpec, RunSummary, pb};
+
+use crate::cli_error::{EXIT_DISCONNECTED, exit, status_error};
+use crate::cmd_client::is_study;
+
+pub fn directions(summary: &RunSummary) -> Vec<Direction> {
+    RunSpec::from_toml_str(&summary.spec_toml)
+        .map(|s| s.engine_config().directions)
+        .unwrap_or_default()
+}
+
+/// One line per completed generation: best and mean of each objective, front size, HV.
+pub fn generation_line(stats: &GenerationStats, names: &[String], dirs: &[Direction]) -> String {
+    let mut line = format!("gen {:>4}", stats.generation);
+    for (i, o) in stats.objectives.iter().enumerate() {
+        let name = names.get(i).map_or("f", String::as_str);
+        let best = match dirs.get(i) {
+            Some(Direction::Minimize) => o.min,
+            _ => o.max,
+        };
+        line.push_str(&format!("  {name} best {best:.4} mean {:.4}", o.mean));
+    }
+    line.push_str(&format!("  front {}", stats.front_size));
+    if let Some(hv) = stats.hypervolume {
+        line.push_str(&format!("  hv {hv:.5}"));
+    }
+    if stats.failed > 0 {
+        line.push_str(&format!("  failed {}", stats.failed));
+    }
+    line
+}
+
+/// Follows a run until it ends, with a progress bar per generation; returns its end state.
+pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Result<RunSummary> {
+    let mut stream = client
+        .watch_run(pb::WatchRunRequest { run_id })
+        .await
+        .map_err(status_error)?
+        .into_inner();
+    let tty = std::io::stderr().is_terminal();
+    let style = |unit: &str| {
+        ProgressStyle::with_template(&format!(
+            "{{prefix}} [{{bar:30}}] {{pos}}/{{len}} {unit}  {{elapsed_precise}} (eta {{eta}})"
+        ))
+        .expect("valid template")
+        .progress_chars("=> ")
+    };
+    let mut study = false;
+    let new_bar = |generation: u32, len: u64, study: bool| {
+        let bar = if tty {
+            ProgressBar::new(len)
+        } else {
+            ProgressBar::hidden()
+        };
+        if study {
+            bar.set_style(style("closed loops"));
+            bar.set_prefix("study");
+        } else {
+            bar.set_style(style("evaluations"));
+            bar.set_prefix(format!("gen {generation:>4}"));
+        }
+        bar
+    };
+    let mut names = Vec::new();
+    let mut dirs = Vec::new();
+    let mut bar: Option<ProgressBar> = None;
+    let mut shown_generation: Option<u32> = None;
+    let mut last: Option<RunSummary> = None;
+    let say = |bar: &Option<ProgressBar>, line: String| match bar {
+        Some(b) if tty => b.println(line),
+        _ => eprintln!("{line}"),
+    };
+    let cut_off = |s: tonic::Status| {
+        exit(
+            EXIT_DISCONNECTED,
+            format!("the watch of run {run_id} was cut off: {}", status_error(s)),
+        )
+    };
+    while let Some(event) = stream.message().await.map_err(cut_off)? {
+        match event.event {
+            Some(pb::run_event::Event::Snapshot(run)) => {
+                let summary = RunSummary::try_from(&run)?;
+                names = summary.objective_names.clone();
+                dirs = directions(&summary);
+                study = is_study(&summary);
+                if study {
+                    eprintln!(
+                        "run {} {:?}: {}/{} closed loops",
+                        summary.run_id,
+                        summary.name,
+                        summary.evaluations,
+                        summary.evaluations_total
+                    );
+                } else {
+                    eprintln!(
+                        "run {} {:?}: generation {}/{}, {}/{} evaluations",
+                        summary.run_id,
+                        summary.name,
+                        summary.generation,
+                        summary.generations,
+                        summary.evaluations,
+                        summary.evaluations_total
+                    );
+                }
+                for h in &summary.history {
+                    eprintln!("{}", generation_line(h, &names, &dirs));
+                }
+                if !summary.state.is_terminal() {
+                    let b = new_bar(summary.generation, summary.population_size as u64, study);
+                    let told = summary
+                        .evaluations
+                        .saturating_sub(summary.population_size as u64 * summary.generation as u64);
+                    b.set_position(told);
+                    bar = Some(b);
+                    shown_generation = Some(summary.generation);
+                }
+                last = Some(summary);
+            }
+            Some(pb::run_event::Event::Progress(p)) => {
+                if shown_generation != Some(p.generation) {
+                    if let Some(b) = bar.take() {
+                        b.finish_and_clear();
+                    }
+                    bar = Some(new_bar(p.generation, p.total as u64, study));
+                    shown_generation = Some(p.generation);
+                }
+                if let Some(b) = &bar {
+                    b.set_position(p.done as u64);
+                }
+            }
+            Some(pb::run_event::Event::GenerationCompleted(stats)) => {
+                let stats = GenerationStats::from(&stats);
+                say(&bar, generation_line(&stats, &names, &dirs));
+                if let Some(b) = bar.take() {
+                    b.finish_and_clear();
+                }
+                shown_generation = None;
+            }
+            Some(pb::run_event::Event::Ended(run)) => {
+                if let Some(b) = bar.take() {
+                    b.finish_and_clear();
+                }
+                return Ok(RunSummary::try_from(&run)?);
+            }
+            None => {}
+        }
+    }
+    if let Some(b) = bar.take() {
+        b.finish_and_clear();
+    }
+    match last {
+        Some(s) if s.state.is_terminal() => Ok(s),
+        _ => Err(exit(
+            EXIT_DISCONNECTED,
+            format!(
+                "the watch of run {run_id} ended before the run did (the coordinator stopped?)"
+            ),
+        )),
+    }
+}

@@ -1,0 +1,15 @@
+//! Operations plumbing shared by the mfprc daemons: lock-free metric types rendered in the
+//! Prometheus text format, a minimal HTTP/1.1 endpoint serving them (`/metrics`, `/healthz`),
+//! and systemd `sd_notify` messages (readiness, watchdog) over `$NOTIFY_SOCKET`.
+//!
+//! Nothing here knows about runs or evaluations: the daemons own their metrics and render
+//! them with [`Exposition`].
+
+pub mod http;
+pub mod metrics;
+pub mod systemd;
+
+pub use http::MetricsSource;
+pub use http::{MetricsServer, serve_metrics};
+pub use metrics::{Counter, Exposition, Gauge, Histogram};
+pub use systemd::Notifier;
