@@ -88,11 +88,11 @@ impl EvalObserver for Recorder {
     fn stage(&mut self, stage: Stage) {
         if let Some(previous) = self.current.take() {
             let seconds = self.stage_started.elapsed().as_secs_f64();
-            self.timings.push((format!("{previous:?}"), seconds));
+            self.timings.push((previous.to_string(), seconds));
         }
         self.stage_started = Instant::now();
         self.current = (stage != Stage::Done).then_some(stage);
-        self.progress.set_message(format!("{stage:?}"));
+        self.progress.set_message(stage.to_string());
     }
 
     fn open_loop_step(
@@ -418,6 +418,11 @@ fn draw_figures(dir: &Path, recorder: &Recorder, targets: &[Target; 2]) -> anyho
     Ok(())
 }
 
+/// A bottom face for people: its label 1..20, or "none" while not resting on one.
+fn face(f: Option<u8>) -> String {
+    f.map_or("none".to_string(), |f| f.to_string())
+}
+
 fn print_summary(evaluation: &Evaluation, wall: f64, dir: &Path) {
     let f = &evaluation.fitness;
     println!("results in {}", dir.display());
@@ -428,23 +433,31 @@ fn print_summary(evaluation: &Evaluation, wall: f64, dir: &Path) {
     for (i, name) in ["A", "B"].iter().enumerate() {
         if let Some(o) = &evaluation.open_loop[i] {
             println!(
-                "open loop {name}:   distance {:.3} m, speed {:.4} m/s, path {:.2} m, bottom face {:?}",
-                o.distance, o.speed, o.path_length, o.bottom_face
+                "open loop {name}:   distance {:.3} m, speed {:.4} m/s, path {:.2} m, bottom face {}",
+                o.distance,
+                o.speed,
+                o.path_length,
+                face(o.bottom_face)
             );
         }
     }
     for (i, name) in ["A", "B"].iter().enumerate() {
         if let Some(c) = &evaluation.closed_loop[i] {
-            let error = c.reconstruction.map(|e| e.error);
-            let class = c.classification.map(|c| c.class);
+            let error = c
+                .reconstruction
+                .map_or("not measured".to_string(), |e| format!("{:.4}", e.error));
+            let class = c
+                .classification
+                .map_or("not classified".to_string(), |c| c.class.to_string());
             println!(
-                "closed loop {name}: F3{name} {:?}, class {:?}, distance {:.3} m, bottom face {:?}",
-                error, class, c.distance, c.bottom_face
+                "closed loop {name}: F3{name} {error}, class {class}, distance {:.3} m, bottom face {}",
+                c.distance,
+                face(c.bottom_face)
             );
         }
     }
     for failure in &evaluation.failures {
-        println!("failure: {failure:?}");
+        println!("failure: {failure}");
     }
     println!(
         "{} physics steps in {wall:.2} s ({:.0} steps/s)",

@@ -150,14 +150,28 @@ impl SpecError {
 impl RunSpec {
     /// Parses and validates a run spec from TOML (omitted keys take their defaults).
     pub fn from_toml_str(text: &str) -> Result<RunSpec, SpecError> {
-        let value: toml::Table = toml::from_str(text).map_err(|e| {
+        let mut value: toml::Table = toml::from_str(text).map_err(|e| {
             SpecError::new(
                 "spec",
                 format!("is not valid TOML: {}", e.to_string().trim()),
             )
         })?;
+        check_finite(&value)?;
+        // Every omitted key takes the paper's value, the evaluation's kind included.
+        let kind_given = match value.get_mut("evaluation") {
+            Some(toml::Value::Table(t)) if !t.contains_key("kind") => {
+                t.insert("kind".into(), toml::Value::String("mfprc".into()));
+                false
+            }
+            _ => true,
+        };
+        // Errors inside the evaluation (an internally tagged enum) carry no position:
+        // parse it on its own to name the field.
+        if let Some(e) = evaluation_error(&value) {
+            return Err(e);
+        }
         // Parsing the text directly gives errors with positions, hence field names.
-        if let Err(e) = toml::from_str::<RunSpec>(text) {
+        if kind_given && let Err(e) = toml::from_str::<RunSpec>(text) {
             let mut err = parse_error(&e, Some(&value));
             if err.field == "spec" {
                 err = text_error(&e, text);
@@ -255,9 +269,13 @@ impl RunSpec {
                     ));
                 }
                 if tp.problem().is_none() {
+                    let n = tp.n_obj.map_or("absent".to_string(), |n| n.to_string());
                     return Err(SpecError::new(
                         "evaluation.n_obj",
-                        format!("{:?} is impossible for {}", tp.n_obj, tp.problem),
+                        format!(
+                            "{n} is impossible for {} (ZDT problems have exactly 2 objectives, DTLZ at least 2)",
+                            tp.problem
+                        ),
                     ));
                 }
                 if tp.n_obj.is_some_and(|m| m > 10) {
@@ -270,6 +288,17 @@ impl RunSpec {
                     ));
                 }
             }
+        }
+        if evo.reference_point.is_some() && !hypervolume_affordable(pop, self.n_objectives()) {
+            return Err(SpecError::new(
+                "evolution.reference_point",
+                format!(
+                    "asks for the exact hypervolume of {pop} points in {} objectives every generation, \
+                     which costs about N^(M-2) log N > {MAX_HYPERVOLUME_COST:e} steps: omit it (no hypervolume \
+                     is reported then) or use fewer objectives or a smaller population",
+                    self.n_objectives()
+                ),
+            ));
         }
         if let Some(r) = &evo.reference_point {
             let m = self.n_objectives();
@@ -342,7 +371,12 @@ impl RunSpec {
             generations: self.evolution.generations,
             preset: self.evolution.preset.clone(),
             seed: self.seed,
-            reference_point: Some(self.evolution.reference_point.clone().unwrap_or(reference)),
+            // The default reference is dropped where the exact hypervolume would stall the
+            // coordinator (an explicit one is refused by `validate` there).
+            reference_point: self.evolution.reference_point.clone().or_else(|| {
+                hypervolume_affordable(self.evolution.population_size, reference.len())
+                    .then_some(reference)
+            }),
         }
     }
 
@@ -350,6 +384,69 @@ impl RunSpec {
     pub fn total_evaluations(&self) -> u64 {
         self.evolution.population_size as u64 * (self.evolution.generations as u64 + 1)
     }
+}
+
+/// Largest estimated cost (elementary steps) of one exact hypervolume computation.
+pub const MAX_HYPERVOLUME_COST: f64 = 1e8;
+
+/// Whether the exact hypervolume of `n` points in `m` objectives (`O(N^(M-2) log N)` for
+/// M > 3, `O(N log N)` below) stays within [`MAX_HYPERVOLUME_COST`].
+pub fn hypervolume_affordable(n: usize, m: usize) -> bool {
+    let n = n.max(2) as f64;
+    let cost = n.powi(m.saturating_sub(2).max(1) as i32) * n.log2();
+    cost <= MAX_HYPERVOLUME_COST
+}
+
+/// The first non-finite float of a spec (`nan`, `inf` are legal TOML), as a field error.
+pub(crate) fn check_finite(table: &toml::Table) -> Result<(), SpecError> {
+    fn walk(value: &toml::Value, path: &str) -> Option<(String, f64)> {
+        match value {
+            toml::Value::Float(x) if !x.is_finite() => Some((path.to_string(), *x)),
+            toml::Value::Table(t) => t.iter().find_map(|(k, v)| {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                walk(v, &p)
+            }),
+            toml::Value::Array(items) => items
+                .iter()
+                .enumerate()
+                .find_map(|(i, v)| walk(v, &format!("{path}[{i}]"))),
+            _ => None,
+        }
+    }
+    match walk(&toml::Value::Table(table.clone()), "") {
+        Some((path, x)) => Err(SpecError::new(
+            path,
+            format!("must be a finite number, got {x}"),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The evaluation table parsed on its own, by kind, so an error names its inner field.
+fn evaluation_error(table: &toml::Table) -> Option<SpecError> {
+    let eval = table.get("evaluation")?.as_table()?;
+    let mut inner = eval.clone();
+    let kind = inner.remove("kind")?;
+    let text = toml::to_string(&inner).ok()?;
+    let error = match kind.as_str()? {
+        "mfprc" => toml::from_str::<EvalConfig>(&text).err(),
+        "test_problem" => toml::from_str::<TestProblemSpec>(&text).err(),
+        _ => None,
+    }?;
+    let mut e = parse_error(&error, Some(&inner));
+    if e.field == "spec" {
+        e = text_error(&error, &text);
+    }
+    e.field = if e.field == "spec" {
+        "evaluation".to_string()
+    } else {
+        format!("evaluation.{}", e.field)
+    };
+    Some(e)
 }
 
 /// Checks a run name (evolution or study).
@@ -468,6 +565,62 @@ pub(crate) fn unknown_key(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn non_finite_floats_are_refused_with_their_field() {
+        let e = RunSpec::from_toml_str(
+            "[evaluation]\nkind = \"mfprc\"\n[evaluation.classifier]\nthreshold = nan\n",
+        )
+        .unwrap_err();
+        assert_eq!(e.field, "evaluation.classifier.threshold", "{e}");
+        assert!(e.reason.contains("finite"), "{e}");
+        let e = RunSpec::from_toml_str("[evolution]\nreference_point = [0.0, inf, 1.0]\n")
+            .unwrap_err();
+        assert_eq!(e.field, "evolution.reference_point[1]", "{e}");
+    }
+
+    #[test]
+    fn an_evaluation_table_without_kind_is_the_paper_kind() {
+        let spec = RunSpec::from_toml_str("[evaluation]\nopen_loop_steps = 1000\n").unwrap();
+        assert!(matches!(spec.evaluation, EvaluationSpec::Mfprc(_)));
+        let e = RunSpec::from_toml_str("[evaluation]\nopen_loop_steps = \"many\"\n").unwrap_err();
+        assert_eq!(e.field, "evaluation.open_loop_steps", "{e}");
+        let e = RunSpec::from_toml_str(
+            "[evaluation]\nkind = \"test_problem\"\nproblem = \"zdt1\"\ncost_ms = -1\n",
+        )
+        .unwrap_err();
+        assert_eq!(e.field, "evaluation.cost_ms", "{e}");
+    }
+
+    #[test]
+    fn impossible_objective_counts_read_as_numbers() {
+        let e = RunSpec::from_toml_str(
+            "[evaluation]\nkind = \"test_problem\"\nproblem = \"zdt1\"\nn_obj = 5\n",
+        )
+        .unwrap_err();
+        assert_eq!(e.field, "evaluation.n_obj");
+        assert!(e.reason.starts_with("5 is impossible"), "{e}");
+        assert!(!e.to_string().contains("Some("), "{e}");
+    }
+
+    #[test]
+    fn hypervolume_is_bounded() {
+        let many = "[evolution]\npopulation_size = 1000\n[evaluation]\nkind = \"test_problem\"\nproblem = \"dtlz2\"\nn_obj = 8\n";
+        let spec = RunSpec::from_toml_str(many).unwrap();
+        assert_eq!(spec.engine_config().reference_point, None, "no hypervolume then");
+        let explicit = format!("{many}");
+        let explicit = explicit.replace(
+            "population_size = 1000\n",
+            "population_size = 1000\nreference_point = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n",
+        );
+        let e = RunSpec::from_toml_str(&explicit).unwrap_err();
+        assert_eq!(e.field, "evolution.reference_point");
+        let small = RunSpec::from_toml_str(
+            "[evaluation]\nkind = \"test_problem\"\nproblem = \"dtlz2\"\nn_obj = 4\n",
+        )
+        .unwrap();
+        assert!(small.engine_config().reference_point.is_some());
+    }
 
     #[test]
     fn empty_spec_is_the_paper() {

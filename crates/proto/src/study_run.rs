@@ -213,6 +213,7 @@ impl RunPlan {
                 format!("is not valid TOML: {}", e.to_string().trim()),
             )
         })?;
+        crate::spec::check_finite(&table)?;
         if !table.contains_key("study") {
             if !subject.is_empty() {
                 return Err(SpecError::new(

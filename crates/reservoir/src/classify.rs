@@ -43,6 +43,18 @@ pub enum AttractorClass {
     Other,
 }
 
+impl std::fmt::Display for AttractorClass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            AttractorClass::A => "A",
+            AttractorClass::B => "B",
+            AttractorClass::FixedPoint => "fixed point",
+            AttractorClass::Periodic => "periodic",
+            AttractorClass::Other => "other",
+        })
+    }
+}
+
 /// Thresholds and windows of the classifier; `Default` is Appendix C.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

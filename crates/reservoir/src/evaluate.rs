@@ -82,6 +82,28 @@ pub enum EvalFailure {
     },
 }
 
+impl std::fmt::Display for EvalFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EvalFailure::InvalidConfig { message } => write!(f, "invalid config: {message}"),
+            EvalFailure::InvalidPhenotype { message } => {
+                write!(f, "invalid phenotype: {message}")
+            }
+            EvalFailure::Resting { message } => write!(f, "resting state: {message}"),
+            EvalFailure::OpenLoopDiverged { target, divergence } => {
+                write!(f, "open loop {target}: {divergence}")
+            }
+            EvalFailure::Readout { message } => write!(f, "readout: {message}"),
+            EvalFailure::ClosedLoopDiverged {
+                target,
+                step,
+                reason,
+            } => write!(f, "closed loop {target} diverged at step {step}: {reason}"),
+            EvalFailure::Metric { what, message } => write!(f, "{what}: {message}"),
+        }
+    }
+}
+
 /// Open-loop diagnostics of one simulation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OpenLoopSummary {
@@ -195,6 +217,19 @@ pub enum Stage {
     Metrics,
     /// Finished.
     Done,
+}
+
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stage::Resting => f.write_str("resting state"),
+            Stage::OpenLoop(t) => write!(f, "open loop {t}"),
+            Stage::Training => f.write_str("training"),
+            Stage::ClosedLoop(t) => write!(f, "closed loop {t}"),
+            Stage::Metrics => f.write_str("metrics"),
+            Stage::Done => f.write_str("done"),
+        }
+    }
 }
 
 /// Callbacks during an evaluation, for progress bars, timings and trace recording. Every
