@@ -103,6 +103,10 @@ pub struct CoordinatorOptions {
     pub port: u16,
     /// Serve TLS with this certificate and key; clients trust `ca`.
     pub tls: Option<TlsFiles>,
+    /// With `tls`: require client certificates signed by its CA (mutual TLS).
+    pub require_client_cert: bool,
+    /// Serve metrics on this port of 127.0.0.1.
+    pub metrics_port: Option<u16>,
 }
 
 /// PEM files of a test PKI.
@@ -111,6 +115,9 @@ pub struct TlsFiles {
     pub ca: PathBuf,
     pub cert: PathBuf,
     pub key: PathBuf,
+    /// A client certificate the CA signed (for mutual TLS), and its key.
+    pub client_cert: PathBuf,
+    pub client_key: PathBuf,
 }
 
 impl TlsFiles {
@@ -118,6 +125,15 @@ impl TlsFiles {
         ClientTls {
             ca_cert: self.ca.clone(),
             ..ClientTls::default()
+        }
+    }
+
+    /// Trusting the CA and presenting the client certificate (mutual TLS).
+    pub fn client_with_cert(&self) -> ClientTls {
+        ClientTls {
+            cert: Some(self.client_cert.clone()),
+            key: Some(self.client_key.clone()),
+            ..self.client()
         }
     }
 }
@@ -135,15 +151,59 @@ pub fn make_pki(scratch: &Scratch) -> TlsFiles {
     let params =
         CertificateParams::new(vec!["localhost".to_string(), "127.0.0.1".to_string()]).unwrap();
     let cert = params.signed_by(&key, &issuer).unwrap();
+    let client_key = KeyPair::generate().unwrap();
+    let client_cert = CertificateParams::new(vec!["mfprc-worker".to_string()])
+        .unwrap()
+        .signed_by(&client_key, &issuer)
+        .unwrap();
     let files = TlsFiles {
         ca: scratch.path("ca.pem"),
         cert: scratch.path("coordinator.pem"),
         key: scratch.path("coordinator.key"),
+        client_cert: scratch.path("client.pem"),
+        client_key: scratch.path("client.key"),
     };
     std::fs::write(&files.ca, ca_cert.pem()).unwrap();
     std::fs::write(&files.cert, cert.pem()).unwrap();
     std::fs::write(&files.key, key.serialize_pem()).unwrap();
+    std::fs::write(&files.client_cert, client_cert.pem()).unwrap();
+    std::fs::write(&files.client_key, client_key.serialize_pem()).unwrap();
     files
+}
+
+/// A port of 127.0.0.1 that was free a moment ago.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// `GET http://127.0.0.1:port/path` with a plain TCP exchange; returns (status, body).
+pub async fn http_get(port: u16, path: &str) -> (u16, String) {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let mut s = tokio::net::TcpStream::connect(("127.0.0.1", port))
+        .await
+        .expect("the metrics endpoint accepts");
+    s.write_all(format!("GET {path} HTTP/1.1\r\nHost: localhost\r\n\r\n").as_bytes())
+        .await
+        .unwrap();
+    let mut text = String::new();
+    s.read_to_string(&mut text).await.unwrap();
+    let status = text
+        .split_whitespace()
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    let body = text.split_once("\r\n\r\n").map_or("", |b| b.1).to_string();
+    (status, body)
+}
+
+/// The value of an unlabelled sample `name` in a Prometheus exposition.
+pub fn metric(text: &str, name: &str) -> Option<f64> {
+    text.lines()
+        .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.trim().parse().ok())
 }
 
 impl Default for CoordinatorOptions {
@@ -154,6 +214,8 @@ impl Default for CoordinatorOptions {
             heartbeat_interval_s: 0.2,
             port: 0,
             tls: None,
+            require_client_cert: false,
+            metrics_port: None,
         }
     }
 }
@@ -201,6 +263,12 @@ pub async fn start_coordinator(
             .arg(&tls.cert)
             .arg("--tls-key")
             .arg(&tls.key);
+        if opts.require_client_cert {
+            cmd.arg("--tls-client-ca").arg(&tls.ca);
+        }
+    }
+    if let Some(port) = opts.metrics_port {
+        cmd.arg("--metrics-listen").arg(format!("127.0.0.1:{port}"));
     }
     let mut proc = Proc {
         child: cmd.spawn().expect("the coordinator starts"),
@@ -223,7 +291,13 @@ pub async fn start_coordinator(
     let port = addr.rsplit(':').next().unwrap().parse().unwrap();
     let scheme = if opts.tls.is_some() { "https" } else { "http" };
     let addr = format!("{scheme}://{addr}");
-    let tls = opts.tls.as_ref().map(TlsFiles::client);
+    let tls = opts.tls.as_ref().map(|t| {
+        if opts.require_client_cert {
+            t.client_with_cert()
+        } else {
+            t.client()
+        }
+    });
     wait_healthy(&addr, tls.as_ref()).await;
     CoordinatorProc {
         proc,

@@ -168,6 +168,7 @@ async fn submit_and_wait(
         .submit_run(pb::SubmitRunRequest {
             spec_toml: spec,
             subject: Vec::new(),
+            ..Default::default()
         })
         .await?
         .into_inner()
@@ -286,6 +287,7 @@ async fn main() -> anyhow::Result<()> {
                 .submit_run(pb::SubmitRunRequest {
                     spec_toml: spec,
                     subject: Vec::new(),
+                    ..Default::default()
                 })
                 .await?
                 .into_inner()

@@ -473,9 +473,15 @@ impl DriverLoop {
                 let r = self.subscribe(run_id);
                 let _ = reply.send(r);
             }
-            self.metrics
-                .batch_seconds
-                .observe(now.elapsed().as_secs_f64());
+            let busy = woke.elapsed();
+            self.metrics.batch_seconds.observe(busy.as_secs_f64());
+            // A batch this long was either real work (its queued heartbeats are handled
+            // before the next check anyway) or a pause mid-batch (after which heartbeats
+            // have yet to arrive): either way that time was deaf, and is forgiven.
+            if busy > STALL_SLACK {
+                self.core.forgive(busy);
+                self.metrics.stalls.inc();
+            }
             mark = Instant::now();
             if stop {
                 for p in self.parked.drain(..) {

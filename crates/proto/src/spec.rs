@@ -574,8 +574,8 @@ mod tests {
         .unwrap_err();
         assert_eq!(e.field, "evaluation.classifier.threshold", "{e}");
         assert!(e.reason.contains("finite"), "{e}");
-        let e = RunSpec::from_toml_str("[evolution]\nreference_point = [0.0, inf, 1.0]\n")
-            .unwrap_err();
+        let e =
+            RunSpec::from_toml_str("[evolution]\nreference_point = [0.0, inf, 1.0]\n").unwrap_err();
         assert_eq!(e.field, "evolution.reference_point[1]", "{e}");
     }
 
@@ -607,9 +607,12 @@ mod tests {
     fn hypervolume_is_bounded() {
         let many = "[evolution]\npopulation_size = 1000\n[evaluation]\nkind = \"test_problem\"\nproblem = \"dtlz2\"\nn_obj = 8\n";
         let spec = RunSpec::from_toml_str(many).unwrap();
-        assert_eq!(spec.engine_config().reference_point, None, "no hypervolume then");
-        let explicit = format!("{many}");
-        let explicit = explicit.replace(
+        assert_eq!(
+            spec.engine_config().reference_point,
+            None,
+            "no hypervolume then"
+        );
+        let explicit = many.replace(
             "population_size = 1000\n",
             "population_size = 1000\nreference_point = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n",
         );
