@@ -380,6 +380,8 @@ struct DriverLoop {
     /// Actions already committed within the current batch whose events are unpublished.
     committed: Vec<Action>,
     metrics: Arc<CoordinatorMetrics>,
+    /// A commit failed mid-batch: the loop stops without answering the batch.
+    poisoned: Option<String>,
 }
 
 fn unix_ms() -> i64 {
@@ -398,6 +400,7 @@ impl DriverLoop {
             draining: false,
             committed: Vec::new(),
             metrics,
+            poisoned: None,
         }
     }
 
@@ -459,6 +462,10 @@ impl DriverLoop {
             }
             self.serve_parked(now, &mut replies);
             let actions = self.core.drain_actions();
+            if let Some(e) = self.poisoned.take() {
+                tracing::error!(error = %e, "a commit failed; the coordinator stops without acknowledging this batch (a restart resumes from the database)");
+                return Err(StoreError::CommitFailed(e));
+            }
             if let Err(e) = self.store.apply(&actions) {
                 tracing::error!(error = %e, "cannot persist; the coordinator stops (a restart resumes from the database)");
                 return Err(e);
@@ -551,7 +558,13 @@ impl DriverLoop {
                                         Ok(results)
                                     }
                                 }
-                                Err(e) => Err(DriverError::from(e)),
+                                Err(e) => {
+                                    // What failed to commit is gone from the core: nothing
+                                    // of this batch may be acknowledged now.
+                                    tracing::error!(error = %e, "cannot persist");
+                                    self.poisoned = Some(e.to_string());
+                                    Err(DriverError::from(e))
+                                }
                             }
                         } else {
                             Ok(results)

@@ -107,6 +107,8 @@ pub enum StoreError {
     },
     #[error("corrupt row in {table}: {reason}")]
     Corrupt { table: &'static str, reason: String },
+    #[error("a commit failed: {0}")]
+    CommitFailed(String),
 }
 
 /// The store (one connection; the coordinator's driver thread owns it).
