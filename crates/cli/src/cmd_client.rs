@@ -794,5 +794,51 @@ pub fn write_results(r: &RunResults, out: &Path) -> anyhow::Result<()> {
     let json = serde_json::to_string_pretty(&ResultsJson::new(r))?;
     std::fs::write(out.join("results.json"), json)
         .with_context(|| format!("writing {}", out.join("results.json").display()))?;
+    if mfprc {
+        write_front_phenotypes(r, out)?;
+    }
+    let title = if r.summary.name.is_empty() {
+        format!("run {}", r.summary.run_id)
+    } else {
+        format!("run {} {}", r.summary.run_id, r.summary.name)
+    };
+    let names = gene_names(n, mfprc);
+    let dirs = directions(&r.summary);
+    crate::study_plots::evolution_figures(
+        out,
+        &crate::study_plots::EvolutionData {
+            title: &title,
+            objective_names: &r.summary.objective_names,
+            directions: &dirs,
+            history: &r.summary.history,
+            population: &r.population,
+            evaluations: &r.evaluations,
+            gene_names: &names,
+        },
+    )?;
+    Ok(())
+}
+
+/// Each front member's phenotype as `phenotypes/candidate-ID.json` (what `mfprc reproduce
+/// --phenotype` and `mfprc study --subject` read) and the run's evaluation config as
+/// `phenotypes/config.toml` (`--config`), so a member can be looked at without copying genes.
+fn write_front_phenotypes(r: &RunResults, out: &Path) -> anyhow::Result<()> {
+    let dir = out.join("phenotypes");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    for member in &r.pareto_front {
+        let Ok(p) = mfprc_reservoir::Phenotype::try_from_gene_slice(&member.genes) else {
+            continue;
+        };
+        let path = dir.join(format!("candidate-{}.json", member.id.0));
+        std::fs::write(&path, serde_json::to_string_pretty(&p)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Ok(spec) = mfprc_proto::RunSpec::from_toml_str(&r.summary.spec_toml)
+        && let mfprc_proto::EvaluationSpec::Mfprc(config) = &spec.evaluation
+    {
+        let path = dir.join("config.toml");
+        std::fs::write(&path, toml::to_string(config.as_ref())?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
     Ok(())
 }

@@ -18,9 +18,16 @@ use std::time::Instant;
 /// Arguments of `mfprc reproduce`.
 #[derive(Debug, clap::Args)]
 pub struct ReproduceArgs {
-    /// Results folder (created).
-    #[arg(long, default_value = "results/table2")]
-    out: PathBuf,
+    /// Results folder (created; default results/table2, or results/candidate-ID with --from).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// A candidate of an evolution: `DIR:ID` (an `mfprc evolve` / `mfprc export` folder) or
+    /// `RUN_ID:ID` (with --coordinator); evaluated with the run's own config unless --config,
+    /// --robot or --steps override it, and compared with its stored objectives.
+    #[arg(long, conflicts_with = "phenotype")]
+    from: Option<String>,
+    #[command(flatten)]
+    connect: crate::cmd_client::ConnectArgs,
     /// Evaluation config (TOML, see `EvalConfig`); default: the paper's procedure.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -121,6 +128,10 @@ impl EvalObserver for Recorder {
 
 #[derive(Serialize)]
 struct Summary<'a> {
+    /// The candidate it came from (`--from`), its stored objectives and whether they were
+    /// reproduced bit for bit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    from: Option<FromJson>,
     phenotype: &'a Phenotype,
     config: &'a EvalConfig,
     evaluation: &'a Evaluation,
@@ -129,14 +140,34 @@ struct Summary<'a> {
     physics_steps_per_s: f64,
 }
 
+#[derive(Serialize)]
+struct FromJson {
+    source: String,
+    candidate_id: u64,
+    stored_objectives: Option<Vec<f64>>,
+    reproduced_bit_for_bit: Option<bool>,
+}
+
 pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
-    let mut config: EvalConfig = match &args.config {
-        Some(path) => {
+    let candidate = match &args.from {
+        Some(source) => Some(
+            crate::cmd_client::runtime()?
+                .block_on(crate::candidate::resolve(source, Some(&args.connect)))?,
+        ),
+        None => None,
+    };
+    let out = args.out.clone().unwrap_or_else(|| match &candidate {
+        Some(c) => PathBuf::from(format!("results/candidate-{}", c.id)),
+        None => PathBuf::from("results/table2"),
+    });
+    let mut config: EvalConfig = match (&args.config, &candidate) {
+        (Some(path), _) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("reading {}", path.display()))?;
             toml::from_str(&text).with_context(|| format!("in {}", path.display()))?
         }
-        None => EvalConfig::default(),
+        (None, Some(c)) => c.config.clone(),
+        (None, None) => EvalConfig::default(),
     };
     if args.robot.is_some() {
         config.robot = load_robot_spec(args.robot.as_deref())?;
@@ -146,17 +177,18 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         config.closed_loop_steps = steps;
     }
     config.validate()?;
-    let phenotype = match &args.phenotype {
-        Some(path) => {
+    let overridden = args.config.is_some() || args.robot.is_some() || args.steps.is_some();
+    let phenotype = match (&args.phenotype, &candidate) {
+        (Some(path), _) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("reading {}", path.display()))?;
             serde_json::from_str(&text).with_context(|| format!("in {}", path.display()))?
         }
-        None => Phenotype::table2(),
+        (None, Some(c)) => c.phenotype.clone(),
+        (None, None) => Phenotype::table2(),
     };
     phenotype.validate(&config.bounds)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
 
     let total = 2 * (config.open_loop_steps + config.closed_loop_steps) as u64;
     let progress = ProgressBar::new(total);
@@ -179,7 +211,23 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     let total_wall = started.elapsed().as_secs_f64();
     recorder.progress.finish_and_clear();
 
+    let from = candidate.as_ref().map(|c| {
+        let reproduced = evaluation.fitness.to_array();
+        FromJson {
+            source: args.from.clone().unwrap_or_default(),
+            candidate_id: c.id,
+            stored_objectives: c.objectives.clone(),
+            reproduced_bit_for_bit: c.objectives.as_ref().map(|stored| {
+                stored.len() == reproduced.len()
+                    && stored
+                        .iter()
+                        .zip(&reproduced)
+                        .all(|(a, b)| a.to_bits() == b.to_bits())
+            }),
+        }
+    });
     let summary = Summary {
+        from,
         phenotype: &phenotype,
         config: &config,
         evaluation: &evaluation,
@@ -187,7 +235,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         total_wall_s: total_wall,
         physics_steps_per_s: evaluation.physics_steps as f64 / total_wall,
     };
-    let summary_path = args.out.join("summary.json");
+    let summary_path = out.join("summary.json");
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)?)
         .with_context(|| format!("writing {}", summary_path.display()))?;
 
@@ -204,20 +252,54 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         };
         let i = k(id);
         write_csv(
-            &args.out.join(format!("open_loop_{name}.csv")),
+            &out.join(format!("open_loop_{name}.csv")),
             &recorder.open[i],
             &targets[i],
             &channels,
         )?;
         write_csv(
-            &args.out.join(format!("closed_loop_{name}.csv")),
+            &out.join(format!("closed_loop_{name}.csv")),
             &recorder.closed[i],
             &targets[i],
             &channels,
         )?;
     }
-    draw_figures(&args.out, &recorder, &targets)?;
-    print_summary(&evaluation, total_wall, &args.out);
+    draw_figures(&out, &recorder, &targets)?;
+    print_summary(&evaluation, total_wall, &out);
+    if let Some(from) = &summary.from {
+        let shown = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        match (&from.stored_objectives, from.reproduced_bit_for_bit) {
+            (Some(stored), Some(true)) => println!(
+                "candidate {} of {}: stored objectives [{}] reproduced bit for bit",
+                from.candidate_id,
+                from.source,
+                shown(stored)
+            ),
+            (Some(stored), _) => {
+                let note = if overridden {
+                    " (expected: --config, --robot or --steps changed the procedure)"
+                } else {
+                    ""
+                };
+                println!(
+                    "candidate {} of {}: stored objectives [{}] differ from these [{}]{note}",
+                    from.candidate_id,
+                    from.source,
+                    shown(stored),
+                    shown(&evaluation.fitness.to_array())
+                );
+            }
+            (None, _) => println!(
+                "candidate {} of {}: its stored evaluation failed; nothing to compare",
+                from.candidate_id, from.source
+            ),
+        }
+    }
     Ok(())
 }
 

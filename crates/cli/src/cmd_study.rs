@@ -13,8 +13,7 @@ use mfprc_attractor::{
     zoom_box,
 };
 use mfprc_proto::{
-    CoordinatorClient, EncodedSubject, EvaluationSpec, RunResults, RunSpec, RunState, RunSummary,
-    StudyRun, pb,
+    CoordinatorClient, EncodedSubject, RunResults, RunState, RunSummary, StudyRun, pb,
 };
 use mfprc_reservoir::{Clipping, EvalConfig, Evaluator, Phenotype, TargetId};
 use serde::Serialize;
@@ -231,28 +230,6 @@ fn read_config(path: &Path) -> anyhow::Result<EvalConfig> {
     toml::from_str(&text).with_context(|| format!("in {}", path.display()))
 }
 
-/// A candidate's genes and its run's evaluation config, from a run's results.
-fn candidate(
-    results_spec_toml: &str,
-    evaluations: impl Iterator<Item = (u64, Vec<f64>)>,
-    id: u64,
-    what: &str,
-) -> anyhow::Result<(Phenotype, EvalConfig)> {
-    let genes = evaluations
-        .filter(|(c, _)| *c == id)
-        .map(|(_, g)| g)
-        .next()
-        .with_context(|| format!("{what} has no candidate {id}"))?;
-    let phenotype = Phenotype::try_from_gene_slice(&genes)
-        .map_err(|e| anyhow::anyhow!("candidate {id} of {what}: {e}"))?;
-    let spec = RunSpec::from_toml_str(results_spec_toml)
-        .map_err(|e| anyhow::anyhow!("the spec of {what}: {e}"))?;
-    let EvaluationSpec::Mfprc(config) = spec.evaluation else {
-        bail!("{what} is not an MF-PRC evolution");
-    };
-    Ok((phenotype, *config))
-}
-
 /// The trained system the flags name.
 async fn resolve_subject(args: &StudyArgs) -> anyhow::Result<Subject> {
     let source = args.subject.clone();
@@ -264,47 +241,9 @@ async fn resolve_subject(args: &StudyArgs) -> anyhow::Result<Subject> {
             bail!("a .subject file is already trained: --config and --train-steps do not apply");
         }
         return Subject::decode(&bytes).map_err(|e| anyhow::anyhow!("{source}: {e}"));
-    } else if let Some((left, id)) = source.rsplit_once(':')
-        && let Ok(id) = id.parse::<u64>()
-    {
-        if Path::new(left).is_dir() {
-            let path = Path::new(left).join("results.json");
-            let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            let json: serde_json::Value =
-                serde_json::from_str(&text).with_context(|| format!("in {}", path.display()))?;
-            let spec_toml = json["spec_toml"].as_str().unwrap_or_default().to_string();
-            let evaluations = json["evaluations"]
-                .as_array()
-                .cloned()
-                .unwrap_or_default()
-                .into_iter()
-                .filter_map(|e| {
-                    let c = e["candidate_id"].as_u64()?;
-                    let g: Vec<f64> = serde_json::from_value(e["genes"].clone()).ok()?;
-                    Some((c, g))
-                });
-            let (p, c) = candidate(&spec_toml, evaluations, id, &path.display().to_string())?;
-            (p, Some(c))
-        } else if let Ok(run_id) = left.parse::<u64>() {
-            let mut client = connect_args(args)
-                .context("`RUN_ID:CANDIDATE` needs --coordinator")?
-                .client()
-                .await?;
-            let results = fetch_results(&mut client, run_id, true).await?;
-            let (p, c) = candidate(
-                &results.summary.spec_toml,
-                results
-                    .evaluations
-                    .iter()
-                    .map(|e| (e.candidate_id.0, e.genes.clone())),
-                id,
-                &format!("run {run_id}"),
-            )?;
-            (p, Some(c))
-        } else {
-            bail!("--subject {source:?}: {left:?} is neither a folder nor a run id");
-        }
+    } else if crate::candidate::split(&source).is_some() {
+        let c = crate::candidate::resolve(&source, connect_args(args).as_ref()).await?;
+        (c.phenotype, Some(c.config))
     } else {
         let text = std::fs::read_to_string(&source)
             .with_context(|| format!("reading the phenotype file {source}"))?;

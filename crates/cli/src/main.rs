@@ -1,5 +1,6 @@
 //! The `mfprc` command: a thin shell over the domain crates (argument parsing, files, progress).
 
+mod candidate;
 mod cli_error;
 mod cmd_client;
 mod cmd_evolve;

@@ -112,3 +112,101 @@ fn reproduce_writes_summary_series_and_figures() {
     }
     assert_eq!(text(&dir.join("closed_loop_a.csv")).lines().count(), 401);
 }
+
+#[test]
+fn evolve_writes_figures_and_any_candidate_reproduces_bit_for_bit() {
+    let dir = temp_dir("evolve-figures");
+    let spec = dir.join("spec.toml");
+    std::fs::write(
+        &spec,
+        "[evolution]\npopulation_size = 4\ngenerations = 2\n\
+         [evaluation]\nkind = \"mfprc\"\nopen_loop_steps = 300\nclosed_loop_steps = 300\n",
+    )
+    .unwrap();
+    let out = dir.join("evolve");
+    let run = mfprc(&[
+        "evolve",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for stem in ["objectives", "hypervolume", "front", "genes"] {
+        for ext in ["png", "svg"] {
+            let path = out.join(format!("{stem}.{ext}"));
+            assert!(
+                std::fs::metadata(&path).is_ok_and(|m| m.len() > 1000),
+                "{} is missing or empty",
+                path.display()
+            );
+        }
+    }
+    let results: serde_json::Value =
+        serde_json::from_str(&text(&out.join("results.json"))).unwrap();
+    let front: Vec<u64> = results["pareto_front"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["id"].as_u64().unwrap())
+        .collect();
+    assert!(!front.is_empty());
+    for id in &front {
+        assert!(out.join(format!("phenotypes/candidate-{id}.json")).exists());
+    }
+    assert!(text(&out.join("phenotypes/config.toml")).contains("open_loop_steps = 300"));
+    // Every evaluated candidate (cache hits included) reproduces its stored objectives.
+    let ids: Vec<u64> = results["evaluations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| !e["objectives"].is_null())
+        .map(|e| e["candidate_id"].as_u64().unwrap())
+        .collect();
+    assert_eq!(ids.len(), 12);
+    for id in ids.iter().step_by(3).chain(front.iter().take(1)) {
+        let rep = dir.join(format!("rep-{id}"));
+        let run = mfprc(&[
+            "reproduce",
+            "--from",
+            &format!("{}:{id}", out.display()),
+            "--out",
+            rep.to_str().unwrap(),
+        ]);
+        let stdout = String::from_utf8_lossy(&run.stdout);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        assert!(stdout.contains("reproduced bit for bit"), "{id}: {stdout}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&text(&rep.join("summary.json"))).unwrap();
+        assert_eq!(summary["from"]["reproduced_bit_for_bit"], true);
+        assert_eq!(
+            summary["config"]["open_loop_steps"], 300,
+            "the run's own config"
+        );
+    }
+    // Overriding the procedure says why the numbers differ.
+    let run = mfprc(&[
+        "reproduce",
+        "--from",
+        &format!("{}:{}", out.display(), front[0]),
+        "--steps",
+        "200",
+        "--out",
+        dir.join("rep-short").to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        stdout.contains("differ") && stdout.contains("expected"),
+        "{stdout}"
+    );
+    let run = mfprc(&["reproduce", "--from", &format!("{}:999", out.display())]);
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("has no candidate 999"));
+}

@@ -1,5 +1,6 @@
 //! Figures of the attractor studies (paper Figs. 3, 5, 6, 7, 11), PNG + SVG, in the paper's
-//! colours: A blue, B orange, fixed point green, periodic red, other purple.
+//! colours: A blue, B orange, fixed point green, periodic red, other purple; and, with the
+//! same panels, the figures of an evolution (Fig. 4, `evolution`).
 
 use std::path::Path;
 
@@ -14,6 +15,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use crate::plots;
 
 mod basin;
+mod evolution;
 mod faces;
 mod panels;
 mod switch;
@@ -21,6 +23,7 @@ mod switch;
 mod tests;
 
 pub use basin::basin_figures;
+pub use evolution::{EvolutionData, evolution_figures};
 use faces::*;
 pub use faces::{faces_figures, persistence_figures};
 use panels::*;
