@@ -184,7 +184,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("reading {}", path.display()))?;
             serde_json::from_str(&text).with_context(|| format!("in {}", path.display()))?
         }
-        (None, Some(c)) => c.phenotype.clone(),
+        (None, Some(c)) => c.phenotype,
         (None, None) => Phenotype::table2(),
     };
     phenotype.validate(&config.bounds)?;
