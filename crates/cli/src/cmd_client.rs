@@ -671,6 +671,9 @@ pub struct EvaluationJson {
     pub worker_id: String,
     pub duration_s: f64,
     pub cached: bool,
+    /// MF-PRC: the closed-loop classes from s_A^I and s_B^I (Appendix C).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub classes: Option<[Option<String>; 2]>,
 }
 
 impl ResultsJson {
@@ -700,6 +703,8 @@ impl ResultsJson {
                     worker_id: e.worker_id.clone(),
                     duration_s: e.duration_s,
                     cached: e.cached,
+                    classes: (s.objective_names.first().map(String::as_str) == Some("locomotion"))
+                        .then(|| closed_loop_classes(&e.diagnostics_json)),
                 })
                 .collect(),
         }
@@ -726,6 +731,9 @@ fn write_individuals(path: &Path, inds: &[Individual], r: &RunResults) -> anyhow
         r.summary.objective_names.len() == 3 && r.summary.objective_names[0] == "locomotion";
     let mut header = vec!["candidate_id".to_string(), "rank".into(), "crowding".into()];
     header.extend(r.summary.objective_names.iter().cloned());
+    if mfprc {
+        header.extend(["class_a", "class_b"].map(String::from));
+    }
     header.extend(gene_names(n, mfprc));
     writeln!(f, "{}", header.join(","))?;
     for i in inds {
@@ -767,6 +775,9 @@ pub fn write_results(r: &RunResults, out: &Path) -> anyhow::Result<()> {
     .map(String::from)
     .to_vec();
     header.extend(r.summary.objective_names.iter().cloned());
+    if mfprc {
+        header.extend(["class_a", "class_b"].map(String::from));
+    }
     header.extend(gene_names(n, mfprc));
     writeln!(f, "{}", header.join(","))?;
     for e in &r.evaluations {
@@ -786,6 +797,9 @@ pub fn write_results(r: &RunResults, out: &Path) -> anyhow::Result<()> {
         match e.outcome.objectives() {
             Some(o) => row.extend(o.iter().map(f64::to_string)),
             None => row.extend(r.summary.objective_names.iter().map(|_| String::new())),
+        }
+        if mfprc {
+            row.extend(closed_loop_classes(&e.diagnostics_json).map(|c| c.unwrap_or_default()));
         }
         row.extend(e.genes.iter().map(f64::to_string));
         writeln!(f, "{}", row.join(","))?;
@@ -817,6 +831,19 @@ pub fn write_results(r: &RunResults, out: &Path) -> anyhow::Result<()> {
         },
     )?;
     Ok(())
+}
+
+/// The closed-loop classes (A from s_A^I, B from s_B^I) an MF-PRC evaluation's diagnostics
+/// report, e.g. `A`, `periodic`; None where not classified.
+pub fn closed_loop_classes(diagnostics_json: &str) -> [Option<String>; 2] {
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(diagnostics_json) else {
+        return [None, None];
+    };
+    [0, 1].map(|i| {
+        let class = &v["closed_loop"][i]["classification"]["class"];
+        let c: mfprc_reservoir::AttractorClass = serde_json::from_value(class.clone()).ok()?;
+        Some(c.to_string())
+    })
 }
 
 /// Each front member's phenotype as `phenotypes/candidate-ID.json` (what `mfprc reproduce

@@ -57,6 +57,10 @@ pub struct StudyArgs {
     /// Closed-loop steps of every job.
     #[arg(long, default_value_t = 80_000)]
     pub steps: usize,
+    /// Final window of every job's distance, speed, path and bottom face, steps (the paper's
+    /// Fig. 10c uses 1000).
+    #[arg(long, default_value_t = 1000)]
+    pub final_window: usize,
     /// Command clipping: `off`, `MIN,MAX` (always) or `after:MIN,MAX` (raw, rerun clipped if
     /// the closed loop diverges; the MuJoCo reference's policy).
     #[arg(long, default_value = "after:0.2,2.0")]
@@ -182,6 +186,7 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     };
     let mut spec = StudySpec::new(kind);
     spec.steps = args.steps;
+    spec.final_window = args.final_window;
     spec.clipping = parse_clip(&args.clip)?;
     if let Some(s) = &args.stiffness {
         let [passive, actuator] = pair("stiffness", s)?;
