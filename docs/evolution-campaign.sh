@@ -13,7 +13,7 @@ set -euo pipefail
 M=${MFPRC:-./target/release/mfprc}
 OUT=${OUT:-results/evolution}
 EVOLVED=$OUT/default-s1
-mkdir -p "$OUT"
+mkdir -p "$OUT/screen" "$OUT/faces" "$OUT/presets"
 log() { echo "[$(date +%T)] $*" >&2; }
 
 evolve() {
