@@ -174,3 +174,52 @@ fn other_initial_conditions_and_pushes_run() {
         "initial.face"
     );
 }
+
+/// The project's representative pair (docs/evolution.md), with the paper's lengths: trained
+/// with T = Tc = 20 000, both trained attractors persist over 80 000 closed-loop steps; A
+/// crawls at least at the paper's 0.465 m/s net over the final 5 000 steps, B stays within
+/// 0.05 m/s. (About 10 s: the one long test of this crate.)
+#[test]
+fn the_shipped_pair_keeps_both_attractors_and_crawls_in_one() {
+    let text = include_str!("../../../phenotypes/evolved-p64g20-s1-c1082.json");
+    let phenotype: Phenotype = serde_json::from_str(text).unwrap();
+    let config = EvalConfig::default();
+    assert_eq!(config.open_loop_steps, 20_000);
+    assert_eq!(config.closed_loop_steps, 20_000);
+    let subject = Subject::train(
+        "phenotypes/evolved-p64g20-s1-c1082.json",
+        &phenotype,
+        &config,
+        &mut Evaluator::new(),
+        &mut (),
+    )
+    .unwrap();
+    let run = |target| {
+        run_closed_loop(
+            &subject,
+            &ClosedLoopSpec {
+                initial: InitialCondition::Trained { target },
+                steps: 80_000,
+                final_window: 5000,
+                ..ClosedLoopSpec::default()
+            },
+            &mut ClosedLoopScratch::default(),
+        )
+        .unwrap()
+    };
+    let (a, b) = (run(TargetId::A), run(TargetId::B));
+    let class = |r: &mfprc_attractor::ClosedLoopResult| r.classification.map(|c| c.class);
+    assert_eq!(
+        class(&a),
+        Some(mfprc_reservoir::AttractorClass::A),
+        "from s_A^I"
+    );
+    assert_eq!(
+        class(&b),
+        Some(mfprc_reservoir::AttractorClass::B),
+        "from s_B^I"
+    );
+    assert!(!a.clipped && !b.clipped, "raw commands, no divergence");
+    assert!(a.speed >= 0.465, "A crawls at {} m/s", a.speed);
+    assert!(b.speed <= 0.05, "B moves at {} m/s", b.speed);
+}
