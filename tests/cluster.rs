@@ -103,6 +103,52 @@ async fn cluster_of_two_workers_matches_evolve_bit_for_bit() {
         .map(|e| e.worker_id.as_str())
         .collect();
     assert_eq!(workers.len(), 2, "both workers took part: {workers:?}");
+    // `mfprc export` draws the same figures as `evolve`, and a candidate of the run on the
+    // coordinator reproduces its stored objectives bit for bit.
+    let out = scratch.path("export");
+    let export = Command::new(MFPRC)
+        .args([
+            "export",
+            &run_id.to_string(),
+            "--coordinator",
+            &c.addr,
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        export.status.success(),
+        "{}",
+        String::from_utf8_lossy(&export.stderr)
+    );
+    for stem in ["objectives", "hypervolume", "front", "genes"] {
+        assert!(out.join(format!("{stem}.png")).exists(), "{stem}.png");
+        assert!(out.join(format!("{stem}.svg")).exists(), "{stem}.svg");
+    }
+    let member = front[0].candidate_id;
+    assert!(
+        out.join(format!("phenotypes/candidate-{member}.json"))
+            .exists()
+    );
+    let rep = Command::new(MFPRC)
+        .args([
+            "reproduce",
+            "--from",
+            &format!("{run_id}:{member}"),
+            "--coordinator",
+            &c.addr,
+            "--out",
+        ])
+        .arg(scratch.path("reproduce"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&rep.stdout);
+    assert!(
+        stdout.contains("reproduced bit for bit"),
+        "{stdout}{}",
+        String::from_utf8_lossy(&rep.stderr)
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
