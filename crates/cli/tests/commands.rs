@@ -167,6 +167,22 @@ fn evolve_writes_figures_and_any_candidate_reproduces_bit_for_bit() {
         .map(|e| e["candidate_id"].as_u64().unwrap())
         .collect();
     assert_eq!(ids.len(), 12);
+    // Cache hits show the diagnostics (hence the classes) of the evaluation they came from.
+    let evaluations = results["evaluations"].as_array().unwrap();
+    assert!(
+        evaluations.iter().any(|e| e["cached"] == true),
+        "this run has a cache hit"
+    );
+    for e in results["evaluations"].as_array().unwrap() {
+        assert!(
+            e["classes"]
+                .as_array()
+                .is_some_and(|c| c.iter().all(|x| x.is_string())),
+            "candidate {} (cached: {}) has no classes",
+            e["candidate_id"],
+            e["cached"]
+        );
+    }
     for id in ids.iter().step_by(3).chain(front.iter().take(1)) {
         let rep = dir.join(format!("rep-{id}"));
         let run = mfprc(&[
