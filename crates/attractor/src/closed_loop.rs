@@ -291,6 +291,9 @@ pub struct ClosedLoopDivergence {
 pub struct ClosedLoopResult {
     /// The initial condition it ran from (echoed from the spec).
     pub initial: InitialCondition,
+    /// The stiffness after training it ran with (echoed from the spec; None: unchanged).
+    #[serde(default)]
+    pub stiffness: Option<Stiffness>,
     /// Closed-loop steps completed.
     pub steps: usize,
     /// The policy asked for.
@@ -354,6 +357,7 @@ impl ClosedLoopResult {
     ) -> ClosedLoopResult {
         ClosedLoopResult {
             initial: spec.initial,
+            stiffness: spec.stiffness,
             steps: 0,
             clipping: spec.clipping,
             clipped: false,
@@ -710,6 +714,7 @@ fn closed_loop(
     let window_len = done.saturating_sub(window_start).max(1);
     ClosedLoopResult {
         initial: spec.initial,
+        stiffness: spec.stiffness,
         steps: done,
         clipping: spec.clipping,
         clipped: clip.is_some(),

@@ -6,6 +6,8 @@
 //! | `faces` | from rest on each face in `faces` (Fig. 5) |
 //! | `basin` | from the end of a drive by `u_{p,q}` for each grid point, `q` rows outer, `p` inner (Figs. 7, 11) |
 //! | `switch` | from `s_X^I` (`from`) unperturbed, then the same with the `pushes` (Fig. 6) |
+//! | `stiffness` | post-learning: for each `(k_pas, k_act)` of a `grid x grid` map (`k_act` rows outer, `k_pas` inner), from `s_A^I` then `s_B^I` with the stiffness changed and the readout kept (Fig. 8a, c) |
+//! | `bifurcation` | post-learning: `k_pas = bifurcation_k_pas`, `k_act` from `k_act[0]` to `k_act[1]` by `k_act_step`, from `s_A^I` then `s_B^I` (Fig. 8b) |
 //!
 //! Job `i` is candidate `i` of the study run; its result depends only on the subject and the
 //! job, so a study's results are the same however and wherever its jobs run.
@@ -21,6 +23,9 @@ use crate::closed_loop::{
 /// Largest basin grid side (90 000 closed loops).
 pub const MAX_GRID: usize = 300;
 
+/// Most `k_act` values of a bifurcation study.
+pub const MAX_BIFURCATION_VALUES: usize = 20_001;
+
 /// What a study varies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -33,6 +38,10 @@ pub enum StudyKind {
     Basin,
     /// A trained attractor, with and without a scripted perturbation.
     Switch,
+    /// Both trained attractors over a post-learning `(k_pas, k_act)` map.
+    Stiffness,
+    /// Both trained attractors along a post-learning `k_act` slice.
+    Bifurcation,
 }
 
 impl StudyKind {
@@ -43,6 +52,8 @@ impl StudyKind {
             StudyKind::Faces => "faces",
             StudyKind::Basin => "basin",
             StudyKind::Switch => "switch",
+            StudyKind::Stiffness => "stiffness",
+            StudyKind::Bifurcation => "bifurcation",
         }
     }
 }
@@ -83,6 +94,14 @@ pub struct StudySpec {
     pub from: TargetId,
     /// `switch`: the perturbation script.
     pub pushes: Vec<Push>,
+    /// `stiffness`: the range of the passive stiffness, N/m (the paper's 350..400).
+    pub k_pas: [f64; 2],
+    /// `stiffness`, `bifurcation`: the range of the actuator stiffness, N/m (350..400).
+    pub k_act: [f64; 2],
+    /// `bifurcation`: the passive stiffness of the slice, N/m (375, the trained value).
+    pub bifurcation_k_pas: f64,
+    /// `bifurcation`: the step of `k_act`, N/m (0.5).
+    pub k_act_step: f64,
 }
 
 impl Default for StudySpec {
@@ -104,6 +123,10 @@ impl Default for StudySpec {
             drive_steps: 20_000,
             from: TargetId::B,
             pushes: Vec::new(),
+            k_pas: [350.0, 400.0],
+            k_act: [350.0, 400.0],
+            bifurcation_k_pas: 375.0,
+            k_act_step: 0.5,
         }
     }
 }
@@ -195,6 +218,59 @@ impl StudySpec {
                     return Err(bad("pushes", "must hold at least one push"));
                 }
             }
+            StudyKind::Stiffness | StudyKind::Bifurcation => {
+                if self.stiffness.is_some() {
+                    return Err(bad(
+                        "stiffness",
+                        "is set per job by this study's grid: leave it out",
+                    ));
+                }
+                let ranges: &[(&str, [f64; 2])] = if self.kind == StudyKind::Stiffness {
+                    &[("k_pas", self.k_pas), ("k_act", self.k_act)]
+                } else {
+                    &[("k_act", self.k_act)]
+                };
+                for &(name, r) in ranges {
+                    let ok = |k: f64| k.is_finite() && k > 0.0 && k <= 1e6;
+                    if !(ok(r[0]) && ok(r[1]) && r[0] <= r[1]) {
+                        return Err(bad(
+                            name,
+                            format!("needs 0 < low <= high <= 1e6 N/m, got {}..{}", r[0], r[1]),
+                        ));
+                    }
+                }
+                if self.kind == StudyKind::Stiffness {
+                    if !(1..=MAX_GRID).contains(&self.grid) {
+                        return Err(bad(
+                            "grid",
+                            format!("must be in 1..={MAX_GRID}, got {}", self.grid),
+                        ));
+                    }
+                } else {
+                    let k = self.bifurcation_k_pas;
+                    if !(k.is_finite() && k > 0.0 && k <= 1e6) {
+                        return Err(bad(
+                            "bifurcation_k_pas",
+                            format!("must be in (0, 1e6] N/m, got {k}"),
+                        ));
+                    }
+                    if !(self.k_act_step.is_finite() && self.k_act_step > 0.0) {
+                        return Err(bad(
+                            "k_act_step",
+                            format!("must be a positive number of N/m, got {}", self.k_act_step),
+                        ));
+                    }
+                    let n = self.bifurcation_values().len();
+                    if n > MAX_BIFURCATION_VALUES {
+                        return Err(bad(
+                            "k_act_step",
+                            format!(
+                                "gives {n} values of k_act, more than {MAX_BIFURCATION_VALUES}"
+                            ),
+                        ));
+                    }
+                }
+            }
         }
         // What every job shares (steps, windows, trace, pushes) must be valid on its own.
         let pushes = match self.kind {
@@ -215,6 +291,48 @@ impl StudySpec {
         (0..grid)
             .map(|i| range[0] + (range[1] - range[0]) * i as f64 / (grid - 1) as f64)
             .collect()
+    }
+
+    /// The `k_act` values of a bifurcation study: from `k_act[0]` by `k_act_step` while not
+    /// above `k_act[1]` (computed as `low + i * step`, so no error accumulates).
+    pub fn bifurcation_values(&self) -> Vec<f64> {
+        let [lo, hi] = self.k_act;
+        let step = self.k_act_step;
+        if !(step > 0.0 && lo <= hi) {
+            return vec![lo];
+        }
+        // Half a step of slack keeps `hi` when it is a multiple of the step from `lo`.
+        let n = ((hi - lo) / step + 0.5).floor() as usize + 1;
+        (0..n.min(MAX_BIFURCATION_VALUES + 1))
+            .map(|i| lo + i as f64 * step)
+            .filter(|&k| k <= hi + step * 1e-9)
+            .collect()
+    }
+
+    /// The `(k_pas, k_act)` of each job pair of a stiffness or bifurcation study, in job
+    /// order (each pair is `s_A^I` then `s_B^I`).
+    pub fn stiffness_points(&self) -> Vec<Stiffness> {
+        match self.kind {
+            StudyKind::Stiffness => {
+                let pas = StudySpec::axis(self.k_pas, self.grid);
+                let act = StudySpec::axis(self.k_act, self.grid);
+                act.iter()
+                    .flat_map(|&actuator| {
+                        pas.iter()
+                            .map(move |&passive| Stiffness { passive, actuator })
+                    })
+                    .collect()
+            }
+            StudyKind::Bifurcation => self
+                .bifurcation_values()
+                .into_iter()
+                .map(|actuator| Stiffness {
+                    passive: self.bifurcation_k_pas,
+                    actuator,
+                })
+                .collect(),
+            _ => Vec::new(),
+        }
     }
 
     fn job(&self, initial: InitialCondition, pushes: Vec<Push>) -> ClosedLoopSpec {
@@ -270,6 +388,16 @@ impl StudySpec {
                     self.job(initial, self.pushes.clone()),
                 ]
             }
+            StudyKind::Stiffness | StudyKind::Bifurcation => self
+                .stiffness_points()
+                .into_iter()
+                .flat_map(|k| {
+                    TargetId::BOTH.map(|target| ClosedLoopSpec {
+                        stiffness: Some(k),
+                        ..self.job(InitialCondition::Trained { target }, Vec::new())
+                    })
+                })
+                .collect(),
         }
     }
 
@@ -279,6 +407,8 @@ impl StudySpec {
             StudyKind::Persistence | StudyKind::Switch => 2,
             StudyKind::Faces => self.faces.len(),
             StudyKind::Basin => self.grid * self.grid,
+            StudyKind::Stiffness => 2 * self.grid * self.grid,
+            StudyKind::Bifurcation => 2 * self.bifurcation_values().len(),
         }
     }
 }
@@ -373,6 +503,68 @@ mod tests {
         assert_eq!(pq[1], (0.5, 0.0));
         assert_eq!(pq[3], (0.0, 0.5));
         assert_eq!(pq[8], (1.0, 1.0));
+    }
+
+    #[test]
+    fn stiffness_and_bifurcation_jobs() {
+        let map = StudySpec {
+            grid: 3,
+            ..StudySpec::new(StudyKind::Stiffness)
+        };
+        map.validate().unwrap();
+        let jobs = map.jobs(19);
+        assert_eq!((jobs.len(), map.job_count()), (18, 18));
+        let k = |j: &ClosedLoopSpec| {
+            let s = j.stiffness.unwrap();
+            (s.passive, s.actuator)
+        };
+        assert_eq!(k(&jobs[0]), (350.0, 350.0));
+        assert_eq!(k(&jobs[1]), (350.0, 350.0), "A then B at each point");
+        assert_eq!(k(&jobs[2]), (375.0, 350.0), "k_pas inner");
+        assert_eq!(k(&jobs[6]), (350.0, 375.0), "k_act outer");
+        assert_eq!(
+            jobs[1].initial,
+            InitialCondition::Trained {
+                target: TargetId::B
+            }
+        );
+        let slice = StudySpec::new(StudyKind::Bifurcation);
+        slice.validate().unwrap();
+        let values = slice.bifurcation_values();
+        assert_eq!(values.len(), 101, "350..400 by 0.5");
+        assert_eq!((values[0], values[100]), (350.0, 400.0));
+        assert_eq!(slice.job_count(), 202);
+        assert!(
+            slice
+                .jobs(19)
+                .iter()
+                .all(|j| j.stiffness.unwrap().passive == 375.0)
+        );
+        let field = |s: StudySpec| s.validate().unwrap_err().field;
+        assert_eq!(
+            field(StudySpec {
+                k_act_step: 0.0,
+                ..slice.clone()
+            }),
+            "study.k_act_step"
+        );
+        assert_eq!(
+            field(StudySpec {
+                k_pas: [400.0, 350.0],
+                ..map.clone()
+            }),
+            "study.k_pas"
+        );
+        assert_eq!(
+            field(StudySpec {
+                stiffness: Some(Stiffness {
+                    passive: 1.0,
+                    actuator: 1.0
+                }),
+                ..map
+            }),
+            "study.stiffness"
+        );
     }
 
     #[test]

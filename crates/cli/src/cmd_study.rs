@@ -8,10 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use mfprc_attractor::{
-    ClosedLoopResult, InitialCondition, Push, Stiffness, StudyKind, StudySpec, Subject, class_code,
-    zoom_box,
-};
+use mfprc_attractor::{ClosedLoopResult, Push, Stiffness, StudyKind, StudySpec, Subject, zoom_box};
 use mfprc_proto::{
     CoordinatorClient, EncodedSubject, RunResults, RunState, RunSummary, StudyRun, pb,
 };
@@ -20,8 +17,11 @@ use serde::Serialize;
 
 use crate::cmd_client::{ConnectArgs, fetch_results, watch};
 use crate::embedded::{Embedded, find_or_submit};
-use crate::study_files::{StudyRow, opt, write_study_files};
+use crate::study_files::write_study_files;
 use crate::study_plots::{self, BasinLevel};
+use crate::study_report::{
+    basin_level, bifurcation_slice, cost_estimate, print_rows, stiffness_map,
+};
 
 /// Which study.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -34,6 +34,11 @@ pub enum KindArg {
     Basin,
     /// A trained attractor, then a scripted push (Fig. 6).
     Switch,
+    /// Post-learning: both trained attractors over a (k_pas, k_act) map, readout kept (Fig. 8a, c).
+    Stiffness,
+    /// Post-learning: both trained attractors along k_act at one k_pas, as a bifurcation
+    /// diagram of y1's extrema (Fig. 8b).
+    Bifurcation,
 }
 
 /// Arguments of `mfprc study`.
@@ -71,6 +76,14 @@ pub struct StudyArgs {
     /// `faces`: the faces (default all 20), e.g. `1,5,17`.
     #[arg(long)]
     pub faces: Option<String>,
+    /// `stiffness`: range of the passive stiffness `LO,HI` (default 350,400 N/m);
+    /// `bifurcation`: its one value (default 375).
+    #[arg(long)]
+    pub k_pas: Option<String>,
+    /// `stiffness`: range of the actuator stiffness `LO,HI` (default 350,400 N/m);
+    /// `bifurcation`: `LO,HI,STEP` (default 350,400,0.5).
+    #[arg(long)]
+    pub k_act: Option<String>,
     /// `basin`: range of p, `LO,HI`.
     #[arg(long, default_value = "0,1")]
     pub p: String,
@@ -183,6 +196,8 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
         KindArg::Faces => StudyKind::Faces,
         KindArg::Basin => StudyKind::Basin,
         KindArg::Switch => StudyKind::Switch,
+        KindArg::Stiffness => StudyKind::Stiffness,
+        KindArg::Bifurcation => StudyKind::Bifurcation,
     };
     let mut spec = StudySpec::new(kind);
     spec.steps = args.steps;
@@ -202,6 +217,45 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     spec.p = pair("p", &args.p)?;
     spec.q = pair("q", &args.q)?;
     spec.grid = args.grid;
+    match kind {
+        StudyKind::Stiffness => {
+            if let Some(k) = &args.k_pas {
+                spec.k_pas = pair("k-pas", k)?;
+            }
+            if let Some(k) = &args.k_act {
+                spec.k_act = pair("k-act", k)?;
+            }
+        }
+        StudyKind::Bifurcation => {
+            if let Some(k) = &args.k_pas {
+                spec.bifurcation_k_pas = k.trim().parse().map_err(|_| {
+                    anyhow::anyhow!("--k-pas of `bifurcation` is one number (N/m), got {k:?}")
+                })?;
+            }
+            if let Some(k) = &args.k_act {
+                let v: Vec<f64> = k
+                    .split(',')
+                    .map(|s| s.trim().parse::<f64>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| {
+                        anyhow::anyhow!("--k-act must be `LO,HI` or `LO,HI,STEP`, got {k:?}")
+                    })?;
+                match v.as_slice() {
+                    [lo, hi] => spec.k_act = [*lo, *hi],
+                    [lo, hi, step] => {
+                        spec.k_act = [*lo, *hi];
+                        spec.k_act_step = *step;
+                    }
+                    _ => bail!("--k-act must be `LO,HI` or `LO,HI,STEP`, got {k:?}"),
+                }
+            }
+        }
+        _ => {
+            if args.k_pas.is_some() || args.k_act.is_some() {
+                bail!("--k-pas and --k-act are for `stiffness` and `bifurcation`");
+            }
+        }
+    }
     spec.drive_steps = args.drive_steps;
     spec.drive_face = args.drive_face;
     spec.from = match args.from.to_ascii_lowercase().as_str() {
@@ -334,6 +388,14 @@ enum Cluster {
 }
 
 impl Cluster {
+    /// Jobs run at once, when known (an embedded cluster's capacity).
+    fn slots(&self) -> Option<u32> {
+        match self {
+            Cluster::Embedded(e) => Some(e.capacity),
+            Cluster::Remote(_) => None,
+        }
+    }
+
     fn client(&self) -> CoordinatorClient {
         match self {
             Cluster::Embedded(e) => e.client.clone(),
@@ -357,6 +419,7 @@ async fn run_level(
 ) -> anyhow::Result<(RunSummary, RunResults)> {
     let mut client = cluster.client();
     let text = run.to_toml_string();
+    eprintln!("{}", cost_estimate(&run.study, cluster.slots()));
     let (run_id, resumed) = find_or_submit(
         &mut client,
         |s| s.spec_toml == text,
@@ -392,89 +455,6 @@ async fn run_level(
     }
     let results = fetch_results(&mut client, run_id, true).await?;
     Ok((end, results))
-}
-
-fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
-    println!(
-        "{:>4}  {:<9} {:>5} {:>5} {:<16} {:>8} {:>8} {:>6} {:>6} {:>9}  clip",
-        "job", "initial", "p", "q", "attractor", "E_A", "E_B", "face0", "face", "speed m/s"
-    );
-    for row in rows {
-        let Some(r) = &row.result else {
-            println!(
-                "{:>4}  failed: {}",
-                row.job,
-                row.failure.as_deref().unwrap_or("no result")
-            );
-            continue;
-        };
-        let (initial, p, q) = match r.initial {
-            InitialCondition::Trained { target } => (format!("s_{target}^I"), None, None),
-            InitialCondition::Rest { face } => (format!("rest {face}"), None, None),
-            InitialCondition::Drive { p, q, .. } => ("drive".to_string(), Some(p), Some(q)),
-        };
-        let c = r.classification.as_ref();
-        let f = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.3}"));
-        println!(
-            "{:>4}  {:<9} {:>5} {:>5} {:<16} {:>8} {:>8} {:>6} {:>6} {:>9.3}  {}",
-            row.job,
-            initial,
-            p.map_or_else(|| "-".into(), |v| format!("{v:.3}")),
-            q.map_or_else(|| "-".into(), |v| format!("{v:.3}")),
-            row.attractor,
-            f(c.map(|c| c.error_a.error)),
-            f(c.map(|c| c.error_b.error)),
-            opt(r.initial_bottom_face),
-            opt(r.final_bottom_face),
-            r.speed,
-            if r.clip_triggered {
-                "rerun clipped"
-            } else if r.clipped {
-                "clipped"
-            } else {
-                "raw"
-            }
-        );
-    }
-    let mut labels: Vec<&str> = rows.iter().map(|r| r.attractor.as_str()).collect();
-    labels.sort_unstable();
-    labels.dedup();
-    println!(
-        "{} {}: {} distinct attractor{} ({})",
-        rows.len(),
-        match kind {
-            StudyKind::Faces => "faces",
-            _ => "closed loops",
-        },
-        labels.len(),
-        if labels.len() == 1 { "" } else { "s" },
-        labels.join(", ")
-    );
-}
-
-/// The basin level of a grid's rows (q-major).
-fn basin_level(spec: &StudySpec, rows: &[StudyRow]) -> BasinLevel {
-    let ps = StudySpec::axis(spec.p, spec.grid);
-    let qs = StudySpec::axis(spec.q, spec.grid);
-    let n = ps.len();
-    let mut classes = vec![vec![6i64; n]; qs.len()];
-    let mut faces = vec![vec![None; n]; qs.len()];
-    for row in rows {
-        let (i, j) = (row.job as usize / n, row.job as usize % n);
-        if i < qs.len()
-            && let Some(r) = &row.result
-        {
-            classes[i][j] = class_code(r) as i64;
-            faces[i][j] = r.initial_bottom_face;
-        }
-    }
-    BasinLevel {
-        ps,
-        qs,
-        classes,
-        faces,
-        next_box: None,
-    }
 }
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
@@ -601,6 +581,16 @@ async fn run_all(
                 if results_only.len() == 2 {
                     study_plots::switch_figures(&dir, &results_only, &steps, &note)?;
                 }
+            }
+            StudyKind::Stiffness => {
+                study_plots::stiffness_figures(&dir, &stiffness_map(&level_spec, &rows), &note)?;
+            }
+            StudyKind::Bifurcation => {
+                study_plots::bifurcation_figures(
+                    &dir,
+                    &bifurcation_slice(&level_spec, &rows),
+                    &note,
+                )?;
             }
             StudyKind::Basin => {
                 let mut b = basin_level(&level_spec, &rows);

@@ -15,6 +15,7 @@ mod plots;
 mod robot_file;
 mod study_files;
 mod study_plots;
+mod study_report;
 mod watch;
 
 use clap::{Parser, Subcommand};

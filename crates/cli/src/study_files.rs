@@ -62,12 +62,12 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
     );
     writeln!(
         f,
-        "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps"
+        "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps,k_pas,k_act"
     )?;
     for row in &rows {
         let Some(r) = &row.result else {
-            // The job, 12 empty cells, the attractor `failed`, 13 empty cells.
-            writeln!(f, "{}{}failed{}", row.job, ",".repeat(13), ",".repeat(13))?;
+            // The job, 12 empty cells, the attractor `failed`, 15 empty cells.
+            writeln!(f, "{}{}failed{}", row.job, ",".repeat(13), ",".repeat(15))?;
             continue;
         };
         let (initial, target, face, p, q) = match r.initial {
@@ -127,6 +127,8 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
             r.y1_maxima.len().to_string(),
             r.y1_minima.len().to_string(),
             r.physics_steps.to_string(),
+            opt(r.stiffness.map(|k| k.passive)),
+            opt(r.stiffness.map(|k| k.actuator)),
         ];
         writeln!(f, "{}", cells.join(","))?;
     }

@@ -18,6 +18,7 @@ mod basin;
 mod evolution;
 mod faces;
 mod panels;
+mod stiffness;
 mod switch;
 #[cfg(test)]
 mod tests;
@@ -27,6 +28,7 @@ pub use evolution::{EvolutionData, evolution_figures};
 use faces::*;
 pub use faces::{faces_figures, persistence_figures};
 use panels::*;
+pub use stiffness::{BifurcationSlice, StiffnessMap, bifurcation_figures, stiffness_figures};
 pub use switch::switch_figures;
 
 /// One level of a basin map (`classes[q_index][p_index]` are class codes of

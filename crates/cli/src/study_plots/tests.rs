@@ -62,6 +62,7 @@ fn result(
     };
     ClosedLoopResult {
         initial,
+        stiffness: None,
         steps,
         clipping: Clipping::AfterDivergence { min: 0.2, max: 2.0 },
         clipped: false,

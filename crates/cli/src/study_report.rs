@@ -1,0 +1,188 @@
+//! What `mfprc study` reports about a study level: the cost estimate printed before it
+//! starts, the table of its rows, and the inputs of its figures (basin levels, post-learning
+//! maps and bifurcation slices) built from the rows in job order.
+
+use mfprc_attractor::{InitialCondition, StudyKind, StudySpec, class_code};
+
+use crate::study_files::{StudyRow, opt};
+use crate::study_plots::{self, BasinLevel};
+
+/// Seconds one closed-loop control step costs, measured: an 80 000-step closed loop of Table
+/// 2 takes 6.18 s on one core of the 2-core development machine (docs/studies.md).
+const SECONDS_PER_STEP: f64 = 6.18 / 80_000.0;
+
+/// What a study will cost before it starts: jobs x estimated seconds / slots.
+pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>) -> String {
+    let jobs = spec.job_count();
+    let steps_per_job = spec.steps
+        + if spec.kind == StudyKind::Basin {
+            spec.drive_steps
+        } else {
+            0
+        };
+    let per_job = steps_per_job as f64 * SECONDS_PER_STEP;
+    let total = jobs as f64 * per_job;
+    let human = |s: f64| {
+        if s < 120.0 {
+            format!("{s:.0} s")
+        } else if s < 7200.0 {
+            format!("{:.0} min", s / 60.0)
+        } else {
+            format!("{:.1} h", s / 3600.0)
+        }
+    };
+    match slots {
+        Some(n) => format!(
+            "cost estimate: {jobs} closed loops x ~{per_job:.1} s / {n} at once = ~{} (at 6.2 s per 80 000 steps per core, measured on a 2-core machine)",
+            human(total / f64::from(n.max(1)))
+        ),
+        None => format!(
+            "cost estimate: {jobs} closed loops x ~{per_job:.1} s = ~{} of worker time, divided by the cluster's slots (at 6.2 s per 80 000 steps per core)",
+            human(total)
+        ),
+    }
+}
+
+pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
+    let post_learning = matches!(kind, StudyKind::Stiffness | StudyKind::Bifurcation);
+    let (pn, qn) = if post_learning {
+        ("k_pas", "k_act")
+    } else {
+        ("p", "q")
+    };
+    println!(
+        "{:>4}  {:<9} {:>7} {:>7} {:<16} {:>8} {:>8} {:>6} {:>6} {:>9}  clip",
+        "job", "initial", pn, qn, "attractor", "E_A", "E_B", "face0", "face", "speed m/s"
+    );
+    for row in rows {
+        let Some(r) = &row.result else {
+            println!(
+                "{:>4}  failed: {}",
+                row.job,
+                row.failure.as_deref().unwrap_or("no result")
+            );
+            continue;
+        };
+        let (initial, p, q) = match r.initial {
+            InitialCondition::Trained { target } => (format!("s_{target}^I"), None, None),
+            InitialCondition::Rest { face } => (format!("rest {face}"), None, None),
+            InitialCondition::Drive { p, q, .. } => ("drive".to_string(), Some(p), Some(q)),
+        };
+        let (p, q) = match r.stiffness {
+            Some(k) if post_learning => (Some(k.passive), Some(k.actuator)),
+            _ => (p, q),
+        };
+        let c = r.classification.as_ref();
+        let f = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.3}"));
+        println!(
+            "{:>4}  {:<9} {:>7} {:>7} {:<16} {:>8} {:>8} {:>6} {:>6} {:>9.3}  {}",
+            row.job,
+            initial,
+            p.map_or_else(|| "-".into(), |v| format!("{v:.3}")),
+            q.map_or_else(|| "-".into(), |v| format!("{v:.3}")),
+            row.attractor,
+            f(c.map(|c| c.error_a.error)),
+            f(c.map(|c| c.error_b.error)),
+            opt(r.initial_bottom_face),
+            opt(r.final_bottom_face),
+            r.speed,
+            if r.clip_triggered {
+                "rerun clipped"
+            } else if r.clipped {
+                "clipped"
+            } else {
+                "raw"
+            }
+        );
+    }
+    let mut labels: Vec<&str> = rows.iter().map(|r| r.attractor.as_str()).collect();
+    labels.sort_unstable();
+    labels.dedup();
+    println!(
+        "{} {}: {} distinct attractor{} ({})",
+        rows.len(),
+        match kind {
+            StudyKind::Faces => "faces",
+            _ => "closed loops",
+        },
+        labels.len(),
+        if labels.len() == 1 { "" } else { "s" },
+        labels.join(", ")
+    );
+}
+
+/// The post-learning map of a stiffness study's rows (k_act rows, k_pas columns, A then B).
+pub fn stiffness_map(spec: &StudySpec, rows: &[StudyRow]) -> study_plots::StiffnessMap {
+    let k_pas = StudySpec::axis(spec.k_pas, spec.grid);
+    let k_act = StudySpec::axis(spec.k_act, spec.grid);
+    let n = k_pas.len();
+    let empty_c = vec![vec![6i64; n]; k_act.len()];
+    let empty_d = vec![vec![f64::NAN; n]; k_act.len()];
+    let mut classes = [empty_c.clone(), empty_c];
+    let mut distance = [empty_d.clone(), empty_d];
+    for row in rows {
+        let (point, ic) = (row.job as usize / 2, row.job as usize % 2);
+        let (ai, pi) = (point / n, point % n);
+        if ai < k_act.len()
+            && let Some(r) = &row.result
+        {
+            classes[ic][ai][pi] = class_code(r) as i64;
+            distance[ic][ai][pi] = r.distance;
+        }
+    }
+    study_plots::StiffnessMap {
+        k_pas,
+        k_act,
+        classes,
+        distance,
+        window: spec.final_window,
+    }
+}
+
+/// The bifurcation slice of a bifurcation study's rows (per k_act, A then B).
+pub fn bifurcation_slice(spec: &StudySpec, rows: &[StudyRow]) -> study_plots::BifurcationSlice {
+    let k_act = spec.bifurcation_values();
+    let n = k_act.len();
+    let mut extrema = [vec![Vec::new(); n], vec![Vec::new(); n]];
+    let mut classes = [vec![6i64; n], vec![6i64; n]];
+    for row in rows {
+        let (i, ic) = (row.job as usize / 2, row.job as usize % 2);
+        if i < n
+            && let Some(r) = &row.result
+        {
+            classes[ic][i] = class_code(r) as i64;
+            extrema[ic][i] = r.y1_maxima.iter().chain(&r.y1_minima).copied().collect();
+        }
+    }
+    study_plots::BifurcationSlice {
+        k_pas: spec.bifurcation_k_pas,
+        k_act,
+        extrema,
+        classes,
+    }
+}
+
+/// The basin level of a grid's rows (q-major).
+pub fn basin_level(spec: &StudySpec, rows: &[StudyRow]) -> BasinLevel {
+    let ps = StudySpec::axis(spec.p, spec.grid);
+    let qs = StudySpec::axis(spec.q, spec.grid);
+    let n = ps.len();
+    let mut classes = vec![vec![6i64; n]; qs.len()];
+    let mut faces = vec![vec![None; n]; qs.len()];
+    for row in rows {
+        let (i, j) = (row.job as usize / n, row.job as usize % n);
+        if i < qs.len()
+            && let Some(r) = &row.result
+        {
+            classes[i][j] = class_code(r) as i64;
+            faces[i][j] = r.initial_bottom_face;
+        }
+    }
+    BasinLevel {
+        ps,
+        qs,
+        classes,
+        faces,
+        next_box: None,
+    }
+}
