@@ -263,7 +263,7 @@ async fn malformed_studies_are_refused_and_nothing_is_stored() {
             "study.steps",
         ),
         (
-            format!("{head}kind = \"bifurcation\"\n"),
+            format!("{head}kind = \"region_map\"\n"),
             bytes.clone(),
             "study.kind",
         ),
@@ -414,4 +414,72 @@ fn a_candidate_of_an_evolve_output_is_a_subject() {
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn post_learning_stiffness_and_bifurcation_match_on_a_cluster() {
+    let scratch = Scratch::new("stiffness");
+    let c = start_coordinator(
+        &scratch,
+        &scratch.path("db.sqlite"),
+        &CoordinatorOptions::default(),
+        "a",
+    )
+    .await;
+    let _w1 = start_worker(&scratch, &c.addr, None, 1, "w1");
+    let _w2 = start_worker(&scratch, &c.addr, None, 1, "w2");
+    let kinds: [&[&str]; 2] = [
+        &["stiffness", "--grid", "3"],
+        &["bifurcation", "--k-pas", "375", "--k-act", "360,390,7.5"],
+    ];
+    for (kind, jobs, figure) in [(kinds[0], 18, "stiffness"), (kinds[1], 10, "bifurcation")] {
+        let embedded = scratch.path(&format!("{}-embedded", kind[0]));
+        let mut args: Vec<&str> = kind.to_vec();
+        args.extend(SHORT);
+        args.extend(["--workers", "2", "--out", embedded.to_str().unwrap()]);
+        let output = study(&args);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains("cost estimate"), "{stderr}");
+        let expected = std::fs::read_to_string(embedded.join("study.csv")).unwrap();
+        assert_eq!(
+            expected.lines().count(),
+            jobs + 1,
+            "{}: a row per job",
+            kind[0]
+        );
+        // Every row names its stiffness, A then B at each point.
+        let rows: Vec<Vec<&str>> = expected
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect())
+            .collect();
+        assert!(
+            rows.iter()
+                .all(|r| !r[r.len() - 1].is_empty() && !r[r.len() - 2].is_empty())
+        );
+        assert_eq!((rows[0][2], rows[1][2]), ("A", "B"));
+        for ext in ["png", "svg"] {
+            assert!(embedded.join(format!("{figure}.{ext}")).is_file());
+        }
+        let cluster = scratch.path(&format!("{}-cluster", kind[0]));
+        let mut args: Vec<&str> = kind.to_vec();
+        args.extend(SHORT);
+        args.extend(["--coordinator", &c.addr, "--out", cluster.to_str().unwrap()]);
+        study(&args);
+        assert_eq!(
+            std::fs::read_to_string(cluster.join("study.csv")).unwrap(),
+            expected,
+            "{}: cluster and embedded study.csv differ",
+            kind[0]
+        );
+    }
+    // The bifurcation's k_act values are 360, 367.5, 375, 382.5, 390 at k_pas 375.
+    let csv = std::fs::read_to_string(scratch.path("bifurcation-embedded/study.csv")).unwrap();
+    let k_act: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .step_by(2)
+        .map(|l| l.rsplit(',').next().unwrap())
+        .collect();
+    assert_eq!(k_act, ["360", "367.5", "375", "382.5", "390"]);
 }
