@@ -148,7 +148,10 @@ async fn a_worker_paused_past_its_lease_is_refused_and_changes_nothing() {
     // The sleeper holds four leases once its slots are busy.
     let start = Instant::now();
     loop {
-        let (_, body) = http_get(worker_metrics, "/metrics").await;
+        let body = try_http_get(worker_metrics, "/metrics")
+            .await
+            .map(|r| r.1)
+            .unwrap_or_default();
         if metric(&body, "mfprc_worker_busy_slots") == Some(4.0) {
             assert_eq!(metric(&body, "mfprc_worker_capacity"), Some(4.0), "{body}");
             break;

@@ -182,10 +182,17 @@ pub fn free_port() -> u16 {
 
 /// `GET http://127.0.0.1:port/path` with a plain TCP exchange; returns (status, body).
 pub async fn http_get(port: u16, path: &str) -> (u16, String) {
+    try_http_get(port, path)
+        .await
+        .expect("the metrics endpoint accepts")
+}
+
+/// Like [`http_get`]; None while nothing listens on the port (a process still starting).
+pub async fn try_http_get(port: u16, path: &str) -> Option<(u16, String)> {
     use tokio::io::{AsyncReadExt, AsyncWriteExt};
     let mut s = tokio::net::TcpStream::connect(("127.0.0.1", port))
         .await
-        .expect("the metrics endpoint accepts");
+        .ok()?;
     s.write_all(format!("GET {path} HTTP/1.1\r\nHost: localhost\r\n\r\n").as_bytes())
         .await
         .unwrap();
@@ -197,7 +204,7 @@ pub async fn http_get(port: u16, path: &str) -> (u16, String) {
         .and_then(|c| c.parse().ok())
         .unwrap_or(0);
     let body = text.split_once("\r\n\r\n").map_or("", |b| b.1).to_string();
-    (status, body)
+    Some((status, body))
 }
 
 /// The value of an unlabelled sample `name` in a Prometheus exposition.
