@@ -417,7 +417,7 @@ fn a_candidate_of_an_evolve_output_is_a_subject() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn post_learning_stiffness_and_bifurcation_match_on_a_cluster() {
+async fn stiffness_bifurcation_and_region_studies_match_on_a_cluster() {
     let scratch = Scratch::new("stiffness");
     let c = start_coordinator(
         &scratch,
@@ -428,11 +428,16 @@ async fn post_learning_stiffness_and_bifurcation_match_on_a_cluster() {
     .await;
     let _w1 = start_worker(&scratch, &c.addr, None, 1, "w1");
     let _w2 = start_worker(&scratch, &c.addr, None, 1, "w2");
-    let kinds: [&[&str]; 2] = [
+    let kinds: [&[&str]; 3] = [
         &["stiffness", "--grid", "3"],
         &["bifurcation", "--k-pas", "375", "--k-act", "360,390,7.5"],
+        &["region", "--grid", "2"],
     ];
-    for (kind, jobs, figure) in [(kinds[0], 18, "stiffness"), (kinds[1], 10, "bifurcation")] {
+    for (kind, jobs, figure) in [
+        (kinds[0], 18, "stiffness"),
+        (kinds[1], 10, "bifurcation"),
+        (kinds[2], 8, "stiffness"),
+    ] {
         let embedded = scratch.path(&format!("{}-embedded", kind[0]));
         let mut args: Vec<&str> = kind.to_vec();
         args.extend(SHORT);
@@ -482,4 +487,8 @@ async fn post_learning_stiffness_and_bifurcation_match_on_a_cluster() {
         .map(|l| l.rsplit(',').next().unwrap())
         .collect();
     assert_eq!(k_act, ["360", "367.5", "375", "382.5", "390"]);
+    // The region retrains at the paper's Fig. 9 corners, 175 and 575 N/m.
+    let csv = std::fs::read_to_string(scratch.path("region-embedded/study.csv")).unwrap();
+    let last = csv.lines().last().unwrap();
+    assert!(last.ends_with(",575,575"), "{last}");
 }

@@ -96,6 +96,10 @@ pub struct ClosedLoopSpec {
     pub clipping: Clipping,
     /// Stiffness changed after training (None: the trained robot's).
     pub stiffness: Option<Stiffness>,
+    /// Pre-learning: train the subject's phenotype again, with the robot's stiffness set to
+    /// this, before the closed loop (the paper's Fig. 9); None: the subject as trained.
+    #[serde(default)]
+    pub retrain: Option<Stiffness>,
     /// Pushes, applied in step order.
     pub pushes: Vec<Push>,
     /// Final window of the distance, path and bottom face, steps (1000, the paper's Fig. 10c).
@@ -117,6 +121,7 @@ impl Default for ClosedLoopSpec {
             steps: 80_000,
             clipping: Clipping::AfterDivergence { min: 0.2, max: 2.0 },
             stiffness: None,
+            retrain: None,
             pushes: Vec::new(),
             final_window: 1000,
             extrema_window: 2000,
@@ -211,6 +216,9 @@ impl ClosedLoopSpec {
         if let Some(s) = &self.stiffness {
             validate_stiffness("stiffness", s)?;
         }
+        if let Some(s) = &self.retrain {
+            validate_stiffness("retrain", s)?;
+        }
         if self.pushes.len() > MAX_PUSHES {
             return Err(bad("pushes", format!("at most {MAX_PUSHES}")));
         }
@@ -294,6 +302,9 @@ pub struct ClosedLoopResult {
     /// The stiffness after training it ran with (echoed from the spec; None: unchanged).
     #[serde(default)]
     pub stiffness: Option<Stiffness>,
+    /// The stiffness it was retrained with (echoed from the spec; None: not retrained).
+    #[serde(default)]
+    pub retrain: Option<Stiffness>,
     /// Closed-loop steps completed.
     pub steps: usize,
     /// The policy asked for.
@@ -358,6 +369,7 @@ impl ClosedLoopResult {
         ClosedLoopResult {
             initial: spec.initial,
             stiffness: spec.stiffness,
+            retrain: spec.retrain,
             steps: 0,
             clipping: spec.clipping,
             clipped: false,
@@ -528,6 +540,38 @@ pub fn run_closed_loop(
     scratch: &mut ClosedLoopScratch,
 ) -> Result<ClosedLoopResult, ClosedLoopError> {
     spec.validate()?;
+    if let Some(k) = spec.retrain {
+        // Pre-learning: the whole training again on the changed body, then this loop.
+        let mut config = subject.config.clone();
+        config.robot.passive.stiffness = k.passive;
+        config.robot.actuators.stiffness = k.actuator;
+        let inner = ClosedLoopSpec {
+            retrain: None,
+            ..spec.clone()
+        };
+        let mut result = match Subject::train(
+            subject.source.clone(),
+            &subject.phenotype,
+            &config,
+            &mut mfprc_reservoir::Evaluator::new(),
+            &mut (),
+        ) {
+            Ok(retrained) => run_closed_loop(&retrained, &inner, scratch)?,
+            Err(e) => {
+                let mut r = ClosedLoopResult::drive_diverged(&inner, 0, String::new(), 0);
+                r.diverged = Some(ClosedLoopDivergence {
+                    step: 0,
+                    reason: format!(
+                        "retraining with k_pas {} and k_act {} failed: {e}",
+                        k.passive, k.actuator
+                    ),
+                });
+                r
+            }
+        };
+        result.retrain = Some(k);
+        return Ok(result);
+    }
     let start = match prepare(subject, spec) {
         Ok(start) => start,
         Err(NoStart::Invalid(e)) => return Err(e),
@@ -715,6 +759,7 @@ fn closed_loop(
     ClosedLoopResult {
         initial: spec.initial,
         stiffness: spec.stiffness,
+        retrain: spec.retrain,
         steps: done,
         clipping: spec.clipping,
         clipped: clip.is_some(),

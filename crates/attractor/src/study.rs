@@ -7,6 +7,7 @@
 //! | `basin` | from the end of a drive by `u_{p,q}` for each grid point, `q` rows outer, `p` inner (Figs. 7, 11) |
 //! | `switch` | from `s_X^I` (`from`) unperturbed, then the same with the `pushes` (Fig. 6) |
 //! | `stiffness` | post-learning: for each `(k_pas, k_act)` of a `grid x grid` map (`k_act` rows outer, `k_pas` inner), from `s_A^I` then `s_B^I` with the stiffness changed and the readout kept (Fig. 8a, c) |
+//! | `region` | pre-learning: for each `(k_pas, k_act)` of a `grid x grid` map (order as `stiffness`), the whole training again on that body, then from `s_A^I` then `s_B^I` (Fig. 9) |
 //! | `bifurcation` | post-learning: `k_pas = bifurcation_k_pas`, `k_act` from `k_act[0]` to `k_act[1]` by `k_act_step`, from `s_A^I` then `s_B^I` (Fig. 8b) |
 //!
 //! Job `i` is candidate `i` of the study run; its result depends only on the subject and the
@@ -42,6 +43,8 @@ pub enum StudyKind {
     Stiffness,
     /// Both trained attractors along a post-learning `k_act` slice.
     Bifurcation,
+    /// Both trained attractors after training anew over a `(k_pas, k_act)` map.
+    Region,
 }
 
 impl StudyKind {
@@ -54,6 +57,7 @@ impl StudyKind {
             StudyKind::Switch => "switch",
             StudyKind::Stiffness => "stiffness",
             StudyKind::Bifurcation => "bifurcation",
+            StudyKind::Region => "region",
         }
     }
 }
@@ -218,14 +222,14 @@ impl StudySpec {
                     return Err(bad("pushes", "must hold at least one push"));
                 }
             }
-            StudyKind::Stiffness | StudyKind::Bifurcation => {
+            StudyKind::Stiffness | StudyKind::Bifurcation | StudyKind::Region => {
                 if self.stiffness.is_some() {
                     return Err(bad(
                         "stiffness",
                         "is set per job by this study's grid: leave it out",
                     ));
                 }
-                let ranges: &[(&str, [f64; 2])] = if self.kind == StudyKind::Stiffness {
+                let ranges: &[(&str, [f64; 2])] = if self.kind != StudyKind::Bifurcation {
                     &[("k_pas", self.k_pas), ("k_act", self.k_act)]
                 } else {
                     &[("k_act", self.k_act)]
@@ -239,7 +243,7 @@ impl StudySpec {
                         ));
                     }
                 }
-                if self.kind == StudyKind::Stiffness {
+                if self.kind != StudyKind::Bifurcation {
                     if !(1..=MAX_GRID).contains(&self.grid) {
                         return Err(bad(
                             "grid",
@@ -313,7 +317,7 @@ impl StudySpec {
     /// order (each pair is `s_A^I` then `s_B^I`).
     pub fn stiffness_points(&self) -> Vec<Stiffness> {
         match self.kind {
-            StudyKind::Stiffness => {
+            StudyKind::Stiffness | StudyKind::Region => {
                 let pas = StudySpec::axis(self.k_pas, self.grid);
                 let act = StudySpec::axis(self.k_act, self.grid);
                 act.iter()
@@ -398,6 +402,16 @@ impl StudySpec {
                     })
                 })
                 .collect(),
+            StudyKind::Region => self
+                .stiffness_points()
+                .into_iter()
+                .flat_map(|k| {
+                    TargetId::BOTH.map(|target| ClosedLoopSpec {
+                        retrain: Some(k),
+                        ..self.job(InitialCondition::Trained { target }, Vec::new())
+                    })
+                })
+                .collect(),
         }
     }
 
@@ -407,7 +421,7 @@ impl StudySpec {
             StudyKind::Persistence | StudyKind::Switch => 2,
             StudyKind::Faces => self.faces.len(),
             StudyKind::Basin => self.grid * self.grid,
-            StudyKind::Stiffness => 2 * self.grid * self.grid,
+            StudyKind::Stiffness | StudyKind::Region => 2 * self.grid * self.grid,
             StudyKind::Bifurcation => 2 * self.bifurcation_values().len(),
         }
     }

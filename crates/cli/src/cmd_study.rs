@@ -39,6 +39,9 @@ pub enum KindArg {
     /// Post-learning: both trained attractors along k_act at one k_pas, as a bifurcation
     /// diagram of y1's extrema (Fig. 8b).
     Bifurcation,
+    /// Pre-learning: the whole training again for each (k_pas, k_act), then both closed
+    /// loops: the region of multifunctionality (Fig. 9).
+    Region,
 }
 
 /// Arguments of `mfprc study`.
@@ -198,6 +201,7 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
         KindArg::Switch => StudyKind::Switch,
         KindArg::Stiffness => StudyKind::Stiffness,
         KindArg::Bifurcation => StudyKind::Bifurcation,
+        KindArg::Region => StudyKind::Region,
     };
     let mut spec = StudySpec::new(kind);
     spec.steps = args.steps;
@@ -217,8 +221,13 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     spec.p = pair("p", &args.p)?;
     spec.q = pair("q", &args.q)?;
     spec.grid = args.grid;
+    if kind == StudyKind::Region {
+        // The paper's Fig. 9 range.
+        spec.k_pas = [175.0, 575.0];
+        spec.k_act = [175.0, 575.0];
+    }
     match kind {
-        StudyKind::Stiffness => {
+        StudyKind::Stiffness | StudyKind::Region => {
             if let Some(k) = &args.k_pas {
                 spec.k_pas = pair("k-pas", k)?;
             }
@@ -416,10 +425,14 @@ async fn run_level(
     cluster: &Cluster,
     run: &StudyRun,
     label: &str,
+    train_steps: usize,
 ) -> anyhow::Result<(RunSummary, RunResults)> {
     let mut client = cluster.client();
     let text = run.to_toml_string();
-    eprintln!("{}", cost_estimate(&run.study, cluster.slots()));
+    eprintln!(
+        "{}",
+        cost_estimate(&run.study, cluster.slots(), train_steps)
+    );
     let (run_id, resumed) = find_or_submit(
         &mut client,
         |s| s.spec_toml == text,
@@ -487,7 +500,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             }
         };
         let outcome = tokio::select! {
-            r = run_all(&cluster, &spec, &encoded, &subject.source, &args, &out) => r,
+            r = run_all(&cluster, &spec, &encoded, &subject.source, subject.config.open_loop_steps, &args, &out) => r,
             _ = tokio::signal::ctrl_c() => {
                 eprintln!("interrupted: the study resumes when the same command runs again");
                 Err(anyhow::anyhow!("interrupted"))
@@ -509,6 +522,7 @@ async fn run_all(
     spec: &StudySpec,
     subject: &std::sync::Arc<EncodedSubject>,
     source: &str,
+    train_steps: usize,
     args: &StudyArgs,
     out: &Path,
 ) -> anyhow::Result<()> {
@@ -550,7 +564,7 @@ async fn run_all(
         } else {
             spec.kind.as_str().to_string()
         };
-        let (_, results) = run_level(cluster, &run, &label).await?;
+        let (_, results) = run_level(cluster, &run, &label, train_steps).await?;
         let rows = write_study_files(&results, &dir)?;
         print_rows(spec.kind, &rows);
         let results_only: Vec<ClosedLoopResult> =
@@ -582,7 +596,7 @@ async fn run_all(
                     study_plots::switch_figures(&dir, &results_only, &steps, &note)?;
                 }
             }
-            StudyKind::Stiffness => {
+            StudyKind::Stiffness | StudyKind::Region => {
                 study_plots::stiffness_figures(&dir, &stiffness_map(&level_spec, &rows), &note)?;
             }
             StudyKind::Bifurcation => {

@@ -127,8 +127,8 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
             r.y1_maxima.len().to_string(),
             r.y1_minima.len().to_string(),
             r.physics_steps.to_string(),
-            opt(r.stiffness.map(|k| k.passive)),
-            opt(r.stiffness.map(|k| k.actuator)),
+            opt(r.stiffness.or(r.retrain).map(|k| k.passive)),
+            opt(r.stiffness.or(r.retrain).map(|k| k.actuator)),
         ];
         writeln!(f, "{}", cells.join(","))?;
     }

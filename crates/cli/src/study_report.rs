@@ -12,13 +12,14 @@ use crate::study_plots::{self, BasinLevel};
 const SECONDS_PER_STEP: f64 = 6.18 / 80_000.0;
 
 /// What a study will cost before it starts: jobs x estimated seconds / slots.
-pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>) -> String {
+/// `train_steps` is the subject's T: a `region` job trains again (two open loops of T).
+pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>, train_steps: usize) -> String {
     let jobs = spec.job_count();
     let steps_per_job = spec.steps
-        + if spec.kind == StudyKind::Basin {
-            spec.drive_steps
-        } else {
-            0
+        + match spec.kind {
+            StudyKind::Basin => spec.drive_steps,
+            StudyKind::Region => 2 * train_steps,
+            _ => 0,
         };
     let per_job = steps_per_job as f64 * SECONDS_PER_STEP;
     let total = jobs as f64 * per_job;
@@ -44,7 +45,10 @@ pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>) -> String {
 }
 
 pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
-    let post_learning = matches!(kind, StudyKind::Stiffness | StudyKind::Bifurcation);
+    let post_learning = matches!(
+        kind,
+        StudyKind::Stiffness | StudyKind::Bifurcation | StudyKind::Region
+    );
     let (pn, qn) = if post_learning {
         ("k_pas", "k_act")
     } else {
@@ -68,7 +72,7 @@ pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
             InitialCondition::Rest { face } => (format!("rest {face}"), None, None),
             InitialCondition::Drive { p, q, .. } => ("drive".to_string(), Some(p), Some(q)),
         };
-        let (p, q) = match r.stiffness {
+        let (p, q) = match r.stiffness.or(r.retrain) {
             Some(k) if post_learning => (Some(k.passive), Some(k.actuator)),
             _ => (p, q),
         };
@@ -136,6 +140,7 @@ pub fn stiffness_map(spec: &StudySpec, rows: &[StudyRow]) -> study_plots::Stiffn
         classes,
         distance,
         window: spec.final_window,
+        pre_learning: spec.kind == StudyKind::Region,
     }
 }
 

@@ -16,6 +16,8 @@ pub struct StiffnessMap {
     pub distance: [Vec<Vec<f64>>; 2],
     /// Steps of the final window the distance is measured over.
     pub window: usize,
+    /// Retrained at each point (the pre-learning region, Fig. 9) rather than the readout kept.
+    pub pre_learning: bool,
 }
 
 /// A bifurcation slice: per `k_act` value and initial condition, y1's local maxima and
@@ -155,9 +157,15 @@ pub fn stiffness_figures(dir: &Path, map: &StiffnessMap, note: &str) -> anyhow::
         dir,
         "stiffness",
         &MapFigure {
-            title: format!(
-                "Post-learning stiffness map ({cols} x {rows}): readout kept, k_pas and k_act changed\n{note}"
-            ),
+            title: if map.pre_learning {
+                format!(
+                    "Pre-learning region ({cols} x {rows}): trained anew at each k_pas, k_act (A from s_A^I and B from s_B^I: multifunctional)\n{note}"
+                )
+            } else {
+                format!(
+                    "Post-learning stiffness map ({cols} x {rows}): readout kept, k_pas and k_act changed\n{note}"
+                )
+            },
             map,
         },
     )

@@ -63,6 +63,7 @@ fn result(
     ClosedLoopResult {
         initial,
         stiffness: None,
+        retrain: None,
         steps,
         clipping: Clipping::AfterDivergence { min: 0.2, max: 2.0 },
         clipped: false,
