@@ -72,13 +72,7 @@ async fn cluster_of_two_workers_matches_evolve_bit_for_bit() {
     let evolved = evolve(&scratch, &spec, 2, "a");
     assert_eq!(evolved["state"], "finished");
 
-    let c = start_coordinator(
-        &scratch,
-        &scratch.path("db.sqlite"),
-        &CoordinatorOptions::default(),
-        "a",
-    )
-    .await;
+    let c = start_default_coordinator(&scratch).await;
     let _w1 = start_worker(&scratch, &c.addr, None, 1, "w1");
     let _w2 = start_worker(&scratch, &c.addr, None, 1, "w2");
     let mut client = client(&c.addr, None).await;
@@ -183,13 +177,7 @@ async fn sigkilled_worker_mid_generation_changes_nothing() {
     let scratch = Scratch::new("killworker");
     let spec = test_problem_spec("zdt1", 8, 3, 4, 40);
     let expected = reference_digest(&spec);
-    let c = start_coordinator(
-        &scratch,
-        &scratch.path("db.sqlite"),
-        &CoordinatorOptions::default(),
-        "a",
-    )
-    .await;
+    let c = start_default_coordinator(&scratch).await;
     let mut victim = start_worker(&scratch, &c.addr, None, 2, "victim");
     let _survivor = start_worker(&scratch, &c.addr, None, 1, "survivor");
     let mut client = client(&c.addr, None).await;
@@ -363,13 +351,7 @@ async fn calls_without_the_token_are_refused() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn malformed_run_specs_are_refused_and_nothing_is_stored() {
     let scratch = Scratch::new("specs");
-    let c = start_coordinator(
-        &scratch,
-        &scratch.path("db.sqlite"),
-        &CoordinatorOptions::default(),
-        "a",
-    )
-    .await;
+    let c = start_default_coordinator(&scratch).await;
     let mut cl = client(&c.addr, None).await;
     let mfprc = "[evaluation]\nkind = \"mfprc\"\n";
     let table: Vec<(String, &str)> = vec![
@@ -476,13 +458,7 @@ async fn a_worker_reporting_garbage_does_not_change_the_outcome() {
     let scratch = Scratch::new("garbage");
     let spec = test_problem_spec("dtlz2", 8, 3, 3, 20);
     let expected = reference_digest(&spec);
-    let c = start_coordinator(
-        &scratch,
-        &scratch.path("db.sqlite"),
-        &CoordinatorOptions::default(),
-        "a",
-    )
-    .await;
+    let c = start_default_coordinator(&scratch).await;
     let mut cl = client(&c.addr, None).await;
     let run_id = submit(&mut cl, &spec).await;
     // The saboteur registers first, so it gets work before the honest worker exists.

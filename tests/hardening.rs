@@ -192,13 +192,7 @@ async fn a_worker_paused_past_its_lease_is_refused_and_changes_nothing() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_job_every_worker_refuses_ends_the_run_failed_with_the_reason() {
     let scratch = Scratch::new("refused");
-    let c = start_coordinator(
-        &scratch,
-        &scratch.path("db.sqlite"),
-        &CoordinatorOptions::default(),
-        "a",
-    )
-    .await;
+    let c = start_default_coordinator(&scratch).await;
     let mut cl = client(&c.addr, None).await;
     let run_id = submit(&mut cl, &test_problem_spec("zdt1", 4, 2, 1, 0)).await;
     // Two workers that cannot run anything: both answer `unsupported` and keep heartbeating.
@@ -409,13 +403,7 @@ async fn a_refused_worker_exits_non_zero_with_the_reason_and_empty_ids_are_refus
     );
     assert!(log.contains("run the same build"), "{log}");
     // A real coordinator refuses a registration without an evaluator id.
-    let c = start_coordinator(
-        &scratch,
-        &scratch.path("db.sqlite"),
-        &CoordinatorOptions::default(),
-        "a",
-    )
-    .await;
+    let c = start_default_coordinator(&scratch).await;
     let e = worker_client(&c.addr, None)
         .await
         .register(pb::RegisterRequest {
@@ -431,13 +419,7 @@ async fn a_refused_worker_exits_non_zero_with_the_reason_and_empty_ids_are_refus
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn exit_codes_idempotent_submits_and_deletion() {
     let scratch = Scratch::new("exit-codes");
-    let c = start_coordinator(
-        &scratch,
-        &scratch.path("db.sqlite"),
-        &CoordinatorOptions::default(),
-        "a",
-    )
-    .await;
+    let c = start_default_coordinator(&scratch).await;
     let spec_path = scratch.path("spec.toml");
     std::fs::write(&spec_path, test_problem_spec("zdt1", 4, 1, 2, 0)).unwrap();
     let spec = spec_path.to_str().unwrap();

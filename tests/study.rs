@@ -211,13 +211,7 @@ fn bad_study_flags_are_clear_errors() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn malformed_studies_are_refused_and_nothing_is_stored() {
     let scratch = Scratch::new("study-specs");
-    let c = start_coordinator(
-        &scratch,
-        &scratch.path("db.sqlite"),
-        &CoordinatorOptions::default(),
-        "a",
-    )
-    .await;
+    let c = start_default_coordinator(&scratch).await;
     let mut cl = client(&c.addr, None).await;
     let bytes = Subject::train(
         "table2",
@@ -419,13 +413,7 @@ fn a_candidate_of_an_evolve_output_is_a_subject() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn stiffness_bifurcation_and_region_studies_match_on_a_cluster() {
     let scratch = Scratch::new("stiffness");
-    let c = start_coordinator(
-        &scratch,
-        &scratch.path("db.sqlite"),
-        &CoordinatorOptions::default(),
-        "a",
-    )
-    .await;
+    let c = start_default_coordinator(&scratch).await;
     let _w1 = start_worker(&scratch, &c.addr, None, 1, "w1");
     let _w2 = start_worker(&scratch, &c.addr, None, 1, "w2");
     let kinds: [&[&str]; 3] = [

@@ -314,6 +314,17 @@ pub async fn start_coordinator(
     }
 }
 
+/// A coordinator with the default options on `scratch/db.sqlite` (tag `a`).
+pub async fn start_default_coordinator(scratch: &Scratch) -> CoordinatorProc {
+    start_coordinator(
+        scratch,
+        &scratch.path("db.sqlite"),
+        &CoordinatorOptions::default(),
+        "a",
+    )
+    .await
+}
+
 /// Waits until `grpc.health.v1.Health/Check` answers SERVING.
 pub async fn wait_healthy(addr: &str, tls: Option<&ClientTls>) {
     let start = Instant::now();

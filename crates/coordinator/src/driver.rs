@@ -86,9 +86,9 @@ enum Command {
     },
     Results {
         run_id: RunId,
-        /// Read the evaluations here (no reader connection).
+        /// Read the evaluations here (no reader connection); implies `flush`.
         on_driver: bool,
-        /// Commit what is pending before answering.
+        /// Commit what is pending before answering (the evaluations are wanted).
         flush: bool,
         reply: Reply<RunResults>,
     },
@@ -431,8 +431,11 @@ impl DriverLoop {
             // The whole gap is forgiven (over-forgiving by at most MAX_SLEEP is harmless).
             let gap = woke.saturating_duration_since(mark);
             if gap > next + STALL_SLACK {
+                tracing::warn!(
+                    stall_ms = gap.as_millis() as u64,
+                    "the coordinator did not run for a while (paused?); lease deadlines move on by that time"
+                );
                 self.core.forgive(gap);
-                self.metrics.stalls.inc();
             }
             let mut drained = false;
             while batch.len() < MAX_BATCH {
@@ -486,8 +489,11 @@ impl DriverLoop {
             // before the next check anyway) or a pause mid-batch (after which heartbeats
             // have yet to arrive): either way that time was deaf, and is forgiven.
             if busy > STALL_SLACK {
+                tracing::debug!(
+                    busy_ms = busy.as_millis() as u64,
+                    "a long batch; its time is forgiven"
+                );
                 self.core.forgive(busy);
-                self.metrics.stalls.inc();
             }
             mark = Instant::now();
             if stop {
@@ -539,7 +545,7 @@ impl DriverLoop {
                 let r = match core.results(run_id) {
                     None => Err(DriverError::Core(CoreError::UnknownRun(run_id))),
                     Some(mut results) => {
-                        if on_driver || flush {
+                        if flush {
                             // Rows of this batch are not committed yet: commit what the
                             // batch has produced so far first, so the answer is current.
                             let pending = core.drain_actions();

@@ -1,5 +1,5 @@
 //! The coordinator's Prometheus metrics: what the driver measures as it goes (batch
-//! latency, evaluation times, stalls) plus the core's counters and gauges read through the
+//! latency, evaluation times) plus the core's counters and gauges read through the
 //! driver at scrape time.
 
 use std::future::Future;
@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use mfprc_ops::metrics::{EVALUATION_BUCKETS, LATENCY_BUCKETS};
-use mfprc_ops::{Counter, Exposition, Histogram, MetricsSource};
+use mfprc_ops::{Exposition, Histogram, MetricsSource};
 
 use crate::driver::Handle;
 
@@ -19,8 +19,6 @@ pub struct CoordinatorMetrics {
     pub batch_seconds: Histogram,
     /// Seconds per accepted evaluation, as the worker measured it.
     pub evaluation_seconds: Histogram,
-    /// Wake-ups of the driver later than asked (pauses forgiven).
-    pub stalls: Counter,
     /// Whether the driver answered the last health probe in time.
     pub driver_responsive: AtomicBool,
 }
@@ -30,7 +28,6 @@ impl Default for CoordinatorMetrics {
         CoordinatorMetrics {
             batch_seconds: Histogram::new(LATENCY_BUCKETS),
             evaluation_seconds: Histogram::new(EVALUATION_BUCKETS),
-            stalls: Counter::default(),
             driver_responsive: AtomicBool::new(true),
         }
     }
@@ -98,17 +95,17 @@ impl MetricsSource for CoordinatorMetricsSource {
                         "mfprc_reports_stale_total",
                         "Reports for leases no longer held.",
                         s.core.stale_reports,
+                    )
+                    .counter(
+                        "mfprc_driver_stalls_total",
+                        "Times the driver had not run, or ran one batch, for a while (time forgiven).",
+                        s.core.stalls,
                     );
             }
             e.gauge(
                 "mfprc_driver_up",
                 "1 while the driver thread answers within 2 s.",
                 if up { 1.0 } else { 0.0 },
-            )
-            .counter(
-                "mfprc_driver_stalls_total",
-                "Times the process had not run for a while (pauses forgiven).",
-                m.stalls.get(),
             )
             .histogram(
                 "mfprc_driver_batch_seconds",

@@ -76,7 +76,7 @@ impl Figure for BasinFigure<'_> {
         let body = draw_title(root, &self.title)?;
         let (_, h) = body.dim_in_pixel();
         let (maps, legend) = body.split_vertically(h.saturating_sub(BASIN_LEGEND_PX));
-        draw_basin_legend(&legend)?;
+        draw_basin_legend(&legend, true)?;
         if self.levels.is_empty() {
             maps.draw_text(
                 "no levels",
@@ -96,9 +96,10 @@ impl Figure for BasinFigure<'_> {
     }
 }
 
-/// Colour swatches of the classes and the faces.
+/// Colour swatches of the classes and, with `faces`, of the bottom faces.
 pub(super) fn draw_basin_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
+    faces: bool,
 ) -> anyhow::Result<()> {
     let font = ("sans-serif", 13).into_font();
     let mut x = 16;
@@ -123,6 +124,9 @@ pub(super) fn draw_basin_legend<DB: DrawingBackend>(
             .estimate_text_size(name, &font.color(&BLACK))
             .map_err(err)?;
         x += 20 + i32::try_from(w).unwrap_or(100) + 18;
+    }
+    if !faces {
+        return Ok(());
     }
     let y = 44;
     let mut x = 16;
@@ -154,6 +158,40 @@ pub(super) fn draw_basin_legend<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The axes of a cell map (a basin or stiffness map): a caption, no grid, six labels a side.
+pub(super) fn map_axes<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    x: (f64, f64),
+    y: (f64, f64),
+    (x_desc, y_desc): (&str, &str),
+) -> anyhow::Result<
+    ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+> {
+    let mut ctx = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 14))
+        .margin(10)
+        .x_label_area_size(38)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        .map_err(err)?;
+    ctx.configure_mesh()
+        .disable_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", 12))
+        .axis_desc_style(("sans-serif", 13))
+        .x_labels(6)
+        .y_labels(6)
+        .draw()
+        .map_err(err)?;
+    Ok(ctx)
+}
+
 /// One class or face map of a basin level: one rectangle per run of equal cells in a row.
 pub(super) fn draw_basin_map<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -172,23 +210,7 @@ pub(super) fn draw_basin_map<DB: DrawingBackend>(
         BasinMap::Face if has_faces => format!("level {index}: bottom face at start"),
         BasinMap::Face => format!("level {index}: bottom face (not recorded)"),
     };
-    let mut ctx = ChartBuilder::on(area)
-        .caption(&title, ("sans-serif", 15))
-        .margin(10)
-        .x_label_area_size(38)
-        .y_label_area_size(52)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
-    ctx.configure_mesh()
-        .disable_mesh()
-        .x_desc("p")
-        .y_desc("q")
-        .label_style(("sans-serif", 12))
-        .axis_desc_style(("sans-serif", 13))
-        .x_labels(6)
-        .y_labels(6)
-        .draw()
-        .map_err(err)?;
+    let mut ctx = map_axes(area, &title, (x0, x1), (y0, y1), ("p", "q"))?;
 
     let color_at = |qi: usize, pi: usize| -> RGBColor {
         match map {

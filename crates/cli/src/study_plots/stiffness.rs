@@ -2,7 +2,9 @@
 //! s_B^I over a (k_pas, k_act) map with the locomotion distance beside it (Fig. 8a, c), and
 //! the bifurcation diagram of y1's local extrema along k_act (Fig. 8b).
 
-use super::basin::{BASIN_LEGEND_PX, BASIN_PANEL, cell_extents, draw_basin_legend, extent_range};
+use super::basin::{
+    BASIN_LEGEND_PX, BASIN_PANEL, cell_extents, draw_basin_legend, extent_range, map_axes,
+};
 use super::*;
 
 /// A post-learning map: `classes[ic][act_index][pas_index]` (class codes of
@@ -81,23 +83,13 @@ impl MapFigure<'_> {
         } else {
             format!("{}: attractor class", IC_NAMES[ic])
         };
-        let mut ctx = ChartBuilder::on(area)
-            .caption(&title, ("sans-serif", 14))
-            .margin(10)
-            .x_label_area_size(38)
-            .y_label_area_size(56)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(err)?;
-        ctx.configure_mesh()
-            .disable_mesh()
-            .x_desc("k_pas (N/m)")
-            .y_desc("k_act (N/m)")
-            .label_style(("sans-serif", 12))
-            .axis_desc_style(("sans-serif", 13))
-            .x_labels(6)
-            .y_labels(6)
-            .draw()
-            .map_err(err)?;
+        let mut ctx = map_axes(
+            area,
+            &title,
+            (x0, x1),
+            (y0, y1),
+            ("k_pas (N/m)", "k_act (N/m)"),
+        )?;
         let mut rects = Vec::new();
         for (ai, row) in m.classes[ic].iter().enumerate() {
             for (pi, &class) in row.iter().enumerate() {
@@ -130,7 +122,7 @@ impl Figure for MapFigure<'_> {
         let body = draw_title(root, &self.title)?;
         let (_, h) = body.dim_in_pixel();
         let (maps, legend) = body.split_vertically(h.saturating_sub(BASIN_LEGEND_PX));
-        draw_basin_legend(&legend)?;
+        draw_basin_legend(&legend, false)?;
         let cells = maps.split_evenly((2, 2));
         for ic in 0..2 {
             self.panel(&cells[ic], ic, false)?;

@@ -70,7 +70,7 @@ impl Default for CoreConfig {
             heartbeat_interval: Duration::from_secs(5),
             max_attempts: 5,
             result_cache: true,
-            cache_entries: 100_000,
+            cache_entries: 20_000,
         }
     }
 }
@@ -161,7 +161,7 @@ pub enum CoreError {
     InvalidResult { lease_id: LeaseId, reason: String },
     #[error("lease {lease_id} belongs to another worker")]
     NotYourLease { lease_id: LeaseId },
-    #[error("request id {request_id:?} was used for run {run_id} with a different spec")]
+    #[error("request id `{request_id}` was used for run {run_id} with a different spec")]
     RequestIdReused { request_id: String, run_id: RunId },
     #[error("run {0} is still running: cancel it first")]
     RunNotEnded(RunId),
@@ -245,7 +245,8 @@ pub struct CoreStats {
     pub refused_reports: u64,
     pub expired_leases: u64,
     pub cache_hits: u64,
-    /// Times the driver found it had not run (the process paused) and forgave the time.
+    /// Times the driver forgave time it could not hear heartbeats (a late wake-up: the
+    /// process paused; or a batch longer than 100 ms).
     pub stalls: u64,
 }
 

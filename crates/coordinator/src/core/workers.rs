@@ -451,11 +451,6 @@ impl Core {
                 *t += stall;
             }
         }
-        tracing::warn!(
-            stall_ms = stall.as_millis() as u64,
-            leases = self.leases.len(),
-            "the coordinator did not run for a while (paused?); lease deadlines moved on by that time"
-        );
     }
 }
 
