@@ -192,6 +192,25 @@ fn bad_study_flags_are_clear_errors() {
         (vec!["switch", "--push", "5:3"], "--push"),
         (vec!["persistence", "--clip", "2,1"], "study.clipping"),
         (
+            vec!["touch", "--touch-windows", "0..100,50..30"],
+            "study.touch_windows[1]",
+        ),
+        (
+            vec!["touch", "--drive-steps", "500", "--touch-windows", "0..600"],
+            "study.touch_windows[0]",
+        ),
+        (
+            vec!["faces", "--touch-windows", "0..10"],
+            "study.touch_windows",
+        ),
+        (vec!["touch", "--touch-windows", "0-10"], "--touch-windows"),
+        (vec!["spectra"], "--of"),
+        (
+            vec!["spectra", "--of", "no-such-study"],
+            "no-such-study/study.toml",
+        ),
+        (vec!["faces", "--examples", "380"], "--examples"),
+        (
             vec!["persistence", "--subject", "no-such-file.json"],
             "no-such-file.json",
         ),
@@ -418,7 +437,15 @@ async fn stiffness_bifurcation_and_region_studies_match_on_a_cluster() {
     let _w2 = start_worker(&scratch, &c.addr, None, 1, "w2");
     let kinds: [&[&str]; 3] = [
         &["stiffness", "--grid", "3"],
-        &["bifurcation", "--k-pas", "375", "--k-act", "360,390,7.5"],
+        &[
+            "bifurcation",
+            "--k-pas",
+            "375",
+            "--k-act",
+            "360,390,7.5",
+            "--examples",
+            "365,390",
+        ],
         &["region", "--grid", "2"],
     ];
     for (kind, jobs, figure) in [
@@ -475,8 +502,134 @@ async fn stiffness_bifurcation_and_region_studies_match_on_a_cluster() {
         .map(|l| l.rsplit(',').next().unwrap())
         .collect();
     assert_eq!(k_act, ["360", "367.5", "375", "382.5", "390"]);
+    for ext in ["png", "svg"] {
+        let figure = scratch.path(&format!("bifurcation-embedded/bifurcation-examples.{ext}"));
+        assert!(figure.is_file(), "{} written", figure.display());
+    }
     // The region retrains at the paper's Fig. 9 corners, 175 and 575 N/m.
     let csv = std::fs::read_to_string(scratch.path("region-embedded/study.csv")).unwrap();
     let last = csv.lines().last().unwrap();
     assert!(last.ends_with(",575,575"), "{last}");
+}
+
+/// The cells of a CSV's data lines.
+fn csv_rows(text: &str) -> Vec<Vec<String>> {
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn touch_and_spectra_studies_match_on_a_cluster() {
+    let scratch = Scratch::new("touch");
+    let c = start_default_coordinator(&scratch).await;
+    let _w1 = start_worker(&scratch, &c.addr, None, 1, "w1");
+    let _w2 = start_worker(&scratch, &c.addr, None, 1, "w2");
+    let touch = [
+        "touch",
+        "--grid",
+        "3",
+        "--drive-steps",
+        "700",
+        "--touch-windows",
+        "0..100,100..600,600..700",
+        "--train-steps",
+        "300",
+    ];
+    let mut outputs = Vec::new();
+    for place in ["embedded", "cluster"] {
+        let out = scratch.path(&format!("touch-{place}"));
+        let mut args = touch.to_vec();
+        args.extend(["--out", out.to_str().unwrap()]);
+        if place == "embedded" {
+            args.extend(["--workers", "2"]);
+        } else {
+            args.extend(["--coordinator", &c.addr]);
+        }
+        study(&args);
+        outputs.push(out);
+    }
+    for file in ["study.csv", "touch.csv"] {
+        assert_eq!(
+            std::fs::read_to_string(outputs[0].join(file)).unwrap(),
+            std::fs::read_to_string(outputs[1].join(file)).unwrap(),
+            "touch: cluster and embedded {file} differ"
+        );
+    }
+    let study_rows = csv_rows(&std::fs::read_to_string(outputs[0].join("study.csv")).unwrap());
+    assert_eq!(study_rows.len(), 9);
+    // Open loops only: no closed-loop steps, labelled by the drive's bottom face.
+    assert!(
+        study_rows
+            .iter()
+            .all(|r| r[6] == "0" && r[13].starts_with("open_loop@"))
+    );
+    let touch_rows = csv_rows(&std::fs::read_to_string(outputs[0].join("touch.csv")).unwrap());
+    assert_eq!(touch_rows.len(), 27, "9 drives x 3 windows");
+    let windows: Vec<(&str, &str)> = touch_rows[..3]
+        .iter()
+        .map(|r| (r[3].as_str(), r[4].as_str()))
+        .collect();
+    assert_eq!(windows, [("0", "100"), ("100", "600"), ("600", "700")]);
+    for r in &touch_rows {
+        let rates: Vec<f64> = r[6..].iter().map(|v| v.parse().unwrap()).collect();
+        assert_eq!(rates.len(), 12);
+        assert!(rates.iter().all(|v| (0.0..=1.0).contains(v)), "{r:?}");
+        // Something always touches the floor under gravity.
+        assert!(rates.iter().sum::<f64>() >= 1.0, "{r:?}");
+    }
+    for ext in ["png", "svg"] {
+        assert!(outputs[0].join(format!("touch.{ext}")).is_file());
+    }
+
+    // Spectra of a faces study's distinct attractors, embedded and on the cluster.
+    let faces = scratch.path("faces");
+    let mut args = vec!["faces", "--faces", "1,7,19,20"];
+    args.extend(SHORT);
+    args.extend(["--workers", "2", "--out", faces.to_str().unwrap()]);
+    study(&args);
+    assert!(faces.join("study.toml").is_file());
+    let mut spectra = Vec::new();
+    for place in ["embedded", "cluster"] {
+        let out = scratch.path(&format!("spectra-{place}"));
+        let mut args = vec!["spectra", "--of", faces.to_str().unwrap()];
+        args.extend(["--out", out.to_str().unwrap()]);
+        if place == "embedded" {
+            args.extend(["--workers", "2"]);
+        } else {
+            args.extend(["--coordinator", &c.addr]);
+        }
+        study(&args);
+        spectra.push(std::fs::read_to_string(out.join("spectra.csv")).unwrap());
+        for file in [
+            "spectra.png",
+            "spectra.svg",
+            "spectra-acf.csv",
+            "spectra-power.csv",
+        ] {
+            assert!(out.join(file).is_file(), "{file} written");
+        }
+    }
+    assert_eq!(
+        spectra[0], spectra[1],
+        "cluster and embedded spectra.csv differ"
+    );
+    // One line per distinct attractor, whose ACF peak is the one the classifier used.
+    let source = csv_rows(&std::fs::read_to_string(faces.join("study.csv")).unwrap());
+    let mut labels: Vec<&str> = source
+        .iter()
+        .map(|r| r[13].as_str())
+        .filter(|l| *l != "diverged" && *l != "unclassified")
+        .collect();
+    labels.sort_unstable();
+    labels.dedup();
+    let lines = csv_rows(&spectra[0]);
+    assert_eq!(lines.len(), labels.len(), "{}", spectra[0]);
+    for line in &lines {
+        let job: usize = line[1].parse().unwrap();
+        assert_eq!(line[0], source[job][13], "the label of source job {job}");
+        assert_eq!(line[3], source[job][17], "ACF peak of source job {job}");
+        assert_eq!(line[4], source[job][18], "ACF lag of source job {job}");
+    }
 }

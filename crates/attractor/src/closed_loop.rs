@@ -16,11 +16,12 @@ use std::collections::VecDeque;
 
 use mfprc_reservoir::{
     AttractorClass, Classification, Clipping, MAX_STEPS, MetricScratch, RECONSTRUCTION_ERROR_CAP,
-    RESERVOIR_DIM, ReservoirSample, Sinusoid, Target, TargetId, classify,
+    ReservoirSample, Target, TargetId, classify,
 };
 use mfprc_tensegrity::{Face, NODE_COUNT, Observation, Robot, TouchCounter};
 use serde::{Deserialize, Serialize};
 
+use crate::drive::{MAX_TOUCH_WINDOWS, NoStart, Start, TouchWindow, prepare};
 use crate::subject::Subject;
 
 /// Most trace points a closed loop may record.
@@ -89,7 +90,8 @@ pub struct Push {
 pub struct ClosedLoopSpec {
     /// The initial condition.
     pub initial: InitialCondition,
-    /// Closed-loop control steps (80 000, the paper's persistence and basin length).
+    /// Closed-loop control steps (80 000, the paper's persistence and basin length); 0 with a
+    /// `drive` initial condition: the open-loop drive only (Fig. 12).
     pub steps: usize,
     /// Command clipping (after divergence, 0.2..2.0: raw output unless the loop diverges,
     /// then the whole closed loop again from the same initial condition clipped).
@@ -110,6 +112,10 @@ pub struct ClosedLoopSpec {
     pub tail: usize,
     /// Record a trace point every this many steps (0: no trace).
     pub trace_every: usize,
+    /// `drive` only: windows `[start, end)` of drive steps over which the touch sensors' rates
+    /// and the bottom face are reported (Fig. 12); none by default.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub touch_windows: Vec<[usize; 2]>,
 }
 
 impl Default for ClosedLoopSpec {
@@ -127,6 +133,7 @@ impl Default for ClosedLoopSpec {
             extrema_window: 2000,
             tail: 1000,
             trace_every: 0,
+            touch_windows: Vec::new(),
         }
     }
 }
@@ -141,7 +148,7 @@ pub struct ClosedLoopError {
     pub reason: String,
 }
 
-fn bad(field: impl Into<String>, reason: impl Into<String>) -> ClosedLoopError {
+pub(crate) fn bad(field: impl Into<String>, reason: impl Into<String>) -> ClosedLoopError {
     ClosedLoopError {
         field: field.into(),
         reason: reason.into(),
@@ -206,11 +213,43 @@ impl ClosedLoopSpec {
                 }
             }
         }
-        if !(2..=MAX_STEPS).contains(&self.steps) {
+        let drive_steps = match self.initial {
+            InitialCondition::Drive { steps, .. } => Some(steps),
+            _ => None,
+        };
+        if !(self.steps == 0 && drive_steps.is_some() || (2..=MAX_STEPS).contains(&self.steps)) {
             return Err(bad(
                 "steps",
-                format!("must be in 2..={MAX_STEPS}, got {}", self.steps),
+                format!(
+                    "must be in 2..={MAX_STEPS} (or 0 after a drive: the drive only), got {}",
+                    self.steps
+                ),
             ));
+        }
+        if !self.touch_windows.is_empty() {
+            let Some(drive_steps) = drive_steps else {
+                return Err(bad(
+                    "touch_windows",
+                    "needs a `drive` initial condition (they are windows of the drive)",
+                ));
+            };
+            if self.touch_windows.len() > MAX_TOUCH_WINDOWS {
+                return Err(bad(
+                    "touch_windows",
+                    format!("at most {MAX_TOUCH_WINDOWS} windows"),
+                ));
+            }
+            for (i, w) in self.touch_windows.iter().enumerate() {
+                if !(w[0] < w[1] && w[1] <= drive_steps) {
+                    return Err(bad(
+                        format!("touch_windows[{i}]"),
+                        format!(
+                            "must be START..END with START < END <= the drive's {drive_steps} steps, got {}..{}",
+                            w[0], w[1]
+                        ),
+                    ));
+                }
+            }
         }
         validate_clipping("clipping", &self.clipping)?;
         if let Some(s) = &self.stiffness {
@@ -340,6 +379,9 @@ pub struct ClosedLoopResult {
     pub trace: Vec<TracePoint>,
     /// Physics steps simulated (drive included).
     pub physics_steps: u64,
+    /// The drive's touch windows, in the spec's order (`touch_windows`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub drive_touch: Vec<TouchWindow>,
 }
 
 /// Numeric code of a result's class for the cluster's objective vector and CSVs.
@@ -390,6 +432,19 @@ impl ClosedLoopResult {
             tail: Vec::new(),
             trace: Vec::new(),
             physics_steps,
+            drive_touch: Vec::new(),
+        }
+    }
+
+    /// The result of a drive-only job (`steps` 0): the drive's bottom face and touch windows.
+    fn drive_only(spec: &ClosedLoopSpec, start: Start) -> ClosedLoopResult {
+        ClosedLoopResult {
+            initial_bottom_face: start.bottom_face,
+            final_bottom_face: start.bottom_face,
+            physics_steps: start.physics_steps,
+            drive_touch: start.drive_touch,
+            diverged: None,
+            ..ClosedLoopResult::drive_diverged(spec, 0, String::new(), 0)
         }
     }
 
@@ -423,113 +478,6 @@ impl ClosedLoopResult {
 pub struct ClosedLoopScratch {
     metrics: MetricScratch,
     outputs: VecDeque<[f64; 2]>,
-}
-
-/// `u_{p,q}`: the paper's interpolation between the two targets.
-pub fn drive_signal(subject: &Subject, p: f64, q: f64) -> Target {
-    let [a, b] = Target::pair(&subject.phenotype);
-    let mix = |x: &Sinusoid, y: &Sinusoid, w: f64| Sinusoid {
-        amplitude: (1.0 - w) * x.amplitude + w * y.amplitude,
-        angular_frequency: (1.0 - w) * x.angular_frequency + w * y.angular_frequency,
-        phase: (1.0 - w) * x.phase + w * y.phase,
-        offset: (1.0 - w) * x.offset + w * y.offset,
-    };
-    Target {
-        channels: [
-            mix(&a.channels[0], &b.channels[0], p),
-            mix(&a.channels[1], &b.channels[1], q),
-        ],
-    }
-}
-
-/// The prepared initial condition.
-struct Start {
-    robot: Robot,
-    previous: ReservoirSample,
-    first_step: u64,
-    bottom_face: Option<u8>,
-    physics_steps: u64,
-}
-
-/// Why no closed loop could start: a bad spec, or a drive that diverged (a result).
-enum NoStart {
-    Invalid(ClosedLoopError),
-    DriveDiverged {
-        step: usize,
-        reason: String,
-        physics_steps: u64,
-    },
-}
-
-impl From<ClosedLoopError> for NoStart {
-    fn from(e: ClosedLoopError) -> NoStart {
-        NoStart::Invalid(e)
-    }
-}
-
-fn prepare(subject: &Subject, spec: &ClosedLoopSpec) -> Result<Start, NoStart> {
-    let robot_spec = &subject.config.robot;
-    let mut observation = Observation::default();
-    let start = match spec.initial {
-        InitialCondition::Trained { target } => {
-            let k = Subject::index(target);
-            let robot = Robot::restore(&subject.initial_states[k])
-                .map_err(|e| bad("subject.initial_states", e.to_string()))?;
-            Start {
-                robot,
-                previous: subject.last_samples[k].0,
-                first_step: subject.config.open_loop_steps as u64,
-                bottom_face: subject.initial_bottom_faces[k],
-                physics_steps: 0,
-            }
-        }
-        InitialCondition::Rest { face } => {
-            let face = Face::from_label(face).ok_or_else(|| bad("initial.face", "unknown"))?;
-            let robot = Robot::resting_on(robot_spec, face)
-                .map_err(|e| bad("initial.face", format!("no resting state: {e}")))?;
-            robot.observe(&mut observation);
-            let mut touch = TouchCounter::default();
-            touch.add(&observation.touch);
-            Start {
-                robot,
-                previous: observation.measurement.0,
-                first_step: 0,
-                bottom_face: touch.bottom_face().map(|f| f.label()),
-                physics_steps: 0,
-            }
-        }
-        InitialCondition::Drive { p, q, face, steps } => {
-            let face = Face::from_label(face).ok_or_else(|| bad("initial.face", "unknown"))?;
-            let mut robot = Robot::resting_on(robot_spec, face)
-                .map_err(|e| bad("initial.face", format!("no resting state: {e}")))?;
-            let drive = drive_signal(subject, p, q);
-            let mut touch = TouchCounter::default();
-            let mut previous = [0.0; RESERVOIR_DIM];
-            for t in 0..steps {
-                robot.observe(&mut observation);
-                if t + spec.final_window >= steps {
-                    touch.add(&observation.touch);
-                }
-                previous = observation.measurement.0;
-                if let Err(d) = robot.step(drive.at_step(t as i64)) {
-                    return Err(NoStart::DriveDiverged {
-                        step: t,
-                        reason: d.to_string(),
-                        physics_steps: robot.physics_steps(),
-                    });
-                }
-            }
-            let physics_steps = robot.physics_steps();
-            Start {
-                robot,
-                previous,
-                first_step: steps as u64,
-                bottom_face: touch.bottom_face().map(|f| f.label()),
-                physics_steps,
-            }
-        }
-    };
-    Ok(start)
 }
 
 /// Runs one closed loop (module docs). `Err` only for an invalid spec or an initial
@@ -572,7 +520,7 @@ pub fn run_closed_loop(
         result.retrain = Some(k);
         return Ok(result);
     }
-    let start = match prepare(subject, spec) {
+    let mut start = match prepare(subject, spec) {
         Ok(start) => start,
         Err(NoStart::Invalid(e)) => return Err(e),
         Err(NoStart::DriveDiverged {
@@ -588,7 +536,11 @@ pub fn run_closed_loop(
             ));
         }
     };
+    if spec.steps == 0 {
+        return Ok(ClosedLoopResult::drive_only(spec, start));
+    }
     let ic_physics = start.physics_steps;
+    let drive_touch = std::mem::take(&mut start.drive_touch);
     let bounds = match spec.clipping {
         Clipping::Always { min, max } => Some([min, max]),
         _ => None,
@@ -610,6 +562,7 @@ pub fn run_closed_loop(
     result.clipping = spec.clipping;
     result.initial_bottom_face = ic_face;
     result.physics_steps = physics + ic_physics;
+    result.drive_touch = drive_touch;
     let targets = Target::pair(&subject.phenotype);
     if result.diverged.is_none() && !scratch.outputs.is_empty() {
         let ring = scratch.outputs.make_contiguous();
@@ -777,5 +730,6 @@ fn closed_loop(
         tail: Vec::new(),
         trace,
         physics_steps: robot.physics_steps() - start_physics,
+        drive_touch: Vec::new(),
     }
 }

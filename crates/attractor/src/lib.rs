@@ -9,6 +9,8 @@
 //! function of the subject's bytes and the spec, so any worker computes the same bits.
 
 pub mod closed_loop;
+pub mod drive;
+pub mod spectra;
 pub mod study;
 pub mod subject;
 
@@ -16,5 +18,7 @@ pub use closed_loop::{
     ClosedLoopError, ClosedLoopResult, ClosedLoopScratch, ClosedLoopSpec, InitialCondition, Push,
     Stiffness, TracePoint, class_code, run_closed_loop,
 };
+pub use drive::{TouchWindow, drive_signal};
+pub use spectra::{OutputSpectra, output_spectra};
 pub use study::{StudyError, StudyKind, StudySpec, attractor_label, zoom_box};
 pub use subject::{Subject, SubjectError, SubjectId};

@@ -9,6 +9,8 @@
 //! | `stiffness` | post-learning: for each `(k_pas, k_act)` of a `grid x grid` map (`k_act` rows outer, `k_pas` inner), from `s_A^I` then `s_B^I` with the stiffness changed and the readout kept (Fig. 8a, c) |
 //! | `region` | pre-learning: for each `(k_pas, k_act)` of a `grid x grid` map (order as `stiffness`), the whole training again on that body, then from `s_A^I` then `s_B^I` (Fig. 9) |
 //! | `bifurcation` | post-learning: `k_pas = bifurcation_k_pas`, `k_act` from `k_act[0]` to `k_act[1]` by `k_act_step`, from `s_A^I` then `s_B^I` (Fig. 8b) |
+//! | `touch` | the open-loop drives of `basin` alone (no closed loop), each reporting its `touch_windows` (Fig. 12) |
+//! | `spectra` | the closed loops in `cases`, as given (one per distinct attractor of an earlier study, with a long `tail` for the ACF and power spectrum, Fig. 10) |
 //!
 //! Job `i` is candidate `i` of the study run; its result depends only on the subject and the
 //! job, so a study's results are the same however and wherever its jobs run.
@@ -26,6 +28,9 @@ pub const MAX_GRID: usize = 300;
 
 /// Most `k_act` values of a bifurcation study.
 pub const MAX_BIFURCATION_VALUES: usize = 20_001;
+
+/// Most closed loops of a `spectra` study.
+pub const MAX_SPECTRA_CASES: usize = 256;
 
 /// What a study varies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -45,6 +50,10 @@ pub enum StudyKind {
     Bifurcation,
     /// Both trained attractors after training anew over a `(k_pas, k_act)` map.
     Region,
+    /// Open-loop drives over a `(p, q)` grid, touch sensors over time windows.
+    Touch,
+    /// Given closed loops (representatives of an earlier study's attractors).
+    Spectra,
 }
 
 impl StudyKind {
@@ -58,6 +67,8 @@ impl StudyKind {
             StudyKind::Stiffness => "stiffness",
             StudyKind::Bifurcation => "bifurcation",
             StudyKind::Region => "region",
+            StudyKind::Touch => "touch",
+            StudyKind::Spectra => "spectra",
         }
     }
 }
@@ -106,6 +117,13 @@ pub struct StudySpec {
     pub bifurcation_k_pas: f64,
     /// `bifurcation`: the step of `k_act`, N/m (0.5).
     pub k_act_step: f64,
+    /// `touch` (and optionally `basin`): windows `[start, end)` of drive steps reported per
+    /// drive (none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub touch_windows: Vec<[usize; 2]>,
+    /// `spectra`: the closed loops (none). The fields above do not apply to them.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cases: Vec<ClosedLoopSpec>,
 }
 
 impl Default for StudySpec {
@@ -131,6 +149,8 @@ impl Default for StudySpec {
             k_act: [350.0, 400.0],
             bifurcation_k_pas: 375.0,
             k_act_step: 0.5,
+            touch_windows: Vec::new(),
+            cases: Vec::new(),
         }
     }
 }
@@ -163,6 +183,36 @@ impl StudySpec {
 
     /// Checks every field the kind uses; the error names it.
     pub fn validate(&self) -> Result<(), StudyError> {
+        if self.kind == StudyKind::Spectra {
+            if self.cases.is_empty() || self.cases.len() > MAX_SPECTRA_CASES {
+                return Err(bad(
+                    "cases",
+                    format!(
+                        "must hold 1..={MAX_SPECTRA_CASES} closed loops, got {}",
+                        self.cases.len()
+                    ),
+                ));
+            }
+            for (i, c) in self.cases.iter().enumerate() {
+                c.validate()
+                    .map_err(|e| bad(&format!("cases[{i}].{}", e.field), e.reason))?;
+            }
+            return Ok(());
+        }
+        if !self.cases.is_empty() {
+            return Err(bad("cases", "is for `spectra` studies only"));
+        }
+        if !self.touch_windows.is_empty()
+            && !matches!(self.kind, StudyKind::Basin | StudyKind::Touch)
+        {
+            return Err(bad(
+                "touch_windows",
+                "is for `touch` and `basin` studies (windows of their drives)",
+            ));
+        }
+        if self.kind == StudyKind::Touch && self.touch_windows.is_empty() {
+            return Err(bad("touch_windows", "must name at least one window"));
+        }
         if !(2..=MAX_STEPS).contains(&self.steps) {
             return Err(bad(
                 "steps",
@@ -189,7 +239,7 @@ impl StudySpec {
                     return Err(bad("faces", "names a face twice"));
                 }
             }
-            StudyKind::Basin => {
+            StudyKind::Basin | StudyKind::Touch => {
                 for (name, r) in [("p", self.p), ("q", self.q)] {
                     if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
                         return Err(bad(
@@ -222,6 +272,7 @@ impl StudySpec {
                     return Err(bad("pushes", "must hold at least one push"));
                 }
             }
+            StudyKind::Spectra => unreachable!("validated above"),
             StudyKind::Stiffness | StudyKind::Bifurcation | StudyKind::Region => {
                 if self.stiffness.is_some() {
                     return Err(bad(
@@ -284,6 +335,12 @@ impl StudySpec {
         self.job(InitialCondition::Trained { target: self.from }, pushes)
             .validate()
             .map_err(|e| bad(&e.field, e.reason))?;
+        if matches!(self.kind, StudyKind::Basin | StudyKind::Touch) {
+            // The drives' windows against the drive length, and a drive-only `touch` job.
+            self.drive_job(self.p[0], self.q[0], 1)
+                .validate()
+                .map_err(|e| bad(&e.field, e.reason))?;
+        }
         Ok(())
     }
 
@@ -353,6 +410,28 @@ impl StudySpec {
         }
     }
 
+    /// The job of a `basin` or `touch` grid point (drive only for `touch`).
+    fn drive_job(&self, p: f64, q: f64, face: u8) -> ClosedLoopSpec {
+        let job = self.job(
+            InitialCondition::Drive {
+                p,
+                q,
+                face,
+                steps: self.drive_steps,
+            },
+            Vec::new(),
+        );
+        ClosedLoopSpec {
+            steps: if self.kind == StudyKind::Touch {
+                0
+            } else {
+                job.steps
+            },
+            touch_windows: self.touch_windows.clone(),
+            ..job
+        }
+    }
+
     /// The jobs, in candidate order (module docs); `default_face` is the subject's resting
     /// face, used by `basin` without `drive_face`.
     pub fn jobs(&self, default_face: u8) -> Vec<ClosedLoopSpec> {
@@ -365,22 +444,14 @@ impl StudySpec {
                 .iter()
                 .map(|&face| self.job(InitialCondition::Rest { face }, Vec::new()))
                 .collect(),
-            StudyKind::Basin => {
+            StudyKind::Basin | StudyKind::Touch => {
                 let face = self.drive_face.unwrap_or(default_face);
                 let ps = StudySpec::axis(self.p, self.grid);
                 let qs = StudySpec::axis(self.q, self.grid);
                 let mut jobs = Vec::with_capacity(ps.len() * qs.len());
                 for &q in &qs {
                     for &p in &ps {
-                        jobs.push(self.job(
-                            InitialCondition::Drive {
-                                p,
-                                q,
-                                face,
-                                steps: self.drive_steps,
-                            },
-                            Vec::new(),
-                        ));
+                        jobs.push(self.drive_job(p, q, face));
                     }
                 }
                 jobs
@@ -412,6 +483,7 @@ impl StudySpec {
                     })
                 })
                 .collect(),
+            StudyKind::Spectra => self.cases.clone(),
         }
     }
 
@@ -420,7 +492,8 @@ impl StudySpec {
         match self.kind {
             StudyKind::Persistence | StudyKind::Switch => 2,
             StudyKind::Faces => self.faces.len(),
-            StudyKind::Basin => self.grid * self.grid,
+            StudyKind::Basin | StudyKind::Touch => self.grid * self.grid,
+            StudyKind::Spectra => self.cases.len(),
             StudyKind::Stiffness | StudyKind::Region => 2 * self.grid * self.grid,
             StudyKind::Bifurcation => 2 * self.bifurcation_values().len(),
         }
@@ -434,12 +507,15 @@ pub fn attractor_label(result: &ClosedLoopResult) -> String {
     if result.diverged.is_some() {
         return "diverged".into();
     }
-    let Some(c) = &result.classification else {
-        return "unclassified".into();
-    };
     let face = result
         .final_bottom_face
         .map_or_else(|| "none".to_string(), |f| f.to_string());
+    if result.steps == 0 {
+        return format!("open_loop@{face}");
+    }
+    let Some(c) = &result.classification else {
+        return "unclassified".into();
+    };
     match c.class {
         AttractorClass::A => "A".into(),
         AttractorClass::B => "B".into(),
@@ -579,6 +655,75 @@ mod tests {
             }),
             "study.stiffness"
         );
+    }
+
+    #[test]
+    fn touch_jobs_are_drives_only_and_spectra_jobs_are_given() {
+        let touch = StudySpec {
+            grid: 2,
+            touch_windows: vec![[0, 100], [100, 600], [19_000, 20_000]],
+            ..StudySpec::new(StudyKind::Touch)
+        };
+        touch.validate().unwrap();
+        let jobs = touch.jobs(19);
+        assert_eq!((jobs.len(), touch.job_count()), (4, 4));
+        assert!(
+            jobs.iter()
+                .all(|j| j.steps == 0 && j.touch_windows.len() == 3)
+        );
+        let field = |s: StudySpec| s.validate().unwrap_err().field;
+        assert_eq!(
+            field(StudySpec {
+                touch_windows: vec![],
+                ..touch.clone()
+            }),
+            "study.touch_windows"
+        );
+        assert_eq!(
+            field(StudySpec {
+                touch_windows: vec![[0, 100], [500, 20_001]],
+                ..touch.clone()
+            }),
+            "study.touch_windows[1]"
+        );
+        assert_eq!(
+            field(StudySpec {
+                touch_windows: vec![[0, 100]],
+                ..StudySpec::new(StudyKind::Faces)
+            }),
+            "study.touch_windows"
+        );
+        // A basin keeps its closed loops and reports the windows of its drives too.
+        let basin = StudySpec {
+            grid: 2,
+            touch_windows: vec![[0, 100]],
+            ..StudySpec::new(StudyKind::Basin)
+        };
+        basin.validate().unwrap();
+        assert!(basin.jobs(19).iter().all(|j| j.steps == 80_000));
+
+        let cases = vec![
+            touch.jobs(19)[3].clone(),
+            ClosedLoopSpec {
+                tail: 10_000,
+                ..ClosedLoopSpec::default()
+            },
+        ];
+        let spectra = StudySpec {
+            cases: cases.clone(),
+            ..StudySpec::new(StudyKind::Spectra)
+        };
+        spectra.validate().unwrap();
+        assert_eq!(spectra.jobs(1), cases);
+        assert_eq!(spectra.job_count(), 2);
+        let mut broken = spectra.clone();
+        broken.cases[1].tail = 1_000_000;
+        assert_eq!(field(broken), "study.cases[1].tail");
+        assert_eq!(field(StudySpec::new(StudyKind::Spectra)), "study.cases");
+        // The spec survives its TOML form (how a study run is stored).
+        let text = toml::to_string(&spectra).unwrap();
+        let back: StudySpec = toml::from_str(&text).unwrap();
+        assert_eq!(back, spectra);
     }
 
     #[test]

@@ -1,5 +1,5 @@
-//! `mfprc study persistence|faces|basin|switch`: the paper's attractor studies of a trained
-//! system as study runs, embedded (a coordinator and in-process workers, like `mfprc evolve`)
+//! `mfprc study persistence|faces|basin|switch|stiffness|bifurcation|region|touch|spectra`:
+//! the paper's attractor and body-parameter studies of a trained system as study runs, embedded (a coordinator and in-process workers, like `mfprc evolve`)
 //! or on a cluster (`--coordinator`). Writes the subject, a CSV per study level with only
 //! deterministic columns (so 1 worker, N workers and embedded give the same bytes), the full
 //! results as JSON, the job log, and the figures.
@@ -20,7 +20,8 @@ use crate::embedded::{Embedded, find_or_submit};
 use crate::study_files::write_study_files;
 use crate::study_plots::{self, BasinLevel};
 use crate::study_report::{
-    basin_level, bifurcation_slice, cost_estimate, print_rows, stiffness_map,
+    basin_level, bifurcation_examples, bifurcation_slice, cost_estimate, print_rows, stiffness_map,
+    touch_grid,
 };
 
 /// Which study.
@@ -42,6 +43,12 @@ pub enum KindArg {
     /// Pre-learning: the whole training again for each (k_pas, k_act), then both closed
     /// loops: the region of multifunctionality (Fig. 9).
     Region,
+    /// Open-loop drives u_{p,q} over a (p, q) grid alone: touch sensors and bottom face over
+    /// time windows (Fig. 12).
+    Touch,
+    /// ACF and power spectrum of each distinct attractor of an earlier study (`--of DIR`,
+    /// Fig. 10).
+    Spectra,
 }
 
 /// Arguments of `mfprc study`.
@@ -108,6 +115,18 @@ pub struct StudyArgs {
     /// `basin`: resting face the drives start from (default: the subject robot's).
     #[arg(long)]
     pub drive_face: Option<u8>,
+    /// `touch` (and `basin`): windows of drive steps `START..END,...` over which the touch
+    /// sensors' rates and bottom face are reported; `touch` defaults to 0..50, 50..100,
+    /// 100..200, 200..400, 400..600, 600..1000 and the final 1000 steps.
+    #[arg(long)]
+    pub touch_windows: Option<String>,
+    /// `spectra`: the folder of a finished study (as written by `mfprc study`).
+    #[arg(long)]
+    pub of: Option<PathBuf>,
+    /// `bifurcation`: k_act values `K1,K2,...` whose attractors are drawn in the (y1, y2)
+    /// plane (Fig. 8d; the nearest value of the slice is used).
+    #[arg(long)]
+    pub examples: Option<String>,
     /// `switch`: the trained initial condition, `a` or `b`.
     #[arg(long, default_value = "b")]
     pub from: String,
@@ -192,6 +211,49 @@ fn parse_push(text: &str) -> anyhow::Result<Push> {
     })
 }
 
+/// `START..END,...` of `--touch-windows`.
+fn parse_windows(text: &str) -> anyhow::Result<Vec<[usize; 2]>> {
+    text.split(',')
+        .map(|w| {
+            let (a, b) = w.trim().split_once("..").ok_or_else(|| {
+                anyhow::anyhow!("--touch-windows must be `START..END,...`, got {w:?}")
+            })?;
+            let parse = |v: &str| {
+                v.trim().parse::<usize>().map_err(|_| {
+                    anyhow::anyhow!("--touch-windows must be `START..END,...` in steps, got {w:?}")
+                })
+            };
+            Ok([parse(a)?, parse(b)?])
+        })
+        .collect()
+}
+
+/// The default windows of a `touch` study: the first 1000 steps, where the paper sees the
+/// bottom face settle (about 600 steps), and the final 1000.
+fn default_touch_windows(drive_steps: usize) -> Vec<[usize; 2]> {
+    let mut w: Vec<[usize; 2]> = [
+        [0, 50],
+        [50, 100],
+        [100, 200],
+        [200, 400],
+        [400, 600],
+        [600, 1000],
+    ]
+    .into_iter()
+    .filter(|w| w[1] <= drive_steps)
+    .collect();
+    let last = [
+        drive_steps
+            .saturating_sub(1000)
+            .max(w.last().map_or(0, |l| l[1])),
+        drive_steps,
+    ];
+    if last[0] < last[1] {
+        w.push(last);
+    }
+    w
+}
+
 /// The study the flags describe (validated).
 fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     let kind = match args.kind {
@@ -202,6 +264,8 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
         KindArg::Stiffness => StudyKind::Stiffness,
         KindArg::Bifurcation => StudyKind::Bifurcation,
         KindArg::Region => StudyKind::Region,
+        KindArg::Touch => StudyKind::Touch,
+        KindArg::Spectra => bail!("`spectra` is planned from its source study (--of)"),
     };
     let mut spec = StudySpec::new(kind);
     spec.steps = args.steps;
@@ -267,6 +331,17 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     }
     spec.drive_steps = args.drive_steps;
     spec.drive_face = args.drive_face;
+    spec.touch_windows = match (&args.touch_windows, kind) {
+        (Some(w), _) => parse_windows(w)?,
+        (None, StudyKind::Touch) => default_touch_windows(args.drive_steps),
+        (None, _) => Vec::new(),
+    };
+    if args.examples.is_some() && kind != StudyKind::Bifurcation {
+        bail!("--examples is for `bifurcation`");
+    }
+    if args.of.is_some() {
+        bail!("--of is for `spectra`");
+    }
     spec.from = match args.from.to_ascii_lowercase().as_str() {
         "a" => TargetId::A,
         "b" => TargetId::B,
@@ -449,12 +524,23 @@ async fn run_level(
             s.evaluations, s.evaluations_total
         );
     }
-    eprintln!(
-        "{label}: study run {run_id}, {} closed loops of {} steps ({})",
-        run.study.job_count(),
-        run.study.steps,
-        clipping_note(&run.study.clipping)
-    );
+    match run.study.kind {
+        StudyKind::Touch => eprintln!(
+            "{label}: study run {run_id}, {} open-loop drives of {} steps",
+            run.study.job_count(),
+            run.study.drive_steps
+        ),
+        StudyKind::Spectra => eprintln!(
+            "{label}: study run {run_id}, {} closed loops as their source study ran them",
+            run.study.job_count()
+        ),
+        _ => eprintln!(
+            "{label}: study run {run_id}, {} closed loops of {} steps ({})",
+            run.study.job_count(),
+            run.study.steps,
+            clipping_note(&run.study.clipping)
+        ),
+    }
     let end = watch(&mut client, run_id).await?;
     if end.state != RunState::Finished {
         bail!(
@@ -471,19 +557,52 @@ async fn run_level(
 }
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
-    let spec = study_spec(&args)?;
+    let spectra = match args.kind {
+        KindArg::Spectra => {
+            let of = args.of.as_ref().ok_or_else(|| {
+                anyhow::anyhow!(
+                    "`mfprc study spectra` needs --of DIR, the folder of a finished study"
+                )
+            })?;
+            if args.subject != "table2" || args.config.is_some() || args.train_steps.is_some() {
+                bail!(
+                    "`spectra` studies the subject of --of: --subject, --config and --train-steps do not apply"
+                );
+            }
+            Some(crate::study_spectra::plan(of)?)
+        }
+        _ => None,
+    };
+    let spec = match &spectra {
+        Some(plan) => plan.spec.clone(),
+        None => study_spec(&args)?,
+    };
     if args.verbose {
         crate::logging::init(false);
     }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("study-out").join(spec.kind.as_str()));
+    let out = match (&args.out, &args.of) {
+        (Some(out), _) => out.clone(),
+        (None, Some(of)) if spectra.is_some() => of.join("spectra"),
+        _ => PathBuf::from("study-out").join(spec.kind.as_str()),
+    };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let start = Instant::now();
     crate::cmd_client::runtime()?.block_on(async {
-        let subject = resolve_subject(&args).await?;
-        let bytes = subject.encode();
+        let (subject, bytes, sources) = match spectra {
+            Some(plan) => {
+                eprintln!(
+                    "spectra of {} distinct attractors of {}",
+                    plan.sources.len(),
+                    plan.source_name
+                );
+                (plan.subject, plan.bytes, plan.sources)
+            }
+            None => {
+                let subject = resolve_subject(&args).await?;
+                let bytes = subject.encode();
+                (subject, bytes, Vec::new())
+            }
+        };
         write_subject(&out, &subject, &bytes)?;
         let encoded = std::sync::Arc::new(EncodedSubject::new(bytes));
         let cluster = match connect_args(&args) {
@@ -500,7 +619,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             }
         };
         let outcome = tokio::select! {
-            r = run_all(&cluster, &spec, &encoded, &subject.source, subject.config.open_loop_steps, &args, &out) => r,
+            r = run_all(&cluster, &spec, &encoded, &subject, &sources, &args, &out) => r,
             _ = tokio::signal::ctrl_c() => {
                 eprintln!("interrupted: the study resumes when the same command runs again");
                 Err(anyhow::anyhow!("interrupted"))
@@ -517,21 +636,36 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     })
 }
 
+/// Runs every level of the study and writes its files and figures; `sources` are the
+/// source jobs and labels of a `spectra` study's cases.
 async fn run_all(
     cluster: &Cluster,
     spec: &StudySpec,
-    subject: &std::sync::Arc<EncodedSubject>,
-    source: &str,
-    train_steps: usize,
+    encoded: &std::sync::Arc<EncodedSubject>,
+    subject: &Subject,
+    sources: &[(u64, String)],
     args: &StudyArgs,
     out: &Path,
 ) -> anyhow::Result<()> {
-    let note = format!(
-        "{}, {} closed-loop steps, subject {}",
-        clipping_note(&spec.clipping),
-        spec.steps,
-        source
-    );
+    let source = subject.source.as_str();
+    let train_steps = subject.config.open_loop_steps;
+    let note = match spec.kind {
+        StudyKind::Touch => format!(
+            "open-loop drives of {} steps from rest on face {}, subject {source}",
+            spec.drive_steps,
+            spec.drive_face
+                .unwrap_or_else(|| subject.config.robot.resting.face.label())
+        ),
+        StudyKind::Spectra => format!(
+            "final {} outputs of each closed loop as its source ran it, subject {source}",
+            subject.config.classifier.acf_window
+        ),
+        _ => format!(
+            "{}, {} closed-loop steps, subject {source}",
+            clipping_note(&spec.clipping),
+            spec.steps,
+        ),
+    };
     let levels = if spec.kind == StudyKind::Basin {
         args.zoom + 1
     } else {
@@ -549,7 +683,7 @@ async fn run_all(
                 String::new()
             }
         );
-        let run = StudyRun::new(name, level_spec.clone(), subject.clone())
+        let run = StudyRun::new(name, level_spec.clone(), encoded.clone())
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         let dir = if levels > 1 {
             out.join(format!("level-{level}"))
@@ -566,6 +700,9 @@ async fn run_all(
         };
         let (_, results) = run_level(cluster, &run, &label, train_steps).await?;
         let rows = write_study_files(&results, &dir)?;
+        // What `spectra --of` and people read back: the study exactly as submitted.
+        std::fs::write(dir.join("study.toml"), run.to_toml_string())
+            .with_context(|| format!("writing {}", dir.join("study.toml").display()))?;
         print_rows(spec.kind, &rows);
         let results_only: Vec<ClosedLoopResult> =
             rows.iter().filter_map(|r| r.result.clone()).collect();
@@ -605,8 +742,26 @@ async fn run_all(
                     &bifurcation_slice(&level_spec, &rows),
                     &note,
                 )?;
+                if let Some(examples) = &args.examples {
+                    let examples = bifurcation_examples(&level_spec, &rows, examples)?;
+                    study_plots::bifurcation_example_figures(
+                        &dir,
+                        level_spec.bifurcation_k_pas,
+                        &examples,
+                        &note,
+                    )?;
+                }
+            }
+            StudyKind::Touch => {
+                study_plots::touch_figures(&dir, &touch_grid(&level_spec, &rows), &note)?;
+            }
+            StudyKind::Spectra => {
+                crate::study_spectra::write_spectra(&dir, subject, sources, &rows, &note)?;
             }
             StudyKind::Basin => {
+                if !level_spec.touch_windows.is_empty() {
+                    study_plots::touch_figures(&dir, &touch_grid(&level_spec, &rows), &note)?;
+                }
                 let mut b = basin_level(&level_spec, &rows);
                 b.next_box = if level + 1 < levels {
                     zoom_box(&b.classes, &b.ps, &b.qs, args.zoom_factor)

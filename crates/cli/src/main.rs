@@ -16,13 +16,18 @@ mod robot_file;
 mod study_files;
 mod study_plots;
 mod study_report;
+mod study_spectra;
 mod watch;
 
 use clap::{Parser, Subcommand};
 
 /// Multifunctional physical reservoir computing on a simulated six-bar tensegrity robot.
 #[derive(Debug, Parser)]
-#[command(name = "mfprc", version, about)]
+#[command(
+    name = "mfprc",
+    version,
+    about = "Multifunctional physical reservoir computing on a simulated tensegrity robot: simulate, reproduce, evolve, study, and the cluster client commands"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -1,7 +1,8 @@
 //! The files of a finished study run: `study.csv` (deterministic columns only, so 1 worker,
 //! N workers and embedded give the same bytes), `study.json` (every result in full),
-//! `jobs.csv` (who ran what, how long), `tails.csv` (final outputs, small studies) and
-//! `traces.csv` (the decimated traces, when recorded).
+//! `jobs.csv` (who ran what, how long), `tails.csv` (final outputs, small studies),
+//! `traces.csv` (the decimated traces, when recorded) and `touch.csv` (the drives' touch
+//! windows, when asked for).
 
 use std::io::Write;
 use std::path::Path;
@@ -10,10 +11,10 @@ use anyhow::Context;
 use mfprc_attractor::{ClosedLoopResult, InitialCondition, attractor_label, class_code};
 use mfprc_proto::RunResults;
 use mfprc_reservoir::Clipping;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One result row of a study.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct StudyRow {
     /// Job index (candidate id).
     pub job: u64,
@@ -173,6 +174,41 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
                     f,
                     "{},{},{},{},{},{},{},{}",
                     row.job, t.step, t.y[0], t.y[1], t.com[0], t.com[1], t.com[2], t.touch
+                )?;
+            }
+        }
+        f.flush()?;
+    }
+    if rows
+        .iter()
+        .any(|r| r.result.as_ref().is_some_and(|r| !r.drive_touch.is_empty()))
+    {
+        let path = out.join("touch.csv");
+        let mut f = std::io::BufWriter::new(
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+        );
+        let sensors: Vec<String> = (0..12).map(|s| format!("touch_rate_node_{s}")).collect();
+        writeln!(
+            f,
+            "job,p,q,window_start,window_end,bottom_face,{}",
+            sensors.join(",")
+        )?;
+        for row in &rows {
+            let Some(r) = &row.result else { continue };
+            let (p, q) = match r.initial {
+                InitialCondition::Drive { p, q, .. } => (p.to_string(), q.to_string()),
+                _ => (String::new(), String::new()),
+            };
+            for t in &r.drive_touch {
+                let rates: Vec<String> = t.rates.iter().map(f64::to_string).collect();
+                writeln!(
+                    f,
+                    "{},{p},{q},{},{},{},{}",
+                    row.job,
+                    t.start,
+                    t.end,
+                    opt(t.bottom_face),
+                    rates.join(",")
                 )?;
             }
         }

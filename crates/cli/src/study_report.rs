@@ -2,7 +2,7 @@
 //! starts, the table of its rows, and the inputs of its figures (basin levels, post-learning
 //! maps and bifurcation slices) built from the rows in job order.
 
-use mfprc_attractor::{InitialCondition, StudyKind, StudySpec, class_code};
+use mfprc_attractor::{ClosedLoopSpec, InitialCondition, StudyKind, StudySpec, class_code};
 
 use crate::study_files::{StudyRow, opt};
 use crate::study_plots::{self, BasinLevel};
@@ -11,18 +11,28 @@ use crate::study_plots::{self, BasinLevel};
 /// 2 takes 6.18 s on one core of the 2-core development machine (docs/studies.md).
 const SECONDS_PER_STEP: f64 = 6.18 / 80_000.0;
 
+/// Control steps one job simulates: its closed loop, its drive, and for a pre-learning job
+/// the two open loops of training (`train_steps` each, the subject's T).
+fn job_steps(job: &ClosedLoopSpec, train_steps: usize) -> usize {
+    let drive = match job.initial {
+        InitialCondition::Drive { steps, .. } => steps,
+        _ => 0,
+    };
+    job.steps
+        + drive
+        + if job.retrain.is_some() {
+            2 * train_steps
+        } else {
+            0
+        }
+}
+
 /// What a study will cost before it starts: jobs x estimated seconds / slots.
-/// `train_steps` is the subject's T: a `region` job trains again (two open loops of T).
 pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>, train_steps: usize) -> String {
     let jobs = spec.job_count();
-    let steps_per_job = spec.steps
-        + match spec.kind {
-            StudyKind::Basin => spec.drive_steps,
-            StudyKind::Region => 2 * train_steps,
-            _ => 0,
-        };
-    let per_job = steps_per_job as f64 * SECONDS_PER_STEP;
-    let total = jobs as f64 * per_job;
+    let steps: usize = spec.jobs(1).iter().map(|j| job_steps(j, train_steps)).sum();
+    let total = steps as f64 * SECONDS_PER_STEP;
+    let per_job = total / jobs.max(1) as f64;
     let human = |s: f64| {
         if s < 120.0 {
             format!("{s:.0} s")
@@ -34,11 +44,11 @@ pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>, train_steps: usize) -
     };
     match slots {
         Some(n) => format!(
-            "cost estimate: {jobs} closed loops x ~{per_job:.1} s / {n} at once = ~{} (at 6.2 s per 80 000 steps per core, measured on a 2-core machine)",
+            "cost estimate: {jobs} jobs x ~{per_job:.1} s / {n} at once = ~{} (at 6.2 s per 80 000 steps per core, measured on a 2-core machine)",
             human(total / f64::from(n.max(1)))
         ),
         None => format!(
-            "cost estimate: {jobs} closed loops x ~{per_job:.1} s = ~{} of worker time, divided by the cluster's slots (at 6.2 s per 80 000 steps per core)",
+            "cost estimate: {jobs} jobs x ~{per_job:.1} s = ~{} of worker time, divided by the cluster's slots (at 6.2 s per 80 000 steps per core)",
             human(total)
         ),
     }
@@ -102,6 +112,16 @@ pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
     let mut labels: Vec<&str> = rows.iter().map(|r| r.attractor.as_str()).collect();
     labels.sort_unstable();
     labels.dedup();
+    if kind == StudyKind::Touch {
+        println!(
+            "{} open-loop drives: {} distinct final bottom face{} ({})",
+            rows.len(),
+            labels.len(),
+            if labels.len() == 1 { "" } else { "s" },
+            labels.join(", ")
+        );
+        return;
+    }
     println!(
         "{} {}: {} distinct attractor{} ({})",
         rows.len(),
@@ -190,4 +210,61 @@ pub fn basin_level(spec: &StudySpec, rows: &[StudyRow]) -> BasinLevel {
         faces,
         next_box: None,
     }
+}
+
+/// The touch windows of a `touch` (or `basin`) grid's rows (q-major), for Fig. 12.
+pub fn touch_grid(spec: &StudySpec, rows: &[StudyRow]) -> study_plots::TouchGrid {
+    let ps = StudySpec::axis(spec.p, spec.grid);
+    let qs = StudySpec::axis(spec.q, spec.grid);
+    let n = ps.len();
+    let w = spec.touch_windows.len();
+    let mut rates = vec![vec![vec![None; n]; qs.len()]; w];
+    let mut faces = vec![vec![vec![None; n]; qs.len()]; w];
+    for row in rows {
+        let (i, j) = (row.job as usize / n, row.job as usize % n);
+        let Some(r) = &row.result else { continue };
+        if i >= qs.len() {
+            continue;
+        }
+        for (k, t) in r.drive_touch.iter().enumerate().take(w) {
+            rates[k][i][j] = Some(t.rates);
+            faces[k][i][j] = t.bottom_face;
+        }
+    }
+    study_plots::TouchGrid {
+        ps,
+        qs,
+        windows: spec.touch_windows.clone(),
+        rates,
+        faces,
+    }
+}
+
+/// The example attractors of a bifurcation slice at the `k_act` values of `--examples`
+/// (`K1,K2,...`; each the nearest value of the slice).
+pub fn bifurcation_examples(
+    spec: &StudySpec,
+    rows: &[StudyRow],
+    text: &str,
+) -> anyhow::Result<Vec<study_plots::BifurcationExample>> {
+    let values = spec.bifurcation_values();
+    text.split(',')
+        .map(|v| {
+            let k: f64 = v.trim().parse().map_err(|_| {
+                anyhow::anyhow!("--examples must be k_act values `K1,K2,...` in N/m, got {v:?}")
+            })?;
+            let i = (0..values.len())
+                .min_by(|&a, &b| (values[a] - k).abs().total_cmp(&(values[b] - k).abs()))
+                .ok_or_else(|| anyhow::anyhow!("the slice has no k_act values"))?;
+            let result = |ic: usize| {
+                rows.iter()
+                    .find(|r| r.job as usize == 2 * i + ic)
+                    .and_then(|r| r.result.clone())
+            };
+            Ok(study_plots::BifurcationExample {
+                k_act: values[i],
+                results: [result(0), result(1)],
+            })
+        })
+        .collect()
 }

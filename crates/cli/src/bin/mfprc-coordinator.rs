@@ -18,7 +18,11 @@ use mfprc_coordinator::{Coordinator, CoordinatorConfig, LogFormat, TlsConfig};
 
 /// Runs NSGA-II for submitted runs and dispatches evaluations to workers over gRPC.
 #[derive(Debug, Parser)]
-#[command(name = "mfprc-coordinator", version, about)]
+#[command(
+    name = "mfprc-coordinator",
+    version,
+    about = "The mfprc coordinator daemon: runs NSGA-II evolutions and studies, leases their evaluations to workers over gRPC"
+)]
 struct Args {
     /// TOML configuration file (unknown keys are refused).
     #[arg(long, env = "MFPRC_COORDINATOR_CONFIG")]

@@ -19,7 +19,11 @@ use mfprc_worker::{WorkerConfig, WorkerTls};
 
 /// Pulls leased MF-PRC evaluations from a coordinator and runs them.
 #[derive(Debug, Parser)]
-#[command(name = "mfprc-worker", version, about)]
+#[command(
+    name = "mfprc-worker",
+    version,
+    about = "The mfprc worker daemon: takes evaluations and closed loops from a coordinator, simulates them, returns the results"
+)]
 struct Args {
     /// TOML configuration file (unknown keys are refused).
     #[arg(long, env = "MFPRC_WORKER_CONFIG")]

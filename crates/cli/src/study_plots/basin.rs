@@ -89,8 +89,8 @@ impl Figure for BasinFigure<'_> {
         let n = self.levels.len();
         let cells = maps.split_evenly((2, n));
         for (k, level) in self.levels.iter().enumerate() {
-            draw_basin_map(&cells[k], level, k, BasinMap::Class)?;
-            draw_basin_map(&cells[n + k], level, k, BasinMap::Face)?;
+            draw_basin_map(&cells[k], level, k, BasinMap::Class, None)?;
+            draw_basin_map(&cells[n + k], level, k, BasinMap::Face, None)?;
         }
         Ok(())
     }
@@ -198,6 +198,7 @@ pub(super) fn draw_basin_map<DB: DrawingBackend>(
     level: &BasinLevel,
     index: usize,
     map: BasinMap,
+    title: Option<&str>,
 ) -> anyhow::Result<()> {
     let (cols, rows) = (level.ps.len(), level.qs.len());
     let px = cell_extents(&level.ps);
@@ -205,10 +206,11 @@ pub(super) fn draw_basin_map<DB: DrawingBackend>(
     let (x0, x1) = extent_range(&px);
     let (y0, y1) = extent_range(&qx);
     let has_faces = !level.faces.is_empty();
-    let title = match map {
-        BasinMap::Class => format!("level {index}: attractor class ({cols} x {rows})"),
-        BasinMap::Face if has_faces => format!("level {index}: bottom face at start"),
-        BasinMap::Face => format!("level {index}: bottom face (not recorded)"),
+    let title = match (title, map) {
+        (Some(t), _) => t.to_string(),
+        (None, BasinMap::Class) => format!("level {index}: attractor class ({cols} x {rows})"),
+        (None, BasinMap::Face) if has_faces => format!("level {index}: bottom face at start"),
+        (None, BasinMap::Face) => format!("level {index}: bottom face (not recorded)"),
     };
     let mut ctx = map_axes(area, &title, (x0, x1), (y0, y1), ("p", "q"))?;
 

@@ -18,18 +18,24 @@ mod basin;
 mod evolution;
 mod faces;
 mod panels;
+mod spectra;
 mod stiffness;
 mod switch;
 #[cfg(test)]
 mod tests;
+mod touch;
 
 pub use basin::basin_figures;
 pub use evolution::{EvolutionData, evolution_figures};
 use faces::*;
 pub use faces::{faces_figures, persistence_figures};
 use panels::*;
+pub use spectra::{
+    AttractorSpectra, BifurcationExample, bifurcation_example_figures, spectra_figures,
+};
 pub use stiffness::{BifurcationSlice, StiffnessMap, bifurcation_figures, stiffness_figures};
 pub use switch::switch_figures;
+pub use touch::{TouchGrid, touch_figures};
 
 /// One level of a basin map (`classes[q_index][p_index]` are class codes of
 /// `mfprc_attractor::class_code`, `faces` the bottom face at each initial condition).
@@ -141,19 +147,21 @@ fn label_name(label: &str) -> String {
             Some(("fixed_point", f)) => format!("Fixed point @ face {f}"),
             Some(("periodic", f)) => format!("Periodic attractor @ face {f}"),
             Some(("other", f)) => format!("Other attractor @ face {f}"),
+            Some(("open_loop", f)) => format!("Open loop, bottom face {f}"),
             _ => other.to_string(),
         },
     }
 }
 
 /// Row order of the attractor figure: A, B, then by class code, face number and label.
-fn label_order(label: &str) -> (u8, u8, String) {
+pub fn label_order(label: &str) -> (u8, u8, String) {
     let rank = match label.split_once('@').map_or(label, |(kind, _)| kind) {
         "A" => 0,
         "B" => 1,
         "fixed_point" => 2,
         "periodic" => 3,
         "other" => 4,
+        "open_loop" => 5,
         "diverged" => 5,
         "unclassified" => 6,
         _ => 7,

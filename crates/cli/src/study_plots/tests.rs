@@ -81,6 +81,7 @@ fn result(
         tail,
         trace,
         physics_steps: 100_000,
+        drive_touch: Vec::new(),
     }
 }
 
@@ -275,4 +276,98 @@ fn touch_masks_name_faces() {
     assert_eq!(touch_face(0b11), None);
     assert_eq!(touch_face(0b1111), None);
     assert_eq!(touch_face(0b1000_0000_0000_0011), None);
+}
+
+#[test]
+fn touch_figure_has_a_row_per_window() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ps, qs) = (vec![0.67, 0.675, 0.68], vec![0.34, 0.35]);
+    let windows = vec![[0, 50], [50, 600], [19_000, 20_000]];
+    let rates = (0..3)
+        .map(|w| {
+            (0..2)
+                .map(|q| {
+                    (0..3)
+                        .map(|p| {
+                            // One missing grid point; otherwise rates from 0 to 1.
+                            (!(w == 1 && q == 1 && p == 2))
+                                .then(|| std::array::from_fn(|s| (s + p + q) as f64 / 14.0))
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    let faces = vec![vec![vec![Some(6), None, Some(17)]; 2]; 3];
+    let grid = TouchGrid {
+        ps,
+        qs,
+        windows,
+        rates,
+        faces,
+    };
+    touch_figures(dir.path(), &grid, NOTE).unwrap();
+    let svg = assert_written(dir.path(), "touch");
+    assert!(svg.contains("steps 50..600: bottom face"));
+    assert!(svg.contains("steps 19000..20000: touch rate per sensor"));
+    let mut bad = grid.clone();
+    bad.faces.pop();
+    assert!(touch_figures(dir.path(), &bad, NOTE).is_err());
+}
+
+#[test]
+fn spectra_and_bifurcation_example_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let sine: Vec<[f64; 2]> = (0..2000)
+        .map(|t| {
+            let s = t as f64 * 0.01;
+            [(std::f64::consts::TAU * 3.0 * s).sin(), (0.7 * s).cos()]
+        })
+        .collect();
+    let mut scratch = mfprc_reservoir::MetricScratch::default();
+    let periodic = mfprc_attractor::output_spectra(&sine, 51, 1000, 0.01, &mut scratch).unwrap();
+    let constant =
+        mfprc_attractor::output_spectra(&[[1.0, 1.0]; 500], 51, 250, 0.01, &mut scratch).unwrap();
+    let cases = vec![
+        AttractorSpectra {
+            label: "A".into(),
+            job: 0,
+            spectra: periodic,
+        },
+        AttractorSpectra {
+            label: "fixed_point@4".into(),
+            job: 7,
+            spectra: constant,
+        },
+    ];
+    spectra_figures(dir.path(), &cases, 0.95, 51, NOTE).unwrap();
+    let svg = assert_written(dir.path(), "spectra");
+    assert!(svg.contains("Attractor A (job 0)"));
+    assert!(svg.contains("above delta_ACF 0.95"));
+    assert!(svg.contains("constant (no ACF)"));
+    assert!(svg.contains("dominant 3.00 Hz"));
+
+    let a = result(
+        InitialCondition::Trained {
+            target: TargetId::A,
+        },
+        Some(AttractorClass::A),
+        6,
+        false,
+        0.0,
+    );
+    let examples = vec![
+        BifurcationExample {
+            k_act: 360.0,
+            results: [Some(a.clone()), None],
+        },
+        BifurcationExample {
+            k_act: 390.5,
+            results: [Some(a), None],
+        },
+    ];
+    bifurcation_example_figures(dir.path(), 375.0, &examples, NOTE).unwrap();
+    let svg = assert_written(dir.path(), "bifurcation-examples");
+    assert!(svg.contains("k_act = 390.5 N/m"));
+    assert!(svg.contains("from s_B^I: no result"));
 }

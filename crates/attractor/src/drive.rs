@@ -1,0 +1,154 @@
+//! The start of a closed loop: its initial condition made into a robot state, including the
+//! open-loop drive by `u_{p,q}` (paper Eqs. basin_input and basin_param) with the touch
+//! sensors' rates and bottom face over chosen windows of the drive (Fig. 12).
+
+use mfprc_reservoir::{RESERVOIR_DIM, ReservoirSample, Sinusoid, Target};
+use mfprc_tensegrity::{Face, NODE_COUNT, Observation, Robot, TouchCounter};
+use serde::{Deserialize, Serialize};
+
+use crate::closed_loop::{ClosedLoopError, ClosedLoopSpec, InitialCondition, bad};
+use crate::subject::Subject;
+
+/// Most touch windows of one drive.
+pub const MAX_TOUCH_WINDOWS: usize = 64;
+
+/// The 12 touch sensors over one window `[start, end)` of an open-loop drive.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TouchWindow {
+    /// First drive step of the window.
+    pub start: usize,
+    /// One past the last drive step.
+    pub end: usize,
+    /// Fraction of the window's steps in which each node (0..12) touched the floor.
+    pub rates: [f64; NODE_COUNT],
+    /// The face of the three most frequently touching nodes (None: they form no face).
+    pub bottom_face: Option<u8>,
+}
+
+/// `u_{p,q}`: the paper's interpolation between the two targets.
+pub fn drive_signal(subject: &Subject, p: f64, q: f64) -> Target {
+    let [a, b] = Target::pair(&subject.phenotype);
+    let mix = |x: &Sinusoid, y: &Sinusoid, w: f64| Sinusoid {
+        amplitude: (1.0 - w) * x.amplitude + w * y.amplitude,
+        angular_frequency: (1.0 - w) * x.angular_frequency + w * y.angular_frequency,
+        phase: (1.0 - w) * x.phase + w * y.phase,
+        offset: (1.0 - w) * x.offset + w * y.offset,
+    };
+    Target {
+        channels: [
+            mix(&a.channels[0], &b.channels[0], p),
+            mix(&a.channels[1], &b.channels[1], q),
+        ],
+    }
+}
+
+/// The prepared initial condition.
+pub(crate) struct Start {
+    pub robot: Robot,
+    pub previous: ReservoirSample,
+    pub first_step: u64,
+    pub bottom_face: Option<u8>,
+    pub physics_steps: u64,
+    /// The drive's touch windows (empty unless asked for).
+    pub drive_touch: Vec<TouchWindow>,
+}
+
+/// Why no closed loop could start: a bad spec, or a drive that diverged (a result).
+pub(crate) enum NoStart {
+    Invalid(ClosedLoopError),
+    DriveDiverged {
+        step: usize,
+        reason: String,
+        physics_steps: u64,
+    },
+}
+
+impl From<ClosedLoopError> for NoStart {
+    fn from(e: ClosedLoopError) -> NoStart {
+        NoStart::Invalid(e)
+    }
+}
+
+/// Makes the spec's initial condition.
+pub(crate) fn prepare(subject: &Subject, spec: &ClosedLoopSpec) -> Result<Start, NoStart> {
+    let robot_spec = &subject.config.robot;
+    let mut observation = Observation::default();
+    let start = match spec.initial {
+        InitialCondition::Trained { target } => {
+            let k = Subject::index(target);
+            let robot = Robot::restore(&subject.initial_states[k])
+                .map_err(|e| bad("subject.initial_states", e.to_string()))?;
+            Start {
+                robot,
+                previous: subject.last_samples[k].0,
+                first_step: subject.config.open_loop_steps as u64,
+                bottom_face: subject.initial_bottom_faces[k],
+                physics_steps: 0,
+                drive_touch: Vec::new(),
+            }
+        }
+        InitialCondition::Rest { face } => {
+            let face = Face::from_label(face).ok_or_else(|| bad("initial.face", "unknown"))?;
+            let robot = Robot::resting_on(robot_spec, face)
+                .map_err(|e| bad("initial.face", format!("no resting state: {e}")))?;
+            robot.observe(&mut observation);
+            let mut touch = TouchCounter::default();
+            touch.add(&observation.touch);
+            Start {
+                robot,
+                previous: observation.measurement.0,
+                first_step: 0,
+                bottom_face: touch.bottom_face().map(|f| f.label()),
+                physics_steps: 0,
+                drive_touch: Vec::new(),
+            }
+        }
+        InitialCondition::Drive { p, q, face, steps } => {
+            let face = Face::from_label(face).ok_or_else(|| bad("initial.face", "unknown"))?;
+            let mut robot = Robot::resting_on(robot_spec, face)
+                .map_err(|e| bad("initial.face", format!("no resting state: {e}")))?;
+            let drive = drive_signal(subject, p, q);
+            let mut touch = TouchCounter::default();
+            let mut windows = vec![TouchCounter::default(); spec.touch_windows.len()];
+            let mut previous = [0.0; RESERVOIR_DIM];
+            for t in 0..steps {
+                robot.observe(&mut observation);
+                if t + spec.final_window >= steps {
+                    touch.add(&observation.touch);
+                }
+                for (counter, w) in windows.iter_mut().zip(&spec.touch_windows) {
+                    if (w[0]..w[1]).contains(&t) {
+                        counter.add(&observation.touch);
+                    }
+                }
+                previous = observation.measurement.0;
+                if let Err(d) = robot.step(drive.at_step(t as i64)) {
+                    return Err(NoStart::DriveDiverged {
+                        step: t,
+                        reason: d.to_string(),
+                        physics_steps: robot.physics_steps(),
+                    });
+                }
+            }
+            let physics_steps = robot.physics_steps();
+            Start {
+                robot,
+                previous,
+                first_step: steps as u64,
+                bottom_face: touch.bottom_face().map(|f| f.label()),
+                physics_steps,
+                drive_touch: windows
+                    .iter()
+                    .zip(&spec.touch_windows)
+                    .map(|(c, w)| TouchWindow {
+                        start: w[0],
+                        end: w[1],
+                        rates: c.rates(),
+                        bottom_face: c.bottom_face().map(|f| f.label()),
+                    })
+                    .collect(),
+            }
+        }
+    };
+    Ok(start)
+}

@@ -1,0 +1,260 @@
+//! `mfprc study spectra --of DIR`: the ACF and power spectrum of each distinct attractor an
+//! earlier study found (paper Fig. 10). One representative closed loop per attractor label
+//! (the first job with it) is run again, exactly as the source ran it but keeping the final
+//! `acf_window` outputs, as a study run of its own, so it has every guarantee of one
+//! (deterministic, resumable, cached, on a cluster with `--coordinator`).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use mfprc_attractor::{StudyKind, StudySpec, Subject, SubjectId, attractor_label, output_spectra};
+use mfprc_reservoir::MetricScratch;
+use serde::Deserialize;
+
+use crate::study_files::StudyRow;
+use crate::study_plots::{self, AttractorSpectra, label_order};
+
+/// What a spectra study runs and where its cases come from.
+#[derive(Debug)]
+pub struct SpectraPlan {
+    /// The trained system of the source study.
+    pub subject: Subject,
+    /// Its bytes (hash-checked against the source's `study.toml`).
+    pub bytes: Vec<u8>,
+    /// The `spectra` study: one case per distinct attractor.
+    pub spec: StudySpec,
+    /// Per case: the source job and its attractor label there.
+    pub sources: Vec<(u64, String)>,
+    /// Name of the source study.
+    pub source_name: String,
+}
+
+#[derive(Deserialize)]
+struct SourceToml {
+    name: String,
+    subject: String,
+    study: StudySpec,
+}
+
+/// Labels whose output has nothing to analyse.
+fn analysable(label: &str) -> bool {
+    !matches!(label, "diverged" | "unclassified" | "failed") && !label.starts_with("open_loop@")
+}
+
+/// Reads a finished study's folder (`study.toml`, `study.json`, and `subject.subject` in it
+/// or, for a zoom level, its parent) and plans one case per distinct attractor.
+pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
+    let toml_path = dir.join("study.toml");
+    let text = std::fs::read_to_string(&toml_path).with_context(|| {
+        format!(
+            "reading {} (written by `mfprc study` into every study folder; run the study again to get it, its results come from the cache)",
+            toml_path.display()
+        )
+    })?;
+    let source: SourceToml =
+        toml::from_str(&text).with_context(|| format!("in {}", toml_path.display()))?;
+    if source.study.kind == StudyKind::Touch {
+        bail!(
+            "{} is a `touch` study: open-loop drives have no closed-loop output to analyse",
+            dir.display()
+        );
+    }
+    let candidates: Vec<PathBuf> = [Some(dir), dir.parent()]
+        .into_iter()
+        .flatten()
+        .map(|d| d.join("subject.subject"))
+        .collect();
+    let subject_path = candidates
+        .iter()
+        .find(|p| p.is_file())
+        .with_context(|| format!("no subject.subject in {} or its parent", dir.display()))?;
+    let bytes = std::fs::read(subject_path)
+        .with_context(|| format!("reading {}", subject_path.display()))?;
+    let id = SubjectId::of(&bytes).to_hex();
+    if id != source.subject {
+        bail!(
+            "{} is subject {id}, but {} names subject {}",
+            subject_path.display(),
+            toml_path.display(),
+            source.subject
+        );
+    }
+    let subject =
+        Subject::decode(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", subject_path.display()))?;
+    let json_path = dir.join("study.json");
+    let rows: Vec<StudyRow> = serde_json::from_str(
+        &std::fs::read_to_string(&json_path)
+            .with_context(|| format!("reading {}", json_path.display()))?,
+    )
+    .with_context(|| format!("in {}", json_path.display()))?;
+    let jobs = source.study.jobs(subject.config.robot.resting.face.label());
+    let mut firsts: Vec<(u64, String)> = Vec::new();
+    for row in &rows {
+        if analysable(&row.attractor) && !firsts.iter().any(|(_, l)| *l == row.attractor) {
+            firsts.push((row.job, row.attractor.clone()));
+        }
+    }
+    if firsts.is_empty() {
+        bail!(
+            "{} has no classified closed loop to analyse (all diverged, failed or open loop)",
+            dir.display()
+        );
+    }
+    firsts.sort_by_key(|(_, l)| label_order(l));
+    let window = subject.config.classifier.acf_window;
+    let mut cases = Vec::new();
+    for (job, label) in &firsts {
+        let Some(spec) = jobs.get(*job as usize) else {
+            bail!(
+                "{} lists job {job}, but its study has {} jobs",
+                json_path.display(),
+                jobs.len()
+            );
+        };
+        if spec.steps < window {
+            eprintln!(
+                "note: job {job} ({label}) ran {} steps, fewer than the ACF window of {window}",
+                spec.steps
+            );
+        }
+        cases.push(mfprc_attractor::ClosedLoopSpec {
+            tail: spec.tail.max(window),
+            trace_every: 0,
+            ..spec.clone()
+        });
+    }
+    let spec = StudySpec {
+        cases,
+        ..StudySpec::new(StudyKind::Spectra)
+    };
+    spec.validate()
+        .map_err(|e| anyhow::anyhow!("invalid spectra study: {e}"))?;
+    Ok(SpectraPlan {
+        subject,
+        bytes,
+        spec,
+        sources: firsts,
+        source_name: source.name,
+    })
+}
+
+/// Computes the spectra of a finished spectra study's rows and writes `spectra.csv` (one line
+/// per attractor), `spectra-acf.csv`, `spectra-power.csv` and the figure.
+pub fn write_spectra(
+    dir: &Path,
+    subject: &Subject,
+    sources: &[(u64, String)],
+    rows: &[StudyRow],
+    note: &str,
+) -> anyhow::Result<()> {
+    let classifier = &subject.config.classifier;
+    let mut scratch = MetricScratch::default();
+    let mut cases = Vec::new();
+    for (row, (source_job, source_label)) in rows.iter().zip(sources) {
+        let Some(r) = &row.result else {
+            eprintln!("job {} has no result; its attractor is left out", row.job);
+            continue;
+        };
+        let label = attractor_label(r);
+        if label != *source_label {
+            eprintln!(
+                "warning: job {} ended in {label}, but its source job {source_job} in {source_label}",
+                row.job
+            );
+        }
+        let window = &r.tail[r.tail.len().saturating_sub(classifier.acf_window)..];
+        if window.len() <= classifier.acf_min_lag {
+            eprintln!(
+                "job {}: only {} outputs, too few for the ACF",
+                row.job,
+                window.len()
+            );
+            continue;
+        }
+        // The classifier's lag range, so the peak is the number it compared.
+        let spectra = output_spectra(
+            window,
+            classifier.acf_min_lag,
+            classifier.acf_max_lag.min(window.len() / 2),
+            subject.config.robot.control_period(),
+            &mut scratch,
+        )
+        .map_err(|e| anyhow::anyhow!("spectra of job {}: {e}", row.job))?;
+        cases.push(AttractorSpectra {
+            label: source_label.clone(),
+            job: *source_job,
+            spectra,
+        });
+    }
+    let create = |name: &str| -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
+        let path = dir.join(name);
+        Ok(std::io::BufWriter::new(
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+        ))
+    };
+    let mut f = create("spectra.csv")?;
+    writeln!(
+        f,
+        "attractor,source_job,samples,acf_peak,acf_lag,periodic,dominant_hz"
+    )?;
+    for c in &cases {
+        let s = &c.spectra;
+        writeln!(
+            f,
+            "{},{},{},{},{},{},{}",
+            c.label,
+            c.job,
+            s.samples,
+            s.acf_peak.value,
+            crate::study_files::opt(s.acf_peak.lag),
+            s.acf_peak.value > classifier.acf_threshold,
+            crate::study_files::opt(s.dominant_hz)
+        )?;
+    }
+    f.flush()?;
+    let mut f = create("spectra-acf.csv")?;
+    writeln!(f, "attractor,lag,acf")?;
+    for c in &cases {
+        for (lag, v) in c.spectra.acf.iter().enumerate() {
+            writeln!(f, "{},{lag},{v}", c.label)?;
+        }
+    }
+    f.flush()?;
+    let mut f = create("spectra-power.csv")?;
+    writeln!(f, "attractor,frequency_hz,power_y1")?;
+    for c in &cases {
+        for (hz, p) in c.spectra.frequencies_hz.iter().zip(&c.spectra.power) {
+            writeln!(f, "{},{hz},{p}", c.label)?;
+        }
+    }
+    f.flush()?;
+    for c in &cases {
+        let s = &c.spectra;
+        println!(
+            "{:<28} job {:>5}: ACF peak {:.3}{} ({}); dominant frequency of y1 {}",
+            c.label,
+            c.job,
+            s.acf_peak.value,
+            s.acf_peak
+                .lag
+                .map_or_else(String::new, |l| format!(" at lag {l}")),
+            if s.acf.is_empty() {
+                "constant output, no ACF".to_string()
+            } else if s.acf_peak.value > classifier.acf_threshold {
+                format!("above delta_ACF {}", classifier.acf_threshold)
+            } else {
+                format!("below delta_ACF {}", classifier.acf_threshold)
+            },
+            s.dominant_hz
+                .map_or_else(|| "none".to_string(), |f| format!("{f:.3} Hz"))
+        );
+    }
+    study_plots::spectra_figures(
+        dir,
+        &cases,
+        classifier.acf_threshold,
+        classifier.acf_min_lag,
+        note,
+    )
+}
