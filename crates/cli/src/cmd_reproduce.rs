@@ -43,6 +43,8 @@ pub struct ReproduceArgs {
     /// Write all 48 reservoir channels to the CSVs (default: r1-r4 and r25-r28).
     #[arg(long)]
     all_channels: bool,
+    #[command(flatten)]
+    replay: crate::replay_file::ReplayArgs,
 }
 
 /// Channels written by default: four lengths and their four velocities.
@@ -70,6 +72,9 @@ impl Trace {
 struct Recorder {
     open: [Trace; 2],
     closed: [Trace; 2],
+    /// The replay, with its segments: open loops A, B, then closed loops A, B.
+    replay: Option<(mfprc_replay::ReplayRecorder, [usize; 4])>,
+    targets: [Target; 2],
     progress: ProgressBar,
     stage_started: Instant,
     current: Option<Stage>,
@@ -110,6 +115,9 @@ impl EvalObserver for Recorder {
         u: [f64; 2],
     ) {
         self.open[k(target)].push(step, observation, u, [f64::NAN; 2]);
+        if let Some((r, segments)) = &mut self.replay {
+            r.record(segments[k(target)], observation, u, None, Some(u));
+        }
         self.tick(step);
     }
 
@@ -122,6 +130,10 @@ impl EvalObserver for Recorder {
         u: [f64; 2],
     ) {
         self.closed[k(target)].push(step, observation, u, y);
+        if let Some((r, segments)) = &mut self.replay {
+            let d = self.targets[k(target)].at_step(step as i64);
+            r.record(segments[2 + k(target)], observation, u, Some(y), Some(d));
+        }
         self.tick(step);
     }
 }
@@ -198,9 +210,21 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         )
         .expect("valid template"),
     );
+    let replay = args.replay.recorder(&config.robot)?.map(|mut r| {
+        let t = config.open_loop_steps as u64;
+        let segments = [
+            r.begin("open loop A", 0),
+            r.begin("open loop B", 0),
+            r.begin("closed loop A", t),
+            r.begin("closed loop B", t),
+        ];
+        (r, segments)
+    });
     let mut recorder = Recorder {
         open: Default::default(),
         closed: Default::default(),
+        replay,
+        targets: Target::pair(&phenotype),
         progress,
         stage_started: Instant::now(),
         current: None,
@@ -266,6 +290,18 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     }
     draw_figures(&out, &recorder, &targets)?;
     print_summary(&evaluation, total_wall, &out);
+    if let (Some(path), Some((r, _))) = (&args.replay.replay, recorder.replay.take()) {
+        crate::replay_file::write_replay(
+            path,
+            &r.finish(),
+            &format!(
+                "mfprc reproduce: {}, T = {} and Tc = {} steps",
+                args.from.as_deref().unwrap_or("Table 2"),
+                config.open_loop_steps,
+                config.closed_loop_steps
+            ),
+        )?;
+    }
     if let Some(from) = &summary.from {
         let shown = |v: &[f64]| {
             v.iter()

@@ -37,6 +37,8 @@ pub struct SimulateArgs {
     /// Also write the summary as JSON to this file.
     #[arg(long)]
     summary_json: Option<PathBuf>,
+    #[command(flatten)]
+    replay: crate::replay_file::ReplayArgs,
 }
 
 /// What `mfprc simulate` prints.
@@ -97,6 +99,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let drive = parse_drive(&args)?;
     let started = Instant::now();
     let mut robot = Robot::resting(&spec).context("building the resting state")?;
+    let mut replay = args.replay.recorder(&spec)?;
+    let segment = replay.as_mut().map(|r| r.begin("open loop", 0));
     let file = std::fs::File::create(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let mut csv = std::io::BufWriter::new(file);
@@ -141,6 +145,9 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
             write!(csv, ",{v}")?;
         }
         writeln!(csv)?;
+        if let (Some(r), Some(s)) = (replay.as_mut(), segment) {
+            r.record(s, &obs, u, None, Some(u));
+        }
         if let Err(e) = robot.step(u) {
             diverged = Some(e.to_string());
             break;
@@ -181,7 +188,13 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     println!("speed              {:.4} m/s", summary.speed_m_s);
     println!("path length        {:.3} m", summary.path_length_m);
     match face {
-        Some(f) => println!("bottom face        {f} ({:?})", f.kind()),
+        Some(f) => println!(
+            "bottom face        {f} ({})",
+            match f.kind() {
+                mfprc_tensegrity::FaceKind::Cable => "three cables",
+                mfprc_tensegrity::FaceKind::Virtual => "two cables and a virtual edge",
+            }
+        ),
         None => println!("bottom face        none (top three touching nodes are not a face)"),
     }
     println!(
@@ -190,6 +203,13 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     );
     println!("wall time          {:.2} s", summary.wall_s);
     println!("physics steps/s    {:.0}", summary.physics_steps_per_s);
+    if let (Some(path), Some(r)) = (&args.replay.replay, replay) {
+        crate::replay_file::write_replay(
+            path,
+            &r.finish(),
+            &format!("mfprc simulate: {} control steps", summary.control_steps),
+        )?;
+    }
     if let Some(path) = &args.summary_json {
         std::fs::write(path, serde_json::to_string_pretty(&summary)?)
             .with_context(|| format!("writing {}", path.display()))?;

@@ -12,6 +12,7 @@ mod embedded;
 #[allow(dead_code)]
 mod logging;
 mod plots;
+mod replay_file;
 mod robot_file;
 mod study_files;
 mod study_plots;

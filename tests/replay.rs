@@ -1,0 +1,198 @@
+//! The 3D replay in a real browser: `mfprc simulate` and `mfprc reproduce --replay` write a
+//! self-contained page, and headless Chromium opens it from file://, plays it (time
+//! advances), logs no errors, and draws a robot (a screenshot that is not blank).
+//!
+//! Needs Chromium: `bash tests/run.sh` (the README's test command) installs it; set
+//! `MFPRC_CHROMIUM` to use another binary.
+
+mod support;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use support::*;
+
+/// The browser: `MFPRC_CHROMIUM`, else `chromium` or `chromium-browser` on the PATH.
+fn chromium() -> PathBuf {
+    if let Some(p) = std::env::var_os("MFPRC_CHROMIUM") {
+        return PathBuf::from(p);
+    }
+    for name in ["chromium", "chromium-browser", "google-chrome"] {
+        if let Ok(out) = Command::new("sh")
+            .arg("-c")
+            .arg(format!("command -v {name}"))
+            .output()
+            && out.status.success()
+        {
+            return PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+        }
+    }
+    panic!(
+        "no Chromium: the browser tests need it (`apt-get install chromium`, or run `bash tests/run.sh`, which installs it)"
+    );
+}
+
+/// Runs headless Chromium on `url` for `budget_ms` of virtual time with extra `args`;
+/// returns (stdout, stderr).
+fn browse(scratch: &Scratch, url: &str, budget_ms: u32, args: &[&str]) -> (String, String) {
+    let profile = scratch.path("chromium-profile");
+    let out = Command::new(chromium())
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu-sandbox",
+            "--use-angle=swiftshader",
+            "--enable-unsafe-swiftshader",
+            "--no-first-run",
+            "--disable-extensions",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--window-size=1000,700",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg(format!("--virtual-time-budget={budget_ms}"))
+        .args(args)
+        .arg(url)
+        .output()
+        .expect("chromium runs");
+    (
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Console messages Chromium logged (`CONSOLE(...)` lines) that are errors.
+fn console_errors(stderr: &str) -> Vec<&str> {
+    stderr
+        .lines()
+        .filter(|l| l.contains("CONSOLE") && (l.contains("Error") || l.contains("Uncaught")))
+        .collect()
+}
+
+fn file_url(path: &Path, hash: &str) -> String {
+    format!("file://{}#{hash}", path.canonicalize().unwrap().display())
+}
+
+/// Distinct colours of a PNG (RGB), counted up to 10 000.
+fn distinct_colours(path: &Path) -> usize {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let channels = info.color_type.samples();
+    let mut seen = std::collections::HashSet::new();
+    for px in buf[..info.buffer_size()].chunks(channels) {
+        seen.insert((px[0], px[1 % channels], px[2 % channels]));
+        if seen.len() >= 10_000 {
+            break;
+        }
+    }
+    seen.len()
+}
+
+fn mfprc(args: &[&str]) -> String {
+    let out = Command::new(MFPRC).args(args).output().expect("mfprc runs");
+    assert!(
+        out.status.success(),
+        "mfprc {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn a_replay_plays_in_a_real_browser() {
+    let scratch = Scratch::new("replay");
+    let page = scratch.path("sim.html");
+    let csv = scratch.path("sim.csv");
+    let stdout = mfprc(&[
+        "simulate",
+        "--steps",
+        "3000",
+        "--out",
+        csv.to_str().unwrap(),
+        "--replay",
+        page.to_str().unwrap(),
+    ]);
+    assert!(stdout.contains("wrote replay"), "{stdout}");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.contains("id=\"segment-0\"") && html.contains("The MIT License"));
+
+    // Playing at 4x for 3 s of virtual time: the page shows many frames and no error.
+    let (dom, stderr) = browse(&scratch, &file_url(&page, "speed=4"), 3000, &["--dump-dom"]);
+    assert!(
+        dom.contains("data-ready=\"1\""),
+        "the player did not start:\n{stderr}"
+    );
+    assert!(!dom.contains("data-error"), "the player failed: {dom}");
+    let attribute = |name: &str| -> u64 {
+        dom.split(&format!("{name}=\""))
+            .nth(1)
+            .and_then(|s| s.split('"').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no {name} in the DOM:\n{dom}"))
+    };
+    // Headless Chromium runs few animation frames in virtual time; each moves the clock on.
+    let (shown, frame) = (attribute("data-frames-shown"), attribute("data-frame"));
+    assert!(
+        shown >= 2 && frame > 0,
+        "time did not advance: {shown} frames shown, at frame {frame}"
+    );
+    assert_eq!(console_errors(&stderr), Vec::<&str>::new());
+
+    // Paused at t = 20 s: a screenshot with the robot, the floor and the plot in it.
+    let shot = scratch.path("sim.png");
+    let (_, stderr) = browse(
+        &scratch,
+        &file_url(&page, "t=20&play=0"),
+        2000,
+        &[&format!("--screenshot={}", shot.display())],
+    );
+    assert!(shot.is_file(), "no screenshot:\n{stderr}");
+    let colours = distinct_colours(&shot);
+    assert!(
+        colours > 200,
+        "a blank-looking screenshot: {colours} colours"
+    );
+}
+
+#[test]
+fn reproduce_writes_a_replay_of_all_four_loops() {
+    let scratch = Scratch::new("replay-reproduce");
+    let out = scratch.path("repro");
+    let page = scratch.path("r.html");
+    let stdout = mfprc(&[
+        "reproduce",
+        "--steps",
+        "1000",
+        "--out",
+        out.to_str().unwrap(),
+        "--replay",
+        page.to_str().unwrap(),
+        "--replay-every",
+        "1",
+    ]);
+    assert!(
+        stdout.contains("4000 frames in 4 segments"),
+        "a frame per control step of 2 x (1000 + 1000): {stdout}"
+    );
+    let html = std::fs::read_to_string(&page).unwrap();
+    for name in [
+        "open loop A",
+        "open loop B",
+        "closed loop A",
+        "closed loop B",
+    ] {
+        assert!(html.contains(name), "{name} missing");
+    }
+    // The closed loop B segment opens and shows its outputs.
+    let (dom, stderr) = browse(
+        &scratch,
+        &file_url(&page, "segment=3&t=5&play=0"),
+        2000,
+        &["--dump-dom"],
+    );
+    assert!(dom.contains("data-segment=\"3\""), "{dom}\n{stderr}");
+    assert!(dom.contains("<b>closed loop B</b>"), "{dom}");
+    assert_eq!(console_errors(&stderr), Vec::<&str>::new());
+}
