@@ -196,3 +196,58 @@ fn reproduce_writes_a_replay_of_all_four_loops() {
     assert!(dom.contains("<b>closed loop B</b>"), "{dom}");
     assert_eq!(console_errors(&stderr), Vec::<&str>::new());
 }
+
+#[test]
+fn a_study_job_replays_with_its_drive() {
+    let scratch = Scratch::new("replay-study");
+    let out = scratch.path("basin");
+    let page = scratch.path("job.html");
+    let stdout = mfprc(&[
+        "study",
+        "basin",
+        "--grid",
+        "2",
+        "--drive-steps",
+        "400",
+        "--train-steps",
+        "300",
+        "--steps",
+        "600",
+        "--out",
+        out.to_str().unwrap(),
+        "--replay",
+        page.to_str().unwrap(),
+        "--replay-job",
+        "3",
+    ]);
+    assert!(
+        stdout.contains("500 frames in 2 segments"),
+        "the drive and the closed loop, every 2nd step: {stdout}"
+    );
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.contains("drive u(p = 1, q = 1)") && html.contains("closed loop"));
+    let (dom, stderr) = browse(
+        &scratch,
+        &file_url(&page, "segment=1&play=0"),
+        2000,
+        &["--dump-dom"],
+    );
+    assert!(dom.contains("<b>closed loop</b>"), "{dom}\n{stderr}");
+    assert_eq!(console_errors(&stderr), Vec::<&str>::new());
+    // A job the study does not have is refused before anything runs.
+    let bad = Command::new(MFPRC)
+        .args([
+            "study",
+            "basin",
+            "--grid",
+            "2",
+            "--replay",
+            "x.html",
+            "--replay-job",
+            "4",
+        ])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--replay-job 4"));
+}

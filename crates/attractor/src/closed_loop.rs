@@ -480,12 +480,44 @@ pub struct ClosedLoopScratch {
     outputs: VecDeque<[f64; 2]>,
 }
 
+/// What a closed loop shows as it runs, step by step (a replay); every method defaults to
+/// doing nothing, and `()` is the observer that watches nothing. Observing never changes
+/// the loop.
+pub trait ClosedLoopObserver {
+    /// Drive step `step` of a `drive` initial condition: the robot before it, the command.
+    fn drive_step(&mut self, _step: usize, _observation: &Observation, _u: [f64; 2]) {}
+    /// The closed loop (re)starts: `rerun` for the clipped rerun after a divergence.
+    fn closed_loop_start(&mut self, _rerun: bool) {}
+    /// Closed-loop step `step`: the robot before it, the readout output, the command.
+    fn closed_loop_step(
+        &mut self,
+        _step: usize,
+        _observation: &Observation,
+        _y: [f64; 2],
+        _u: [f64; 2],
+    ) {
+    }
+}
+
+impl ClosedLoopObserver for () {}
+
 /// Runs one closed loop (module docs). `Err` only for an invalid spec or an initial
 /// condition that cannot be made; divergence is a result.
 pub fn run_closed_loop(
     subject: &Subject,
     spec: &ClosedLoopSpec,
     scratch: &mut ClosedLoopScratch,
+) -> Result<ClosedLoopResult, ClosedLoopError> {
+    run_closed_loop_observed(subject, spec, scratch, &mut ())
+}
+
+/// [`run_closed_loop`], reporting every drive and closed-loop step to `observer` (a
+/// pre-learning job's training is not reported, only the closed loop after it).
+pub fn run_closed_loop_observed(
+    subject: &Subject,
+    spec: &ClosedLoopSpec,
+    scratch: &mut ClosedLoopScratch,
+    observer: &mut dyn ClosedLoopObserver,
 ) -> Result<ClosedLoopResult, ClosedLoopError> {
     spec.validate()?;
     if let Some(k) = spec.retrain {
@@ -504,7 +536,7 @@ pub fn run_closed_loop(
             &mut mfprc_reservoir::Evaluator::new(),
             &mut (),
         ) {
-            Ok(retrained) => run_closed_loop(&retrained, &inner, scratch)?,
+            Ok(retrained) => run_closed_loop_observed(&retrained, &inner, scratch, observer)?,
             Err(e) => {
                 let mut r = ClosedLoopResult::drive_diverged(&inner, 0, String::new(), 0);
                 r.diverged = Some(ClosedLoopDivergence {
@@ -520,7 +552,7 @@ pub fn run_closed_loop(
         result.retrain = Some(k);
         return Ok(result);
     }
-    let mut start = match prepare(subject, spec) {
+    let mut start = match prepare(subject, spec, observer) {
         Ok(start) => start,
         Err(NoStart::Invalid(e)) => return Err(e),
         Err(NoStart::DriveDiverged {
@@ -550,12 +582,30 @@ pub fn run_closed_loop(
         _ => None,
     };
     let (previous, first_step, ic_face) = (start.previous, start.first_step, start.bottom_face);
-    let mut result = closed_loop(subject, spec, start.robot, previous, bounds, scratch);
+    observer.closed_loop_start(false);
+    let mut result = closed_loop(
+        subject,
+        spec,
+        start.robot,
+        previous,
+        bounds,
+        scratch,
+        observer,
+    );
     let mut physics = result.physics_steps;
     if let (Some(_), Some((clip, snapshot))) = (&result.diverged, rerun) {
         let robot =
             Robot::restore(&snapshot).map_err(|e| bad("initial", format!("snapshot: {e}")))?;
-        result = closed_loop(subject, spec, robot, previous, Some(clip), scratch);
+        observer.closed_loop_start(true);
+        result = closed_loop(
+            subject,
+            spec,
+            robot,
+            previous,
+            Some(clip),
+            scratch,
+            observer,
+        );
         physics += result.physics_steps;
         result.clip_triggered = true;
     }
@@ -601,6 +651,7 @@ fn closed_loop(
     mut previous: ReservoirSample,
     clip: Option<[f64; 2]>,
     scratch: &mut ClosedLoopScratch,
+    observer: &mut dyn ClosedLoopObserver,
 ) -> ClosedLoopResult {
     let config = &subject.config;
     let classifier = &config.classifier;
@@ -670,6 +721,7 @@ fn closed_loop(
         };
         clipped_steps += usize::from(u != y);
         robot.observe(&mut observation);
+        observer.closed_loop_step(i, &observation, y, u);
         if scratch.outputs.len() == keep {
             scratch.outputs.pop_front();
         }

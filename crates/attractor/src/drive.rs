@@ -6,7 +6,9 @@ use mfprc_reservoir::{RESERVOIR_DIM, ReservoirSample, Sinusoid, Target};
 use mfprc_tensegrity::{Face, NODE_COUNT, Observation, Robot, TouchCounter};
 use serde::{Deserialize, Serialize};
 
-use crate::closed_loop::{ClosedLoopError, ClosedLoopSpec, InitialCondition, bad};
+use crate::closed_loop::{
+    ClosedLoopError, ClosedLoopObserver, ClosedLoopSpec, InitialCondition, bad,
+};
 use crate::subject::Subject;
 
 /// Most touch windows of one drive.
@@ -70,7 +72,11 @@ impl From<ClosedLoopError> for NoStart {
 }
 
 /// Makes the spec's initial condition.
-pub(crate) fn prepare(subject: &Subject, spec: &ClosedLoopSpec) -> Result<Start, NoStart> {
+pub(crate) fn prepare(
+    subject: &Subject,
+    spec: &ClosedLoopSpec,
+    observer: &mut dyn ClosedLoopObserver,
+) -> Result<Start, NoStart> {
     let robot_spec = &subject.config.robot;
     let mut observation = Observation::default();
     let start = match spec.initial {
@@ -122,7 +128,9 @@ pub(crate) fn prepare(subject: &Subject, spec: &ClosedLoopSpec) -> Result<Start,
                     }
                 }
                 previous = observation.measurement.0;
-                if let Err(d) = robot.step(drive.at_step(t as i64)) {
+                let u = drive.at_step(t as i64);
+                observer.drive_step(t, &observation, u);
+                if let Err(d) = robot.step(u) {
                     return Err(NoStart::DriveDiverged {
                         step: t,
                         reason: d.to_string(),

@@ -15,8 +15,9 @@ pub mod study;
 pub mod subject;
 
 pub use closed_loop::{
-    ClosedLoopError, ClosedLoopResult, ClosedLoopScratch, ClosedLoopSpec, InitialCondition, Push,
-    Stiffness, TracePoint, class_code, run_closed_loop,
+    ClosedLoopError, ClosedLoopObserver, ClosedLoopResult, ClosedLoopScratch, ClosedLoopSpec,
+    InitialCondition, Push, Stiffness, TracePoint, class_code, run_closed_loop,
+    run_closed_loop_observed,
 };
 pub use drive::{TouchWindow, drive_signal};
 pub use spectra::{OutputSpectra, output_spectra};

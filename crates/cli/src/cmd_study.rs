@@ -155,6 +155,11 @@ pub struct StudyArgs {
     /// Log coordinator and worker events.
     #[arg(long)]
     pub verbose: bool,
+    #[command(flatten)]
+    pub replay: crate::replay_file::ReplayArgs,
+    /// With --replay: which job of the study (of its last level) to replay.
+    #[arg(long, default_value_t = 0)]
+    pub replay_job: usize,
 }
 
 fn pair(field: &str, text: &str) -> anyhow::Result<[f64; 2]> {
@@ -577,6 +582,16 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         Some(plan) => plan.spec.clone(),
         None => study_spec(&args)?,
     };
+    if args.replay.replay.is_none() && args.replay_job != 0 {
+        bail!("--replay-job needs --replay FILE.html");
+    }
+    if args.replay.replay.is_some() && args.replay_job >= spec.job_count() {
+        bail!(
+            "--replay-job {}: the study has jobs 0..{}",
+            args.replay_job,
+            spec.job_count().saturating_sub(1)
+        );
+    }
     if args.verbose {
         crate::logging::init(false);
     }
@@ -786,6 +801,20 @@ async fn run_all(
                 }
             }
         }
+    }
+    if let Some(path) = &args.replay.replay {
+        let (path, replay, subject, spec) = (
+            path.clone(),
+            args.replay.clone(),
+            subject.clone(),
+            level_spec.clone(),
+        );
+        let job = args.replay_job;
+        tokio::task::spawn_blocking(move || {
+            crate::study_replay::write_study_replay(&path, &replay, &subject, &spec, job)
+        })
+        .await
+        .context("replay thread")??;
     }
     Ok(())
 }

@@ -16,6 +16,7 @@ mod replay_file;
 mod robot_file;
 mod study_files;
 mod study_plots;
+mod study_replay;
 mod study_report;
 mod study_spectra;
 mod watch;

@@ -1,0 +1,133 @@
+//! `mfprc study ... --replay FILE.html [--replay-job N]`: one job of a finished study run
+//! again here, recorded as a 3D replay (its drive, its closed loop, and the clipped rerun if
+//! there was one). A job's result depends only on the subject and its spec, so the replayed
+//! loop is the one the study stored.
+
+use std::path::Path;
+
+use anyhow::Context;
+use mfprc_attractor::{
+    ClosedLoopObserver, ClosedLoopScratch, ClosedLoopSpec, InitialCondition, StudySpec, Subject,
+    drive_signal, run_closed_loop_observed,
+};
+use mfprc_replay::ReplayRecorder;
+use mfprc_reservoir::Target;
+use mfprc_tensegrity::Observation;
+
+/// Records a closed loop's steps into replay segments.
+struct Recording<'a> {
+    recorder: &'a mut ReplayRecorder,
+    segment: Option<usize>,
+    drive: Option<(usize, Target)>,
+    /// The target the loop is compared with (the trained one for `s_X^I`) and the global
+    /// step of closed-loop step 0.
+    target: Option<Target>,
+    first_step: u64,
+}
+
+impl ClosedLoopObserver for Recording<'_> {
+    fn drive_step(&mut self, _step: usize, observation: &Observation, u: [f64; 2]) {
+        if let Some((segment, _)) = self.drive {
+            self.recorder.record(segment, observation, u, None, Some(u));
+        }
+    }
+
+    fn closed_loop_start(&mut self, rerun: bool) {
+        let name = if rerun {
+            "closed loop, rerun clipped"
+        } else {
+            "closed loop"
+        };
+        self.segment = Some(self.recorder.begin(name, self.first_step));
+    }
+
+    fn closed_loop_step(
+        &mut self,
+        step: usize,
+        observation: &Observation,
+        y: [f64; 2],
+        u: [f64; 2],
+    ) {
+        let d = self
+            .target
+            .as_ref()
+            .map(|t| t.at_step((self.first_step + step as u64) as i64));
+        if let Some(segment) = self.segment {
+            self.recorder.record(segment, observation, u, Some(y), d);
+        }
+    }
+}
+
+/// Runs job `job` of `spec` on `subject` with a replay and writes it as `path`.
+pub fn write_study_replay(
+    path: &Path,
+    args: &crate::replay_file::ReplayArgs,
+    subject: &Subject,
+    spec: &StudySpec,
+    job: usize,
+) -> anyhow::Result<()> {
+    let jobs = spec.jobs(subject.config.robot.resting.face.label());
+    let Some(job_spec) = jobs.get(job).cloned() else {
+        anyhow::bail!(
+            "--replay-job {job}: the study has jobs 0..{}",
+            jobs.len().saturating_sub(1)
+        );
+    };
+    let robot_spec = match job_spec.retrain {
+        // A pre-learning job's robot has the retrained stiffness.
+        Some(k) => {
+            let mut r = subject.config.robot.clone();
+            r.passive.stiffness = k.passive;
+            r.actuators.stiffness = k.actuator;
+            r
+        }
+        None => subject.config.robot.clone(),
+    };
+    let mut recorder = args
+        .recorder(&robot_spec)?
+        .context("--replay-job needs --replay FILE.html")?;
+    let [a, b] = Target::pair(&subject.phenotype);
+    let (target, first_step, drive) = match job_spec.initial {
+        InitialCondition::Trained { target } => (
+            Some(match target {
+                mfprc_reservoir::TargetId::A => a,
+                mfprc_reservoir::TargetId::B => b,
+            }),
+            subject.config.open_loop_steps as u64,
+            None,
+        ),
+        InitialCondition::Rest { .. } => (None, 0, None),
+        InitialCondition::Drive { p, q, steps, .. } => {
+            let segment = recorder.begin(&format!("drive u(p = {p}, q = {q})"), 0);
+            (
+                None,
+                steps as u64,
+                Some((segment, drive_signal(subject, p, q))),
+            )
+        }
+    };
+    let mut recording = Recording {
+        recorder: &mut recorder,
+        segment: None,
+        drive,
+        target,
+        first_step,
+    };
+    let result = run_closed_loop_observed(
+        subject,
+        &ClosedLoopSpec {
+            trace_every: 0,
+            ..job_spec
+        },
+        &mut ClosedLoopScratch::default(),
+        &mut recording,
+    )
+    .map_err(|e| anyhow::anyhow!("replaying job {job}: {e}"))?;
+    let title = format!(
+        "mfprc study {}: job {job} of {} ({})",
+        spec.kind.as_str(),
+        subject.source,
+        mfprc_attractor::attractor_label(&result)
+    );
+    crate::replay_file::write_replay(path, &recorder.finish(), &title)
+}
