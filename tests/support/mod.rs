@@ -4,6 +4,8 @@
 
 #![allow(dead_code)]
 
+pub mod browser;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -107,6 +109,8 @@ pub struct CoordinatorOptions {
     pub require_client_cert: bool,
     /// Serve metrics on this port of 127.0.0.1.
     pub metrics_port: Option<u16>,
+    /// Serve the dashboard on a free port of 127.0.0.1 (`CoordinatorProc::http`).
+    pub http: bool,
 }
 
 /// PEM files of a test PKI.
@@ -223,6 +227,7 @@ impl Default for CoordinatorOptions {
             tls: None,
             require_client_cert: false,
             metrics_port: None,
+            http: false,
         }
     }
 }
@@ -233,6 +238,8 @@ pub struct CoordinatorProc {
     pub addr: String,
     pub port: u16,
     pub tls: Option<ClientTls>,
+    /// The dashboard's host:port, when it serves one.
+    pub http: Option<String>,
 }
 
 /// Starts a coordinator on `db` and waits until its health service says SERVING.
@@ -277,6 +284,14 @@ pub async fn start_coordinator(
     if let Some(port) = opts.metrics_port {
         cmd.arg("--metrics-listen").arg(format!("127.0.0.1:{port}"));
     }
+    let http_file = scratch.path(&format!("http-{tag}"));
+    let _ = std::fs::remove_file(&http_file);
+    if opts.http {
+        cmd.arg("--http")
+            .arg("127.0.0.1:0")
+            .arg("--http-addr-file")
+            .arg(&http_file);
+    }
     let mut proc = Proc {
         child: cmd.spawn().expect("the coordinator starts"),
         name: format!("coordinator-{tag}"),
@@ -306,11 +321,16 @@ pub async fn start_coordinator(
         }
     });
     wait_healthy(&addr, tls.as_ref()).await;
+    // The dashboard's address file is written before the gRPC one.
+    let http = opts
+        .http
+        .then(|| std::fs::read_to_string(&http_file).expect("the dashboard address"));
     CoordinatorProc {
         proc,
         addr,
         port,
         tls,
+        http,
     }
 }
 

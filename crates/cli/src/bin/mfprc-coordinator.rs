@@ -66,6 +66,20 @@ struct Args {
     /// Serve Prometheus metrics at http://ADDR/metrics (and /healthz); off by default.
     #[arg(long)]
     metrics_listen: Option<SocketAddr>,
+    /// Serve the read-only web dashboard at http://ADDR/ (behind the token when there is
+    /// one); off by default.
+    #[arg(long, value_name = "ADDR")]
+    http: Option<SocketAddr>,
+    /// Write the dashboard's bound address (host:port) to this file once listening.
+    #[arg(long, requires = "http")]
+    http_addr_file: Option<PathBuf>,
+}
+
+/// Writes `text` to `path` atomically (a temporary file renamed).
+fn write_addr(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
 }
 
 fn config(args: &Args) -> anyhow::Result<CoordinatorConfig> {
@@ -123,13 +137,25 @@ fn run(args: Args) -> anyhow::Result<()> {
         .enable_all()
         .build()
         .context("starting the async runtime")?;
+    let token = config.token.clone();
     runtime.block_on(async {
         let coordinator = Coordinator::start_with(config, notifier).await?;
+        let _dashboard = match args.http {
+            Some(addr) => {
+                let service =
+                    mfprc_coordinator::service::ClientService::new(coordinator.handle().clone());
+                let d = mfprc_dashboard::serve(addr, service, token)
+                    .await
+                    .with_context(|| format!("serving the dashboard on {addr}"))?;
+                if let Some(path) = &args.http_addr_file {
+                    write_addr(path, &d.local_addr().to_string())?;
+                }
+                Some(d)
+            }
+            None => None,
+        };
         if let Some(path) = &args.addr_file {
-            let tmp = path.with_extension("tmp");
-            std::fs::write(&tmp, coordinator.local_addr().to_string())
-                .with_context(|| format!("writing {}", tmp.display()))?;
-            std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+            write_addr(path, &coordinator.local_addr().to_string())?;
         }
         coordinator.run_until(logging::shutdown_signal()).await?;
         Ok(())

@@ -1,0 +1,416 @@
+//! The coordinator's read-only web dashboard (`mfprc-coordinator --http ADDR`): runs and
+//! studies with their state and progress, live over server-sent events, objective curves and
+//! hypervolume per generation, the Pareto front with each candidate's genes, and study maps.
+//!
+//! It has no data of its own: every answer comes from the coordinator's gRPC client service
+//! (`ClientService`), called in process, so the page shows exactly what `mfprc runs` /
+//! `mfprc show` / `mfprc export` would. With a token configured every route but the login
+//! form needs it (an `Authorization: Bearer` header, or the `mfprc_token` cookie the login
+//! form sets); without it `/api/*` answers 401 and `/` the login form with 401.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use axum::Router;
+use axum::extract::{Path, Query, State};
+use axum::http::{HeaderMap, StatusCode, header};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{Html, IntoResponse, Redirect, Response};
+use axum::routing::get;
+use futures_util::stream::{self, Stream};
+use mfprc_coordinator::service::ClientService;
+use mfprc_proto::pb;
+use mfprc_proto::pb::coordinator_server::Coordinator as _;
+use serde_json::{Value, json};
+use tokio::task::JoinHandle;
+
+const PAGE: &str = include_str!("../assets/dashboard.html");
+const LOGIN: &str = include_str!("../assets/login.html");
+/// Name of the cookie the login form sets.
+pub const COOKIE: &str = "mfprc_token";
+/// How often the event stream looks for changes.
+const EVENT_POLL: Duration = Duration::from_millis(1000);
+/// Longest life of one event stream, s; the browser's `EventSource` reconnects by itself.
+/// `?max_s=N` shortens it (a headless browser's virtual time only runs on while no request
+/// is pending, so the browser tests ask for 1 s).
+const EVENT_STREAM_MAX_S: u64 = 300;
+
+#[derive(Clone, Debug)]
+struct AppState {
+    service: ClientService,
+    token: Option<String>,
+}
+
+/// A running dashboard; dropping it stops it.
+#[derive(Debug)]
+pub struct Dashboard {
+    local_addr: SocketAddr,
+    task: JoinHandle<()>,
+}
+
+impl Dashboard {
+    /// The address it listens on.
+    pub fn local_addr(&self) -> SocketAddr {
+        self.local_addr
+    }
+}
+
+impl Drop for Dashboard {
+    fn drop(&mut self) {
+        self.task.abort();
+    }
+}
+
+/// Binds `addr` and serves the dashboard of `service`, behind `token` when there is one.
+pub async fn serve(
+    addr: SocketAddr,
+    service: ClientService,
+    token: Option<String>,
+) -> std::io::Result<Dashboard> {
+    let listener = tokio::net::TcpListener::bind(addr).await?;
+    let local_addr = listener.local_addr()?;
+    let app = router(AppState { service, token });
+    tracing::info!(addr = %local_addr, "dashboard listening (http)");
+    let task = tokio::spawn(async move {
+        if let Err(e) = axum::serve(listener, app).await {
+            tracing::error!(error = %e, "dashboard stopped");
+        }
+    });
+    Ok(Dashboard { local_addr, task })
+}
+
+fn router(state: AppState) -> Router {
+    Router::new()
+        .route("/", get(page))
+        .route("/login", get(login))
+        .route("/api/runs", get(runs))
+        .route("/api/runs/{id}", get(run))
+        .route("/api/events", get(events))
+        .with_state(state)
+}
+
+/// Constant-time comparison.
+fn same(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
+/// Whether the request carries the token (or none is needed).
+fn authorised(token: Option<&str>, headers: &HeaderMap) -> bool {
+    let Some(token) = token else {
+        return true;
+    };
+    let bearer = headers
+        .get(header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "));
+    if bearer.is_some_and(|b| same(b, token)) {
+        return true;
+    }
+    headers
+        .get_all(header::COOKIE)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(';'))
+        .filter_map(|kv| kv.trim().split_once('='))
+        .any(|(k, v)| k == COOKIE && same(v, token))
+}
+
+fn unauthorised() -> Response {
+    (
+        StatusCode::UNAUTHORIZED,
+        [(header::WWW_AUTHENTICATE, "Bearer")],
+        axum::Json(json!({"error": "missing or wrong token"})),
+    )
+        .into_response()
+}
+
+#[derive(serde::Deserialize)]
+struct TokenQuery {
+    token: Option<String>,
+}
+
+fn token_cookie(token: &str) -> (header::HeaderName, String) {
+    (
+        header::SET_COOKIE,
+        format!("{COOKIE}={token}; HttpOnly; SameSite=Strict; Path=/"),
+    )
+}
+
+/// The page; `/?token=T` (as Jupyter does) also signs in, so a link or a headless browser
+/// can open it in one request. The page drops the token from its address.
+async fn page(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Query(q): Query<TokenQuery>,
+) -> Response {
+    if authorised(state.token.as_deref(), &headers) {
+        return Html(PAGE).into_response();
+    }
+    match (&state.token, &q.token) {
+        (Some(t), Some(given)) if same(given, t) => {
+            ([token_cookie(given)], Html(PAGE)).into_response()
+        }
+        _ => (StatusCode::UNAUTHORIZED, Html(LOGIN)).into_response(),
+    }
+}
+
+/// The login form's target: sets the cookie when the token is right.
+async fn login(State(state): State<AppState>, Query(q): Query<TokenQuery>) -> Response {
+    let given = q.token.unwrap_or_default();
+    match &state.token {
+        Some(t) if !same(&given, t) => (StatusCode::UNAUTHORIZED, Html(LOGIN)).into_response(),
+        _ => ([token_cookie(&given)], Redirect::to("/")).into_response(),
+    }
+}
+
+fn state_name(state: i32) -> &'static str {
+    match pb::RunState::try_from(state) {
+        Ok(pb::RunState::Running) => "running",
+        Ok(pb::RunState::Finished) => "finished",
+        Ok(pb::RunState::Cancelled) => "cancelled",
+        Ok(pb::RunState::Failed) => "failed",
+        _ => "unknown",
+    }
+}
+
+/// `kind` and, for a study, its `[study]` table (as JSON) from the run's spec.
+fn spec_info(spec_toml: &str) -> (String, Value) {
+    let Ok(table) = spec_toml.parse::<toml::Table>() else {
+        return ("unknown".into(), Value::Null);
+    };
+    match table.get("study") {
+        Some(study) => (
+            "study".into(),
+            serde_json::to_value(study).unwrap_or(Value::Null),
+        ),
+        None => ("evolution".into(), Value::Null),
+    }
+}
+
+fn finite(v: f64) -> Value {
+    if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+fn run_json(run: &pb::Run, history: bool) -> Value {
+    let (kind, study) = spec_info(&run.spec_toml);
+    let mut v = json!({
+        "run_id": run.run_id,
+        "name": run.name,
+        "state": state_name(run.state),
+        "kind": kind,
+        "generation": run.generation,
+        "generations": run.generations,
+        "population_size": run.population_size,
+        "evaluations": run.evaluations,
+        "evaluations_total": run.evaluations_total,
+        "cache_hits": run.cache_hits,
+        "created_unix_ms": run.created_unix_ms,
+        "finished_unix_ms": run.finished_unix_ms,
+        "error": run.error,
+        "objective_names": run.objective_names,
+    });
+    if history {
+        v["study"] = study;
+        v["spec_toml"] = json!(run.spec_toml);
+        v["history"] = run
+            .history
+            .iter()
+            .map(|g| {
+                json!({
+                    "generation": g.generation,
+                    "evaluations": g.evaluations,
+                    "failed": g.failed,
+                    "front_size": g.front_size,
+                    "hypervolume": g.hypervolume.map(finite),
+                    "objectives": g.objectives.iter().map(|o| json!({
+                        "min": finite(o.min), "mean": finite(o.mean),
+                        "max": finite(o.max), "std": finite(o.std),
+                    })).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+    }
+    v
+}
+
+async fn list_runs(service: &ClientService) -> Result<Vec<pb::Run>, tonic::Status> {
+    Ok(service
+        .list_runs(tonic::Request::new(pb::ListRunsRequest {}))
+        .await?
+        .into_inner()
+        .runs)
+}
+
+fn status_response(e: &tonic::Status) -> Response {
+    let code = match e.code() {
+        tonic::Code::NotFound => StatusCode::NOT_FOUND,
+        tonic::Code::InvalidArgument => StatusCode::BAD_REQUEST,
+        _ => StatusCode::SERVICE_UNAVAILABLE,
+    };
+    (code, axum::Json(json!({"error": e.message()}))).into_response()
+}
+
+async fn runs(State(state): State<AppState>, headers: HeaderMap) -> Response {
+    if !authorised(state.token.as_deref(), &headers) {
+        return unauthorised();
+    }
+    match list_runs(&state.service).await {
+        Ok(runs) => axum::Json(json!({
+            "runs": runs.iter().map(|r| run_json(r, false)).collect::<Vec<_>>()
+        }))
+        .into_response(),
+        Err(e) => status_response(&e),
+    }
+}
+
+/// Most evaluations a study detail carries (class codes for the maps).
+const MAX_STUDY_CELLS: usize = 100_000;
+
+async fn run(State(state): State<AppState>, headers: HeaderMap, Path(id): Path<u64>) -> Response {
+    if !authorised(state.token.as_deref(), &headers) {
+        return unauthorised();
+    }
+    let summary = match state
+        .service
+        .get_run(tonic::Request::new(pb::GetRunRequest { run_id: id }))
+        .await
+    {
+        Ok(r) => r.into_inner(),
+        Err(e) => return status_response(&e),
+    };
+    let is_study = spec_info(&summary.spec_toml).0 == "study";
+    let results = match state
+        .service
+        .get_results(tonic::Request::new(pb::GetResultsRequest {
+            run_id: id,
+            include_evaluations: is_study,
+        }))
+        .await
+    {
+        Ok(r) => r.into_inner(),
+        Err(e) => return status_response(&e),
+    };
+    let front: Vec<Value> = results
+        .pareto_front
+        .iter()
+        .map(|i| {
+            json!({
+                "candidate_id": i.candidate_id,
+                "genes": i.genes.iter().copied().map(finite).collect::<Vec<_>>(),
+                "objectives": i.objectives.iter().copied().map(finite).collect::<Vec<_>>(),
+                "rank": i.rank,
+            })
+        })
+        .collect();
+    let mut jobs: Vec<(u64, Value)> = results
+        .evaluations
+        .iter()
+        .take(MAX_STUDY_CELLS)
+        .map(|e| {
+            (
+                e.candidate_id,
+                json!({
+                    "job": e.candidate_id,
+                    "objectives": e.objectives.iter().copied().map(finite).collect::<Vec<_>>(),
+                    "failed": e.failed,
+                }),
+            )
+        })
+        .collect();
+    jobs.sort_by_key(|(id, _)| *id);
+    let mut v = run_json(&summary, true);
+    v["front"] = json!(front);
+    v["jobs"] = json!(jobs.into_iter().map(|(_, j)| j).collect::<Vec<_>>());
+    axum::Json(v).into_response()
+}
+
+#[derive(serde::Deserialize)]
+struct EventsQuery {
+    max_s: Option<u64>,
+}
+
+/// `runs` events: the run list whenever it changes (checked every second), for at most
+/// `max_s` seconds.
+async fn events(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Query(q): Query<EventsQuery>,
+) -> Response {
+    if !authorised(state.token.as_deref(), &headers) {
+        return unauthorised();
+    }
+    let life = Duration::from_secs(
+        q.max_s
+            .unwrap_or(EVENT_STREAM_MAX_S)
+            .clamp(1, EVENT_STREAM_MAX_S),
+    );
+    let end = tokio::time::Instant::now() + life;
+    Sse::new(run_events(state.service, end))
+        .keep_alive(KeepAlive::default())
+        .into_response()
+}
+
+fn run_events(
+    service: ClientService,
+    end: tokio::time::Instant,
+) -> impl Stream<Item = Result<Event, std::convert::Infallible>> {
+    stream::unfold(
+        (service, None::<String>, true),
+        move |(service, last, first)| async move {
+            loop {
+                if tokio::time::Instant::now() >= end {
+                    return None;
+                }
+                if !first {
+                    tokio::time::sleep(EVENT_POLL).await;
+                }
+                let text = match list_runs(&service).await {
+                    Ok(runs) => json!({
+                        "runs": runs.iter().map(|r| run_json(r, false)).collect::<Vec<_>>()
+                    })
+                    .to_string(),
+                    Err(e) => json!({"error": e.message()}).to_string(),
+                };
+                if last.as_deref() != Some(text.as_str()) {
+                    let event = Event::default().event("runs").data(text.clone());
+                    return Some((Ok(event), (service, Some(text), false)));
+                }
+                if first {
+                    return Some((
+                        Ok(Event::default().comment("unchanged")),
+                        (service, last, false),
+                    ));
+                }
+            }
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tokens_are_read_from_the_header_or_the_cookie() {
+        let mut h = HeaderMap::new();
+        assert!(authorised(None, &h));
+        assert!(!authorised(Some("s3cret"), &h));
+        h.insert(header::AUTHORIZATION, "Bearer s3cret".parse().unwrap());
+        assert!(authorised(Some("s3cret"), &h));
+        assert!(!authorised(Some("s3cre"), &h));
+        let mut h = HeaderMap::new();
+        h.insert(header::COOKIE, "a=b; mfprc_token=s3cret".parse().unwrap());
+        assert!(authorised(Some("s3cret"), &h));
+        h.insert(header::COOKIE, "mfprc_token=wrong".parse().unwrap());
+        assert!(!authorised(Some("s3cret"), &h));
+    }
+
+    #[test]
+    fn spec_kind_and_study_table() {
+        let (kind, study) = spec_info("name = \"x\"\n[study]\nkind = \"basin\"\ngrid = 3\n");
+        assert_eq!(kind, "study");
+        assert_eq!(study["grid"], 3);
+        assert_eq!(spec_info("name = \"x\"\n[evolution]\n").0, "evolution");
+    }
+}

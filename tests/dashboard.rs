@@ -1,0 +1,155 @@
+//! The coordinator's web dashboard (`mfprc-coordinator --http`): every HTTP endpoint with
+//! and without the token, and the page in headless Chromium with a finished and a running
+//! run: the run list, the objective curves and the front render from live data.
+
+mod support;
+
+use std::io::{Read, Write};
+use std::time::Duration;
+
+use support::browser::*;
+use support::*;
+
+const TOKEN: &str = "dash-token-1";
+
+/// A GET over a fresh connection: (status, head, body).
+fn get(addr: &str, path: &str, headers: &[(&str, &str)]) -> (u16, String, String) {
+    let mut stream = std::net::TcpStream::connect(addr).expect("the dashboard accepts");
+    stream
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let mut request = format!("GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n");
+    for (k, v) in headers {
+        request.push_str(&format!("{k}: {v}\r\n"));
+    }
+    request.push_str("\r\n");
+    stream.write_all(request.as_bytes()).unwrap();
+    let mut raw = Vec::new();
+    stream.read_to_end(&mut raw).unwrap();
+    let text = String::from_utf8_lossy(&raw).into_owned();
+    let (head, body) = text.split_once("\r\n\r\n").unwrap_or((&text, ""));
+    let status = head
+        .split_whitespace()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    (status, head.to_string(), body.to_string())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_dashboard_shows_runs_behind_the_token() {
+    let scratch = Scratch::new("dashboard");
+    let opts = CoordinatorOptions {
+        token: Some(TOKEN.into()),
+        http: true,
+        ..CoordinatorOptions::default()
+    };
+    let c = start_coordinator(&scratch, &scratch.path("db.sqlite"), &opts, "a").await;
+    let http = c.http.clone().expect("the dashboard address");
+    let _w = start_worker(&scratch, &c.addr, Some(TOKEN), 2, "w");
+    let mut client = client(&c.addr, Some(TOKEN)).await;
+    let finished = submit(&mut client, &test_problem_spec("zdt1", 8, 4, 1, 1)).await;
+    wait_finished(&c.addr, Some(TOKEN), finished).await;
+    // A run that stays running for the whole test.
+    let running = submit(&mut client, &test_problem_spec("zdt2", 8, 100_000, 2, 200)).await;
+
+    // Without the token: 401 everywhere but the login form.
+    for path in [
+        "/api/runs",
+        &format!("/api/runs/{finished}"),
+        "/api/events?max_s=1",
+    ] {
+        let (status, _, _) = get(&http, path, &[]);
+        assert_eq!(status, 401, "{path} without the token");
+        let (status, _, _) = get(&http, path, &[("Authorization", "Bearer wrong")]);
+        assert_eq!(status, 401, "{path} with a wrong token");
+    }
+    let (status, _, body) = get(&http, "/", &[]);
+    assert_eq!(status, 401);
+    assert!(body.contains("action=\"/login\""), "the login form: {body}");
+    let (status, _, _) = get(&http, "/login?token=wrong", &[]);
+    assert_eq!(status, 401);
+    let (status, head, _) = get(&http, &format!("/login?token={TOKEN}"), &[]);
+    assert_eq!(status, 303, "{head}");
+    assert!(
+        head.to_ascii_lowercase()
+            .contains(&format!("set-cookie: mfprc_token={TOKEN}"))
+    );
+
+    // With it, by header or by cookie.
+    let bearer = format!("Bearer {TOKEN}");
+    let auth = [("Authorization", bearer.as_str())];
+    let (status, _, body) = get(&http, "/api/runs", &auth);
+    assert_eq!(status, 200, "{body}");
+    let runs: serde_json::Value = serde_json::from_str(&body).unwrap();
+    let runs = runs["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    assert_eq!(runs[0]["state"], "finished");
+    assert_eq!(runs[1]["state"], "running");
+    let cookie = format!("mfprc_token={TOKEN}");
+    let (status, _, body) = get(
+        &http,
+        &format!("/api/runs/{finished}"),
+        &[("Cookie", &cookie)],
+    );
+    assert_eq!(status, 200, "{body}");
+    let run: serde_json::Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(
+        run["history"].as_array().unwrap().len(),
+        5,
+        "generations 0..=4"
+    );
+    assert!(!run["front"].as_array().unwrap().is_empty());
+    assert_eq!(
+        run["front"][0]["genes"].as_array().unwrap().len(),
+        30,
+        "zdt1's 30 genes"
+    );
+    let (status, _, _) = get(&http, "/api/runs/999", &auth);
+    assert_eq!(status, 404);
+    let (status, head, body) = get(&http, "/api/events?max_s=1", &auth);
+    assert_eq!(status, 200);
+    assert!(head.contains("text/event-stream"), "{head}");
+    assert!(
+        body.contains("event: runs") && body.contains("\"running\""),
+        "{body}"
+    );
+    let (status, _, body) = get(&http, "/", &auth);
+    assert_eq!(status, 200);
+    assert!(body.contains("EventSource"));
+
+    // In a real browser: signed in by the address, the run list and the finished run's
+    // curves and front render; the running run is listed as running.
+    let url = format!("http://{http}/?token={TOKEN}#run={finished}&events_max_s=1");
+    let (dom, stderr) = browse(&scratch, &url, 4000, &["--dump-dom"]);
+    assert!(
+        dom.contains("data-runs=\"2\""),
+        "the run list:\n{dom}\n{stderr}"
+    );
+    assert!(
+        dom.contains(&format!("data-detail=\"{finished}\"")),
+        "{dom}"
+    );
+    assert!(
+        dom.contains("state-running") && dom.contains("state-finished"),
+        "{dom}"
+    );
+    assert!(
+        dom.contains("id=\"curves\"") && dom.contains("class=\"candidate\""),
+        "{dom}"
+    );
+    assert_eq!(console_errors(&stderr), Vec::<&str>::new());
+    let shot = scratch.path("dashboard.png");
+    browse(
+        &scratch,
+        &url,
+        4000,
+        &[&format!("--screenshot={}", shot.display())],
+    );
+    let colours = distinct_colours(&shot);
+    assert!(
+        colours > 50,
+        "a blank-looking screenshot: {colours} colours"
+    );
+    let _ = running;
+}
