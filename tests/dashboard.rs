@@ -107,6 +107,19 @@ async fn the_dashboard_shows_runs_behind_the_token() {
     );
     let (status, _, _) = get(&http, "/api/runs/999", &auth);
     assert_eq!(status, 404);
+    let member = run["front"][0]["candidate_id"].as_u64().unwrap();
+    let (status, _, body) = get(
+        &http,
+        &format!("/api/runs/{finished}/candidates/{member}/replay"),
+        &auth,
+    );
+    assert_eq!(status, 400, "a test problem has no robot: {body}");
+    let (status, _, _) = get(
+        &http,
+        &format!("/api/runs/{finished}/candidates/99999/replay"),
+        &auth,
+    );
+    assert_eq!(status, 404);
     let (status, head, body) = get(&http, "/api/events?max_s=1", &auth);
     assert_eq!(status, 200);
     assert!(head.contains("text/event-stream"), "{head}");
@@ -151,5 +164,91 @@ async fn the_dashboard_shows_runs_behind_the_token() {
         colours > 50,
         "a blank-looking screenshot: {colours} colours"
     );
-    let _ = running;
+    // The worker is free for the next run once the long one is cancelled.
+    client
+        .cancel_run(mfprc_proto::pb::CancelRunRequest { run_id: running })
+        .await
+        .expect("cancel");
+
+    // A candidate of a (short) MF-PRC run replays from the page's link.
+    let spec = "name = \"mfprc-dash\"\nseed = 5\n[evolution]\npopulation_size = 4\ngenerations = 1\n\
+                [evaluation]\nkind = \"mfprc\"\nopen_loop_steps = 300\nclosed_loop_steps = 300\n";
+    let mfprc = submit(&mut client, spec).await;
+    wait_finished(&c.addr, Some(TOKEN), mfprc).await;
+    let (_, _, body) = get(&http, &format!("/api/runs/{mfprc}"), &auth);
+    let run: serde_json::Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(run["evaluation"], "mfprc");
+    let candidate = run["front"][0]["candidate_id"].as_u64().unwrap();
+    let (status, _, body) = get(
+        &http,
+        &format!("/api/runs/{mfprc}/candidates/{candidate}/replay"),
+        &auth,
+    );
+    assert_eq!(status, 200);
+    assert!(body.contains("closed loop B") && body.contains("id=\"segment-3\""));
+}
+
+#[test]
+fn evolve_serves_the_dashboard_of_its_embedded_coordinator() {
+    use std::io::BufRead;
+    let scratch = Scratch::new("dashboard-evolve");
+    let spec = scratch.path("spec.toml");
+    std::fs::write(&spec, test_problem_spec("zdt1", 8, 100_000, 3, 50)).unwrap();
+    let mut child = Proc {
+        child: std::process::Command::new(MFPRC)
+            .args([
+                "evolve",
+                spec.to_str().unwrap(),
+                "--http",
+                "127.0.0.1:0",
+                "--out",
+            ])
+            .arg(scratch.path("out"))
+            .stderr(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .expect("mfprc evolve starts"),
+        name: "evolve".into(),
+    };
+    // Read stderr to its end on a thread: a closed pipe would end the command.
+    let stderr = child.child.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+        {
+            if line.starts_with("dashboard: http://") {
+                let _ = tx.send(line);
+            }
+        }
+    });
+    let line = rx
+        .recv_timeout(Duration::from_secs(30))
+        .expect("the dashboard address is printed");
+    let (addr, token) = line
+        .trim_start_matches("dashboard: http://")
+        .split_once("/?token=")
+        .unwrap();
+    let (status, _, _) = get(addr, "/api/runs", &[]);
+    assert_eq!(
+        status, 401,
+        "the embedded coordinator's token guards it too"
+    );
+    let bearer = format!("Bearer {token}");
+    // The run is submitted right after the dashboard starts.
+    let start = std::time::Instant::now();
+    loop {
+        let (status, _, body) = get(addr, "/api/runs", &[("Authorization", &bearer)]);
+        assert_eq!(status, 200);
+        if body.contains("\"running\"") {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "no running run: {body}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child.kill();
 }

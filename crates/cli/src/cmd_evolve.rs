@@ -30,6 +30,9 @@ pub struct EvolveArgs {
     /// Log coordinator and worker events (as `RUST_LOG`, e.g. `info`).
     #[arg(long)]
     pub verbose: bool,
+    /// Serve the web dashboard of the embedded coordinator at http://ADDR/ while it runs.
+    #[arg(long, value_name = "ADDR")]
+    pub http: Option<std::net::SocketAddr>,
 }
 
 pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
@@ -47,6 +50,10 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
     let start = Instant::now();
     crate::cmd_client::runtime()?.block_on(async {
         let embedded = Embedded::start(db.clone(), args.workers).await?;
+        let dashboard = match args.http {
+            Some(addr) => Some(embedded.dashboard(addr).await?),
+            None => None,
+        };
         let capacity = embedded.capacity;
         let mut client = embedded.client.clone();
         let (run_id, resumed) = find_or_submit(
@@ -83,6 +90,7 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
             Ok(_) => Some(fetch_results(&mut client, run_id, true).await?),
             Err(_) => None,
         };
+        drop(dashboard);
         embedded.shutdown().await?;
         let end = watched?;
         let results = results.expect("fetched when the watch succeeded");

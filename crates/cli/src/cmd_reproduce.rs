@@ -72,9 +72,7 @@ impl Trace {
 struct Recorder {
     open: [Trace; 2],
     closed: [Trace; 2],
-    /// The replay, with its segments: open loops A, B, then closed loops A, B.
-    replay: Option<(mfprc_replay::ReplayRecorder, [usize; 4])>,
-    targets: [Target; 2],
+    replay: Option<mfprc_replay::EvaluationReplay>,
     progress: ProgressBar,
     stage_started: Instant,
     current: Option<Stage>,
@@ -115,8 +113,8 @@ impl EvalObserver for Recorder {
         u: [f64; 2],
     ) {
         self.open[k(target)].push(step, observation, u, [f64::NAN; 2]);
-        if let Some((r, segments)) = &mut self.replay {
-            r.record(segments[k(target)], observation, u, None, Some(u));
+        if let Some(r) = &mut self.replay {
+            r.open_loop_step(target, step, observation, u);
         }
         self.tick(step);
     }
@@ -130,9 +128,8 @@ impl EvalObserver for Recorder {
         u: [f64; 2],
     ) {
         self.closed[k(target)].push(step, observation, u, y);
-        if let Some((r, segments)) = &mut self.replay {
-            let d = self.targets[k(target)].at_step(step as i64);
-            r.record(segments[2 + k(target)], observation, u, Some(y), Some(d));
+        if let Some(r) = &mut self.replay {
+            r.closed_loop_step(target, step, observation, y, u);
         }
         self.tick(step);
     }
@@ -210,21 +207,20 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         )
         .expect("valid template"),
     );
-    let replay = args.replay.recorder(&config.robot)?.map(|mut r| {
-        let t = config.open_loop_steps as u64;
-        let segments = [
-            r.begin("open loop A", 0),
-            r.begin("open loop B", 0),
-            r.begin("closed loop A", t),
-            r.begin("closed loop B", t),
-        ];
-        (r, segments)
-    });
+    let replay = match &args.replay.replay {
+        Some(_) => Some(mfprc_replay::EvaluationReplay::new(
+            mfprc_replay::ReplayRobot::for_spec(&config.robot)
+                .context("building the robot for the replay")?,
+            args.replay.config()?,
+            &phenotype,
+            config.open_loop_steps,
+        )),
+        None => None,
+    };
     let mut recorder = Recorder {
         open: Default::default(),
         closed: Default::default(),
         replay,
-        targets: Target::pair(&phenotype),
         progress,
         stage_started: Instant::now(),
         current: None,
@@ -290,7 +286,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     }
     draw_figures(&out, &recorder, &targets)?;
     print_summary(&evaluation, total_wall, &out);
-    if let (Some(path), Some((r, _))) = (&args.replay.replay, recorder.replay.take()) {
+    if let (Some(path), Some(r)) = (&args.replay.replay, recorder.replay.take()) {
         crate::replay_file::write_replay(
             path,
             &r.finish(),

@@ -19,6 +19,7 @@ pub struct Embedded {
     pub client: CoordinatorClient,
     /// Jobs the worker runs at once.
     pub capacity: u32,
+    token: String,
 }
 
 impl std::fmt::Debug for Embedded {
@@ -87,7 +88,23 @@ impl Embedded {
             stop_worker,
             client,
             capacity,
+            token,
         })
+    }
+
+    /// Serves the web dashboard of this coordinator on `addr` (behind its random token) and
+    /// prints the address to open, token included.
+    pub async fn dashboard(
+        &self,
+        addr: std::net::SocketAddr,
+    ) -> anyhow::Result<mfprc_dashboard::Dashboard> {
+        let service =
+            mfprc_coordinator::service::ClientService::new(self.coordinator.handle().clone());
+        let d = mfprc_dashboard::serve(addr, service, Some(self.token.clone()))
+            .await
+            .map_err(|e| anyhow::anyhow!("serving the dashboard on {addr}: {e}"))?;
+        eprintln!("dashboard: http://{}/?token={}", d.local_addr(), self.token);
+        Ok(d)
     }
 
     /// Stops the worker (handing back what it holds) and the coordinator.

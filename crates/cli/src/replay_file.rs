@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use mfprc_replay::{Replay, ReplayConfig, ReplayRecorder, ReplayRobot};
-use mfprc_tensegrity::{Robot, RobotSpec};
+use mfprc_tensegrity::RobotSpec;
 
 /// The replay flags.
 #[derive(Debug, Clone, clap::Args)]
@@ -19,22 +19,24 @@ pub struct ReplayArgs {
 }
 
 impl ReplayArgs {
+    /// How densely to record.
+    pub fn config(&self) -> anyhow::Result<ReplayConfig> {
+        anyhow::ensure!(self.replay_every >= 1, "--replay-every must be at least 1");
+        Ok(ReplayConfig {
+            every: self.replay_every,
+            ..ReplayConfig::default()
+        })
+    }
+
     /// A recorder for a robot built from `spec` (None without `--replay`).
     pub fn recorder(&self, spec: &RobotSpec) -> anyhow::Result<Option<ReplayRecorder>> {
         if self.replay.is_none() {
             return Ok(None);
         }
-        anyhow::ensure!(self.replay_every >= 1, "--replay-every must be at least 1");
         // The actuator length L is a property of the spec's equilibrium, which every robot
         // built from it shares.
-        let robot = Robot::resting(spec).context("building the robot for the replay")?;
-        Ok(Some(ReplayRecorder::new(
-            ReplayRobot::new(spec, robot.actuator_length()),
-            ReplayConfig {
-                every: self.replay_every,
-                ..ReplayConfig::default()
-            },
-        )))
+        let robot = ReplayRobot::for_spec(spec).context("building the robot for the replay")?;
+        Ok(Some(ReplayRecorder::new(robot, self.config()?)))
     }
 }
 

@@ -39,6 +39,8 @@ const EVENT_STREAM_MAX_S: u64 = 300;
 struct AppState {
     service: ClientService,
     token: Option<String>,
+    /// Candidate replays run the evaluation here: one at a time.
+    replays: std::sync::Arc<tokio::sync::Semaphore>,
 }
 
 /// A running dashboard; dropping it stops it.
@@ -69,7 +71,11 @@ pub async fn serve(
 ) -> std::io::Result<Dashboard> {
     let listener = tokio::net::TcpListener::bind(addr).await?;
     let local_addr = listener.local_addr()?;
-    let app = router(AppState { service, token });
+    let app = router(AppState {
+        service,
+        token,
+        replays: std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
+    });
     tracing::info!(addr = %local_addr, "dashboard listening (http)");
     let task = tokio::spawn(async move {
         if let Err(e) = axum::serve(listener, app).await {
@@ -85,6 +91,10 @@ fn router(state: AppState) -> Router {
         .route("/login", get(login))
         .route("/api/runs", get(runs))
         .route("/api/runs/{id}", get(run))
+        .route(
+            "/api/runs/{id}/candidates/{candidate}/replay",
+            get(candidate_replay),
+        )
         .route("/api/events", get(events))
         .with_state(state)
 }
@@ -192,6 +202,20 @@ fn finite(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
 }
 
+/// What an evolution evaluates: `mfprc` (also when `[evaluation]` names no kind) or the test
+/// problem's kind.
+fn evaluation_kind(spec_toml: &str) -> String {
+    spec_toml
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|t| {
+            t.get("evaluation")
+                .and_then(|e| e.get("kind"))
+                .and_then(|k| k.as_str().map(str::to_string))
+        })
+        .unwrap_or_else(|| "mfprc".into())
+}
+
 fn run_json(run: &pb::Run, history: bool) -> Value {
     let (kind, study) = spec_info(&run.spec_toml);
     let mut v = json!({
@@ -209,6 +233,7 @@ fn run_json(run: &pb::Run, history: bool) -> Value {
         "finished_unix_ms": run.finished_unix_ms,
         "error": run.error,
         "objective_names": run.objective_names,
+        "evaluation": evaluation_kind(&run.spec_toml),
     });
     if history {
         v["study"] = study;
@@ -328,6 +353,88 @@ async fn run(State(state): State<AppState>, headers: HeaderMap, Path(id): Path<u
 #[derive(serde::Deserialize)]
 struct EventsQuery {
     max_s: Option<u64>,
+}
+
+fn bad_request(message: String) -> Response {
+    (
+        StatusCode::BAD_REQUEST,
+        axum::Json(json!({"error": message})),
+    )
+        .into_response()
+}
+
+/// A candidate of an MF-PRC run evaluated again here with the run's own config, as a 3D
+/// replay page (`mfprc reproduce --from RUN:ID --replay`, in the browser). The evaluation is
+/// deterministic, so the replay shows the loops the stored objectives came from.
+async fn candidate_replay(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Path((id, candidate)): Path<(u64, u64)>,
+) -> Response {
+    if !authorised(state.token.as_deref(), &headers) {
+        return unauthorised();
+    }
+    let results = match state
+        .service
+        .get_results(tonic::Request::new(pb::GetResultsRequest {
+            run_id: id,
+            include_evaluations: false,
+        }))
+        .await
+    {
+        Ok(r) => r.into_inner(),
+        Err(e) => return status_response(&e),
+    };
+    let Some(individual) = results
+        .pareto_front
+        .iter()
+        .chain(&results.population)
+        .find(|i| i.candidate_id == candidate)
+    else {
+        return (
+            StatusCode::NOT_FOUND,
+            axum::Json(json!({"error": format!(
+                "run {id} has no candidate {candidate} in its front or population"
+            )})),
+        )
+            .into_response();
+    };
+    let spec_toml = results.run.map(|r| r.spec_toml).unwrap_or_default();
+    let spec = match mfprc_proto::RunSpec::from_toml_str(&spec_toml) {
+        Ok(s) => s,
+        Err(e) => return bad_request(format!("run {id}'s spec: {e}")),
+    };
+    let mfprc_proto::EvaluationSpec::Mfprc(config) = spec.evaluation else {
+        return bad_request(format!(
+            "run {id} evolves a test problem: there is no robot to replay"
+        ));
+    };
+    let phenotype = match mfprc_reservoir::Phenotype::try_from_gene_slice(&individual.genes) {
+        Ok(p) => p,
+        Err(e) => return bad_request(format!("candidate {candidate}'s genes: {e}")),
+    };
+    let Ok(_permit) = state.replays.acquire().await else {
+        return (StatusCode::SERVICE_UNAVAILABLE, "shutting down").into_response();
+    };
+    let title = format!("run {id}, candidate {candidate}: {}", spec.name);
+    let page = tokio::task::spawn_blocking(move || {
+        let robot = mfprc_replay::ReplayRobot::for_spec(&config.robot)
+            .map_err(|e| format!("the run's robot: {e}"))?;
+        let mut recorder = mfprc_replay::EvaluationReplay::new(
+            robot,
+            mfprc_replay::ReplayConfig::default(),
+            &phenotype,
+            config.open_loop_steps,
+        );
+        mfprc_reservoir::Evaluator::new().evaluate(&phenotype, &config, &mut recorder);
+        Ok::<_, String>(recorder.finish().to_html(&title))
+    })
+    .await;
+    match page {
+        Ok(Ok(html)) => Html(html).into_response(),
+        Ok(Err(e)) => bad_request(e),
+        Err(e) => (StatusCode::INTERNAL_SERVER_ERROR, format!("replay: {e}")).into_response(),
+    }
 }
 
 /// `runs` events: the run list whenever it changes (checked every second), for at most

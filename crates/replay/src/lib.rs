@@ -22,6 +22,10 @@
 use std::collections::VecDeque;
 use std::io::Write;
 
+pub mod evaluation;
+
+pub use evaluation::EvaluationReplay;
+
 use base64::Engine;
 use mfprc_tensegrity::topology::{CABLES, FACES};
 use mfprc_tensegrity::{NODE_COUNT, Observation, RobotSpec, TouchCounter};
