@@ -107,6 +107,19 @@ async fn the_dashboard_shows_runs_behind_the_token() {
     );
     let (status, _, _) = get(&http, "/api/runs/999", &auth);
     assert_eq!(status, 404);
+    let (status, _, _) = get(&http, "/api/workers", &[]);
+    assert_eq!(status, 401);
+    let (status, _, body) = get(&http, "/api/workers", &auth);
+    assert_eq!(status, 200, "{body}");
+    let workers: serde_json::Value = serde_json::from_str(&body).unwrap();
+    let w = &workers["workers"][0];
+    assert_eq!(w["capacity"].as_u64(), Some(2), "{w}");
+    // 40 evaluations, less those the result cache answered.
+    assert!(
+        w["accepted"].as_u64().unwrap() >= 20,
+        "the finished run's results: {w}"
+    );
+    assert!(w["leases"].as_u64().unwrap() <= 2);
     let member = run["front"][0]["candidate_id"].as_u64().unwrap();
     let (status, _, body) = get(
         &http,
@@ -149,6 +162,10 @@ async fn the_dashboard_shows_runs_behind_the_token() {
     );
     assert!(
         dom.contains("id=\"curves\"") && dom.contains("class=\"candidate\""),
+        "{dom}"
+    );
+    assert!(
+        dom.contains("data-workers=\"1\"") && dom.contains("class=\"worker\""),
         "{dom}"
     );
     assert_eq!(console_errors(&stderr), Vec::<&str>::new());

@@ -98,11 +98,13 @@ impl Embedded {
         &self,
         addr: std::net::SocketAddr,
     ) -> anyhow::Result<mfprc_dashboard::Dashboard> {
-        let service =
-            mfprc_coordinator::service::ClientService::new(self.coordinator.handle().clone());
-        let d = mfprc_dashboard::serve(addr, service, Some(self.token.clone()))
-            .await
-            .map_err(|e| anyhow::anyhow!("serving the dashboard on {addr}: {e}"))?;
+        let d = mfprc_dashboard::serve(
+            addr,
+            self.coordinator.handle().clone(),
+            Some(self.token.clone()),
+        )
+        .await
+        .map_err(|e| anyhow::anyhow!("serving the dashboard on {addr}: {e}"))?;
         eprintln!("dashboard: http://{}/?token={}", d.local_addr(), self.token);
         Ok(d)
     }

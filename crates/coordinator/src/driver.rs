@@ -143,6 +143,8 @@ pub struct DriverStats {
     pub leases: usize,
     pub workers: usize,
     pub cached: usize,
+    /// Every registered worker.
+    pub worker_views: Vec<crate::core::WorkerView>,
 }
 
 /// The async side's handle on the driver (cheap to clone).
@@ -660,6 +662,7 @@ impl DriverLoop {
                     leases,
                     workers: core.worker_count(),
                     cached: core.cache_len(),
+                    worker_views: core.worker_views(Instant::now()),
                 };
                 replies.push(defer(reply, Ok(stats)));
             }

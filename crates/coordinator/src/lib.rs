@@ -19,7 +19,9 @@ pub mod service;
 pub mod store;
 
 pub use config::{ConfigError, CoordinatorConfig, LogFormat, TlsConfig};
-pub use core::{Action, Assignment, Core, CoreConfig, CoreError, CoreStats, LeaseId, WorkerId};
+pub use core::{
+    Action, Assignment, Core, CoreConfig, CoreError, CoreStats, LeaseId, WorkerId, WorkerView,
+};
 pub use driver::{DriverError, Handle};
 pub use server::{Coordinator, CoordinatorError};
 pub use store::{Durability, Store, StoreError, StoreOptions};

@@ -194,6 +194,37 @@ fn heartbeats_keep_leases_alive() {
 }
 
 #[test]
+fn worker_views_count_leases_and_accepted_results() {
+    let mut core = Core::new(config(), 3);
+    let t0 = Instant::now();
+    core.submit(0, spec("zdt1", 4, 1, 1), String::new())
+        .unwrap();
+    let a = core.register(t0, "alpha", 2);
+    let b = core.register(t0, "beta", 1);
+    let leased = core.acquire(t0, &a, 2).unwrap();
+    let t1 = t0 + Duration::from_secs(3);
+    assert!(
+        core.report(t1, 0, &a, leased[0].lease_id, evaluate(&leased[0].job))
+            .unwrap()
+            .accepted
+    );
+    let views = core.worker_views(t0 + Duration::from_secs(4));
+    assert_eq!(views.len(), 2);
+    let alpha = views.iter().find(|v| v.id == a).unwrap();
+    assert_eq!((alpha.name.as_str(), alpha.capacity), ("alpha", 2));
+    assert_eq!((alpha.leases, alpha.accepted), (1, 1));
+    assert!(
+        (alpha.seen_s_ago - 1.0).abs() < 1e-9,
+        "heard from at the report"
+    );
+    assert!((alpha.registered_s_ago - 4.0).abs() < 1e-9);
+    let beta = views.iter().find(|v| v.id == b).unwrap();
+    assert_eq!((beta.leases, beta.accepted), (0, 0));
+    core.deregister(&b).unwrap();
+    assert_eq!(core.worker_views(t1).len(), 1);
+}
+
+#[test]
 fn malformed_results_are_refused_and_requeued_for_others() {
     let mut core = Core::new(config(), 4);
     let t0 = Instant::now();

@@ -18,6 +18,7 @@ use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{Html, IntoResponse, Redirect, Response};
 use axum::routing::get;
 use futures_util::stream::{self, Stream};
+use mfprc_coordinator::Handle;
 use mfprc_coordinator::service::ClientService;
 use mfprc_proto::pb;
 use mfprc_proto::pb::coordinator_server::Coordinator as _;
@@ -38,6 +39,8 @@ const EVENT_STREAM_MAX_S: u64 = 300;
 #[derive(Clone, Debug)]
 struct AppState {
     service: ClientService,
+    /// The driver's handle, for the workers (not part of the client gRPC API).
+    handle: Handle,
     token: Option<String>,
     /// Candidate replays run the evaluation here: one at a time.
     replays: std::sync::Arc<tokio::sync::Semaphore>,
@@ -63,16 +66,18 @@ impl Drop for Dashboard {
     }
 }
 
-/// Binds `addr` and serves the dashboard of `service`, behind `token` when there is one.
+/// Binds `addr` and serves the dashboard of the coordinator whose driver `handle` is, behind
+/// `token` when there is one.
 pub async fn serve(
     addr: SocketAddr,
-    service: ClientService,
+    handle: Handle,
     token: Option<String>,
 ) -> std::io::Result<Dashboard> {
     let listener = tokio::net::TcpListener::bind(addr).await?;
     let local_addr = listener.local_addr()?;
     let app = router(AppState {
-        service,
+        service: ClientService::new(handle.clone()),
+        handle,
         token,
         replays: std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
     });
@@ -95,6 +100,7 @@ fn router(state: AppState) -> Router {
             "/api/runs/{id}/candidates/{candidate}/replay",
             get(candidate_replay),
         )
+        .route("/api/workers", get(workers))
         .route("/api/events", get(events))
         .with_state(state)
 }
@@ -276,6 +282,44 @@ fn status_response(e: &tonic::Status) -> Response {
     (code, axum::Json(json!({"error": e.message()}))).into_response()
 }
 
+/// The registered workers: leases held, results accepted, throughput, last heard from.
+async fn worker_list(handle: &Handle) -> Result<Vec<Value>, String> {
+    let stats = handle.stats().await.map_err(|e| e.to_string())?;
+    Ok(stats
+        .worker_views
+        .iter()
+        .map(|w| {
+            json!({
+                "id": w.id,
+                "name": w.name,
+                "capacity": w.capacity,
+                "leases": w.leases,
+                "accepted": w.accepted,
+                "per_minute": if w.registered_s_ago > 0.0 {
+                    finite(60.0 * w.accepted as f64 / w.registered_s_ago)
+                } else {
+                    Value::Null
+                },
+                "seen_s_ago": finite(w.seen_s_ago),
+            })
+        })
+        .collect())
+}
+
+async fn workers(State(state): State<AppState>, headers: HeaderMap) -> Response {
+    if !authorised(state.token.as_deref(), &headers) {
+        return unauthorised();
+    }
+    match worker_list(&state.handle).await {
+        Ok(w) => axum::Json(json!({ "workers": w })).into_response(),
+        Err(e) => (
+            StatusCode::SERVICE_UNAVAILABLE,
+            axum::Json(json!({ "error": e })),
+        )
+            .into_response(),
+    }
+}
+
 async fn runs(State(state): State<AppState>, headers: HeaderMap) -> Response {
     if !authorised(state.token.as_deref(), &headers) {
         return unauthorised();
@@ -453,18 +497,19 @@ async fn events(
             .clamp(1, EVENT_STREAM_MAX_S),
     );
     let end = tokio::time::Instant::now() + life;
-    Sse::new(run_events(state.service, end))
+    Sse::new(run_events(state.service, state.handle, end))
         .keep_alive(KeepAlive::default())
         .into_response()
 }
 
 fn run_events(
     service: ClientService,
+    handle: Handle,
     end: tokio::time::Instant,
 ) -> impl Stream<Item = Result<Event, std::convert::Infallible>> {
     stream::unfold(
-        (service, None::<String>, true),
-        move |(service, last, first)| async move {
+        ((service, handle), None::<String>, true),
+        move |((service, handle), last, first)| async move {
             loop {
                 if tokio::time::Instant::now() >= end {
                     return None;
@@ -472,21 +517,23 @@ fn run_events(
                 if !first {
                     tokio::time::sleep(EVENT_POLL).await;
                 }
-                let text = match list_runs(&service).await {
-                    Ok(runs) => json!({
-                        "runs": runs.iter().map(|r| run_json(r, false)).collect::<Vec<_>>()
+                let text = match (list_runs(&service).await, worker_list(&handle).await) {
+                    (Ok(runs), Ok(workers)) => json!({
+                        "runs": runs.iter().map(|r| run_json(r, false)).collect::<Vec<_>>(),
+                        "workers": workers,
                     })
                     .to_string(),
-                    Err(e) => json!({"error": e.message()}).to_string(),
+                    (Err(e), _) => json!({"error": e.message()}).to_string(),
+                    (_, Err(e)) => json!({"error": e}).to_string(),
                 };
                 if last.as_deref() != Some(text.as_str()) {
                     let event = Event::default().event("runs").data(text.clone());
-                    return Some((Ok(event), (service, Some(text), false)));
+                    return Some((Ok(event), ((service, handle), Some(text), false)));
                 }
                 if first {
                     return Some((
                         Ok(Event::default().comment("unchanged")),
-                        (service, last, false),
+                        ((service, handle), last, false),
                     ));
                 }
             }

@@ -142,9 +142,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         let coordinator = Coordinator::start_with(config, notifier).await?;
         let _dashboard = match args.http {
             Some(addr) => {
-                let service =
-                    mfprc_coordinator::service::ClientService::new(coordinator.handle().clone());
-                let d = mfprc_dashboard::serve(addr, service, token)
+                let d = mfprc_dashboard::serve(addr, coordinator.handle().clone(), token)
                     .await
                     .with_context(|| format!("serving the dashboard on {addr}"))?;
                 if let Some(path) = &args.http_addr_file {

@@ -216,6 +216,25 @@ struct Worker {
     capacity: u32,
     last_seen: Instant,
     leases: BTreeSet<LeaseId>,
+    /// When it registered, and the results accepted from it since (its throughput).
+    registered: Instant,
+    accepted: u64,
+}
+
+/// A registered worker as the dashboard and operators see it ([`Core::worker_views`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorkerView {
+    pub id: WorkerId,
+    pub name: String,
+    /// Jobs it runs at once.
+    pub capacity: u32,
+    /// Leases it holds.
+    pub leases: usize,
+    /// Results accepted from it since it registered.
+    pub accepted: u64,
+    /// Seconds since it was last heard from, and since it registered.
+    pub seen_s_ago: f64,
+    pub registered_s_ago: f64,
 }
 
 #[derive(Clone, Debug)]

@@ -9,6 +9,7 @@ use mfprc_proto::{CacheKey, EvaluationRecord, JobResult};
 
 use super::{
     Assignment, Cached, Core, CoreError, Lease, LeaseId, ReportAck, WorkEntry, Worker, WorkerId,
+    WorkerView,
 };
 
 impl Core {
@@ -24,9 +25,27 @@ impl Core {
                 capacity: capacity.max(1),
                 last_seen: now,
                 leases: BTreeSet::new(),
+                registered: now,
+                accepted: 0,
             },
         );
         id
+    }
+
+    /// What each registered worker is doing at `now`, in id order.
+    pub fn worker_views(&self, now: Instant) -> Vec<WorkerView> {
+        self.workers
+            .iter()
+            .map(|(id, w)| WorkerView {
+                id: id.clone(),
+                name: w.name.clone(),
+                capacity: w.capacity,
+                leases: w.leases.len(),
+                accepted: w.accepted,
+                seen_s_ago: now.saturating_duration_since(w.last_seen).as_secs_f64(),
+                registered_s_ago: now.saturating_duration_since(w.registered).as_secs_f64(),
+            })
+            .collect()
     }
 
     /// Removes a worker; its leases are re-queued.
@@ -241,6 +260,7 @@ impl Core {
         self.leases.remove(&lease_id);
         if let Some(w) = self.workers.get_mut(worker) {
             w.leases.remove(&lease_id);
+            w.accepted += 1;
         }
         let entry = self.work.remove(&key).expect("checked above");
         self.queue.remove(&(entry.seq, key));
