@@ -203,6 +203,55 @@ async fn the_dashboard_shows_runs_behind_the_token() {
     );
     assert_eq!(status, 200);
     assert!(body.contains("closed loop B") && body.contains("id=\"segment-3\""));
+
+    // A basin study: its class and bottom-face maps.
+    let out = scratch.path("basin");
+    let study = std::process::Command::new(MFPRC)
+        .args(["study", "basin", "--grid", "2", "--drive-steps", "200"])
+        .args([
+            "--train-steps",
+            "300",
+            "--steps",
+            "300",
+            "--coordinator",
+            &c.addr,
+        ])
+        .arg("--out")
+        .arg(&out)
+        .env("MFPRC_TOKEN", TOKEN)
+        .output()
+        .unwrap();
+    assert!(
+        study.status.success(),
+        "{}",
+        String::from_utf8_lossy(&study.stderr)
+    );
+    let (_, _, body) = get(&http, "/api/runs", &auth);
+    let runs: serde_json::Value = serde_json::from_str(&body).unwrap();
+    let basin = runs["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["kind"] == "study")
+        .expect("the study run")["run_id"]
+        .as_u64()
+        .unwrap();
+    let (_, _, body) = get(&http, &format!("/api/runs/{basin}"), &auth);
+    let run: serde_json::Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(run["study"]["kind"], "basin");
+    assert_eq!(run["jobs"].as_array().unwrap().len(), 4);
+    assert!(
+        run["jobs"][0]["initial_face"].as_u64().is_some(),
+        "{}",
+        run["jobs"][0]
+    );
+    let url = format!("http://{http}/?token={TOKEN}#run={basin}&events_max_s=1");
+    let (dom, stderr) = browse(&scratch, &url, 4000, &["--dump-dom"]);
+    assert!(
+        dom.contains("id=\"maps\"") && dom.contains("bottom face at the start"),
+        "{dom}"
+    );
+    assert_eq!(console_errors(&stderr), Vec::<&str>::new());
 }
 
 #[test]

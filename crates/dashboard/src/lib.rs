@@ -377,12 +377,16 @@ async fn run(State(state): State<AppState>, headers: HeaderMap, Path(id): Path<u
         .iter()
         .take(MAX_STUDY_CELLS)
         .map(|e| {
+            // The bottom faces of a closed loop's result, for the face maps.
+            let faces = serde_json::from_str::<Value>(&e.diagnostics_json).unwrap_or(Value::Null);
             (
                 e.candidate_id,
                 json!({
                     "job": e.candidate_id,
                     "objectives": e.objectives.iter().copied().map(finite).collect::<Vec<_>>(),
                     "failed": e.failed,
+                    "initial_face": faces.get("initial_bottom_face").cloned().unwrap_or(Value::Null),
+                    "final_face": faces.get("final_bottom_face").cloned().unwrap_or(Value::Null),
                 }),
             )
         })
