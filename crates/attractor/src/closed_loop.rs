@@ -409,6 +409,18 @@ impl ClosedLoopResult {
         physics_steps: u64,
     ) -> ClosedLoopResult {
         ClosedLoopResult {
+            diverged: Some(ClosedLoopDivergence {
+                step: 0,
+                reason: format!("the open-loop drive diverged at its step {drive_step}: {reason}"),
+            }),
+            physics_steps,
+            ..ClosedLoopResult::before_any_step(spec)
+        }
+    }
+
+    /// The result of a job that ran no closed-loop step: everything zero or empty.
+    fn before_any_step(spec: &ClosedLoopSpec) -> ClosedLoopResult {
+        ClosedLoopResult {
             initial: spec.initial,
             stiffness: spec.stiffness,
             retrain: spec.retrain,
@@ -417,10 +429,7 @@ impl ClosedLoopResult {
             clipped: false,
             clip_triggered: false,
             clipped_fraction: 0.0,
-            diverged: Some(ClosedLoopDivergence {
-                step: 0,
-                reason: format!("the open-loop drive diverged at its step {drive_step}: {reason}"),
-            }),
+            diverged: None,
             initial_bottom_face: None,
             final_bottom_face: None,
             distance: 0.0,
@@ -431,7 +440,7 @@ impl ClosedLoopResult {
             y1_minima: Vec::new(),
             tail: Vec::new(),
             trace: Vec::new(),
-            physics_steps,
+            physics_steps: 0,
             drive_touch: Vec::new(),
         }
     }
@@ -443,8 +452,7 @@ impl ClosedLoopResult {
             final_bottom_face: start.bottom_face,
             physics_steps: start.physics_steps,
             drive_touch: start.drive_touch,
-            diverged: None,
-            ..ClosedLoopResult::drive_diverged(spec, 0, String::new(), 0)
+            ..ClosedLoopResult::before_any_step(spec)
         }
     }
 
@@ -537,17 +545,16 @@ pub fn run_closed_loop_observed(
             &mut (),
         ) {
             Ok(retrained) => run_closed_loop_observed(&retrained, &inner, scratch, observer)?,
-            Err(e) => {
-                let mut r = ClosedLoopResult::drive_diverged(&inner, 0, String::new(), 0);
-                r.diverged = Some(ClosedLoopDivergence {
+            Err(e) => ClosedLoopResult {
+                diverged: Some(ClosedLoopDivergence {
                     step: 0,
                     reason: format!(
                         "retraining with k_pas {} and k_act {} failed: {e}",
                         k.passive, k.actuator
                     ),
-                });
-                r
-            }
+                }),
+                ..ClosedLoopResult::before_any_step(&inner)
+            },
         };
         result.retrain = Some(k);
         return Ok(result);

@@ -33,8 +33,6 @@ impl ReplayArgs {
         if self.replay.is_none() {
             return Ok(None);
         }
-        // The actuator length L is a property of the spec's equilibrium, which every robot
-        // built from it shares.
         let robot = ReplayRobot::for_spec(spec).context("building the robot for the replay")?;
         Ok(Some(ReplayRecorder::new(robot, self.config()?)))
     }

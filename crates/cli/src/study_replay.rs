@@ -86,13 +86,9 @@ pub fn write_study_replay(
     let mut recorder = args
         .recorder(&robot_spec)?
         .context("--replay-job needs --replay FILE.html")?;
-    let [a, b] = Target::pair(&subject.phenotype);
     let (target, first_step, drive) = match job_spec.initial {
         InitialCondition::Trained { target } => (
-            Some(match target {
-                mfprc_reservoir::TargetId::A => a,
-                mfprc_reservoir::TargetId::B => b,
-            }),
+            Some(Target::pair(&subject.phenotype)[Subject::index(target)]),
             subject.config.open_loop_steps as u64,
             None,
         ),

@@ -20,6 +20,7 @@ use axum::routing::get;
 use futures_util::stream::{self, Stream};
 use mfprc_coordinator::Handle;
 use mfprc_coordinator::service::ClientService;
+use mfprc_proto::client::token_matches;
 use mfprc_proto::pb;
 use mfprc_proto::pb::coordinator_server::Coordinator as _;
 use serde_json::{Value, json};
@@ -105,12 +106,6 @@ fn router(state: AppState) -> Router {
         .with_state(state)
 }
 
-/// Constant-time comparison.
-fn same(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
-}
-
 /// Whether the request carries the token (or none is needed).
 fn authorised(token: Option<&str>, headers: &HeaderMap) -> bool {
     let Some(token) = token else {
@@ -120,7 +115,7 @@ fn authorised(token: Option<&str>, headers: &HeaderMap) -> bool {
         .get(header::AUTHORIZATION)
         .and_then(|v| v.to_str().ok())
         .and_then(|v| v.strip_prefix("Bearer "));
-    if bearer.is_some_and(|b| same(b, token)) {
+    if bearer.is_some_and(|b| token_matches(b, token)) {
         return true;
     }
     headers
@@ -129,7 +124,7 @@ fn authorised(token: Option<&str>, headers: &HeaderMap) -> bool {
         .filter_map(|v| v.to_str().ok())
         .flat_map(|v| v.split(';'))
         .filter_map(|kv| kv.trim().split_once('='))
-        .any(|(k, v)| k == COOKIE && same(v, token))
+        .any(|(k, v)| k == COOKIE && token_matches(v, token))
 }
 
 fn unauthorised() -> Response {
@@ -164,7 +159,7 @@ async fn page(
         return Html(PAGE).into_response();
     }
     match (&state.token, &q.token) {
-        (Some(t), Some(given)) if same(given, t) => {
+        (Some(t), Some(given)) if token_matches(given, t) => {
             ([token_cookie(given)], Html(PAGE)).into_response()
         }
         _ => (StatusCode::UNAUTHORIZED, Html(LOGIN)).into_response(),
@@ -175,7 +170,9 @@ async fn page(
 async fn login(State(state): State<AppState>, Query(q): Query<TokenQuery>) -> Response {
     let given = q.token.unwrap_or_default();
     match &state.token {
-        Some(t) if !same(&given, t) => (StatusCode::UNAUTHORIZED, Html(LOGIN)).into_response(),
+        Some(t) if !token_matches(&given, t) => {
+            (StatusCode::UNAUTHORIZED, Html(LOGIN)).into_response()
+        }
         _ => ([token_cookie(&given)], Redirect::to("/")).into_response(),
     }
 }

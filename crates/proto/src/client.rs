@@ -71,6 +71,11 @@ pub fn has_token<T>(request: &Request<T>, token: &str) -> bool {
     let Some(given) = value.strip_prefix("Bearer ") else {
         return false;
     };
+    token_matches(given, token)
+}
+
+/// Whether `given` is `token`, in time that does not depend on where they differ.
+pub fn token_matches(given: &str, token: &str) -> bool {
     let (a, b) = (given.as_bytes(), token.as_bytes());
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }

@@ -136,8 +136,8 @@ struct Recording {
     first_step: u64,
     steps: usize,
     columns: Vec<Vec<i32>>,
+    /// The trailing `face_window` steps' touch flags.
     touch: VecDeque<[bool; NODE_COUNT]>,
-    counter: TouchCounter,
     has_output: bool,
     has_target: bool,
 }
@@ -183,7 +183,6 @@ impl ReplayRecorder {
             steps: 0,
             columns: vec![Vec::new(); CHANNELS],
             touch: VecDeque::with_capacity(self.config.face_window + 1),
-            counter: TouchCounter::default(),
             has_output: false,
             has_target: false,
         });
@@ -206,16 +205,9 @@ impl ReplayRecorder {
         let Some(rec) = self.recordings.get_mut(segment) else {
             return;
         };
-        // The trailing-window bottom face: add this step, drop the oldest past the window.
         rec.touch.push_back(observation.touch);
-        rec.counter.add(&observation.touch);
         if rec.touch.len() > window {
             rec.touch.pop_front();
-            let mut counter = TouchCounter::default();
-            for t in &rec.touch {
-                counter.add(t);
-            }
-            rec.counter = counter;
         }
         let step = rec.steps;
         rec.steps += 1;
@@ -249,10 +241,12 @@ impl ReplayRecorder {
             .enumerate()
             .fold(0i32, |m, (n, &t)| m | (i32::from(t) << n));
         push(rec, mask);
-        let face = rec
-            .counter
-            .bottom_face()
-            .map_or(0, |f| i32::from(f.label()));
+        // The bottom face over the trailing window, counted only for the frames kept.
+        let mut counter = TouchCounter::default();
+        for t in &rec.touch {
+            counter.add(t);
+        }
+        let face = counter.bottom_face().map_or(0, |f| i32::from(f.label()));
         push(rec, face);
     }
 
