@@ -34,6 +34,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "../attractor/src",
         "../nsga2/src/problems.rs",
         "../../Cargo.lock",
+        "../../vendor",
     ] {
         println!("cargo:rerun-if-changed={p}");
         hash_tree(&mut h, Path::new(p))?;

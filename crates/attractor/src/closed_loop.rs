@@ -481,11 +481,22 @@ impl ClosedLoopResult {
     }
 }
 
-/// Reusable buffers of [`run_closed_loop`].
+/// Reusable buffers of [`run_closed_loop`], and whether a pre-learning job's retraining may
+/// run its two open loops side by side ([`ClosedLoopScratch::set_parallel_training`]).
 #[derive(Debug, Default)]
 pub struct ClosedLoopScratch {
     metrics: MetricScratch,
     outputs: VecDeque<[f64; 2]>,
+    parallel_training: bool,
+}
+
+impl ClosedLoopScratch {
+    /// Lets a retraining job (`spec.retrain`) run its open loops A and B on two threads
+    /// (`Evaluator::set_parallel_targets`; the same bits). For one-off jobs on a machine with
+    /// a free core; a worker running one job per core leaves it off (the default).
+    pub fn set_parallel_training(&mut self, parallel: bool) {
+        self.parallel_training = parallel;
+    }
 }
 
 /// What a closed loop shows as it runs, step by step (a replay); every method defaults to
@@ -541,7 +552,7 @@ pub fn run_closed_loop_observed(
             subject.source.clone(),
             &subject.phenotype,
             &config,
-            &mut mfprc_reservoir::Evaluator::new(),
+            &mut mfprc_reservoir::Evaluator::new().with_parallel_targets(scratch.parallel_training),
             &mut (),
         ) {
             Ok(retrained) => run_closed_loop_observed(&retrained, &inner, scratch, observer)?,

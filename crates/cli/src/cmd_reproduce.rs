@@ -45,6 +45,8 @@ pub struct ReproduceArgs {
     all_channels: bool,
     #[command(flatten)]
     replay: crate::replay_file::ReplayArgs,
+    #[command(flatten)]
+    threads: crate::parallel::ThreadsArgs,
 }
 
 /// Channels written by default: four lengths and their four velocities.
@@ -144,7 +146,10 @@ struct Summary<'a> {
     phenotype: &'a Phenotype,
     config: &'a EvalConfig,
     evaluation: &'a Evaluation,
+    /// Per stage; with 2 threads the A stage holds both loops and B's is its replay.
     stage_wall_s: Vec<(String, f64)>,
+    /// 1: open and closed loops A and B one after the other; 2: side by side.
+    threads: usize,
     total_wall_s: f64,
     physics_steps_per_s: f64,
 }
@@ -227,7 +232,10 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         timings: Vec::new(),
     };
     let started = Instant::now();
-    let evaluation = Evaluator::new().evaluate(&phenotype, &config, &mut recorder);
+    let threads = args.threads.threads();
+    let evaluation = Evaluator::new()
+        .with_parallel_targets(threads >= 2)
+        .evaluate(&phenotype, &config, &mut recorder);
     let total_wall = started.elapsed().as_secs_f64();
     recorder.progress.finish_and_clear();
 
@@ -252,6 +260,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         config: &config,
         evaluation: &evaluation,
         stage_wall_s: recorder.timings.clone(),
+        threads,
         total_wall_s: total_wall,
         physics_steps_per_s: evaluation.physics_steps as f64 / total_wall,
     };
@@ -265,27 +274,42 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         DEFAULT_CHANNELS.to_vec()
     };
     let targets = Target::pair(&phenotype);
-    for id in TargetId::BOTH {
-        let name = match id {
-            TargetId::A => "a",
-            TargetId::B => "b",
-        };
-        let i = k(id);
-        write_csv(
-            &out.join(format!("open_loop_{name}.csv")),
-            &recorder.open[i],
-            &targets[i],
-            &channels,
-        )?;
-        write_csv(
-            &out.join(format!("closed_loop_{name}.csv")),
-            &recorder.closed[i],
-            &targets[i],
-            &channels,
-        )?;
+    let write_csvs = || -> anyhow::Result<()> {
+        for id in TargetId::BOTH {
+            let name = match id {
+                TargetId::A => "a",
+                TargetId::B => "b",
+            };
+            let i = k(id);
+            write_csv(
+                &out.join(format!("open_loop_{name}.csv")),
+                &recorder.open[i],
+                &targets[i],
+                &channels,
+            )?;
+            write_csv(
+                &out.join(format!("closed_loop_{name}.csv")),
+                &recorder.closed[i],
+                &targets[i],
+                &channels,
+            )?;
+        }
+        Ok(())
+    };
+    if threads >= 2 {
+        // The CSVs on a second thread while the figures are drawn.
+        std::thread::scope(|scope| {
+            let csvs = scope.spawn(write_csvs);
+            let figures = draw_figures(&out, &recorder.open, &recorder.closed, &targets);
+            csvs.join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+                .and(figures)
+        })?;
+    } else {
+        write_csvs()?;
+        draw_figures(&out, &recorder.open, &recorder.closed, &targets)?;
     }
-    draw_figures(&out, &recorder, &targets)?;
-    print_summary(&evaluation, total_wall, &out);
+    print_summary(&evaluation, total_wall, threads, &out);
     if let (Some(path), Some(r)) = (&args.replay.replay, recorder.replay.take()) {
         crate::replay_file::write_replay(
             path,
@@ -375,10 +399,15 @@ fn write_csv(
     Ok(())
 }
 
-fn draw_figures(dir: &Path, recorder: &Recorder, targets: &[Target; 2]) -> anyhow::Result<()> {
+fn draw_figures(
+    dir: &Path,
+    open: &[Trace; 2],
+    closed: &[Trace; 2],
+    targets: &[Target; 2],
+) -> anyhow::Result<()> {
     let names = ["A", "B"];
     for i in 0..2 {
-        let trace = &recorder.closed[i];
+        let trace = &closed[i];
         if trace.step.is_empty() {
             continue;
         }
@@ -471,7 +500,7 @@ fn draw_figures(dir: &Path, recorder: &Recorder, targets: &[Target; 2]) -> anyho
         });
     }
     for i in 0..2 {
-        let trace = &recorder.closed[i];
+        let trace = &closed[i];
         let tail = trace.step.len().saturating_sub(1000);
         series.push(Series {
             label: [
@@ -499,10 +528,7 @@ fn draw_figures(dir: &Path, recorder: &Recorder, targets: &[Target; 2]) -> anyho
     // Centre of mass seen from above, open then closed loop.
     let mut series = Vec::new();
     for i in 0..2 {
-        for (loop_name, trace, shade) in [
-            ("open", &recorder.open[i], 0),
-            ("closed", &recorder.closed[i], 2),
-        ] {
+        for (loop_name, trace, shade) in [("open", &open[i], 0), ("closed", &closed[i], 2)] {
             series.push(Series {
                 label: match (i, loop_name) {
                     (0, "open") => "A open loop",
@@ -537,7 +563,7 @@ fn face(f: Option<u8>) -> String {
     f.map_or("none".to_string(), |f| f.to_string())
 }
 
-fn print_summary(evaluation: &Evaluation, wall: f64, dir: &Path) {
+fn print_summary(evaluation: &Evaluation, wall: f64, threads: usize, dir: &Path) {
     let f = &evaluation.fitness;
     println!("results in {}", dir.display());
     println!(
@@ -573,8 +599,13 @@ fn print_summary(evaluation: &Evaluation, wall: f64, dir: &Path) {
     for failure in &evaluation.failures {
         println!("failure: {failure}");
     }
+    let side_by_side = if threads >= 2 {
+        ", A and B side by side on 2 threads"
+    } else {
+        ""
+    };
     println!(
-        "{} physics steps in {wall:.2} s ({:.0} steps/s)",
+        "{} physics steps in {wall:.2} s ({:.0} steps/s{side_by_side})",
         evaluation.physics_steps,
         evaluation.physics_steps as f64 / wall
     );

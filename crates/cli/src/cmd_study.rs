@@ -418,7 +418,10 @@ async fn resolve_subject(args: &StudyArgs) -> anyhow::Result<Subject> {
     );
     let t = Instant::now();
     let subject = tokio::task::spawn_blocking(move || {
-        Subject::train(source, &phenotype, &config, &mut Evaluator::new(), &mut ())
+        // One-off, before any job: the two open loops side by side when two cores are free.
+        let parallel = crate::parallel::default_threads() >= 2;
+        let mut evaluator = Evaluator::new().with_parallel_targets(parallel);
+        Subject::train(source, &phenotype, &config, &mut evaluator, &mut ())
     })
     .await
     .context("training thread")?

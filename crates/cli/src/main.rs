@@ -11,6 +11,7 @@ mod cmd_study;
 mod embedded;
 #[allow(dead_code)]
 mod logging;
+mod parallel;
 mod plots;
 mod replay_file;
 mod robot_file;

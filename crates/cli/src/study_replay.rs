@@ -109,13 +109,16 @@ pub fn write_study_replay(
         target,
         first_step,
     };
+    // One job, once: a retraining job may run its two open loops side by side.
+    let mut scratch = ClosedLoopScratch::default();
+    scratch.set_parallel_training(crate::parallel::default_threads() >= 2);
     let result = run_closed_loop_observed(
         subject,
         &ClosedLoopSpec {
             trace_every: 0,
             ..job_spec
         },
-        &mut ClosedLoopScratch::default(),
+        &mut scratch,
         &mut recording,
     )
     .map_err(|e| anyhow::anyhow!("replaying job {job}: {e}"))?;

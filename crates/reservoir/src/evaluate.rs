@@ -26,10 +26,13 @@ use crate::metrics::{
 };
 use crate::phenotype::Phenotype;
 use crate::ridge::{Readout, RidgeAccumulator, RidgeSolver, teacher_forced_nrmse};
+use crate::simulations::{
+    ClosedLoopRun, OpenLoopRun, Record, Simulation, bottom_face_label, closed_loop, open_loop,
+    run_both,
+};
 use crate::target::{Target, TargetId};
-use crate::{RESERVOIR_DIM, ReservoirSample};
 use mfprc_tensegrity::{
-    Divergence, Observation, ReservoirMeasurement, Robot, RobotSnapshot, RobotSpec, bottom_face,
+    Divergence, Observation, ReservoirMeasurement, Robot, RobotSnapshot, RobotSpec,
 };
 use serde::{Deserialize, Serialize};
 
@@ -263,9 +266,19 @@ pub trait EvalObserver {
     fn wants_initial_states(&self) -> bool {
         false
     }
+    /// Whether the per-step calls are wanted at all. With
+    /// [`Evaluator::set_parallel_targets`] on, B's calls are buffered until A's are made;
+    /// an observer that answers false spares that buffer.
+    fn wants_steps(&self) -> bool {
+        true
+    }
 }
 
-impl EvalObserver for () {}
+impl EvalObserver for () {
+    fn wants_steps(&self) -> bool {
+        false
+    }
+}
 
 /// Reusable evaluation state: metric scratch, record buffers, and the resting state of the
 /// last robot spec seen (settling costs about 7 000 physics steps, so it is cached).
@@ -274,27 +287,8 @@ pub struct Evaluator {
     scratch: MetricScratch,
     resting: Option<(RobotSpec, RobotSnapshot)>,
     records: [Record; 2],
-}
-
-#[derive(Debug, Default)]
-struct Record {
-    r: Vec<ReservoirSample>,
-    com: Vec<[f64; 3]>,
-    touch: Vec<[bool; 12]>,
-    y: Vec<[f64; 2]>,
-    closed_com: Vec<[f64; 3]>,
-    closed_touch: Vec<[bool; 12]>,
-}
-
-impl Record {
-    fn clear(&mut self) {
-        self.r.clear();
-        self.com.clear();
-        self.touch.clear();
-        self.y.clear();
-        self.closed_com.clear();
-        self.closed_touch.clear();
-    }
+    /// Whether the A and B simulations of a stage run on two threads.
+    parallel_targets: bool,
 }
 
 /// Evaluates one phenotype with a fresh [`Evaluator`] and no observer.
@@ -307,17 +301,6 @@ fn index(target: TargetId) -> usize {
         TargetId::A => 0,
         TargetId::B => 1,
     }
-}
-
-fn bottom_face_label(touch: &[[bool; 12]], window: usize) -> Option<u8> {
-    bottom_face(touch, window).map(|f| f.label())
-}
-
-fn max_spin(current: f64, observation: &Observation) -> f64 {
-    observation
-        .axial_spin
-        .iter()
-        .fold(current, |m, s| m.max(s.abs()))
 }
 
 /// Touch samples over which [`Training::final_bottom_faces`] is taken (the final 10 s).
@@ -341,25 +324,25 @@ pub struct Training {
     pub physics_steps: u64,
 }
 
-/// How an open loop ended: the robot, or the failure that ended it.
-struct OpenLoopRun {
-    robot: Result<Robot, EvalFailure>,
-    summary: Option<OpenLoopSummary>,
-    physics_steps: u64,
-}
-
-/// How a closed loop ended.
-struct ClosedLoopRun {
-    robot: Robot,
-    diverged: Option<(u64, String)>,
-    clipped_steps: usize,
-    max_axial_spin: f64,
-}
-
 impl Evaluator {
-    /// An evaluator with empty caches.
+    /// An evaluator with empty caches, running A and B one after the other.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Runs the open loops A and B, and the closed loops A and B, on two threads (`true`)
+    /// or one after the other (`false`, the default). The results are the same bits either
+    /// way, and the observer gets the same calls in the same order (module
+    /// `simulations`); only the wall time differs. Worth it when a core is free: a worker
+    /// that already runs one evaluation per core leaves it off.
+    pub fn set_parallel_targets(&mut self, parallel: bool) {
+        self.parallel_targets = parallel;
+    }
+
+    /// [`Evaluator::set_parallel_targets`], builder style.
+    pub fn with_parallel_targets(mut self, parallel: bool) -> Self {
+        self.parallel_targets = parallel;
+        self
     }
 
     fn resting_state(&mut self, spec: &RobotSpec) -> Result<RobotSnapshot, String> {
@@ -406,9 +389,29 @@ impl Evaluator {
         // 1. Open loops.
         let mut robots: [Option<Robot>; 2] = [None, None];
         let mut initial_states: [Option<RobotSnapshot>; 2] = [None, None];
+        let simulation: Simulation<'_, (), OpenLoopRun> = &|id, (), record, observer| {
+            open_loop(id, &resting, &targets[index(id)], config, record, observer)
+        };
+        let (run_a, pending_b) = run_both(
+            self.parallel_targets,
+            [(), ()],
+            &mut self.records,
+            observer,
+            Stage::OpenLoop,
+            simulation,
+        );
+        let (mut run_a, mut pending_b) = (Some(run_a), Some(pending_b));
         for id in TargetId::BOTH {
             let k = index(id);
-            let run = self.open_loop(id, &resting, &targets[k], config, observer);
+            let run = match id {
+                TargetId::A => run_a.take().expect("A ran"),
+                TargetId::B => pending_b.take().expect("B pending").finish(
+                    &mut self.records[1],
+                    observer,
+                    Stage::OpenLoop,
+                    simulation,
+                ),
+            };
             open_physics[k] = run.physics_steps;
             physics_steps += run.physics_steps;
             evaluation.open_loop[k] = run.summary;
@@ -480,37 +483,77 @@ impl Evaluator {
             Clipping::Always { min, max } => Some([min, max]),
             _ => None,
         };
-        let mut runs: [Option<ClosedLoopRun>; 2] = [None, None];
-        for id in TargetId::BOTH {
-            let k = index(id);
-            let robot = robots[k].take().expect("open loop left a robot");
-            observer.stage(Stage::ClosedLoop(id));
-            runs[k] = Some(self.closed_loop(id, robot, &readout, clip_first, config, observer));
-        }
+        let first_loops: Simulation<'_, Robot, ClosedLoopRun> = &|id, robot, record, observer| {
+            closed_loop(id, robot, &readout, clip_first, config, record, observer)
+        };
+        let robots = robots.map(|r| r.expect("open loop left a robot"));
+        let (run_a, pending_b) = run_both(
+            self.parallel_targets,
+            robots,
+            &mut self.records,
+            observer,
+            Stage::ClosedLoop,
+            first_loops,
+        );
+        let run_b = pending_b.finish(
+            &mut self.records[1],
+            observer,
+            Stage::ClosedLoop,
+            first_loops,
+        );
+        let mut runs = [Some(run_a), Some(run_b)];
         let any_diverged = runs.iter().flatten().any(|r| r.diverged.is_some());
         let mut clipped = clip_first.is_some();
         if let (true, Clipping::AfterDivergence { min, max }) = (any_diverged, config.clipping) {
             for (k, run) in runs.iter_mut().enumerate() {
-                let id = TargetId::BOTH[k];
                 if let Some(r) = run.take() {
                     physics_steps += r.robot.physics_steps() - open_physics[k];
                 }
-                let state = initial_states[k]
-                    .as_ref()
-                    .expect("snapshotted for this policy");
-                let robot = match Robot::restore(state) {
-                    Ok(r) => r,
-                    Err(e) => {
-                        evaluation.failures.push(EvalFailure::Resting {
-                            message: e.to_string(),
-                        });
+            }
+            // Again from s^I, clipped; each restores its own robot, so a failed restore of
+            // B still comes after A's loop, as in the serial order.
+            let clipped_loops: Simulation<'_, &RobotSnapshot, Result<ClosedLoopRun, String>> =
+                &|id, state, record, observer| {
+                    let robot = Robot::restore(state).map_err(|e| e.to_string())?;
+                    Ok(closed_loop(
+                        id,
+                        robot,
+                        &readout,
+                        Some([min, max]),
+                        config,
+                        record,
+                        observer,
+                    ))
+                };
+            let states = initial_states
+                .each_ref()
+                .map(|s| s.as_ref().expect("snapshotted for this policy"));
+            let (rerun_a, pending_b) = run_both(
+                self.parallel_targets,
+                states,
+                &mut self.records,
+                observer,
+                Stage::ClosedLoop,
+                clipped_loops,
+            );
+            let mut reruns = vec![rerun_a];
+            if reruns[0].is_ok() {
+                reruns.push(pending_b.finish(
+                    &mut self.records[1],
+                    observer,
+                    Stage::ClosedLoop,
+                    clipped_loops,
+                ));
+            }
+            for (k, rerun) in reruns.into_iter().enumerate() {
+                match rerun {
+                    Ok(r) => runs[k] = Some(r),
+                    Err(message) => {
+                        evaluation.failures.push(EvalFailure::Resting { message });
                         evaluation.fitness = Fitness::new(f1, f2, Fitness::WORST.reconstruction);
                         return evaluation;
                     }
-                };
-                observer.stage(Stage::ClosedLoop(id));
-                *run =
-                    Some(self.closed_loop(id, robot, &readout, Some([min, max]), config, observer));
+                }
             }
             clipped = true;
         }
@@ -612,9 +655,29 @@ impl Evaluator {
         let targets = Target::pair(phenotype);
         let mut physics_steps = 0;
         let mut finals = Vec::with_capacity(2);
+        let simulation: Simulation<'_, (), OpenLoopRun> = &|id, (), record, observer| {
+            open_loop(id, &resting, &targets[index(id)], config, record, observer)
+        };
+        let (run_a, pending_b) = run_both(
+            self.parallel_targets,
+            [(), ()],
+            &mut self.records,
+            observer,
+            Stage::OpenLoop,
+            simulation,
+        );
+        let (mut run_a, mut pending_b) = (Some(run_a), Some(pending_b));
         for id in TargetId::BOTH {
             let k = index(id);
-            let run = self.open_loop(id, &resting, &targets[k], config, observer);
+            let run = match id {
+                TargetId::A => run_a.take().expect("A ran"),
+                TargetId::B => pending_b.take().expect("B pending").finish(
+                    &mut self.records[1],
+                    observer,
+                    Stage::OpenLoop,
+                    simulation,
+                ),
+            };
             physics_steps += run.physics_steps;
             let robot = run.robot?;
             let record = &self.records[k];
@@ -644,75 +707,6 @@ impl Evaluator {
         })
     }
 
-    /// One open loop from the resting state, recorded into this target's record.
-    fn open_loop(
-        &mut self,
-        id: TargetId,
-        resting: &RobotSnapshot,
-        target: &Target,
-        config: &EvalConfig,
-        observer: &mut dyn EvalObserver,
-    ) -> OpenLoopRun {
-        observer.stage(Stage::OpenLoop(id));
-        let window = config.fitness.locomotion_window;
-        let record = &mut self.records[index(id)];
-        record.clear();
-        let mut robot = match Robot::restore(resting) {
-            Ok(r) => r,
-            Err(e) => {
-                return OpenLoopRun {
-                    robot: Err(EvalFailure::Resting {
-                        message: e.to_string(),
-                    }),
-                    summary: None,
-                    physics_steps: 0,
-                };
-            }
-        };
-        let mut observation = Observation::default();
-        let mut spin: f64 = 0.0;
-        let mut diverged = None;
-        for t in 0..config.open_loop_steps {
-            let u = target.at_step(t as i64);
-            robot.observe(&mut observation);
-            record.r.push(observation.measurement.0);
-            record.com.push(observation.com);
-            record.touch.push(observation.touch);
-            spin = max_spin(spin, &observation);
-            observer.open_loop_step(id, t as u64, &observation, u);
-            if let Err(d) = robot.step(u) {
-                diverged = Some(d);
-                break;
-            }
-        }
-        let distance = locomotion_distance(&record.com, window);
-        let duration = window.min(record.com.len()) as f64 * config.robot.control_period();
-        let summary = OpenLoopSummary {
-            steps: record.r.len(),
-            distance,
-            speed: if duration > 0.0 {
-                distance / duration
-            } else {
-                0.0
-            },
-            path_length: path_length(&record.com, window),
-            bottom_face: bottom_face_label(&record.touch, window),
-            max_axial_spin: spin,
-        };
-        let physics_steps = robot.physics_steps();
-        OpenLoopRun {
-            robot: match diverged {
-                None => Ok(robot),
-                Some(divergence) => Err(EvalFailure::OpenLoopDiverged {
-                    target: id,
-                    divergence,
-                }),
-            },
-            summary: Some(summary),
-            physics_steps,
-        }
-    }
-
     fn fit_readout(
         &mut self,
         targets: &[Target; 2],
@@ -739,61 +733,5 @@ impl Evaluator {
             relative_residual: fit.relative_residual,
             teacher_forced_nrmse: teacher,
         })
-    }
-
-    fn closed_loop(
-        &mut self,
-        id: TargetId,
-        mut robot: Robot,
-        readout: &Readout,
-        clip: Option<[f64; 2]>,
-        config: &EvalConfig,
-        observer: &mut dyn EvalObserver,
-    ) -> ClosedLoopRun {
-        let record = &mut self.records[index(id)];
-        record.y.clear();
-        record.closed_com.clear();
-        record.closed_touch.clear();
-        let start = config.open_loop_steps as u64;
-        let mut previous: [f64; RESERVOIR_DIM] = *record.r.last().expect("open loop recorded");
-        let mut observation = Observation::default();
-        let mut diverged = None;
-        let mut clipped_steps = 0;
-        let mut max_axial_spin: f64 = 0.0;
-        for t in start..start + config.closed_loop_steps as u64 {
-            let y = readout.apply(&previous);
-            if !(y[0].is_finite() && y[1].is_finite())
-                || y[0].abs() > config.max_output
-                || y[1].abs() > config.max_output
-            {
-                diverged = Some((
-                    t,
-                    format!("readout output {y:?} beyond {}", config.max_output),
-                ));
-                break;
-            }
-            let u = match clip {
-                Some([lo, hi]) => [y[0].clamp(lo, hi), y[1].clamp(lo, hi)],
-                None => y,
-            };
-            clipped_steps += usize::from(u != y);
-            robot.observe(&mut observation);
-            record.y.push(y);
-            record.closed_com.push(observation.com);
-            record.closed_touch.push(observation.touch);
-            max_axial_spin = max_spin(max_axial_spin, &observation);
-            observer.closed_loop_step(id, t, &observation, y, u);
-            if let Err(d) = robot.step(u) {
-                diverged = Some((t, d.to_string()));
-                break;
-            }
-            previous = observation.measurement.0;
-        }
-        ClosedLoopRun {
-            robot,
-            diverged,
-            clipped_steps,
-            max_axial_spin,
-        }
     }
 }

@@ -23,6 +23,7 @@ pub mod fitness;
 pub mod metrics;
 pub mod phenotype;
 pub mod ridge;
+mod simulations;
 pub mod target;
 
 /// Dimension of a reservoir measurement: 24 passive tendon lengths + 24 tendon velocities.

@@ -7,6 +7,7 @@
 //! snapshots that continue bit-identically, live stiffness changes, and typed [`Divergence`]
 //! errors instead of NaN. No async, no I/O, no clocks.
 
+mod contact_gate;
 mod equilibrium;
 mod robot;
 mod sensors;

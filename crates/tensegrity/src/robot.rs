@@ -6,6 +6,7 @@
 //! and torque about its centre of mass). Rapier integrates in f32 (its fastest build; see
 //! docs/physics.md). The hot loop allocates nothing.
 
+use crate::contact_gate::{ContactGate, GateBudgets, GateGeometry};
 use crate::equilibrium::{Equilibrium, EquilibriumError, passive_equilibrium};
 use crate::sensors::Observation;
 use crate::spec::{RobotSpec, SpecError};
@@ -132,6 +133,10 @@ pub struct Robot {
     state: RobotState,
     nodes: NodeKinematics,
     node_forces: [[f64; 3]; NODE_COUNT],
+    /// Which contact pairs rapier sees (module `contact_gate`); `None` when gating is off.
+    /// Its state lives in the colliders' groups, so snapshots carry it.
+    gate: Option<ContactGate>,
+    gate_budgets: GateBudgets,
 }
 
 impl std::fmt::Debug for Robot {
@@ -201,6 +206,8 @@ impl Robot {
         ip.max_ccd_substeps = sim.ccd_substeps as usize;
         // Recycled contacts may report distances up to 5 cm stale; touch sensing needs fresh ones.
         ip.contact_recycling = false;
+        // Benchmark statistics only (a walk over every contact bucket each step).
+        world.physics_pipeline.counters.disable();
 
         let half = spec.bars.length / 2.0;
         let cylinder_half = half - spec.bars.radius;
@@ -218,16 +225,12 @@ impl Robot {
             ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
                 .friction(spec.ground.friction as Real)
                 .restitution(spec.ground.restitution as Real)
+                .collision_groups(ContactGate::floor_groups())
                 .build(),
             None,
         );
-        // Group 1: bars, group 2: ground. Without bar collisions bars only meet the ground.
-        let bar_filter = if sim.bar_collisions {
-            Group::GROUP_1 | Group::GROUP_2
-        } else {
-            Group::GROUP_2
-        };
-        let bar_groups = InteractionGroups::new(Group::GROUP_1, bar_filter, Default::default());
+        // Every pair starts on; without bar collisions bars only ever meet the ground.
+        let gate = ContactGate::all_on(sim.bar_collisions);
         let mut bars = [RigidBodyHandle::invalid(); BAR_COUNT];
         let mut bar_colliders = [ColliderHandle::invalid(); BAR_COUNT];
         for b in 0..BAR_COUNT {
@@ -248,7 +251,7 @@ impl Robot {
                     .density(spec.bars.density as Real)
                     .friction(spec.ground.friction as Real)
                     .restitution(spec.ground.restitution as Real)
-                    .collision_groups(bar_groups)
+                    .collision_groups(gate.bar_groups(b))
                     .build();
             let (h, ch) = world.insert(body, collider);
             bars[b] = h;
@@ -271,9 +274,67 @@ impl Robot {
             state,
             nodes: NodeKinematics::default(),
             node_forces: [[0.0; 3]; NODE_COUNT],
+            gate: Some(gate),
+            gate_budgets: GateBudgets::default(),
         };
         robot.update_node_kinematics();
         robot
+    }
+
+    /// Contact gating on (the default) or off. Gating changes no result: every contact point
+    /// rapier would compute is computed (module `contact_gate`; the test
+    /// `contact_gating_changes_no_bit` compares both over long drives). Off is for that check
+    /// and for measuring its speed-up.
+    pub fn set_contact_gating(&mut self, on: bool) {
+        let all_on = ContactGate::all_on(self.state.spec.simulation.bar_collisions);
+        self.apply_gate(all_on, u32::MAX);
+        self.gate = on.then_some(all_on);
+        self.gate_budgets = GateBudgets::default();
+    }
+
+    /// Writes `gate` into the colliders of the bars in `bars` (a bit mask).
+    fn apply_gate(&mut self, gate: ContactGate, bars: u32) {
+        for b in 0..BAR_COUNT {
+            if bars & (1 << b) != 0 {
+                let collider = &mut self.state.world.colliders[self.state.bar_colliders[b]];
+                collider.set_collision_groups(gate.bar_groups(b));
+            }
+        }
+    }
+
+    /// Switches contact pairs for the coming physics step from the current node positions.
+    fn update_gate(&mut self) {
+        let Some(mut gate) = self.gate else {
+            return;
+        };
+        let spec = &self.state.spec;
+        let radius = spec.bars.radius;
+        // Nodes sit at the cap tips; the capsule's segment is shorter by one radius per end.
+        let ratio = (spec.bars.length / 2.0 - radius) / (spec.bars.length / 2.0);
+        let x = &self.nodes.position;
+        let segments = std::array::from_fn(|b| {
+            let (p, q) = (x[2 * b], x[2 * b + 1]);
+            let c = [0, 1, 2].map(|a| 0.5 * (p[a] + q[a]));
+            let h = [0, 1, 2].map(|a| 0.5 * (p[a] - q[a]) * ratio);
+            [
+                [c[0] + h[0], c[1] + h[1], c[2] + h[2]],
+                [c[0] - h[0], c[1] - h[1], c[2] - h[2]],
+            ]
+        });
+        let geometry = GateGeometry {
+            radius,
+            prediction: f64::from(
+                self.state
+                    .world
+                    .integration_parameters
+                    .prediction_distance(),
+            ),
+        };
+        let changed = gate.update(x, &segments, &geometry, &mut self.gate_budgets);
+        if changed != 0 {
+            self.apply_gate(gate, changed);
+            self.gate = Some(gate);
+        }
     }
 
     fn set_body_damping(&mut self, linear: f64, angular: f64) {
@@ -416,6 +477,11 @@ impl Robot {
 
     fn physics_step(&mut self) -> Result<(), Divergence> {
         self.update_node_kinematics();
+        // The floor pairs that existed during the last physics step (read by the friction).
+        let floor_pairs = self.gate.map_or(u32::MAX, |g| {
+            (0..BAR_COUNT).fold(0, |m, b| m | (u32::from(g.floor_on(b)) << b))
+        });
+        self.update_gate();
         self.node_forces = [[0.0; 3]; NODE_COUNT];
         let (kp, cp, rp) = (
             self.state.passive_stiffness,
@@ -456,7 +522,7 @@ impl Robot {
             body.add_torque(v3(torque), false);
         }
         if self.state.spec.ground.emulate_rolling_friction {
-            self.apply_rolling_friction();
+            self.apply_rolling_friction(floor_pairs);
         }
         self.state.world.step();
         self.state.physics_step += 1;
@@ -467,7 +533,10 @@ impl Robot {
     /// contact with normal force N, a torque of at most mu_roll N opposes the bar's angular
     /// velocity tangent to the floor and at most mu_torsion N opposes its component along the
     /// normal; each is capped so it cannot reverse that component within one step.
-    fn apply_rolling_friction(&mut self) {
+    ///
+    /// `floor_pairs` masks the bars whose floor pair was gated on during the last physics
+    /// step; the others have no contact pair to look up.
+    fn apply_rolling_friction(&mut self, floor_pairs: u32) {
         let st = &mut self.state;
         let dt = st.spec.simulation.timestep;
         let (mu_roll, mu_torsion) = (
@@ -475,6 +544,9 @@ impl Robot {
             st.spec.ground.torsional_friction,
         );
         for b in 0..BAR_COUNT {
+            if floor_pairs & (1 << b) == 0 {
+                continue;
+            }
             let Some(pair) = st
                 .world
                 .narrow_phase
@@ -610,6 +682,21 @@ impl Robot {
         touch
     }
 
+    /// Contact points between two bars within `sensing.touch_distance` at the current state
+    /// (a diagnostic: how often bar-bar collisions really happen).
+    pub fn bar_bar_contacts(&self) -> usize {
+        let st = &self.state;
+        let threshold = st.spec.sensing.touch_distance as Real;
+        st.world
+            .narrow_phase
+            .contact_pairs()
+            .filter(|p| p.collider1 != st.ground && p.collider2 != st.ground)
+            .flat_map(|p| p.manifolds().iter())
+            .flat_map(|m| m.points.iter())
+            .filter(|point| point.dist <= threshold)
+            .count()
+    }
+
     /// Kinetic plus gravitational potential plus elastic energy, J (for tests and diagnostics).
     pub fn mechanical_energy(&self) -> f64 {
         let st = &self.state;
@@ -659,11 +746,26 @@ impl Robot {
             bincode::serde::decode_from_slice(&snapshot.bytes, bincode::config::standard())
                 .map_err(|e| RobotError::Snapshot(e.to_string()))?;
         state.spec.validate()?;
+        let groups = state
+            .bar_colliders
+            .map(|c| state.world.colliders[c].collision_groups());
+        let decoded = ContactGate::decode(&groups, state.spec.simulation.bar_collisions);
+        let mut state = state;
+        // The pipeline is not part of a snapshot: a fresh one counts statistics again.
+        state.world.physics_pipeline.counters.disable();
         let mut robot = Robot {
             state,
             nodes: NodeKinematics::default(),
             node_forces: [[0.0; 3]; NODE_COUNT],
+            gate: decoded,
+            gate_budgets: GateBudgets::default(),
         };
+        if decoded.is_none() {
+            // A snapshot from before contact gating: every pair on, the floor re-encoded.
+            let ground = robot.state.ground;
+            robot.state.world.colliders[ground].set_collision_groups(ContactGate::floor_groups());
+            robot.set_contact_gating(true);
+        }
         robot.update_node_kinematics();
         Ok(robot)
     }

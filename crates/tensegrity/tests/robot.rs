@@ -190,3 +190,41 @@ fn measurement_is_cable_lengths_then_rates() {
     }
     assert!(obs.com[2] > 0.2 && obs.com[2] < 0.45, "com {:?}", obs.com);
 }
+
+#[test]
+fn contact_gating_changes_no_bit() {
+    // The paper's drive from three faces, with kicks that throw bars at each other and at
+    // the floor: with contact gating (the default) and without, every observation has the
+    // same bits.
+    let spec = RobotSpec::default();
+    let mut bar_contacts = 0;
+    for face in [19, 3, 10] {
+        let mut traces = Vec::new();
+        for gating in [true, false] {
+            let mut robot = Robot::resting_on(&spec, Face::from_label(face).unwrap()).unwrap();
+            if !gating {
+                robot.set_contact_gating(false);
+            }
+            let mut trace = Vec::new();
+            for k in 0..6u32 {
+                let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+                let impulse = [2.5 * sign, 1.5, -1.0 - f64::from(k) * 0.3];
+                robot
+                    .apply_node_impulse((5 * k as usize + face as usize) % 12, impulse)
+                    .unwrap();
+                for _ in 0..150 {
+                    trace.extend(run(&mut robot, 1));
+                    if gating {
+                        bar_contacts += robot.bar_bar_contacts();
+                    }
+                }
+            }
+            traces.push(trace);
+        }
+        assert_eq!(traces[0].len(), traces[1].len());
+        for (k, (a, b)) in traces[0].iter().zip(&traces[1]).enumerate() {
+            assert_eq!(a, b, "face {face}, control step {k}");
+        }
+    }
+    assert!(bar_contacts > 0, "the kicks made no bar touch another");
+}

@@ -1,0 +1,342 @@
+//! The simulations of an evaluation: one open loop, one closed loop, and running targets A
+//! and B side by side on two threads.
+//!
+//! A and B never share state: each restores its own robot from a snapshot and records into
+//! its own [`Record`], and a simulation is deterministic, so running them on two threads gives
+//! the same bits as running them one after the other. The observer must see the same calls in
+//! the same order either way: B's per-step calls are buffered in a [`StepLog`] on B's thread
+//! and replayed after A's, where the serial order has them.
+
+use crate::eval_config::EvalConfig;
+use crate::evaluate::{EvalFailure, EvalObserver, OpenLoopSummary, Stage};
+use crate::metrics::{locomotion_distance, path_length};
+use crate::ridge::Readout;
+use crate::target::{Target, TargetId};
+use crate::{RESERVOIR_DIM, ReservoirSample};
+use mfprc_tensegrity::{Observation, Robot, RobotSnapshot, bottom_face};
+
+/// What one target's simulations recorded.
+#[derive(Debug, Default)]
+pub(crate) struct Record {
+    pub(crate) r: Vec<ReservoirSample>,
+    pub(crate) com: Vec<[f64; 3]>,
+    pub(crate) touch: Vec<[bool; 12]>,
+    pub(crate) y: Vec<[f64; 2]>,
+    pub(crate) closed_com: Vec<[f64; 3]>,
+    pub(crate) closed_touch: Vec<[bool; 12]>,
+}
+
+impl Record {
+    fn clear(&mut self) {
+        self.r.clear();
+        self.com.clear();
+        self.touch.clear();
+        self.y.clear();
+        self.closed_com.clear();
+        self.closed_touch.clear();
+    }
+}
+
+/// How an open loop ended: the robot, or the failure that ended it.
+pub(crate) struct OpenLoopRun {
+    pub(crate) robot: Result<Robot, EvalFailure>,
+    pub(crate) summary: Option<OpenLoopSummary>,
+    pub(crate) physics_steps: u64,
+}
+
+/// How a closed loop ended.
+pub(crate) struct ClosedLoopRun {
+    pub(crate) robot: Robot,
+    pub(crate) diverged: Option<(u64, String)>,
+    pub(crate) clipped_steps: usize,
+    pub(crate) max_axial_spin: f64,
+}
+
+pub(crate) fn bottom_face_label(touch: &[[bool; 12]], window: usize) -> Option<u8> {
+    bottom_face(touch, window).map(|f| f.label())
+}
+
+fn max_spin(current: f64, observation: &Observation) -> f64 {
+    observation
+        .axial_spin
+        .iter()
+        .fold(current, |m, s| m.max(s.abs()))
+}
+
+/// One open loop from the resting state, recorded into `record`.
+pub(crate) fn open_loop(
+    id: TargetId,
+    resting: &RobotSnapshot,
+    target: &Target,
+    config: &EvalConfig,
+    record: &mut Record,
+    observer: &mut dyn EvalObserver,
+) -> OpenLoopRun {
+    let window = config.fitness.locomotion_window;
+    record.clear();
+    let mut robot = match Robot::restore(resting) {
+        Ok(r) => r,
+        Err(e) => {
+            return OpenLoopRun {
+                robot: Err(EvalFailure::Resting {
+                    message: e.to_string(),
+                }),
+                summary: None,
+                physics_steps: 0,
+            };
+        }
+    };
+    let mut observation = Observation::default();
+    let mut spin: f64 = 0.0;
+    let mut diverged = None;
+    for t in 0..config.open_loop_steps {
+        let u = target.at_step(t as i64);
+        robot.observe(&mut observation);
+        record.r.push(observation.measurement.0);
+        record.com.push(observation.com);
+        record.touch.push(observation.touch);
+        spin = max_spin(spin, &observation);
+        observer.open_loop_step(id, t as u64, &observation, u);
+        if let Err(d) = robot.step(u) {
+            diverged = Some(d);
+            break;
+        }
+    }
+    let distance = locomotion_distance(&record.com, window);
+    let duration = window.min(record.com.len()) as f64 * config.robot.control_period();
+    let summary = OpenLoopSummary {
+        steps: record.r.len(),
+        distance,
+        speed: if duration > 0.0 {
+            distance / duration
+        } else {
+            0.0
+        },
+        path_length: path_length(&record.com, window),
+        bottom_face: bottom_face_label(&record.touch, window),
+        max_axial_spin: spin,
+    };
+    let physics_steps = robot.physics_steps();
+    OpenLoopRun {
+        robot: match diverged {
+            None => Ok(robot),
+            Some(divergence) => Err(EvalFailure::OpenLoopDiverged {
+                target: id,
+                divergence,
+            }),
+        },
+        summary: Some(summary),
+        physics_steps,
+    }
+}
+
+/// One closed loop continuing `robot` from the end of its open loop, recorded into `record`
+/// (whose open-loop samples it starts from).
+pub(crate) fn closed_loop(
+    id: TargetId,
+    mut robot: Robot,
+    readout: &Readout,
+    clip: Option<[f64; 2]>,
+    config: &EvalConfig,
+    record: &mut Record,
+    observer: &mut dyn EvalObserver,
+) -> ClosedLoopRun {
+    record.y.clear();
+    record.closed_com.clear();
+    record.closed_touch.clear();
+    let start = config.open_loop_steps as u64;
+    let mut previous: [f64; RESERVOIR_DIM] = *record.r.last().expect("open loop recorded");
+    let mut observation = Observation::default();
+    let mut diverged = None;
+    let mut clipped_steps = 0;
+    let mut max_axial_spin: f64 = 0.0;
+    for t in start..start + config.closed_loop_steps as u64 {
+        let y = readout.apply(&previous);
+        if !(y[0].is_finite() && y[1].is_finite())
+            || y[0].abs() > config.max_output
+            || y[1].abs() > config.max_output
+        {
+            diverged = Some((
+                t,
+                format!("readout output {y:?} beyond {}", config.max_output),
+            ));
+            break;
+        }
+        let u = match clip {
+            Some([lo, hi]) => [y[0].clamp(lo, hi), y[1].clamp(lo, hi)],
+            None => y,
+        };
+        clipped_steps += usize::from(u != y);
+        robot.observe(&mut observation);
+        record.y.push(y);
+        record.closed_com.push(observation.com);
+        record.closed_touch.push(observation.touch);
+        max_axial_spin = max_spin(max_axial_spin, &observation);
+        observer.closed_loop_step(id, t, &observation, y, u);
+        if let Err(d) = robot.step(u) {
+            diverged = Some((t, d.to_string()));
+            break;
+        }
+        previous = observation.measurement.0;
+    }
+    ClosedLoopRun {
+        robot,
+        diverged,
+        clipped_steps,
+        max_axial_spin,
+    }
+}
+
+/// One buffered per-step call.
+enum StepCall {
+    Open {
+        target: TargetId,
+        step: u64,
+        observation: Observation,
+        u: [f64; 2],
+    },
+    Closed {
+        target: TargetId,
+        step: u64,
+        observation: Observation,
+        y: [f64; 2],
+        u: [f64; 2],
+    },
+}
+
+/// The per-step observer calls of a simulation run on another thread, kept for replay
+/// (nothing is kept when the real observer does not want them).
+pub(crate) struct StepLog {
+    keep: bool,
+    calls: Vec<StepCall>,
+}
+
+impl EvalObserver for StepLog {
+    fn open_loop_step(
+        &mut self,
+        target: TargetId,
+        step: u64,
+        observation: &Observation,
+        u: [f64; 2],
+    ) {
+        if self.keep {
+            self.calls.push(StepCall::Open {
+                target,
+                step,
+                observation: *observation,
+                u,
+            });
+        }
+    }
+
+    fn closed_loop_step(
+        &mut self,
+        target: TargetId,
+        step: u64,
+        observation: &Observation,
+        y: [f64; 2],
+        u: [f64; 2],
+    ) {
+        if self.keep {
+            self.calls.push(StepCall::Closed {
+                target,
+                step,
+                observation: *observation,
+                y,
+                u,
+            });
+        }
+    }
+}
+
+impl StepLog {
+    fn replay(self, observer: &mut dyn EvalObserver) {
+        for call in self.calls {
+            match call {
+                StepCall::Open {
+                    target,
+                    step,
+                    observation,
+                    u,
+                } => observer.open_loop_step(target, step, &observation, u),
+                StepCall::Closed {
+                    target,
+                    step,
+                    observation,
+                    y,
+                    u,
+                } => observer.closed_loop_step(target, step, &observation, y, u),
+            }
+        }
+    }
+}
+
+/// A simulation of one target: its input (nothing, or the robot to continue), its record and
+/// the observer of its steps.
+pub(crate) type Simulation<'a, I, R> =
+    &'a (dyn Fn(TargetId, I, &mut Record, &mut dyn EvalObserver) -> R + Sync);
+
+/// B's simulation after [`run_both`]: done on its own thread (its calls wait in the log), or
+/// still to run.
+pub(crate) enum PendingB<I, R> {
+    Ran { result: R, log: StepLog },
+    Later(I),
+}
+
+/// Runs `simulation` for A, and for B too on a second thread when `parallel`; each announced
+/// by `stage`. Returns A's result and B's pending one: [`PendingB::finish`] announces and
+/// delivers it where the serial order has it, and dropping it unfinished (A failed, so B is
+/// never wanted) leaves the observer as if B never ran.
+pub(crate) fn run_both<I: Send, R: Send>(
+    parallel: bool,
+    [input_a, input_b]: [I; 2],
+    records: &mut [Record; 2],
+    observer: &mut dyn EvalObserver,
+    stage: fn(TargetId) -> Stage,
+    simulation: Simulation<'_, I, R>,
+) -> (R, PendingB<I, R>) {
+    let [record_a, record_b] = records;
+    if !parallel {
+        observer.stage(stage(TargetId::A));
+        let a = simulation(TargetId::A, input_a, record_a, observer);
+        return (a, PendingB::Later(input_b));
+    }
+    let keep = observer.wants_steps();
+    std::thread::scope(|scope| {
+        let b = scope.spawn(move || {
+            let mut log = StepLog {
+                keep,
+                calls: Vec::new(),
+            };
+            let result = simulation(TargetId::B, input_b, record_b, &mut log);
+            (result, log)
+        });
+        observer.stage(stage(TargetId::A));
+        let a = simulation(TargetId::A, input_a, record_a, observer);
+        let (result, log) = b
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (a, PendingB::Ran { result, log })
+    })
+}
+
+impl<I, R> PendingB<I, R> {
+    /// Announces B's stage and delivers its result: replays its buffered calls, or runs it
+    /// now on this thread.
+    pub(crate) fn finish(
+        self,
+        record_b: &mut Record,
+        observer: &mut dyn EvalObserver,
+        stage: fn(TargetId) -> Stage,
+        simulation: Simulation<'_, I, R>,
+    ) -> R {
+        observer.stage(stage(TargetId::B));
+        match self {
+            PendingB::Ran { result, log } => {
+                log.replay(observer);
+                result
+            }
+            PendingB::Later(input) => simulation(TargetId::B, input, record_b, observer),
+        }
+    }
+}
