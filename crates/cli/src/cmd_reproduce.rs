@@ -274,39 +274,39 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         DEFAULT_CHANNELS.to_vec()
     };
     let targets = Target::pair(&phenotype);
-    let write_csvs = || -> anyhow::Result<()> {
-        for id in TargetId::BOTH {
-            let name = match id {
-                TargetId::A => "a",
-                TargetId::B => "b",
-            };
-            let i = k(id);
-            write_csv(
-                &out.join(format!("open_loop_{name}.csv")),
-                &recorder.open[i],
-                &targets[i],
-                &channels,
-            )?;
-            write_csv(
-                &out.join(format!("closed_loop_{name}.csv")),
-                &recorder.closed[i],
-                &targets[i],
-                &channels,
-            )?;
-        }
-        Ok(())
+    // One target's two CSVs.
+    let write_csvs = |id: TargetId| -> anyhow::Result<()> {
+        let name = match id {
+            TargetId::A => "a",
+            TargetId::B => "b",
+        };
+        let i = k(id);
+        write_csv(
+            &out.join(format!("open_loop_{name}.csv")),
+            &recorder.open[i],
+            &targets[i],
+            &channels,
+        )?;
+        write_csv(
+            &out.join(format!("closed_loop_{name}.csv")),
+            &recorder.closed[i],
+            &targets[i],
+            &channels,
+        )
     };
     if threads >= 2 {
-        // The CSVs on a second thread while the figures are drawn.
+        // A's CSVs on a second thread while B's are written and the figures drawn.
         std::thread::scope(|scope| {
-            let csvs = scope.spawn(write_csvs);
-            let figures = draw_figures(&out, &recorder.open, &recorder.closed, &targets);
-            csvs.join()
+            let a = scope.spawn(|| write_csvs(TargetId::A));
+            let b = write_csvs(TargetId::B)
+                .and_then(|()| draw_figures(&out, &recorder.open, &recorder.closed, &targets));
+            a.join()
                 .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
-                .and(figures)
+                .and(b)
         })?;
     } else {
-        write_csvs()?;
+        write_csvs(TargetId::A)?;
+        write_csvs(TargetId::B)?;
         draw_figures(&out, &recorder.open, &recorder.closed, &targets)?;
     }
     print_summary(&evaluation, total_wall, threads, &out);

@@ -55,7 +55,9 @@ struct SimulationSummary {
     bottom_face_nodes: Option<[usize; 3]>,
     touch_rates: [f64; 12],
     max_axial_spin_rad_s: f64,
+    /// The whole command, settling and CSV included.
     wall_s: f64,
+    /// Physics steps over the time spent stepping and sensing the robot (no CSV, no settling).
     physics_steps_per_s: f64,
 }
 
@@ -118,10 +120,14 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let mut touch = Vec::with_capacity(args.steps as usize);
     let mut max_spin: f64 = 0.0;
     let mut diverged = None;
-    let physics_start = Instant::now();
+    // The simulation's own time (stepping and sensing), not the CSV's: what `physics
+    // steps/s` reports, comparable with the MuJoCo reference's bench_open_loop.py.
+    let mut physics_wall = 0.0;
     for t in 0..args.steps {
         let u = drive.at_step(t as i64);
+        let stepping = Instant::now();
         robot.observe(&mut obs);
+        physics_wall += stepping.elapsed().as_secs_f64();
         com.push(obs.com);
         touch.push(obs.touch);
         max_spin = obs.axial_spin.iter().fold(max_spin, |m, s| m.max(s.abs()));
@@ -148,13 +154,15 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         if let (Some(r), Some(s)) = (replay.as_mut(), segment) {
             r.record(s, &obs, u, None, Some(u));
         }
-        if let Err(e) = robot.step(u) {
+        let stepping = Instant::now();
+        let stepped = robot.step(u);
+        physics_wall += stepping.elapsed().as_secs_f64();
+        if let Err(e) = stepped {
             diverged = Some(e.to_string());
             break;
         }
     }
     csv.flush()?;
-    let physics_wall = physics_start.elapsed().as_secs_f64();
     let steps_done = robot.control_step();
     let window = args.window.min(com.len());
     let distance = locomotion_distance(&com, window);

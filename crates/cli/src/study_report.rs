@@ -8,8 +8,8 @@ use crate::study_files::{StudyRow, opt};
 use crate::study_plots::{self, BasinLevel};
 
 /// Seconds one closed-loop control step costs, measured: an 80 000-step closed loop of Table
-/// 2 takes 6.18 s on one core of the 2-core development machine (docs/studies.md).
-const SECONDS_PER_STEP: f64 = 6.18 / 80_000.0;
+/// 2 takes 4.16 s on one core of the 2-core development machine (docs/studies.md).
+const SECONDS_PER_STEP: f64 = 4.16 / 80_000.0;
 
 /// Control steps one job simulates: its closed loop, its drive, and for a pre-learning job
 /// the two open loops of training (`train_steps` each, the subject's T).
@@ -44,11 +44,11 @@ pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>, train_steps: usize) -
     };
     match slots {
         Some(n) => format!(
-            "cost estimate: {jobs} jobs x ~{per_job:.1} s / {n} at once = ~{} (at 6.2 s per 80 000 steps per core, measured on a 2-core machine)",
+            "cost estimate: {jobs} jobs x ~{per_job:.1} s / {n} at once = ~{} (at 4.2 s per 80 000 steps per core, measured on a 2-core machine)",
             human(total / f64::from(n.max(1)))
         ),
         None => format!(
-            "cost estimate: {jobs} jobs x ~{per_job:.1} s = ~{} of worker time, divided by the cluster's slots (at 6.2 s per 80 000 steps per core)",
+            "cost estimate: {jobs} jobs x ~{per_job:.1} s = ~{} of worker time, divided by the cluster's slots (at 4.2 s per 80 000 steps per core)",
             human(total)
         ),
     }

@@ -1,6 +1,8 @@
 //! Physics throughput of the driven robot, as shipped (bar-bar collisions on, rolling-friction
-//! emulation on): one control step = 10 physics steps, so steps/s = 10 x control steps/s.
-//! Also the cost of sensing and of a snapshot, for the time budget of an evaluation.
+//! emulation on, contact gating on): one control step = 10 physics steps, so steps/s = 10 x
+//! control steps/s. Also the step without contact gating (its speed-up, same bits), the cost
+//! of sensing and of a snapshot, for the time budget of an evaluation.
+//! `cargo bench -p mfprc-tensegrity --bench physics`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use mfprc_tensegrity::{Observation, Robot, RobotSpec};
@@ -40,6 +42,7 @@ fn bench_physics(c: &mut Criterion) {
     group.bench_function("observe", |b| b.iter(|| robot.observe(black_box(&mut obs))));
     group.bench_function("snapshot", |b| b.iter(|| black_box(robot.snapshot())));
     for (name, edit) in [
+        ("control_step_without_contact_gating", 3),
         ("control_step_no_rolling_emulation", 0),
         ("control_step_no_bar_collisions", 1),
         ("control_step_solver_iterations_2", 2),
@@ -48,9 +51,13 @@ fn bench_physics(c: &mut Criterion) {
         match edit {
             0 => variant.ground.emulate_rolling_friction = false,
             1 => variant.simulation.bar_collisions = false,
-            _ => variant.simulation.solver_iterations = 2,
+            2 => variant.simulation.solver_iterations = 2,
+            _ => {}
         }
         let mut robot = crawling_robot(&variant);
+        if edit == 3 {
+            robot.set_contact_gating(false);
+        }
         group.throughput(Throughput::Elements(steps));
         group.bench_function(name, |b| {
             b.iter(|| {

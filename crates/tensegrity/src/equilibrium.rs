@@ -8,7 +8,7 @@
 //! at Jessen's form, so tendon dampers do not act on it to first order).
 
 use crate::spec::RobotSpec;
-use crate::topology::{BAR_COUNT, CABLE_COUNT, CABLES, NODE_COUNT, symmetric_nodes};
+use crate::topology::{BAR_COUNT, CABLE_COUNT, CABLES, Face, NODE_COUNT, symmetric_nodes};
 
 /// The equilibrium shape and its measured geometry.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -192,6 +192,54 @@ fn axis_distance(x: &[[f64; 3]; NODE_COUNT], a: usize, b: usize) -> f64 {
     } else {
         dot(w, n).abs() / norm(n)
     }
+}
+
+/// The equilibrium nodes rotated so that `face`'s outward normal points down (-z).
+pub(crate) fn face_down(eq: &Equilibrium, face: Face) -> [[f64; 3]; NODE_COUNT] {
+    let [a, b, c] = face.nodes();
+    let x = &eq.nodes;
+    // Nodes are centred on the origin, so the face centroid points along the outward normal.
+    let n = [0, 1, 2].map(|k| (x[a][k] + x[b][k] + x[c][k]) / 3.0);
+    let rot = rotation_between(n, [0.0, 0.0, -1.0]);
+    x.map(|p| [0, 1, 2].map(|r| rot[r][0] * p[0] + rot[r][1] * p[1] + rot[r][2] * p[2]))
+}
+
+/// Rotation matrix taking direction `from` onto direction `to` (Rodrigues).
+fn rotation_between(from: [f64; 3], to: [f64; 3]) -> [[f64; 3]; 3] {
+    let unit = |v: [f64; 3]| {
+        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        v.map(|c| c / n)
+    };
+    let (a, b) = (unit(from), unit(to));
+    let v = [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ];
+    let c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    if c < -1.0 + 1e-12 {
+        // Opposite directions: half a turn about any axis perpendicular to `a`.
+        let p = if a[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let axis = unit([
+            a[1] * p[2] - a[2] * p[1],
+            a[2] * p[0] - a[0] * p[2],
+            a[0] * p[1] - a[1] * p[0],
+        ]);
+        return [0, 1, 2].map(|r| [0, 1, 2].map(|s| 2.0 * axis[r] * axis[s] - identity[r][s]));
+    }
+    let vx = [[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]];
+    let mut vx2 = [[0.0; 3]; 3];
+    for r in 0..3 {
+        for s in 0..3 {
+            vx2[r][s] = (0..3).map(|k| vx[r][k] * vx[k][s]).sum();
+        }
+    }
+    [0, 1, 2].map(|r| [0, 1, 2].map(|s| identity[r][s] + vx[r][s] + vx2[r][s] / (1.0 + c)))
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@
 //! errors instead of NaN. No async, no I/O, no clocks.
 
 mod contact_gate;
+mod divergence;
 mod equilibrium;
 mod robot;
 mod sensors;

@@ -7,70 +7,13 @@
 //! docs/physics.md). The hot loop allocates nothing.
 
 use crate::contact_gate::{ContactGate, GateBudgets, GateGeometry};
-use crate::equilibrium::{Equilibrium, EquilibriumError, passive_equilibrium};
+pub use crate::divergence::{Divergence, DivergenceReason};
+use crate::equilibrium::{Equilibrium, EquilibriumError, face_down, passive_equilibrium};
 use crate::sensors::Observation;
 use crate::spec::{RobotSpec, SpecError};
 use crate::topology::{BAR_COUNT, CABLE_COUNT, CABLES, Face, NODE_COUNT};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
-
-/// Why a simulation was declared diverged.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
-pub enum DivergenceReason {
-    /// A motor command was NaN or infinite.
-    NonFiniteInput {
-        /// The command.
-        u: [f64; 2],
-    },
-    /// A pose, velocity or tendon force became NaN or infinite.
-    NonFiniteState,
-    /// A bar moved faster than `simulation.max_linear_speed`.
-    LinearSpeed {
-        /// The speed, m/s.
-        speed: f64,
-    },
-    /// A bar spun faster than `simulation.max_angular_speed`.
-    AngularSpeed {
-        /// The angular speed, rad/s.
-        speed: f64,
-    },
-    /// A node sank deeper into the floor than a bar radius.
-    ThroughFloor {
-        /// The node's height, m.
-        height: f64,
-    },
-}
-
-impl std::fmt::Display for DivergenceReason {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            DivergenceReason::NonFiniteInput { u } => write!(f, "non-finite motor command {u:?}"),
-            DivergenceReason::NonFiniteState => write!(f, "non-finite state"),
-            DivergenceReason::LinearSpeed { speed } => write!(f, "bar speed {speed:.1} m/s"),
-            DivergenceReason::AngularSpeed { speed } => {
-                write!(f, "bar angular speed {speed:.1} rad/s")
-            }
-            DivergenceReason::ThroughFloor { height } => {
-                write!(f, "node {height:.3} m below the floor")
-            }
-        }
-    }
-}
-
-/// The simulation left the physically meaningful regime; it must not be stepped further.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, thiserror::Error)]
-#[error(
-    "simulation diverged at control step {control_step} (physics step {physics_step}): {reason}"
-)]
-pub struct Divergence {
-    /// Control step (counted from the resting state) during which it happened.
-    pub control_step: u64,
-    /// Physics step (counted from the resting state).
-    pub physics_step: u64,
-    /// What was seen.
-    pub reason: DivergenceReason,
-}
 
 /// Failure to build or restore a robot.
 #[derive(Debug, thiserror::Error)]
@@ -771,50 +714,53 @@ impl Robot {
     }
 }
 
-/// The equilibrium nodes rotated so that `face`'s outward normal points down (-z).
-fn face_down(eq: &Equilibrium, face: Face) -> [[f64; 3]; NODE_COUNT] {
-    let [a, b, c] = face.nodes();
-    let x = &eq.nodes;
-    // Nodes are centred on the origin, so the face centroid points along the outward normal.
-    let n = [0, 1, 2].map(|k| (x[a][k] + x[b][k] + x[c][k]) / 3.0);
-    let rot = rotation_between(n, [0.0, 0.0, -1.0]);
-    x.map(|p| [0, 1, 2].map(|r| rot[r][0] * p[0] + rot[r][1] * p[1] + rot[r][2] * p[2]))
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// Rotation matrix taking direction `from` onto direction `to` (Rodrigues).
-fn rotation_between(from: [f64; 3], to: [f64; 3]) -> [[f64; 3]; 3] {
-    let unit = |v: [f64; 3]| {
-        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        v.map(|c| c / n)
-    };
-    let (a, b) = (unit(from), unit(to));
-    let v = [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ];
-    let c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    if c < -1.0 + 1e-12 {
-        // Opposite directions: half a turn about any axis perpendicular to `a`.
-        let p = if a[0].abs() < 0.9 {
-            [1.0, 0.0, 0.0]
-        } else {
-            [0.0, 1.0, 0.0]
-        };
-        let axis = unit([
-            a[1] * p[2] - a[2] * p[1],
-            a[2] * p[0] - a[0] * p[2],
-            a[0] * p[1] - a[1] * p[0],
-        ]);
-        return [0, 1, 2].map(|r| [0, 1, 2].map(|s| 2.0 * axis[r] * axis[s] - identity[r][s]));
+    /// A snapshot as robots made them before contact gating: bars in group 1 meeting groups
+    /// 1 and 2, the floor in every group.
+    fn legacy_snapshot(robot: &Robot) -> RobotSnapshot {
+        let mut state: RobotState =
+            bincode::serde::decode_from_slice(&robot.snapshot().bytes, bincode::config::standard())
+                .unwrap()
+                .0;
+        let bars = InteractionGroups::new(
+            Group::GROUP_1,
+            Group::GROUP_1 | Group::GROUP_2,
+            Default::default(),
+        );
+        for &c in &state.bar_colliders {
+            state.world.colliders[c].set_collision_groups(bars);
+        }
+        let ground = state.ground;
+        state.world.colliders[ground].set_collision_groups(InteractionGroups::all());
+        // A round trip through bincode, as a stored snapshot would make.
+        let bytes = bincode::serde::encode_to_vec(&state, bincode::config::standard()).unwrap();
+        RobotSnapshot { bytes }
     }
-    let vx = [[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]];
-    let mut vx2 = [[0.0; 3]; 3];
-    for r in 0..3 {
-        for s in 0..3 {
-            vx2[r][s] = (0..3).map(|k| vx[r][k] * vx[k][s]).sum();
+
+    #[test]
+    fn snapshots_from_before_contact_gating_restore_gated_and_exact() {
+        let spec = RobotSpec::default();
+        let mut robot = Robot::resting(&spec).unwrap();
+        for _ in 0..300 {
+            robot.step([0.6, 1.3]).unwrap();
+        }
+        let legacy = legacy_snapshot(&robot);
+        let mut gated = Robot::restore(&legacy).unwrap();
+        assert!(gated.gate.is_some(), "re-encoded and gated");
+        let mut ungated = Robot::restore(&legacy).unwrap();
+        ungated.set_contact_gating(false);
+        let mut a = Observation::default();
+        let mut b = Observation::default();
+        for t in 0..500 {
+            let u = [0.7 + 0.3 * (t as f64 * 0.4).sin(), 1.0];
+            gated.step(u).unwrap();
+            ungated.step(u).unwrap();
+            gated.observe(&mut a);
+            ungated.observe(&mut b);
+            assert_eq!(a, b, "control step {t}");
         }
     }
-    [0, 1, 2].map(|r| [0, 1, 2].map(|s| identity[r][s] + vx[r][s] + vx2[r][s] / (1.0 + c)))
 }
