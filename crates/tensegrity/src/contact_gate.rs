@@ -190,8 +190,8 @@ impl ContactGate {
             budgets.previous = Some(*nodes);
             for (k, &[i, j]) in BAR_PAIRS.iter().enumerate() {
                 budgets.budget[k] -= travel[i] + travel[j];
-                // Not `< 0.0`: a NaN budget (non-finite state) must be checked, too.
-                if !(budgets.budget[k] >= 0.0) {
+                // A NaN budget (non-finite state) is checked, too.
+                if budgets.budget[k] < 0.0 || budgets.budget[k].is_nan() {
                     let [p1, q1] = segments[i];
                     let [p2, q2] = segments[j];
                     let gap = segment_distance(p1, q1, p2, q2) - 2.0 * geometry.radius;
