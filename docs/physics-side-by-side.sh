@@ -37,10 +37,4 @@ for round in $(seq "$ROUNDS"); do
   echo "$round $mujoco $mfprc" | awk '{printf "%5d  %18d  %17d  %5.2f\n", $1, $2, $3, $3 / $2}'
   echo "$mujoco $mfprc" >> "$WORK/rounds"
 done
-python3 - "$WORK/rounds" <<'EOF'
-import statistics, sys
-rows = [tuple(map(float, line.split())) for line in open(sys.argv[1])]
-mujoco = statistics.median(r[0] for r in rows)
-mfprc = statistics.median(r[1] for r in rows)
-print(f"median  {mujoco:18.0f}  {mfprc:17.0f}  {mfprc / mujoco:5.2f}")
-EOF
+python3 docs/medians.py "$WORK/rounds" 18,17

@@ -28,11 +28,5 @@ for round in $(seq "$ROUNDS"); do
   echo "$round $one $two" | awk '{printf "%5d  %10.2f  %11.2f  %5.2f\n", $1, $2, $3, $3 / $2}'
   echo "$one $two" >> "$WORK/rounds"
 done
-python3 - "$WORK/rounds" <<'PY'
-import statistics, sys
-rows = [tuple(map(float, line.split())) for line in open(sys.argv[1])]
-one = statistics.median(r[0] for r in rows)
-two = statistics.median(r[1] for r in rows)
-print(f"median  {one:10.2f}  {two:11.2f}  {two / one:5.2f}")
-PY
+python3 docs/medians.py "$WORK/rounds" 10,11 2
 echo "results identical bit for bit on 1 and 2 cores (CSV bytes)"

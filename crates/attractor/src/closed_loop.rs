@@ -16,7 +16,7 @@ use std::collections::VecDeque;
 
 use mfprc_reservoir::{
     AttractorClass, Classification, Clipping, MAX_STEPS, MetricScratch, RECONSTRUCTION_ERROR_CAP,
-    ReservoirSample, Target, TargetId, classify,
+    ReservoirSample, Target, TargetId, classify, clipped_command,
 };
 use mfprc_tensegrity::{Face, NODE_COUNT, Observation, Robot, TouchCounter};
 use serde::{Deserialize, Serialize};
@@ -733,10 +733,7 @@ fn closed_loop(
             });
             break;
         }
-        let u = match clip {
-            Some([lo, hi]) => [y[0].clamp(lo, hi), y[1].clamp(lo, hi)],
-            None => y,
-        };
+        let u = clipped_command(y, clip);
         clipped_steps += usize::from(u != y);
         robot.observe(&mut observation);
         observer.closed_loop_step(i, &observation, y, u);

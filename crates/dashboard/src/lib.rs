@@ -471,7 +471,11 @@ async fn candidate_replay(
             &phenotype,
             config.open_loop_steps,
         );
-        mfprc_reservoir::Evaluator::new().evaluate(&phenotype, &config, &mut recorder);
+        // One replay at a time: A and B side by side when the machine has a second core.
+        let parallel = std::thread::available_parallelism().is_ok_and(|n| n.get() >= 2);
+        mfprc_reservoir::Evaluator::new()
+            .with_parallel_targets(parallel)
+            .evaluate(&phenotype, &config, &mut recorder);
         Ok::<_, String>(recorder.finish().to_html(&title))
     })
     .await;

@@ -32,6 +32,15 @@ pub enum Clipping {
     },
 }
 
+/// The command a closed loop applies for the readout output `y`: `y` itself, or `y` clamped
+/// into `[lo, hi]` per channel.
+pub fn clipped_command(y: [f64; 2], clip: Option<[f64; 2]>) -> [f64; 2] {
+    match clip {
+        Some([lo, hi]) => [y[0].clamp(lo, hi), y[1].clamp(lo, hi)],
+        None => y,
+    }
+}
+
 /// Every setting of one evaluation; `Default` is the paper's procedure.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

@@ -389,52 +389,36 @@ impl Evaluator {
         // 1. Open loops.
         let mut robots: [Option<Robot>; 2] = [None, None];
         let mut initial_states: [Option<RobotSnapshot>; 2] = [None, None];
-        let simulation: Simulation<'_, (), OpenLoopRun> = &|id, (), record, observer| {
-            open_loop(id, &resting, &targets[index(id)], config, record, observer)
-        };
-        let (run_a, pending_b) = run_both(
-            self.parallel_targets,
-            [(), ()],
-            &mut self.records,
+        let opened = self.open_loops(
+            &resting,
+            &targets,
+            config,
             observer,
-            Stage::OpenLoop,
-            simulation,
+            |id, run, _, observer| {
+                let k = index(id);
+                open_physics[k] = run.physics_steps;
+                physics_steps += run.physics_steps;
+                evaluation.open_loop[k] = run.summary;
+                let robot = run.robot?;
+                if observer.wants_initial_states()
+                    || matches!(config.clipping, Clipping::AfterDivergence { .. })
+                {
+                    let state = robot.snapshot();
+                    if observer.wants_initial_states() {
+                        observer.initial_state(id, &state);
+                    }
+                    initial_states[k] = Some(state);
+                }
+                robots[k] = Some(robot);
+                Ok(())
+            },
         );
-        let (mut run_a, mut pending_b) = (Some(run_a), Some(pending_b));
-        for id in TargetId::BOTH {
-            let k = index(id);
-            let run = match id {
-                TargetId::A => run_a.take().expect("A ran"),
-                TargetId::B => pending_b.take().expect("B pending").finish(
-                    &mut self.records[1],
-                    observer,
-                    Stage::OpenLoop,
-                    simulation,
-                ),
-            };
-            open_physics[k] = run.physics_steps;
-            physics_steps += run.physics_steps;
-            evaluation.open_loop[k] = run.summary;
-            let robot = match run.robot {
-                Ok(robot) => robot,
-                Err(failure) => {
-                    evaluation.fitness = Fitness::WORST;
-                    evaluation.physics_steps = physics_steps;
-                    evaluation.failures.push(failure);
-                    observer.stage(Stage::Done);
-                    return evaluation;
-                }
-            };
-            if observer.wants_initial_states()
-                || matches!(config.clipping, Clipping::AfterDivergence { .. })
-            {
-                let state = robot.snapshot();
-                if observer.wants_initial_states() {
-                    observer.initial_state(id, &state);
-                }
-                initial_states[k] = Some(state);
-            }
-            robots[k] = Some(robot);
+        if let Err(failure) = opened {
+            evaluation.fitness = Fitness::WORST;
+            evaluation.physics_steps = physics_steps;
+            evaluation.failures.push(failure);
+            observer.stage(Stage::Done);
+            return evaluation;
         }
 
         // F1 and F2 from the open loops.
@@ -655,39 +639,24 @@ impl Evaluator {
         let targets = Target::pair(phenotype);
         let mut physics_steps = 0;
         let mut finals = Vec::with_capacity(2);
-        let simulation: Simulation<'_, (), OpenLoopRun> = &|id, (), record, observer| {
-            open_loop(id, &resting, &targets[index(id)], config, record, observer)
-        };
-        let (run_a, pending_b) = run_both(
-            self.parallel_targets,
-            [(), ()],
-            &mut self.records,
+        self.open_loops(
+            &resting,
+            &targets,
+            config,
             observer,
-            Stage::OpenLoop,
-            simulation,
-        );
-        let (mut run_a, mut pending_b) = (Some(run_a), Some(pending_b));
-        for id in TargetId::BOTH {
-            let k = index(id);
-            let run = match id {
-                TargetId::A => run_a.take().expect("A ran"),
-                TargetId::B => pending_b.take().expect("B pending").finish(
-                    &mut self.records[1],
-                    observer,
-                    Stage::OpenLoop,
-                    simulation,
-                ),
-            };
-            physics_steps += run.physics_steps;
-            let robot = run.robot?;
-            let record = &self.records[k];
-            finals.push((
-                robot.snapshot(),
-                ReservoirMeasurement(*record.r.last().expect("open loop recorded")),
-                run.summary.expect("a finished open loop has a summary"),
-                bottom_face_label(&record.touch, TRAINING_FACE_WINDOW),
-            ));
-        }
+            |id, run, records, _| {
+                physics_steps += run.physics_steps;
+                let robot = run.robot?;
+                let record = &records[index(id)];
+                finals.push((
+                    robot.snapshot(),
+                    ReservoirMeasurement(*record.r.last().expect("open loop recorded")),
+                    run.summary.expect("a finished open loop has a summary"),
+                    bottom_face_label(&record.touch, TRAINING_FACE_WINDOW),
+                ));
+                Ok(())
+            },
+        )?;
         observer.stage(Stage::Training);
         let readout = self
             .fit_readout(&targets, config)
@@ -705,6 +674,38 @@ impl Evaluator {
             final_bottom_faces: [face_a, face_b],
             physics_steps,
         })
+    }
+
+    /// Both open loops from `resting`, side by side if so set, handed to `each` in the serial
+    /// order with the records and the observer; an error from `each` for A stops there, and
+    /// B is then never delivered (nor its observer calls).
+    fn open_loops(
+        &mut self,
+        resting: &RobotSnapshot,
+        targets: &[Target; 2],
+        config: &EvalConfig,
+        observer: &mut dyn EvalObserver,
+        mut each: impl FnMut(
+            TargetId,
+            OpenLoopRun,
+            &[Record; 2],
+            &mut dyn EvalObserver,
+        ) -> Result<(), EvalFailure>,
+    ) -> Result<(), EvalFailure> {
+        let simulation: Simulation<'_, (), OpenLoopRun> = &|id, (), record, observer| {
+            open_loop(id, resting, &targets[index(id)], config, record, observer)
+        };
+        let (run_a, pending_b) = run_both(
+            self.parallel_targets,
+            [(), ()],
+            &mut self.records,
+            observer,
+            Stage::OpenLoop,
+            simulation,
+        );
+        each(TargetId::A, run_a, &self.records, observer)?;
+        let run_b = pending_b.finish(&mut self.records[1], observer, Stage::OpenLoop, simulation);
+        each(TargetId::B, run_b, &self.records, observer)
     }
 
     fn fit_readout(

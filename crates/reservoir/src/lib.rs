@@ -33,7 +33,7 @@ pub const RESERVOIR_DIM: usize = 48;
 pub type ReservoirSample = [f64; RESERVOIR_DIM];
 
 pub use classify::{AttractorClass, Classification, ClassifierConfig, classify};
-pub use eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS};
+pub use eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS, clipped_command};
 pub use evaluate::{
     ClosedLoopSummary, EvalFailure, EvalObserver, Evaluation, Evaluator, OpenLoopSummary,
     ReadoutSummary, Stage, TRAINING_FACE_WINDOW, Training, evaluate,

@@ -7,7 +7,7 @@
 //! the same order either way: B's per-step calls are buffered in a [`StepLog`] on B's thread
 //! and replayed after A's, where the serial order has them.
 
-use crate::eval_config::EvalConfig;
+use crate::eval_config::{EvalConfig, clipped_command};
 use crate::evaluate::{EvalFailure, EvalObserver, OpenLoopSummary, Stage};
 use crate::metrics::{locomotion_distance, path_length};
 use crate::ridge::Readout;
@@ -162,10 +162,7 @@ pub(crate) fn closed_loop(
             ));
             break;
         }
-        let u = match clip {
-            Some([lo, hi]) => [y[0].clamp(lo, hi), y[1].clamp(lo, hi)],
-            None => y,
-        };
+        let u = clipped_command(y, clip);
         clipped_steps += usize::from(u != y);
         robot.observe(&mut observation);
         record.y.push(y);
