@@ -538,15 +538,19 @@ async fn touch_and_spectra_studies_match_on_a_cluster() {
         "300",
     ];
     let mut outputs = Vec::new();
+    // The same study embedded (two in-process workers) or on the test's cluster.
+    let at = |place: &str| {
+        if place == "embedded" {
+            ["--workers", "2"]
+        } else {
+            ["--coordinator", c.addr.as_str()]
+        }
+    };
     for place in ["embedded", "cluster"] {
         let out = scratch.path(&format!("touch-{place}"));
         let mut args = touch.to_vec();
         args.extend(["--out", out.to_str().unwrap()]);
-        if place == "embedded" {
-            args.extend(["--workers", "2"]);
-        } else {
-            args.extend(["--coordinator", &c.addr]);
-        }
+        args.extend(at(place));
         study(&args);
         outputs.push(out);
     }
@@ -595,11 +599,7 @@ async fn touch_and_spectra_studies_match_on_a_cluster() {
         let out = scratch.path(&format!("spectra-{place}"));
         let mut args = vec!["spectra", "--of", faces.to_str().unwrap()];
         args.extend(["--out", out.to_str().unwrap()]);
-        if place == "embedded" {
-            args.extend(["--workers", "2"]);
-        } else {
-            args.extend(["--coordinator", &c.addr]);
-        }
+        args.extend(at(place));
         study(&args);
         spectra.push(std::fs::read_to_string(out.join("spectra.csv")).unwrap());
         for file in [

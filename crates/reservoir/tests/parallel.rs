@@ -98,9 +98,14 @@ fn side_by_side_reruns_clipped_loops_like_serial() {
 #[test]
 fn side_by_side_stops_after_a_diverged_open_loop_like_serial() {
     let mut config = EvalConfig::quick(300);
-    // A robot this stiff at 1 ms explodes within a few steps.
-    config.robot.passive.stiffness = 1e8;
-    both_ways(&Phenotype::table2(), &config);
+    // The resting state is slower than this, the drives are not: the open loop A diverges
+    // (and B's, run on its own thread, must leave no trace).
+    config.robot.simulation.max_linear_speed = 0.2;
+    let evaluation = both_ways(&Phenotype::table2(), &config);
+    assert!(
+        evaluation.contains("\"open_loop_diverged\"") && evaluation.contains("\"target\":\"A\""),
+        "{evaluation}"
+    );
 }
 
 #[test]

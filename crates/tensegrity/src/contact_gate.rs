@@ -143,9 +143,9 @@ impl ContactGate {
         )
     }
 
-    /// Whether bar `bar`'s floor pair is on.
-    pub(crate) fn floor_on(&self, bar: usize) -> bool {
-        self.bits & (1 << (16 + bar)) != 0
+    /// Bit `b`: bar `b`'s floor pair is on.
+    pub(crate) fn floor_mask(&self) -> u32 {
+        (self.bits & FLOOR_BITS) >> 16
     }
 
     /// Switches pairs for the bars whose nodes are at `nodes` and whose capsule segments are

@@ -420,10 +420,8 @@ impl Robot {
 
     fn physics_step(&mut self) -> Result<(), Divergence> {
         self.update_node_kinematics();
-        // The floor pairs that existed during the last physics step (read by the friction).
-        let floor_pairs = self.gate.map_or(u32::MAX, |g| {
-            (0..BAR_COUNT).fold(0, |m, b| m | (u32::from(g.floor_on(b)) << b))
-        });
+        // The floor pairs that were on during the last physics step (read by the friction).
+        let floor_pairs = self.gate.map_or(u32::MAX, |g| g.floor_mask());
         self.update_gate();
         self.node_forces = [[0.0; 3]; NODE_COUNT];
         let (kp, cp, rp) = (
@@ -478,7 +476,8 @@ impl Robot {
     /// normal; each is capped so it cannot reverse that component within one step.
     ///
     /// `floor_pairs` masks the bars whose floor pair was gated on during the last physics
-    /// step; the others have no contact pair to look up.
+    /// step; the others' pairs were filtered out in that step (rapier keeps such a pair but
+    /// clears it), so they hold no impulse and need no lookup.
     fn apply_rolling_friction(&mut self, floor_pairs: u32) {
         let st = &mut self.state;
         let dt = st.spec.simulation.timestep;
