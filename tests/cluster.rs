@@ -78,7 +78,7 @@ async fn cluster_of_two_workers_matches_evolve_bit_for_bit() {
     let mut client = client(&c.addr, None).await;
     let run_id = submit(&mut client, &spec).await;
     let end = follow(&mut client, run_id, |_, _| {}).await;
-    assert_eq!(end.state, mfprc_proto::RunState::Finished);
+    assert_eq!(end.state, mfprc_runs::RunState::Finished);
     assert_eq!(
         end.population_digest,
         evolved["population_digest"].as_str().unwrap()
@@ -191,7 +191,7 @@ async fn sigkilled_worker_mid_generation_changes_nothing() {
     })
     .await;
     assert!(killed, "the worker was killed mid-generation");
-    assert_eq!(end.state, mfprc_proto::RunState::Finished);
+    assert_eq!(end.state, mfprc_runs::RunState::Finished);
     assert_eq!(end.population_digest, expected);
     let (_, evals) = results(&mut client, run_id).await;
     assert_eq!(evals.len(), 32);
@@ -248,7 +248,7 @@ async fn sigkilled_coordinator_resumes_from_its_database() {
     };
     let c2 = start_coordinator(&scratch, &db, &restarted, "second").await;
     let end = wait_finished(&c2.addr, None, run_id).await;
-    assert_eq!(end.state, mfprc_proto::RunState::Finished);
+    assert_eq!(end.state, mfprc_runs::RunState::Finished);
     assert_eq!(end.population_digest, expected);
     let mut cl = client(&c2.addr, None).await;
     let (_, after) = results(&mut cl, run_id).await;
@@ -345,7 +345,7 @@ async fn calls_without_the_token_are_refused() {
     let _w = start_worker(&scratch, &c.addr, Some("correct horse"), 1, "w");
     let run_id = submit(&mut cl, &test_problem_spec("zdt1", 8, 1, 1, 0)).await;
     let end = follow(&mut cl, run_id, |_, _| {}).await;
-    assert_eq!(end.state, mfprc_proto::RunState::Finished);
+    assert_eq!(end.state, mfprc_runs::RunState::Finished);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -467,7 +467,7 @@ async fn a_worker_reporting_garbage_does_not_change_the_outcome() {
         .register(pb::RegisterRequest {
             name: "saboteur".into(),
             capacity: 2,
-            evaluator_id: mfprc_proto::EVALUATOR_ID.into(),
+            evaluator_id: mfprc_runs::EVALUATOR_ID.into(),
             ..Default::default()
         })
         .await

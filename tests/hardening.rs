@@ -81,7 +81,7 @@ async fn a_coordinator_paused_six_times_past_the_lease_timeout_changes_nothing()
         "every pause hit the running run"
     );
     let end = wait_finished(&c.addr, None, run_id).await;
-    assert_eq!(end.state, mfprc_proto::RunState::Finished);
+    assert_eq!(end.state, mfprc_runs::RunState::Finished);
     assert_eq!(
         end.population_digest, expected,
         "the same population as evolve"
@@ -203,7 +203,7 @@ async fn a_job_every_worker_refuses_ends_the_run_failed_with_the_reason() {
             .register(pb::RegisterRequest {
                 name: name.into(),
                 capacity: 4,
-                evaluator_id: mfprc_proto::EVALUATOR_ID.into(),
+                evaluator_id: mfprc_runs::EVALUATOR_ID.into(),
                 ..Default::default()
             })
             .await

@@ -102,7 +102,7 @@ async fn basin_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
     })
     .await;
     assert!(killed, "the worker was killed mid-study");
-    assert_eq!(end.state, mfprc_proto::RunState::Finished);
+    assert_eq!(end.state, mfprc_runs::RunState::Finished);
     let status = child.wait().unwrap();
     assert!(status.success(), "mfprc study --coordinator failed");
     let got = std::fs::read(cluster.join("study.csv")).unwrap();

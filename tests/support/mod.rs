@@ -13,10 +13,8 @@ use std::time::{Duration, Instant};
 use mfprc_nsga2::{Engine, Outcome, run_serial};
 use mfprc_proto::client::{ClientTls, connect};
 use mfprc_proto::convert::evaluation_from_pb;
-use mfprc_proto::{
-    CoordinatorClient, EvaluationRecord, EvaluationSpec, RunSpec, RunSummary, WorkerHubClient, pb,
-    population_digest,
-};
+use mfprc_proto::{CoordinatorClient, WorkerHubClient, pb};
+use mfprc_runs::{EvaluationRecord, EvaluationSpec, RunSpec, RunSummary, population_digest};
 
 pub const COORDINATOR: &str = env!("CARGO_BIN_EXE_mfprc-coordinator");
 pub const WORKER: &str = env!("CARGO_BIN_EXE_mfprc-worker");

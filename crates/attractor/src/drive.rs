@@ -3,29 +3,12 @@
 //! sensors' rates and bottom face over chosen windows of the drive (Fig. 12).
 
 use mfprc_reservoir::{RESERVOIR_DIM, ReservoirSample, Sinusoid, Target};
-use mfprc_tensegrity::{Face, NODE_COUNT, Observation, Robot, TouchCounter};
-use serde::{Deserialize, Serialize};
+use mfprc_tensegrity::{Face, Observation, Robot, TouchCounter};
 
-use crate::closed_loop::{
-    ClosedLoopError, ClosedLoopObserver, ClosedLoopSpec, InitialCondition, bad,
-};
+use crate::closed_loop_result::TouchWindow;
+use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, InitialCondition, bad};
+use crate::observer::ClosedLoopObserver;
 use crate::subject::Subject;
-
-/// Most touch windows of one drive.
-pub const MAX_TOUCH_WINDOWS: usize = 64;
-
-/// The 12 touch sensors over one window `[start, end)` of an open-loop drive.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TouchWindow {
-    /// First drive step of the window.
-    pub start: usize,
-    /// One past the last drive step.
-    pub end: usize,
-    /// Fraction of the window's steps in which each node (0..12) touched the floor.
-    pub rates: [f64; NODE_COUNT],
-    /// The face of the three most frequently touching nodes (None: they form no face).
-    pub bottom_face: Option<u8>,
-}
 
 /// `u_{p,q}`: the paper's interpolation between the two targets.
 pub fn drive_signal(subject: &Subject, p: f64, q: f64) -> Target {

@@ -9,17 +9,25 @@
 //! function of the subject's bytes and the spec, so any worker computes the same bits.
 
 pub mod closed_loop;
+pub mod closed_loop_result;
+pub mod closed_loop_spec;
 pub mod drive;
+pub mod observer;
 pub mod spectra;
 pub mod study;
+pub mod study_plan;
 pub mod subject;
 
-pub use closed_loop::{
-    ClosedLoopError, ClosedLoopObserver, ClosedLoopResult, ClosedLoopScratch, ClosedLoopSpec,
-    InitialCondition, Push, Stiffness, TracePoint, class_code, run_closed_loop,
-    run_closed_loop_observed,
+pub use closed_loop::{ClosedLoopScratch, run_closed_loop, run_closed_loop_observed};
+pub use closed_loop_result::{
+    ClosedLoopDivergence, ClosedLoopResult, TouchWindow, TracePoint, class_code,
 };
-pub use drive::{TouchWindow, drive_signal};
+pub use closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, InitialCondition, Push, Stiffness};
+pub use drive::drive_signal;
+pub use observer::ClosedLoopObserver;
 pub use spectra::{OutputSpectra, output_spectra};
 pub use study::{StudyError, StudyKind, StudySpec, attractor_label, zoom_box};
+pub use study_plan::{
+    SECONDS_PER_STEP, SpectraPlanError, SpectraStudy, StudyCost, label_order, spectra_study,
+};
 pub use subject::{Subject, SubjectError, SubjectId};

@@ -18,9 +18,10 @@
 use mfprc_reservoir::{AttractorClass, Clipping, MAX_STEPS, TargetId};
 use serde::{Deserialize, Serialize};
 
-use crate::closed_loop::{
-    ClosedLoopResult, ClosedLoopSpec, InitialCondition, Push, Stiffness, validate_clipping,
-    validate_face, validate_stiffness,
+use crate::closed_loop_result::ClosedLoopResult;
+use crate::closed_loop_spec::{
+    ClosedLoopSpec, InitialCondition, Push, Stiffness, validate_clipping, validate_face,
+    validate_stiffness,
 };
 
 /// Largest basin grid side (90 000 closed loops).
@@ -57,6 +58,48 @@ pub enum StudyKind {
 }
 
 impl StudyKind {
+    /// Every kind, in the order the command line lists them.
+    pub const ALL: [StudyKind; 9] = [
+        StudyKind::Persistence,
+        StudyKind::Faces,
+        StudyKind::Basin,
+        StudyKind::Switch,
+        StudyKind::Stiffness,
+        StudyKind::Bifurcation,
+        StudyKind::Region,
+        StudyKind::Touch,
+        StudyKind::Spectra,
+    ];
+
+    /// What the kind does, in one line, with the paper's figure (`mfprc study --help`).
+    pub fn about(self) -> &'static str {
+        match self {
+            StudyKind::Persistence => {
+                "Both trained attractors from s_A^I and s_B^I over a long closed loop (Fig. 3)"
+            }
+            StudyKind::Faces => "From rest on each of the 20 bottom faces (Fig. 5)",
+            StudyKind::Basin => {
+                "From the end of drives u_{p,q} over a (p, q) grid, with zoom levels (Figs. 7, 11)"
+            }
+            StudyKind::Switch => "A trained attractor, then a scripted push (Fig. 6)",
+            StudyKind::Stiffness => {
+                "Post-learning: both trained attractors over a (k_pas, k_act) map, readout kept (Fig. 8a, c)"
+            }
+            StudyKind::Bifurcation => {
+                "Post-learning: both trained attractors along k_act at one k_pas, as a bifurcation diagram of y1's extrema (Fig. 8b)"
+            }
+            StudyKind::Region => {
+                "Pre-learning: the whole training again for each (k_pas, k_act), then both closed loops: the region of multifunctionality (Fig. 9)"
+            }
+            StudyKind::Touch => {
+                "Open-loop drives u_{p,q} over a (p, q) grid alone: touch sensors and bottom face over time windows (Fig. 12)"
+            }
+            StudyKind::Spectra => {
+                "ACF and power spectrum of each distinct attractor of an earlier study (`--of DIR`, Fig. 10)"
+            }
+        }
+    }
+
     /// The name used in specs and on the command line.
     pub fn as_str(self) -> &'static str {
         match self {

@@ -6,10 +6,10 @@
 use std::path::Path;
 
 use anyhow::{Context, bail};
-use mfprc_proto::{EvaluationSpec, RunSpec};
 use mfprc_reservoir::{EvalConfig, Phenotype};
+use mfprc_runs::{EvaluationSpec, RunSpec};
 
-use crate::cmd_client::{ConnectArgs, fetch_results};
+use crate::connect::{ConnectArgs, fetch_results};
 
 /// What a `DIR:ID` / `RUN_ID:ID` names.
 #[derive(Debug, Clone)]

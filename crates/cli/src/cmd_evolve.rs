@@ -8,10 +8,15 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use mfprc_proto::{RunSpec, RunState, pb};
+use mfprc_proto::pb;
+use mfprc_runs::{RunSpec, RunState};
 
-use crate::cmd_client::{SpecArgs, fetch_results, print_summary, watch, write_results};
+use crate::connect::fetch_results;
 use crate::embedded::{Embedded, find_or_submit};
+use crate::run_files::write_results;
+use crate::run_output::print_summary;
+use crate::run_spec_args::SpecArgs;
+use crate::watch::watch;
 
 /// Arguments of `mfprc evolve`.
 #[derive(Debug, clap::Args)]
@@ -48,7 +53,7 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let start = Instant::now();
-    crate::cmd_client::runtime()?.block_on(async {
+    crate::connect::runtime()?.block_on(async {
         let embedded = Embedded::start(db.clone(), args.workers).await?;
         let dashboard = match args.http {
             Some(addr) => Some(embedded.dashboard(addr).await?),

@@ -1,10 +1,10 @@
 //! `mfprc reproduce`: the whole MF-PRC procedure on Table 2's phenotype, with a results folder
 //! (summary.json, CSV time series, PNG and SVG figures in the spirit of the paper's Fig. 3).
 
-use crate::plots::{Chart, PALETTE, Series, save};
 use crate::robot_file::load_robot_spec;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
+use mfprc_figures::EvaluationTrace;
 use mfprc_reservoir::{
     EvalConfig, EvalObserver, Evaluation, Evaluator, Phenotype, RESERVOIR_STEP_SECONDS, Stage,
     Target, TargetId,
@@ -27,7 +27,7 @@ pub struct ReproduceArgs {
     #[arg(long, conflicts_with = "phenotype")]
     from: Option<String>,
     #[command(flatten)]
-    connect: crate::cmd_client::ConnectArgs,
+    connect: crate::connect::ConnectArgs,
     /// Evaluation config (TOML, see `EvalConfig`); default: the paper's procedure.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -52,28 +52,9 @@ pub struct ReproduceArgs {
 /// Channels written by default: four lengths and their four velocities.
 const DEFAULT_CHANNELS: [usize; 8] = [0, 1, 2, 3, 24, 25, 26, 27];
 
-#[derive(Default)]
-struct Trace {
-    step: Vec<u64>,
-    u: Vec<[f64; 2]>,
-    y: Vec<[f64; 2]>,
-    com: Vec<[f64; 3]>,
-    r: Vec<[f64; 48]>,
-}
-
-impl Trace {
-    fn push(&mut self, step: u64, observation: &Observation, u: [f64; 2], y: [f64; 2]) {
-        self.step.push(step);
-        self.u.push(u);
-        self.y.push(y);
-        self.com.push(observation.com);
-        self.r.push(observation.measurement.0);
-    }
-}
-
 struct Recorder {
-    open: [Trace; 2],
-    closed: [Trace; 2],
+    open: [EvaluationTrace; 2],
+    closed: [EvaluationTrace; 2],
     replay: Option<mfprc_replay::EvaluationReplay>,
     progress: ProgressBar,
     stage_started: Instant,
@@ -165,7 +146,7 @@ struct FromJson {
 pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     let candidate = match &args.from {
         Some(source) => Some(
-            crate::cmd_client::runtime()?
+            crate::connect::runtime()?
                 .block_on(crate::candidate::resolve(source, Some(&args.connect)))?,
         ),
         None => None,
@@ -298,8 +279,14 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         // A's CSVs on a second thread while B's are written and the figures drawn.
         std::thread::scope(|scope| {
             let a = scope.spawn(|| write_csvs(TargetId::A));
-            let b = write_csvs(TargetId::B)
-                .and_then(|()| draw_figures(&out, &recorder.open, &recorder.closed, &targets));
+            let b = write_csvs(TargetId::B).and_then(|()| {
+                Ok(mfprc_figures::reproduce_figures(
+                    &out,
+                    &recorder.open,
+                    &recorder.closed,
+                    &targets,
+                )?)
+            });
             a.join()
                 .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
                 .and(b)
@@ -307,7 +294,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     } else {
         write_csvs(TargetId::A)?;
         write_csvs(TargetId::B)?;
-        draw_figures(&out, &recorder.open, &recorder.closed, &targets)?;
+        mfprc_figures::reproduce_figures(&out, &recorder.open, &recorder.closed, &targets)?;
     }
     print_summary(&evaluation, total_wall, threads, &out);
     if let (Some(path), Some(r)) = (&args.replay.replay, recorder.replay.take()) {
@@ -361,7 +348,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
 
 fn write_csv(
     path: &Path,
-    trace: &Trace,
+    trace: &EvaluationTrace,
     target: &Target,
     channels: &[usize],
 ) -> anyhow::Result<()> {
@@ -396,165 +383,6 @@ fn write_csv(
         writeln!(out)?;
     }
     out.flush()?;
-    Ok(())
-}
-
-fn draw_figures(
-    dir: &Path,
-    open: &[Trace; 2],
-    closed: &[Trace; 2],
-    targets: &[Target; 2],
-) -> anyhow::Result<()> {
-    let names = ["A", "B"];
-    for i in 0..2 {
-        let trace = &closed[i];
-        if trace.step.is_empty() {
-            continue;
-        }
-        // Output against target over the last 2 s of the closed loop.
-        let tail = trace.step.len().saturating_sub(200);
-        let time = |n: usize| trace.step[n] as f64 * RESERVOIR_STEP_SECONDS;
-        let mut series = Vec::new();
-        for ch in 0..2 {
-            series.push(Series {
-                label: if ch == 0 { "y1" } else { "y2" },
-                points: (tail..trace.step.len())
-                    .map(|n| (time(n), trace.y[n][ch]))
-                    .collect(),
-                color: PALETTE[ch],
-                dashed: false,
-                mark_last: false,
-            });
-            series.push(Series {
-                label: if ch == 0 {
-                    "d1 (target)"
-                } else {
-                    "d2 (target)"
-                },
-                points: (tail..trace.step.len())
-                    .map(|n| (time(n), targets[i].at_step(trace.step[n] as i64)[ch]))
-                    .collect(),
-                color: PALETTE[ch],
-                dashed: true,
-                mark_last: false,
-            });
-        }
-        save(
-            dir,
-            &format!("output_{}", names[i].to_lowercase()),
-            &Chart {
-                title: format!("closed loop {}: output y and target d (last 2 s)", names[i]),
-                x_label: "time (s)",
-                y_label: "u",
-                series,
-                equal_axes: false,
-            },
-            (1000, 500),
-        )?;
-        // A few reservoir channels.
-        let series = [0usize, 5, 24, 29]
-            .iter()
-            .enumerate()
-            .map(|(c, &ch)| Series {
-                label: [
-                    "r1 (length)",
-                    "r6 (length)",
-                    "r25 (velocity)",
-                    "r30 (velocity)",
-                ][c],
-                points: (tail..trace.step.len())
-                    .map(|n| (time(n), trace.r[n][ch]))
-                    .collect(),
-                color: PALETTE[c + 2],
-                dashed: false,
-                mark_last: false,
-            })
-            .collect();
-        save(
-            dir,
-            &format!("reservoir_{}", names[i].to_lowercase()),
-            &Chart {
-                title: format!("closed loop {}: reservoir channels (last 2 s)", names[i]),
-                x_label: "time (s)",
-                y_label: "m, m/s",
-                series,
-                equal_axes: false,
-            },
-            (1000, 500),
-        )?;
-    }
-    // (y1, y2) plane over the final 1000 closed-loop steps, drawn over the targets.
-    let mut series = Vec::new();
-    for i in 0..2 {
-        series.push(Series {
-            label: ["target A", "target B"][i],
-            points: (0..1000)
-                .map(|t| {
-                    let d = targets[i].at_step(t);
-                    (d[0], d[1])
-                })
-                .collect(),
-            color: PALETTE[i + 2],
-            dashed: true,
-            mark_last: false,
-        });
-    }
-    for i in 0..2 {
-        let trace = &closed[i];
-        let tail = trace.step.len().saturating_sub(1000);
-        series.push(Series {
-            label: [
-                "closed loop A (final 1000 steps)",
-                "closed loop B (final 1000 steps)",
-            ][i],
-            points: trace.y[tail..].iter().map(|y| (y[0], y[1])).collect(),
-            color: PALETTE[i],
-            dashed: false,
-            mark_last: true,
-        });
-    }
-    save(
-        dir,
-        "phase_plane",
-        &Chart {
-            title: "readout output in the (y1, y2) plane".into(),
-            x_label: "y1",
-            y_label: "y2",
-            series,
-            equal_axes: false,
-        },
-        (700, 700),
-    )?;
-    // Centre of mass seen from above, open then closed loop.
-    let mut series = Vec::new();
-    for i in 0..2 {
-        for (loop_name, trace, shade) in [("open", &open[i], 0), ("closed", &closed[i], 2)] {
-            series.push(Series {
-                label: match (i, loop_name) {
-                    (0, "open") => "A open loop",
-                    (0, _) => "A closed loop",
-                    (_, "open") => "B open loop",
-                    _ => "B closed loop",
-                },
-                points: trace.com.iter().step_by(5).map(|c| (c[0], c[1])).collect(),
-                color: PALETTE[i + shade],
-                dashed: false,
-                mark_last: false,
-            });
-        }
-    }
-    save(
-        dir,
-        "com_path",
-        &Chart {
-            title: "centre of mass from above".into(),
-            x_label: "x (m)",
-            y_label: "y (m)",
-            series,
-            equal_axes: true,
-        },
-        (800, 800),
-    )?;
     Ok(())
 }
 

@@ -9,54 +9,28 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use mfprc_attractor::{ClosedLoopResult, Push, Stiffness, StudyKind, StudySpec, Subject, zoom_box};
-use mfprc_proto::{
-    CoordinatorClient, EncodedSubject, RunResults, RunState, RunSummary, StudyRun, pb,
-};
+use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_reservoir::{Clipping, EvalConfig, Evaluator, Phenotype, TargetId};
+use mfprc_runs::{EncodedSubject, RunResults, RunState, RunSummary, StudyRun};
 use serde::Serialize;
 
-use crate::cmd_client::{ConnectArgs, fetch_results, watch};
+use crate::connect::{ConnectArgs, fetch_results};
 use crate::embedded::{Embedded, find_or_submit};
 use crate::study_files::write_study_files;
-use crate::study_plots::{self, BasinLevel};
+use crate::study_kind_arg::StudyKindArg;
 use crate::study_report::{
     basin_level, bifurcation_examples, bifurcation_slice, cost_estimate, print_rows, stiffness_map,
     touch_grid,
 };
-
-/// Which study.
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-pub enum KindArg {
-    /// Both trained attractors from s_A^I and s_B^I over a long closed loop (Fig. 3).
-    Persistence,
-    /// From rest on each of the 20 bottom faces (Fig. 5).
-    Faces,
-    /// From the end of drives u_{p,q} over a (p, q) grid, with zoom levels (Figs. 7, 11).
-    Basin,
-    /// A trained attractor, then a scripted push (Fig. 6).
-    Switch,
-    /// Post-learning: both trained attractors over a (k_pas, k_act) map, readout kept (Fig. 8a, c).
-    Stiffness,
-    /// Post-learning: both trained attractors along k_act at one k_pas, as a bifurcation
-    /// diagram of y1's extrema (Fig. 8b).
-    Bifurcation,
-    /// Pre-learning: the whole training again for each (k_pas, k_act), then both closed
-    /// loops: the region of multifunctionality (Fig. 9).
-    Region,
-    /// Open-loop drives u_{p,q} over a (p, q) grid alone: touch sensors and bottom face over
-    /// time windows (Fig. 12).
-    Touch,
-    /// ACF and power spectrum of each distinct attractor of an earlier study (`--of DIR`,
-    /// Fig. 10).
-    Spectra,
-}
+use crate::watch::watch;
+use mfprc_figures::BasinLevel;
 
 /// Arguments of `mfprc study`.
 #[derive(Debug, clap::Args)]
 pub struct StudyArgs {
     /// The study.
     #[arg(value_enum)]
-    pub kind: KindArg,
+    pub kind: StudyKindArg,
     /// The trained system: `table2`, a phenotype JSON file, a subject file (`.subject`, as
     /// written by this command), `DIR:CANDIDATE` of an `mfprc evolve` output, or
     /// `RUN_ID:CANDIDATE` of a run on `--coordinator`.
@@ -261,16 +235,9 @@ fn default_touch_windows(drive_steps: usize) -> Vec<[usize; 2]> {
 
 /// The study the flags describe (validated).
 fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
-    let kind = match args.kind {
-        KindArg::Persistence => StudyKind::Persistence,
-        KindArg::Faces => StudyKind::Faces,
-        KindArg::Basin => StudyKind::Basin,
-        KindArg::Switch => StudyKind::Switch,
-        KindArg::Stiffness => StudyKind::Stiffness,
-        KindArg::Bifurcation => StudyKind::Bifurcation,
-        KindArg::Region => StudyKind::Region,
-        KindArg::Touch => StudyKind::Touch,
-        KindArg::Spectra => bail!("`spectra` is planned from its source study (--of)"),
+    let kind = match args.kind.0 {
+        StudyKind::Spectra => bail!("`spectra` is planned from its source study (--of)"),
+        kind => kind,
     };
     let mut spec = StudySpec::new(kind);
     spec.steps = args.steps;
@@ -565,8 +532,8 @@ async fn run_level(
 }
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
-    let spectra = match args.kind {
-        KindArg::Spectra => {
+    let spectra = match args.kind.0 {
+        StudyKind::Spectra => {
             let of = args.of.as_ref().ok_or_else(|| {
                 anyhow::anyhow!(
                     "`mfprc study spectra` needs --of DIR, the folder of a finished study"
@@ -605,7 +572,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let start = Instant::now();
-    crate::cmd_client::runtime()?.block_on(async {
+    crate::connect::runtime()?.block_on(async {
         let (subject, bytes, sources) = match spectra {
             Some(plan) => {
                 eprintln!(
@@ -734,7 +701,7 @@ async fn run_all(
         match spec.kind {
             StudyKind::Persistence => {
                 if results_only.len() == 2 {
-                    study_plots::persistence_figures(&dir, &results_only, &note)?;
+                    mfprc_figures::persistence_figures(&dir, &results_only, &note)?;
                 }
             }
             StudyKind::Faces => {
@@ -743,26 +710,26 @@ async fn run_all(
                     .filter(|r| r.result.is_some())
                     .filter_map(|r| level_spec.faces.get(r.job as usize).copied())
                     .collect();
-                study_plots::faces_figures(&dir, &faces, &results_only, &note)?;
+                mfprc_figures::faces_figures(&dir, &faces, &results_only, &note)?;
             }
             StudyKind::Switch => {
                 let steps: Vec<usize> = level_spec.pushes.iter().map(|p| p.step).collect();
                 if results_only.len() == 2 {
-                    study_plots::switch_figures(&dir, &results_only, &steps, &note)?;
+                    mfprc_figures::switch_figures(&dir, &results_only, &steps, &note)?;
                 }
             }
             StudyKind::Stiffness | StudyKind::Region => {
-                study_plots::stiffness_figures(&dir, &stiffness_map(&level_spec, &rows), &note)?;
+                mfprc_figures::stiffness_figures(&dir, &stiffness_map(&level_spec, &rows), &note)?;
             }
             StudyKind::Bifurcation => {
-                study_plots::bifurcation_figures(
+                mfprc_figures::bifurcation_figures(
                     &dir,
                     &bifurcation_slice(&level_spec, &rows),
                     &note,
                 )?;
                 if let Some(examples) = &args.examples {
                     let examples = bifurcation_examples(&level_spec, &rows, examples)?;
-                    study_plots::bifurcation_example_figures(
+                    mfprc_figures::bifurcation_example_figures(
                         &dir,
                         level_spec.bifurcation_k_pas,
                         &examples,
@@ -771,14 +738,14 @@ async fn run_all(
                 }
             }
             StudyKind::Touch => {
-                study_plots::touch_figures(&dir, &touch_grid(&level_spec, &rows), &note)?;
+                mfprc_figures::touch_figures(&dir, &touch_grid(&level_spec, &rows), &note)?;
             }
             StudyKind::Spectra => {
                 crate::study_spectra::write_spectra(&dir, subject, sources, &rows, &note)?;
             }
             StudyKind::Basin => {
                 if !level_spec.touch_windows.is_empty() {
-                    study_plots::touch_figures(&dir, &touch_grid(&level_spec, &rows), &note)?;
+                    mfprc_figures::touch_figures(&dir, &touch_grid(&level_spec, &rows), &note)?;
                 }
                 let mut b = basin_level(&level_spec, &rows);
                 b.next_box = if level + 1 < levels {
@@ -788,7 +755,7 @@ async fn run_all(
                 };
                 let next = b.next_box;
                 basin_levels.push(b);
-                study_plots::basin_figures(out, &basin_levels, &note)?;
+                mfprc_figures::basin_figures(out, &basin_levels, &note)?;
                 match next {
                     Some((p, q)) => {
                         level_spec.p = p;

@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use mfprc_coordinator::{Coordinator, CoordinatorConfig};
 use mfprc_proto::client::connect;
-use mfprc_proto::{CoordinatorClient, RunState, RunSummary, pb};
+use mfprc_proto::{CoordinatorClient, pb};
+use mfprc_runs::{RunState, RunSummary};
 use mfprc_worker::WorkerConfig;
 
 /// A running embedded coordinator and worker, and a client of them.

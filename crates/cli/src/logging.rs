@@ -1,4 +1,4 @@
-//! Log set-up shared by the `mfprc` binaries: structured tracing to stderr, human-readable
+//! Log set-up of the mfprc daemons: structured tracing to stderr, human-readable
 //! by default or one JSON object per line, filtered by `RUST_LOG` (default `info`).
 
 use tracing_subscriber::EnvFilter;
@@ -17,22 +17,5 @@ pub fn init(json: bool) {
             .init();
     } else {
         builder.with_target(false).init();
-    }
-}
-
-/// Resolves on SIGTERM or Ctrl-C.
-pub async fn shutdown_signal() {
-    #[cfg(unix)]
-    {
-        use tokio::signal::unix::{SignalKind, signal};
-        let mut term = signal(SignalKind::terminate()).expect("SIGTERM handler installs");
-        tokio::select! {
-            _ = term.recv() => tracing::info!("SIGTERM received"),
-            _ = tokio::signal::ctrl_c() => tracing::info!("interrupt received"),
-        }
-    }
-    #[cfg(not(unix))]
-    {
-        let _ = tokio::signal::ctrl_c().await;
     }
 }

@@ -9,8 +9,8 @@ use std::path::Path;
 
 use anyhow::Context;
 use mfprc_attractor::{ClosedLoopResult, InitialCondition, attractor_label, class_code};
-use mfprc_proto::RunResults;
 use mfprc_reservoir::Clipping;
+use mfprc_runs::RunResults;
 use serde::{Deserialize, Serialize};
 
 /// One result row of a study.

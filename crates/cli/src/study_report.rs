@@ -1,38 +1,18 @@
 //! What `mfprc study` reports about a study level: the cost estimate printed before it
-//! starts, the table of its rows, and the inputs of its figures (basin levels, post-learning
-//! maps and bifurcation slices) built from the rows in job order.
+//! starts (from `mfprc_attractor::StudyCost`), the table of its rows, and the inputs of its
+//! figures (basin levels, post-learning maps and bifurcation slices) built from the rows in
+//! job order.
 
-use mfprc_attractor::{ClosedLoopSpec, InitialCondition, StudyKind, StudySpec, class_code};
+use mfprc_attractor::{InitialCondition, StudyCost, StudyKind, StudySpec, class_code};
 
 use crate::study_files::{StudyRow, opt};
-use crate::study_plots::{self, BasinLevel};
+use mfprc_figures::BasinLevel;
 
-/// Seconds one closed-loop control step costs, measured: an 80 000-step closed loop of Table
-/// 2 takes 4.16 s on one core of the 2-core development machine (docs/studies.md).
-const SECONDS_PER_STEP: f64 = 4.16 / 80_000.0;
-
-/// Control steps one job simulates: its closed loop, its drive, and for a pre-learning job
-/// the two open loops of training (`train_steps` each, the subject's T).
-fn job_steps(job: &ClosedLoopSpec, train_steps: usize) -> usize {
-    let drive = match job.initial {
-        InitialCondition::Drive { steps, .. } => steps,
-        _ => 0,
-    };
-    job.steps
-        + drive
-        + if job.retrain.is_some() {
-            2 * train_steps
-        } else {
-            0
-        }
-}
-
-/// What a study will cost before it starts: jobs x estimated seconds / slots.
+/// What a study will cost before it starts (`mfprc_attractor::StudyCost`): jobs x estimated
+/// seconds / slots.
 pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>, train_steps: usize) -> String {
-    let jobs = spec.job_count();
-    let steps: usize = spec.jobs(1).iter().map(|j| job_steps(j, train_steps)).sum();
-    let total = steps as f64 * SECONDS_PER_STEP;
-    let per_job = total / jobs.max(1) as f64;
+    let cost = StudyCost::of(spec, 1, train_steps);
+    let (jobs, per_job, total) = (cost.jobs, cost.seconds_per_job(), cost.seconds);
     let human = |s: f64| {
         if s < 120.0 {
             format!("{s:.0} s")
@@ -136,7 +116,7 @@ pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
 }
 
 /// The post-learning map of a stiffness study's rows (k_act rows, k_pas columns, A then B).
-pub fn stiffness_map(spec: &StudySpec, rows: &[StudyRow]) -> study_plots::StiffnessMap {
+pub fn stiffness_map(spec: &StudySpec, rows: &[StudyRow]) -> mfprc_figures::StiffnessMap {
     let k_pas = StudySpec::axis(spec.k_pas, spec.grid);
     let k_act = StudySpec::axis(spec.k_act, spec.grid);
     let n = k_pas.len();
@@ -154,7 +134,7 @@ pub fn stiffness_map(spec: &StudySpec, rows: &[StudyRow]) -> study_plots::Stiffn
             distance[ic][ai][pi] = r.distance;
         }
     }
-    study_plots::StiffnessMap {
+    mfprc_figures::StiffnessMap {
         k_pas,
         k_act,
         classes,
@@ -165,7 +145,7 @@ pub fn stiffness_map(spec: &StudySpec, rows: &[StudyRow]) -> study_plots::Stiffn
 }
 
 /// The bifurcation slice of a bifurcation study's rows (per k_act, A then B).
-pub fn bifurcation_slice(spec: &StudySpec, rows: &[StudyRow]) -> study_plots::BifurcationSlice {
+pub fn bifurcation_slice(spec: &StudySpec, rows: &[StudyRow]) -> mfprc_figures::BifurcationSlice {
     let k_act = spec.bifurcation_values();
     let n = k_act.len();
     let mut extrema = [vec![Vec::new(); n], vec![Vec::new(); n]];
@@ -179,7 +159,7 @@ pub fn bifurcation_slice(spec: &StudySpec, rows: &[StudyRow]) -> study_plots::Bi
             extrema[ic][i] = r.y1_maxima.iter().chain(&r.y1_minima).copied().collect();
         }
     }
-    study_plots::BifurcationSlice {
+    mfprc_figures::BifurcationSlice {
         k_pas: spec.bifurcation_k_pas,
         k_act,
         extrema,
@@ -213,7 +193,7 @@ pub fn basin_level(spec: &StudySpec, rows: &[StudyRow]) -> BasinLevel {
 }
 
 /// The touch windows of a `touch` (or `basin`) grid's rows (q-major), for Fig. 12.
-pub fn touch_grid(spec: &StudySpec, rows: &[StudyRow]) -> study_plots::TouchGrid {
+pub fn touch_grid(spec: &StudySpec, rows: &[StudyRow]) -> mfprc_figures::TouchGrid {
     let ps = StudySpec::axis(spec.p, spec.grid);
     let qs = StudySpec::axis(spec.q, spec.grid);
     let n = ps.len();
@@ -231,7 +211,7 @@ pub fn touch_grid(spec: &StudySpec, rows: &[StudyRow]) -> study_plots::TouchGrid
             faces[k][i][j] = t.bottom_face;
         }
     }
-    study_plots::TouchGrid {
+    mfprc_figures::TouchGrid {
         ps,
         qs,
         windows: spec.touch_windows.clone(),
@@ -246,7 +226,7 @@ pub fn bifurcation_examples(
     spec: &StudySpec,
     rows: &[StudyRow],
     text: &str,
-) -> anyhow::Result<Vec<study_plots::BifurcationExample>> {
+) -> anyhow::Result<Vec<mfprc_figures::BifurcationExample>> {
     let values = spec.bifurcation_values();
     text.split(',')
         .map(|v| {
@@ -261,7 +241,7 @@ pub fn bifurcation_examples(
                     .find(|r| r.job as usize == 2 * i + ic)
                     .and_then(|r| r.result.clone())
             };
-            Ok(study_plots::BifurcationExample {
+            Ok(mfprc_figures::BifurcationExample {
                 k_act: values[i],
                 results: [result(0), result(1)],
             })

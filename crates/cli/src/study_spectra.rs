@@ -8,12 +8,14 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use mfprc_attractor::{StudyKind, StudySpec, Subject, SubjectId, attractor_label, output_spectra};
+use mfprc_attractor::{
+    SpectraPlanError, StudySpec, Subject, SubjectId, attractor_label, output_spectra, spectra_study,
+};
 use mfprc_reservoir::MetricScratch;
 use serde::Deserialize;
 
 use crate::study_files::StudyRow;
-use crate::study_plots::{self, AttractorSpectra, label_order};
+use mfprc_figures::AttractorSpectra;
 
 /// What a spectra study runs and where its cases come from.
 #[derive(Debug)]
@@ -37,11 +39,6 @@ struct SourceToml {
     study: StudySpec,
 }
 
-/// Labels whose output has nothing to analyse.
-fn analysable(label: &str) -> bool {
-    !matches!(label, "diverged" | "unclassified" | "failed") && !label.starts_with("open_loop@")
-}
-
 /// Reads a finished study's folder (`study.toml`, `study.json`, and `subject.subject` in it
 /// or, for a zoom level, its parent) and plans one case per distinct attractor.
 pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
@@ -54,12 +51,6 @@ pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
     })?;
     let source: SourceToml =
         toml::from_str(&text).with_context(|| format!("in {}", toml_path.display()))?;
-    if source.study.kind == StudyKind::Touch {
-        bail!(
-            "{} is a `touch` study: open-loop drives have no closed-loop output to analyse",
-            dir.display()
-        );
-    }
     let candidates: Vec<PathBuf> = [Some(dir), dir.parent()]
         .into_iter()
         .flatten()
@@ -88,48 +79,26 @@ pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
             .with_context(|| format!("reading {}", json_path.display()))?,
     )
     .with_context(|| format!("in {}", json_path.display()))?;
-    let jobs = source.study.jobs(subject.config.robot.resting.face.label());
-    let mut firsts: Vec<(u64, String)> = Vec::new();
-    for row in &rows {
-        if analysable(&row.attractor) && !firsts.iter().any(|(_, l)| *l == row.attractor) {
-            firsts.push((row.job, row.attractor.clone()));
-        }
-    }
-    if firsts.is_empty() {
-        bail!(
-            "{} has no classified closed loop to analyse (all diverged, failed or open loop)",
-            dir.display()
+    let labels: Vec<(u64, String)> = rows.iter().map(|r| (r.job, r.attractor.clone())).collect();
+    let planned = spectra_study(
+        &source.study,
+        subject.config.robot.resting.face.label(),
+        &labels,
+        subject.config.classifier.acf_window,
+    )
+    .map_err(|e| match e {
+        SpectraPlanError::OpenLoopSource => anyhow::anyhow!("{} is {e}", dir.display()),
+        SpectraPlanError::NothingToAnalyse => anyhow::anyhow!("{} has {e}", dir.display()),
+        SpectraPlanError::UnknownJob { .. } => anyhow::anyhow!("{} {e}", json_path.display()),
+        SpectraPlanError::Invalid(_) => anyhow::anyhow!("{e}"),
+    })?;
+    for (job, label, steps) in &planned.short {
+        eprintln!(
+            "note: job {job} ({label}) ran {steps} steps, fewer than the ACF window of {}",
+            subject.config.classifier.acf_window
         );
     }
-    firsts.sort_by_key(|(_, l)| label_order(l));
-    let window = subject.config.classifier.acf_window;
-    let mut cases = Vec::new();
-    for (job, label) in &firsts {
-        let Some(spec) = jobs.get(*job as usize) else {
-            bail!(
-                "{} lists job {job}, but its study has {} jobs",
-                json_path.display(),
-                jobs.len()
-            );
-        };
-        if spec.steps < window {
-            eprintln!(
-                "note: job {job} ({label}) ran {} steps, fewer than the ACF window of {window}",
-                spec.steps
-            );
-        }
-        cases.push(mfprc_attractor::ClosedLoopSpec {
-            tail: spec.tail.max(window),
-            trace_every: 0,
-            ..spec.clone()
-        });
-    }
-    let spec = StudySpec {
-        cases,
-        ..StudySpec::new(StudyKind::Spectra)
-    };
-    spec.validate()
-        .map_err(|e| anyhow::anyhow!("invalid spectra study: {e}"))?;
+    let (spec, firsts) = (planned.spec, planned.sources);
     Ok(SpectraPlan {
         subject,
         bytes,
@@ -250,11 +219,12 @@ pub fn write_spectra(
                 .map_or_else(|| "none".to_string(), |f| format!("{f:.3} Hz"))
         );
     }
-    study_plots::spectra_figures(
+    mfprc_figures::spectra_figures(
         dir,
         &cases,
         classifier.acf_threshold,
         classifier.acf_min_lag,
         note,
-    )
+    )?;
+    Ok(())
 }

@@ -5,10 +5,10 @@ use std::io::IsTerminal;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mfprc_nsga2::{Direction, GenerationStats};
-use mfprc_proto::{CoordinatorClient, RunSpec, RunSummary, pb};
+use mfprc_proto::{CoordinatorClient, pb};
+use mfprc_runs::{RunSpec, RunSummary};
 
 use crate::cli_error::{EXIT_DISCONNECTED, exit, status_error};
-use crate::cmd_client::is_study;
 
 pub fn directions(summary: &RunSummary) -> Vec<Direction> {
     RunSpec::from_toml_str(&summary.spec_toml)
@@ -89,7 +89,7 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
                 let summary = RunSummary::try_from(&run)?;
                 names = summary.objective_names.clone();
                 dirs = directions(&summary);
-                study = is_study(&summary);
+                study = summary.is_study();
                 if study {
                     eprintln!(
                         "run {} {:?}: {}/{} closed loops",

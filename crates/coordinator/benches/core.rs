@@ -5,9 +5,9 @@
 use std::time::Instant;
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use mfprc_coordinator::core::{Core, CoreConfig};
 use mfprc_coordinator::store::{Store, StoreOptions};
-use mfprc_proto::{Job, JobResult, RunSpec};
+use mfprc_runs::{Job, JobResult, RunSpec};
+use mfprc_scheduler::{Core, CoreConfig};
 
 fn spec(pop: usize, generations: u32) -> RunSpec {
     RunSpec::from_toml_str(&format!(

@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
-use crate::core::CoreConfig;
 use crate::store::{Durability, StoreOptions};
+use mfprc_scheduler::CoreConfig;
 
 /// Every setting of a coordinator daemon.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -99,7 +99,7 @@ impl Default for CoordinatorConfig {
     }
 }
 
-pub use mfprc_proto::daemon_config::ConfigError;
+pub use mfprc_ops::daemon_config::ConfigError;
 
 /// Environment variables the coordinator reads (names and what they set).
 pub const ENV_VARS: &[(&str, &str)] = &[
@@ -115,7 +115,7 @@ pub const ENV_VARS: &[(&str, &str)] = &[
 impl CoordinatorConfig {
     /// The defaults overlaid with the TOML file at `path`.
     pub fn from_file(path: &Path) -> Result<CoordinatorConfig, ConfigError> {
-        mfprc_proto::daemon_config::read_toml(path)
+        mfprc_ops::daemon_config::read_toml(path)
     }
 
     /// Applies the [`ENV_VARS`] found by `var` (e.g. `|k| std::env::var(k).ok()`).
@@ -185,7 +185,7 @@ impl CoordinatorConfig {
                 reason: "must be at least 1".into(),
             });
         }
-        mfprc_proto::daemon_config::resolve_token(&mut self.token, &mut self.token_file)?;
+        mfprc_ops::daemon_config::resolve_token(&mut self.token, &mut self.token_file)?;
         Ok(self)
     }
 

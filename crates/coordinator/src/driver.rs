@@ -13,13 +13,15 @@ use std::sync::{Arc, Mutex, mpsc};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use mfprc_proto::{JobResult, RunEvent, RunId, RunPlan, RunResults, RunSummary};
+use mfprc_runs::{JobResult, RunEvent, RunId, RunPlan, RunResults, RunSummary};
 use thiserror::Error;
 use tokio::sync::{broadcast, oneshot};
 
-use crate::core::{Action, Assignment, Core, CoreError, CoreStats, LeaseId, ReportAck, WorkerId};
 use crate::metrics::CoordinatorMetrics;
 use crate::store::{Store, StoreError, StoreReader};
+use mfprc_scheduler::{
+    Action, Assignment, Core, CoreError, CoreStats, LeaseId, ReportAck, WorkerId,
+};
 
 /// Events buffered per watched run before slow watchers skip some.
 const EVENT_BUFFER: usize = 4096;
@@ -144,7 +146,7 @@ pub struct DriverStats {
     pub workers: usize,
     pub cached: usize,
     /// Every registered worker.
-    pub worker_views: Vec<crate::core::WorkerView>,
+    pub worker_views: Vec<mfprc_scheduler::WorkerView>,
 }
 
 /// The async side's handle on the driver (cheap to clone).

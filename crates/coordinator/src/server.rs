@@ -26,11 +26,11 @@ use tonic::{Request, Status};
 use tonic_health::ServingStatus;
 
 use crate::config::CoordinatorConfig;
-use crate::core::Core;
 use crate::driver::{Driver, Handle};
-use crate::metrics::CoordinatorMetricsSource;
+use crate::metrics_source::CoordinatorMetricsSource;
 use crate::service::{ClientService, WorkerService};
 use crate::store::{Store, StoreError};
+use mfprc_scheduler::Core;
 
 /// How long the driver may take to answer a probe before the coordinator reports itself
 /// not serving.

@@ -6,14 +6,15 @@ use std::pin::Pin;
 use std::time::Duration;
 
 use mfprc_proto::convert::{event_to_pb, snapshot_to_pb};
-use mfprc_proto::{JobResult, RunEvent, RunPlan, SpecError, pb};
+use mfprc_proto::pb;
+use mfprc_runs::{JobResult, RunEvent, RunPlan, SpecError};
 use tokio::sync::broadcast::error::RecvError;
 use tokio_stream::Stream;
 use tokio_stream::wrappers::ReceiverStream;
 use tonic::{Request, Response, Status};
 
-use crate::core::CoreError;
 use crate::driver::{DriverError, Handle};
+use mfprc_scheduler::CoreError;
 
 /// Longest long poll a worker may ask for.
 const MAX_WAIT: Duration = Duration::from_secs(30);
@@ -230,12 +231,12 @@ impl pb::worker_hub_server::WorkerHub for WorkerService {
                     "the worker sent no evaluator id: run an mfprc-worker of the coordinator's build".into(),
                 ));
             }
-            if r.evaluator_id != mfprc_proto::EVALUATOR_ID {
-                tracing::warn!(name = %r.name, worker_evaluator = %r.evaluator_id, evaluator = mfprc_proto::EVALUATOR_ID, "worker with other evaluation code refused");
+            if r.evaluator_id != mfprc_runs::EVALUATOR_ID {
+                tracing::warn!(name = %r.name, worker_evaluator = %r.evaluator_id, evaluator = mfprc_runs::EVALUATOR_ID, "worker with other evaluation code refused");
                 return Err(ServiceError::Precondition(format!(
                     "the worker's evaluation code ({}) differs from the coordinator's ({}): run the same build",
                     r.evaluator_id,
-                    mfprc_proto::EVALUATOR_ID
+                    mfprc_runs::EVALUATOR_ID
                 )));
             }
             let name: String = r.name.chars().take(200).collect();

@@ -18,11 +18,11 @@
 use std::path::Path;
 
 use mfprc_nsga2::{CandidateId, Outcome};
-use mfprc_proto::{CacheKey, EvaluationRecord, RunId, RunState};
+use mfprc_runs::{CacheKey, EvaluationRecord, RunId, RunState};
 use rusqlite::{Connection, OptionalExtension, params};
 use thiserror::Error;
 
-use crate::core::{Action, StoredRun};
+use mfprc_scheduler::{Action, StoredRun};
 
 const SCHEMA_VERSION: i64 = 2;
 

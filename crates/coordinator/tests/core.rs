@@ -3,10 +3,10 @@
 
 use std::time::{Duration, Instant};
 
-use mfprc_coordinator::core::{Action, Assignment, Core, CoreConfig, CoreError};
 use mfprc_coordinator::store::Store;
 use mfprc_nsga2::{Engine, Outcome, run_serial};
-use mfprc_proto::{Job, JobResult, RunSpec, RunState, population_digest};
+use mfprc_runs::{Job, JobResult, RunSpec, RunState, population_digest};
+use mfprc_scheduler::{Action, Assignment, Core, CoreConfig, CoreError};
 
 fn spec(problem: &str, pop: usize, generations: u32, seed: u64) -> RunSpec {
     RunSpec::from_toml_str(&format!(
@@ -19,7 +19,7 @@ fn spec(problem: &str, pop: usize, generations: u32, seed: u64) -> RunSpec {
 fn reference_digest(spec: &RunSpec) -> String {
     let mut engine = Engine::new(spec.engine_config()).unwrap();
     let p = match &spec.evaluation {
-        mfprc_proto::EvaluationSpec::TestProblem(tp) => tp.problem().unwrap(),
+        mfprc_runs::EvaluationSpec::TestProblem(tp) => tp.problem().unwrap(),
         _ => unreachable!(),
     };
     run_serial(&mut engine, |x| Outcome::Objectives(p.evaluate(x))).unwrap();
@@ -387,7 +387,7 @@ fn restart_from_the_store_resumes_without_recomputing() {
     assert!(!again.has_queued_work());
 }
 
-fn study(faces: &str) -> mfprc_proto::StudyRun {
+fn study(faces: &str) -> mfprc_runs::StudyRun {
     let bytes = mfprc_attractor::Subject::train(
         "table2",
         &mfprc_reservoir::Phenotype::table2(),
@@ -399,8 +399,8 @@ fn study(faces: &str) -> mfprc_proto::StudyRun {
     .encode();
     let id = mfprc_attractor::SubjectId::of(&bytes).to_hex();
     let text = format!("subject = \"{id}\"\n[study]\nkind = \"faces\"\nfaces = [{faces}]\n");
-    match mfprc_proto::RunPlan::from_submission(&text, &bytes).unwrap() {
-        mfprc_proto::RunPlan::Study(s) => s,
+    match mfprc_runs::RunPlan::from_submission(&text, &bytes).unwrap() {
+        mfprc_runs::RunPlan::Study(s) => s,
         _ => unreachable!(),
     }
 }

@@ -4,9 +4,9 @@
 
 use std::time::{Duration, Instant};
 
-use mfprc_coordinator::core::{Action, Core, CoreConfig, CoreError};
 use mfprc_coordinator::store::{Store, StoreOptions};
-use mfprc_proto::{Job, JobResult, RunSpec, RunState};
+use mfprc_runs::{Job, JobResult, RunSpec, RunState};
+use mfprc_scheduler::{Action, Core, CoreConfig, CoreError};
 
 fn spec(problem: &str, pop: usize, generations: u32, seed: u64) -> RunSpec {
     RunSpec::from_toml_str(&format!(

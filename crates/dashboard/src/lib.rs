@@ -445,11 +445,11 @@ async fn candidate_replay(
             .into_response();
     };
     let spec_toml = results.run.map(|r| r.spec_toml).unwrap_or_default();
-    let spec = match mfprc_proto::RunSpec::from_toml_str(&spec_toml) {
+    let spec = match mfprc_runs::RunSpec::from_toml_str(&spec_toml) {
         Ok(s) => s,
         Err(e) => return bad_request(format!("run {id}'s spec: {e}")),
     };
-    let mfprc_proto::EvaluationSpec::Mfprc(config) = spec.evaluation else {
+    let mfprc_runs::EvaluationSpec::Mfprc(config) = spec.evaluation else {
         return bad_request(format!(
             "run {id} evolves a test problem: there is no robot to replay"
         ));

@@ -5,10 +5,12 @@ use std::sync::Arc;
 use mfprc_nsga2::{CandidateId, GenerationStats, Individual, ObjectiveStats, Outcome};
 use thiserror::Error;
 
-use crate::job::{CacheKey, Job, JobResult};
+use mfprc_runs::{
+    CacheKey, EncodedSubject, EvaluationRecord, Job, JobResult, RunEvent, RunResults, RunState,
+    RunSummary,
+};
+
 use crate::pb;
-use crate::run::{EvaluationRecord, RunEvent, RunResults, RunState, RunSummary};
-use crate::study_run::EncodedSubject;
 
 /// A message that does not make a valid domain value.
 #[derive(Clone, Debug, PartialEq, Eq, Error)]

@@ -19,6 +19,7 @@
 pub mod classify;
 pub mod eval_config;
 pub mod evaluate;
+pub mod evaluation;
 pub mod fitness;
 pub mod metrics;
 pub mod phenotype;
@@ -34,9 +35,10 @@ pub type ReservoirSample = [f64; RESERVOIR_DIM];
 
 pub use classify::{AttractorClass, Classification, ClassifierConfig, classify};
 pub use eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS, clipped_command};
-pub use evaluate::{
-    ClosedLoopSummary, EvalFailure, EvalObserver, Evaluation, Evaluator, OpenLoopSummary,
-    ReadoutSummary, Stage, TRAINING_FACE_WINDOW, Training, evaluate,
+pub use evaluate::{Evaluator, TRAINING_FACE_WINDOW, Training, evaluate};
+pub use evaluation::{
+    ClosedLoopSummary, EvalFailure, EvalObserver, Evaluation, OpenLoopSummary, ReadoutSummary,
+    Stage,
 };
 pub use fitness::{Fitness, FitnessConfig, RECONSTRUCTION_ERROR_CAP};
 pub use metrics::{MetricError, MetricScratch};

@@ -8,7 +8,7 @@
 //! and replayed after A's, where the serial order has them.
 
 use crate::eval_config::{EvalConfig, clipped_command};
-use crate::evaluate::{EvalFailure, EvalObserver, OpenLoopSummary, Stage};
+use crate::evaluation::{EvalFailure, EvalObserver, OpenLoopSummary, Stage};
 use crate::metrics::{locomotion_distance, path_length};
 use crate::ridge::Readout;
 use crate::target::{Target, TargetId};

@@ -69,7 +69,7 @@ impl Default for WorkerConfig {
     }
 }
 
-pub use mfprc_proto::daemon_config::ConfigError;
+pub use mfprc_ops::daemon_config::ConfigError;
 
 /// Environment variables the worker reads.
 pub const ENV_VARS: &[(&str, &str)] = &[
@@ -85,7 +85,7 @@ pub const ENV_VARS: &[(&str, &str)] = &[
 impl WorkerConfig {
     /// The defaults overlaid with the TOML file at `path`.
     pub fn from_file(path: &Path) -> Result<WorkerConfig, ConfigError> {
-        mfprc_proto::daemon_config::read_toml(path)
+        mfprc_ops::daemon_config::read_toml(path)
     }
 
     /// Applies the [`ENV_VARS`] found by `var`.
@@ -122,7 +122,7 @@ impl WorkerConfig {
 
     /// Checks the values, resolves `token_file`, the default capacity and name.
     pub fn finish(mut self) -> Result<WorkerConfig, ConfigError> {
-        mfprc_proto::daemon_config::resolve_token(&mut self.token, &mut self.token_file)?;
+        mfprc_ops::daemon_config::resolve_token(&mut self.token, &mut self.token_file)?;
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get() as u32);
         let capacity = self.capacity.unwrap_or(cores);
         if !(1..=4096).contains(&capacity) {

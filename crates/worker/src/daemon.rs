@@ -14,7 +14,8 @@ use std::time::{Duration, Instant};
 
 use mfprc_ops::{Counter, Exposition, Gauge, Histogram, MetricsSource, Notifier};
 use mfprc_proto::client::connect;
-use mfprc_proto::{Job, JobResult, WorkerHubClient, pb};
+use mfprc_proto::{WorkerHubClient, pb};
+use mfprc_runs::{Job, JobResult};
 use thiserror::Error;
 use tokio::sync::watch;
 use tokio::task::JoinSet;
@@ -243,7 +244,7 @@ async fn run_loop(
                 name: name.clone(),
                 capacity: config.capacity(),
                 version: concat!("mfprc-worker ", env!("CARGO_PKG_VERSION")).into(),
-                evaluator_id: mfprc_proto::EVALUATOR_ID.into(),
+                evaluator_id: mfprc_runs::EVALUATOR_ID.into(),
             })
             .await;
         let reg = match registration {

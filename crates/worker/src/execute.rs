@@ -5,9 +5,11 @@ use std::cell::RefCell;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use mfprc_attractor::{ClosedLoopScratch, ClosedLoopSpec, Subject, SubjectId, run_closed_loop};
-use mfprc_proto::{EncodedSubject, Job, JobResult};
+use mfprc_attractor::{
+    ClosedLoopResult, ClosedLoopScratch, ClosedLoopSpec, Subject, SubjectId, run_closed_loop,
+};
 use mfprc_reservoir::{EvalConfig, Evaluator, GENE_COUNT, Phenotype};
+use mfprc_runs::{EncodedSubject, Job, JobResult};
 
 /// A thread's evaluator and the last evaluation config it parsed (with its JSON).
 type ThreadEvaluator = (Evaluator, Option<(Arc<str>, EvalConfig)>);
@@ -56,7 +58,7 @@ fn closed_loop(subject: &EncodedSubject, spec_json: &str, start: Instant) -> Job
                 unsupported: false,
             },
             Err(e) => JobResult {
-                objectives: vec![6.0, 10.0, 10.0, 0.0],
+                objectives: ClosedLoopResult::INVALID_JOB_OBJECTIVES.to_vec(),
                 failure: Some(format!("invalid closed-loop job: {e}")),
                 duration_s: start.elapsed().as_secs_f64(),
                 diagnostics_json: String::new(),

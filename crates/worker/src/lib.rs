@@ -1,7 +1,10 @@
 //! The mfprc worker: connects to a coordinator, registers its capacity, pulls leased jobs,
 //! evaluates them on blocking threads (never on the async runtime) and reports the results.
 //!
-//! * [`execute`]: one job, blocking and deterministic (MF-PRC evaluation or test problem).
+//! * [`execute`]: one job, blocking and deterministic: where every job kind of
+//!   `mfprc_runs::Job` is executed (an MF-PRC evaluation, `mfprc_reservoir::evaluate`; a
+//!   closed loop of a study, `mfprc_attractor::run_closed_loop`, which also covers drive-only
+//!   and pre-learning jobs; a test problem of `mfprc_nsga2::problems`).
 //! * [`daemon`]: the connection, lease, heartbeat and shutdown loop.
 //! * [`config`]: the daemon's configuration (TOML + environment).
 

@@ -41,14 +41,6 @@ pub struct AcfPeak {
     pub lag: Option<usize>,
 }
 
-/// Reused FFT buffers.
-#[derive(Debug, Default)]
-pub(crate) struct Buffers {
-    signal: Vec<Complex<f64>>,
-    fft_scratch: Vec<Complex<f64>>,
-    acf: Vec<f64>,
-}
-
 /// The mean ACF (module docs) of `y` for lags `0..=max_lag`, or `Ok(None)` when a channel is
 /// constant. Needs `max_lag < y.len()`.
 pub fn mean_acf<'s>(
@@ -92,7 +84,7 @@ pub fn mean_acf<'s>(
         scale[c] = 1.0 / variance.sqrt();
     }
     let buffers = &mut scratch.acf;
-    let fft_len = super::fast_fft_len(len + max_lag);
+    let fft_len = crate::metrics::fast_fft_len(len + max_lag);
     let (forward, inverse) = scratch.fft.get(fft_len);
     buffers.signal.clear();
     buffers.signal.extend(

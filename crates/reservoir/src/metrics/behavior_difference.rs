@@ -48,6 +48,7 @@ use rustfft::Fft;
 use rustfft::num_complex::Complex;
 use serde::{Deserialize, Serialize};
 
+use crate::metrics::scratch::BehaviorBuffers;
 use crate::metrics::{MetricError, MetricScratch, min_max, squared_distance, sum_of_squares};
 use crate::{RESERVOIR_DIM, ReservoirSample};
 
@@ -119,22 +120,6 @@ impl BehaviorDifference {
     }
 }
 
-/// Reused buffers: dimension-major z-scores, cross terms and sliding sums per dimension and shift.
-#[derive(Debug, Default)]
-pub(crate) struct Buffers {
-    z_a: Vec<f64>,
-    z_b: Vec<f64>,
-    /// `c_j(s)` at `[j * (S+1) + s]`.
-    cross: Vec<f64>,
-    /// `sum_t z_Bj(t+s)^2` at `[j * (S+1) + s]`.
-    energy_b: Vec<f64>,
-    /// FFT work: the two packed spectra of a dimension pair, the combined cross spectrum.
-    spectrum_j: Vec<Complex<f64>>,
-    spectrum_k: Vec<Complex<f64>>,
-    cross_spectrum: Vec<Complex<f64>>,
-    fft_scratch: Vec<Complex<f64>>,
-}
-
 /// `F2` of the two open-loop records (module docs). The records may differ in length; each
 /// contributes its final `window` samples.
 pub fn behavior_difference(
@@ -170,7 +155,7 @@ pub fn behavior_difference(
     buffers.cross.resize(RESERVOIR_DIM * shifts, 0.0);
     buffers.energy_b.clear();
     buffers.energy_b.resize(RESERVOIR_DIM * shifts, 0.0);
-    let fft_len = super::fast_fft_len(window);
+    let fft_len = crate::metrics::fast_fft_len(window);
     let (forward, inverse) = scratch.fft.get(fft_len);
     for j in (0..RESERVOIR_DIM).step_by(2) {
         cross_correlate_pair(buffers, j, window, n, shifts, &forward, &inverse);
@@ -257,7 +242,7 @@ pub fn behavior_difference(
 /// Writes `c_d(s) = sum_{t<n} z_Ad(t) z_Bd(t+s)`, `s = 0..shifts`, for dimensions `d = j, j+1`
 /// into `buffers.cross` (module docs, "Computation").
 fn cross_correlate_pair(
-    buffers: &mut Buffers,
+    buffers: &mut BehaviorBuffers,
     j: usize,
     window: usize,
     n: usize,

@@ -58,18 +58,6 @@ pub struct ShiftedNrmse {
     pub per_channel: [f64; 2],
 }
 
-/// Reused buffers: target samples per channel, the two monotone queues, per-shift terms.
-#[derive(Debug, Default)]
-pub(crate) struct Buffers {
-    /// `d_c(t_0 - S + j)`, `j = 0..n+S`, per channel.
-    target_samples: [Vec<f64>; 2],
-    /// Queue storage (indices into `target_samples`) for the sliding max and min.
-    max_queue: Vec<usize>,
-    min_queue: Vec<usize>,
-    /// Per channel and shift: range of the shifted target samples.
-    ranges: [Vec<f64>; 2],
-}
-
 /// `min_s E(s)` over `s = 0..=max_shift` (see the module docs) of the window `y`, whose first
 /// sample is at global reservoir step `first_step`, against `target`.
 ///

@@ -1,0 +1,187 @@
+//! What a closed loop gives back ([`ClosedLoopResult`]: class, errors, bottom faces,
+//! distance, `y1` extrema, tail, optional trace, a drive's touch windows) and the numbers a
+//! worker reports of it ([`ClosedLoopResult::objectives`], [`class_code`]).
+
+use mfprc_reservoir::{AttractorClass, Classification, Clipping, RECONSTRUCTION_ERROR_CAP};
+use mfprc_tensegrity::NODE_COUNT;
+use serde::{Deserialize, Serialize};
+
+use crate::closed_loop_spec::{ClosedLoopSpec, InitialCondition, Stiffness};
+
+/// The 12 touch sensors over one window `[start, end)` of an open-loop drive.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TouchWindow {
+    /// First drive step of the window.
+    pub start: usize,
+    /// One past the last drive step.
+    pub end: usize,
+    /// Fraction of the window's steps in which each node (0..12) touched the floor.
+    pub rates: [f64; NODE_COUNT],
+    /// The face of the three most frequently touching nodes (None: they form no face).
+    pub bottom_face: Option<u8>,
+}
+
+/// One decimated sample of a closed loop.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TracePoint {
+    /// Closed-loop step.
+    pub step: usize,
+    /// Readout output.
+    pub y: [f64; 2],
+    /// Centre of mass, m.
+    pub com: [f64; 3],
+    /// Touch flags of nodes 0..12 as bits.
+    pub touch: u16,
+}
+
+/// Where a closed loop stopped early.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClosedLoopDivergence {
+    /// Closed-loop step.
+    pub step: usize,
+    /// Why (physics or `|y| > max_output`).
+    pub reason: String,
+}
+
+/// What a closed loop shows.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClosedLoopResult {
+    /// The initial condition it ran from (echoed from the spec).
+    pub initial: InitialCondition,
+    /// The stiffness after training it ran with (echoed from the spec; None: unchanged).
+    #[serde(default)]
+    pub stiffness: Option<Stiffness>,
+    /// The stiffness it was retrained with (echoed from the spec; None: not retrained).
+    #[serde(default)]
+    pub retrain: Option<Stiffness>,
+    /// Closed-loop steps completed.
+    pub steps: usize,
+    /// The policy asked for.
+    pub clipping: Clipping,
+    /// Whether the reported run was clipped (policy `always`, or `after_divergence` rerun).
+    pub clipped: bool,
+    /// Whether `after_divergence` had to rerun the closed loop clipped.
+    pub clip_triggered: bool,
+    /// Fraction of commands that clipping changed.
+    pub clipped_fraction: f64,
+    /// Set when the (reported) run diverged.
+    pub diverged: Option<ClosedLoopDivergence>,
+    /// Bottom face at the initial condition (trained: over the final 1000 open-loop steps;
+    /// rest: the touching nodes at rest; drive: over the final `final_window` drive steps).
+    pub initial_bottom_face: Option<u8>,
+    /// Bottom face over the final `final_window` steps.
+    pub final_bottom_face: Option<u8>,
+    /// COM xy distance over the final `final_window` steps, m.
+    pub distance: f64,
+    /// `distance` per second.
+    pub speed: f64,
+    /// COM xy path over the final `final_window` steps, m.
+    pub path_length: f64,
+    /// Appendix C class with its errors and ACF peak (None if diverged).
+    pub classification: Option<Classification>,
+    /// Local maxima of `y1` over the final `extrema_window` steps (bifurcation diagrams).
+    pub y1_maxima: Vec<f64>,
+    /// Local minima of `y1` over the same window.
+    pub y1_minima: Vec<f64>,
+    /// The final `tail` outputs.
+    pub tail: Vec<[f64; 2]>,
+    /// Decimated trace (empty unless `trace_every > 0`).
+    pub trace: Vec<TracePoint>,
+    /// Physics steps simulated (drive included).
+    pub physics_steps: u64,
+    /// The drive's touch windows, in the spec's order (`touch_windows`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub drive_touch: Vec<TouchWindow>,
+}
+
+/// Numeric code of a result's class for the cluster's objective vector and CSVs.
+pub fn class_code(result: &ClosedLoopResult) -> f64 {
+    match (&result.diverged, &result.classification) {
+        (Some(_), _) => 5.0,
+        (None, None) => 6.0,
+        (None, Some(c)) => match c.class {
+            AttractorClass::A => 0.0,
+            AttractorClass::B => 1.0,
+            AttractorClass::FixedPoint => 2.0,
+            AttractorClass::Periodic => 3.0,
+            AttractorClass::Other => 4.0,
+        },
+    }
+}
+
+impl ClosedLoopResult {
+    /// The result of a job whose initial drive diverged before the closed loop began
+    /// (`steps` 0, `diverged` at step 0 naming the drive step).
+    pub(crate) fn drive_diverged(
+        spec: &ClosedLoopSpec,
+        drive_step: usize,
+        reason: String,
+        physics_steps: u64,
+    ) -> ClosedLoopResult {
+        ClosedLoopResult {
+            diverged: Some(ClosedLoopDivergence {
+                step: 0,
+                reason: format!("the open-loop drive diverged at its step {drive_step}: {reason}"),
+            }),
+            physics_steps,
+            ..ClosedLoopResult::before_any_step(spec)
+        }
+    }
+
+    /// The result of a job that ran no closed-loop step: everything zero or empty.
+    pub(crate) fn before_any_step(spec: &ClosedLoopSpec) -> ClosedLoopResult {
+        ClosedLoopResult {
+            initial: spec.initial,
+            stiffness: spec.stiffness,
+            retrain: spec.retrain,
+            steps: 0,
+            clipping: spec.clipping,
+            clipped: false,
+            clip_triggered: false,
+            clipped_fraction: 0.0,
+            diverged: None,
+            initial_bottom_face: None,
+            final_bottom_face: None,
+            distance: 0.0,
+            speed: 0.0,
+            path_length: 0.0,
+            classification: None,
+            y1_maxima: Vec::new(),
+            y1_minima: Vec::new(),
+            tail: Vec::new(),
+            trace: Vec::new(),
+            physics_steps: 0,
+            drive_touch: Vec::new(),
+        }
+    }
+
+    /// Names of [`ClosedLoopResult::objectives`].
+    pub const OBJECTIVE_NAMES: [&'static str; 4] = ["class", "error_a", "error_b", "distance"];
+
+    /// The objectives recorded for a job that cannot run (an invalid closed-loop spec):
+    /// unclassified (class code 6), both errors at the cap, no distance. The worst a job
+    /// can report, as [`mfprc_reservoir::Fitness::WORST`] is for an evaluation.
+    pub const INVALID_JOB_OBJECTIVES: [f64; 4] =
+        [6.0, RECONSTRUCTION_ERROR_CAP, RECONSTRUCTION_ERROR_CAP, 0.0];
+
+    /// `[class code, E_A, E_B, distance]`, all finite (errors capped like `F3`).
+    pub fn objectives(&self) -> [f64; 4] {
+        let cap = |e: Option<f64>| {
+            e.filter(|e| e.is_finite())
+                .map_or(RECONSTRUCTION_ERROR_CAP, |e| {
+                    e.min(RECONSTRUCTION_ERROR_CAP)
+                })
+        };
+        let c = self.classification.as_ref();
+        [
+            class_code(self),
+            cap(c.map(|c| c.error_a.error)),
+            cap(c.map(|c| c.error_b.error)),
+            if self.distance.is_finite() {
+                self.distance
+            } else {
+                0.0
+            },
+        ]
+    }
+}

@@ -1,0 +1,253 @@
+//! Planning studies before they run: what a study will cost ([`StudyCost`]), how its
+//! attractor labels are ordered for people ([`label_order`]), and the `spectra` study of an
+//! earlier study ([`spectra_study`]: one representative closed loop per distinct attractor,
+//! paper Fig. 10).
+//!
+//! Pure functions of the study's spec and its recorded labels; reading the folders they come
+//! from is the caller's.
+
+use crate::closed_loop_spec::{ClosedLoopSpec, InitialCondition};
+use crate::study::{StudyError, StudyKind, StudySpec};
+
+/// Seconds one control step of a closed loop costs, measured: an 80 000-step closed loop of the
+/// paper's phenotype takes 4.16 s on one core of the 2-core development machine
+/// (`cargo run --release -p mfprc-attractor --example closed_loop_cost`, docs/studies.md).
+pub const SECONDS_PER_STEP: f64 = 4.16 / 80_000.0;
+
+/// What a study costs, estimated before it starts from [`SECONDS_PER_STEP`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StudyCost {
+    /// Its jobs.
+    pub jobs: usize,
+    /// Control steps they simulate in all (closed loops, drives, retraining).
+    pub steps: usize,
+    /// Seconds of one core's time they take in all.
+    pub seconds: f64,
+}
+
+impl StudyCost {
+    /// The cost of `spec`'s jobs; `train_steps` is the subject's T (a pre-learning job trains
+    /// again: two open loops of T steps).
+    pub fn of(spec: &StudySpec, resting_face: u8, train_steps: usize) -> StudyCost {
+        let jobs = spec.jobs(resting_face);
+        let steps: usize = jobs.iter().map(|j| job_steps(j, train_steps)).sum();
+        StudyCost {
+            jobs: jobs.len(),
+            steps,
+            seconds: steps as f64 * SECONDS_PER_STEP,
+        }
+    }
+
+    /// Seconds per job on average.
+    pub fn seconds_per_job(&self) -> f64 {
+        self.seconds / self.jobs.max(1) as f64
+    }
+}
+
+/// Control steps one job simulates: its closed loop, its drive, and for a pre-learning job
+/// the two open loops of training (`train_steps` each).
+fn job_steps(job: &ClosedLoopSpec, train_steps: usize) -> usize {
+    let drive = match job.initial {
+        InitialCondition::Drive { steps, .. } => steps,
+        _ => 0,
+    };
+    let retrain = if job.retrain.is_some() {
+        2 * train_steps
+    } else {
+        0
+    };
+    job.steps + drive + retrain
+}
+
+/// Row order of attractor labels (`attractor_label`): A, B, then fixed points, periodic
+/// and other attractors, open loops, diverged, unclassified; within a kind by face number.
+pub fn label_order(label: &str) -> (u8, u8, String) {
+    let rank = match label.split_once('@').map_or(label, |(kind, _)| kind) {
+        "A" => 0,
+        "B" => 1,
+        "fixed_point" => 2,
+        "periodic" => 3,
+        "other" => 4,
+        "open_loop" => 5,
+        "diverged" => 5,
+        "unclassified" => 6,
+        _ => 7,
+    };
+    let face = label
+        .split_once('@')
+        .and_then(|(_, f)| f.parse::<u8>().ok())
+        .unwrap_or(u8::MAX);
+    (rank, face, label.to_string())
+}
+
+/// Labels whose output has nothing to analyse.
+fn analysable(label: &str) -> bool {
+    !matches!(label, "diverged" | "unclassified" | "failed") && !label.starts_with("open_loop@")
+}
+
+/// The `spectra` study of an earlier study, and where its cases come from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpectraStudy {
+    /// One case per distinct attractor, in [`label_order`].
+    pub spec: StudySpec,
+    /// Per case: the source job and its attractor label there.
+    pub sources: Vec<(u64, String)>,
+    /// Cases whose source job ran fewer steps than the ACF window: (job, label, steps).
+    pub short: Vec<(u64, String, usize)>,
+}
+
+/// Why no spectra study can be planned.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SpectraPlanError {
+    /// The source is an open-loop `touch` study.
+    #[error("a `touch` study: open-loop drives have no closed-loop output to analyse")]
+    OpenLoopSource,
+    /// Every row diverged, failed or is an open loop.
+    #[error("no classified closed loop to analyse (all diverged, failed or open loop)")]
+    NothingToAnalyse,
+    /// A row names a job the source study does not have.
+    #[error("lists job {job}, but its study has {jobs} jobs")]
+    UnknownJob {
+        /// The job.
+        job: u64,
+        /// The source study's job count.
+        jobs: usize,
+    },
+    /// The planned study is invalid.
+    #[error("invalid spectra study: {0}")]
+    Invalid(StudyError),
+}
+
+/// Plans the `spectra` study of `source` (run with the subject's `resting_face`) from its rows
+/// `(job, attractor label)`: the first job of each analysable label is run again exactly as
+/// the source ran it, keeping the final `acf_window` outputs.
+pub fn spectra_study(
+    source: &StudySpec,
+    resting_face: u8,
+    rows: &[(u64, String)],
+    acf_window: usize,
+) -> Result<SpectraStudy, SpectraPlanError> {
+    if source.kind == StudyKind::Touch {
+        return Err(SpectraPlanError::OpenLoopSource);
+    }
+    let mut firsts: Vec<(u64, String)> = Vec::new();
+    for (job, label) in rows {
+        if analysable(label) && !firsts.iter().any(|(_, l)| l == label) {
+            firsts.push((*job, label.clone()));
+        }
+    }
+    if firsts.is_empty() {
+        return Err(SpectraPlanError::NothingToAnalyse);
+    }
+    firsts.sort_by_key(|(_, l)| label_order(l));
+    let jobs = source.jobs(resting_face);
+    let mut cases = Vec::new();
+    let mut short = Vec::new();
+    for (job, label) in &firsts {
+        let Some(spec) = jobs.get(*job as usize) else {
+            return Err(SpectraPlanError::UnknownJob {
+                job: *job,
+                jobs: jobs.len(),
+            });
+        };
+        if spec.steps < acf_window {
+            short.push((*job, label.clone(), spec.steps));
+        }
+        cases.push(ClosedLoopSpec {
+            tail: spec.tail.max(acf_window),
+            trace_every: 0,
+            ..spec.clone()
+        });
+    }
+    let spec = StudySpec {
+        cases,
+        ..StudySpec::new(StudyKind::Spectra)
+    };
+    spec.validate().map_err(SpectraPlanError::Invalid)?;
+    Ok(SpectraStudy {
+        spec,
+        sources: firsts,
+        short,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_order_a_b_then_kinds_by_face() {
+        let mut labels = vec![
+            "periodic@3",
+            "B",
+            "fixed_point@10",
+            "A",
+            "fixed_point@2",
+            "x",
+        ];
+        labels.sort_by_key(|l| label_order(l));
+        assert_eq!(
+            labels,
+            [
+                "A",
+                "B",
+                "fixed_point@2",
+                "fixed_point@10",
+                "periodic@3",
+                "x"
+            ]
+        );
+    }
+
+    #[test]
+    fn spectra_of_a_faces_study_takes_the_first_job_of_each_attractor() {
+        let source = StudySpec {
+            steps: 500,
+            ..StudySpec::new(StudyKind::Faces)
+        };
+        let rows: Vec<(u64, String)> = [
+            (0, "fixed_point@14"),
+            (1, "A"),
+            (2, "fixed_point@14"),
+            (3, "diverged"),
+            (4, "A"),
+        ]
+        .into_iter()
+        .map(|(j, l)| (j, l.to_string()))
+        .collect();
+        let plan = spectra_study(&source, 19, &rows, 1000).unwrap();
+        assert_eq!(
+            plan.sources,
+            [(1, "A".to_string()), (0, "fixed_point@14".to_string())]
+        );
+        assert_eq!(plan.spec.cases.len(), 2);
+        assert!(plan.spec.cases.iter().all(|c| c.tail >= 1000));
+        assert_eq!(
+            plan.short.len(),
+            2,
+            "500-step jobs are shorter than the window"
+        );
+        let none = [(0, "diverged".to_string())];
+        assert_eq!(
+            spectra_study(&source, 19, &none, 1000),
+            Err(SpectraPlanError::NothingToAnalyse)
+        );
+        let touch = StudySpec::new(StudyKind::Touch);
+        assert_eq!(
+            spectra_study(&touch, 19, &rows, 1000),
+            Err(SpectraPlanError::OpenLoopSource)
+        );
+    }
+
+    #[test]
+    fn cost_counts_drives_and_retraining() {
+        let faces = StudySpec {
+            steps: 1000,
+            ..StudySpec::new(StudyKind::Faces)
+        };
+        let cost = StudyCost::of(&faces, 19, 20_000);
+        assert_eq!(cost.jobs, 20);
+        assert_eq!(cost.steps, 20 * 1000);
+        assert!((cost.seconds - 20_000.0 * SECONDS_PER_STEP).abs() < 1e-9);
+    }
+}

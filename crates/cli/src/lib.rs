@@ -1,0 +1,33 @@
+//! The library behind the three mfprc binaries (ripgrep's shape: thin binaries over a library):
+//! `mfprc` ([`app`]), `mfprc-coordinator` ([`coordinator_daemon`]) and `mfprc-worker`
+//! ([`worker_daemon`]). Argument parsing, configuration, files, progress and printing; the
+//! science is in the domain crates and the figures in `mfprc-figures`.
+
+pub mod app;
+pub mod cli_error;
+pub mod coordinator_daemon;
+pub mod worker_daemon;
+
+mod candidate;
+mod cmd_client;
+mod cmd_evolve;
+mod cmd_optimize;
+mod cmd_reproduce;
+mod cmd_simulate;
+mod cmd_study;
+mod connect;
+mod daemon;
+mod embedded;
+mod logging;
+mod parallel;
+mod replay_file;
+mod robot_file;
+mod run_files;
+mod run_output;
+mod run_spec_args;
+mod study_files;
+mod study_kind_arg;
+mod study_replay;
+mod study_report;
+mod study_spectra;
+mod watch;

@@ -1,0 +1,240 @@
+//! A run's results as files (`mfprc export`, `mfprc evolve`): `front.csv`, `population.csv`,
+//! `evaluations.csv`, `results.json`, the front's phenotypes, a study's CSVs, and the
+//! evolution figures.
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::Context;
+use mfprc_nsga2::{GenerationStats, Individual};
+use mfprc_runs::RunResults;
+use serde::Serialize;
+
+use crate::watch::directions;
+
+/// JSON form of a run's results (floats in shortest round-trip form).
+#[derive(Debug, Serialize)]
+pub struct ResultsJson {
+    pub run_id: u64,
+    pub name: String,
+    pub state: String,
+    pub generation: u32,
+    pub generations: u32,
+    pub population_digest: String,
+    pub objective_names: Vec<String>,
+    pub spec_toml: String,
+    pub history: Vec<GenerationStats>,
+    pub pareto_front: Vec<Individual>,
+    pub population: Vec<Individual>,
+    pub evaluations: Vec<EvaluationJson>,
+}
+
+/// One evaluation in [`ResultsJson`].
+#[derive(Debug, Serialize)]
+pub struct EvaluationJson {
+    pub candidate_id: u64,
+    pub generation: u32,
+    pub genes: Vec<f64>,
+    pub objectives: Option<Vec<f64>>,
+    pub failure: Option<String>,
+    pub worker_id: String,
+    pub duration_s: f64,
+    pub cached: bool,
+    /// MF-PRC: the closed-loop classes from s_A^I and s_B^I (Appendix C).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub classes: Option<[Option<String>; 2]>,
+}
+
+impl ResultsJson {
+    pub fn new(r: &RunResults) -> ResultsJson {
+        let s = &r.summary;
+        ResultsJson {
+            run_id: s.run_id,
+            name: s.name.clone(),
+            state: s.state.as_str().into(),
+            generation: s.generation,
+            generations: s.generations,
+            population_digest: s.population_digest.clone(),
+            objective_names: s.objective_names.clone(),
+            spec_toml: s.spec_toml.clone(),
+            history: s.history.clone(),
+            pareto_front: r.pareto_front.clone(),
+            population: r.population.clone(),
+            evaluations: r
+                .evaluations
+                .iter()
+                .map(|e| EvaluationJson {
+                    candidate_id: e.candidate_id.0,
+                    generation: e.generation,
+                    genes: e.genes.clone(),
+                    objectives: e.outcome.objectives().map(<[f64]>::to_vec),
+                    failure: e.failure.clone(),
+                    worker_id: e.worker_id.clone(),
+                    duration_s: e.duration_s,
+                    cached: e.cached,
+                    classes: (s.objective_names.first().map(String::as_str) == Some("locomotion"))
+                        .then(|| closed_loop_classes(&e.diagnostics_json)),
+                })
+                .collect(),
+        }
+    }
+}
+
+fn gene_names(n: usize, is_mfprc: bool) -> Vec<String> {
+    if is_mfprc && n == mfprc_reservoir::GENE_COUNT {
+        (0..n)
+            .filter_map(mfprc_reservoir::Gene::from_index)
+            .map(|g| format!("{}{}", g.kind.symbol(), g.channel))
+            .collect()
+    } else {
+        (1..=n).map(|i| format!("x{i}")).collect()
+    }
+}
+
+fn write_individuals(path: &Path, inds: &[Individual], r: &RunResults) -> anyhow::Result<()> {
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    let n = inds.first().map_or(0, |i| i.genes.len());
+    let mfprc =
+        r.summary.objective_names.len() == 3 && r.summary.objective_names[0] == "locomotion";
+    let mut header = vec!["candidate_id".to_string(), "rank".into(), "crowding".into()];
+    header.extend(r.summary.objective_names.iter().cloned());
+    if mfprc {
+        header.extend(["class_a", "class_b"].map(String::from));
+    }
+    header.extend(gene_names(n, mfprc));
+    writeln!(f, "{}", header.join(","))?;
+    for i in inds {
+        let mut row = vec![
+            i.id.0.to_string(),
+            i.rank.to_string(),
+            i.crowding.to_string(),
+        ];
+        match i.outcome.objectives() {
+            Some(o) => row.extend(o.iter().map(f64::to_string)),
+            None => row.extend(r.summary.objective_names.iter().map(|_| String::new())),
+        }
+        row.extend(i.genes.iter().map(f64::to_string));
+        writeln!(f, "{}", row.join(","))?;
+    }
+    f.flush()?;
+    Ok(())
+}
+
+/// Writes front.csv, population.csv, evaluations.csv and results.json into `out`.
+pub fn write_results(r: &RunResults, out: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    write_individuals(&out.join("front.csv"), &r.pareto_front, r)?;
+    write_individuals(&out.join("population.csv"), &r.population, r)?;
+    let path = out.join("evaluations.csv");
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    let n = r.evaluations.first().map_or(0, |e| e.genes.len());
+    let mfprc = r.summary.objective_names.first().map(String::as_str) == Some("locomotion");
+    let mut header: Vec<String> = [
+        "candidate_id",
+        "generation",
+        "cached",
+        "worker_id",
+        "duration_s",
+        "failure",
+    ]
+    .map(String::from)
+    .to_vec();
+    header.extend(r.summary.objective_names.iter().cloned());
+    if mfprc {
+        header.extend(["class_a", "class_b"].map(String::from));
+    }
+    header.extend(gene_names(n, mfprc));
+    writeln!(f, "{}", header.join(","))?;
+    for e in &r.evaluations {
+        let failure = e
+            .failure
+            .clone()
+            .unwrap_or_default()
+            .replace(['"', ','], ";");
+        let mut row = vec![
+            e.candidate_id.0.to_string(),
+            e.generation.to_string(),
+            e.cached.to_string(),
+            e.worker_id.clone(),
+            e.duration_s.to_string(),
+            format!("\"{failure}\""),
+        ];
+        match e.outcome.objectives() {
+            Some(o) => row.extend(o.iter().map(f64::to_string)),
+            None => row.extend(r.summary.objective_names.iter().map(|_| String::new())),
+        }
+        if mfprc {
+            row.extend(closed_loop_classes(&e.diagnostics_json).map(|c| c.unwrap_or_default()));
+        }
+        row.extend(e.genes.iter().map(f64::to_string));
+        writeln!(f, "{}", row.join(","))?;
+    }
+    f.flush()?;
+    let json = serde_json::to_string_pretty(&ResultsJson::new(r))?;
+    std::fs::write(out.join("results.json"), json)
+        .with_context(|| format!("writing {}", out.join("results.json").display()))?;
+    if mfprc {
+        write_front_phenotypes(r, out)?;
+    }
+    let title = if r.summary.name.is_empty() {
+        format!("run {}", r.summary.run_id)
+    } else {
+        format!("run {} {}", r.summary.run_id, r.summary.name)
+    };
+    let names = gene_names(n, mfprc);
+    let dirs = directions(&r.summary);
+    mfprc_figures::evolution_figures(
+        out,
+        &mfprc_figures::EvolutionData {
+            title: &title,
+            objective_names: &r.summary.objective_names,
+            directions: &dirs,
+            history: &r.summary.history,
+            population: &r.population,
+            evaluations: &r.evaluations,
+            gene_names: &names,
+        },
+    )?;
+    Ok(())
+}
+
+/// The closed-loop classes (A from s_A^I, B from s_B^I) an MF-PRC evaluation's diagnostics
+/// report, e.g. `A`, `periodic`; None where not classified.
+pub fn closed_loop_classes(diagnostics_json: &str) -> [Option<String>; 2] {
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(diagnostics_json) else {
+        return [None, None];
+    };
+    [0, 1].map(|i| {
+        let class = &v["closed_loop"][i]["classification"]["class"];
+        let c: mfprc_reservoir::AttractorClass = serde_json::from_value(class.clone()).ok()?;
+        Some(c.to_string())
+    })
+}
+
+/// Each front member's phenotype as `phenotypes/candidate-ID.json` (what `mfprc reproduce
+/// --phenotype` and `mfprc study --subject` read) and the run's evaluation config as
+/// `phenotypes/config.toml` (`--config`), so a member can be looked at without copying genes.
+fn write_front_phenotypes(r: &RunResults, out: &Path) -> anyhow::Result<()> {
+    let dir = out.join("phenotypes");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    for member in &r.pareto_front {
+        let Ok(p) = mfprc_reservoir::Phenotype::try_from_gene_slice(&member.genes) else {
+            continue;
+        };
+        let path = dir.join(format!("candidate-{}.json", member.id.0));
+        std::fs::write(&path, serde_json::to_string_pretty(&p)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Ok(spec) = mfprc_runs::RunSpec::from_toml_str(&r.summary.spec_toml)
+        && let mfprc_runs::EvaluationSpec::Mfprc(config) = &spec.evaluation
+    {
+        let path = dir.join("config.toml");
+        std::fs::write(&path, toml::to_string(config.as_ref())?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,39 @@
+//! Every figure mfprc draws, as PNG and SVG with plotters, in the paper's colours (A blue,
+//! B orange, fixed point green, periodic red, other purple): those of `mfprc reproduce`
+//! ([`reproduce_figures`], after the paper's Fig. 3), of an evolution
+//! ([`evolution_figures`]: the objective curves of the paper's Fig. 2(d), the hypervolume,
+//! the front by rank, the genes; [`evolution_figure_svg`] for the dashboard), and of the
+//! attractor studies (the paper's Figs. 3, 5-12: persistence, faces, basins, switching,
+//! post-learning stiffness and bifurcation, the pre-learning region, spectra, touch windows).
+//!
+//! Sans-io apart from the files it is asked to write: it takes the data (results, levels,
+//! maps) and a folder, and text for PNG uses the font compiled in (`assets/DejaVuSans.ttf`).
+
+mod basin;
+mod chart;
+mod error;
+mod evolution;
+mod faces;
+mod panels;
+mod reproduce;
+mod spectra;
+mod stiffness;
+mod style;
+mod switch;
+#[cfg(test)]
+mod tests;
+mod touch;
+
+pub use basin::basin_figures;
+pub use chart::{Chart, PALETTE, Series, register_font, save as save_chart};
+pub use error::{FigureError, Result};
+pub use evolution::{EvolutionData, evolution_figure_svg, evolution_figures};
+pub use faces::{faces_figures, persistence_figures};
+pub use reproduce::{EvaluationTrace, reproduce_figures};
+pub use spectra::{
+    AttractorSpectra, BifurcationExample, bifurcation_example_figures, spectra_figures,
+};
+pub use stiffness::{BifurcationSlice, StiffnessMap, bifurcation_figures, stiffness_figures};
+pub use style::BasinLevel;
+pub use switch::switch_figures;
+pub use touch::{TouchGrid, touch_figures};

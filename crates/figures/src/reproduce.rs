@@ -1,0 +1,198 @@
+//! The figures of `mfprc reproduce` (in the spirit of the paper's Fig. 3): each closed loop's
+//! output against its target and four reservoir channels over its last 2 s, the readout's
+//! output in the (y1, y2) plane over the targets, and the centre of mass seen from above.
+
+use std::path::Path;
+
+use mfprc_reservoir::{RESERVOIR_STEP_SECONDS, Target};
+use mfprc_tensegrity::Observation;
+
+use crate::chart::{Chart, PALETTE, Series, save};
+use crate::error::Result;
+
+/// What one open or closed loop recorded, per control step.
+#[derive(Debug, Default)]
+pub struct EvaluationTrace {
+    /// The control step.
+    pub step: Vec<u64>,
+    /// The motor command.
+    pub u: Vec<[f64; 2]>,
+    /// The readout's output (NaN in the open loop, which has none).
+    pub y: Vec<[f64; 2]>,
+    /// The centre of mass.
+    pub com: Vec<[f64; 3]>,
+    /// The 48 reservoir channels.
+    pub r: Vec<[f64; 48]>,
+}
+
+impl EvaluationTrace {
+    /// Appends one control step.
+    pub fn push(&mut self, step: u64, observation: &Observation, u: [f64; 2], y: [f64; 2]) {
+        self.step.push(step);
+        self.u.push(u);
+        self.y.push(y);
+        self.com.push(observation.com);
+        self.r.push(observation.measurement.0);
+    }
+}
+
+/// Writes `output_a`, `output_b`, `reservoir_a`, `reservoir_b` (closed loops that ran),
+/// `phase_plane` and `com_path`, PNG + SVG, in `dir`.
+pub fn reproduce_figures(
+    dir: &Path,
+    open: &[EvaluationTrace; 2],
+    closed: &[EvaluationTrace; 2],
+    targets: &[Target; 2],
+) -> Result<()> {
+    let names = ["A", "B"];
+    for i in 0..2 {
+        let trace = &closed[i];
+        if trace.step.is_empty() {
+            continue;
+        }
+        // Output against target over the last 2 s of the closed loop.
+        let tail = trace.step.len().saturating_sub(200);
+        let time = |n: usize| trace.step[n] as f64 * RESERVOIR_STEP_SECONDS;
+        let mut series = Vec::new();
+        for ch in 0..2 {
+            series.push(Series {
+                label: if ch == 0 { "y1" } else { "y2" },
+                points: (tail..trace.step.len())
+                    .map(|n| (time(n), trace.y[n][ch]))
+                    .collect(),
+                color: PALETTE[ch],
+                dashed: false,
+                mark_last: false,
+            });
+            series.push(Series {
+                label: if ch == 0 {
+                    "d1 (target)"
+                } else {
+                    "d2 (target)"
+                },
+                points: (tail..trace.step.len())
+                    .map(|n| (time(n), targets[i].at_step(trace.step[n] as i64)[ch]))
+                    .collect(),
+                color: PALETTE[ch],
+                dashed: true,
+                mark_last: false,
+            });
+        }
+        save(
+            dir,
+            &format!("output_{}", names[i].to_lowercase()),
+            &Chart {
+                title: format!("closed loop {}: output y and target d (last 2 s)", names[i]),
+                x_label: "time (s)",
+                y_label: "u",
+                series,
+                equal_axes: false,
+            },
+            (1000, 500),
+        )?;
+        // A few reservoir channels.
+        let series = [0usize, 5, 24, 29]
+            .iter()
+            .enumerate()
+            .map(|(c, &ch)| Series {
+                label: [
+                    "r1 (length)",
+                    "r6 (length)",
+                    "r25 (velocity)",
+                    "r30 (velocity)",
+                ][c],
+                points: (tail..trace.step.len())
+                    .map(|n| (time(n), trace.r[n][ch]))
+                    .collect(),
+                color: PALETTE[c + 2],
+                dashed: false,
+                mark_last: false,
+            })
+            .collect();
+        save(
+            dir,
+            &format!("reservoir_{}", names[i].to_lowercase()),
+            &Chart {
+                title: format!("closed loop {}: reservoir channels (last 2 s)", names[i]),
+                x_label: "time (s)",
+                y_label: "m, m/s",
+                series,
+                equal_axes: false,
+            },
+            (1000, 500),
+        )?;
+    }
+    // (y1, y2) plane over the final 1000 closed-loop steps, drawn over the targets.
+    let mut series = Vec::new();
+    for i in 0..2 {
+        series.push(Series {
+            label: ["target A", "target B"][i],
+            points: (0..1000)
+                .map(|t| {
+                    let d = targets[i].at_step(t);
+                    (d[0], d[1])
+                })
+                .collect(),
+            color: PALETTE[i + 2],
+            dashed: true,
+            mark_last: false,
+        });
+    }
+    for i in 0..2 {
+        let trace = &closed[i];
+        let tail = trace.step.len().saturating_sub(1000);
+        series.push(Series {
+            label: [
+                "closed loop A (final 1000 steps)",
+                "closed loop B (final 1000 steps)",
+            ][i],
+            points: trace.y[tail..].iter().map(|y| (y[0], y[1])).collect(),
+            color: PALETTE[i],
+            dashed: false,
+            mark_last: true,
+        });
+    }
+    save(
+        dir,
+        "phase_plane",
+        &Chart {
+            title: "readout output in the (y1, y2) plane".into(),
+            x_label: "y1",
+            y_label: "y2",
+            series,
+            equal_axes: false,
+        },
+        (700, 700),
+    )?;
+    // Centre of mass seen from above, open then closed loop.
+    let mut series = Vec::new();
+    for i in 0..2 {
+        for (loop_name, trace, shade) in [("open", &open[i], 0), ("closed", &closed[i], 2)] {
+            series.push(Series {
+                label: match (i, loop_name) {
+                    (0, "open") => "A open loop",
+                    (0, _) => "A closed loop",
+                    (_, "open") => "B open loop",
+                    _ => "B closed loop",
+                },
+                points: trace.com.iter().step_by(5).map(|c| (c[0], c[1])).collect(),
+                color: PALETTE[i + shade],
+                dashed: false,
+                mark_last: false,
+            });
+        }
+    }
+    save(
+        dir,
+        "com_path",
+        &Chart {
+            title: "centre of mass from above".into(),
+            x_label: "x (m)",
+            y_label: "y (m)",
+            series,
+            equal_axes: true,
+        },
+        (800, 800),
+    )?;
+    Ok(())
+}

@@ -1,0 +1,216 @@
+//! What every figure shares: the paper's colours (A blue, B orange, fixed point green, periodic
+//! red, other purple), the bottom faces' palette, class and label names, and what a closed loop's
+//! result is called and drawn from.
+
+use mfprc_attractor::{ClosedLoopResult, InitialCondition, attractor_label, class_code};
+use mfprc_reservoir::TargetId;
+use mfprc_tensegrity::{Face, NODE_COUNT};
+use plotters::prelude::*;
+
+use crate::chart::PALETTE;
+use crate::error::FigureError;
+
+/// One level of a basin map (`classes[q_index][p_index]` are class codes of
+/// `mfprc_attractor::class_code`, `faces` the bottom face at each initial condition).
+#[derive(Debug, Clone)]
+pub struct BasinLevel {
+    /// The p coordinates of the columns.
+    pub ps: Vec<f64>,
+    /// The q coordinates of the rows.
+    pub qs: Vec<f64>,
+    /// Class code per point.
+    pub classes: Vec<Vec<i64>>,
+    /// Bottom face at the initial condition per point.
+    pub faces: Vec<Vec<Option<u8>>>,
+    /// The region of the next zoom level (p range, q range), drawn as a black box.
+    pub next_box: Option<([f64; 2], [f64; 2])>,
+}
+
+/// Delay of the delay embeddings of Fig. 5, steps.
+pub(crate) const DELAY: usize = 10;
+
+pub(crate) const COLOR_A: RGBColor = RGBColor(31, 119, 180);
+pub(crate) const COLOR_B: RGBColor = RGBColor(255, 127, 14);
+pub(crate) const COLOR_FIXED: RGBColor = RGBColor(44, 160, 44);
+pub(crate) const COLOR_PERIODIC: RGBColor = RGBColor(214, 39, 40);
+pub(crate) const COLOR_OTHER: RGBColor = RGBColor(148, 103, 189);
+pub(crate) const COLOR_GREY: RGBColor = RGBColor(127, 127, 127);
+
+/// The class codes of `mfprc_attractor::class_code` with their legend names.
+pub(crate) const CLASS_NAMES: [(i64, &str); 7] = [
+    (0, "A"),
+    (1, "B"),
+    (2, "fixed point"),
+    (3, "periodic"),
+    (4, "other"),
+    (5, "diverged"),
+    (6, "unclassified"),
+];
+
+/// A 20-colour categorical palette (matplotlib's tab20) for the bottom faces 1..=20.
+pub(crate) const FACE_PALETTE: [RGBColor; 20] = [
+    RGBColor(31, 119, 180),
+    RGBColor(174, 199, 232),
+    RGBColor(255, 127, 14),
+    RGBColor(255, 187, 120),
+    RGBColor(44, 160, 44),
+    RGBColor(152, 223, 138),
+    RGBColor(214, 39, 40),
+    RGBColor(255, 152, 150),
+    RGBColor(148, 103, 189),
+    RGBColor(197, 176, 213),
+    RGBColor(140, 86, 75),
+    RGBColor(196, 156, 148),
+    RGBColor(227, 119, 194),
+    RGBColor(247, 182, 210),
+    RGBColor(127, 127, 127),
+    RGBColor(199, 199, 199),
+    RGBColor(188, 189, 34),
+    RGBColor(219, 219, 141),
+    RGBColor(23, 190, 207),
+    RGBColor(158, 218, 229),
+];
+
+/// Smallest basin cell, pixels, that gets its face number written inside.
+pub(crate) const MIN_LABELLED_CELL_PX: i32 = 18;
+
+pub(crate) fn err<E: std::fmt::Debug>(e: E) -> FigureError {
+    FigureError::Draw(format!("{e:?}"))
+}
+
+/// The colour of a class code (white for codes it does not know).
+pub(crate) fn class_color(code: i64) -> RGBColor {
+    match code {
+        0 => COLOR_A,
+        1 => COLOR_B,
+        2 => COLOR_FIXED,
+        3 => COLOR_PERIODIC,
+        4 => COLOR_OTHER,
+        5 | 6 => COLOR_GREY,
+        _ => WHITE,
+    }
+}
+
+pub(crate) fn result_color(r: &ClosedLoopResult) -> RGBColor {
+    class_color(class_code(r) as i64)
+}
+
+/// The colour of face label 1..=20 (white for anything else).
+pub(crate) fn face_color(face: Option<u8>) -> RGBColor {
+    match face {
+        Some(f @ 1..=20) => FACE_PALETTE[usize::from(f) - 1],
+        _ => WHITE,
+    }
+}
+
+/// Black or white, whichever reads on `c`.
+pub(crate) fn text_color_on(c: RGBColor) -> RGBColor {
+    let luma = 0.299 * f64::from(c.0) + 0.587 * f64::from(c.1) + 0.114 * f64::from(c.2);
+    if luma < 110.0 { WHITE } else { BLACK }
+}
+
+/// A readable name of an `attractor_label`: "Attractor A", "Fixed point @ face 5", ...
+pub(crate) fn label_name(label: &str) -> String {
+    match label {
+        "A" => "Attractor A".into(),
+        "B" => "Attractor B".into(),
+        "diverged" => "Diverged".into(),
+        "unclassified" => "Unclassified".into(),
+        other => match other.split_once('@') {
+            Some(("fixed_point", f)) => format!("Fixed point @ face {f}"),
+            Some(("periodic", f)) => format!("Periodic attractor @ face {f}"),
+            Some(("other", f)) => format!("Other attractor @ face {f}"),
+            Some(("open_loop", f)) => format!("Open loop, bottom face {f}"),
+            _ => other.to_string(),
+        },
+    }
+}
+
+/// What a closed loop ended in, with the numbers that decided it.
+pub(crate) fn outcome(r: &ClosedLoopResult) -> String {
+    if let Some(d) = &r.diverged {
+        return format!("diverged at step {}", d.step);
+    }
+    let name = label_name(&attractor_label(r));
+    match &r.classification {
+        Some(c) => format!(
+            "{name} (E_A {:.3}, E_B {:.3}, ACF {:.2})",
+            c.error_a.error, c.error_b.error, c.acf.value
+        ),
+        None => name,
+    }
+}
+
+/// Short outcome for legends.
+pub(crate) fn short_outcome(r: &ClosedLoopResult) -> String {
+    if r.diverged.is_some() {
+        return "diverged".into();
+    }
+    label_name(&attractor_label(r))
+}
+
+/// Where a closed loop started, in words.
+pub(crate) fn start_name(r: &ClosedLoopResult) -> String {
+    match r.initial {
+        InitialCondition::Trained { target } => match target {
+            TargetId::A => "s_A^I".into(),
+            TargetId::B => "s_B^I".into(),
+        },
+        InitialCondition::Rest { face } => format!("rest on face {face}"),
+        InitialCondition::Drive { p, q, face, .. } => {
+            format!("drive p = {p:.3}, q = {q:.3} from face {face}")
+        }
+    }
+}
+
+/// A blue for runs from `s_A^I`, orange from `s_B^I`; otherwise by position.
+pub(crate) fn start_color(r: &ClosedLoopResult, index: usize) -> RGBColor {
+    match r.initial {
+        InitialCondition::Trained {
+            target: TargetId::A,
+        } => COLOR_A,
+        InitialCondition::Trained {
+            target: TargetId::B,
+        } => COLOR_B,
+        _ => PALETTE[index % PALETTE.len()],
+    }
+}
+
+/// `y1` and `y2` over closed-loop step: from the trace, else from the tail (its final steps).
+pub(crate) fn output_series(r: &ClosedLoopResult) -> [Vec<(f64, f64)>; 2] {
+    if !r.trace.is_empty() {
+        return [0, 1].map(|c| r.trace.iter().map(|t| (t.step as f64, t.y[c])).collect());
+    }
+    let first = r.steps.saturating_sub(r.tail.len());
+    [0, 1].map(|c| {
+        r.tail
+            .iter()
+            .enumerate()
+            .map(|(i, y)| ((first + i) as f64, y[c]))
+            .collect()
+    })
+}
+
+/// The COM xy path of the trace.
+pub(crate) fn com_path(r: &ClosedLoopResult) -> Vec<(f64, f64)> {
+    r.trace.iter().map(|t| (t.com[0], t.com[1])).collect()
+}
+
+/// The bottom face of a touch mask: the face of exactly three touching nodes, else None.
+pub(crate) fn touch_face(touch: u16) -> Option<u8> {
+    if touch.count_ones() != 3 {
+        return None;
+    }
+    let mut nodes = [0usize; 3];
+    let mut k = 0;
+    for i in 0..16 {
+        if touch & (1 << i) != 0 {
+            if i >= NODE_COUNT {
+                return None;
+            }
+            nodes[k] = i;
+            k += 1;
+        }
+    }
+    Face::from_nodes(nodes).map(Face::label)
+}
