@@ -4,11 +4,11 @@
 # 2 cores). Every study resumes from its own database; `times.log` collects the wall times and
 # the embedded-vs-cluster comparison of the stiffness and region CSVs.
 set -u
-B=$(realpath ${MFPRC_BIN:-target/release})
-O=$(realpath -m ${OUT:-study-out/body})
-C1082=$PWD/phenotypes/evolved-p64g20-s1-c1082.json
+# Paths stay relative to the repository root: the figures name their subject as given.
+B=${MFPRC_BIN:-target/release}
+O=${OUT:-study-out/body}
+C1082=phenotypes/evolved-p64g20-s1-c1082.json
 mkdir -p $O
-cd $O
 t() {
   local name=$1
   shift

@@ -366,8 +366,8 @@ fn expand_use(tree: &str) -> Vec<(String, String)> {
     out
 }
 
-/// The `use` items of `text`: (is `pub`, the tree).
-fn use_items(text: &str) -> Vec<(bool, String)> {
+/// The `use` items of `text`: (is `pub`, the tree, its byte range in `text`).
+fn use_items(text: &str) -> Vec<(bool, String, std::ops::Range<usize>)> {
     let mut out = Vec::new();
     let mut from = 0;
     while let Some(k) = text[from..].find("use ") {
@@ -385,7 +385,7 @@ fn use_items(text: &str) -> Vec<(bool, String)> {
                 && before
                     .rsplit_once("pub")
                     .is_some_and(|(_, tail)| !tail.contains('\n') && tail.len() < 16);
-        out.push((public, text[at + 4..at + end].to_string()));
+        out.push((public, text[at + 4..at + end].to_string(), at..at + end + 1));
         from = at + end;
     }
     out
@@ -442,8 +442,8 @@ impl CrateFiles {
             .map(|(m, t)| {
                 let names = use_items(t)
                     .into_iter()
-                    .filter(|(public, _)| *public)
-                    .flat_map(|(_, tree)| expand_use(&tree))
+                    .filter(|(public, _, _)| *public)
+                    .flat_map(|(_, tree, _)| expand_use(&tree))
                     .map(|(path, name)| (name, path))
                     .collect();
                 (m.clone(), names)
@@ -508,13 +508,16 @@ impl CrateFiles {
         let mut out = BTreeMap::new();
         for (module, text) in &self.texts {
             let mut paths = Vec::new();
-            for (public, tree) in use_items(text) {
+            let mut code = text.clone();
+            for (public, tree, span) in use_items(text) {
                 if !public {
                     paths.extend(expand_use(&tree).into_iter().map(|(p, _)| p));
                 }
+                // The use items are read; what is left is code.
+                code.replace_range(span.clone(), &" ".repeat(span.len()));
             }
             // Paths in code: `crate::a::b`, `super::x`, `self::y`, and `child::z`.
-            let chars: Vec<char> = text.chars().collect();
+            let chars: Vec<char> = code.chars().collect();
             let mut i = 0;
             while i < chars.len() {
                 if is_ident(chars[i])

@@ -105,6 +105,30 @@ async fn the_dashboard_shows_runs_behind_the_token() {
         30,
         "zdt1's 30 genes"
     );
+    assert_eq!(
+        run["reference_point"],
+        serde_json::json!([1.1, 1.1]),
+        "zdt1's standard reference point, for the hypervolume chart"
+    );
+    // The evolution's figures, drawn by mfprc-figures as `mfprc export` draws them.
+    for figure in ["objectives", "hypervolume", "front", "genes"] {
+        let path = format!("/api/runs/{finished}/figures/{figure}.svg");
+        let (status, head, body) = get(&http, &path, &auth);
+        assert_eq!(status, 200, "{path}: {body}");
+        assert!(head.contains("image/svg+xml"), "{head}");
+        assert!(
+            body.starts_with("<svg") && body.contains("</svg>"),
+            "{path}"
+        );
+        let (status, _, _) = get(&http, &path, &[]);
+        assert_eq!(status, 401, "{path} without the token");
+    }
+    let (status, _, body) = get(&http, &format!("/api/runs/{finished}/figures/x.svg"), &auth);
+    assert_eq!(status, 404, "{body}");
+    assert!(
+        body.contains("objectives, hypervolume, front, genes"),
+        "{body}"
+    );
     let (status, _, _) = get(&http, "/api/runs/999", &auth);
     assert_eq!(status, 404);
     let (status, _, _) = get(&http, "/api/workers", &[]);
@@ -164,6 +188,13 @@ async fn the_dashboard_shows_runs_behind_the_token() {
         dom.contains("id=\"curves\"") && dom.contains("class=\"candidate\""),
         "{dom}"
     );
+    // Four generations of zdt1 do not reach the reference point (1.1, 1.1): the chart says
+    // so instead of drawing a flat 0, and links the run's figures.
+    assert!(
+        dom.contains("id=\"hv-zero\"") && dom.contains("no front point dominates [1.1, 1.1] yet"),
+        "{dom}"
+    );
+    assert!(dom.contains("/figures/objectives.svg"), "{dom}");
     assert!(
         dom.contains("data-workers=\"1\"") && dom.contains("class=\"worker\""),
         "{dom}"

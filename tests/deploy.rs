@@ -1,6 +1,10 @@
 //! Checks of the deployment files in `deploy/` against the binaries they start, without a
 //! cluster, a container runtime or the network (docs/deploy.md).
 //!
+//! This file is over 800 lines because it is one test target with one set of helpers (the
+//! binaries' `--help` flags, the YAML documents) for every kind of deployment file; split, each
+//! part would rebuild and re-run the binaries' help for itself.
+//!
 //! * Kubernetes (`deploy/kubernetes`, every YAML document of every file): one image for every
 //!   container, each container's flags are in its binary's `--help`, container ports are the
 //!   ports of `--listen` / `--metrics-listen`, Services select a pod template and target its
@@ -30,7 +34,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use serde::Deserialize;
-use serde_yaml::Value;
+use serde_norway::Value;
 
 const COORDINATOR: &str = env!("CARGO_BIN_EXE_mfprc-coordinator");
 const WORKER: &str = env!("CARGO_BIN_EXE_mfprc-worker");
@@ -240,7 +244,7 @@ fn kube_docs() -> Vec<Doc> {
             .to_string_lossy()
             .into_owned();
         let text = std::fs::read_to_string(&path).unwrap();
-        for d in serde_yaml::Deserializer::from_str(&text) {
+        for d in serde_norway::Deserializer::from_str(&text) {
             let value =
                 Value::deserialize(d).unwrap_or_else(|e| panic!("{rel}: not valid YAML: {e}"));
             if value.is_null() {
@@ -324,7 +328,7 @@ fn strings(v: &Value) -> Vec<String> {
             Value::String(s) => s.clone(),
             Value::Number(n) => n.to_string(),
             Value::Bool(b) => b.to_string(),
-            other => serde_yaml::to_string(other).unwrap().trim().to_string(),
+            other => serde_norway::to_string(other).unwrap().trim().to_string(),
         })
         .collect()
 }
@@ -1479,7 +1483,7 @@ fn dockerfile_pins_images_and_cooks_dependencies_first() {
 #[test]
 fn compose_commands_use_known_flags() {
     let file = "deploy/docker/compose.yml";
-    let compose: Value = serde_yaml::from_str(&read(file)).expect("compose.yml: YAML");
+    let compose: Value = serde_norway::from_str(&read(file)).expect("compose.yml: YAML");
     let services = compose["services"]
         .as_mapping()
         .unwrap_or_else(|| panic!("{file}: no services"));

@@ -1,4 +1,4 @@
-//! Times one closed-loop job of the Table 2 subject on one core (the issue's cost goal: an
+//! Times one closed-loop job of the paper's Table 1 subject on one core (the issue's cost goal: an
 //! 80 000-step closed loop in at most 7 s) and reports its peak memory.
 //!
 //! ```sh

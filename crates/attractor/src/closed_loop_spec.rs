@@ -89,7 +89,7 @@ pub struct ClosedLoopSpec {
     pub retrain: Option<Stiffness>,
     /// Pushes, applied in step order.
     pub pushes: Vec<Push>,
-    /// Final window of the distance, path and bottom face, steps (1000, the paper's Fig. 10c).
+    /// Final window of the distance, path and bottom face, steps (1000, the paper's Fig. 8(c)).
     pub final_window: usize,
     /// Final window in which local extrema of `y1` are listed (2000).
     pub extrema_window: usize,

@@ -34,7 +34,7 @@ type Row = (u64, Vec<f64>, Option<Vec<f64>>);
 /// Resolves `source` (`DIR:ID` or `RUN_ID:ID`; a run id needs `connect`).
 pub async fn resolve(source: &str, connect: Option<&ConnectArgs>) -> anyhow::Result<Candidate> {
     let Some((left, id)) = split(source) else {
-        bail!("{source:?} is not DIR:CANDIDATE or RUN_ID:CANDIDATE");
+        bail!("`{source}` is not DIR:CANDIDATE or RUN_ID:CANDIDATE");
     };
     if Path::new(left).is_dir() {
         let path = Path::new(left).join("results.json");
@@ -58,7 +58,7 @@ pub async fn resolve(source: &str, connect: Option<&ConnectArgs>) -> anyhow::Res
         return candidate(&spec_toml, rows, id, &path.display().to_string());
     }
     let Ok(run_id) = left.parse::<u64>() else {
-        bail!("{source:?}: {left:?} is neither a folder nor a run id");
+        bail!("`{source}`: `{left}` is neither a folder nor a run id");
     };
     let mut client = connect
         .context("`RUN_ID:CANDIDATE` needs --coordinator")?

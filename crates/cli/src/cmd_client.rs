@@ -316,9 +316,10 @@ pub fn run_export(args: ExportArgs) -> anyhow::Result<()> {
         if results.summary.is_study() {
             let rows = crate::study_files::write_study_files(&results, &args.out)?;
             println!(
-                "wrote {} (study: {} closed loops)",
+                "wrote {} (study: {} {})",
                 args.out.display(),
-                rows.len()
+                rows.len(),
+                results.summary.job_noun()
             );
             return Ok(());
         }

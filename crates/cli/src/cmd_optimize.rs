@@ -15,7 +15,7 @@ use std::time::Instant;
 /// Which preset `mfprc optimize` runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum PresetArg {
-    /// The paper's DEAP 1.4.4 setup.
+    /// The paper's DEAP setup (Appendix B), as DEAP 1.4.4 runs it.
     Paper,
     /// The engine's stronger default.
     Default,

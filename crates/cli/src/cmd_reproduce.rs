@@ -1,4 +1,4 @@
-//! `mfprc reproduce`: the whole MF-PRC procedure on Table 2's phenotype, with a results folder
+//! `mfprc reproduce`: the whole MF-PRC procedure on the paper's phenotype (its Table 1), with a results folder
 //! (summary.json, CSV time series, PNG and SVG figures in the spirit of the paper's Fig. 3).
 
 use crate::robot_file::load_robot_spec;

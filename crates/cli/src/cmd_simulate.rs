@@ -22,7 +22,7 @@ pub struct SimulateArgs {
     /// Control steps (10 ms each).
     #[arg(long, default_value_t = 20_000)]
     steps: u64,
-    /// Which Table 2 target drives the robot: a or b.
+    /// Which target of the paper's phenotype (its Table 1) drives the robot: a or b.
     #[arg(long, default_value = "a")]
     target: String,
     /// Custom drive instead of Table 2: "a1,omega1,phi1,b1,a2,omega2,phi2,b2".
@@ -87,7 +87,7 @@ fn parse_drive(args: &SimulateArgs) -> anyhow::Result<Target> {
     let id = match args.target.to_ascii_lowercase().as_str() {
         "a" => TargetId::A,
         "b" => TargetId::B,
-        other => bail!("--target must be a or b, got {other:?}"),
+        other => bail!("--target must be a or b, got `{other}`"),
     };
     Ok(Target::from_phenotype(&Phenotype::table2(), id))
 }

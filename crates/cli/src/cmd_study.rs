@@ -47,7 +47,7 @@ pub struct StudyArgs {
     #[arg(long, default_value_t = 80_000)]
     pub steps: usize,
     /// Final window of every job's distance, speed, path and bottom face, steps (the paper's
-    /// Fig. 10c uses 1000).
+    /// Fig. 8(c) uses 1000).
     #[arg(long, default_value_t = 1000)]
     pub final_window: usize,
     /// Command clipping: `off`, `MIN,MAX` (always) or `after:MIN,MAX` (raw, rerun clipped if
@@ -141,10 +141,10 @@ fn pair(field: &str, text: &str) -> anyhow::Result<[f64; 2]> {
         .split(',')
         .map(|s| s.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .map_err(|_| anyhow::anyhow!("--{field} must be two numbers `A,B`, got {text:?}"))?;
+        .map_err(|_| anyhow::anyhow!("--{field} must be two numbers `A,B`, got `{text}`"))?;
     match v.as_slice() {
         [a, b] => Ok([*a, *b]),
-        _ => bail!("--{field} must be two numbers `A,B`, got {text:?}"),
+        _ => bail!("--{field} must be two numbers `A,B`, got `{text}`"),
     }
 }
 
@@ -173,7 +173,7 @@ pub fn clipping_note(c: &Clipping) -> String {
 
 fn parse_push(text: &str) -> anyhow::Result<Push> {
     let parts: Vec<&str> = text.splitn(3, ':').collect();
-    let err = || anyhow::anyhow!("--push must be `STEP:NODE:X,Y,Z`, got {text:?}");
+    let err = || anyhow::anyhow!("--push must be `STEP:NODE:X,Y,Z`, got `{text}`");
     let [step, node, xyz] = parts.as_slice() else {
         return Err(err());
     };
@@ -195,11 +195,11 @@ fn parse_windows(text: &str) -> anyhow::Result<Vec<[usize; 2]>> {
     text.split(',')
         .map(|w| {
             let (a, b) = w.trim().split_once("..").ok_or_else(|| {
-                anyhow::anyhow!("--touch-windows must be `START..END,...`, got {w:?}")
+                anyhow::anyhow!("--touch-windows must be `START..END,...`, got `{w}`")
             })?;
             let parse = |v: &str| {
                 v.trim().parse::<usize>().map_err(|_| {
-                    anyhow::anyhow!("--touch-windows must be `START..END,...` in steps, got {w:?}")
+                    anyhow::anyhow!("--touch-windows must be `START..END,...` in steps, got `{w}`")
                 })
             };
             Ok([parse(a)?, parse(b)?])
@@ -252,7 +252,7 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
             .split(',')
             .map(|s| s.trim().parse::<u8>())
             .collect::<Result<_, _>>()
-            .map_err(|_| anyhow::anyhow!("--faces must be face labels like `1,5,17`, got {f:?}"))?;
+            .map_err(|_| anyhow::anyhow!("--faces must be face labels like `1,5,17`, got `{f}`"))?;
     }
     spec.p = pair("p", &args.p)?;
     spec.q = pair("q", &args.q)?;
@@ -274,7 +274,7 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
         StudyKind::Bifurcation => {
             if let Some(k) = &args.k_pas {
                 spec.bifurcation_k_pas = k.trim().parse().map_err(|_| {
-                    anyhow::anyhow!("--k-pas of `bifurcation` is one number (N/m), got {k:?}")
+                    anyhow::anyhow!("--k-pas of `bifurcation` is one number (N/m), got `{k}`")
                 })?;
             }
             if let Some(k) = &args.k_act {
@@ -283,7 +283,7 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
                     .map(|s| s.trim().parse::<f64>())
                     .collect::<Result<_, _>>()
                     .map_err(|_| {
-                        anyhow::anyhow!("--k-act must be `LO,HI` or `LO,HI,STEP`, got {k:?}")
+                        anyhow::anyhow!("--k-act must be `LO,HI` or `LO,HI,STEP`, got `{k}`")
                     })?;
                 match v.as_slice() {
                     [lo, hi] => spec.k_act = [*lo, *hi],
@@ -291,7 +291,7 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
                         spec.k_act = [*lo, *hi];
                         spec.k_act_step = *step;
                     }
-                    _ => bail!("--k-act must be `LO,HI` or `LO,HI,STEP`, got {k:?}"),
+                    _ => bail!("--k-act must be `LO,HI` or `LO,HI,STEP`, got `{k}`"),
                 }
             }
         }
@@ -317,7 +317,7 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     spec.from = match args.from.to_ascii_lowercase().as_str() {
         "a" => TargetId::A,
         "b" => TargetId::B,
-        other => bail!("--from must be `a` or `b`, got {other:?}"),
+        other => bail!("--from must be `a` or `b`, got `{other}`"),
     };
     spec.pushes = args
         .pushes
@@ -495,8 +495,10 @@ async fn run_level(
     .await?;
     if let Some(s) = resumed {
         eprintln!(
-            "resuming study run {run_id} ({}/{} closed loops stored)",
-            s.evaluations, s.evaluations_total
+            "resuming study run {run_id} ({}/{} {} stored)",
+            s.evaluations,
+            s.evaluations_total,
+            run.study.kind.job_noun()
         );
     }
     match run.study.kind {

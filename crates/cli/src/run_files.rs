@@ -10,8 +10,6 @@ use mfprc_nsga2::{GenerationStats, Individual};
 use mfprc_runs::RunResults;
 use serde::Serialize;
 
-use crate::watch::directions;
-
 /// JSON form of a run's results (floats in shortest round-trip form).
 #[derive(Debug, Serialize)]
 pub struct ResultsJson {
@@ -80,17 +78,6 @@ impl ResultsJson {
     }
 }
 
-fn gene_names(n: usize, is_mfprc: bool) -> Vec<String> {
-    if is_mfprc && n == mfprc_reservoir::GENE_COUNT {
-        (0..n)
-            .filter_map(mfprc_reservoir::Gene::from_index)
-            .map(|g| format!("{}{}", g.kind.symbol(), g.channel))
-            .collect()
-    } else {
-        (1..=n).map(|i| format!("x{i}")).collect()
-    }
-}
-
 fn write_individuals(path: &Path, inds: &[Individual], r: &RunResults) -> anyhow::Result<()> {
     let mut f = std::io::BufWriter::new(
         std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
@@ -103,7 +90,7 @@ fn write_individuals(path: &Path, inds: &[Individual], r: &RunResults) -> anyhow
     if mfprc {
         header.extend(["class_a", "class_b"].map(String::from));
     }
-    header.extend(gene_names(n, mfprc));
+    header.extend(mfprc_figures::gene_names(n, mfprc));
     writeln!(f, "{}", header.join(","))?;
     for i in inds {
         let mut row = vec![
@@ -147,7 +134,7 @@ pub fn write_results(r: &RunResults, out: &Path) -> anyhow::Result<()> {
     if mfprc {
         header.extend(["class_a", "class_b"].map(String::from));
     }
-    header.extend(gene_names(n, mfprc));
+    header.extend(mfprc_figures::gene_names(n, mfprc));
     writeln!(f, "{}", header.join(","))?;
     for e in &r.evaluations {
         let failure = e
@@ -180,25 +167,7 @@ pub fn write_results(r: &RunResults, out: &Path) -> anyhow::Result<()> {
     if mfprc {
         write_front_phenotypes(r, out)?;
     }
-    let title = if r.summary.name.is_empty() {
-        format!("run {}", r.summary.run_id)
-    } else {
-        format!("run {} {}", r.summary.run_id, r.summary.name)
-    };
-    let names = gene_names(n, mfprc);
-    let dirs = directions(&r.summary);
-    mfprc_figures::evolution_figures(
-        out,
-        &mfprc_figures::EvolutionData {
-            title: &title,
-            objective_names: &r.summary.objective_names,
-            directions: &dirs,
-            history: &r.summary.history,
-            population: &r.population,
-            evaluations: &r.evaluations,
-            gene_names: &names,
-        },
-    )?;
+    mfprc_figures::run_evolution_figures(out, r)?;
     Ok(())
 }
 

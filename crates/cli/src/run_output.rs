@@ -5,16 +5,17 @@ use mfprc_runs::{RunResults, RunState, RunSummary};
 
 use crate::watch::{directions, generation_line};
 
-/// A study run's state and how many closed loops ended in each attractor, for people.
+/// A study run's state and how many of its jobs ended in each attractor, for people.
 pub fn print_study(r: &RunResults) {
     let s = &r.summary;
     println!(
-        "study run {} `{}`: {}, {}/{} closed loops ({} from the cache)",
+        "study run {} `{}`: {}, {}/{} {} ({} from the cache)",
         s.run_id,
         s.name,
         s.state.as_str(),
         s.evaluations,
         s.evaluations_total,
+        s.job_noun(),
         s.cache_hits
     );
     if let Some(e) = &s.error {

@@ -231,7 +231,7 @@ pub fn bifurcation_examples(
     text.split(',')
         .map(|v| {
             let k: f64 = v.trim().parse().map_err(|_| {
-                anyhow::anyhow!("--examples must be k_act values `K1,K2,...` in N/m, got {v:?}")
+                anyhow::anyhow!("--examples must be k_act values `K1,K2,...` in N/m, got `{v}`")
             })?;
             let i = (0..values.len())
                 .min_by(|&a, &b| (values[a] - k).abs().total_cmp(&(values[b] - k).abs()))

@@ -53,14 +53,15 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
         .progress_chars("=> ")
     };
     let mut study = false;
-    let new_bar = |generation: u32, len: u64, study: bool| {
+    let mut jobs = "closed loops";
+    let new_bar = |generation: u32, len: u64, study: bool, jobs: &str| {
         let bar = if tty {
             ProgressBar::new(len)
         } else {
             ProgressBar::hidden()
         };
         if study {
-            bar.set_style(style("closed loops"));
+            bar.set_style(style(jobs));
             bar.set_prefix("study");
         } else {
             bar.set_style(style("evaluations"));
@@ -90,9 +91,10 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
                 names = summary.objective_names.clone();
                 dirs = directions(&summary);
                 study = summary.is_study();
+                jobs = summary.job_noun();
                 if study {
                     eprintln!(
-                        "run {} {:?}: {}/{} closed loops",
+                        "run {} `{}`: {}/{} {jobs}",
                         summary.run_id,
                         summary.name,
                         summary.evaluations,
@@ -100,7 +102,7 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
                     );
                 } else {
                     eprintln!(
-                        "run {} {:?}: generation {}/{}, {}/{} evaluations",
+                        "run {} `{}`: generation {}/{}, {}/{} evaluations",
                         summary.run_id,
                         summary.name,
                         summary.generation,
@@ -113,7 +115,12 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
                     eprintln!("{}", generation_line(h, &names, &dirs));
                 }
                 if !summary.state.is_terminal() {
-                    let b = new_bar(summary.generation, summary.population_size as u64, study);
+                    let b = new_bar(
+                        summary.generation,
+                        summary.population_size as u64,
+                        study,
+                        jobs,
+                    );
                     let told = summary
                         .evaluations
                         .saturating_sub(summary.population_size as u64 * summary.generation as u64);
@@ -128,7 +135,7 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
                     if let Some(b) = bar.take() {
                         b.finish_and_clear();
                     }
-                    bar = Some(new_bar(p.generation, p.total as u64, study));
+                    bar = Some(new_bar(p.generation, p.total as u64, study, jobs));
                     shown_generation = Some(p.generation);
                 }
                 if let Some(b) = &bar {

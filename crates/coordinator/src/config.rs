@@ -60,7 +60,7 @@ impl std::str::FromStr for LogFormat {
         match s {
             "human" => Ok(LogFormat::Human),
             "json" => Ok(LogFormat::Json),
-            _ => Err(format!("log format must be human or json, got {s:?}")),
+            _ => Err(format!("log format must be human or json, got `{s}`")),
         }
     }
 }

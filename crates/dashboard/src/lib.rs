@@ -1,6 +1,7 @@
 //! The coordinator's read-only web dashboard (`mfprc-coordinator --http ADDR`): runs and
 //! studies with their state and progress, live over server-sent events, objective curves and
-//! hypervolume per generation, the Pareto front with each candidate's genes, and study maps.
+//! hypervolume per generation, the Pareto front with each candidate's genes, and study maps;
+//! an evolution's figures as `mfprc export` draws them (SVG, from `mfprc-figures`).
 //!
 //! It has no data of its own: every answer comes from the coordinator's gRPC client service
 //! (`ClientService`), called in process, so the page shows exactly what `mfprc runs` /
@@ -28,6 +29,8 @@ use tokio::task::JoinHandle;
 
 const PAGE: &str = include_str!("../assets/dashboard.html");
 const LOGIN: &str = include_str!("../assets/login.html");
+/// The figures of an evolution, as `mfprc export` names them.
+const EVOLUTION_FIGURES: [&str; 4] = ["objectives", "hypervolume", "front", "genes"];
 /// Name of the cookie the login form sets.
 pub const COOKIE: &str = "mfprc_token";
 /// How often the event stream looks for changes.
@@ -101,6 +104,7 @@ fn router(state: AppState) -> Router {
             "/api/runs/{id}/candidates/{candidate}/replay",
             get(candidate_replay),
         )
+        .route("/api/runs/{id}/figures/{figure}", get(evolution_figure))
         .route("/api/workers", get(workers))
         .route("/api/events", get(events))
         .with_state(state)
@@ -205,6 +209,20 @@ fn finite(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
 }
 
+/// The hypervolume reference point of an evolution (its own or the default), in the
+/// objectives' own directions; null for a study or a spec without one.
+fn reference_point(spec_toml: &str) -> Value {
+    match mfprc_runs::RunSpec::from_toml_str(spec_toml) {
+        Ok(spec) => spec
+            .engine_config()
+            .reference_point
+            .map_or(Value::Null, |r| {
+                json!(r.into_iter().map(finite).collect::<Vec<_>>())
+            }),
+        Err(_) => Value::Null,
+    }
+}
+
 /// What an evolution evaluates: `mfprc` (also when `[evaluation]` names no kind) or the test
 /// problem's kind.
 fn evaluation_kind(spec_toml: &str) -> String {
@@ -237,6 +255,7 @@ fn run_json(run: &pb::Run, history: bool) -> Value {
         "error": run.error,
         "objective_names": run.objective_names,
         "evaluation": evaluation_kind(&run.spec_toml),
+        "reference_point": reference_point(&run.spec_toml),
     });
     if history {
         v["study"] = study;
@@ -411,6 +430,83 @@ fn bad_request(message: String) -> Response {
 /// A candidate of an MF-PRC run evaluated again here with the run's own config, as a 3D
 /// replay page (`mfprc reproduce --from RUN:ID --replay`, in the browser). The evaluation is
 /// deterministic, so the replay shows the loops the stored objectives came from.
+/// One of an evolution's figures (`objectives`, `hypervolume`, `front`, `genes`) as SVG, drawn
+/// by `mfprc-figures` from the run's results: the same figures `mfprc export` writes.
+async fn evolution_figure(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Path((id, figure)): Path<(u64, String)>,
+) -> Response {
+    if !authorised(state.token.as_deref(), &headers) {
+        return unauthorised();
+    }
+    let stem = figure.strip_suffix(".svg").unwrap_or(&figure).to_string();
+    if !EVOLUTION_FIGURES.contains(&stem.as_str()) {
+        return (
+            StatusCode::NOT_FOUND,
+            axum::Json(json!({
+                "error": format!("no figure `{figure}`; an evolution has {}", EVOLUTION_FIGURES.join(", "))
+            })),
+        )
+            .into_response();
+    }
+    let results = match state
+        .service
+        .get_results(tonic::Request::new(pb::GetResultsRequest {
+            run_id: id,
+            include_evaluations: true,
+        }))
+        .await
+    {
+        Ok(r) => r.into_inner(),
+        Err(e) => return status_response(&e),
+    };
+    let mut domain = match mfprc_runs::RunResults::try_from(&results) {
+        Ok(r) => r,
+        Err(e) => {
+            return (
+                StatusCode::SERVICE_UNAVAILABLE,
+                axum::Json(json!({"error": e.to_string()})),
+            )
+                .into_response();
+        }
+    };
+    if domain.summary.is_study() {
+        return (
+            StatusCode::NOT_FOUND,
+            axum::Json(json!({"error": format!("run {id} is a study; its figures are written by `mfprc study`")})),
+        )
+            .into_response();
+    }
+    domain.evaluations = results
+        .evaluations
+        .iter()
+        .map(|e| mfprc_proto::convert::evaluation_from_pb(id, e))
+        .collect();
+    let drawn = tokio::task::spawn_blocking(move || {
+        mfprc_figures::run_evolution_figure_svg(&stem, &domain)
+    })
+    .await;
+    match drawn {
+        Ok(Ok(Some(svg))) => ([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response(),
+        Ok(Ok(None)) => (
+            StatusCode::NOT_FOUND,
+            axum::Json(json!({"error": format!("run {id} has no {figure} figure (yet)")})),
+        )
+            .into_response(),
+        Ok(Err(e)) => (
+            StatusCode::INTERNAL_SERVER_ERROR,
+            axum::Json(json!({"error": e.to_string()})),
+        )
+            .into_response(),
+        Err(e) => (
+            StatusCode::INTERNAL_SERVER_ERROR,
+            axum::Json(json!({"error": e.to_string()})),
+        )
+            .into_response(),
+    }
+}
+
 async fn candidate_replay(
     State(state): State<AppState>,
     headers: HeaderMap,

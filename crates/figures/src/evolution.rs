@@ -1,11 +1,11 @@
-//! Figures of an evolution (paper Fig. 4), drawn with the same panels as the studies:
-//! each objective's population mean +- std and best per generation (Fig. 4d), the
+//! Figures of an evolution (the paper's Fig. 2), drawn with the same panels as the studies:
+//! each objective's population mean +- std and best per generation (Fig. 2(d)), the
 //! hypervolume per generation, the final population's objectives as pairwise scatter plots
 //! coloured by non-domination rank, and each gene's spread per generation (over the
 //! candidates evaluated in that generation).
 
 use mfprc_nsga2::{Direction, GenerationStats, Individual};
-use mfprc_runs::EvaluationRecord;
+use mfprc_runs::{EvaluationRecord, RunResults, RunSpec};
 
 use std::path::Path;
 
@@ -25,6 +25,55 @@ pub struct EvolutionData<'a> {
     pub population: &'a [Individual],
     pub evaluations: &'a [EvaluationRecord],
     pub gene_names: &'a [String],
+}
+
+/// The names of a run's genes: the 16 Lissajous parameters of an MF-PRC phenotype
+/// (`a1`, `omega1`, ...), else `x1`, `x2`, ...
+pub fn gene_names(n: usize, is_mfprc: bool) -> Vec<String> {
+    if is_mfprc && n == mfprc_reservoir::GENE_COUNT {
+        (0..n)
+            .filter_map(mfprc_reservoir::Gene::from_index)
+            .map(|g| format!("{}{}", g.kind.symbol(), g.channel))
+            .collect()
+    } else {
+        (1..=n).map(|i| format!("x{i}")).collect()
+    }
+}
+
+/// A run's evolution figures from its results (what `mfprc export` and `mfprc evolve` write,
+/// and the dashboard serves): the title names the run, directions come from its spec.
+fn with_run_data<T>(results: &RunResults, draw: impl FnOnce(&EvolutionData) -> T) -> T {
+    let s = &results.summary;
+    let title = if s.name.is_empty() {
+        format!("run {}", s.run_id)
+    } else {
+        format!("run {} {}", s.run_id, s.name)
+    };
+    let directions = RunSpec::from_toml_str(&s.spec_toml)
+        .map(|spec| spec.engine_config().directions)
+        .unwrap_or_default();
+    let is_mfprc = s.objective_names.first().map(String::as_str) == Some("locomotion");
+    let n = results.evaluations.first().map_or(0, |e| e.genes.len());
+    let names = gene_names(n, is_mfprc);
+    draw(&EvolutionData {
+        title: &title,
+        objective_names: &s.objective_names,
+        directions: &directions,
+        history: &s.history,
+        population: &results.population,
+        evaluations: &results.evaluations,
+        gene_names: &names,
+    })
+}
+
+/// [`evolution_figures`] of a run's results.
+pub fn run_evolution_figures(dir: &Path, results: &RunResults) -> Result<Vec<&'static str>> {
+    with_run_data(results, |d| evolution_figures(dir, d))
+}
+
+/// [`evolution_figure_svg`] of a run's results.
+pub fn run_evolution_figure_svg(stem: &str, results: &RunResults) -> Result<Option<String>> {
+    with_run_data(results, |d| evolution_figure_svg(stem, d))
 }
 
 /// Most genes drawn in the gene figure (the first ones; all 16 of an MF-PRC phenotype).
@@ -57,7 +106,7 @@ fn evolution_figures_to(out: &mut Output, d: &EvolutionData) -> Result<Vec<&'sta
     let generation = |s: &GenerationStats| s.generation as f64;
     // Integer tick labels only where ticks fall on whole generations.
     let integer_generations = d.history.len() > 6;
-    // Fig. 4(d): mean +- std and best of each objective.
+    // Fig. 2(d): mean +- std and best of each objective.
     let mut panels = Vec::new();
     for (i, name) in d.objective_names.iter().enumerate() {
         let stats: Vec<(f64, &mfprc_nsga2::ObjectiveStats)> = d
@@ -105,7 +154,7 @@ fn evolution_figures_to(out: &mut Output, d: &EvolutionData) -> Result<Vec<&'sta
         "objectives",
         &Grid {
             title: format!(
-                "{}: objectives of the population per generation (cf. paper Fig. 4d)",
+                "{}: objectives of the population per generation (cf. the paper's Fig. 2(d))",
                 d.title
             ),
             rows: vec![Row {
@@ -123,6 +172,8 @@ fn evolution_figures_to(out: &mut Output, d: &EvolutionData) -> Result<Vec<&'sta
         .filter_map(|s| Some((generation(s), s.hypervolume?)))
         .collect();
     if !hv.is_empty() {
+        // Zero is the right value until a front point dominates the reference point; say so.
+        let all_zero = hv.iter().all(|&(_, v)| v == 0.0);
         let mut curve = Curve::line("hypervolume", hv, COLOR_A);
         curve.width = 2;
         out.put_panel(
@@ -132,7 +183,11 @@ fn evolution_figures_to(out: &mut Output, d: &EvolutionData) -> Result<Vec<&'sta
                 d.title
             ),
             Panel {
-                title: String::new(),
+                title: if all_zero {
+                    "0 in every generation: no front point dominates the reference point yet".into()
+                } else {
+                    String::new()
+                },
                 x_label: "generation".into(),
                 y_label: "hypervolume".into(),
                 curves: vec![curve],

@@ -27,7 +27,10 @@ mod touch;
 pub use basin::basin_figures;
 pub use chart::{Chart, PALETTE, Series, register_font, save as save_chart};
 pub use error::{FigureError, Result};
-pub use evolution::{EvolutionData, evolution_figure_svg, evolution_figures};
+pub use evolution::{
+    EvolutionData, evolution_figure_svg, evolution_figures, gene_names, run_evolution_figure_svg,
+    run_evolution_figures,
+};
 pub use faces::{faces_figures, persistence_figures};
 pub use reproduce::{EvaluationTrace, reproduce_figures};
 pub use spectra::{

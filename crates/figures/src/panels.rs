@@ -302,6 +302,8 @@ impl Output<'_> {
 
 /// The SVG text of `figure`.
 pub(crate) fn render_svg<F: Figure>(figure: &F) -> Result<String> {
+    // Text is laid out with the embedded font, SVG or not.
+    crate::chart::register_font();
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, figure.size()).into_drawing_area();

@@ -93,7 +93,7 @@ impl Direction {
 
 /// A named set of operator settings, or a custom one.
 ///
-/// * [`Preset::Paper`]: the paper's DEAP 1.4.4 setup, see [`Algorithm::paper`].
+/// * [`Preset::Paper`]: the paper's DEAP setup (as DEAP 1.4.4 runs it), see [`Algorithm::paper`].
 /// * [`Preset::Default`]: this crate's stronger default, see [`Algorithm::recommended`].
 /// * [`Preset::Custom`]: any [`Algorithm`] (e.g. the paper's loop with uniform crossover).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -213,7 +213,7 @@ pub struct Algorithm {
 }
 
 impl Algorithm {
-    /// The paper's setup (Appendix B) in DEAP 1.4.4 semantics: uniform random mating, `varOr`
+    /// The paper's setup (Appendix B; the paper names no DEAP version) in DEAP 1.4.4 semantics: uniform random mating, `varOr`
     /// with crossover probability 0.7 and mutation probability 0.3, bounded SBX with
     /// `eta = 20` (DEAP's per-gene probability 0.5), uniform resampling of each gene with
     /// probability `1 / n`, no duplicate elimination, `selNSGA2` survival.

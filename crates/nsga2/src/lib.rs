@@ -26,7 +26,7 @@
 //! # assert_eq!(again.population(), engine.population());
 //! ```
 //!
-//! Presets ([`Preset`]): `Paper` is the paper's DEAP 1.4.4 loop ([`Algorithm::paper`]),
+//! Presets ([`Preset`]): `Paper` is the paper's DEAP loop (as DEAP 1.4.4 runs it) ([`Algorithm::paper`]),
 //! `Default` this crate's stronger setting ([`Algorithm::recommended`]); see the crate's
 //! README for what each does and the measurements behind the choice.
 

@@ -1,5 +1,5 @@
 //! Wall time of one full phenotype evaluation: 2 x 20 000 open-loop plus 2 x 20 000
-//! closed-loop control steps (800 000 physics steps), ridge fit and all metrics, for Table 2's
+//! closed-loop control steps (800 000 physics steps), ridge fit and all metrics, for the paper's Table 1
 //! phenotype; on one core, and with targets A and B side by side on two threads
 //! (`Evaluator::set_parallel_targets`, what `mfprc reproduce` does on a free second core).
 //! Slow by nature: 10 samples of about 2-4 s each.

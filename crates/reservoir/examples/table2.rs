@@ -1,4 +1,4 @@
-//! One full-length evaluation of Table 2's phenotype, printed as JSON with its wall time:
+//! One full-length evaluation of the paper's Table 1 phenotype, printed as JSON with its wall time:
 //! `cargo run --release -p mfprc-reservoir --example table2 [steps]`.
 
 use mfprc_reservoir::{EvalConfig, Phenotype, evaluate};

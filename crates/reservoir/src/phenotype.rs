@@ -228,7 +228,8 @@ pub struct Phenotype {
 }
 
 impl Phenotype {
-    /// The paper's Table 2 phenotype (Generation 73), the one the reference results use.
+    /// The paper's Table 1 phenotype (Generation 73), the one the reference results use (named
+    /// `table2` for the results folder and subject name it has always had).
     pub fn table2() -> Self {
         Phenotype {
             a: [0.2563, 0.2264, 0.2626, 0.01001],

@@ -73,6 +73,18 @@ impl RunSummary {
     pub fn is_study(&self) -> bool {
         self.objective_names == crate::study_run::StudyRun::objective_names()
     }
+
+    /// A study's kind, read from its spec (`None` for an evolution).
+    pub fn study_kind(&self) -> Option<mfprc_attractor::StudyKind> {
+        let table: toml::Table = toml::from_str(&self.spec_toml).ok()?;
+        table.get("study")?.get("kind")?.clone().try_into().ok()
+    }
+
+    /// What a study's jobs are, for people: "open-loop drives" (`touch`) or "closed loops".
+    pub fn job_noun(&self) -> &'static str {
+        self.study_kind()
+            .map_or("closed loops", mfprc_attractor::StudyKind::job_noun)
+    }
 }
 
 /// Something that happened to a run.

@@ -102,7 +102,7 @@ impl RunPlan {
             return Err(SpecError::new(
                 "subject",
                 format!(
-                    "must be the subject's SHA-256 as 64 hex digits, got {:?}",
+                    "must be the subject's SHA-256 as 64 hex digits, got `{}`",
                     parsed.subject
                 ),
             ));

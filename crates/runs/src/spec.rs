@@ -262,7 +262,7 @@ impl RunSpec {
                     return Err(SpecError::new(
                         "evaluation.problem",
                         format!(
-                            "must be one of {}, got {:?}",
+                            "must be one of {}, got `{}`",
                             mfprc_nsga2::problems::PROBLEM_NAMES.join(", "),
                             tp.problem
                         ),

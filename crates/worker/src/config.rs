@@ -147,7 +147,7 @@ impl WorkerConfig {
         if !matches!(self.log_format.as_str(), "human" | "json") {
             return Err(ConfigError::Invalid {
                 field: "log_format",
-                reason: format!("must be human or json, got {:?}", self.log_format),
+                reason: format!("must be human or json, got `{}`", self.log_format),
             });
         }
         if let Some(t) = &self.tls

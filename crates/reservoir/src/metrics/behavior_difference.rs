@@ -21,7 +21,7 @@
 //! for spiky signals) adds no information, while it down-weights exactly the dimensions with
 //! sharp transients (contacts) that distinguish gaits; the plain RMSE of z-scores is also the
 //! reading closest to the paper's "NRMSE between z_A(t) and z_B(t + dt)". The reference
-//! reports both for Table 2 (`rmse` 1.4121, `range_norm` 0.3310, both at shift 152), and both
+//! reports both for the paper's Table 1 phenotype (`rmse` 1.4121, `range_norm` 0.3310, both at shift 152), and both
 //! are always computed here.
 //!
 //! # Computation
