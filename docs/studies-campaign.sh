@@ -5,7 +5,7 @@ set -u
 M=./target/release/mfprc
 R=results/studies
 log() { echo "[$(date +%T)] $*"; }
-log "the evolution the evolved subject comes from (425 s)"
+log "the evolution the evolved subject comes from (265 s before the physics work)"
 $M evolve --population 32 --generations 10 --steps 5000 --preset default --seed 1 --out results/evolve-p32g10
 log "screening its (A, B) candidates: retrained with T = 20 000, 80 000 closed-loop steps"
 for c in 261 86 77 50 199 236; do
