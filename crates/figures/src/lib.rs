@@ -25,7 +25,6 @@ mod tests;
 mod touch;
 
 pub use basin::basin_figures;
-pub use chart::{Chart, PALETTE, Series, register_font, save as save_chart};
 pub use error::{FigureError, Result};
 pub use evolution::{
     EvolutionData, evolution_figure_svg, evolution_figures, gene_names, run_evolution_figure_svg,
