@@ -5,7 +5,6 @@ use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 use mfprc_proto::client::{ClientTls, connect};
-use mfprc_proto::convert::evaluation_from_pb;
 use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_runs::RunResults;
 
@@ -99,11 +98,6 @@ pub async fn fetch_results(
         .await
         .map_err(status_error)?
         .into_inner();
-    let mut results = RunResults::try_from(&r)?;
-    results.evaluations = r
-        .evaluations
-        .iter()
-        .map(|e| evaluation_from_pb(run_id, e))
-        .collect();
-    Ok(results)
+    // The conversion carries the evaluations too.
+    Ok(RunResults::try_from(&r)?)
 }

@@ -70,7 +70,8 @@ impl ResultsJson {
                     worker_id: e.worker_id.clone(),
                     duration_s: e.duration_s,
                     cached: e.cached,
-                    classes: (s.objective_names.first().map(String::as_str) == Some("locomotion"))
+                    classes: s
+                        .is_mfprc()
                         .then(|| closed_loop_classes(&e.diagnostics_json)),
                 })
                 .collect(),
@@ -83,8 +84,7 @@ fn write_individuals(path: &Path, inds: &[Individual], r: &RunResults) -> anyhow
         std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
     );
     let n = inds.first().map_or(0, |i| i.genes.len());
-    let mfprc =
-        r.summary.objective_names.len() == 3 && r.summary.objective_names[0] == "locomotion";
+    let mfprc = r.summary.is_mfprc();
     let mut header = vec!["candidate_id".to_string(), "rank".into(), "crowding".into()];
     header.extend(r.summary.objective_names.iter().cloned());
     if mfprc {
@@ -119,7 +119,7 @@ pub fn write_results(r: &RunResults, out: &Path) -> anyhow::Result<()> {
         std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
     );
     let n = r.evaluations.first().map_or(0, |e| e.genes.len());
-    let mfprc = r.summary.objective_names.first().map(String::as_str) == Some("locomotion");
+    let mfprc = r.summary.is_mfprc();
     let mut header: Vec<String> = [
         "candidate_id",
         "generation",

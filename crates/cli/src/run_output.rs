@@ -3,7 +3,7 @@
 
 use mfprc_runs::{RunResults, RunState, RunSummary};
 
-use crate::watch::{directions, generation_line};
+use crate::watch::generation_line;
 
 /// A study run's state and how many of its jobs ended in each attractor, for people.
 pub fn print_study(r: &RunResults) {
@@ -50,7 +50,10 @@ pub fn print_summary(s: &RunSummary) {
         println!("error: {e}");
     }
     if let Some(h) = s.history.last() {
-        println!("{}", generation_line(h, &s.objective_names, &directions(s)));
+        println!(
+            "{}",
+            generation_line(h, &s.objective_names, &s.directions())
+        );
     }
     if s.state == RunState::Finished {
         println!("population digest {}", s.population_digest);

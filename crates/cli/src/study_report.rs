@@ -3,7 +3,9 @@
 //! figures (basin levels, post-learning maps and bifurcation slices) built from the rows in
 //! job order.
 
-use mfprc_attractor::{InitialCondition, StudyCost, StudyKind, StudySpec, class_code};
+use mfprc_attractor::{
+    InitialCondition, SECONDS_PER_STEP, StudyCost, StudyKind, StudySpec, class_code,
+};
 
 use crate::study_files::{StudyRow, opt};
 use mfprc_figures::BasinLevel;
@@ -12,6 +14,8 @@ use mfprc_figures::BasinLevel;
 /// seconds / slots.
 pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>, train_steps: usize) -> String {
     let cost = StudyCost::of(spec, 1, train_steps);
+    // The model's basis, as measured (crates/attractor/src/study_plan.rs).
+    let per_80k = SECONDS_PER_STEP * 80_000.0;
     let (jobs, per_job, total) = (cost.jobs, cost.seconds_per_job(), cost.seconds);
     let human = |s: f64| {
         if s < 120.0 {
@@ -24,11 +28,11 @@ pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>, train_steps: usize) -
     };
     match slots {
         Some(n) => format!(
-            "cost estimate: {jobs} jobs x ~{per_job:.1} s / {n} at once = ~{} (at 4.2 s per 80 000 steps per core, measured on a 2-core machine)",
+            "cost estimate: {jobs} jobs x ~{per_job:.1} s / {n} at once = ~{} (at {per_80k:.1} s per 80 000 steps per core, measured on a 2-core machine)",
             human(total / f64::from(n.max(1)))
         ),
         None => format!(
-            "cost estimate: {jobs} jobs x ~{per_job:.1} s = ~{} of worker time, divided by the cluster's slots (at 4.2 s per 80 000 steps per core)",
+            "cost estimate: {jobs} jobs x ~{per_job:.1} s = ~{} of worker time, divided by the cluster's slots (at {per_80k:.1} s per 80 000 steps per core)",
             human(total)
         ),
     }

@@ -6,15 +6,9 @@ use std::io::IsTerminal;
 use indicatif::{ProgressBar, ProgressStyle};
 use mfprc_nsga2::{Direction, GenerationStats};
 use mfprc_proto::{CoordinatorClient, pb};
-use mfprc_runs::{RunSpec, RunSummary};
+use mfprc_runs::RunSummary;
 
 use crate::cli_error::{EXIT_DISCONNECTED, exit, status_error};
-
-pub fn directions(summary: &RunSummary) -> Vec<Direction> {
-    RunSpec::from_toml_str(&summary.spec_toml)
-        .map(|s| s.engine_config().directions)
-        .unwrap_or_default()
-}
 
 /// One line per completed generation: best and mean of each objective, front size, HV.
 pub fn generation_line(stats: &GenerationStats, names: &[String], dirs: &[Direction]) -> String {
@@ -89,7 +83,7 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
             Some(pb::run_event::Event::Snapshot(run)) => {
                 let summary = RunSummary::try_from(&run)?;
                 names = summary.objective_names.clone();
-                dirs = directions(&summary);
+                dirs = summary.directions();
                 study = summary.is_study();
                 jobs = summary.job_noun();
                 if study {

@@ -255,9 +255,9 @@ fn run_json(run: &pb::Run, history: bool) -> Value {
         "error": run.error,
         "objective_names": run.objective_names,
         "evaluation": evaluation_kind(&run.spec_toml),
-        "reference_point": reference_point(&run.spec_toml),
     });
     if history {
+        v["reference_point"] = reference_point(&run.spec_toml);
         v["study"] = study;
         v["spec_toml"] = json!(run.spec_toml);
         v["history"] = run
@@ -295,7 +295,7 @@ fn status_response(e: &tonic::Status) -> Response {
         tonic::Code::InvalidArgument => StatusCode::BAD_REQUEST,
         _ => StatusCode::SERVICE_UNAVAILABLE,
     };
-    (code, axum::Json(json!({"error": e.message()}))).into_response()
+    json_error(code, e.message().to_string())
 }
 
 /// The registered workers: leases held, results accepted, throughput, last heard from.
@@ -419,17 +419,15 @@ struct EventsQuery {
     max_s: Option<u64>,
 }
 
-fn bad_request(message: String) -> Response {
-    (
-        StatusCode::BAD_REQUEST,
-        axum::Json(json!({"error": message})),
-    )
-        .into_response()
+/// `{"error": message}` with `code`: how every route answers what it cannot do.
+fn json_error(code: StatusCode, message: String) -> Response {
+    (code, axum::Json(json!({"error": message}))).into_response()
 }
 
-/// A candidate of an MF-PRC run evaluated again here with the run's own config, as a 3D
-/// replay page (`mfprc reproduce --from RUN:ID --replay`, in the browser). The evaluation is
-/// deterministic, so the replay shows the loops the stored objectives came from.
+fn bad_request(message: String) -> Response {
+    json_error(StatusCode::BAD_REQUEST, message)
+}
+
 /// One of an evolution's figures (`objectives`, `hypervolume`, `front`, `genes`) as SVG, drawn
 /// by `mfprc-figures` from the run's results: the same figures `mfprc export` writes.
 async fn evolution_figure(
@@ -442,13 +440,13 @@ async fn evolution_figure(
     }
     let stem = figure.strip_suffix(".svg").unwrap_or(&figure).to_string();
     if !EVOLUTION_FIGURES.contains(&stem.as_str()) {
-        return (
+        return json_error(
             StatusCode::NOT_FOUND,
-            axum::Json(json!({
-                "error": format!("no figure `{figure}`; an evolution has {}", EVOLUTION_FIGURES.join(", "))
-            })),
-        )
-            .into_response();
+            format!(
+                "no figure `{figure}`; an evolution has {}",
+                EVOLUTION_FIGURES.join(", ")
+            ),
+        );
     }
     let results = match state
         .service
@@ -461,52 +459,34 @@ async fn evolution_figure(
         Ok(r) => r.into_inner(),
         Err(e) => return status_response(&e),
     };
-    let mut domain = match mfprc_runs::RunResults::try_from(&results) {
+    let domain = match mfprc_runs::RunResults::try_from(&results) {
         Ok(r) => r,
-        Err(e) => {
-            return (
-                StatusCode::SERVICE_UNAVAILABLE,
-                axum::Json(json!({"error": e.to_string()})),
-            )
-                .into_response();
-        }
+        Err(e) => return json_error(StatusCode::SERVICE_UNAVAILABLE, e.to_string()),
     };
     if domain.summary.is_study() {
-        return (
+        return json_error(
             StatusCode::NOT_FOUND,
-            axum::Json(json!({"error": format!("run {id} is a study; its figures are written by `mfprc study`")})),
-        )
-            .into_response();
+            format!("run {id} is a study; its figures are written by `mfprc study`"),
+        );
     }
-    domain.evaluations = results
-        .evaluations
-        .iter()
-        .map(|e| mfprc_proto::convert::evaluation_from_pb(id, e))
-        .collect();
     let drawn = tokio::task::spawn_blocking(move || {
         mfprc_figures::run_evolution_figure_svg(&stem, &domain)
     })
     .await;
     match drawn {
         Ok(Ok(Some(svg))) => ([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response(),
-        Ok(Ok(None)) => (
+        Ok(Ok(None)) => json_error(
             StatusCode::NOT_FOUND,
-            axum::Json(json!({"error": format!("run {id} has no {figure} figure (yet)")})),
-        )
-            .into_response(),
-        Ok(Err(e)) => (
-            StatusCode::INTERNAL_SERVER_ERROR,
-            axum::Json(json!({"error": e.to_string()})),
-        )
-            .into_response(),
-        Err(e) => (
-            StatusCode::INTERNAL_SERVER_ERROR,
-            axum::Json(json!({"error": e.to_string()})),
-        )
-            .into_response(),
+            format!("run {id} has no {figure} figure (yet)"),
+        ),
+        Ok(Err(e)) => json_error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
+        Err(e) => json_error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
     }
 }
 
+/// A candidate of an MF-PRC run evaluated again here with the run's own config, as a 3D
+/// replay page (`mfprc reproduce --from RUN:ID --replay`, in the browser). The evaluation is
+/// deterministic, so the replay shows the loops the stored objectives came from.
 async fn candidate_replay(
     State(state): State<AppState>,
     headers: HeaderMap,
@@ -532,13 +512,10 @@ async fn candidate_replay(
         .chain(&results.population)
         .find(|i| i.candidate_id == candidate)
     else {
-        return (
+        return json_error(
             StatusCode::NOT_FOUND,
-            axum::Json(json!({"error": format!(
-                "run {id} has no candidate {candidate} in its front or population"
-            )})),
-        )
-            .into_response();
+            format!("run {id} has no candidate {candidate} in its front or population"),
+        );
     };
     let spec_toml = results.run.map(|r| r.spec_toml).unwrap_or_default();
     let spec = match mfprc_runs::RunSpec::from_toml_str(&spec_toml) {

@@ -5,7 +5,7 @@
 //! candidates evaluated in that generation).
 
 use mfprc_nsga2::{Direction, GenerationStats, Individual};
-use mfprc_runs::{EvaluationRecord, RunResults, RunSpec};
+use mfprc_runs::{EvaluationRecord, RunResults};
 
 use std::path::Path;
 
@@ -49,12 +49,9 @@ fn with_run_data<T>(results: &RunResults, draw: impl FnOnce(&EvolutionData) -> T
     } else {
         format!("run {} {}", s.run_id, s.name)
     };
-    let directions = RunSpec::from_toml_str(&s.spec_toml)
-        .map(|spec| spec.engine_config().directions)
-        .unwrap_or_default();
-    let is_mfprc = s.objective_names.first().map(String::as_str) == Some("locomotion");
+    let directions = s.directions();
     let n = results.evaluations.first().map_or(0, |e| e.genes.len());
-    let names = gene_names(n, is_mfprc);
+    let names = gene_names(n, s.is_mfprc());
     draw(&EvolutionData {
         title: &title,
         objective_names: &s.objective_names,

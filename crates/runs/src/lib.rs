@@ -20,5 +20,7 @@ pub use run::{
     EvaluationRecord, RunEvent, RunId, RunResults, RunState, RunSummary, population_digest,
 };
 pub use run_plan::RunPlan;
-pub use spec::{EvaluationSpec, EvolutionSpec, RunSpec, SpecError, TestProblemSpec};
+pub use spec::{
+    EvaluationSpec, EvolutionSpec, MFPRC_OBJECTIVES, RunSpec, SpecError, TestProblemSpec,
+};
 pub use study_run::{MAX_STUDY_JOBS, StudyRun};

@@ -74,6 +74,19 @@ impl RunSummary {
         self.objective_names == crate::study_run::StudyRun::objective_names()
     }
 
+    /// Whether the run evolves MF-PRC phenotypes (its objectives are F1, F2, F3).
+    pub fn is_mfprc(&self) -> bool {
+        self.objective_names == crate::spec::MFPRC_OBJECTIVES
+    }
+
+    /// Whether each objective is maximised or minimised, from the run's spec (empty for a
+    /// study or a spec that does not parse).
+    pub fn directions(&self) -> Vec<mfprc_nsga2::Direction> {
+        crate::spec::RunSpec::from_toml_str(&self.spec_toml)
+            .map(|s| s.engine_config().directions)
+            .unwrap_or_default()
+    }
+
     /// A study's kind, read from its spec (`None` for an evolution).
     pub fn study_kind(&self) -> Option<mfprc_attractor::StudyKind> {
         let table: toml::Table = toml::from_str(&self.spec_toml).ok()?;

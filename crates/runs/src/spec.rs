@@ -26,6 +26,9 @@ use mfprc_reservoir::{EvalConfig, Fitness};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+/// The names of an MF-PRC evolution's three objectives (F1, F2, F3), in order.
+pub const MFPRC_OBJECTIVES: [&str; 3] = ["locomotion", "behavior_difference", "reconstruction"];
+
 /// Largest population a run may ask for.
 pub const MAX_POPULATION: usize = 100_000;
 /// Most generations a run may ask for.
@@ -332,9 +335,7 @@ impl RunSpec {
     /// The objectives' names, in order.
     pub fn objective_names(&self) -> Vec<String> {
         match &self.evaluation {
-            EvaluationSpec::Mfprc(_) => ["locomotion", "behavior_difference", "reconstruction"]
-                .map(String::from)
-                .to_vec(),
+            EvaluationSpec::Mfprc(_) => MFPRC_OBJECTIVES.map(String::from).to_vec(),
             EvaluationSpec::TestProblem(_) => {
                 (1..=self.n_objectives()).map(|i| format!("f{i}")).collect()
             }
