@@ -22,6 +22,7 @@ use mfprc_tensegrity::{Observation, Robot, TouchCounter};
 use crate::closed_loop_result::{ClosedLoopDivergence, ClosedLoopResult, TracePoint};
 use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, MAX_EXTREMA, bad};
 use crate::drive::{NoStart, Start, prepare};
+use crate::early_stop::{Detector, Identified};
 use crate::observer::ClosedLoopObserver;
 use crate::subject::Subject;
 
@@ -74,6 +75,36 @@ pub fn run_closed_loop_observed(
     scratch: &mut ClosedLoopScratch,
     observer: &mut dyn ClosedLoopObserver,
 ) -> Result<ClosedLoopResult, ClosedLoopError> {
+    run(subject, spec, scratch, observer, false).map(|(result, _)| result)
+}
+
+/// The validation of early identification: the loop run its full length, and the result
+/// early identification gives from the same steps (the full one when it identified nothing),
+/// with `spec.early_stop`'s parameters (the defaults if None). Costs one full-length loop: the
+/// early result is what `--early-stop` computes, since it is a function of the steps before it.
+pub fn run_closed_loop_shadowed(
+    subject: &Subject,
+    spec: &ClosedLoopSpec,
+    scratch: &mut ClosedLoopScratch,
+) -> Result<(ClosedLoopResult, ClosedLoopResult), ClosedLoopError> {
+    let spec = ClosedLoopSpec {
+        early_stop: Some(spec.early_stop.unwrap_or_default()),
+        ..spec.clone()
+    };
+    let (full, early) = run(subject, &spec, scratch, &mut (), true)?;
+    let early = early.unwrap_or_else(|| full.clone());
+    Ok((full, early))
+}
+
+/// Both public entry points; `shadow`: run the full length and also return what early
+/// identification gave (None: it identified nothing).
+fn run(
+    subject: &Subject,
+    spec: &ClosedLoopSpec,
+    scratch: &mut ClosedLoopScratch,
+    observer: &mut dyn ClosedLoopObserver,
+    shadow: bool,
+) -> Result<(ClosedLoopResult, Option<ClosedLoopResult>), ClosedLoopError> {
     spec.validate()?;
     if let Some(k) = spec.retrain {
         // Pre-learning: the whole training again on the changed body, then this loop.
@@ -84,27 +115,33 @@ pub fn run_closed_loop_observed(
             retrain: None,
             ..spec.clone()
         };
-        let mut result = match Subject::train(
+        let (mut result, mut early) = match Subject::train(
             subject.source.clone(),
             &subject.phenotype,
             &config,
             &mut mfprc_reservoir::Evaluator::new().with_parallel_targets(scratch.parallel_training),
             &mut (),
         ) {
-            Ok(retrained) => run_closed_loop_observed(&retrained, &inner, scratch, observer)?,
-            Err(e) => ClosedLoopResult {
-                diverged: Some(ClosedLoopDivergence {
-                    step: 0,
-                    reason: format!(
-                        "retraining with k_pas {} and k_act {} failed: {e}",
-                        k.passive, k.actuator
-                    ),
-                }),
-                ..ClosedLoopResult::before_any_step(&inner)
-            },
+            Ok(retrained) => run(&retrained, &inner, scratch, observer, shadow)?,
+            Err(e) => (
+                ClosedLoopResult {
+                    diverged: Some(ClosedLoopDivergence {
+                        step: 0,
+                        reason: format!(
+                            "retraining with k_pas {} and k_act {} failed: {e}",
+                            k.passive, k.actuator
+                        ),
+                    }),
+                    ..ClosedLoopResult::before_any_step(&inner)
+                },
+                None,
+            ),
         };
         result.retrain = Some(k);
-        return Ok(result);
+        if let Some(e) = &mut early {
+            e.retrain = Some(k);
+        }
+        return Ok((result, early));
     }
     let mut start = match prepare(subject, spec, observer) {
         Ok(start) => start,
@@ -114,16 +151,14 @@ pub fn run_closed_loop_observed(
             reason,
             physics_steps,
         }) => {
-            return Ok(ClosedLoopResult::drive_diverged(
-                spec,
-                step,
-                reason,
-                physics_steps,
+            return Ok((
+                ClosedLoopResult::drive_diverged(spec, step, reason, physics_steps),
+                None,
             ));
         }
     };
     if spec.steps == 0 {
-        return Ok(ClosedLoopResult::drive_only(spec, start));
+        return Ok((ClosedLoopResult::drive_only(spec, start), None));
     }
     let ic_physics = start.physics_steps;
     let drive_touch = std::mem::take(&mut start.drive_touch);
@@ -137,7 +172,7 @@ pub fn run_closed_loop_observed(
     };
     let (previous, first_step, ic_face) = (start.previous, start.first_step, start.bottom_face);
     observer.closed_loop_start(false);
-    let mut result = closed_loop(
+    let (mut result, mut early) = closed_loop(
         subject,
         spec,
         start.robot,
@@ -145,13 +180,15 @@ pub fn run_closed_loop_observed(
         bounds,
         scratch,
         observer,
+        shadow,
     );
     let mut physics = result.physics_steps;
     if let (Some(_), Some((clip, snapshot))) = (&result.diverged, rerun) {
         let robot =
             Robot::restore(&snapshot).map_err(|e| bad("initial", format!("snapshot: {e}")))?;
         observer.closed_loop_start(true);
-        result = closed_loop(
+        let first_early = early.take();
+        let (rerun_result, rerun_early) = closed_loop(
             subject,
             spec,
             robot,
@@ -159,45 +196,126 @@ pub fn run_closed_loop_observed(
             Some(clip),
             scratch,
             observer,
+            shadow,
         );
+        result = rerun_result;
         physics += result.physics_steps;
         result.clip_triggered = true;
+        // Identified before the unclipped loop diverged: early stopping would not have rerun.
+        early = match first_early {
+            Some(e) => Some(e),
+            None => rerun_early.map(|(mut e, ring)| {
+                e.physics_steps += physics - result.physics_steps;
+                e.clip_triggered = true;
+                (e, ring)
+            }),
+        };
     }
-    result.clipping = spec.clipping;
-    result.initial_bottom_face = ic_face;
-    result.physics_steps = physics + ic_physics;
-    result.drive_touch = drive_touch;
     let targets = Target::pair(&subject.phenotype);
-    if result.diverged.is_none() && !scratch.outputs.is_empty() {
-        let ring = scratch.outputs.make_contiguous();
-        let ring_start = first_step as i64 + (result.steps - ring.len()) as i64;
-        result.classification = classify(
-            ring,
-            ring_start,
-            &targets[0],
-            &targets[1],
-            &subject.config.classifier,
-            &mut scratch.metrics,
-        )
-        .ok();
-    }
+    let finish = |result: &mut ClosedLoopResult,
+                  physics: u64,
+                  ring: &[[f64; 2]],
+                  metrics: &mut MetricScratch| {
+        result.clipping = spec.clipping;
+        result.initial_bottom_face = ic_face;
+        result.physics_steps = physics + ic_physics;
+        result.drive_touch = drive_touch.clone();
+        if result.diverged.is_none() && !ring.is_empty() {
+            let ring_start = first_step as i64 + (result.steps - ring.len()) as i64;
+            result.classification = classify(
+                ring,
+                ring_start,
+                &targets[0],
+                &targets[1],
+                &subject.config.classifier,
+                metrics,
+            )
+            .ok();
+        }
+        let extrema = &ring[ring.len().saturating_sub(spec.extrema_window)..];
+        for w in extrema.windows(3) {
+            let (a, b, c) = (w[0][0], w[1][0], w[2][0]);
+            if a < b && b >= c && result.y1_maxima.len() < MAX_EXTREMA {
+                result.y1_maxima.push(b);
+            }
+            if a > b && b <= c && result.y1_minima.len() < MAX_EXTREMA {
+                result.y1_minima.push(b);
+            }
+        }
+        result.tail = ring[ring.len().saturating_sub(spec.tail)..].to_vec();
+    };
+    let early = early.map(|(mut e, ring)| {
+        let physics = e.physics_steps;
+        finish(&mut e, physics, &ring, &mut scratch.metrics);
+        e
+    });
     let ring = scratch.outputs.make_contiguous();
-    let extrema = &ring[ring.len().saturating_sub(spec.extrema_window)..];
-    for w in extrema.windows(3) {
-        let (a, b, c) = (w[0][0], w[1][0], w[2][0]);
-        if a < b && b >= c && result.y1_maxima.len() < MAX_EXTREMA {
-            result.y1_maxima.push(b);
+    finish(&mut result, physics, ring, &mut scratch.metrics);
+    Ok((result, early))
+}
+
+/// The result early identification gives at closed-loop step `done`: the final windows
+/// (outputs, bottom face, distance, path) continued from the identified attractor, and the
+/// output ring of the last `keep` steps.
+#[allow(clippy::too_many_arguments)]
+fn continued(
+    subject: &Subject,
+    spec: &ClosedLoopSpec,
+    found: &Identified,
+    keep: usize,
+    clip: Option<[f64; 2]>,
+    clipped_steps: usize,
+    done: usize,
+    physics_steps: u64,
+) -> (ClosedLoopResult, Vec<[f64; 2]>) {
+    let steps = spec.steps;
+    let window_start = steps.saturating_sub(spec.final_window);
+    let ring: Vec<[f64; 2]> = (steps - keep..steps).map(|s| found.at(s).y).collect();
+    let mut touch = TouchCounter::default();
+    let (mut first, mut last, mut path) = (None::<[f64; 3]>, [0.0; 3], 0.0);
+    for s in window_start..steps {
+        let c = found.at(s);
+        touch.add(&c.touch);
+        if first.is_some() {
+            path += (c.com[0] - last[0]).hypot(c.com[1] - last[1]);
+        } else {
+            first = Some(c.com);
         }
-        if a > b && b <= c && result.y1_minima.len() < MAX_EXTREMA {
-            result.y1_minima.push(b);
-        }
+        last = c.com;
     }
-    result.tail = ring[ring.len().saturating_sub(spec.tail)..].to_vec();
-    Ok(result)
+    let distance = first.map_or(0.0, |f| (last[0] - f[0]).hypot(last[1] - f[1]));
+    let window_len = steps.saturating_sub(window_start).max(1);
+    let result = ClosedLoopResult {
+        initial: spec.initial,
+        stiffness: spec.stiffness,
+        retrain: spec.retrain,
+        steps,
+        clipping: spec.clipping,
+        clipped: clip.is_some(),
+        clip_triggered: false,
+        clipped_fraction: clipped_steps as f64 / done.max(1) as f64,
+        diverged: None,
+        initial_bottom_face: None,
+        final_bottom_face: touch.bottom_face().map(|f| f.label()),
+        distance,
+        speed: distance / (window_len as f64 * subject.config.robot.control_period()),
+        path_length: path,
+        classification: None,
+        y1_maxima: Vec::new(),
+        y1_minima: Vec::new(),
+        tail: Vec::new(),
+        trace: Vec::new(),
+        physics_steps,
+        drive_touch: Vec::new(),
+        early_stop: Some(found.record),
+    };
+    (result, ring)
 }
 
 /// The loop itself: `evaluate`'s closed loop with pushes, a bounded output ring and on-the-fly
-/// final-window statistics.
+/// final-window statistics. With `spec.early_stop` it ends where the attractor is identified,
+/// the ring continued from it; with `shadow` it runs on and returns that result beside.
+#[allow(clippy::too_many_arguments)]
 fn closed_loop(
     subject: &Subject,
     spec: &ClosedLoopSpec,
@@ -206,7 +324,8 @@ fn closed_loop(
     clip: Option<[f64; 2]>,
     scratch: &mut ClosedLoopScratch,
     observer: &mut dyn ClosedLoopObserver,
-) -> ClosedLoopResult {
+    shadow: bool,
+) -> (ClosedLoopResult, Option<(ClosedLoopResult, Vec<[f64; 2]>)>) {
     let config = &subject.config;
     let classifier = &config.classifier;
     let keep = [
@@ -239,6 +358,13 @@ fn closed_loop(
     let mut clipped_steps = 0usize;
     let mut trace = Vec::new();
     let start_physics = robot.physics_steps();
+    // A trace would end where the loop stops, so a traced loop runs its full length.
+    let mut detector = spec
+        .early_stop
+        .filter(|_| spec.trace_every == 0)
+        .map(Detector::new);
+    let windows = keep.max(spec.final_window);
+    let mut early = None;
     let mut done = 0;
     for i in 0..spec.steps {
         while next_push < pushes.len() && pushes[next_push].step == i {
@@ -273,6 +399,9 @@ fn closed_loop(
         clipped_steps += usize::from(u != y);
         robot.observe(&mut observation);
         observer.closed_loop_step(i, &observation, y, u);
+        if let Some(d) = &mut detector {
+            d.record(&observation, y);
+        }
         if scratch.outputs.len() == keep {
             scratch.outputs.pop_front();
         }
@@ -309,10 +438,36 @@ fn closed_loop(
         }
         done = i + 1;
         previous = observation.measurement.0;
+        let found = match &detector {
+            Some(d) if d.due(done, spec.steps, windows) && pushes.iter().all(|p| p.step < done) => {
+                d.identify()
+            }
+            _ => None,
+        };
+        if let Some(found) = found {
+            let physics = robot.physics_steps() - start_physics;
+            let (result, ring) = continued(
+                subject,
+                spec,
+                &found,
+                keep,
+                clip,
+                clipped_steps,
+                done,
+                physics,
+            );
+            if !shadow {
+                scratch.outputs.clear();
+                scratch.outputs.extend(ring);
+                return (result, None);
+            }
+            early = Some((result, ring));
+            detector = None;
+        }
     }
     let distance = window_first_com.map_or(0.0, |f| (last_com[0] - f[0]).hypot(last_com[1] - f[1]));
     let window_len = done.saturating_sub(window_start).max(1);
-    ClosedLoopResult {
+    let result = ClosedLoopResult {
         initial: spec.initial,
         stiffness: spec.stiffness,
         retrain: spec.retrain,
@@ -334,5 +489,7 @@ fn closed_loop(
         trace,
         physics_steps: robot.physics_steps() - start_physics,
         drive_touch: Vec::new(),
-    }
+        early_stop: None,
+    };
+    (result, early)
 }

@@ -7,6 +7,7 @@ use mfprc_tensegrity::NODE_COUNT;
 use serde::{Deserialize, Serialize};
 
 use crate::closed_loop_spec::{ClosedLoopSpec, InitialCondition, Stiffness};
+use crate::early_stop::EarlyStopRecord;
 
 /// The 12 touch sensors over one window `[start, end)` of an open-loop drive.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -92,6 +93,10 @@ pub struct ClosedLoopResult {
     /// The drive's touch windows, in the spec's order (`touch_windows`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drive_touch: Vec<TouchWindow>,
+    /// Set when early identification stopped the loop (`steps` is then the length it stands
+    /// for, and the final windows come from the identified attractor).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub early_stop: Option<EarlyStopRecord>,
 }
 
 /// Numeric code of a result's class for the cluster's objective vector and CSVs.
@@ -152,6 +157,7 @@ impl ClosedLoopResult {
             trace: Vec::new(),
             physics_steps: 0,
             drive_touch: Vec::new(),
+            early_stop: None,
         }
     }
 

@@ -6,6 +6,8 @@ use mfprc_reservoir::{Clipping, MAX_STEPS, TargetId};
 use mfprc_tensegrity::{Face, NODE_COUNT};
 use serde::{Deserialize, Serialize};
 
+use crate::early_stop::EarlyStop;
+
 /// Most touch windows of one drive.
 pub const MAX_TOUCH_WINDOWS: usize = 64;
 
@@ -101,6 +103,11 @@ pub struct ClosedLoopSpec {
     /// and the bottom face are reported (Fig. 12); none by default.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub touch_windows: Vec<[usize; 2]>,
+    /// Stop as soon as the attractor is identified and compute the final windows from it
+    /// (`crate::early_stop`); None (the default): run every step. Not applied while pushes are
+    /// still to come or with a trace.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub early_stop: Option<EarlyStop>,
 }
 
 impl Default for ClosedLoopSpec {
@@ -119,6 +126,7 @@ impl Default for ClosedLoopSpec {
             tail: 1000,
             trace_every: 0,
             touch_windows: Vec::new(),
+            early_stop: None,
         }
     }
 }
@@ -282,6 +290,9 @@ impl ClosedLoopSpec {
                 "tail",
                 format!("must be at most 100000, got {}", self.tail),
             ));
+        }
+        if let Some(e) = &self.early_stop {
+            e.validate().map_err(|(field, reason)| bad(field, reason))?;
         }
         if self.trace_every > 0 && self.steps / self.trace_every > MAX_TRACE_POINTS {
             return Err(bad(

@@ -12,18 +12,22 @@ pub mod closed_loop;
 pub mod closed_loop_result;
 pub mod closed_loop_spec;
 pub mod drive;
+pub mod early_stop;
 pub mod observer;
 pub mod spectra;
 pub mod study;
 pub mod study_plan;
 pub mod subject;
 
-pub use closed_loop::{ClosedLoopScratch, run_closed_loop, run_closed_loop_observed};
+pub use closed_loop::{
+    ClosedLoopScratch, run_closed_loop, run_closed_loop_observed, run_closed_loop_shadowed,
+};
 pub use closed_loop_result::{
     ClosedLoopDivergence, ClosedLoopResult, TouchWindow, TracePoint, class_code,
 };
 pub use closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, InitialCondition, Push, Stiffness};
 pub use drive::drive_signal;
+pub use early_stop::{EarlyStop, EarlyStopRecord, IdentifiedKind};
 pub use observer::ClosedLoopObserver;
 pub use spectra::{OutputSpectra, output_spectra};
 pub use study::{StudyError, StudyKind, StudySpec, attractor_label, zoom_box};
