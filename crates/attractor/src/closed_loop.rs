@@ -20,7 +20,7 @@ use mfprc_reservoir::{
 use mfprc_tensegrity::{Observation, Robot, TouchCounter};
 
 use crate::closed_loop_result::{ClosedLoopDivergence, ClosedLoopResult, TracePoint};
-use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, MAX_EXTREMA, bad};
+use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, MAX_EXTREMA, Stiffness, bad};
 use crate::drive::{NoStart, Start, prepare};
 use crate::early_stop::{Detector, Identified};
 use crate::observer::ClosedLoopObserver;
@@ -96,6 +96,76 @@ pub fn run_closed_loop_shadowed(
     Ok((full, early))
 }
 
+/// A pre-learning job's training: `subject`'s phenotype trained anew with the robot's
+/// stiffness set to `k` (the paper's Fig. 9), or why it failed. `parallel` runs its two open
+/// loops on two threads (the same bits).
+pub fn retrain(subject: &Subject, k: Stiffness, parallel: bool) -> Result<Subject, String> {
+    let mut config = subject.config.clone();
+    config.robot.passive.stiffness = k.passive;
+    config.robot.actuators.stiffness = k.actuator;
+    Subject::train(
+        subject.source.clone(),
+        &subject.phenotype,
+        &config,
+        &mut mfprc_reservoir::Evaluator::new().with_parallel_targets(parallel),
+        &mut (),
+    )
+    .map_err(|e| {
+        format!(
+            "retraining with k_pas {} and k_act {} failed: {e}",
+            k.passive, k.actuator
+        )
+    })
+}
+
+/// A pre-learning job (`spec.retrain` set) whose training is done: `retrained` is
+/// [`retrain`]'s outcome for `spec.retrain`, perhaps shared with the job of the other
+/// initial condition at the same stiffness. The same result as [`run_closed_loop`].
+pub fn run_closed_loop_retrained(
+    retrained: &Result<Subject, String>,
+    spec: &ClosedLoopSpec,
+    scratch: &mut ClosedLoopScratch,
+) -> Result<ClosedLoopResult, ClosedLoopError> {
+    spec.validate()?;
+    if spec.retrain.is_none() {
+        return Err(bad("retrain", "must be set for a retrained closed loop"));
+    }
+    after_retraining(retrained, spec, scratch, &mut (), false).map(|(result, _)| result)
+}
+
+/// The closed loop after its retraining, with `retrain` echoed in the result.
+fn after_retraining(
+    retrained: &Result<Subject, String>,
+    spec: &ClosedLoopSpec,
+    scratch: &mut ClosedLoopScratch,
+    observer: &mut dyn ClosedLoopObserver,
+    shadow: bool,
+) -> Result<(ClosedLoopResult, Option<ClosedLoopResult>), ClosedLoopError> {
+    let k = spec.retrain;
+    let inner = ClosedLoopSpec {
+        retrain: None,
+        ..spec.clone()
+    };
+    let (mut result, mut early) = match retrained {
+        Ok(retrained) => run(retrained, &inner, scratch, observer, shadow)?,
+        Err(reason) => (
+            ClosedLoopResult {
+                diverged: Some(ClosedLoopDivergence {
+                    step: 0,
+                    reason: reason.clone(),
+                }),
+                ..ClosedLoopResult::before_any_step(&inner)
+            },
+            None,
+        ),
+    };
+    result.retrain = k;
+    if let Some(e) = &mut early {
+        e.retrain = k;
+    }
+    Ok((result, early))
+}
+
 /// Both public entry points; `shadow`: run the full length and also return what early
 /// identification gave (None: it identified nothing).
 fn run(
@@ -107,41 +177,8 @@ fn run(
 ) -> Result<(ClosedLoopResult, Option<ClosedLoopResult>), ClosedLoopError> {
     spec.validate()?;
     if let Some(k) = spec.retrain {
-        // Pre-learning: the whole training again on the changed body, then this loop.
-        let mut config = subject.config.clone();
-        config.robot.passive.stiffness = k.passive;
-        config.robot.actuators.stiffness = k.actuator;
-        let inner = ClosedLoopSpec {
-            retrain: None,
-            ..spec.clone()
-        };
-        let (mut result, mut early) = match Subject::train(
-            subject.source.clone(),
-            &subject.phenotype,
-            &config,
-            &mut mfprc_reservoir::Evaluator::new().with_parallel_targets(scratch.parallel_training),
-            &mut (),
-        ) {
-            Ok(retrained) => run(&retrained, &inner, scratch, observer, shadow)?,
-            Err(e) => (
-                ClosedLoopResult {
-                    diverged: Some(ClosedLoopDivergence {
-                        step: 0,
-                        reason: format!(
-                            "retraining with k_pas {} and k_act {} failed: {e}",
-                            k.passive, k.actuator
-                        ),
-                    }),
-                    ..ClosedLoopResult::before_any_step(&inner)
-                },
-                None,
-            ),
-        };
-        result.retrain = Some(k);
-        if let Some(e) = &mut early {
-            e.retrain = Some(k);
-        }
-        return Ok((result, early));
+        let retrained = retrain(subject, k, scratch.parallel_training);
+        return after_retraining(&retrained, spec, scratch, observer, shadow);
     }
     let mut start = match prepare(subject, spec, observer) {
         Ok(start) => start,

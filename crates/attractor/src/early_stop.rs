@@ -60,6 +60,10 @@ pub struct EarlyStop {
     /// Periodic: ... and at least this many steps (2000): a short period must repeat more
     /// often, so that a transient passing slowly near itself is not taken for an orbit.
     pub min_span: usize,
+    /// Periodic: how much the outputs' range may change between the oldest and the newest
+    /// verified period, as a fraction (0.02): an oscillation that decays (or grows) this fast
+    /// is a transient towards another attractor, however closely its periods agree.
+    pub amplitude_change: f64,
     /// Fixed point: the window over which nothing moved, steps (2000, the classifier's
     /// fixed-point window).
     pub fixed_window: usize,
@@ -81,6 +85,7 @@ impl Default for EarlyStop {
             max_period: 2500,
             periods: 4,
             min_span: 2000,
+            amplitude_change: 0.02,
             fixed_window: 2000,
             fixed_position_tolerance: 0.001,
             fixed_output_tolerance: 0.002,
@@ -97,6 +102,7 @@ impl EarlyStop {
             ("output_tolerance", self.output_tolerance),
             ("fixed_position_tolerance", self.fixed_position_tolerance),
             ("fixed_output_tolerance", self.fixed_output_tolerance),
+            ("amplitude_change", self.amplitude_change),
         ] {
             if !(v.is_finite() && v > 0.0 && v <= 1.0) {
                 return Err((field(name), format!("must be in (0, 1], got {v}")));
@@ -601,6 +607,22 @@ impl Detector {
         // Every step of the span against the same phase of the last period (not only of the
         // period before it), so that the orbit cannot drift by a tolerance per period.
         let yaw = turn.1.atan2(turn.0);
+        let range = |from: usize| {
+            let mut r = [(f64::INFINITY, f64::NEG_INFINITY); 2];
+            for b in from..from + lag {
+                let y = self.back(b).y;
+                for k in 0..2 {
+                    r[k] = (r[k].0.min(y[k]), r[k].1.max(y[k]));
+                }
+            }
+            r.map(|(lo, hi)| hi - lo)
+        };
+        let (newest, oldest) = (range(0), range(span + 1 - lag));
+        for k in 0..2 {
+            if (newest[k] - oldest[k]).abs() > p.amplitude_change * oldest[k] {
+                return None;
+            }
+        }
         let mut worst = 0.0f64;
         for back in 0..=span {
             let n = (back as f64 / period).floor();
@@ -740,6 +762,20 @@ mod tests {
             let w = t * std::f64::consts::TAU / 101.0;
             let v = w / golden;
             d.record(&observation(w, 3.0 * v, 0.0, 0.0), output(w, 3.0 * v));
+        }
+        assert!(d.identify().is_none());
+    }
+
+    #[test]
+    fn a_slowly_decaying_oscillation_is_not_identified() {
+        // Its periods agree within the tolerances, but it is on its way to a fixed point.
+        let mut d = Detector::new(EarlyStop::default());
+        let omega = std::f64::consts::TAU / 80.0;
+        for i in 0..4000 {
+            let t = i as f64;
+            let a = 0.05 * (-t / 40_000.0).exp();
+            let y = [1.0 + a * (omega * t).sin(), 1.0 + a * (omega * t).cos()];
+            d.record(&observation(0.0, 0.0, 0.0, 0.0), y);
         }
         assert!(d.identify().is_none());
     }

@@ -20,7 +20,8 @@ pub mod study_plan;
 pub mod subject;
 
 pub use closed_loop::{
-    ClosedLoopScratch, run_closed_loop, run_closed_loop_observed, run_closed_loop_shadowed,
+    ClosedLoopScratch, retrain, run_closed_loop, run_closed_loop_observed,
+    run_closed_loop_retrained, run_closed_loop_shadowed,
 };
 pub use closed_loop_result::{
     ClosedLoopDivergence, ClosedLoopResult, TouchWindow, TracePoint, class_code,
@@ -32,6 +33,7 @@ pub use observer::ClosedLoopObserver;
 pub use spectra::{OutputSpectra, output_spectra};
 pub use study::{StudyError, StudyKind, StudySpec, attractor_label, zoom_box};
 pub use study_plan::{
-    SECONDS_PER_STEP, SpectraPlanError, SpectraStudy, StudyCost, label_order, spectra_study,
+    SECONDS_PER_STEP, SECONDS_PER_TRAINING_STEP, SpectraPlanError, SpectraStudy, StudyCost,
+    early_stop_fraction, evaluation_seconds, label_order, spectra_study,
 };
 pub use subject::{Subject, SubjectError, SubjectId};

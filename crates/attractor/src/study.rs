@@ -23,6 +23,7 @@ use crate::closed_loop_spec::{
     ClosedLoopSpec, InitialCondition, Push, Stiffness, validate_clipping, validate_face,
     validate_stiffness,
 };
+use crate::early_stop::EarlyStop;
 
 /// Largest basin grid side (90 000 closed loops).
 pub const MAX_GRID: usize = 300;
@@ -175,6 +176,10 @@ pub struct StudySpec {
     /// `spectra`: the closed loops (none). The fields above do not apply to them.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub cases: Vec<ClosedLoopSpec>,
+    /// Early attractor identification for every closed loop (`crate::early_stop`); None (the
+    /// default): every loop runs its full length, bit for bit as without the field.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub early_stop: Option<EarlyStop>,
 }
 
 impl Default for StudySpec {
@@ -202,6 +207,7 @@ impl Default for StudySpec {
             k_act_step: 0.5,
             touch_windows: Vec::new(),
             cases: Vec::new(),
+            early_stop: None,
         }
     }
 }
@@ -252,6 +258,12 @@ impl StudySpec {
         }
         if !self.cases.is_empty() {
             return Err(bad("cases", "is for `spectra` studies only"));
+        }
+        if let Some(e) = &self.early_stop {
+            e.validate().map_err(|(field, reason)| StudyError {
+                field: format!("study.{field}"),
+                reason,
+            })?;
         }
         if !self.touch_windows.is_empty()
             && !matches!(self.kind, StudyKind::Basin | StudyKind::Touch)
@@ -457,6 +469,7 @@ impl StudySpec {
             final_window: self.final_window,
             tail: self.tail,
             trace_every: self.trace_every,
+            early_stop: self.early_stop,
             ..ClosedLoopSpec::default()
         }
     }

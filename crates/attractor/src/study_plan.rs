@@ -14,12 +14,36 @@ use crate::study::{StudyError, StudyKind, StudySpec};
 /// (`cargo run --release -p mfprc-attractor --example closed_loop_cost`, docs/studies.md).
 pub const SECONDS_PER_STEP: f64 = 4.16 / 80_000.0;
 
-/// What a study costs, estimated before it starts from [`SECONDS_PER_STEP`].
+/// Seconds one control step of an open loop of training costs (recording the reservoir and
+/// its ridge sums as well), measured: the 18 pre-learning jobs of
+/// `mfprc study region --grid 3 --subject phenotypes/evolved-p64g20-s1-c1082.json` took 70 s on
+/// 2 cores, 7.8 core-seconds a job, 4.16 of them its closed loop, 3.6 its two open loops of
+/// 20 000 steps.
+pub const SECONDS_PER_TRAINING_STEP: f64 = 3.6 / 40_000.0;
+
+/// Fraction of its closed-loop steps a job with early identification simulates, by study
+/// kind, measured on the validation studies (docs/studies.md, "Early attractor
+/// identification"): the total simulated closed-loop steps over the total represented.
+pub fn early_stop_fraction(kind: StudyKind) -> f64 {
+    match kind {
+        StudyKind::Faces => 0.18,
+        StudyKind::Basin => 0.18,
+        StudyKind::Stiffness | StudyKind::Region => 0.18,
+        StudyKind::Bifurcation => 0.18,
+        StudyKind::Persistence | StudyKind::Switch => 0.18,
+        // No closed loop, or cases that always run their full length.
+        StudyKind::Touch | StudyKind::Spectra => 1.0,
+    }
+}
+
+/// What a study costs, estimated before it starts from [`SECONDS_PER_STEP`] and
+/// [`SECONDS_PER_TRAINING_STEP`] (and [`early_stop_fraction`] when it stops early).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StudyCost {
     /// Its jobs.
     pub jobs: usize,
-    /// Control steps they simulate in all (closed loops, drives, retraining).
+    /// Control steps they simulate in all (closed loops, drives, retraining), as planned:
+    /// early identification is not subtracted.
     pub steps: usize,
     /// Seconds of one core's time they take in all.
     pub seconds: f64,
@@ -30,11 +54,27 @@ impl StudyCost {
     /// again: two open loops of T steps).
     pub fn of(spec: &StudySpec, resting_face: u8, train_steps: usize) -> StudyCost {
         let jobs = spec.jobs(resting_face);
-        let steps: usize = jobs.iter().map(|j| job_steps(j, train_steps)).sum();
+        let early = if spec.early_stop.is_some() {
+            early_stop_fraction(spec.kind)
+        } else {
+            1.0
+        };
+        let (mut steps, mut seconds) = (0, 0.0);
+        for job in &jobs {
+            let (closed, drive, training) = job_steps(job, train_steps);
+            steps += closed + drive + training;
+            let closed = if job.early_stop.is_some() {
+                closed as f64 * early
+            } else {
+                closed as f64
+            };
+            seconds += (closed + drive as f64) * SECONDS_PER_STEP
+                + training as f64 * SECONDS_PER_TRAINING_STEP;
+        }
         StudyCost {
             jobs: jobs.len(),
             steps,
-            seconds: steps as f64 * SECONDS_PER_STEP,
+            seconds,
         }
     }
 
@@ -44,9 +84,16 @@ impl StudyCost {
     }
 }
 
+/// Seconds of one core one MF-PRC evaluation costs: two open loops of `open_loop_steps`
+/// (training) and two closed loops of `closed_loop_steps`, at the measured rates.
+pub fn evaluation_seconds(open_loop_steps: usize, closed_loop_steps: usize) -> f64 {
+    2.0 * open_loop_steps as f64 * SECONDS_PER_TRAINING_STEP
+        + 2.0 * closed_loop_steps as f64 * SECONDS_PER_STEP
+}
+
 /// Control steps one job simulates: its closed loop, its drive, and for a pre-learning job
 /// the two open loops of training (`train_steps` each).
-fn job_steps(job: &ClosedLoopSpec, train_steps: usize) -> usize {
+fn job_steps(job: &ClosedLoopSpec, train_steps: usize) -> (usize, usize, usize) {
     let drive = match job.initial {
         InitialCondition::Drive { steps, .. } => steps,
         _ => 0,
@@ -56,7 +103,7 @@ fn job_steps(job: &ClosedLoopSpec, train_steps: usize) -> usize {
     } else {
         0
     };
-    job.steps + drive + retrain
+    (job.steps, drive, retrain)
 }
 
 /// Row order of attractor labels (`attractor_label`): A, B, then fixed points, periodic
@@ -153,9 +200,12 @@ pub fn spectra_study(
         if spec.steps < acf_window {
             short.push((*job, label.clone(), spec.steps));
         }
+        // The spectra are of the simulated signal: full length, even where the source
+        // study stopped early.
         cases.push(ClosedLoopSpec {
             tail: spec.tail.max(acf_window),
             trace_every: 0,
+            early_stop: None,
             ..spec.clone()
         });
     }

@@ -314,7 +314,7 @@ pub fn run_export(args: ExportArgs) -> anyhow::Result<()> {
         let mut client = args.connect.client().await?;
         let results = fetch_results(&mut client, args.run_id, true).await?;
         if results.summary.is_study() {
-            let rows = crate::study_files::write_study_files(&results, &args.out)?;
+            let rows = crate::study_files::write_study_files(&results, &args.out, None)?;
             println!(
                 "wrote {} (study: {} {})",
                 args.out.display(),
@@ -323,7 +323,7 @@ pub fn run_export(args: ExportArgs) -> anyhow::Result<()> {
             );
             return Ok(());
         }
-        write_results(&results, &args.out)?;
+        write_results(&results, &args.out, None)?;
         println!(
             "wrote {} (front: {}, evaluations: {})",
             args.out.display(),

@@ -9,11 +9,13 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use mfprc_proto::pb;
-use mfprc_runs::{RunSpec, RunState};
+use mfprc_attractor::evaluation_seconds;
+use mfprc_runs::{EvaluationSpec, RunSpec, RunState};
 
 use crate::connect::fetch_results;
 use crate::embedded::{Embedded, find_or_submit};
-use crate::run_files::write_results;
+use crate::run_files::{RunTiming, write_results};
+use crate::study_report::human_seconds;
 use crate::run_output::print_summary;
 use crate::run_spec_args::SpecArgs;
 use crate::watch::watch;
@@ -71,10 +73,26 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
             },
         )
         .await?;
-        if let Some(s) = resumed {
+        let stored = resumed.as_ref().map_or(0, |s| s.evaluations);
+        if let Some(s) = &resumed {
             eprintln!(
                 "resuming run {run_id} from the database ({}/{} evaluations stored)",
                 s.evaluations, s.evaluations_total
+            );
+        }
+        let remaining = (spec.total_evaluations() as u64).saturating_sub(stored);
+        let estimate_s = match &spec.evaluation {
+            EvaluationSpec::Mfprc(config) => Some(
+                remaining as f64
+                    * evaluation_seconds(config.open_loop_steps, config.closed_loop_steps)
+                    / f64::from(capacity.max(1)),
+            ),
+            EvaluationSpec::TestProblem(_) => None,
+        };
+        if let Some(e) = estimate_s {
+            eprintln!(
+                "cost estimate: {remaining} evaluations / {capacity} at once = ~{} (two open and two closed loops each, at the rates measured on a 2-core machine)",
+                human_seconds(e)
             );
         }
         eprintln!(
@@ -99,7 +117,23 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
         embedded.shutdown().await?;
         let end = watched?;
         let results = results.expect("fetched when the watch succeeded");
-        write_results(&results, &args.out)?;
+        let wall_s = start.elapsed().as_secs_f64();
+        let timing = RunTiming {
+            evaluations: remaining,
+            slots: capacity,
+            estimate_s,
+            wall_s,
+            resumed: resumed.is_some(),
+        };
+        write_results(&results, &args.out, Some(timing))?;
+        eprintln!(
+            "measured {}{}",
+            human_seconds(wall_s),
+            estimate_s.map_or_else(String::new, |e| format!(
+                " against an estimate of ~{}",
+                human_seconds(e)
+            ))
+        );
         print_summary(&end);
         println!(
             "wrote {} in {:.1} s (front: {} members)",

@@ -16,11 +16,11 @@ use serde::Serialize;
 
 use crate::connect::{ConnectArgs, fetch_results};
 use crate::embedded::{Embedded, find_or_submit};
-use crate::study_files::write_study_files;
+use crate::study_files::{StudyRow, StudyTiming, write_study_files};
 use crate::study_kind_arg::StudyKindArg;
 use crate::study_report::{
-    basin_level, bifurcation_examples, bifurcation_slice, cost_estimate, print_rows, stiffness_map,
-    touch_grid,
+    basin_level, bifurcation_examples, bifurcation_slice, cost_estimate, human_seconds, print_rows,
+    stiffness_map, touch_grid,
 };
 use crate::watch::watch;
 use mfprc_figures::BasinLevel;
@@ -111,6 +111,12 @@ pub struct StudyArgs {
     /// Trace decimation in steps (default 10 for persistence and switch, else none).
     #[arg(long)]
     pub trace_every: Option<usize>,
+    /// Stop each closed loop as soon as its attractor is identified (a fixed point, or an
+    /// orbit recurring in the body's frame) and compute its final windows from it; off by
+    /// default (docs/studies.md, "Early attractor identification"). Loops with a trace run
+    /// their full length.
+    #[arg(long)]
+    pub early_stop: bool,
     /// Output folder (default `study-out/KIND`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -334,6 +340,18 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     if args.zoom > 0 && (kind != StudyKind::Basin || args.zoom_factor < 2) {
         bail!("--zoom is for `basin`, with --zoom-factor of at least 2");
     }
+    if args.early_stop {
+        if kind == StudyKind::Touch {
+            bail!("--early-stop is for closed loops; a `touch` study runs open-loop drives only");
+        }
+        if spec.trace_every > 0 {
+            eprintln!(
+                "note: with a trace (--trace-every {}) every loop runs its full length; --trace-every 0 lets them stop early",
+                spec.trace_every
+            );
+        }
+        spec.early_stop = Some(mfprc_attractor::EarlyStop::default());
+    }
     spec.validate()
         .map_err(|e| anyhow::anyhow!("invalid study: {e}"))?;
     Ok(spec)
@@ -470,19 +488,18 @@ impl Cluster {
     }
 }
 
-/// Runs one study level to its end and returns its results.
+/// Runs one study level to its end and returns its results and timing.
 async fn run_level(
     cluster: &Cluster,
     run: &StudyRun,
     label: &str,
     train_steps: usize,
-) -> anyhow::Result<(RunSummary, RunResults)> {
+) -> anyhow::Result<(RunSummary, RunResults, StudyTiming)> {
     let mut client = cluster.client();
     let text = run.to_toml_string();
-    eprintln!(
-        "{}",
-        cost_estimate(&run.study, cluster.slots(), train_steps)
-    );
+    let started = Instant::now();
+    let estimate = cost_estimate(&run.study, cluster.slots(), train_steps);
+    eprintln!("{}", estimate.text);
     let (run_id, resumed) = find_or_submit(
         &mut client,
         |s| s.spec_toml == text,
@@ -493,7 +510,7 @@ async fn run_level(
         },
     )
     .await?;
-    if let Some(s) = resumed {
+    if let Some(s) = &resumed {
         eprintln!(
             "resuming study run {run_id} ({}/{} {} stored)",
             s.evaluations,
@@ -530,7 +547,45 @@ async fn run_level(
         );
     }
     let results = fetch_results(&mut client, run_id, true).await?;
-    Ok((end, results))
+    let timing = StudyTiming {
+        estimate_s: estimate.wall_seconds,
+        estimate_worker_s: estimate.worker_seconds,
+        slots: cluster.slots(),
+        wall_s: started.elapsed().as_secs_f64(),
+        resumed: resumed.is_some(),
+        closed_loop_steps: 0,
+        simulated_closed_loop_steps: 0,
+        early_stopped_jobs: 0,
+    };
+    Ok((end, results, timing))
+}
+
+/// The line after a level: its wall time against the estimate, and what early
+/// identification saved.
+fn timing_line(timing: &StudyTiming, rows: &[StudyRow]) -> String {
+    let estimate = match timing.estimate_s {
+        Some(e) => format!(" against an estimate of ~{}", human_seconds(e)),
+        None => String::new(),
+    };
+    let resumed = if timing.resumed {
+        " (resumed: this command's part)"
+    } else {
+        ""
+    };
+    let (closed, simulated, stopped) = StudyTiming::steps_of(rows);
+    let early = if stopped > 0 {
+        format!(
+            "; early identification stopped {stopped} of {} jobs: {simulated} of {closed} closed-loop steps simulated ({:.1}x fewer)",
+            rows.len(),
+            closed as f64 / simulated.max(1) as f64
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "measured {}{estimate}{resumed}{early}",
+        human_seconds(timing.wall_s)
+    )
 }
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
@@ -685,8 +740,9 @@ async fn run_all(
         } else {
             spec.kind.as_str().to_string()
         };
-        let (_, results) = run_level(cluster, &run, &label, train_steps).await?;
-        let rows = write_study_files(&results, &dir)?;
+        let (_, results, timing) = run_level(cluster, &run, &label, train_steps).await?;
+        let rows = write_study_files(&results, &dir, Some(&timing))?;
+        eprintln!("{}", timing_line(&timing, &rows));
         // What `spectra --of` and people read back: the study exactly as submitted.
         std::fs::write(dir.join("study.toml"), run.to_toml_string())
             .with_context(|| format!("writing {}", dir.join("study.toml").display()))?;

@@ -25,6 +25,24 @@ pub struct ResultsJson {
     pub pareto_front: Vec<Individual>,
     pub population: Vec<Individual>,
     pub evaluations: Vec<EvaluationJson>,
+    /// `mfprc evolve`: the estimate printed before it started and the wall time measured.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<RunTiming>,
+}
+
+/// How long an embedded run took against its estimate (`results.json`'s `timing`).
+#[derive(Debug, Clone, Serialize)]
+pub struct RunTiming {
+    /// Evaluations this command ran (a resumed run: those not yet stored).
+    pub evaluations: u64,
+    /// Evaluations at once.
+    pub slots: u32,
+    /// Estimated wall seconds of those evaluations (None: a test problem, no model).
+    pub estimate_s: Option<f64>,
+    /// Measured wall seconds of this command, from submission to the last result.
+    pub wall_s: f64,
+    /// Whether the run resumed from evaluations already stored.
+    pub resumed: bool,
 }
 
 /// One evaluation in [`ResultsJson`].
@@ -75,6 +93,7 @@ impl ResultsJson {
                         .then(|| closed_loop_classes(&e.diagnostics_json)),
                 })
                 .collect(),
+            timing: None,
         }
     }
 }
@@ -109,8 +128,9 @@ fn write_individuals(path: &Path, inds: &[Individual], r: &RunResults) -> anyhow
     Ok(())
 }
 
-/// Writes front.csv, population.csv, evaluations.csv and results.json into `out`.
-pub fn write_results(r: &RunResults, out: &Path) -> anyhow::Result<()> {
+/// Writes front.csv, population.csv, evaluations.csv and results.json (with `timing` when
+/// given) into `out`.
+pub fn write_results(r: &RunResults, out: &Path, timing: Option<RunTiming>) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write_individuals(&out.join("front.csv"), &r.pareto_front, r)?;
     write_individuals(&out.join("population.csv"), &r.population, r)?;
@@ -161,7 +181,10 @@ pub fn write_results(r: &RunResults, out: &Path) -> anyhow::Result<()> {
         writeln!(f, "{}", row.join(","))?;
     }
     f.flush()?;
-    let json = serde_json::to_string_pretty(&ResultsJson::new(r))?;
+    let json = serde_json::to_string_pretty(&ResultsJson {
+        timing,
+        ..ResultsJson::new(r)
+    })?;
     std::fs::write(out.join("results.json"), json)
         .with_context(|| format!("writing {}", out.join("results.json").display()))?;
     if mfprc {

@@ -47,6 +47,66 @@ pub fn study_rows(results: &RunResults) -> Vec<StudyRow> {
         .collect()
 }
 
+/// How long a study level took against its estimate, and what early identification saved
+/// (`study.json`'s `timing`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StudyTiming {
+    /// Estimated wall seconds before it started (None on a cluster of unknown size).
+    pub estimate_s: Option<f64>,
+    /// Estimated seconds of one core's time, all jobs.
+    pub estimate_worker_s: f64,
+    /// Jobs at once (embedded; None on a cluster).
+    pub slots: Option<u32>,
+    /// Measured wall seconds from submission to the last result (of a resumed level, this
+    /// command's part only).
+    pub wall_s: f64,
+    /// Whether the level resumed from results already stored.
+    pub resumed: bool,
+    /// Closed-loop steps the jobs stand for.
+    pub closed_loop_steps: u64,
+    /// Closed-loop steps simulated (fewer with early identification).
+    pub simulated_closed_loop_steps: u64,
+    /// Jobs early identification stopped.
+    pub early_stopped_jobs: usize,
+}
+
+impl StudyTiming {
+    /// The closed-loop steps of `rows`: represented, simulated, and the jobs stopped early.
+    pub fn steps_of(rows: &[StudyRow]) -> (u64, u64, usize) {
+        let mut out = (0u64, 0u64, 0usize);
+        for r in rows.iter().filter_map(|r| r.result.as_ref()) {
+            out.0 += r.steps as u64;
+            out.1 += r.early_stop.map_or(r.steps, |e| e.simulated_steps) as u64;
+            out.2 += usize::from(r.early_stop.is_some());
+        }
+        out
+    }
+}
+
+/// `study.json`: the timing of the level and every row in full. (Studies written before the
+/// timing was recorded hold the rows alone; [`read_study_json`] reads both.)
+#[derive(Debug, Serialize, Deserialize)]
+pub struct StudyJson {
+    /// Estimate and measured wall time.
+    pub timing: Option<StudyTiming>,
+    /// The rows, in job order.
+    pub rows: Vec<StudyRow>,
+}
+
+/// Reads a `study.json` of either form.
+pub fn read_study_json(text: &str) -> serde_json::Result<Vec<StudyRow>> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Either {
+        Rows(Vec<StudyRow>),
+        File(StudyJson),
+    }
+    Ok(match serde_json::from_str(text)? {
+        Either::Rows(rows) => rows,
+        Either::File(file) => file.rows,
+    })
+}
+
 pub fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
     v.map_or_else(String::new, |v| v.to_string())
 }
@@ -54,7 +114,11 @@ pub fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
 /// Writes `study.csv` (deterministic columns only), `study.json` (every row in full),
 /// `jobs.csv` (worker, duration, cached: these differ between runs), for small studies
 /// `tails.csv` (the final outputs of every job), and `traces.csv` when traces were recorded.
-pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec<StudyRow>> {
+pub fn write_study_files(
+    results: &RunResults,
+    out: &Path,
+    timing: Option<&StudyTiming>,
+) -> anyhow::Result<Vec<StudyRow>> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let rows = study_rows(results);
     let path = out.join("study.csv");
@@ -134,8 +198,19 @@ pub fn write_study_files(results: &RunResults, out: &Path) -> anyhow::Result<Vec
         writeln!(f, "{}", cells.join(","))?;
     }
     f.flush()?;
-    std::fs::write(out.join("study.json"), serde_json::to_string(&rows)?)
+    let timing = timing.map(|t| {
+        let (closed, simulated, stopped) = StudyTiming::steps_of(&rows);
+        StudyTiming {
+            closed_loop_steps: closed,
+            simulated_closed_loop_steps: simulated,
+            early_stopped_jobs: stopped,
+            ..t.clone()
+        }
+    });
+    let file = StudyJson { timing, rows };
+    std::fs::write(out.join("study.json"), serde_json::to_string(&file)?)
         .with_context(|| format!("writing {}", out.join("study.json").display()))?;
+    let rows = file.rows;
     let path = out.join("jobs.csv");
     let mut f = std::io::BufWriter::new(
         std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,

@@ -5,36 +5,64 @@
 
 use mfprc_attractor::{
     InitialCondition, SECONDS_PER_STEP, StudyCost, StudyKind, StudySpec, class_code,
+    early_stop_fraction,
 };
 
 use crate::study_files::{StudyRow, opt};
 use mfprc_figures::BasinLevel;
 
+/// What a study will cost, estimated before it starts.
+#[derive(Clone, Debug)]
+pub struct CostEstimate {
+    /// The line printed.
+    pub text: String,
+    /// Seconds of one core's time, all jobs.
+    pub worker_seconds: f64,
+    /// Wall seconds with `slots` jobs at once (None: a cluster of unknown size).
+    pub wall_seconds: Option<f64>,
+}
+
+/// Seconds for people: "42 s", "17 min", "3.1 h".
+pub fn human_seconds(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.0} s")
+    } else if s < 7200.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
 /// What a study will cost before it starts (`mfprc_attractor::StudyCost`): jobs x estimated
 /// seconds / slots.
-pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>, train_steps: usize) -> String {
+pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>, train_steps: usize) -> CostEstimate {
     let cost = StudyCost::of(spec, 1, train_steps);
     // The model's basis, as measured (crates/attractor/src/study_plan.rs).
     let per_80k = SECONDS_PER_STEP * 80_000.0;
     let (jobs, per_job, total) = (cost.jobs, cost.seconds_per_job(), cost.seconds);
-    let human = |s: f64| {
-        if s < 120.0 {
-            format!("{s:.0} s")
-        } else if s < 7200.0 {
-            format!("{:.0} min", s / 60.0)
-        } else {
-            format!("{:.1} h", s / 3600.0)
-        }
+    let early = if spec.early_stop.is_some() {
+        format!(
+            ", early identification simulating ~{:.0} % of the closed-loop steps",
+            100.0 * early_stop_fraction(spec.kind)
+        )
+    } else {
+        String::new()
     };
-    match slots {
-        Some(n) => format!(
-            "cost estimate: {jobs} jobs x ~{per_job:.1} s / {n} at once = ~{} (at {per_80k:.1} s per 80 000 steps per core, measured on a 2-core machine)",
-            human(total / f64::from(n.max(1)))
+    let wall_seconds = slots.map(|n| total / f64::from(n.max(1)));
+    let text = match (slots, wall_seconds) {
+        (Some(n), Some(wall)) => format!(
+            "cost estimate: {jobs} jobs x ~{per_job:.1} s / {n} at once = ~{} (at {per_80k:.1} s per 80 000 steps per core, measured on a 2-core machine{early})",
+            human_seconds(wall)
         ),
-        None => format!(
-            "cost estimate: {jobs} jobs x ~{per_job:.1} s = ~{} of worker time, divided by the cluster's slots (at {per_80k:.1} s per 80 000 steps per core)",
-            human(total)
+        _ => format!(
+            "cost estimate: {jobs} jobs x ~{per_job:.1} s = ~{} of worker time, divided by the cluster's slots (at {per_80k:.1} s per 80 000 steps per core{early})",
+            human_seconds(total)
         ),
+    };
+    CostEstimate {
+        text,
+        worker_seconds: total,
+        wall_seconds,
     }
 }
 

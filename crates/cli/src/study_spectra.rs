@@ -74,7 +74,7 @@ pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
     let subject =
         Subject::decode(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", subject_path.display()))?;
     let json_path = dir.join("study.json");
-    let rows: Vec<StudyRow> = serde_json::from_str(
+    let rows: Vec<StudyRow> = crate::study_files::read_study_json(
         &std::fs::read_to_string(&json_path)
             .with_context(|| format!("reading {}", json_path.display()))?,
     )

@@ -2,11 +2,13 @@
 //! worker cannot run comes back `unsupported`).
 
 use std::cell::RefCell;
-use std::sync::Arc;
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 use mfprc_attractor::{
-    ClosedLoopResult, ClosedLoopScratch, ClosedLoopSpec, Subject, SubjectId, run_closed_loop,
+    ClosedLoopResult, ClosedLoopScratch, ClosedLoopSpec, Stiffness, Subject, SubjectId, retrain,
+    run_closed_loop, run_closed_loop_retrained,
 };
 use mfprc_reservoir::{EvalConfig, Evaluator, GENE_COUNT, Phenotype};
 use mfprc_runs::{EncodedSubject, Job, JobResult};
@@ -28,6 +30,40 @@ thread_local! {
         RefCell::new((ClosedLoopScratch::default(), None));
 }
 
+/// A subject trained anew at one stiffness, shared by the jobs that need it.
+type Retrained = Arc<OnceLock<Result<Subject, String>>>;
+
+/// The pre-learning trainings this process holds: a `region` study's jobs come in pairs (from
+/// `s_A^I`, then `s_B^I`) on the same body, so the second job of a pair, on another thread or
+/// later on this one, takes the first one's training instead of repeating it (the same bits:
+/// training is deterministic). A thread asking while another trains the same body waits for
+/// it; the training then runs its two open loops on two threads.
+static RETRAINED: Mutex<VecDeque<((SubjectId, u64, u64), Retrained)>> =
+    Mutex::new(VecDeque::new());
+
+/// Trainings kept (a few pairs in flight per worker).
+const RETRAINED_KEPT: usize = 16;
+
+fn retrained(subject_id: SubjectId, subject: &Subject, k: Stiffness) -> Retrained {
+    let key = (subject_id, k.passive.to_bits(), k.actuator.to_bits());
+    let cell = {
+        let mut memo = RETRAINED.lock().unwrap_or_else(|e| e.into_inner());
+        match memo.iter().find(|(k, _)| *k == key) {
+            Some((_, cell)) => cell.clone(),
+            None => {
+                let cell = Retrained::default();
+                if memo.len() == RETRAINED_KEPT {
+                    memo.pop_front();
+                }
+                memo.push_back((key, cell.clone()));
+                cell
+            }
+        }
+    };
+    cell.get_or_init(|| retrain(subject, k, true));
+    cell
+}
+
 /// Runs a closed-loop job: objectives `[class code, E_A, E_B, distance]`, the whole result as
 /// diagnostics. An invalid spec is a recorded failure with the worst values, not unsupported:
 /// it is a property of the job, and every worker would answer the same.
@@ -46,7 +82,15 @@ fn closed_loop(subject: &EncodedSubject, spec_json: &str, start: Instant) -> Job
             }
         }
         let decoded = &cached.as_ref().expect("decoded above").1;
-        match run_closed_loop(decoded, &spec, scratch) {
+        let outcome = match spec.retrain {
+            Some(k) if spec.validate().is_ok() => {
+                let shared = retrained(subject.id, decoded, k);
+                let retrained = shared.get().expect("initialised by retrained()");
+                run_closed_loop_retrained(retrained, &spec, scratch)
+            }
+            _ => run_closed_loop(decoded, &spec, scratch),
+        };
+        match outcome {
             Ok(result) => JobResult {
                 objectives: result.objectives().to_vec(),
                 failure: result
