@@ -9,7 +9,7 @@
 //! ```
 //!
 //! SUBJECT is `table2` or a phenotype JSON file (trained with the paper's config); KIND is
-//! `faces`, `basin`, `stiffness` or `bifurcation` at the study's defaults (`grid` for basin
+//! `persistence`, `faces`, `basin`, `stiffness` or `bifurcation` at the study's defaults (`grid` for basin
 //! and stiffness; `k_act` for bifurcation).
 
 use std::sync::Mutex;
@@ -30,11 +30,12 @@ fn main() {
     });
     let source = args.first().cloned().expect("SUBJECT");
     let kind = match args.get(1).map(String::as_str) {
+        Some("persistence") => StudyKind::Persistence,
         Some("faces") => StudyKind::Faces,
         Some("basin") => StudyKind::Basin,
         Some("stiffness") => StudyKind::Stiffness,
         Some("bifurcation") => StudyKind::Bifurcation,
-        other => panic!("KIND: faces, basin, stiffness or bifurcation, got {other:?}"),
+        other => panic!("KIND: persistence, faces, basin, stiffness or bifurcation, got {other:?}"),
     };
     let mut spec = StudySpec::new(kind);
     if kind == StudyKind::Stiffness {

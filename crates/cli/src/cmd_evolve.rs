@@ -8,16 +8,16 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use mfprc_proto::pb;
 use mfprc_attractor::evaluation_seconds;
+use mfprc_proto::pb;
 use mfprc_runs::{EvaluationSpec, RunSpec, RunState};
 
 use crate::connect::fetch_results;
 use crate::embedded::{Embedded, find_or_submit};
 use crate::run_files::{RunTiming, write_results};
-use crate::study_report::human_seconds;
 use crate::run_output::print_summary;
 use crate::run_spec_args::SpecArgs;
+use crate::study_report::human_seconds;
 use crate::watch::watch;
 
 /// Arguments of `mfprc evolve`.

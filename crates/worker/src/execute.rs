@@ -38,8 +38,7 @@ type Retrained = Arc<OnceLock<Result<Subject, String>>>;
 /// later on this one, takes the first one's training instead of repeating it (the same bits:
 /// training is deterministic). A thread asking while another trains the same body waits for
 /// it; the training then runs its two open loops on two threads.
-static RETRAINED: Mutex<VecDeque<((SubjectId, u64, u64), Retrained)>> =
-    Mutex::new(VecDeque::new());
+static RETRAINED: Mutex<VecDeque<((SubjectId, u64, u64), Retrained)>> = Mutex::new(VecDeque::new());
 
 /// Trainings kept (a few pairs in flight per worker).
 const RETRAINED_KEPT: usize = 16;
