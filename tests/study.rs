@@ -180,6 +180,28 @@ fn faces_study_embedded_resumes_and_reuses_its_subject() {
         std::fs::read_to_string(other.join("study.csv")).unwrap(),
         csv
     );
+    // study.json records the estimate against the measured wall time.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
+    let timing = &json["timing"];
+    assert!(timing["estimate_s"].as_f64().unwrap() > 0.0, "{timing}");
+    assert!(timing["wall_s"].as_f64().unwrap() > 0.0, "{timing}");
+    assert_eq!(json["rows"].as_array().unwrap().len(), 3);
+    // With --early-stop, loops too short for their final windows to lie ahead run their full
+    // length: the same bytes, and the study says it asked.
+    let early = scratch.path("early");
+    let mut args = vec!["faces", "--faces", "1,7,19", "--early-stop"];
+    args.extend(SHORT);
+    args.extend(["--out", early.to_str().unwrap()]);
+    let output = study(&args);
+    assert!(
+        String::from_utf8_lossy(&output.stderr).contains("early identification simulating"),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(early.join("study.csv")).unwrap(), csv);
+    let toml = std::fs::read_to_string(early.join("study.toml")).unwrap();
+    assert!(toml.contains("[study.early_stop]"), "{toml}");
 }
 
 #[test]
@@ -210,6 +232,7 @@ fn bad_study_flags_are_clear_errors() {
             "no-such-study/study.toml",
         ),
         (vec!["faces", "--examples", "380"], "--examples"),
+        (vec!["touch", "--early-stop"], "--early-stop"),
         (
             vec!["persistence", "--subject", "no-such-file.json"],
             "no-such-file.json",

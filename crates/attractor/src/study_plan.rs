@@ -14,11 +14,11 @@ use crate::study::{StudyError, StudyKind, StudySpec};
 /// (`cargo run --release -p mfprc-attractor --example closed_loop_cost`, docs/studies.md).
 pub const SECONDS_PER_STEP: f64 = 4.16 / 80_000.0;
 
-/// Seconds one control step of an open loop of training costs (recording the reservoir and
-/// its ridge sums as well), measured: the 18 pre-learning jobs of
-/// `mfprc study region --grid 3 --subject phenotypes/evolved-p64g20-s1-c1082.json` took 70 s on
-/// 2 cores, 7.8 core-seconds a job, 4.16 of them its closed loop, 3.6 its two open loops of
-/// 20 000 steps.
+/// Seconds one control step of an open loop of training costs inside a study, measured: the
+/// 18 pre-learning jobs of `mfprc study region --grid 3 --subject
+/// phenotypes/evolved-p64g20-s1-c1082.json` took 70 s on 2 cores, 7.8 core-seconds a job, 4.16
+/// of them its closed loop and 3.6 its two open loops of 20 000 steps (alone, on an idle core,
+/// those take 2.09 s: `closed_loop_cost`).
 pub const SECONDS_PER_TRAINING_STEP: f64 = 3.6 / 40_000.0;
 
 /// Fraction of its closed-loop steps a job with early identification simulates, by study
@@ -60,8 +60,15 @@ impl StudyCost {
             1.0
         };
         let (mut steps, mut seconds) = (0, 0.0);
+        let mut trained = None;
         for job in &jobs {
-            let (closed, drive, training) = job_steps(job, train_steps);
+            let (closed, drive, mut training) = job_steps(job, train_steps);
+            // The two jobs of a pre-learning point share one training in a worker
+            // (`mfprc-worker`'s retraining memo), run on two threads.
+            if job.retrain.is_some() && trained == job.retrain.map(|k| (k.passive, k.actuator)) {
+                training = 0;
+            }
+            trained = job.retrain.map(|k| (k.passive, k.actuator));
             steps += closed + drive + training;
             let closed = if job.early_stop.is_some() {
                 closed as f64 * early
@@ -299,5 +306,25 @@ mod tests {
         assert_eq!(cost.jobs, 20);
         assert_eq!(cost.steps, 20 * 1000);
         assert!((cost.seconds - 20_000.0 * SECONDS_PER_STEP).abs() < 1e-9);
+        // A region's pair of jobs at one stiffness shares its training.
+        let region = StudySpec {
+            steps: 1000,
+            grid: 2,
+            ..StudySpec::new(StudyKind::Region)
+        };
+        let cost = StudyCost::of(&region, 19, 20_000);
+        assert_eq!(cost.jobs, 8);
+        assert_eq!(cost.steps, 8 * 1000 + 4 * 40_000);
+        let expected = 8_000.0 * SECONDS_PER_STEP + 160_000.0 * SECONDS_PER_TRAINING_STEP;
+        assert!((cost.seconds - expected).abs() < 1e-9);
+        // Early identification shortens the closed loops only.
+        let early = StudySpec {
+            early_stop: Some(crate::EarlyStop::default()),
+            ..region
+        };
+        let cost = StudyCost::of(&early, 19, 20_000);
+        let f = early_stop_fraction(StudyKind::Region);
+        let expected = 8_000.0 * f * SECONDS_PER_STEP + 160_000.0 * SECONDS_PER_TRAINING_STEP;
+        assert!((cost.seconds - expected).abs() < 1e-9);
     }
 }

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The validation of early attractor identification (docs/studies.md, "Early attractor
+# identification"): every job of the faces, 12 x 12 basin, 5 x 5 stiffness and bifurcation
+# (k_act 350..400 by 1 N/m) studies of c261, Table 1's pair and the shipped pair c1082, run its
+# full 80 000 steps, its label compared with the one --early-stop gives from the same steps.
+# One CSV and one summary line per study in results/early-stop-validation/ (about 45 min on
+# 2 cores); a study already there is skipped.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release -p mfprc-attractor --example early_stop_validation
+bin=target/release/examples/early_stop_validation
+out=results/early-stop-validation
+mkdir -p "$out"
+for subject in phenotypes/evolved-s1-c261.json table2 phenotypes/evolved-p64g20-s1-c1082.json; do
+  name=$(basename "$subject" .json)
+  for kind in faces stiffness bifurcation basin; do
+    extra=()
+    [ "$kind" = bifurcation ] && extra=(k_act=350,400,1)
+    [ -f "$out/$name-$kind.csv" ] && continue
+    "$bin" "$subject" "$kind" "${extra[@]}" --csv "$out/$name-$kind.csv.tmp" | tee "$out/$name-$kind.txt"
+    mv "$out/$name-$kind.csv.tmp" "$out/$name-$kind.csv"
+  done
+done
+cat "$out"/*.txt | grep "labels agree"
