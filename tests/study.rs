@@ -199,7 +199,10 @@ fn faces_study_embedded_resumes_and_reuses_its_subject() {
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
-    assert_eq!(std::fs::read_to_string(early.join("study.csv")).unwrap(), csv);
+    assert_eq!(
+        std::fs::read_to_string(early.join("study.csv")).unwrap(),
+        csv
+    );
     let toml = std::fs::read_to_string(early.join("study.toml")).unwrap();
     assert!(toml.contains("[study.early_stop]"), "{toml}");
 }

@@ -168,7 +168,7 @@ fn diagnose(subject: &Subject, spec: &mfprc_attractor::ClosedLoopSpec) {
             _u: [f64; 2],
         ) {
             self.0.record(observation, y);
-            if (step + 1) % 2000 == 0 {
+            if (step + 1).is_multiple_of(2000) {
                 println!("step {}: {:?}", step + 1, self.0.best_recurrence());
             }
         }

@@ -349,6 +349,9 @@ fn continued(
     (result, ring)
 }
 
+/// What early identification gave in a shadowed loop: its result and output ring.
+type EarlyOutcome = (ClosedLoopResult, Vec<[f64; 2]>);
+
 /// The loop itself: `evaluate`'s closed loop with pushes, a bounded output ring and on-the-fly
 /// final-window statistics. With `spec.early_stop` it ends where the attractor is identified,
 /// the ring continued from it; with `shadow` it runs on and returns that result beside.
@@ -362,7 +365,7 @@ fn closed_loop(
     scratch: &mut ClosedLoopScratch,
     observer: &mut dyn ClosedLoopObserver,
     shadow: bool,
-) -> (ClosedLoopResult, Option<(ClosedLoopResult, Vec<[f64; 2]>)>) {
+) -> (ClosedLoopResult, Option<EarlyOutcome>) {
     let config = &subject.config;
     let classifier = &config.classifier;
     let keep = [

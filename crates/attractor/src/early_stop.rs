@@ -331,7 +331,7 @@ impl Detector {
     pub fn due(&self, done: usize, total: usize, windows: usize) -> bool {
         let p = &self.params;
         done >= p.min_steps.max(1)
-            && done % p.check_every == 0
+            && done.is_multiple_of(p.check_every)
             && done + windows <= total
             && self.count == done
     }
@@ -677,8 +677,10 @@ mod tests {
 
     /// A body whose shape follows `phase` (and `phase2`), on the floor at `com_x`, turned by `yaw`.
     fn observation(phase: f64, phase2: f64, com_x: f64, yaw: f64) -> Observation {
-        let mut o = Observation::default();
-        o.com = [com_x, 0.0, 0.1];
+        let mut o = Observation {
+            com: [com_x, 0.0, 0.1],
+            ..Observation::default()
+        };
         for n in 0..NODE_COUNT {
             let a = n as f64 * 0.5 + 0.05 * phase.sin() + 0.02 * phase2.sin();
             let (x, y) = (0.1 * a.cos(), 0.1 * a.sin());

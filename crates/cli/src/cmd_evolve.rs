@@ -80,7 +80,7 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
                 s.evaluations, s.evaluations_total
             );
         }
-        let remaining = (spec.total_evaluations() as u64).saturating_sub(stored);
+        let remaining = spec.total_evaluations().saturating_sub(stored);
         let estimate_s = match &spec.evaluation {
             EvaluationSpec::Mfprc(config) => Some(
                 remaining as f64

@@ -87,6 +87,7 @@ fn result(
         trace,
         physics_steps: 100_000,
         drive_touch: Vec::new(),
+        early_stop: None,
     }
 }
 

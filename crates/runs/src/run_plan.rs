@@ -41,6 +41,8 @@ fn unhex(text: &str) -> Option<Vec<u8>> {
 }
 
 /// What a run is.
+// One per run and never held in bulk, so the study's larger spec is not worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum RunPlan {
     /// NSGA-II over evaluations.

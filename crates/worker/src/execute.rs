@@ -33,18 +33,21 @@ thread_local! {
 /// A subject trained anew at one stiffness, shared by the jobs that need it.
 type Retrained = Arc<OnceLock<Result<Subject, String>>>;
 
+/// What a pre-learning training is of: the subject and the stiffness's bits.
+type RetrainKey = (SubjectId, u64, u64);
+
 /// The pre-learning trainings this process holds: a `region` study's jobs come in pairs (from
 /// `s_A^I`, then `s_B^I`) on the same body, so the second job of a pair, on another thread or
 /// later on this one, takes the first one's training instead of repeating it (the same bits:
 /// training is deterministic). A thread asking while another trains the same body waits for
 /// it; the training then runs its two open loops on two threads.
-static RETRAINED: Mutex<VecDeque<((SubjectId, u64, u64), Retrained)>> = Mutex::new(VecDeque::new());
+static RETRAINED: Mutex<VecDeque<(RetrainKey, Retrained)>> = Mutex::new(VecDeque::new());
 
 /// Trainings kept (a few pairs in flight per worker).
 const RETRAINED_KEPT: usize = 16;
 
 fn retrained(subject_id: SubjectId, subject: &Subject, k: Stiffness) -> Retrained {
-    let key = (subject_id, k.passive.to_bits(), k.actuator.to_bits());
+    let key: RetrainKey = (subject_id, k.passive.to_bits(), k.actuator.to_bits());
     let cell = {
         let mut memo = RETRAINED.lock().unwrap_or_else(|e| e.into_inner());
         match memo.iter().find(|(k, _)| *k == key) {
