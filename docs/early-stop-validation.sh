@@ -21,4 +21,19 @@ for subject in phenotypes/evolved-s1-c261.json table2 phenotypes/evolved-p64g20-
     mv "$out/$name-$kind.csv.tmp" "$out/$name-$kind.csv"
   done
 done
-cat "$out"/*.txt | grep "labels agree"
+# The table of docs/studies.md.
+python3 - "$out" <<'PY'
+import csv, glob, os, sys
+print("| subject | study | jobs | same label | stopped early | closed-loop steps, full -> early |")
+print("| --- | --- | --- | --- | --- | --- |")
+for path in sorted(glob.glob(os.path.join(sys.argv[1], "*.csv"))):
+    name = os.path.basename(path)[:-4]
+    subject, kind = name.rsplit("-", 1)
+    rows = list(csv.DictReader(open(path)))
+    same = sum(r["full"] == r["early"] for r in rows)
+    early = sum(bool(r["identified"]) for r in rows)
+    full_steps = sum(int(r["steps"]) for r in rows)
+    sim = sum(int(r["simulated_steps"]) for r in rows)
+    print(f"| {subject} | {kind} | {len(rows)} | {same} ({100 * same / len(rows):.1f} %) | {early} "
+          f"| {full_steps / 1e6:.2f} M -> {sim / 1e6:.2f} M ({full_steps / sim:.1f}x fewer) |")
+PY
