@@ -9,6 +9,8 @@
 #   docs/evolution-campaign.sh faces ID.. # faces studies of the best screened candidates
 #   docs/evolution-campaign.sh presets    # paper vs default preset, 3 seeds each (32 x 10)
 #   docs/evolution-campaign.sh table      # screen.csv and presets.csv from what exists
+#   docs/evolution-campaign.sh paper      # the paper's 64 x 100 (T = Tc = 5000), then its final
+#                                         # front's (A, B) members screened like `screen`
 set -euo pipefail
 M=${MFPRC:-./target/release/mfprc}
 OUT=${OUT:-results/evolution}
@@ -21,25 +23,36 @@ evolve() {
   $M evolve --population 64 --generations 20 --steps 5000 --preset default --seed 1 --out "$EVOLVED"
 }
 
-# Candidates to screen: every (A, B)-class evaluation from generation 10 on, and every
-# member of the final front with those classes, in id order.
+# Candidates to screen: every (A, B)-class evaluation from generation FROM on (default 10), and
+# every member of the final front with those classes, in id order.
 candidates() {
-  python3 - "$EVOLVED/results.json" <<'EOF'
+  python3 - "$EVOLVED/results.json" "${1:-10}" <<'EOF'
 import json, sys
 r = json.load(open(sys.argv[1]))
+first = int(sys.argv[2])
 front = {m["id"] for m in r["pareto_front"]}
 ids = sorted({e["candidate_id"] for e in r["evaluations"]
-              if e.get("classes") == ["A", "B"] and (e["generation"] >= 10 or e["candidate_id"] in front)})
+              if e.get("classes") == ["A", "B"] and (e["generation"] >= first or e["candidate_id"] in front)})
 print(" ".join(map(str, ids)))
 EOF
 }
 
+# The paper's population and generations, then its final front screened at full length.
+paper() {
+  EVOLVED=$OUT/p64g100-s1
+  log "evolution: 64 x 100 generations, T = Tc = 5000, default preset, seed 1"
+  $M evolve --population 64 --generations 100 --steps 5000 --preset default --seed 1 --out "$EVOLVED"
+  SCREEN=$OUT/p64g100-screen FROM=1000000 screen
+  SCREEN=$OUT/p64g100-screen table
+}
+
 screen() {
   local ids
-  ids=$(candidates)
+  ids=$(candidates "${FROM:-10}")
   log "screening $(echo "$ids" | wc -w) candidates: retrained with T = Tc = 20 000, 80 000 closed-loop steps, final window 5000"
+  mkdir -p "${SCREEN:-$OUT/screen}"
   for c in $ids; do
-    local dir=$OUT/screen/c$c
+    local dir=${SCREEN:-$OUT/screen}/c$c
     [ -s "$dir/study.csv" ] && continue
     $M study persistence --subject "$EVOLVED:$c" --train-steps 20000 --final-window 5000 --out "$dir" > "$dir.out" 2>&1 \
       || log "candidate $c: the study failed (see $dir.out)"
@@ -66,11 +79,11 @@ presets() {
 }
 
 table() {
-  python3 - "$OUT" <<'EOF'
+  python3 - "$OUT" "${SCREEN:-$OUT/screen}" <<'EOF'
 import csv, glob, json, os, sys
-out = sys.argv[1]
+out, screen = sys.argv[1], sys.argv[2]
 rows = []
-for study in sorted(glob.glob(f"{out}/screen/c*/study.csv")):
+for study in sorted(glob.glob(f"{screen}/c*/study.csv")):
     c = int(study.split("/")[-2][1:])
     jobs = {r["target"]: r for r in csv.DictReader(open(study)) if r["initial"] == "trained"}
     a, b = jobs.get("A"), jobs.get("B")
@@ -91,10 +104,10 @@ for r in rows:
     r["crawl_speed"] = fast
 rows.sort(key=lambda r: (not r["eligible"], -r["crawl_speed"]))
 if rows:
-    with open(f"{out}/screen.csv", "w", newline="") as f:
+    with open(f"{screen}.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader(); w.writerows(rows)
-    print(f"{out}/screen.csv: {len(rows)} screened, {sum(r['keeps_both'] for r in rows)} keep both, "
+    print(f"{screen}.csv: {len(rows)} screened, {sum(r['keeps_both'] for r in rows)} keep both, "
           f"{sum(r['eligible'] for r in rows)} eligible")
 pr = []
 for res in sorted(glob.glob(f"{out}/presets/*/results.json")):
@@ -120,6 +133,7 @@ case "$cmd" in
   faces) faces "$@" ;;
   presets) presets ;;
   table) table ;;
+  paper) paper ;;
   all) evolve; screen; table; presets; table ;;
-  *) echo "usage: $0 evolve|screen|faces ID..|presets|table|all" >&2; exit 2 ;;
+  *) echo "usage: $0 evolve|screen|faces ID..|presets|table|paper|all" >&2; exit 2 ;;
 esac
