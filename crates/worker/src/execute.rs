@@ -238,4 +238,60 @@ mod tests {
         });
         assert!(r.unsupported);
     }
+
+    #[test]
+    fn a_region_pair_shares_its_training_and_gives_the_jobs_own_bits() {
+        let config = EvalConfig::quick(300);
+        let subject = Subject::train(
+            "table2",
+            &Phenotype::table2(),
+            &config,
+            &mut Evaluator::new(),
+            &mut (),
+        )
+        .unwrap();
+        let encoded = Arc::new(EncodedSubject::new(subject.encode()));
+        let k = Stiffness {
+            passive: 360.0,
+            actuator: 390.0,
+        };
+        let spec = |target| ClosedLoopSpec {
+            initial: mfprc_attractor::InitialCondition::Trained { target },
+            steps: 400,
+            retrain: Some(k),
+            ..ClosedLoopSpec::default()
+        };
+        let decoded = Subject::decode(&encoded.bytes).unwrap();
+        // Two threads at once, as an embedded worker runs a pair: both take one training.
+        let results: Vec<JobResult> = std::thread::scope(|scope| {
+            let jobs: Vec<_> = [mfprc_reservoir::TargetId::A, mfprc_reservoir::TargetId::B]
+                .map(|target| {
+                    let job = Job::ClosedLoop {
+                        subject: encoded.clone(),
+                        spec_json: Arc::from(serde_json::to_string(&spec(target)).unwrap()),
+                    };
+                    scope.spawn(move || execute(&job))
+                })
+                .into();
+            jobs.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        for (r, target) in results
+            .iter()
+            .zip([mfprc_reservoir::TargetId::A, mfprc_reservoir::TargetId::B])
+        {
+            // The same bits as a job that trains on its own.
+            let alone = run_closed_loop(&decoded, &spec(target), &mut ClosedLoopScratch::default())
+                .unwrap();
+            assert_eq!(r.diagnostics_json, serde_json::to_string(&alone).unwrap());
+            assert_eq!(r.objectives, alone.objectives().to_vec());
+        }
+        let memo = RETRAINED.lock().unwrap();
+        let held = memo
+            .iter()
+            .filter(|((id, p, a), _)| {
+                *id == encoded.id && *p == k.passive.to_bits() && *a == k.actuator.to_bits()
+            })
+            .count();
+        assert_eq!(held, 1, "one training for the pair");
+    }
 }
