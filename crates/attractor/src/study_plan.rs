@@ -22,15 +22,16 @@ pub const SECONDS_PER_STEP: f64 = 4.16 / 80_000.0;
 pub const SECONDS_PER_TRAINING_STEP: f64 = 3.6 / 40_000.0;
 
 /// Fraction of its closed-loop steps a job with early identification simulates, by study
-/// kind, measured on the validation studies (docs/studies.md, "Early attractor
-/// identification"): the total simulated closed-loop steps over the total represented.
+/// kind, measured on the validation studies of c261 (docs/studies.md, "Early attractor
+/// identification": the simulated closed-loop steps over those the jobs stand for). `region`
+/// takes the post-learning map's; `persistence` and `switch`, two loops each, a cautious half.
 pub fn early_stop_fraction(kind: StudyKind) -> f64 {
     match kind {
         StudyKind::Faces => 0.18,
-        StudyKind::Basin => 0.18,
-        StudyKind::Stiffness | StudyKind::Region => 0.18,
-        StudyKind::Bifurcation => 0.18,
-        StudyKind::Persistence | StudyKind::Switch => 0.18,
+        StudyKind::Basin => 0.064,
+        StudyKind::Stiffness | StudyKind::Region => 0.38,
+        StudyKind::Bifurcation => 0.42,
+        StudyKind::Persistence | StudyKind::Switch => 0.5,
         // No closed loop, or cases that always run their full length.
         StudyKind::Touch | StudyKind::Spectra => 1.0,
     }
