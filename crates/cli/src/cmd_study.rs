@@ -9,20 +9,18 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use mfprc_attractor::{ClosedLoopResult, Push, Stiffness, StudyKind, StudySpec, Subject, zoom_box};
-use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_reservoir::{Clipping, EvalConfig, Evaluator, Phenotype, TargetId};
-use mfprc_runs::{EncodedSubject, RunResults, RunState, RunSummary, StudyRun};
+use mfprc_runs::{EncodedSubject, StudyRun};
 use serde::Serialize;
 
-use crate::connect::{ConnectArgs, fetch_results};
-use crate::embedded::{Embedded, find_or_submit};
-use crate::study_files::{StudyRow, StudyTiming, write_study_files};
+use crate::connect::ConnectArgs;
+use crate::embedded::Embedded;
+use crate::study_files::write_study_files;
 use crate::study_kind_arg::StudyKindArg;
+use crate::study_level::{Cluster, clipping_note, run_level, timing_line};
 use crate::study_report::{
-    basin_level, bifurcation_examples, bifurcation_slice, cost_estimate, human_seconds, print_rows,
-    stiffness_map, touch_grid,
+    basin_level, bifurcation_examples, bifurcation_slice, print_rows, stiffness_map, touch_grid,
 };
-use crate::watch::watch;
 use mfprc_figures::BasinLevel;
 
 /// Arguments of `mfprc study`.
@@ -164,17 +162,6 @@ fn parse_clip(text: &str) -> anyhow::Result<Clipping> {
     }
     let [min, max] = pair("clip", text)?;
     Ok(Clipping::Always { min, max })
-}
-
-/// How a clipping policy reads in titles and notes.
-pub fn clipping_note(c: &Clipping) -> String {
-    match c {
-        Clipping::Off => "clipping off (u = y)".into(),
-        Clipping::Always { min, max } => format!("u clipped to [{min}, {max}]"),
-        Clipping::AfterDivergence { min, max } => {
-            format!("raw u, rerun clipped to [{min}, {max}] after a divergence")
-        }
-    }
 }
 
 fn parse_push(text: &str) -> anyhow::Result<Push> {
@@ -456,136 +443,6 @@ fn write_subject(out: &Path, subject: &Subject, bytes: &[u8]) -> anyhow::Result<
         serde_json::to_string_pretty(&json)?,
     )?;
     Ok(())
-}
-
-/// A coordinator to run on: embedded or remote.
-enum Cluster {
-    Embedded(Embedded),
-    Remote(CoordinatorClient),
-}
-
-impl Cluster {
-    /// Jobs run at once, when known (an embedded cluster's capacity).
-    fn slots(&self) -> Option<u32> {
-        match self {
-            Cluster::Embedded(e) => Some(e.capacity),
-            Cluster::Remote(_) => None,
-        }
-    }
-
-    fn client(&self) -> CoordinatorClient {
-        match self {
-            Cluster::Embedded(e) => e.client.clone(),
-            Cluster::Remote(c) => c.clone(),
-        }
-    }
-
-    async fn close(self) -> anyhow::Result<()> {
-        match self {
-            Cluster::Embedded(e) => e.shutdown().await,
-            Cluster::Remote(_) => Ok(()),
-        }
-    }
-}
-
-/// Runs one study level to its end and returns its results and timing.
-async fn run_level(
-    cluster: &Cluster,
-    run: &StudyRun,
-    label: &str,
-    train_steps: usize,
-) -> anyhow::Result<(RunSummary, RunResults, StudyTiming)> {
-    let mut client = cluster.client();
-    let text = run.to_toml_string();
-    let started = Instant::now();
-    let estimate = cost_estimate(&run.study, cluster.slots(), train_steps);
-    eprintln!("{}", estimate.text);
-    let (run_id, resumed) = find_or_submit(
-        &mut client,
-        |s| s.spec_toml == text,
-        pb::SubmitRunRequest {
-            spec_toml: text.clone(),
-            subject: run.subject.bytes.clone(),
-            ..Default::default()
-        },
-    )
-    .await?;
-    if let Some(s) = &resumed {
-        eprintln!(
-            "resuming study run {run_id} ({}/{} {} stored)",
-            s.evaluations,
-            s.evaluations_total,
-            run.study.kind.job_noun()
-        );
-    }
-    match run.study.kind {
-        StudyKind::Touch => eprintln!(
-            "{label}: study run {run_id}, {} open-loop drives of {} steps",
-            run.study.job_count(),
-            run.study.drive_steps
-        ),
-        StudyKind::Spectra => eprintln!(
-            "{label}: study run {run_id}, {} closed loops as their source study ran them",
-            run.study.job_count()
-        ),
-        _ => eprintln!(
-            "{label}: study run {run_id}, {} closed loops of {} steps ({})",
-            run.study.job_count(),
-            run.study.steps,
-            clipping_note(&run.study.clipping)
-        ),
-    }
-    let end = watch(&mut client, run_id).await?;
-    if end.state != RunState::Finished {
-        bail!(
-            "study run {run_id} ended {}{}",
-            end.state.as_str(),
-            end.error
-                .as_deref()
-                .map(|e| format!(": {e}"))
-                .unwrap_or_default()
-        );
-    }
-    let results = fetch_results(&mut client, run_id, true).await?;
-    let timing = StudyTiming {
-        estimate_s: estimate.wall_seconds,
-        estimate_worker_s: estimate.worker_seconds,
-        slots: cluster.slots(),
-        wall_s: started.elapsed().as_secs_f64(),
-        resumed: resumed.is_some(),
-        closed_loop_steps: 0,
-        simulated_closed_loop_steps: 0,
-        early_stopped_jobs: 0,
-    };
-    Ok((end, results, timing))
-}
-
-/// The line after a level: its wall time against the estimate, and what early
-/// identification saved.
-fn timing_line(timing: &StudyTiming, rows: &[StudyRow]) -> String {
-    let estimate = match timing.estimate_s {
-        Some(e) => format!(" against an estimate of ~{}", human_seconds(e)),
-        None => String::new(),
-    };
-    let resumed = if timing.resumed {
-        " (resumed: this command's part)"
-    } else {
-        ""
-    };
-    let (closed, simulated, stopped) = StudyTiming::steps_of(rows);
-    let early = if stopped > 0 {
-        format!(
-            "; early identification stopped {stopped} of {} jobs: {simulated} of {closed} closed-loop steps simulated ({:.1}x fewer)",
-            rows.len(),
-            closed as f64 / simulated.max(1) as f64
-        )
-    } else {
-        String::new()
-    };
-    format!(
-        "measured {}{estimate}{resumed}{early}",
-        human_seconds(timing.wall_s)
-    )
 }
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {

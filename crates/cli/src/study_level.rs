@@ -1,0 +1,157 @@
+//! One level of `mfprc study`: the coordinator it runs on (embedded or remote), the run
+//! submitted or resumed and watched to its end, its estimate against its measured wall time.
+
+use std::time::Instant;
+
+use anyhow::bail;
+use mfprc_proto::{CoordinatorClient, pb};
+use mfprc_reservoir::Clipping;
+use mfprc_runs::{RunResults, RunState, RunSummary, StudyRun};
+
+use crate::connect::fetch_results;
+use crate::embedded::{Embedded, find_or_submit};
+use crate::study_files::{StudyRow, StudyTiming};
+use crate::study_report::{cost_estimate, human_seconds};
+use crate::watch::watch;
+use mfprc_attractor::StudyKind;
+
+/// How a clipping policy reads in titles and notes.
+pub fn clipping_note(c: &Clipping) -> String {
+    match c {
+        Clipping::Off => "clipping off (u = y)".into(),
+        Clipping::Always { min, max } => format!("u clipped to [{min}, {max}]"),
+        Clipping::AfterDivergence { min, max } => {
+            format!("raw u, rerun clipped to [{min}, {max}] after a divergence")
+        }
+    }
+}
+
+/// A coordinator to run on: embedded or remote.
+pub enum Cluster {
+    Embedded(Embedded),
+    Remote(CoordinatorClient),
+}
+
+impl Cluster {
+    /// Jobs run at once, when known (an embedded cluster's capacity).
+    pub fn slots(&self) -> Option<u32> {
+        match self {
+            Cluster::Embedded(e) => Some(e.capacity),
+            Cluster::Remote(_) => None,
+        }
+    }
+
+    pub fn client(&self) -> CoordinatorClient {
+        match self {
+            Cluster::Embedded(e) => e.client.clone(),
+            Cluster::Remote(c) => c.clone(),
+        }
+    }
+
+    pub async fn close(self) -> anyhow::Result<()> {
+        match self {
+            Cluster::Embedded(e) => e.shutdown().await,
+            Cluster::Remote(_) => Ok(()),
+        }
+    }
+}
+
+/// Runs one study level to its end and returns its results and timing.
+pub async fn run_level(
+    cluster: &Cluster,
+    run: &StudyRun,
+    label: &str,
+    train_steps: usize,
+) -> anyhow::Result<(RunSummary, RunResults, StudyTiming)> {
+    let mut client = cluster.client();
+    let text = run.to_toml_string();
+    let started = Instant::now();
+    let estimate = cost_estimate(&run.study, cluster.slots(), train_steps);
+    eprintln!("{}", estimate.text);
+    let (run_id, resumed) = find_or_submit(
+        &mut client,
+        |s| s.spec_toml == text,
+        pb::SubmitRunRequest {
+            spec_toml: text.clone(),
+            subject: run.subject.bytes.clone(),
+            ..Default::default()
+        },
+    )
+    .await?;
+    if let Some(s) = &resumed {
+        eprintln!(
+            "resuming study run {run_id} ({}/{} {} stored)",
+            s.evaluations,
+            s.evaluations_total,
+            run.study.kind.job_noun()
+        );
+    }
+    match run.study.kind {
+        StudyKind::Touch => eprintln!(
+            "{label}: study run {run_id}, {} open-loop drives of {} steps",
+            run.study.job_count(),
+            run.study.drive_steps
+        ),
+        StudyKind::Spectra => eprintln!(
+            "{label}: study run {run_id}, {} closed loops as their source study ran them",
+            run.study.job_count()
+        ),
+        _ => eprintln!(
+            "{label}: study run {run_id}, {} closed loops of {} steps ({})",
+            run.study.job_count(),
+            run.study.steps,
+            clipping_note(&run.study.clipping)
+        ),
+    }
+    let end = watch(&mut client, run_id).await?;
+    if end.state != RunState::Finished {
+        bail!(
+            "study run {run_id} ended {}{}",
+            end.state.as_str(),
+            end.error
+                .as_deref()
+                .map(|e| format!(": {e}"))
+                .unwrap_or_default()
+        );
+    }
+    let results = fetch_results(&mut client, run_id, true).await?;
+    let timing = StudyTiming {
+        estimate_s: estimate.wall_seconds,
+        estimate_worker_s: estimate.worker_seconds,
+        slots: cluster.slots(),
+        wall_s: started.elapsed().as_secs_f64(),
+        resumed: resumed.is_some(),
+        closed_loop_steps: 0,
+        simulated_closed_loop_steps: 0,
+        early_stopped_jobs: 0,
+    };
+    Ok((end, results, timing))
+}
+
+/// The line after a level: its wall time against the estimate, and what early
+/// identification saved.
+pub fn timing_line(timing: &StudyTiming, rows: &[StudyRow]) -> String {
+    let estimate = match timing.estimate_s {
+        Some(e) => format!(" against an estimate of ~{}", human_seconds(e)),
+        None => String::new(),
+    };
+    let resumed = if timing.resumed {
+        " (resumed: this command's part)"
+    } else {
+        ""
+    };
+    let (closed, simulated, stopped) = StudyTiming::steps_of(rows);
+    let early = if stopped > 0 {
+        format!(
+            "; early identification stopped {stopped} of {} jobs: {simulated} of {closed} closed-loop steps simulated ({:.1}x fewer)",
+            rows.len(),
+            closed as f64 / simulated.max(1) as f64
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "measured {}{estimate}{resumed}{early}",
+        human_seconds(timing.wall_s)
+    )
+}
