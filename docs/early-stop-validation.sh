@@ -3,8 +3,9 @@
 # identification"): every job of the faces, 12 x 12 basin, 5 x 5 stiffness and bifurcation
 # (k_act 350..400 by 1 N/m) studies of c261, Table 1's pair and the shipped pair c1082, run its
 # full 80 000 steps, its label compared with the one --early-stop gives from the same steps.
-# One CSV and one summary line per study in results/early-stop-validation/ (about 45 min on
-# 2 cores); a study already there is skipped.
+# One CSV and one summary line per study in results/early-stop-validation/; a study already
+# there is skipped. c261's four studies took 32 min on 2 cores shared with other work; the
+# whole script is not timed yet.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -p mfprc-attractor --example early_stop_validation
