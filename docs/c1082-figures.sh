@@ -11,13 +11,7 @@ S=phenotypes/evolved-p64g20-s1-c1082.json
 O=${OUT:-study-out/c1082}
 F=docs/figures
 mkdir -p $O
-t() {
-  local name=$1
-  shift
-  local start=$SECONDS
-  "$@" > $O/$name.out 2>&1
-  echo "$name $((SECONDS - start)) s" >> $O/times.log
-}
+. "$(dirname "$0")/timed.sh"
 t persistence $M study persistence --subject $S --final-window 5000 --out $O/persistence
 t faces $M study faces --subject $S --out $O/faces
 t spectra $M study spectra --of $O/faces --out $O/spectra

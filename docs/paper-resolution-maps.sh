@@ -10,13 +10,7 @@ M=${MFPRC_BIN:-target/release}/mfprc
 O=${OUT:-study-out/paper-resolution}
 F=docs/figures
 mkdir -p $O
-t() {
-  local name=$1
-  shift
-  local start=$SECONDS
-  "$@" > $O/$name.out 2>&1
-  echo "$name $((SECONDS - start)) s" >> $O/times.log
-}
+. "$(dirname "$0")/timed.sh"
 only=${ONLY:-c261-stiffness21 c1082-stiffness21 c261-region41}
 for job in $only; do
   case $job in

@@ -9,14 +9,7 @@ B=${MFPRC_BIN:-target/release}
 O=${OUT:-study-out/body}
 C1082=phenotypes/evolved-p64g20-s1-c1082.json
 mkdir -p $O
-t() {
-  local name=$1
-  shift
-  local start=$SECONDS
-  "$@" > $O/$name.out 2>&1
-  local rc=$?
-  echo "$name rc=$rc $((SECONDS - start)) s" >> $O/times.log
-}
+. "$(dirname "$0")/timed.sh"
 t c1082-faces $B/mfprc study faces --subject $C1082 --out $O/c1082-faces
 t c1082-spectra $B/mfprc study spectra --of $O/c1082-faces
 t table2-faces $B/mfprc study faces --out $O/table2-faces

@@ -8,6 +8,10 @@
 //!     SUBJECT KIND [grid=N] [k_act=LO,HI,STEP] [--csv FILE]
 //! ```
 //!
+//! With `DIAGNOSE_JOB=N` it runs job N alone and prints, every 2000 steps, its best integer
+//! lag, the refined period and the worst position and output mismatch over the last period in
+//! tolerances (how the tolerances of `EarlyStop` were chosen, docs/studies.md).
+//!
 //! SUBJECT is `table2` or a phenotype JSON file (trained with the paper's config); KIND is
 //! `persistence`, `faces`, `basin`, `stiffness` or `bifurcation` at the study's defaults (`grid` for basin
 //! and stiffness; `k_act` for bifurcation).

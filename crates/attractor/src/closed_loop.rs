@@ -17,12 +17,12 @@ use std::collections::VecDeque;
 use mfprc_reservoir::{
     Clipping, MetricScratch, ReservoirSample, Target, classify, clipped_command,
 };
-use mfprc_tensegrity::{Observation, Robot, TouchCounter};
+use mfprc_tensegrity::{NODE_COUNT, Observation, Robot, TouchCounter};
 
 use crate::closed_loop_result::{ClosedLoopDivergence, ClosedLoopResult, TracePoint};
 use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, MAX_EXTREMA, Stiffness, bad};
 use crate::drive::{NoStart, Start, prepare};
-use crate::early_stop::{Detector, Identified};
+use crate::early_stop::{Detector, EarlyStopRecord, Identified};
 use crate::observer::ClosedLoopObserver;
 use crate::subject::Subject;
 
@@ -308,45 +308,99 @@ fn continued(
     let steps = spec.steps;
     let window_start = steps.saturating_sub(spec.final_window);
     let ring: Vec<[f64; 2]> = (steps - keep..steps).map(|s| found.at(s).y).collect();
-    let mut touch = TouchCounter::default();
-    let (mut first, mut last, mut path) = (None::<[f64; 3]>, [0.0; 3], 0.0);
+    let mut window = FinalWindow::default();
     for s in window_start..steps {
         let c = found.at(s);
-        touch.add(&c.touch);
-        if first.is_some() {
-            path += (c.com[0] - last[0]).hypot(c.com[1] - last[1]);
-        } else {
-            first = Some(c.com);
-        }
-        last = c.com;
+        window.add(c.com, &c.touch);
     }
-    let distance = first.map_or(0.0, |f| (last[0] - f[0]).hypot(last[1] - f[1]));
-    let window_len = steps.saturating_sub(window_start).max(1);
-    let result = ClosedLoopResult {
-        initial: spec.initial,
-        stiffness: spec.stiffness,
-        retrain: spec.retrain,
+    let result = window.result(
+        subject,
+        spec,
         steps,
-        clipping: spec.clipping,
-        clipped: clip.is_some(),
-        clip_triggered: false,
-        clipped_fraction: clipped_steps as f64 / done.max(1) as f64,
-        diverged: None,
-        initial_bottom_face: None,
-        final_bottom_face: touch.bottom_face().map(|f| f.label()),
-        distance,
-        speed: distance / (window_len as f64 * subject.config.robot.control_period()),
-        path_length: path,
-        classification: None,
-        y1_maxima: Vec::new(),
-        y1_minima: Vec::new(),
-        tail: Vec::new(),
-        trace: Vec::new(),
-        physics_steps,
-        drive_touch: Vec::new(),
-        early_stop: Some(found.record),
-    };
+        Summary {
+            clip,
+            clipped_steps,
+            simulated: done,
+            diverged: None,
+            trace: Vec::new(),
+            physics_steps,
+            early_stop: Some(found.record),
+        },
+    );
     (result, ring)
+}
+
+/// Distance, path and bottom face over a loop's final window, accumulated step by step
+/// (simulated, or continued from an identified attractor).
+#[derive(Default)]
+struct FinalWindow {
+    touch: TouchCounter,
+    first: Option<[f64; 3]>,
+    last: [f64; 3],
+    path: f64,
+}
+
+/// What a loop's result says besides its final window.
+struct Summary {
+    clip: Option<[f64; 2]>,
+    clipped_steps: usize,
+    /// Closed-loop steps simulated.
+    simulated: usize,
+    diverged: Option<ClosedLoopDivergence>,
+    trace: Vec<TracePoint>,
+    physics_steps: u64,
+    early_stop: Option<EarlyStopRecord>,
+}
+
+impl FinalWindow {
+    /// One step of the window: the centre of mass and touch flags before it.
+    fn add(&mut self, com: [f64; 3], touch: &[bool; NODE_COUNT]) {
+        self.touch.add(touch);
+        match self.first {
+            None => self.first = Some(com),
+            Some(_) => self.path += (com[0] - self.last[0]).hypot(com[1] - self.last[1]),
+        }
+        self.last = com;
+    }
+
+    /// The result of a loop that stands for `steps` closed-loop steps (before its
+    /// classification, extrema and tail, which `run` adds from the output ring).
+    fn result(
+        self,
+        subject: &Subject,
+        spec: &ClosedLoopSpec,
+        steps: usize,
+        s: Summary,
+    ) -> ClosedLoopResult {
+        let window_start = spec.steps.saturating_sub(spec.final_window);
+        let window_len = steps.saturating_sub(window_start).max(1);
+        let (first, last) = (self.first, self.last);
+        let distance = first.map_or(0.0, |f| (last[0] - f[0]).hypot(last[1] - f[1]));
+        ClosedLoopResult {
+            initial: spec.initial,
+            stiffness: spec.stiffness,
+            retrain: spec.retrain,
+            steps,
+            clipping: spec.clipping,
+            clipped: s.clip.is_some(),
+            clip_triggered: false,
+            clipped_fraction: s.clipped_steps as f64 / s.simulated.max(1) as f64,
+            diverged: s.diverged,
+            initial_bottom_face: None,
+            final_bottom_face: self.touch.bottom_face().map(|f| f.label()),
+            distance,
+            speed: distance / (window_len as f64 * subject.config.robot.control_period()),
+            path_length: self.path,
+            classification: None,
+            y1_maxima: Vec::new(),
+            y1_minima: Vec::new(),
+            tail: Vec::new(),
+            trace: s.trace,
+            physics_steps: s.physics_steps,
+            drive_touch: Vec::new(),
+            early_stop: s.early_stop,
+        }
+    }
 }
 
 /// What early identification gave in a shadowed loop: its result and output ring.
@@ -389,10 +443,7 @@ fn closed_loop(
     pushes.sort_by_key(|p| p.step);
     let mut next_push = 0;
     let window_start = spec.steps.saturating_sub(spec.final_window);
-    let mut touch = TouchCounter::default();
-    let mut window_first_com: Option<[f64; 3]> = None;
-    let mut last_com = [0.0; 3];
-    let mut path = 0.0;
+    let mut window = FinalWindow::default();
     let mut observation = Observation::default();
     let mut diverged = None;
     let mut clipped_steps = 0usize;
@@ -447,15 +498,7 @@ fn closed_loop(
         }
         scratch.outputs.push_back(y);
         if i >= window_start {
-            touch.add(&observation.touch);
-            match window_first_com {
-                None => window_first_com = Some(observation.com),
-                Some(_) => {
-                    path +=
-                        (observation.com[0] - last_com[0]).hypot(observation.com[1] - last_com[1]);
-                }
-            }
-            last_com = observation.com;
+            window.add(observation.com, &observation.touch);
         }
         if spec.trace_every > 0 && i % spec.trace_every == 0 {
             trace.push(TracePoint {
@@ -505,31 +548,19 @@ fn closed_loop(
             detector = None;
         }
     }
-    let distance = window_first_com.map_or(0.0, |f| (last_com[0] - f[0]).hypot(last_com[1] - f[1]));
-    let window_len = done.saturating_sub(window_start).max(1);
-    let result = ClosedLoopResult {
-        initial: spec.initial,
-        stiffness: spec.stiffness,
-        retrain: spec.retrain,
-        steps: done,
-        clipping: spec.clipping,
-        clipped: clip.is_some(),
-        clip_triggered: false,
-        clipped_fraction: clipped_steps as f64 / done.max(1) as f64,
-        diverged,
-        initial_bottom_face: None,
-        final_bottom_face: touch.bottom_face().map(|f| f.label()),
-        distance,
-        speed: distance / (window_len as f64 * config.robot.control_period()),
-        path_length: path,
-        classification: None,
-        y1_maxima: Vec::new(),
-        y1_minima: Vec::new(),
-        tail: Vec::new(),
-        trace,
-        physics_steps: robot.physics_steps() - start_physics,
-        drive_touch: Vec::new(),
-        early_stop: None,
-    };
+    let result = window.result(
+        subject,
+        spec,
+        done,
+        Summary {
+            clip,
+            clipped_steps,
+            simulated: done,
+            diverged,
+            trace,
+            physics_steps: robot.physics_steps() - start_physics,
+            early_stop: None,
+        },
+    );
     (result, early)
 }

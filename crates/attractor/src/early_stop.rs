@@ -15,7 +15,7 @@
 //!   compared as node positions relative to the centre of mass, the older one turned by the
 //!   best yaw alignment (2D Procrustes), together with the outputs. (The bars' axial spins are
 //!   left out: a capsule turning about its own axis changes neither its shape nor where it
-//!   touches, and on crawling orbits they differ by 1-3 rad/s from one period to the next.)
+//!   touches, and contact friction alone restrains it, so it need not repeat.)
 //!   A state must leave the tolerance and come back: one that never left it is creeping.
 //!   The period is real-valued (an autonomous loop's period is no whole number of steps): it is
 //!   the integer lag whose recurrence is best, refined by least squares over a linear
@@ -342,26 +342,8 @@ impl Detector {
     }
 
     /// Normalised mismatch of sample `a` against `b` turned by `(c, s)` (1 = at a tolerance).
-    fn mismatch(&self, a: &Sample, b: &Sample, (c, s): (f64, f64), limit: f64) -> f64 {
-        let p = &self.params;
-        let mut worst = 0.0f64;
-        for k in 0..2 {
-            worst = worst.max((a.y[k] - b.y[k]).abs() / p.output_tolerance);
-        }
-        if worst > limit {
-            return worst;
-        }
-        let inv = 1.0 / p.position_tolerance;
-        for n in 0..NODE_COUNT {
-            let (x, y, z) = (b.rel[3 * n], b.rel[3 * n + 1], b.rel[3 * n + 2]);
-            let (xr, yr) = (c * x - s * y, s * x + c * y);
-            let d = (a.rel[3 * n] - xr)
-                .abs()
-                .max((a.rel[3 * n + 1] - yr).abs())
-                .max((a.rel[3 * n + 2] - z).abs());
-            worst = worst.max(d * inv);
-        }
-        worst
+    fn mismatch(&self, a: &Sample, b: &Sample, turn: (f64, f64), limit: f64) -> f64 {
+        mismatch(&self.params, a, b, turn, limit)
     }
 
     /// The yaw turning `b`'s body-frame positions onto `a`'s, as `(cos, sin)` (2D Procrustes).
@@ -524,12 +506,10 @@ impl Detector {
         let turn = Self::yaw(last, self.back(lag));
         let period = lag as f64 + self.refine(lag, lag, turn);
         let turn = Self::yaw(last, &self.lagged(0, period));
-        let only = |pos: f64, out: f64| {
-            Detector::new(EarlyStop {
-                position_tolerance: pos,
-                output_tolerance: out,
-                ..*p
-            })
+        let only = |pos: f64, out: f64| EarlyStop {
+            position_tolerance: pos,
+            output_tolerance: out,
+            ..*p
         };
         let parts = [
             only(p.position_tolerance, 1e300),
@@ -539,7 +519,7 @@ impl Detector {
         for back in 0..lag {
             let (s, l) = (self.back(back), self.lagged(back, period));
             for (w, d) in worst.iter_mut().zip(&parts) {
-                *w = w.max(d.mismatch(s, &l, turn, f64::INFINITY));
+                *w = w.max(mismatch(d, s, &l, turn, f64::INFINITY));
             }
         }
         Some((lag, period, worst))
@@ -658,6 +638,29 @@ impl Detector {
             shift,
         })
     }
+}
+
+/// Normalised mismatch of sample `a` against `b` turned by `(c, s)` under `p`'s tolerances
+/// (1 = at a tolerance); stops early once above `limit`.
+fn mismatch(p: &EarlyStop, a: &Sample, b: &Sample, (c, s): (f64, f64), limit: f64) -> f64 {
+    let mut worst = 0.0f64;
+    for k in 0..2 {
+        worst = worst.max((a.y[k] - b.y[k]).abs() / p.output_tolerance);
+    }
+    if worst > limit {
+        return worst;
+    }
+    let inv = 1.0 / p.position_tolerance;
+    for n in 0..NODE_COUNT {
+        let (x, y, z) = (b.rel[3 * n], b.rel[3 * n + 1], b.rel[3 * n + 2]);
+        let (xr, yr) = (c * x - s * y, s * x + c * y);
+        let d = (a.rel[3 * n] - xr)
+            .abs()
+            .max((a.rel[3 * n + 1] - yr).abs())
+            .max((a.rel[3 * n + 2] - z).abs());
+        worst = worst.max(d * inv);
+    }
+    worst
 }
 
 /// Body-frame positions of `a` turned by `(c, s)` about the vertical.

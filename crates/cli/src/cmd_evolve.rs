@@ -89,7 +89,7 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
             ),
             EvaluationSpec::TestProblem(_) => None,
         };
-        if let Some(e) = estimate_s {
+        if let (Some(e), true) = (estimate_s, remaining > 0) {
             eprintln!(
                 "cost estimate: {remaining} evaluations / {capacity} at once = ~{} (two open and two closed loops each, at the rates measured on a 2-core machine)",
                 human_seconds(e)
