@@ -2,12 +2,23 @@
 //! robot, the reservoir pipeline, the attractor studies and the test problems, the vendored
 //! rapier and Cargo.lock. Results of other code are never reused from the cache, and a
 //! coordinator refuses workers with another fingerprint.
+//!
+//! Left out: files that plan studies for people and execute no job (`NOT_EVALUATION`), so
+//! that retuning a cost estimate does not make every stored result of a paused study stale.
 
 use std::path::Path;
 
 use sha2::{Digest, Sha256};
 
+/// Sources under the hashed trees that no job's result depends on: the study cost model, the
+/// label order and the spectra planning decide which jobs a study holds, and each job's spec
+/// (in its cache key) says everything it runs.
+const NOT_EVALUATION: &[&str] = &["../attractor/src/study_plan.rs"];
+
 fn hash_tree(h: &mut Sha256, path: &Path) -> std::io::Result<()> {
+    if NOT_EVALUATION.iter().any(|p| Path::new(p) == path) {
+        return Ok(());
+    }
     if path.is_dir() {
         let mut entries: Vec<_> = std::fs::read_dir(path)?
             .filter_map(Result::ok)

@@ -5,7 +5,7 @@
 //!
 //! ```sh
 //! cargo run --release -p mfprc-attractor --example early_stop_validation -- \
-//!     SUBJECT KIND [grid=N] [k_act=LO,HI,STEP] [--csv FILE]
+//!     SUBJECT KIND [grid=N] [k=LO,HI] [k_act=LO,HI,STEP] [--csv FILE]
 //! ```
 //!
 //! With `DIAGNOSE_JOB=N` it runs job N alone and prints, every 2000 steps, its best integer
@@ -13,8 +13,9 @@
 //! tolerances (how the tolerances of `EarlyStop` were chosen, docs/studies.md).
 //!
 //! SUBJECT is `table2` or a phenotype JSON file (trained with the paper's config); KIND is
-//! `persistence`, `faces`, `basin`, `stiffness` or `bifurcation` at the study's defaults (`grid` for basin
-//! and stiffness; `k_act` for bifurcation).
+//! `persistence`, `faces`, `basin`, `stiffness`, `bifurcation` or `region` at the study's defaults
+//! (`grid` for basin, stiffness and region, 5 for the last two unless given; `k` for both
+//! stiffness ranges of stiffness and region; `k_act` for bifurcation). A region job retrains at its stiffness inside its run.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -39,15 +40,22 @@ fn main() {
         Some("basin") => StudyKind::Basin,
         Some("stiffness") => StudyKind::Stiffness,
         Some("bifurcation") => StudyKind::Bifurcation,
-        other => panic!("KIND: persistence, faces, basin, stiffness or bifurcation, got {other:?}"),
+        Some("region") => StudyKind::Region,
+        other => panic!(
+            "KIND: persistence, faces, basin, stiffness, bifurcation or region, got {other:?}"
+        ),
     };
     let mut spec = StudySpec::new(kind);
-    if kind == StudyKind::Stiffness {
+    if matches!(kind, StudyKind::Stiffness | StudyKind::Region) {
         spec.grid = 5;
     }
     for a in &args[2..] {
         if let Some(g) = a.strip_prefix("grid=") {
             spec.grid = g.parse().expect("grid=N");
+        } else if let Some(k) = a.strip_prefix("k=") {
+            let v: Vec<f64> = k.split(',').map(|x| x.parse().expect("k")).collect();
+            spec.k_pas = [v[0], v[1]];
+            spec.k_act = [v[0], v[1]];
         } else if let Some(k) = a.strip_prefix("k_act=") {
             let v: Vec<f64> = k.split(',').map(|x| x.parse().expect("k_act")).collect();
             spec.k_act = [v[0], v[1]];

@@ -2,6 +2,7 @@
 //! completed generation with best/mean of each objective and the hypervolume.
 
 use std::io::IsTerminal;
+use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mfprc_nsga2::{Direction, GenerationStats};
@@ -9,6 +10,7 @@ use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_runs::RunSummary;
 
 use crate::cli_error::{EXIT_DISCONNECTED, exit, status_error};
+use crate::study_report::human_seconds;
 
 /// One line per completed generation: best and mean of each objective, front size, HV.
 pub fn generation_line(stats: &GenerationStats, names: &[String], dirs: &[Direction]) -> String {
@@ -68,6 +70,7 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
     let mut bar: Option<ProgressBar> = None;
     let mut shown_generation: Option<u32> = None;
     let mut last: Option<RunSummary> = None;
+    let mut plain = PlainProgress::default();
     let say = |bar: &Option<ProgressBar>, line: String| match bar {
         Some(b) if tty => b.println(line),
         _ => eprintln!("{line}"),
@@ -135,6 +138,14 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
                 if let Some(b) = &bar {
                     b.set_position(p.done as u64);
                 }
+                if !tty {
+                    let what = if study {
+                        format!("study: {}/{} {jobs}", p.done, p.total)
+                    } else {
+                        format!("gen {}: {}/{} evaluations", p.generation, p.done, p.total)
+                    };
+                    plain.update(Instant::now(), p.done as u64, p.total as u64, &what);
+                }
             }
             Some(pb::run_event::Event::GenerationCompleted(stats)) => {
                 let stats = GenerationStats::from(&stats);
@@ -164,5 +175,73 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
                 "the watch of run {run_id} ended before the run did (the coordinator stopped?)"
             ),
         )),
+    }
+}
+
+/// Progress as plain lines where stderr is no terminal (a log file, journald), which shows no
+/// bar: at most one line a minute, and one when a generation or the study completes, with the
+/// time left at the rate seen since the clock started (at this watch's first progress, and
+/// again at each new generation).
+#[derive(Default)]
+struct PlainProgress {
+    /// When the clock started, and how much was done then.
+    start: Option<(Instant, u64)>,
+    last_line: Option<Instant>,
+    last_done: u64,
+}
+
+impl PlainProgress {
+    const EVERY: Duration = Duration::from_secs(60);
+
+    fn update(&mut self, now: Instant, done: u64, total: u64, what: &str) {
+        let complete = done >= total;
+        let (t0, done0) = match self.start {
+            Some(start) if done >= self.last_done => start,
+            _ => {
+                self.start = Some((now, done));
+                self.last_line = Some(now);
+                (now, done)
+            }
+        };
+        self.last_done = done;
+        let due = self.last_line.is_none_or(|t| now - t >= Self::EVERY);
+        if !(complete || due) {
+            return;
+        }
+        self.last_line = Some(now);
+        let elapsed = (now - t0).as_secs_f64();
+        let rate = done.saturating_sub(done0) as f64 / elapsed.max(1e-9);
+        let left = if !complete && rate > 0.0 {
+            format!(
+                ", about {} left",
+                human_seconds((total - done) as f64 / rate)
+            )
+        } else {
+            String::new()
+        };
+        eprintln!("{what} ({} so far{left})", human_seconds(elapsed));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plain_progress_says_a_line_a_minute_and_the_end() {
+        let mut p = PlainProgress::default();
+        let t0 = Instant::now();
+        let at = |s| t0 + Duration::from_secs(s);
+        p.update(at(0), 0, 10, "study");
+        assert_eq!(p.last_line, Some(at(0)));
+        p.update(at(30), 3, 10, "study");
+        assert_eq!(p.last_line, Some(at(0)), "not a minute yet");
+        p.update(at(61), 5, 10, "study");
+        assert_eq!(p.last_line, Some(at(61)));
+        p.update(at(70), 10, 10, "study");
+        assert_eq!(p.last_line, Some(at(70)), "the end is always said");
+        // A new generation starts from 0 again and restarts the clock.
+        p.update(at(80), 1, 10, "gen 2");
+        assert_eq!(p.start, Some((at(80), 1)));
     }
 }

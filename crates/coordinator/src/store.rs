@@ -305,6 +305,15 @@ impl Store {
                         &e.cache_key.0[..],
                     ])?;
                 }
+                Action::DiscardEvaluation {
+                    run_id,
+                    candidate_id,
+                } => {
+                    tx.prepare_cached(
+                        "DELETE FROM evaluations WHERE run_id = ?1 AND candidate_id = ?2",
+                    )?
+                    .execute(params![*run_id as i64, candidate_id.0 as i64])?;
+                }
                 Action::StoreCheckpoint {
                     run_id,
                     generation,

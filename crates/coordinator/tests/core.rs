@@ -467,3 +467,53 @@ fn studies_are_independent_of_order_survive_restarts_and_hit_the_cache() {
     assert_eq!(summary.cache_hits, 5);
     assert_eq!(summary.population_digest, digests[0]);
 }
+
+#[test]
+fn a_stored_result_of_other_code_is_replaced_not_kept() {
+    // A study stopped with two of five results stored; one of them was computed by other
+    // evaluation code (its cache key differs, as after an upgrade of the attractor code).
+    let s = study("2, 6, 10, 14, 18");
+    let mut store = Store::open_in_memory().unwrap();
+    let t0 = Instant::now();
+    let mut core = Core::new(config(), 3);
+    let run = core.submit(0, s, String::new()).unwrap();
+    store.apply(&core.drain_actions()).unwrap();
+    let w = core.register(t0, "w", 2);
+    for a in core.acquire(t0, &w, 2).unwrap() {
+        core.report(t0, 0, &w, a.lease_id, evaluate(&a.job))
+            .unwrap();
+        store.apply(&core.drain_actions()).unwrap();
+    }
+    drop(core);
+    let mut runs = store.load_runs().unwrap();
+    let stale = runs[0].evaluations[0].candidate_id;
+    runs[0].evaluations[0].cache_key = mfprc_runs::CacheKey([7; 32]);
+
+    // The restored core evaluates the stale candidate again, and its new result is stored.
+    let mut restored = Core::new(config(), 4);
+    restored.restore_all(runs, 0);
+    let actions = restored.drain_actions();
+    assert!(actions.iter().any(|a| matches!(
+        a,
+        Action::DiscardEvaluation { run_id, candidate_id } if *run_id == run && *candidate_id == stale
+    )));
+    store.apply(&actions).unwrap();
+    let w = restored.register(t0, "w", 5);
+    let items = restored.acquire(t0, &w, 5).unwrap();
+    assert_eq!(items.len(), 4, "the three never stored and the stale one");
+    for a in items {
+        restored
+            .report(t0, 0, &w, a.lease_id, evaluate(&a.job))
+            .unwrap();
+    }
+    store.apply(&restored.drain_actions()).unwrap();
+    assert_eq!(restored.summary(run).unwrap().state, RunState::Finished);
+
+    // Every stored row now matches: the next restore has nothing to evaluate.
+    let stored = store.load_runs().unwrap();
+    assert_eq!(stored[0].evaluations.len(), 5);
+    let mut again = Core::new(config(), 5);
+    again.restore_all(stored, 0);
+    assert!(!again.has_queued_work());
+    assert_eq!(again.summary(run).unwrap().state, RunState::Finished);
+}

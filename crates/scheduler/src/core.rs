@@ -550,6 +550,10 @@ impl Core {
                         candidate = id.0,
                         "stored evaluation does not match the candidate; evaluating again"
                     );
+                    self.actions.push(Action::DiscardEvaluation {
+                        run_id,
+                        candidate_id: id,
+                    });
                 }
                 if let Some(hit) = self.cache.get(&key) {
                     let hit = &hit;

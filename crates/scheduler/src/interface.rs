@@ -66,6 +66,13 @@ pub enum Action {
     },
     /// Store an evaluation (before acknowledging the report that produced it).
     StoreEvaluation(Box<EvaluationRecord>),
+    /// Forget a stored evaluation that no longer matches its candidate (it was computed by
+    /// other evaluation code): the candidate is evaluated again, and its new result must
+    /// take the row's place rather than be ignored as a duplicate.
+    DiscardEvaluation {
+        run_id: RunId,
+        candidate_id: CandidateId,
+    },
     /// Store the engine at the start of `generation` (bincode 2 of `mfprc_nsga2::Engine`).
     StoreCheckpoint {
         run_id: RunId,
