@@ -4,8 +4,9 @@
 # (k_act 350..400 by 1 N/m) studies of c261, Table 1's pair and the shipped pair c1082, run its
 # full 80 000 steps, its label compared with the one --early-stop gives from the same steps.
 # One CSV and one summary line per study in results/early-stop-validation/; a study already
-# there is skipped. c261's four studies took 32 min on 2 cores shared with other work; the
-# whole script is not timed yet.
+# there is skipped. c261's four studies took 32 min on 2 cores shared with other work, those
+# of Table 1's pair and c1082 58 min shared with a region study and builds; alone it is not
+# timed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -p mfprc-attractor --example early_stop_validation
