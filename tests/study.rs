@@ -486,6 +486,20 @@ async fn stiffness_bifurcation_and_region_studies_match_on_a_cluster() {
         let output = study(&args);
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert!(stderr.contains("cost estimate"), "{stderr}");
+        // A map says where it is multifunctional, over all its stiffness points.
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        let points = match kind[0] {
+            "stiffness" => Some(9),
+            "region" => Some(4),
+            _ => None,
+        };
+        if let Some(points) = points {
+            assert!(
+                stdout.contains("multifunctional")
+                    && stdout.contains(&format!("{points} stiffness points")),
+                "{stdout}"
+            );
+        }
         let expected = std::fs::read_to_string(embedded.join("study.csv")).unwrap();
         assert_eq!(
             expected.lines().count(),

@@ -604,6 +604,15 @@ async fn run_all(
         std::fs::write(dir.join("study.toml"), run.to_toml_string())
             .with_context(|| format!("writing {}", dir.join("study.toml").display()))?;
         print_rows(spec.kind, &rows);
+        if matches!(spec.kind, StudyKind::Stiffness | StudyKind::Region)
+            && let Some(m) = crate::study_region::Multifunction::of_rows(&rows)
+        {
+            let trained = Stiffness {
+                passive: subject.config.robot.passive.stiffness,
+                actuator: subject.config.robot.actuators.stiffness,
+            };
+            println!("{}", m.line(trained));
+        }
         let results_only: Vec<ClosedLoopResult> =
             rows.iter().filter_map(|r| r.result.clone()).collect();
         if results_only.len() < rows.len() {

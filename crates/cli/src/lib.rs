@@ -28,6 +28,7 @@ mod run_spec_args;
 mod study_files;
 mod study_kind_arg;
 mod study_level;
+mod study_region;
 mod study_replay;
 mod study_report;
 mod study_spectra;
