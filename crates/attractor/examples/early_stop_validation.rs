@@ -15,7 +15,8 @@
 //! SUBJECT is `table2` or a phenotype JSON file (trained with the paper's config); KIND is
 //! `persistence`, `faces`, `basin`, `stiffness`, `bifurcation` or `region` at the study's defaults
 //! (`grid` for basin, stiffness and region, 5 for the last two unless given; `k` for both
-//! stiffness ranges of stiffness and region; `k_act` for bifurcation). A region job retrains at its stiffness inside its run.
+//! stiffness ranges of stiffness and region; `k_act` for bifurcation). A region job retrains at
+//! its stiffness inside its run.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -134,13 +135,13 @@ fn main() {
             agree += 1;
         } else {
             println!(
-                "job {i}: full {lf} (E_A {:.4}, E_B {:.4}, face {:?}), early {le} (E_A {:.4}, E_B {:.4}, face {:?}) after {simulated} steps, {kind} period {:.2}",
+                // The labels name the final face.
+                "job {i}: full {lf} (E_A {:.4}, E_B {:.4}), early {le} (E_A {:.4}, E_B {:.4}) \
+                 after {simulated} steps, {kind} period {:.2}",
                 ef.0,
                 ef.1,
-                full.final_bottom_face,
                 ee.0,
                 ee.1,
-                early.final_bottom_face,
                 early.early_stop.map_or(0.0, |e| e.period)
             );
         }
@@ -181,7 +182,14 @@ fn diagnose(subject: &Subject, spec: &mfprc_attractor::ClosedLoopSpec) {
         ) {
             self.0.record(observation, y);
             if (step + 1).is_multiple_of(2000) {
-                println!("step {}: {:?}", step + 1, self.0.best_recurrence());
+                match self.0.best_recurrence() {
+                    Some((lag, period, [pos, out])) => println!(
+                        "step {}: best lag {lag}, period {period:.3}, worst mismatch over it \
+                         {pos:.2} (positions) and {out:.2} (outputs) tolerances",
+                        step + 1
+                    ),
+                    None => println!("step {}: too short for a recurrence", step + 1),
+                }
             }
         }
     }

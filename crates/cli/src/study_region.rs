@@ -100,15 +100,24 @@ impl Multifunction {
                     .max((k.actuator - trained.actuator).abs())
             })
             .fold(0.0, f64::max);
+        let body = format!(
+            "the trained body ({} / {})",
+            trained.passive, trained.actuator
+        );
+        let extent = if reach == 0.0 {
+            format!("{body} only")
+        } else {
+            format!(
+                "k_pas {}, k_act {} N/m, up to {reach} N/m from {body}",
+                range(|k| k.passive),
+                range(|k| k.actuator)
+            )
+        };
         format!(
-            "multifunctional (A from s_A^I and B from s_B^I) at {} of {} stiffness points: k_pas {}, \
-             k_act {} N/m, up to {reach} N/m from the trained body ({} / {}); {counts}",
+            "multifunctional (A from s_A^I and B from s_B^I) at {} of {} stiffness points: \
+             {extent}; {counts}",
             self.both.len(),
-            self.points,
-            range(|k| k.passive),
-            range(|k| k.actuator),
-            trained.passive,
-            trained.actuator
+            self.points
         )
     }
 }
@@ -143,6 +152,15 @@ mod tests {
             "multifunctional (A from s_A^I and B from s_B^I) at 2 of 3 stiffness points: \
              k_pas 370..375, k_act 375..377.5 N/m, up to 5 N/m from the trained body \
              (375 / 375); A holds at 2, B at 3"
+        );
+        let trained_only = Multifunction::of([
+            (TargetId::A, k(375.0, 375.0), "A"),
+            (TargetId::B, k(375.0, 375.0), "B"),
+        ]);
+        assert_eq!(
+            trained_only.line(k(375.0, 375.0)),
+            "multifunctional (A from s_A^I and B from s_B^I) at 1 of 1 stiffness points: \
+             the trained body (375 / 375) only; A holds at 1, B at 1"
         );
         let none = Multifunction::of([
             (TargetId::A, k(350.0, 350.0), "other@3"),

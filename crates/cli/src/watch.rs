@@ -184,9 +184,14 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
 /// again at each new generation).
 #[derive(Default)]
 struct PlainProgress {
-    /// When the clock started, and how much was done then.
-    start: Option<(Instant, u64)>,
-    last_line: Option<Instant>,
+    clock: Option<Clock>,
+}
+
+/// When the clock started and how much was done then; the last line said and the last count.
+struct Clock {
+    t0: Instant,
+    done0: u64,
+    last_line: Instant,
     last_done: u64,
 }
 
@@ -195,20 +200,22 @@ impl PlainProgress {
 
     fn update(&mut self, now: Instant, done: u64, total: u64, what: &str) {
         let complete = done >= total;
-        let (t0, done0) = match self.start {
-            Some(start) if done >= self.last_done => start,
-            _ => {
-                self.start = Some((now, done));
-                self.last_line = Some(now);
-                (now, done)
-            }
+        let c = match &mut self.clock {
+            Some(c) if done >= c.last_done => c,
+            // The first progress, or a new generation counting from 0 again.
+            slot => slot.insert(Clock {
+                t0: now,
+                done0: done,
+                last_line: now,
+                last_done: done,
+            }),
         };
-        self.last_done = done;
-        let due = self.last_line.is_none_or(|t| now - t >= Self::EVERY);
-        if !(complete || due) {
+        c.last_done = done;
+        if !complete && now - c.last_line < Self::EVERY {
             return;
         }
-        self.last_line = Some(now);
+        c.last_line = now;
+        let (t0, done0) = (c.t0, c.done0);
         let elapsed = (now - t0).as_secs_f64();
         let rate = done.saturating_sub(done0) as f64 / elapsed.max(1e-9);
         let left = if !complete && rate > 0.0 {
@@ -232,16 +239,18 @@ mod tests {
         let mut p = PlainProgress::default();
         let t0 = Instant::now();
         let at = |s| t0 + Duration::from_secs(s);
+        let said = |p: &PlainProgress| p.clock.as_ref().map(|c| c.last_line);
         p.update(at(0), 0, 10, "study");
-        assert_eq!(p.last_line, Some(at(0)));
+        assert_eq!(said(&p), Some(at(0)));
         p.update(at(30), 3, 10, "study");
-        assert_eq!(p.last_line, Some(at(0)), "not a minute yet");
+        assert_eq!(said(&p), Some(at(0)), "not a minute yet");
         p.update(at(61), 5, 10, "study");
-        assert_eq!(p.last_line, Some(at(61)));
+        assert_eq!(said(&p), Some(at(61)));
         p.update(at(70), 10, 10, "study");
-        assert_eq!(p.last_line, Some(at(70)), "the end is always said");
+        assert_eq!(said(&p), Some(at(70)), "the end is always said");
         // A new generation starts from 0 again and restarts the clock.
         p.update(at(80), 1, 10, "gen 2");
-        assert_eq!(p.start, Some((at(80), 1)));
+        let c = p.clock.as_ref().unwrap();
+        assert_eq!((c.t0, c.done0), (at(80), 1));
     }
 }

@@ -405,6 +405,30 @@ fn study(faces: &str) -> mfprc_runs::StudyRun {
     }
 }
 
+/// A study of five jobs on a store: two results reported and stored (each stored action
+/// passed through `tamper` first), a third leased, then the core is gone.
+fn two_stored_then_a_crash(
+    s: mfprc_runs::StudyRun,
+    seed: u64,
+    t0: Instant,
+    mut tamper: impl FnMut(&mut Action),
+) -> (Store, mfprc_runs::RunId) {
+    let mut store = Store::open_in_memory().unwrap();
+    let mut core = Core::new(config(), seed);
+    let run = core.submit(0, s, String::new()).unwrap();
+    store.apply(&core.drain_actions()).unwrap();
+    let w = core.register(t0, "w", 2);
+    for a in core.acquire(t0, &w, 2).unwrap() {
+        core.report(t0, 0, &w, a.lease_id, evaluate(&a.job))
+            .unwrap();
+        let mut actions = core.drain_actions();
+        actions.iter_mut().for_each(&mut tamper);
+        store.apply(&actions).unwrap();
+    }
+    let _lost = core.acquire(t0, &w, 1).unwrap();
+    (store, run)
+}
+
 #[test]
 fn studies_are_independent_of_order_survive_restarts_and_hit_the_cache() {
     let s = study("1, 5, 9, 13, 17");
@@ -421,19 +445,8 @@ fn studies_are_independent_of_order_survive_restarts_and_hit_the_cache() {
     assert_eq!(digests[0], digests[1]);
 
     // Two of five stored, then a crash: the restored core dispatches only the other three.
-    let mut store = Store::open_in_memory().unwrap();
     let t0 = Instant::now();
-    let mut core = Core::new(config(), 7);
-    let run = core.submit(0, s.clone(), String::new()).unwrap();
-    store.apply(&core.drain_actions()).unwrap();
-    let w = core.register(t0, "w", 2);
-    for a in core.acquire(t0, &w, 2).unwrap() {
-        core.report(t0, 0, &w, a.lease_id, evaluate(&a.job))
-            .unwrap();
-        store.apply(&core.drain_actions()).unwrap();
-    }
-    let _lost = core.acquire(t0, &w, 1).unwrap();
-    drop(core);
+    let (mut store, run) = two_stored_then_a_crash(s.clone(), 7, t0, |_| {});
     let mut restored = Core::new(config(), 8);
     restored.restore_all(store.load_runs().unwrap(), 0);
     store.apply(&restored.drain_actions()).unwrap();
@@ -470,34 +483,22 @@ fn studies_are_independent_of_order_survive_restarts_and_hit_the_cache() {
 
 #[test]
 fn a_stored_result_of_other_code_is_replaced_not_kept() {
-    // A study stopped with two of five results stored; one of them was computed by other
-    // evaluation code (its cache key differs, as after an upgrade of the attractor code).
-    let s = study("2, 6, 10, 14, 18");
-    let mut store = Store::open_in_memory().unwrap();
+    // A study stopped with two of five results stored, the first of them computed by other
+    // evaluation code (its cache key differs, as after a change to the attractor sources).
     let t0 = Instant::now();
-    let mut core = Core::new(config(), 3);
-    let run = core.submit(0, s, String::new()).unwrap();
-    store.apply(&core.drain_actions()).unwrap();
-    let w = core.register(t0, "w", 2);
-    for a in core.acquire(t0, &w, 2).unwrap() {
-        core.report(t0, 0, &w, a.lease_id, evaluate(&a.job))
-            .unwrap();
-        store.apply(&core.drain_actions()).unwrap();
-    }
-    drop(core);
-    let mut runs = store.load_runs().unwrap();
-    let stale = runs[0].evaluations[0].candidate_id;
-    runs[0].evaluations[0].cache_key = mfprc_runs::CacheKey([7; 32]);
+    let mut first = true;
+    let (mut store, run) = two_stored_then_a_crash(study("2, 6, 10, 14, 18"), 3, t0, |a| {
+        if let Action::StoreEvaluation(e) = a
+            && std::mem::take(&mut first)
+        {
+            e.cache_key = mfprc_runs::CacheKey([7; 32]);
+        }
+    });
 
-    // The restored core evaluates the stale candidate again, and its new result is stored.
+    // The restored core evaluates the stale candidate again with the three never stored.
     let mut restored = Core::new(config(), 4);
-    restored.restore_all(runs, 0);
-    let actions = restored.drain_actions();
-    assert!(actions.iter().any(|a| matches!(
-        a,
-        Action::DiscardEvaluation { run_id, candidate_id } if *run_id == run && *candidate_id == stale
-    )));
-    store.apply(&actions).unwrap();
+    restored.restore_all(store.load_runs().unwrap(), 0);
+    store.apply(&restored.drain_actions()).unwrap();
     let w = restored.register(t0, "w", 5);
     let items = restored.acquire(t0, &w, 5).unwrap();
     assert_eq!(items.len(), 4, "the three never stored and the stale one");
@@ -509,9 +510,16 @@ fn a_stored_result_of_other_code_is_replaced_not_kept() {
     store.apply(&restored.drain_actions()).unwrap();
     assert_eq!(restored.summary(run).unwrap().state, RunState::Finished);
 
-    // Every stored row now matches: the next restore has nothing to evaluate.
+    // Its new result took the stale row's place: every stored row matches, so the next
+    // restore has nothing to evaluate (with the stale row kept it would evaluate it again).
     let stored = store.load_runs().unwrap();
     assert_eq!(stored[0].evaluations.len(), 5);
+    assert!(
+        stored[0]
+            .evaluations
+            .iter()
+            .all(|e| e.cache_key.0 != [7; 32])
+    );
     let mut again = Core::new(config(), 5);
     again.restore_all(stored, 0);
     assert!(!again.has_queued_work());
