@@ -120,12 +120,80 @@ pub fn classify(
     config: &ClassifierConfig,
     scratch: &mut MetricScratch,
 ) -> Result<Classification, MetricError> {
+    let among = classify_among(y, first_step, &[*target_a, *target_b], config, scratch)?;
+    let [error_a, error_b] = [among.errors[0], among.errors[1]];
+    // Rule 1 exactly as it has always been written (a NaN error compares as here).
+    let class = if error_a.error.min(error_b.error) < config.reconstruction_threshold {
+        if error_a.error <= error_b.error {
+            AttractorClass::A
+        } else {
+            AttractorClass::B
+        }
+    } else if among.output_range < config.fixed_point_threshold {
+        AttractorClass::FixedPoint
+    } else if among.acf.value > config.acf_threshold {
+        AttractorClass::Periodic
+    } else {
+        AttractorClass::Other
+    };
+    Ok(Classification {
+        error_a,
+        error_b,
+        output_range: among.output_range,
+        acf: among.acf,
+        class,
+    })
+}
+
+/// The class of an output among any number of targets (a training plan's K): rule 1 of the
+/// module docs against each target, the nearest under the threshold winning (the first on a
+/// tie), then rules 2-4 unchanged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "class")]
+pub enum ClassAmong {
+    /// Reconstructs the target at `index` (in the plan's target order).
+    Target {
+        /// Position of the target.
+        index: usize,
+    },
+    /// Settles to a fixed point.
+    FixedPoint,
+    /// Periodic or quasi-periodic, but no target.
+    Periodic,
+    /// Anything else.
+    Other,
+}
+
+/// [`classify_among`]'s class with every quantity that decided it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClassificationAmong {
+    /// Shifted NRMSE against each target, in target order.
+    pub errors: Vec<ShiftedNrmse>,
+    /// `max_i range(y_i)` over the fixed-point window.
+    pub output_range: f64,
+    /// ACF peak over the periodicity window and lags.
+    pub acf: AcfPeak,
+    /// The resulting class.
+    pub class: ClassAmong,
+}
+
+/// Classifies `y` (first sample at global step `first_step`) among `targets`; with the two
+/// targets of a phenotype it is [`classify`], bit for bit (the same windows, in the same order).
+pub fn classify_among(
+    y: &[[f64; 2]],
+    first_step: i64,
+    targets: &[Target],
+    config: &ClassifierConfig,
+    scratch: &mut MetricScratch,
+) -> Result<ClassificationAmong, MetricError> {
     if y.is_empty() {
         return Err(MetricError::Empty { series: "output" });
     }
     let (window, start) = final_window(y, first_step, config.reconstruction_window);
-    let error_a = shifted_nrmse(window, start, target_a, config.max_shift, scratch)?;
-    let error_b = shifted_nrmse(window, start, target_b, config.max_shift, scratch)?;
+    let errors = targets
+        .iter()
+        .map(|target| shifted_nrmse(window, start, target, config.max_shift, scratch))
+        .collect::<Result<Vec<_>, _>>()?;
 
     let (window, _) = final_window(y, first_step, config.fixed_point_window);
     let output_range = (0..2)
@@ -150,22 +218,24 @@ pub fn classify(
         }
     };
 
-    let class = if error_a.error.min(error_b.error) < config.reconstruction_threshold {
-        if error_a.error <= error_b.error {
-            AttractorClass::A
-        } else {
-            AttractorClass::B
+    // The first strictly smallest error (A on a tie with B, as before).
+    let nearest = errors
+        .iter()
+        .enumerate()
+        .fold(None, |best: Option<(usize, f64)>, (k, e)| match best {
+            Some((_, b)) if b <= e.error => best,
+            _ => Some((k, e.error)),
+        });
+    let class = match nearest {
+        Some((index, error)) if error < config.reconstruction_threshold => {
+            ClassAmong::Target { index }
         }
-    } else if output_range < config.fixed_point_threshold {
-        AttractorClass::FixedPoint
-    } else if acf.value > config.acf_threshold {
-        AttractorClass::Periodic
-    } else {
-        AttractorClass::Other
+        _ if output_range < config.fixed_point_threshold => ClassAmong::FixedPoint,
+        _ if acf.value > config.acf_threshold => ClassAmong::Periodic,
+        _ => ClassAmong::Other,
     };
-    Ok(Classification {
-        error_a,
-        error_b,
+    Ok(ClassificationAmong {
+        errors,
         output_range,
         acf,
         class,
@@ -225,6 +295,31 @@ mod tests {
             let c = run(&y);
             assert_eq!(c.class, class, "{c:?}");
         }
+    }
+
+    #[test]
+    fn among_three_targets_the_nearest_under_the_threshold_wins() {
+        let [a, b] = Target::pair(&Phenotype::table2());
+        let mut c = a;
+        c.channels[0].angular_frequency = 20.0;
+        c.channels[1].offset = 0.9;
+        let config = ClassifierConfig::default();
+        let mut scratch = MetricScratch::default();
+        for (k, target) in [a, b, c].iter().enumerate() {
+            let y: Vec<[f64; 2]> = (0..LEN as i64).map(|t| target.at_step(T0 + t)).collect();
+            let among = classify_among(&y, T0, &[a, b, c], &config, &mut scratch).unwrap();
+            assert_eq!(among.class, ClassAmong::Target { index: k }, "{among:?}");
+            assert_eq!(among.errors.len(), 3);
+            // With A and B alone it is `classify`, quantity for quantity.
+            let two = classify(&y, T0, &a, &b, &config, &mut scratch).unwrap();
+            let pair = classify_among(&y, T0, &[a, b], &config, &mut scratch).unwrap();
+            assert_eq!((two.error_a, two.error_b), (pair.errors[0], pair.errors[1]));
+            assert_eq!(two.acf, pair.acf);
+        }
+        let mut state = 7u64;
+        let y = series(|_| [0.5 + 0.3 * noise(&mut state), 0.6 + 0.3 * noise(&mut state)]);
+        let among = classify_among(&y, T0, &[a, b, c], &config, &mut scratch).unwrap();
+        assert_eq!(among.class, ClassAmong::Other);
     }
 
     #[test]

@@ -4,6 +4,7 @@
 use crate::classify::ClassifierConfig;
 use crate::fitness::FitnessConfig;
 use crate::phenotype::PhenotypeBounds;
+use crate::plan::TrainingPlan;
 use crate::ridge::RidgeConfig;
 use mfprc_tensegrity::RobotSpec;
 use serde::{Deserialize, Serialize};
@@ -64,6 +65,11 @@ pub struct EvalConfig {
     pub classifier: ClassifierConfig,
     /// Bounds a phenotype must lie in (Appendix B).
     pub bounds: PhenotypeBounds,
+    /// A training plan in place of the paper's procedure (none: the paper's; see
+    /// [`crate::plan`]). Absent from the JSON and TOML when none, so configs without one keep
+    /// their text and their cache keys.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plan: Option<TrainingPlan>,
 }
 
 impl Default for EvalConfig {
@@ -78,12 +84,12 @@ impl Default for EvalConfig {
             fitness: FitnessConfig::default(),
             classifier: ClassifierConfig::default(),
             bounds: PhenotypeBounds::default(),
+            plan: None,
         }
     }
 }
 
-/// Most control steps an evaluation may ask for per stage (10^7 = 28 hours of robot time).
-pub const MAX_STEPS: usize = 10_000_000;
+pub use crate::limits::MAX_STEPS;
 
 /// An evaluation config that cannot be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -103,6 +109,15 @@ impl EvalConfig {
             open_loop_steps: steps,
             closed_loop_steps: steps,
             ..EvalConfig::default()
+        }
+    }
+
+    /// The optimiser's gene bounds: the phenotype's 16 genes, or the genes of the plan's
+    /// free targets ([`TrainingPlan::gene_bounds`]).
+    pub fn gene_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        match &self.plan {
+            Some(plan) => plan.gene_bounds(&self.bounds),
+            None => self.bounds.gene_bounds(),
         }
     }
 
@@ -161,6 +176,15 @@ impl EvalConfig {
             field: "robot",
             reason: e.to_string(),
         })?;
+        if let Some(plan) = &self.plan {
+            let named = |e: crate::plan::PlanError| EvalConfigError {
+                field: "plan",
+                reason: format!("{}: {}", e.field, e.reason),
+            };
+            plan.validate().map_err(named)?;
+            plan.total_steps(self.open_loop_steps, self.closed_loop_steps)
+                .map_err(named)?;
+        }
         let b = &self.bounds;
         for (field, iv) in [
             ("bounds.a", b.a),

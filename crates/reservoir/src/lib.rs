@@ -21,8 +21,10 @@ pub mod eval_config;
 pub mod evaluate;
 pub mod evaluation;
 pub mod fitness;
+mod limits;
 pub mod metrics;
 pub mod phenotype;
+pub mod plan;
 pub mod ridge;
 mod simulations;
 pub mod target;
@@ -33,7 +35,10 @@ pub const RESERVOIR_DIM: usize = 48;
 /// One reservoir measurement `r(t)` (lengths `r_1..r_24`, then velocities `r_25..r_48`).
 pub type ReservoirSample = [f64; RESERVOIR_DIM];
 
-pub use classify::{AttractorClass, Classification, ClassifierConfig, classify};
+pub use classify::{
+    AttractorClass, ClassAmong, Classification, ClassificationAmong, ClassifierConfig, classify,
+    classify_among,
+};
 pub use eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS, clipped_command};
 pub use evaluate::{Evaluator, TRAINING_FACE_WINDOW, Training, evaluate};
 pub use evaluation::{

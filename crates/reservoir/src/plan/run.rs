@@ -1,0 +1,669 @@
+//! Running a plan: its training segments in order, one ridge readout on all of their data,
+//! its closed-loop checks, the K-target classes and the three objectives.
+//!
+//! Every step is the paper's procedure's own arithmetic in its order (module `evaluate`): a
+//! segment observes, records and steps like an open loop, its samples `r(t)` are paired with
+//! `d(t + 1)` and added to the accumulator in plan order, and a check continues like a closed
+//! loop. So the paper's plan ([`TrainingPlan::paper`]) gives [`crate::evaluate`]'s bits (tested
+//! in `tests/plan.rs`), while a check restores its start from a snapshot (which continues bit
+//! for bit) instead of moving the segment's robot.
+
+use super::format::{Overrides, Start, TrainingPlan};
+use super::outcome::{
+    CheckSummary, PairDifference, PlanEvaluation, PlanFailure, PlanObserver, PlanReadout,
+    SegmentSummary,
+};
+use crate::classify::{ClassAmong, classify_among};
+use crate::eval_config::{Clipping, EvalConfig, clipped_command};
+use crate::fitness::{Fitness, RECONSTRUCTION_ERROR_CAP};
+use crate::metrics::{
+    MetricScratch, behavior_difference, final_window, locomotion_distance, path_length,
+    shifted_nrmse,
+};
+use crate::ridge::{Readout, RidgeAccumulator, teacher_forced_nrmse};
+use crate::simulations::bottom_face_label;
+use crate::target::Target;
+use crate::{RESERVOIR_DIM, ReservoirSample};
+use mfprc_tensegrity::{Face, Observation, Robot, RobotSnapshot, RobotSpec};
+
+/// Reusable state for evaluating plans: metric scratch and the resting states made so far
+/// (one per robot and face; settling costs about 7 000 physics steps).
+#[derive(Debug, Default)]
+pub struct PlanEvaluator {
+    scratch: MetricScratch,
+    resting: Vec<(RobotSpec, Face, RobotSnapshot)>,
+}
+
+/// What training produced: the readout and where each segment ended.
+#[derive(Clone, Debug)]
+pub struct PlanTraining {
+    /// The K targets.
+    pub targets: Vec<Target>,
+    /// The readout.
+    pub readout: PlanReadout,
+    /// Each segment's end state, last reservoir sample and global end step, in plan order.
+    pub ends: Vec<SegmentEnd>,
+    /// The segments' summaries.
+    pub segments: Vec<SegmentSummary>,
+}
+
+/// Where a training segment ended.
+#[derive(Clone, Debug)]
+pub struct SegmentEnd {
+    /// The robot.
+    pub state: RobotSnapshot,
+    /// `r` at the last step, from which a closed loop's first command is computed.
+    pub last_sample: ReservoirSample,
+    /// The global control step after the last one.
+    pub step: u64,
+    /// Its body after its overrides (what a segment or check continuing it inherits).
+    pub robot: RobotSpec,
+}
+
+/// What one segment recorded.
+struct SegmentRecord {
+    r: Vec<ReservoirSample>,
+    com: Vec<[f64; 3]>,
+}
+
+/// The training stage's outcome short of the fit.
+struct Trained {
+    ends: Vec<SegmentEnd>,
+    segments: Vec<SegmentSummary>,
+    /// Records of each target's first segment (F1, F2, teacher forcing), by segment position.
+    kept: Vec<Option<SegmentRecord>>,
+    accumulator: RidgeAccumulator,
+    /// An error adding a segment's data, reported when the fit is asked for.
+    add_error: Option<String>,
+    physics_steps: u64,
+}
+
+/// How a check started and ran.
+struct CheckRun {
+    y: Vec<[f64; 2]>,
+    com: Vec<[f64; 3]>,
+    touch: Vec<[bool; 12]>,
+    first_step: u64,
+    diverged: Option<(u64, String)>,
+    clipped_steps: usize,
+    max_axial_spin: f64,
+    physics_steps: u64,
+}
+
+fn max_spin(current: f64, observation: &Observation) -> f64 {
+    observation
+        .axial_spin
+        .iter()
+        .fold(current, |m, s| m.max(s.abs()))
+}
+
+fn apply_live(robot: &mut Robot, overrides: &Overrides) {
+    if let Some(k) = overrides.k_pas {
+        robot.set_passive_stiffness(k);
+    }
+    if let Some(k) = overrides.k_act {
+        robot.set_actuator_stiffness(k);
+    }
+}
+
+impl PlanEvaluator {
+    /// An evaluator with empty caches.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn resting(&mut self, spec: &RobotSpec, face: Face) -> Result<Robot, String> {
+        let known = self
+            .resting
+            .iter()
+            .find(|(s, f, _)| *f == face && s == spec)
+            .map(|(_, _, snapshot)| snapshot.clone());
+        let snapshot = match known {
+            Some(s) => s,
+            None => {
+                let robot = Robot::resting_on(spec, face).map_err(|e| e.to_string())?;
+                let snapshot = robot.snapshot();
+                // A plan visits a handful of (body, face) pairs; keep the cache small anyway.
+                if self.resting.len() >= 64 {
+                    self.resting.remove(0);
+                }
+                self.resting.push((spec.clone(), face, snapshot.clone()));
+                snapshot
+            }
+        };
+        Robot::restore(&snapshot).map_err(|e| e.to_string())
+    }
+
+    /// The robot a segment or check starts with, its last sample, first step and body.
+    fn start(
+        &mut self,
+        start: &Start,
+        overrides: &Overrides,
+        config: &EvalConfig,
+        ends: &[SegmentEnd],
+        plan: &TrainingPlan,
+    ) -> Result<(Robot, Option<ReservoirSample>, u64, RobotSpec), String> {
+        match start {
+            Start::Rest { face } => {
+                let spec = overrides.apply(&config.robot);
+                let face = match face {
+                    Some(f) => Face::from_label(*f).ok_or_else(|| format!("no face {f}"))?,
+                    None => spec.resting.face,
+                };
+                let robot = self.resting(&spec, face)?;
+                Ok((robot, None, 0, spec))
+            }
+            Start::After { segment } => {
+                let k = plan
+                    .segment_index(segment)
+                    .ok_or_else(|| format!("no segment {segment}"))?;
+                let end = &ends[k];
+                let mut robot = Robot::restore(&end.state).map_err(|e| e.to_string())?;
+                apply_live(&mut robot, overrides);
+                let mut spec = end.robot.clone();
+                spec.passive.stiffness = overrides.k_pas.unwrap_or(spec.passive.stiffness);
+                spec.actuators.stiffness = overrides.k_act.unwrap_or(spec.actuators.stiffness);
+                Ok((robot, Some(end.last_sample), end.step, spec))
+            }
+        }
+    }
+
+    /// Runs the training segments and accumulates their data.
+    fn run_segments(
+        &mut self,
+        plan: &TrainingPlan,
+        targets: &[Target],
+        config: &EvalConfig,
+        observer: &mut dyn PlanObserver,
+    ) -> Result<Trained, (PlanFailure, u64)> {
+        let firsts = plan.first_segments();
+        let window = config.fitness.locomotion_window;
+        let mut trained = Trained {
+            ends: Vec::with_capacity(plan.train.len()),
+            segments: Vec::with_capacity(plan.train.len()),
+            kept: Vec::with_capacity(plan.train.len()),
+            accumulator: RidgeAccumulator::new(config.ridge),
+            add_error: None,
+            physics_steps: 0,
+        };
+        let mut observation = Observation::default();
+        let mut targets_next: Vec<[f64; 2]> = Vec::new();
+        for (i, segment) in plan.train.iter().enumerate() {
+            observer.segment_started(i);
+            let (mut robot, _, first_step, spec) = self
+                .start(
+                    &segment.start,
+                    &segment.overrides,
+                    config,
+                    &trained.ends,
+                    plan,
+                )
+                .map_err(|message| {
+                    (
+                        PlanFailure::Resting {
+                            name: format!("training segment {}", segment.name),
+                            message,
+                        },
+                        trained.physics_steps,
+                    )
+                })?;
+            let physics_before = robot.physics_steps();
+            let target = &targets[plan.target_index(&segment.target).expect("validated")];
+            let steps = segment.steps.unwrap_or(config.open_loop_steps);
+            let mut record = SegmentRecord {
+                r: Vec::with_capacity(steps),
+                com: Vec::with_capacity(steps),
+            };
+            let mut touch = Vec::with_capacity(window.min(steps));
+            let mut spin: f64 = 0.0;
+            for t in first_step..first_step + steps as u64 {
+                let u = target.at_step(t as i64);
+                robot.observe(&mut observation);
+                record.r.push(observation.measurement.0);
+                record.com.push(observation.com);
+                touch.push(observation.touch);
+                spin = max_spin(spin, &observation);
+                observer.segment_step(i, t, &observation, u);
+                if let Err(divergence) = robot.step(u) {
+                    trained.physics_steps += robot.physics_steps() - physics_before;
+                    return Err((
+                        PlanFailure::SegmentDiverged {
+                            segment: segment.name.clone(),
+                            divergence,
+                        },
+                        trained.physics_steps,
+                    ));
+                }
+            }
+            trained.physics_steps += robot.physics_steps() - physics_before;
+            let distance = locomotion_distance(&record.com, window);
+            let duration = window.min(record.com.len()) as f64 * spec.control_period();
+            trained.segments.push(SegmentSummary {
+                name: segment.name.clone(),
+                target: segment.target.clone(),
+                first_step,
+                steps: record.r.len(),
+                distance,
+                speed: if duration > 0.0 {
+                    distance / duration
+                } else {
+                    0.0
+                },
+                path_length: path_length(&record.com, window),
+                bottom_face: bottom_face_label(&touch, window),
+                max_axial_spin: spin,
+                teacher_forced_nrmse: None,
+            });
+            // D holds d(t + 1) for each r(t) after the washout.
+            let used = &record.r[segment.washout..];
+            targets_next.clear();
+            targets_next.resize(used.len(), [0.0; 2]);
+            target.fill(
+                (first_step + segment.washout as u64) as i64 + 1,
+                &mut targets_next,
+            );
+            if trained.add_error.is_none()
+                && let Err(e) = trained.accumulator.add(used, &targets_next)
+            {
+                trained.add_error = Some(e.to_string());
+            }
+            trained.ends.push(SegmentEnd {
+                state: robot.snapshot(),
+                last_sample: *record.r.last().expect("a segment has >= 2 steps"),
+                step: first_step + steps as u64,
+                robot: spec,
+            });
+            trained.kept.push(firsts.contains(&i).then_some(record));
+        }
+        Ok(trained)
+    }
+
+    /// Fits the readout on the accumulated data, with each kept segment's teacher forcing.
+    fn fit(
+        trained: &mut Trained,
+        plan: &TrainingPlan,
+        targets: &[Target],
+    ) -> Result<PlanReadout, String> {
+        if let Some(e) = trained.add_error.take() {
+            return Err(e);
+        }
+        let fit = trained.accumulator.fit().map_err(|e| e.to_string())?;
+        let mut next = Vec::new();
+        for (i, kept) in trained.kept.iter().enumerate() {
+            let Some(record) = kept else { continue };
+            let segment = &plan.train[i];
+            let target = &targets[plan.target_index(&segment.target).expect("validated")];
+            let used = &record.r[segment.washout..];
+            next.clear();
+            next.resize(used.len(), [0.0; 2]);
+            target.fill(
+                (trained.segments[i].first_step + segment.washout as u64) as i64 + 1,
+                &mut next,
+            );
+            trained.segments[i].teacher_forced_nrmse =
+                Some(teacher_forced_nrmse(&fit.readout, used, &next).map_err(|e| e.to_string())?);
+        }
+        Ok(PlanReadout {
+            readout: fit.readout,
+            solver: fit.solver,
+            relative_residual: fit.relative_residual,
+            samples: fit.samples,
+        })
+    }
+
+    /// The training stage alone: segments and readout (what a subject of a plan is made of).
+    pub fn train(
+        &mut self,
+        plan: &TrainingPlan,
+        genes: &[f64],
+        config: &EvalConfig,
+        observer: &mut dyn PlanObserver,
+    ) -> Result<PlanTraining, PlanFailure> {
+        check_config(plan, config)?;
+        let targets =
+            plan.targets_for(genes, &config.bounds)
+                .map_err(|e| PlanFailure::InvalidGenes {
+                    message: e.to_string(),
+                })?;
+        let mut trained = self
+            .run_segments(plan, &targets, config, observer)
+            .map_err(|(failure, _)| failure)?;
+        observer.training();
+        let readout = Self::fit(&mut trained, plan, &targets)
+            .map_err(|message| PlanFailure::Readout { message })?;
+        Ok(PlanTraining {
+            targets,
+            readout,
+            ends: trained.ends,
+            segments: trained.segments,
+        })
+    }
+
+    /// Evaluates `plan` with the free targets' `genes` (module docs of [`crate::plan`] for
+    /// the objectives). Deterministic, and never fails: failures are recorded with the
+    /// worst objective values they imply.
+    pub fn evaluate(
+        &mut self,
+        plan: &TrainingPlan,
+        genes: &[f64],
+        config: &EvalConfig,
+        observer: &mut dyn PlanObserver,
+    ) -> PlanEvaluation {
+        if let Err(failure) = check_config(plan, config) {
+            return PlanEvaluation::failed(failure);
+        }
+        let targets = match plan.targets_for(genes, &config.bounds) {
+            Ok(t) => t,
+            Err(e) => {
+                return PlanEvaluation::failed(PlanFailure::InvalidGenes {
+                    message: e.to_string(),
+                });
+            }
+        };
+        let mut trained = match self.run_segments(plan, &targets, config, observer) {
+            Ok(t) => t,
+            Err((failure, physics_steps)) => {
+                let mut evaluation = PlanEvaluation::failed(failure);
+                evaluation.physics_steps = physics_steps;
+                return evaluation;
+            }
+        };
+        let mut evaluation = PlanEvaluation::empty();
+        evaluation.physics_steps = trained.physics_steps;
+
+        // F1: the locomotion targets' first segments.
+        let firsts = plan.first_segments();
+        let window = config.fitness.locomotion_window;
+        let kept = |k: usize| {
+            trained.kept[firsts[k]]
+                .as_ref()
+                .expect("first segments kept")
+        };
+        let f1 = plan
+            .locomotion_targets()
+            .into_iter()
+            .map(|k| locomotion_distance(&kept(k).com, window))
+            .reduce(|a, b| a + b)
+            .unwrap_or(0.0);
+        let f1 = if f1.is_finite() {
+            f1
+        } else {
+            Fitness::WORST.locomotion
+        };
+
+        // F2: the smallest behaviour difference over pairs of targets.
+        let mut f2: Option<f64> = None;
+        for i in 0..targets.len() {
+            for j in i + 1..targets.len() {
+                let value = match behavior_difference(
+                    &kept(i).r,
+                    &kept(j).r,
+                    &config.fitness.behavior,
+                    &mut self.scratch,
+                ) {
+                    Ok(bd) => bd.value(config.fitness.behavior.normalisation),
+                    Err(e) => {
+                        evaluation.failures.push(PlanFailure::Metric {
+                            what: format!(
+                                "behavior_difference {} {}",
+                                plan.targets[i].name, plan.targets[j].name
+                            ),
+                            message: e.to_string(),
+                        });
+                        Fitness::WORST.behavior_difference
+                    }
+                };
+                evaluation.behavior_differences.push(PairDifference {
+                    targets: [plan.targets[i].name.clone(), plan.targets[j].name.clone()],
+                    value,
+                });
+                f2 = Some(f2.map_or(value, |m| m.min(value)));
+            }
+        }
+        let f2 = f2.unwrap_or(Fitness::WORST.behavior_difference);
+
+        // The readout.
+        observer.training();
+        let fitted = Self::fit(&mut trained, plan, &targets);
+        evaluation.segments = std::mem::take(&mut trained.segments);
+        let readout = match fitted {
+            Ok(r) => r,
+            Err(message) => {
+                evaluation.failures.push(PlanFailure::Readout { message });
+                evaluation.fitness = Fitness::new(f1, f2, Fitness::WORST.reconstruction);
+                return evaluation;
+            }
+        };
+        let weights = readout.readout.clone();
+        evaluation.readout = Some(readout);
+        drop(trained.kept);
+
+        // The checks, again all clipped if one diverged and the config says so.
+        let clip_first = match config.clipping {
+            Clipping::Always { min, max } => Some([min, max]),
+            _ => None,
+        };
+        let mut runs = Vec::with_capacity(plan.closed_loop.len());
+        for i in 0..plan.closed_loop.len() {
+            match self.run_check(
+                plan,
+                i,
+                &weights,
+                clip_first,
+                config,
+                &trained.ends,
+                observer,
+            ) {
+                Ok(run) => {
+                    evaluation.physics_steps += run.physics_steps;
+                    runs.push(run);
+                }
+                Err(failure) => {
+                    evaluation.failures.push(failure);
+                    evaluation.fitness = Fitness::new(f1, f2, Fitness::WORST.reconstruction);
+                    return evaluation;
+                }
+            }
+        }
+        let mut clipped = clip_first.is_some();
+        if let (true, Clipping::AfterDivergence { min, max }) =
+            (runs.iter().any(|r| r.diverged.is_some()), config.clipping)
+        {
+            for (i, run) in runs.iter_mut().enumerate() {
+                match self.run_check(
+                    plan,
+                    i,
+                    &weights,
+                    Some([min, max]),
+                    config,
+                    &trained.ends,
+                    observer,
+                ) {
+                    Ok(rerun) => {
+                        evaluation.physics_steps += rerun.physics_steps;
+                        *run = rerun;
+                    }
+                    Err(failure) => {
+                        evaluation.failures.push(failure);
+                        evaluation.fitness = Fitness::new(f1, f2, Fitness::WORST.reconstruction);
+                        return evaluation;
+                    }
+                }
+            }
+            clipped = true;
+        }
+
+        // F3 and the classes.
+        let mut errors = Vec::new();
+        for (check, run) in plan.closed_loop.iter().zip(&runs) {
+            let expect = check
+                .expect
+                .as_ref()
+                .map(|e| plan.target_index(e).expect("validated"));
+            let mut summary = CheckSummary {
+                name: check.name.clone(),
+                expect: check.expect.clone(),
+                first_step: run.first_step,
+                steps: run.y.len(),
+                clipped,
+                clipped_fraction: run.clipped_steps as f64 / run.y.len().max(1) as f64,
+                reconstruction: None,
+                classification: None,
+                class: "diverged".into(),
+                distance: locomotion_distance(&run.com, window),
+                path_length: path_length(&run.com, window),
+                bottom_face: bottom_face_label(&run.touch, window),
+                max_axial_spin: run.max_axial_spin,
+            };
+            let mut error = RECONSTRUCTION_ERROR_CAP;
+            if let Some((step, reason)) = &run.diverged {
+                evaluation.failures.push(PlanFailure::CheckDiverged {
+                    check: check.name.clone(),
+                    step: *step,
+                    reason: reason.clone(),
+                });
+            } else {
+                let first = run.first_step as i64;
+                if let Some(k) = expect {
+                    let (y, start) =
+                        final_window(&run.y, first, config.fitness.reconstruction_window);
+                    match shifted_nrmse(
+                        y,
+                        start,
+                        &targets[k],
+                        config.fitness.reconstruction_max_shift,
+                        &mut self.scratch,
+                    ) {
+                        Ok(e) => {
+                            error = if e.error.is_finite() {
+                                e.error.min(RECONSTRUCTION_ERROR_CAP)
+                            } else {
+                                RECONSTRUCTION_ERROR_CAP
+                            };
+                            summary.reconstruction = Some(e);
+                        }
+                        Err(e) => evaluation.failures.push(PlanFailure::Metric {
+                            what: format!("reconstruction {}", check.name),
+                            message: e.to_string(),
+                        }),
+                    }
+                }
+                match classify_among(
+                    &run.y,
+                    first,
+                    &targets,
+                    &config.classifier,
+                    &mut self.scratch,
+                ) {
+                    Ok(c) => {
+                        summary.class = class_name(plan, c.class);
+                        summary.classification = Some(c);
+                    }
+                    Err(e) => evaluation.failures.push(PlanFailure::Metric {
+                        what: format!("classification {}", check.name),
+                        message: e.to_string(),
+                    }),
+                }
+            }
+            if expect.is_some() {
+                errors.push(error);
+            }
+            evaluation.checks.push(summary);
+        }
+        // -(2 / n) sum: the paper's -(F3A + F3B) for its two checks (times exactly 1), the
+        // mean error scaled to that range otherwise.
+        let n = errors.len() as f64;
+        let sum = errors.into_iter().reduce(|a, b| a + b).unwrap_or(0.0);
+        evaluation.fitness = Fitness::new(f1, f2, -(sum * (2.0 / n)));
+        evaluation
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run_check(
+        &mut self,
+        plan: &TrainingPlan,
+        index: usize,
+        readout: &Readout,
+        clip: Option<[f64; 2]>,
+        config: &EvalConfig,
+        ends: &[SegmentEnd],
+        observer: &mut dyn PlanObserver,
+    ) -> Result<CheckRun, PlanFailure> {
+        let check = &plan.closed_loop[index];
+        observer.check_started(index);
+        let (mut robot, last, first_step, _) = self
+            .start(&check.start, &check.overrides, config, ends, plan)
+            .map_err(|message| PlanFailure::Resting {
+                name: format!("closed loop {}", check.name),
+                message,
+            })?;
+        let physics_before = robot.physics_steps();
+        let mut observation = Observation::default();
+        let mut previous: [f64; RESERVOIR_DIM] = match last {
+            Some(r) => r,
+            None => {
+                // At rest: the first command reads the resting robot, like a study's.
+                robot.observe(&mut observation);
+                observation.measurement.0
+            }
+        };
+        let steps = check.steps.unwrap_or(config.closed_loop_steps);
+        let mut run = CheckRun {
+            y: Vec::with_capacity(steps),
+            com: Vec::with_capacity(steps),
+            touch: Vec::with_capacity(steps),
+            first_step,
+            diverged: None,
+            clipped_steps: 0,
+            max_axial_spin: 0.0,
+            physics_steps: 0,
+        };
+        for t in first_step..first_step + steps as u64 {
+            let y = readout.apply(&previous);
+            if !(y[0].is_finite() && y[1].is_finite())
+                || y[0].abs() > config.max_output
+                || y[1].abs() > config.max_output
+            {
+                run.diverged = Some((
+                    t,
+                    format!("readout output {y:?} beyond {}", config.max_output),
+                ));
+                break;
+            }
+            let u = clipped_command(y, clip);
+            run.clipped_steps += usize::from(u != y);
+            robot.observe(&mut observation);
+            run.y.push(y);
+            run.com.push(observation.com);
+            run.touch.push(observation.touch);
+            run.max_axial_spin = max_spin(run.max_axial_spin, &observation);
+            observer.check_step(index, t, &observation, y, u);
+            if let Err(d) = robot.step(u) {
+                run.diverged = Some((t, d.to_string()));
+                break;
+            }
+            previous = observation.measurement.0;
+        }
+        run.physics_steps = robot.physics_steps() - physics_before;
+        Ok(run)
+    }
+}
+
+/// The name of a class among a plan's targets.
+pub fn class_name(plan: &TrainingPlan, class: ClassAmong) -> String {
+    match class {
+        ClassAmong::Target { index } => plan.targets[index].name.clone(),
+        ClassAmong::FixedPoint => "fixed point".into(),
+        ClassAmong::Periodic => "periodic".into(),
+        ClassAmong::Other => "other".into(),
+    }
+}
+
+fn check_config(plan: &TrainingPlan, config: &EvalConfig) -> Result<(), PlanFailure> {
+    let invalid = |message: String| PlanFailure::InvalidConfig { message };
+    config.validate().map_err(|e| invalid(e.to_string()))?;
+    plan.validate().map_err(|e| invalid(e.to_string()))?;
+    plan.total_steps(config.open_loop_steps, config.closed_loop_steps)
+        .map_err(|e| invalid(e.to_string()))?;
+    Ok(())
+}
