@@ -15,7 +15,10 @@ use crate::connect::{ConnectArgs, fetch_results};
 #[derive(Debug, Clone)]
 pub struct Candidate {
     pub id: u64,
-    pub phenotype: Phenotype,
+    /// Its phenotype (None for a training plan's candidate, whose genes are its free targets').
+    pub phenotype: Option<Phenotype>,
+    /// Its genes as the run evolved them.
+    pub genes: Vec<f64>,
     /// The run's evaluation config (steps, robot, ...).
     pub config: EvalConfig,
     /// The objectives stored for it (None: its evaluation failed).
@@ -89,16 +92,23 @@ fn candidate(spec_toml: &str, rows: Vec<Row>, id: u64, what: &str) -> anyhow::Re
         .into_iter()
         .find(|(c, _, _)| *c == id)
         .with_context(|| format!("{what} has no candidate {id}"))?;
-    let phenotype = Phenotype::try_from_gene_slice(&genes)
-        .map_err(|e| anyhow::anyhow!("candidate {id} of {what}: {e}"))?;
     let spec = RunSpec::from_toml_str(spec_toml)
         .map_err(|e| anyhow::anyhow!("the spec of {what}: {e}"))?;
     let EvaluationSpec::Mfprc(config) = spec.evaluation else {
         bail!("{what} is not an MF-PRC evolution");
     };
+    // A plan's genome is its free targets' genes, not a phenotype.
+    let phenotype = match &config.plan {
+        Some(_) => None,
+        None => Some(
+            Phenotype::try_from_gene_slice(&genes)
+                .map_err(|e| anyhow::anyhow!("candidate {id} of {what}: {e}"))?,
+        ),
+    };
     Ok(Candidate {
         id,
         phenotype,
+        genes,
         config: *config,
         objectives,
     })

@@ -34,7 +34,13 @@ pub struct ReproduceArgs {
     /// Robot spec (TOML); overrides the config's robot.
     #[arg(long)]
     robot: Option<PathBuf>,
+    /// Training plan (TOML, see plans/) in place of the paper's procedure; the results folder
+    /// then holds its segments and checks (docs/plans.md).
+    #[arg(long)]
+    plan: Option<PathBuf>,
     /// Phenotype (JSON `{"a": [..4], "omega": [..], "phi": [..], "b": [..]}`); default Table 2.
+    /// With a plan: its free targets by name (`{"A": {"a": [..2], ...}}`), or a phenotype when
+    /// the plan has two free targets.
     #[arg(long)]
     phenotype: Option<PathBuf>,
     /// Shorten both T and Tc to this many control steps (a quick look; default the config's).
@@ -171,7 +177,29 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         config.open_loop_steps = steps;
         config.closed_loop_steps = steps;
     }
+    if let Some(path) = &args.plan {
+        config.plan = Some(crate::plan_file::load_plan(path)?);
+    }
     config.validate()?;
+    if let Some(plan) = config.plan.clone() {
+        let genes = match (&args.phenotype, &candidate) {
+            (Some(path), _) => crate::cmd_reproduce_plan::plan_genes(&plan, Some(path))?,
+            (None, Some(c)) => c.genes.clone(),
+            (None, None) => crate::cmd_reproduce_plan::plan_genes(&plan, None)?,
+        };
+        let out = match (&args.out, &candidate, &args.plan) {
+            (Some(out), _, _) => out.clone(),
+            (None, Some(c), _) => PathBuf::from(format!("results/candidate-{}", c.id)),
+            (None, None, Some(path)) => PathBuf::from(format!(
+                "results/plan-{}",
+                path.file_stem()
+                    .map_or("plan".into(), |s| s.to_string_lossy())
+            )),
+            (None, None, None) => PathBuf::from("results/plan"),
+        };
+        let from = candidate.map(|c| (args.from.clone().unwrap_or_default(), c.id, c.objectives));
+        return crate::cmd_reproduce_plan::run(&plan, &config, &genes, &out, from);
+    }
     let overridden = args.config.is_some() || args.robot.is_some() || args.steps.is_some();
     let phenotype = match (&args.phenotype, &candidate) {
         (Some(path), _) => {
@@ -179,7 +207,9 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("reading {}", path.display()))?;
             serde_json::from_str(&text).with_context(|| format!("in {}", path.display()))?
         }
-        (None, Some(c)) => c.phenotype,
+        (None, Some(c)) => c
+            .phenotype
+            .context("the candidate's run has no phenotype genes")?,
         (None, None) => Phenotype::table2(),
     };
     phenotype.validate(&config.bounds)?;

@@ -363,7 +363,14 @@ async fn resolve_subject(args: &StudyArgs) -> anyhow::Result<Subject> {
         return Subject::decode(&bytes).map_err(|e| anyhow::anyhow!("{source}: {e}"));
     } else if crate::candidate::split(&source).is_some() {
         let c = crate::candidate::resolve(&source, connect_args(args).as_ref()).await?;
-        (c.phenotype, Some(c.config))
+        let phenotype = c.phenotype.with_context(|| {
+            format!(
+                "candidate {} is of a training plan; studies of a plan's subject are not \
+                 available yet (docs/plans.md)",
+                c.id
+            )
+        })?;
+        (phenotype, Some(c.config))
     } else {
         let text = std::fs::read_to_string(&source)
             .with_context(|| format!("reading the phenotype file {source}"))?;
@@ -381,6 +388,12 @@ async fn resolve_subject(args: &StudyArgs) -> anyhow::Result<Subject> {
     config
         .validate()
         .map_err(|e| anyhow::anyhow!("training config: {e}"))?;
+    if config.plan.is_some() {
+        bail!(
+            "the training config has a training plan; studies of a plan's subject are not \
+             available yet (docs/plans.md)"
+        );
+    }
     phenotype
         .validate(&config.bounds)
         .map_err(|e| anyhow::anyhow!("phenotype of {source}: {e}"))?;

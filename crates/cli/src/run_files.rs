@@ -58,7 +58,7 @@ pub struct EvaluationJson {
     pub cached: bool,
     /// MF-PRC: the closed-loop classes from s_A^I and s_B^I (Appendix C).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub classes: Option<[Option<String>; 2]>,
+    pub classes: Option<Vec<Option<String>>>,
 }
 
 impl ResultsJson {
@@ -106,11 +106,19 @@ fn write_individuals(path: &Path, inds: &[Individual], r: &RunResults) -> anyhow
     let mfprc = r.summary.is_mfprc();
     let mut header = vec!["candidate_id".to_string(), "rank".into(), "crowding".into()];
     header.extend(r.summary.objective_names.iter().cloned());
-    if mfprc {
-        header.extend(["class_a", "class_b"].map(String::from));
-    }
+    let columns = class_columns(r);
+    header.extend(columns.iter().cloned());
     header.extend(mfprc_figures::gene_names(n, mfprc));
     writeln!(f, "{}", header.join(","))?;
+    // An individual's classes are its evaluation's (the columns the header names).
+    let classes: std::collections::HashMap<u64, Vec<Option<String>>> = if mfprc {
+        r.evaluations
+            .iter()
+            .map(|e| (e.candidate_id.0, closed_loop_classes(&e.diagnostics_json)))
+            .collect()
+    } else {
+        Default::default()
+    };
     for i in inds {
         let mut row = vec![
             i.id.0.to_string(),
@@ -121,6 +129,11 @@ fn write_individuals(path: &Path, inds: &[Individual], r: &RunResults) -> anyhow
             Some(o) => row.extend(o.iter().map(f64::to_string)),
             None => row.extend(r.summary.objective_names.iter().map(|_| String::new())),
         }
+        let own = classes.get(&i.id.0);
+        row.extend((0..columns.len()).map(|k| {
+            own.and_then(|c| c.get(k).cloned().flatten())
+                .unwrap_or_default()
+        }));
         row.extend(i.genes.iter().map(f64::to_string));
         writeln!(f, "{}", row.join(","))?;
     }
@@ -151,9 +164,8 @@ pub fn write_results(r: &RunResults, out: &Path, timing: Option<RunTiming>) -> a
     .map(String::from)
     .to_vec();
     header.extend(r.summary.objective_names.iter().cloned());
-    if mfprc {
-        header.extend(["class_a", "class_b"].map(String::from));
-    }
+    let columns = class_columns(r);
+    header.extend(columns.iter().cloned());
     header.extend(mfprc_figures::gene_names(n, mfprc));
     writeln!(f, "{}", header.join(","))?;
     for e in &r.evaluations {
@@ -175,7 +187,10 @@ pub fn write_results(r: &RunResults, out: &Path, timing: Option<RunTiming>) -> a
             None => row.extend(r.summary.objective_names.iter().map(|_| String::new())),
         }
         if mfprc {
-            row.extend(closed_loop_classes(&e.diagnostics_json).map(|c| c.unwrap_or_default()));
+            let classes = closed_loop_classes(&e.diagnostics_json);
+            row.extend(
+                (0..columns.len()).map(|k| classes.get(k).cloned().flatten().unwrap_or_default()),
+            );
         }
         row.extend(e.genes.iter().map(f64::to_string));
         writeln!(f, "{}", row.join(","))?;
@@ -194,17 +209,48 @@ pub fn write_results(r: &RunResults, out: &Path, timing: Option<RunTiming>) -> a
     Ok(())
 }
 
-/// The closed-loop classes (A from s_A^I, B from s_B^I) an MF-PRC evaluation's diagnostics
-/// report, e.g. `A`, `periodic`; None where not classified.
-pub fn closed_loop_classes(diagnostics_json: &str) -> [Option<String>; 2] {
+/// The class columns of a run's CSVs: `class_a`, `class_b` for the paper's procedure,
+/// `class_CHECK` per closed-loop check of a training plan, none for a test problem.
+fn class_columns(r: &RunResults) -> Vec<String> {
+    if !r.summary.is_mfprc() {
+        return Vec::new();
+    }
+    let plan = mfprc_runs::RunSpec::from_toml_str(&r.summary.spec_toml)
+        .ok()
+        .and_then(|spec| match spec.evaluation {
+            mfprc_runs::EvaluationSpec::Mfprc(config) => config.plan,
+            mfprc_runs::EvaluationSpec::TestProblem(_) => None,
+        });
+    match plan {
+        Some(plan) => plan
+            .closed_loop
+            .iter()
+            .map(|c| format!("class_{}", c.name))
+            .collect(),
+        None => ["class_a", "class_b"].map(String::from).to_vec(),
+    }
+}
+
+/// The closed-loop classes an MF-PRC evaluation's diagnostics report, e.g. `A`, `periodic`:
+/// A's and B's for the paper's procedure, one per check (named as the plan names its targets)
+/// for a training plan; None where not classified.
+pub fn closed_loop_classes(diagnostics_json: &str) -> Vec<Option<String>> {
     let Ok(v) = serde_json::from_str::<serde_json::Value>(diagnostics_json) else {
-        return [None, None];
+        return vec![None, None];
     };
-    [0, 1].map(|i| {
-        let class = &v["closed_loop"][i]["classification"]["class"];
-        let c: mfprc_reservoir::AttractorClass = serde_json::from_value(class.clone()).ok()?;
-        Some(c.to_string())
-    })
+    if let Some(checks) = v["checks"].as_array() {
+        return checks
+            .iter()
+            .map(|c| c["class"].as_str().map(String::from))
+            .collect();
+    }
+    [0, 1]
+        .map(|i| {
+            let class = &v["closed_loop"][i]["classification"]["class"];
+            let c: mfprc_reservoir::AttractorClass = serde_json::from_value(class.clone()).ok()?;
+            Some(c.to_string())
+        })
+        .to_vec()
 }
 
 /// Each front member's phenotype as `phenotypes/candidate-ID.json` (what `mfprc reproduce
@@ -213,17 +259,34 @@ pub fn closed_loop_classes(diagnostics_json: &str) -> [Option<String>; 2] {
 fn write_front_phenotypes(r: &RunResults, out: &Path) -> anyhow::Result<()> {
     let dir = out.join("phenotypes");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let config = mfprc_runs::RunSpec::from_toml_str(&r.summary.spec_toml)
+        .ok()
+        .and_then(|spec| match spec.evaluation {
+            mfprc_runs::EvaluationSpec::Mfprc(config) => Some(config),
+            mfprc_runs::EvaluationSpec::TestProblem(_) => None,
+        });
+    let plan = config.as_ref().and_then(|c| c.plan.as_ref());
     for member in &r.pareto_front {
-        let Ok(p) = mfprc_reservoir::Phenotype::try_from_gene_slice(&member.genes) else {
-            continue;
+        // A plan's member is its free targets by name; the paper's, the 16-gene phenotype.
+        let text = match plan {
+            Some(plan) => match plan.named_genes(&member.genes) {
+                Some(named) => serde_json::to_string_pretty(&named)?,
+                None => continue,
+            },
+            None => match mfprc_reservoir::Phenotype::try_from_gene_slice(&member.genes) {
+                Ok(p) => serde_json::to_string_pretty(&p)?,
+                Err(_) => continue,
+            },
         };
         let path = dir.join(format!("candidate-{}.json", member.id.0));
-        std::fs::write(&path, serde_json::to_string_pretty(&p)?)
+        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(plan) = plan {
+        let path = dir.join("plan.toml");
+        std::fs::write(&path, plan.to_toml_string())
             .with_context(|| format!("writing {}", path.display()))?;
     }
-    if let Ok(spec) = mfprc_runs::RunSpec::from_toml_str(&r.summary.spec_toml)
-        && let mfprc_runs::EvaluationSpec::Mfprc(config) = &spec.evaluation
-    {
+    if let Some(config) = &config {
         let path = dir.join("config.toml");
         std::fs::write(&path, toml::to_string(config.as_ref())?)
             .with_context(|| format!("writing {}", path.display()))?;

@@ -34,6 +34,10 @@ pub struct SpecArgs {
     /// Robot spec (TOML, see robots/default.toml), inlined into the run spec.
     #[arg(long)]
     pub robot: Option<PathBuf>,
+    /// Training plan (TOML, see plans/): its free targets are the genome, its objectives the
+    /// plan's (docs/plans.md); inlined into the run spec.
+    #[arg(long)]
+    pub plan: Option<PathBuf>,
     /// Evaluate a test problem (zdt1 .. dtlz7) instead of MF-PRC.
     #[arg(long)]
     pub problem: Option<String>,
@@ -122,6 +126,13 @@ impl SpecArgs {
             let ev = table_at(&mut t, "evaluation")?;
             ev.entry("kind").or_insert_with(|| "mfprc".into());
             ev.insert("robot".into(), toml::Value::Table(robot));
+        }
+        if let Some(path) = &self.plan {
+            let plan = crate::plan_file::load_plan(path)?;
+            let value = toml::Value::try_from(&plan).context("the plan as TOML")?;
+            let ev = table_at(&mut t, "evaluation")?;
+            ev.entry("kind").or_insert_with(|| "mfprc".into());
+            ev.insert("plan".into(), value);
         }
         for set in &self.sets {
             let (key, value) = set

@@ -15,6 +15,7 @@ mod error;
 mod evolution;
 mod faces;
 mod panels;
+mod plan;
 mod reproduce;
 mod spectra;
 mod stiffness;
@@ -31,6 +32,7 @@ pub use evolution::{
     run_evolution_figures,
 };
 pub use faces::{faces_figures, persistence_figures};
+pub use plan::{PlanTrace, plan_figures};
 pub use reproduce::{EvaluationTrace, reproduce_figures};
 pub use spectra::{
     AttractorSpectra, BifurcationExample, bifurcation_example_figures, spectra_figures,

@@ -60,6 +60,9 @@ fn index(target: TargetId) -> usize {
     }
 }
 
+/// Why the paper's procedure refuses a config that carries a training plan.
+const PLAN_ELSEWHERE: &str = "the config has a training plan: evaluate it with plan::PlanEvaluator, not the paper's procedure";
+
 /// Touch samples over which [`Training::final_bottom_faces`] is taken (the final 10 s).
 pub const TRAINING_FACE_WINDOW: usize = 1000;
 
@@ -125,6 +128,11 @@ impl Evaluator {
         if let Err(e) = config.validate() {
             return Evaluation::failed(EvalFailure::InvalidConfig {
                 message: e.to_string(),
+            });
+        }
+        if config.plan.is_some() {
+            return Evaluation::failed(EvalFailure::InvalidConfig {
+                message: PLAN_ELSEWHERE.into(),
             });
         }
         if let Err(e) = phenotype.validate(&config.bounds) {
@@ -384,6 +392,11 @@ impl Evaluator {
         config.validate().map_err(|e| EvalFailure::InvalidConfig {
             message: e.to_string(),
         })?;
+        if config.plan.is_some() {
+            return Err(EvalFailure::InvalidConfig {
+                message: PLAN_ELSEWHERE.into(),
+            });
+        }
         phenotype
             .validate(&config.bounds)
             .map_err(|e| EvalFailure::InvalidPhenotype {

@@ -259,6 +259,12 @@ impl RunSpec {
                 config.validate().map_err(|e| {
                     SpecError::new(format!("evaluation.{}", e.field), e.reason.clone())
                 })?;
+                if config.plan.as_ref().is_some_and(|p| p.gene_count() == 0) {
+                    return Err(SpecError::new(
+                        "evaluation.plan",
+                        "fixes every target: an evolution needs a free one (omit its a, omega, phi and b)",
+                    ));
+                }
             }
             EvaluationSpec::TestProblem(tp) => {
                 if mfprc_nsga2::problems::problem(&tp.problem, None).is_none() {
@@ -346,7 +352,7 @@ impl RunSpec {
     pub fn engine_config(&self) -> EngineConfig {
         let (bounds, directions, reference) = match &self.evaluation {
             EvaluationSpec::Mfprc(config) => {
-                let (lower, upper) = config.bounds.gene_bounds();
+                let (lower, upper) = config.gene_bounds();
                 (
                     Bounds { lower, upper },
                     vec![Direction::Maximize; 3],

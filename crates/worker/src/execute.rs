@@ -10,11 +10,13 @@ use mfprc_attractor::{
     ClosedLoopResult, ClosedLoopScratch, ClosedLoopSpec, Stiffness, Subject, SubjectId, retrain,
     run_closed_loop, run_closed_loop_retrained,
 };
+use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_reservoir::{EvalConfig, Evaluator, GENE_COUNT, Phenotype};
 use mfprc_runs::{EncodedSubject, Job, JobResult};
 
-/// A thread's evaluator and the last evaluation config it parsed (with its JSON).
-type ThreadEvaluator = (Evaluator, Option<(Arc<str>, EvalConfig)>);
+/// A thread's evaluators (the paper's procedure, training plans) and the last evaluation
+/// config it parsed (with its JSON).
+type ThreadEvaluator = (Evaluator, PlanEvaluator, Option<(Arc<str>, EvalConfig)>);
 
 /// A thread's closed-loop buffers and the last subject it decoded.
 type ThreadClosedLoop = (ClosedLoopScratch, Option<(SubjectId, Subject)>);
@@ -23,7 +25,7 @@ thread_local! {
     /// Each blocking thread keeps an evaluator (its resting-state cache saves about 7 000
     /// physics steps per evaluation) and the last evaluation config it parsed.
     static EVALUATOR: RefCell<ThreadEvaluator> =
-        RefCell::new((Evaluator::new(), None));
+        RefCell::new((Evaluator::new(), PlanEvaluator::new(), None));
     /// Each blocking thread keeps closed-loop scratch and the last decoded subject (a study
     /// sends the same subject with every job).
     static CLOSED_LOOP: RefCell<ThreadClosedLoop> =
@@ -156,7 +158,38 @@ pub fn execute(job: &Job) -> JobResult {
             }
         }
         Job::ClosedLoop { subject, spec_json } => closed_loop(subject, spec_json, start),
-        Job::Mfprc { genes, config_json } => {
+        Job::Mfprc { genes, config_json } => EVALUATOR.with(|cell| {
+            let mut guard = cell.borrow_mut();
+            let (evaluator, plans, cached) = &mut *guard;
+            let fresh = !matches!(cached, Some((text, _)) if **text == **config_json);
+            if fresh {
+                match serde_json::from_str::<EvalConfig>(config_json) {
+                    Ok(config) => *cached = Some((config_json.clone(), config)),
+                    Err(e) => {
+                        return unsupported(format!("unreadable evaluation config: {e}"), start);
+                    }
+                }
+            }
+            let config = &cached.as_ref().expect("parsed above").1;
+            if let Some(plan) = &config.plan {
+                // A malformed plan is the job's own failure (named in it), not this worker's.
+                let evaluation = plans.evaluate(plan, genes, config, &mut ());
+                let failure = (!evaluation.failures.is_empty()).then(|| {
+                    let all: Vec<String> = evaluation
+                        .failures
+                        .iter()
+                        .map(ToString::to_string)
+                        .collect();
+                    all.join("; ")
+                });
+                return JobResult {
+                    objectives: evaluation.fitness.to_array().to_vec(),
+                    failure,
+                    duration_s: start.elapsed().as_secs_f64(),
+                    diagnostics_json: serde_json::to_string(&evaluation).unwrap_or_default(),
+                    unsupported: false,
+                };
+            }
             let Ok(genes16) = <[f64; GENE_COUNT]>::try_from(genes.as_slice()) else {
                 return unsupported(
                     format!(
@@ -167,36 +200,19 @@ pub fn execute(job: &Job) -> JobResult {
                 );
             };
             let phenotype = Phenotype::from_genes(&genes16);
-            EVALUATOR.with(|cell| {
-                let mut guard = cell.borrow_mut();
-                let (evaluator, cached) = &mut *guard;
-                let fresh = !matches!(cached, Some((text, _)) if **text == **config_json);
-                if fresh {
-                    match serde_json::from_str::<EvalConfig>(config_json) {
-                        Ok(config) => *cached = Some((config_json.clone(), config)),
-                        Err(e) => {
-                            return unsupported(
-                                format!("unreadable evaluation config: {e}"),
-                                start,
-                            );
-                        }
-                    }
-                }
-                let config = &cached.as_ref().expect("parsed above").1;
-                let evaluation = evaluator.evaluate(&phenotype, config, &mut ());
-                let failure = (!evaluation.failures.is_empty()).then(|| {
-                    serde_json::to_string(&evaluation.failures)
-                        .unwrap_or_else(|_| format!("{:?}", evaluation.failures))
-                });
-                JobResult {
-                    objectives: evaluation.fitness.to_array().to_vec(),
-                    failure,
-                    duration_s: start.elapsed().as_secs_f64(),
-                    diagnostics_json: serde_json::to_string(&evaluation).unwrap_or_default(),
-                    unsupported: false,
-                }
-            })
-        }
+            let evaluation = evaluator.evaluate(&phenotype, config, &mut ());
+            let failure = (!evaluation.failures.is_empty()).then(|| {
+                serde_json::to_string(&evaluation.failures)
+                    .unwrap_or_else(|_| format!("{:?}", evaluation.failures))
+            });
+            JobResult {
+                objectives: evaluation.fitness.to_array().to_vec(),
+                failure,
+                duration_s: start.elapsed().as_secs_f64(),
+                diagnostics_json: serde_json::to_string(&evaluation).unwrap_or_default(),
+                unsupported: false,
+            }
+        }),
     }
 }
 
@@ -237,6 +253,45 @@ mod tests {
             config_json: Arc::from("{not json"),
         });
         assert!(r.unsupported);
+    }
+
+    #[test]
+    fn a_plan_job_runs_the_plan_and_a_malformed_plan_is_its_recorded_failure() {
+        use mfprc_reservoir::plan::{Start, TrainingPlan};
+        let plan = TrainingPlan::from_toml_str(
+            "version = 1\n[[targets]]\nname = \"A\"\n[[train]]\nname = \"A\"\n\
+             target = \"A\"\nface = 4\n[[closed_loop]]\nname = \"A\"\nafter = \"A\"\n\
+             expect = \"A\"\n",
+        )
+        .unwrap();
+        let config = EvalConfig {
+            plan: Some(plan.clone()),
+            ..EvalConfig::quick(300)
+        };
+        // One free target: Table 1's d_A, its genes grouped by kind.
+        let all = Phenotype::table2().to_genes();
+        let genes: Vec<f64> = [0, 1, 4, 5, 8, 9, 12, 13].map(|i| all[i]).to_vec();
+        let job = |config: &EvalConfig| Job::Mfprc {
+            genes: genes.clone(),
+            config_json: Arc::from(serde_json::to_string(config).unwrap()),
+        };
+        let r = execute(&job(&config));
+        let direct = PlanEvaluator::new().evaluate(&plan, &genes, &config, &mut ());
+        assert!(!r.unsupported, "{:?}", r.failure);
+        assert_eq!(r.objectives, direct.fitness.to_array().to_vec());
+        assert_eq!(r.diagnostics_json, serde_json::to_string(&direct).unwrap());
+        let mut bad = config.clone();
+        if let Some(p) = &mut bad.plan {
+            p.train[0].start = Start::Rest { face: Some(30) };
+        }
+        let r = execute(&job(&bad));
+        assert!(!r.unsupported);
+        assert_eq!(
+            r.objectives,
+            mfprc_reservoir::Fitness::WORST.to_array().to_vec()
+        );
+        let failure = r.failure.unwrap();
+        assert!(failure.contains("train[0].face"), "{failure}");
     }
 
     #[test]

@@ -1,6 +1,8 @@
 //! The plan as data: targets, training segments, closed-loop checks, their overrides, their
 //! validation (errors name the field, e.g. `train[2].after`) and the genome of the free targets.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::limits::MAX_STEPS;
@@ -389,6 +391,64 @@ impl TrainingPlan {
             }
         }
         genome
+    }
+
+    /// The free targets' genes by target name (what a phenotype file of a plan holds), or
+    /// None when `genes` is not the plan's genome length.
+    pub fn named_genes(&self, genes: &[f64]) -> Option<BTreeMap<String, TargetGenes>> {
+        let free = self.free_targets();
+        let channels = 2 * free.len();
+        (genes.len() == 4 * channels).then(|| {
+            free.iter()
+                .enumerate()
+                .map(|(j, &k)| {
+                    let pair = |block: usize| {
+                        [
+                            genes[block * channels + 2 * j],
+                            genes[block * channels + 2 * j + 1],
+                        ]
+                    };
+                    let g = TargetGenes {
+                        a: pair(0),
+                        omega: pair(1),
+                        phi: pair(2),
+                        b: pair(3),
+                    };
+                    (self.targets[k].name.clone(), g)
+                })
+                .collect()
+        })
+    }
+
+    /// The genome of free targets given by name ([`TrainingPlan::named_genes`]'s inverse):
+    /// every free target must be named, and nothing else.
+    pub fn genome_from_named(
+        &self,
+        named: &BTreeMap<String, TargetGenes>,
+    ) -> Result<Vec<f64>, PlanError> {
+        if let Some(extra) = named.keys().find(|n| {
+            self.target_index(n)
+                .is_none_or(|k| self.targets[k].fixed.is_some())
+        }) {
+            return Err(PlanError::new(
+                extra.clone(),
+                "is not a free target of the plan",
+            ));
+        }
+        let genes = self
+            .free_targets()
+            .iter()
+            .map(|&k| {
+                let name = &self.targets[k].name;
+                named.get(name).copied().ok_or_else(|| {
+                    PlanError::new(
+                        name.clone(),
+                        "is a free target of the plan and has no genes",
+                    )
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(self.genome_of(&genes))
     }
 
     /// Checks the plan's structure; the error names the field. (Lengths left to the config are

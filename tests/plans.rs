@@ -1,0 +1,283 @@
+//! Training plans end to end: a short K = 3 plan evolved embedded and on a 2-worker cluster
+//! with the same bytes, its candidate reproduced bit for bit, the paper's plan giving
+//! `mfprc reproduce`'s objectives, and malformed plans refused at submit with the field named.
+
+mod support;
+
+use std::process::Command;
+
+use mfprc_proto::pb;
+use support::*;
+use tonic::Code;
+
+/// Three behaviours: A and B free, C fixed; B trained from rest on face 8, C under stiffer
+/// passive tendons; one check from rest expecting nothing.
+const THREE: &str = r#"
+version = 1
+locomotion = ["A"]
+
+[[targets]]
+name = "A"
+
+[[targets]]
+name = "B"
+
+[[targets]]
+name = "C"
+a = [0.2, 0.15]
+omega = [30.0, 30.0]
+phi = [0.0, 1.57]
+b = [0.7, 0.7]
+
+[[train]]
+name = "A"
+target = "A"
+
+[[train]]
+name = "B"
+target = "B"
+face = 8
+
+[[train]]
+name = "C"
+target = "C"
+k_pas = 400.0
+
+[[closed_loop]]
+name = "A"
+after = "A"
+expect = "A"
+
+[[closed_loop]]
+name = "B"
+after = "B"
+expect = "B"
+
+[[closed_loop]]
+name = "C"
+after = "C"
+expect = "C"
+
+[[closed_loop]]
+name = "rest3"
+face = 3
+steps = 200
+"#;
+
+fn mfprc(args: &[&str]) -> (String, String) {
+    let out = Command::new(MFPRC)
+        .args(args)
+        .env_remove("MFPRC_TOKEN")
+        .output()
+        .expect("mfprc runs");
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout).to_string(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    );
+    assert!(out.status.success(), "mfprc {args:?}: {stdout}{stderr}");
+    (stdout, stderr)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_three_target_plan_evolves_alike_embedded_and_on_two_workers() {
+    let scratch = Scratch::new("plans");
+    let plan = scratch.path("three.toml");
+    std::fs::write(&plan, THREE).unwrap();
+    let out = scratch.path("evolve");
+    let plan_arg = plan.to_str().unwrap();
+    let out_arg = out.to_str().unwrap();
+    mfprc(&[
+        "evolve",
+        "--plan",
+        plan_arg,
+        "--population",
+        "4",
+        "--generations",
+        "1",
+        "--steps",
+        "300",
+        "--seed",
+        "3",
+        "--workers",
+        "2",
+        "--out",
+        out_arg,
+    ]);
+    let embedded: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(embedded["state"], "finished");
+    let evaluations = embedded["evaluations"].as_array().unwrap();
+    assert_eq!(evaluations.len(), 8);
+    for e in evaluations {
+        assert_eq!(e["genes"].as_array().unwrap().len(), 16, "A and B free");
+        let classes = e["classes"].as_array().unwrap();
+        assert_eq!(classes.len(), 4, "one class per check: {e}");
+    }
+    // The CSVs name the class of each check, and a front member is its targets by name.
+    let front = std::fs::read_to_string(out.join("front.csv")).unwrap();
+    let header: Vec<&str> = front.lines().next().unwrap().split(',').collect();
+    for column in ["class_A", "class_B", "class_C", "class_rest3"] {
+        assert!(header.contains(&column), "{header:?}");
+    }
+    let rows = front.lines().nth(1).unwrap().split(',').count();
+    assert_eq!(rows, header.len(), "every row has the header's columns");
+    let member = embedded["pareto_front"][0]["id"].as_u64().unwrap();
+    let named: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join(format!("phenotypes/candidate-{member}.json"))).unwrap(),
+    )
+    .unwrap();
+    assert!(
+        named["A"]["omega"].is_array() && named["B"]["b"].is_array(),
+        "{named}"
+    );
+    assert!(named.get("C").is_none(), "C is fixed");
+    assert!(out.join("phenotypes/plan.toml").exists());
+
+    // The candidate reproduces bit for bit, and draws one figure per check.
+    let reproduced = scratch.path("reproduce");
+    let (stdout, _) = mfprc(&[
+        "reproduce",
+        "--from",
+        &format!("{out_arg}:{member}"),
+        "--out",
+        reproduced.to_str().unwrap(),
+    ]);
+    assert!(stdout.contains("reproduced bit for bit"), "{stdout}");
+    assert!(stdout.contains("closed loop rest3"), "{stdout}");
+    for file in [
+        "check_A.png",
+        "check_rest3.svg",
+        "phase_plane.png",
+        "checks.csv",
+        "train_C.csv",
+    ] {
+        assert!(reproduced.join(file).exists(), "{file}");
+    }
+
+    // The same spec on a coordinator with two workers: the same bytes.
+    let spec = embedded["spec_toml"].as_str().unwrap().to_string();
+    let c = start_default_coordinator(&scratch).await;
+    let _w1 = start_worker(&scratch, &c.addr, None, 1, "w1");
+    let _w2 = start_worker(&scratch, &c.addr, None, 1, "w2");
+    let mut cl = client(&c.addr, None).await;
+    let run_id = submit(&mut cl, &spec).await;
+    let end = follow(&mut cl, run_id, |_, _| {}).await;
+    assert_eq!(end.state, mfprc_runs::RunState::Finished);
+    assert_eq!(
+        end.population_digest,
+        embedded["population_digest"].as_str().unwrap()
+    );
+    let (_, evals) = results(&mut cl, run_id).await;
+    for e in &evals {
+        let same = evaluations
+            .iter()
+            .find(|x| x["candidate_id"].as_u64() == Some(e.candidate_id.0))
+            .unwrap();
+        let objectives: Vec<f64> = serde_json::from_value(same["objectives"].clone()).unwrap();
+        assert_eq!(bits(e.outcome.objectives().unwrap()), bits(&objectives));
+    }
+
+    // Malformed plans are refused at submit, naming the field; nothing is stored.
+    let bad = THREE.replace("face = 8", "face = 21");
+    let bad_path = scratch.path("bad.toml");
+    std::fs::write(&bad_path, &bad).unwrap();
+    let refused = Command::new(MFPRC)
+        .args([
+            "submit",
+            "--plan",
+            bad_path.to_str().unwrap(),
+            "--coordinator",
+            &c.addr,
+        ])
+        .env_remove("MFPRC_TOKEN")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success());
+    assert!(stderr.contains("train[1].face"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    // A spec carrying a malformed plan (written by hand, past the client) is refused by the
+    // coordinator with the field named.
+    let cycle = spec.replacen(
+        "[evaluation.plan.train.start.rest]",
+        "[evaluation.plan.train.start.after]\nsegment = \"C\"",
+        1,
+    );
+    assert_ne!(cycle, spec, "the stored form starts segments at rest");
+    let e = cl
+        .submit_run(pb::SubmitRunRequest {
+            spec_toml: cycle,
+            ..Default::default()
+        })
+        .await
+        .expect_err("a cycle is refused");
+    assert_eq!(e.code(), Code::InvalidArgument, "{}", e.message());
+    assert!(e.message().contains("evaluation.plan"), "{}", e.message());
+    assert!(e.message().contains("train[0].after"), "{}", e.message());
+    let runs = cl
+        .list_runs(pb::ListRunsRequest {})
+        .await
+        .unwrap()
+        .into_inner()
+        .runs;
+    assert_eq!(runs.len(), 1, "only the good run is stored");
+}
+
+#[test]
+fn the_papers_plan_reproduces_the_papers_objectives() {
+    let scratch = Scratch::new("paper-plan");
+    let [plain, planned] = ["plain", "planned"].map(|n| scratch.path(n));
+    mfprc(&[
+        "reproduce",
+        "--steps",
+        "400",
+        "--out",
+        plain.to_str().unwrap(),
+    ]);
+    let plan = concat!(env!("CARGO_MANIFEST_DIR"), "/../../plans/paper.toml");
+    mfprc(&[
+        "reproduce",
+        "--plan",
+        plan,
+        "--steps",
+        "400",
+        "--out",
+        planned.to_str().unwrap(),
+    ]);
+    let fitness = |dir: &std::path::Path| {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        v["evaluation"]["fitness"].to_string()
+    };
+    assert_eq!(fitness(&plain), fitness(&planned));
+    // Its genome is the phenotype's: an evolution with it is the paper's, digest and all.
+    let digest = |plan: Option<&str>, name: &str| {
+        let out = scratch.path(name);
+        let mut args = vec![
+            "evolve",
+            "--population",
+            "4",
+            "--generations",
+            "1",
+            "--steps",
+            "300",
+            "--seed",
+            "3",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if let Some(p) = plan {
+            args.extend(["--plan", p]);
+        }
+        let (stdout, _) = mfprc(&args);
+        stdout
+            .lines()
+            .find_map(|l| l.strip_prefix("population digest ").map(String::from))
+            .unwrap_or_else(|| panic!("no digest in {stdout}"))
+    };
+    assert_eq!(
+        digest(None, "evolve-plain"),
+        digest(Some(plan), "evolve-planned")
+    );
+}
