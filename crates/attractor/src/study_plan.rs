@@ -25,14 +25,15 @@ pub const SECONDS_PER_TRAINING_STEP: f64 = 3.6 / 40_000.0;
 /// kind, measured (docs/studies.md, "Early attractor identification": the simulated
 /// closed-loop steps over those the jobs stand for): the mean over the validation studies of
 /// c261, Table 1's pair and c1082, whose own fractions differ far more than the kinds do
-/// (the 12 x 12 basin: 0.06, 0.75 and 0.99). `region` is that of the 41 x 41 region of c261
-/// (its first 1 049 loops); `persistence` and `switch`, two loops each, a cautious half.
+/// (the 12 x 12 basin: 0.06, 0.75 and 0.99). `region` is that of the whole 41 x 41 region of
+/// c261 (153.1 M of its 269.0 M closed-loop steps); `persistence` and `switch`, two loops
+/// each, a cautious half.
 pub fn early_stop_fraction(kind: StudyKind) -> f64 {
     match kind {
         StudyKind::Faces => 0.54,
         StudyKind::Basin => 0.60,
         StudyKind::Stiffness => 0.63,
-        StudyKind::Region => 0.47,
+        StudyKind::Region => 0.57,
         StudyKind::Bifurcation => 0.66,
         StudyKind::Persistence | StudyKind::Switch => 0.5,
         // No closed loop, or cases that always run their full length.

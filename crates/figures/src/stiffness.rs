@@ -158,7 +158,7 @@ pub fn stiffness_figures(dir: &Path, map: &StiffnessMap, note: &str) -> Result<(
         &MapFigure {
             title: if map.pre_learning {
                 format!(
-                    "Pre-learning region ({cols} x {rows}): trained anew at each k_pas, k_act (A from s_A^I and B from s_B^I: multifunctional)\n{note}"
+                    "Pre-learning region ({cols} x {rows}): the readout trained anew at each (k_pas, k_act)\n{note}"
                 )
             } else {
                 format!(
