@@ -34,6 +34,6 @@ pub use spectra::{OutputSpectra, output_spectra};
 pub use study::{StudyError, StudyKind, StudySpec, attractor_label, zoom_box};
 pub use study_plan::{
     SECONDS_PER_STEP, SECONDS_PER_TRAINING_STEP, SpectraPlanError, SpectraStudy, StudyCost,
-    early_stop_fraction, evaluation_seconds, label_order, spectra_study,
+    early_stop_fraction, evaluation_seconds, label_order, plan_evaluation_seconds, spectra_study,
 };
 pub use subject::{Subject, SubjectError, SubjectId};

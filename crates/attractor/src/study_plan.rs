@@ -103,6 +103,22 @@ pub fn evaluation_seconds(open_loop_steps: usize, closed_loop_steps: usize) -> f
         + 2.0 * closed_loop_steps as f64 * SECONDS_PER_STEP
 }
 
+/// Seconds one evaluation of a training plan takes on one core: every segment's and check's
+/// control steps at the closed-loop rate (a plan's resting states are made once per
+/// evaluator and then reused, so settling is left out). Against the designed-basin campaign
+/// (`docs/plans-campaign.sh`, 8 segments and 22 checks of 5 000 steps) it reads 7.8 s where
+/// its first generation took 6.9 s per evaluation on each of the 2 cores.
+pub fn plan_evaluation_seconds(
+    plan: &mfprc_reservoir::plan::TrainingPlan,
+    open_loop_steps: usize,
+    closed_loop_steps: usize,
+) -> f64 {
+    let steps = plan
+        .total_steps(open_loop_steps, closed_loop_steps)
+        .unwrap_or(0);
+    steps as f64 * SECONDS_PER_STEP
+}
+
 /// Control steps one job simulates: its closed loop, its drive, and for a pre-learning job
 /// the two open loops of training (`train_steps` each).
 fn job_steps(job: &ClosedLoopSpec, train_steps: usize) -> (usize, usize, usize) {

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use mfprc_attractor::evaluation_seconds;
+use mfprc_attractor::{evaluation_seconds, plan_evaluation_seconds};
 use mfprc_proto::pb;
 use mfprc_runs::{EvaluationSpec, RunSpec, RunState};
 
@@ -81,17 +81,35 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
             );
         }
         let remaining = spec.total_evaluations().saturating_sub(stored);
-        let estimate_s = match &spec.evaluation {
-            EvaluationSpec::Mfprc(config) => Some(
-                remaining as f64
-                    * evaluation_seconds(config.open_loop_steps, config.closed_loop_steps)
-                    / f64::from(capacity.max(1)),
-            ),
-            EvaluationSpec::TestProblem(_) => None,
+        let (per_evaluation, what) = match &spec.evaluation {
+            EvaluationSpec::Mfprc(config) => match &config.plan {
+                Some(plan) => (
+                    Some(plan_evaluation_seconds(
+                        plan,
+                        config.open_loop_steps,
+                        config.closed_loop_steps,
+                    )),
+                    format!(
+                        "the plan's {} training segments and {} closed loops each",
+                        plan.train.len(),
+                        plan.closed_loop.len()
+                    ),
+                ),
+                None => (
+                    Some(evaluation_seconds(
+                        config.open_loop_steps,
+                        config.closed_loop_steps,
+                    )),
+                    "two open and two closed loops each".to_string(),
+                ),
+            },
+            EvaluationSpec::TestProblem(_) => (None, String::new()),
         };
+        let estimate_s =
+            per_evaluation.map(|s| remaining as f64 * s / f64::from(capacity.max(1)));
         if let (Some(e), true) = (estimate_s, remaining > 0) {
             eprintln!(
-                "cost estimate: {remaining} evaluations / {capacity} at once = ~{} (two open and two closed loops each, at the rates measured on a 2-core machine)",
+                "cost estimate: {remaining} evaluations / {capacity} at once = ~{} ({what}, at the rates measured on a 2-core machine)",
                 human_seconds(e)
             );
         }
