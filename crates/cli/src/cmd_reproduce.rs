@@ -182,6 +182,9 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     }
     config.validate()?;
     if let Some(plan) = config.plan.clone() {
+        if args.replay.replay.is_some() {
+            anyhow::bail!("--replay is not available with a training plan yet (docs/plans.md)");
+        }
         let genes = match (&args.phenotype, &candidate) {
             (Some(path), _) => crate::cmd_reproduce_plan::plan_genes(&plan, Some(path))?,
             (None, Some(c)) => c.genes.clone(),

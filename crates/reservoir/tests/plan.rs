@@ -484,3 +484,49 @@ fn the_shipped_plans_parse() {
         TrainingPlan::paper()
     );
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+
+    /// Any text assembled from a plan's own keys and values, well or badly placed, parses or
+    /// is refused with a field named; it never panics.
+    #[test]
+    fn plan_text_never_panics(pieces in proptest::collection::vec(0usize..PIECES.len(), 0..24)) {
+        let text: String = pieces.iter().map(|&k| PIECES[k]).collect();
+        match TrainingPlan::from_toml_str(&text) {
+            Ok(plan) => {
+                let again = TrainingPlan::from_toml_str(&plan.to_toml_string());
+                proptest::prop_assert_eq!(again, Ok(plan));
+            }
+            Err(e) => proptest::prop_assert!(!e.field.is_empty()),
+        }
+    }
+}
+
+const PIECES: &[&str] = &[
+    "version = 1\n",
+    "version = 0\n",
+    "locomotion = [\"A\"]\n",
+    "locomotion = []\n",
+    "[[targets]]\nname = \"A\"\n",
+    "[[targets]]\nname = \"B\"\n",
+    "a = [0.1, 0.2]\nomega = [10, 20]\nphi = [0, 1]\nb = [0.5, 0.6]\n",
+    "a = [inf, 0.2]\n",
+    "[[train]]\nname = \"s\"\ntarget = \"A\"\n",
+    "[[train]]\nname = \"t\"\ntarget = \"B\"\nafter = \"s\"\n",
+    "face = 3\n",
+    "face = 99999999999\n",
+    "steps = 10\n",
+    "steps = -1\n",
+    "washout = 9\n",
+    "k_pas = 400\n",
+    "gravity = 1.62\n",
+    "friction = nan\n",
+    "[[closed_loop]]\nname = \"c\"\nafter = \"s\"\nexpect = \"A\"\n",
+    "[[closed_loop]]\nname = \"d\"\nface = 2\n",
+    "expect = \"B\"\n",
+    "[targets]\n",
+    "x = {}\n",
+    "name = 5\n",
+    "\u{0}",
+];
