@@ -527,6 +527,12 @@ async fn candidate_replay(
             "run {id} evolves a test problem: there is no robot to replay"
         ));
     };
+    if config.plan.is_some() {
+        return bad_request(format!(
+            "run {id} evolves a training plan: its replays are not available yet \
+             (`mfprc reproduce --from DIR:{candidate}` runs the plan; docs/plans.md)"
+        ));
+    }
     let phenotype = match mfprc_reservoir::Phenotype::try_from_gene_slice(&individual.genes) {
         Ok(p) => p,
         Err(e) => return bad_request(format!("candidate {candidate}'s genes: {e}")),
