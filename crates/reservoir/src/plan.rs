@@ -28,6 +28,7 @@
 //! robot, as in the paper's post-learning sweeps); gravity and friction are inherited.
 
 mod format;
+mod genome;
 mod outcome;
 mod parse;
 mod run;
