@@ -3,15 +3,14 @@
 
 use mfprc_runs::{RunResults, RunState, RunSummary};
 
-use crate::watch::generation_line;
+use crate::watch::{generation_line, run_label};
 
 /// A study run's state and how many of its jobs ended in each attractor, for people.
 pub fn print_study(r: &RunResults) {
     let s = &r.summary;
     println!(
-        "study run {} `{}`: {}, {}/{} {} ({} from the cache)",
-        s.run_id,
-        s.name,
+        "study {}: {}, {}/{} {} ({} from the cache)",
+        run_label(s.run_id, &s.name),
         s.state.as_str(),
         s.evaluations,
         s.evaluations_total,
@@ -36,9 +35,8 @@ pub fn print_study(r: &RunResults) {
 /// A run's state, last generation and digest, for people.
 pub fn print_summary(s: &RunSummary) {
     println!(
-        "run {} `{}`: {} at generation {}/{}, {}/{} evaluations ({} from the cache)",
-        s.run_id,
-        s.name,
+        "{}: {} at generation {}/{}, {}/{} evaluations ({} from the cache)",
+        run_label(s.run_id, &s.name),
         s.state.as_str(),
         s.generation,
         s.generations,

@@ -91,17 +91,15 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
                 jobs = summary.job_noun();
                 if study {
                     eprintln!(
-                        "run {} `{}`: {}/{} {jobs}",
-                        summary.run_id,
-                        summary.name,
+                        "{}: {}/{} {jobs}",
+                        run_label(summary.run_id, &summary.name),
                         summary.evaluations,
                         summary.evaluations_total
                     );
                 } else {
                     eprintln!(
-                        "run {} `{}`: generation {}/{}, {}/{} evaluations",
-                        summary.run_id,
-                        summary.name,
+                        "{}: generation {}/{}, {}/{} evaluations",
+                        run_label(summary.run_id, &summary.name),
                         summary.generation,
                         summary.generations,
                         summary.evaluations,
@@ -227,6 +225,15 @@ impl PlainProgress {
             String::new()
         };
         eprintln!("{what} ({} so far{left})", human_seconds(elapsed));
+    }
+}
+
+/// `run 3 `name`` for people, or `run 3` when the run has no name.
+pub fn run_label(run_id: u64, name: &str) -> String {
+    if name.is_empty() {
+        format!("run {run_id}")
+    } else {
+        format!("run {run_id} `{name}`")
     }
 }
 
