@@ -107,7 +107,7 @@ pub fn evaluation_seconds(open_loop_steps: usize, closed_loop_steps: usize) -> f
 /// control steps at the closed-loop rate (a plan's resting states are made once per
 /// evaluator and then reused, so settling is left out). Against the designed-basin campaign
 /// (`docs/plans-campaign.sh`, 8 segments and 22 checks of 5 000 steps) it reads 7.8 s where
-/// its first generation took 6.9 s per evaluation on each of the 2 cores.
+/// its first generation's evaluations took 7.4 s each on average, two at once on 2 cores.
 pub fn plan_evaluation_seconds(
     plan: &mfprc_reservoir::plan::TrainingPlan,
     open_loop_steps: usize,

@@ -1,7 +1,9 @@
 //! `mfprc reproduce`: the whole MF-PRC procedure on the paper's phenotype (its Table 1), with a results folder
 //! (summary.json, CSV time series, PNG and SVG figures in the spirit of the paper's Fig. 3).
 
+use crate::candidate::FromJson;
 use crate::robot_file::load_robot_spec;
+use crate::run_output::face;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use mfprc_figures::EvaluationTrace;
@@ -141,14 +143,6 @@ struct Summary<'a> {
     physics_steps_per_s: f64,
 }
 
-#[derive(Serialize)]
-struct FromJson {
-    source: String,
-    candidate_id: u64,
-    stored_objectives: Option<Vec<f64>>,
-    reproduced_bit_for_bit: Option<bool>,
-}
-
 pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     let candidate = match &args.from {
         Some(source) => Some(
@@ -254,19 +248,12 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     recorder.progress.finish_and_clear();
 
     let from = candidate.as_ref().map(|c| {
-        let reproduced = evaluation.fitness.to_array();
-        FromJson {
-            source: args.from.clone().unwrap_or_default(),
-            candidate_id: c.id,
-            stored_objectives: c.objectives.clone(),
-            reproduced_bit_for_bit: c.objectives.as_ref().map(|stored| {
-                stored.len() == reproduced.len()
-                    && stored
-                        .iter()
-                        .zip(&reproduced)
-                        .all(|(a, b)| a.to_bits() == b.to_bits())
-            }),
-        }
+        FromJson::new(
+            args.from.clone().unwrap_or_default(),
+            c.id,
+            c.objectives.clone(),
+            &evaluation.fitness.to_array(),
+        )
     });
     let summary = Summary {
         from,
@@ -417,11 +404,6 @@ fn write_csv(
     }
     out.flush()?;
     Ok(())
-}
-
-/// A bottom face for people: its label 1..20, or "none" while not resting on one.
-fn face(f: Option<u8>) -> String {
-    f.map_or("none".to_string(), |f| f.to_string())
 }
 
 fn print_summary(evaluation: &Evaluation, wall: f64, threads: usize, dir: &Path) {

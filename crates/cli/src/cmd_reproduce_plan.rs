@@ -17,6 +17,9 @@ use mfprc_reservoir::{EvalConfig, Phenotype, RESERVOIR_STEP_SECONDS, Target};
 use mfprc_tensegrity::Observation;
 use serde::Serialize;
 
+use crate::candidate::FromJson;
+use crate::run_output::face;
+
 /// The genes of a plan's free targets: a phenotype file's targets by name
 /// (`{"A": {"a": [..2], "omega": [..], "phi": [..], "b": [..]}, ...}`), or a 16-gene phenotype
 /// (`{"a": [..4], ...}`) for a plan with exactly two free targets (d_A the first, d_B the
@@ -104,15 +107,6 @@ struct Summary<'a> {
     physics_steps_per_s: f64,
 }
 
-/// The candidate a reproduction came from and whether its objectives came back.
-#[derive(Serialize)]
-struct FromJson {
-    source: String,
-    candidate_id: u64,
-    stored_objectives: Option<Vec<f64>>,
-    reproduced_bit_for_bit: Option<bool>,
-}
-
 /// Runs the plan and writes the folder; prints what a person wants to know.
 pub fn run(
     plan: &TrainingPlan,
@@ -150,15 +144,7 @@ pub fn run(
     recorder.progress.finish_and_clear();
 
     let from = from.map(|(source, candidate_id, stored)| {
-        let got = evaluation.fitness.to_array();
-        FromJson {
-            reproduced_bit_for_bit: stored.as_ref().map(|s| {
-                s.len() == got.len() && s.iter().zip(&got).all(|(a, b)| a.to_bits() == b.to_bits())
-            }),
-            source,
-            candidate_id,
-            stored_objectives: stored,
-        }
+        FromJson::new(source, candidate_id, stored, &evaluation.fitness.to_array())
     });
     let summary = Summary {
         from,
@@ -239,10 +225,6 @@ pub fn run(
         }
     }
     Ok(())
-}
-
-fn face(f: Option<u8>) -> String {
-    f.map_or("none".to_string(), |f| f.to_string())
 }
 
 fn print_summary(evaluation: &PlanEvaluation, wall: f64, dir: &Path) {

@@ -73,3 +73,8 @@ pub fn print_front(r: &RunResults) {
         println!("{:>8}  {}", i.id.0, objs.join("  "));
     }
 }
+
+/// A bottom face for people: its label 1..20, or "none" while not resting on one.
+pub(crate) fn face(f: Option<u8>) -> String {
+    f.map_or("none".to_string(), |f| f.to_string())
+}

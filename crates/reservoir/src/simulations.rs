@@ -56,7 +56,8 @@ pub(crate) fn bottom_face_label(touch: &[[bool; 12]], window: usize) -> Option<u
     bottom_face(touch, window).map(|f| f.label())
 }
 
-fn max_spin(current: f64, observation: &Observation) -> f64 {
+/// The largest |axial spin| of any bar so far, given the last step's observation.
+pub(crate) fn max_spin(current: f64, observation: &Observation) -> f64 {
     observation
         .axial_spin
         .iter()

@@ -21,7 +21,7 @@ use crate::metrics::{
     shifted_nrmse,
 };
 use crate::ridge::{Readout, RidgeAccumulator, teacher_forced_nrmse};
-use crate::simulations::bottom_face_label;
+use crate::simulations::{bottom_face_label, max_spin};
 use crate::target::Target;
 use crate::{RESERVOIR_DIM, ReservoirSample};
 use mfprc_tensegrity::{Face, Observation, Robot, RobotSnapshot, RobotSpec};
@@ -34,30 +34,17 @@ pub struct PlanEvaluator {
     resting: Vec<(RobotSpec, Face, RobotSnapshot)>,
 }
 
-/// What training produced: the readout and where each segment ended.
-#[derive(Clone, Debug)]
-pub struct PlanTraining {
-    /// The K targets.
-    pub targets: Vec<Target>,
-    /// The readout.
-    pub readout: PlanReadout,
-    /// Each segment's end state, last reservoir sample and global end step, in plan order.
-    pub ends: Vec<SegmentEnd>,
-    /// The segments' summaries.
-    pub segments: Vec<SegmentSummary>,
-}
-
 /// Where a training segment ended.
 #[derive(Clone, Debug)]
-pub struct SegmentEnd {
+struct SegmentEnd {
     /// The robot.
-    pub state: RobotSnapshot,
+    state: RobotSnapshot,
     /// `r` at the last step, from which a closed loop's first command is computed.
-    pub last_sample: ReservoirSample,
+    last_sample: ReservoirSample,
     /// The global control step after the last one.
-    pub step: u64,
+    step: u64,
     /// Its body after its overrides (what a segment or check continuing it inherits).
-    pub robot: RobotSpec,
+    robot: RobotSpec,
 }
 
 /// What one segment recorded.
@@ -88,13 +75,6 @@ struct CheckRun {
     clipped_steps: usize,
     max_axial_spin: f64,
     physics_steps: u64,
-}
-
-fn max_spin(current: f64, observation: &Observation) -> f64 {
-    observation
-        .axial_spin
-        .iter()
-        .fold(current, |m, s| m.max(s.abs()))
 }
 
 fn apply_live(robot: &mut Robot, overrides: &Overrides) {
@@ -308,34 +288,6 @@ impl PlanEvaluator {
             solver: fit.solver,
             relative_residual: fit.relative_residual,
             samples: fit.samples,
-        })
-    }
-
-    /// The training stage alone: segments and readout (what a subject of a plan is made of).
-    pub fn train(
-        &mut self,
-        plan: &TrainingPlan,
-        genes: &[f64],
-        config: &EvalConfig,
-        observer: &mut dyn PlanObserver,
-    ) -> Result<PlanTraining, PlanFailure> {
-        check_config(plan, config)?;
-        let targets =
-            plan.targets_for(genes, &config.bounds)
-                .map_err(|e| PlanFailure::InvalidGenes {
-                    message: e.to_string(),
-                })?;
-        let mut trained = self
-            .run_segments(plan, &targets, config, observer)
-            .map_err(|(failure, _)| failure)?;
-        observer.training();
-        let readout = Self::fit(&mut trained, plan, &targets)
-            .map_err(|message| PlanFailure::Readout { message })?;
-        Ok(PlanTraining {
-            targets,
-            readout,
-            ends: trained.ends,
-            segments: trained.segments,
         })
     }
 
