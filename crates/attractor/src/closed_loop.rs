@@ -14,12 +14,14 @@
 
 use std::collections::VecDeque;
 
+use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_reservoir::{
-    Clipping, MetricScratch, ReservoirSample, Target, classify, clipped_command,
+    ClassAmong, Clipping, MetricScratch, ReservoirSample, Target, classify, classify_among,
+    clipped_command,
 };
 use mfprc_tensegrity::{NODE_COUNT, Observation, Robot, TouchCounter};
 
-use crate::closed_loop_result::{ClosedLoopDivergence, ClosedLoopResult, TracePoint};
+use crate::closed_loop_result::{ClosedLoopDivergence, ClosedLoopResult, PlanClass, TracePoint};
 use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, MAX_EXTREMA, Stiffness, bad};
 use crate::drive::{NoStart, Start, prepare};
 use crate::early_stop::{Detector, EarlyStopRecord, Identified};
@@ -103,6 +105,22 @@ pub fn retrain(subject: &Subject, k: Stiffness, parallel: bool) -> Result<Subjec
     let mut config = subject.config.clone();
     config.robot.passive.stiffness = k.passive;
     config.robot.actuators.stiffness = k.actuator;
+    let failed = |e| {
+        format!(
+            "retraining with k_pas {} and k_act {} failed: {e}",
+            k.passive, k.actuator
+        )
+    };
+    if let Some(part) = &subject.plan {
+        // A plan's segments run one after another (later ones may continue earlier ones).
+        return Subject::train_plan(
+            subject.source.clone(),
+            &part.genes,
+            &config,
+            &mut PlanEvaluator::new(),
+        )
+        .map_err(failed);
+    }
     Subject::train(
         subject.source.clone(),
         &subject.phenotype,
@@ -110,12 +128,7 @@ pub fn retrain(subject: &Subject, k: Stiffness, parallel: bool) -> Result<Subjec
         &mut mfprc_reservoir::Evaluator::new().with_parallel_targets(parallel),
         &mut (),
     )
-    .map_err(|e| {
-        format!(
-            "retraining with k_pas {} and k_act {} failed: {e}",
-            k.passive, k.actuator
-        )
-    })
+    .map_err(failed)
 }
 
 /// A pre-learning job (`spec.retrain` set) whose training is done: `retrained` is
@@ -268,6 +281,24 @@ fn run(
                 metrics,
             )
             .ok();
+            if let Some(part) = &subject.plan {
+                let names = subject.target_names();
+                result.among = classify_among(
+                    ring,
+                    ring_start,
+                    &part.targets,
+                    &subject.config.classifier,
+                    metrics,
+                )
+                .ok()
+                .map(|classification| PlanClass {
+                    target: match classification.class {
+                        ClassAmong::Target { index } => Some(names[index].clone()),
+                        _ => None,
+                    },
+                    classification,
+                });
+            }
         }
         let extrema = &ring[ring.len().saturating_sub(spec.extrema_window)..];
         for w in extrema.windows(3) {
@@ -380,6 +411,7 @@ impl FinalWindow {
             initial: spec.initial,
             stiffness: spec.stiffness,
             retrain: spec.retrain,
+            overrides: spec.overrides,
             steps,
             clipping: spec.clipping,
             clipped: s.clip.is_some(),
@@ -392,6 +424,7 @@ impl FinalWindow {
             speed: distance / (window_len as f64 * subject.config.robot.control_period()),
             path_length: self.path,
             classification: None,
+            among: None,
             y1_maxima: Vec::new(),
             y1_minima: Vec::new(),
             tail: Vec::new(),

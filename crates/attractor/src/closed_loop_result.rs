@@ -2,7 +2,11 @@
 //! distance, `y1` extrema, tail, optional trace, a drive's touch windows) and the numbers a
 //! worker reports of it ([`ClosedLoopResult::objectives`], [`class_code`]).
 
-use mfprc_reservoir::{AttractorClass, Classification, Clipping, RECONSTRUCTION_ERROR_CAP};
+use mfprc_reservoir::plan::Overrides;
+use mfprc_reservoir::{
+    AttractorClass, ClassAmong, Classification, ClassificationAmong, Clipping,
+    RECONSTRUCTION_ERROR_CAP,
+};
 use mfprc_tensegrity::NODE_COUNT;
 use serde::{Deserialize, Serialize};
 
@@ -55,6 +59,10 @@ pub struct ClosedLoopResult {
     /// The stiffness it was retrained with (echoed from the spec; None: not retrained).
     #[serde(default)]
     pub retrain: Option<Stiffness>,
+    /// The body and environment of its rest or drive start (echoed from the spec; empty:
+    /// the subject's robot).
+    #[serde(default, skip_serializing_if = "Overrides::is_empty")]
+    pub overrides: Overrides,
     /// Closed-loop steps completed.
     pub steps: usize,
     /// The policy asked for.
@@ -80,6 +88,10 @@ pub struct ClosedLoopResult {
     pub path_length: f64,
     /// Appendix C class with its errors and ACF peak (None if diverged).
     pub classification: Option<Classification>,
+    /// A training plan's subject only: the class among its K targets (Appendix C's rule
+    /// against each, the nearest under the threshold wins), with the winner's name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub among: Option<PlanClass>,
     /// Local maxima of `y1` over the final `extrema_window` steps (bifurcation diagrams).
     pub y1_maxima: Vec<f64>,
     /// Local minima of `y1` over the same window.
@@ -99,8 +111,36 @@ pub struct ClosedLoopResult {
     pub early_stop: Option<EarlyStopRecord>,
 }
 
-/// Numeric code of a result's class for the cluster's objective vector and CSVs.
+/// A closed loop's class among a plan's K targets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanClass {
+    /// The name of the target it reproduces (None: no target).
+    pub target: Option<String>,
+    /// The class with every quantity that decided it.
+    pub classification: ClassificationAmong,
+}
+
+/// The class code of a plan's target at `index`: 0 and 1 for the first two (the colours and
+/// codes of A and B), 7 onwards for the rest.
+pub fn target_class_code(index: usize) -> f64 {
+    match index {
+        0 | 1 => index as f64,
+        k => (k + 5) as f64,
+    }
+}
+
+/// Numeric code of a result's class for the cluster's objective vector and CSVs: 0 A, 1 B,
+/// 2 fixed point, 3 periodic, 4 other, 5 diverged, 6 unclassified; a plan's subject codes its
+/// targets by [`target_class_code`].
 pub fn class_code(result: &ClosedLoopResult) -> f64 {
+    if let (None, Some(among)) = (&result.diverged, &result.among) {
+        return match among.classification.class {
+            ClassAmong::Target { index } => target_class_code(index),
+            ClassAmong::FixedPoint => 2.0,
+            ClassAmong::Periodic => 3.0,
+            ClassAmong::Other => 4.0,
+        };
+    }
     match (&result.diverged, &result.classification) {
         (Some(_), _) => 5.0,
         (None, None) => 6.0,
@@ -139,6 +179,7 @@ impl ClosedLoopResult {
             initial: spec.initial,
             stiffness: spec.stiffness,
             retrain: spec.retrain,
+            overrides: spec.overrides,
             steps: 0,
             clipping: spec.clipping,
             clipped: false,
@@ -151,6 +192,7 @@ impl ClosedLoopResult {
             speed: 0.0,
             path_length: 0.0,
             classification: None,
+            among: None,
             y1_maxima: Vec::new(),
             y1_minima: Vec::new(),
             tail: Vec::new(),

@@ -2,6 +2,7 @@
 //! condition, length, stiffness after training, pushes, clipping, what to record) and how a
 //! spec is checked ([`ClosedLoopError`] names the field). Running one is `closed_loop`.
 
+use mfprc_reservoir::plan::{MAX_SEGMENTS, Overrides};
 use mfprc_reservoir::{Clipping, MAX_STEPS, TargetId};
 use mfprc_tensegrity::{Face, NODE_COUNT};
 use serde::{Deserialize, Serialize};
@@ -26,6 +27,12 @@ pub enum InitialCondition {
     Trained {
         /// Which open loop.
         target: TargetId,
+    },
+    /// A training plan's subject only: the end state of its training segment at `index` (in
+    /// plan order), continuing it like the plan's checks do (time, body, last sample).
+    Segment {
+        /// Position of the segment in the plan.
+        index: usize,
     },
     /// The robot at rest on `face` (1..=20, the labelling of `mfprc_tensegrity::Face`).
     Rest {
@@ -89,6 +96,12 @@ pub struct ClosedLoopSpec {
     /// this, before the closed loop (the paper's Fig. 9); None: the subject as trained.
     #[serde(default)]
     pub retrain: Option<Stiffness>,
+    /// Body and environment of a `rest` or `drive` start (gravity, ground friction,
+    /// stiffnesses): the robot is built with them and its resting state found anew, as a
+    /// training plan's segment at rest is; none by default (the subject's robot). A trained
+    /// or segment start keeps its own body (`stiffness` changes it after training).
+    #[serde(skip_serializing_if = "Overrides::is_empty")]
+    pub overrides: Overrides,
     /// Pushes, applied in step order.
     pub pushes: Vec<Push>,
     /// Final window of the distance, path and bottom face, steps (1000, the paper's Fig. 8(c)).
@@ -120,6 +133,7 @@ impl Default for ClosedLoopSpec {
             clipping: Clipping::AfterDivergence { min: 0.2, max: 2.0 },
             stiffness: None,
             retrain: None,
+            overrides: Overrides::default(),
             pushes: Vec::new(),
             final_window: 1000,
             extrema_window: 2000,
@@ -190,6 +204,14 @@ impl ClosedLoopSpec {
     pub fn validate(&self) -> Result<(), ClosedLoopError> {
         match self.initial {
             InitialCondition::Trained { .. } => {}
+            InitialCondition::Segment { index } => {
+                if index >= MAX_SEGMENTS {
+                    return Err(bad(
+                        "initial.index",
+                        format!("must be below {MAX_SEGMENTS} (a plan's segments), got {index}"),
+                    ));
+                }
+            }
             InitialCondition::Rest { face } => validate_face("initial.face", face)?,
             InitialCondition::Drive { p, q, face, steps } => {
                 for (name, v) in [("initial.p", p), ("initial.q", q)] {
@@ -245,6 +267,21 @@ impl ClosedLoopSpec {
             }
         }
         validate_clipping("clipping", &self.clipping)?;
+        if !self.overrides.is_empty() {
+            if !matches!(
+                self.initial,
+                InitialCondition::Rest { .. } | InitialCondition::Drive { .. }
+            ) {
+                return Err(bad(
+                    "overrides",
+                    "apply to a rest or drive start; a trained state keeps its body (use \
+                     `stiffness` to change it after training)",
+                ));
+            }
+            self.overrides
+                .validate("overrides")
+                .map_err(|e| bad(e.field, e.reason))?;
+        }
         if let Some(s) = &self.stiffness {
             validate_stiffness("stiffness", s)?;
         }

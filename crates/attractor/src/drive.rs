@@ -60,7 +60,7 @@ pub(crate) fn prepare(
     spec: &ClosedLoopSpec,
     observer: &mut dyn ClosedLoopObserver,
 ) -> Result<Start, NoStart> {
-    let robot_spec = &subject.config.robot;
+    let robot_spec = &spec.overrides.apply(&subject.config.robot);
     let mut observation = Observation::default();
     let start = match spec.initial {
         InitialCondition::Trained { target } => {
@@ -72,6 +72,31 @@ pub(crate) fn prepare(
                 previous: subject.last_samples[k].0,
                 first_step: subject.config.open_loop_steps as u64,
                 bottom_face: subject.initial_bottom_faces[k],
+                physics_steps: 0,
+                drive_touch: Vec::new(),
+            }
+        }
+        InitialCondition::Segment { index } => {
+            let part = subject
+                .plan
+                .as_ref()
+                .ok_or_else(|| bad("initial", "a segment start needs a training plan's subject"))?;
+            let end = part.segments.get(index).ok_or_else(|| {
+                bad(
+                    "initial.index",
+                    format!(
+                        "is {index}, the subject's plan has {} segments",
+                        part.segments.len()
+                    ),
+                )
+            })?;
+            let robot =
+                Robot::restore(&end.state).map_err(|e| bad("subject.segments", e.to_string()))?;
+            Start {
+                robot,
+                previous: end.last_sample,
+                first_step: end.step,
+                bottom_face: end.bottom_face,
                 physics_steps: 0,
                 drive_touch: Vec::new(),
             }

@@ -18,22 +18,25 @@ pub mod spectra;
 pub mod study;
 pub mod study_plan;
 pub mod subject;
+pub mod subject_plan;
 
 pub use closed_loop::{
     ClosedLoopScratch, retrain, run_closed_loop, run_closed_loop_observed,
     run_closed_loop_retrained, run_closed_loop_shadowed,
 };
 pub use closed_loop_result::{
-    ClosedLoopDivergence, ClosedLoopResult, TouchWindow, TracePoint, class_code,
+    ClosedLoopDivergence, ClosedLoopResult, PlanClass, TouchWindow, TracePoint, class_code,
+    target_class_code,
 };
 pub use closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, InitialCondition, Push, Stiffness};
 pub use drive::drive_signal;
 pub use early_stop::{EarlyStop, EarlyStopRecord, IdentifiedKind};
 pub use observer::ClosedLoopObserver;
 pub use spectra::{OutputSpectra, output_spectra};
-pub use study::{StudyError, StudyKind, StudySpec, attractor_label, zoom_box};
+pub use study::{StudyError, StudyKind, StudySpec, SweepParam, attractor_label, zoom_box};
 pub use study_plan::{
     SECONDS_PER_STEP, SECONDS_PER_TRAINING_STEP, SpectraPlanError, SpectraStudy, StudyCost,
     early_stop_fraction, evaluation_seconds, label_order, plan_evaluation_seconds, spectra_study,
 };
-pub use subject::{Subject, SubjectError, SubjectId};
+pub use subject::{PLAN_SUBJECT_FORMAT, Subject, SubjectError, SubjectId};
+pub use subject_plan::SubjectPlan;

@@ -2,7 +2,7 @@
 //!
 //! | kind | jobs, in order |
 //! | --- | --- |
-//! | `persistence` | from `s_A^I`, then from `s_B^I` (Fig. 3: both trained attractors; the paper gives no length) |
+//! | `persistence` | from `s_A^I`, then from `s_B^I` (Fig. 3: both trained attractors; the paper gives no length); with `segments`, from each of those training segments' ends (a plan's subject) |
 //! | `faces` | from rest on each face in `faces` (Fig. 5) |
 //! | `basin` | from the end of a drive by `u_{p,q}` for each grid point, `q` rows outer, `p` inner (Figs. 7, 11) |
 //! | `switch` | from `s_X^I` (`from`) unperturbed, then the same with the `pushes` (Fig. 6) |
@@ -11,11 +11,15 @@
 //! | `bifurcation` | post-learning: `k_pas = bifurcation_k_pas`, `k_act` from `k_act[0]` to `k_act[1]` by `k_act_step`, from `s_A^I` then `s_B^I` (Fig. 8b) |
 //! | `touch` | the open-loop drives of `basin` alone (no closed loop), each reporting its `touch_windows` (Fig. 12) |
 //! | `spectra` | the closed loops in `cases`, as given (one per distinct attractor of an earlier study, with a long `tail` for the ACF and power spectrum, Fig. 10) |
+//! | `sweep` | beyond the paper: for each value of `sweep_param` from `sweep_range[0]` by `sweep_step` (outer), from rest on each face in `faces` (inner), the body built with that value (a parameter-selected behaviour's map) |
+//!
+//! `overrides` (gravity, friction, stiffnesses) builds the body of every rest or drive start.
 //!
 //! Job `i` is candidate `i` of the study run; its result depends only on the subject and the
 //! job, so a study's results are the same however and wherever its jobs run.
 
-use mfprc_reservoir::{AttractorClass, Clipping, MAX_STEPS, TargetId};
+use mfprc_reservoir::plan::{MAX_SEGMENTS, Overrides};
+use mfprc_reservoir::{AttractorClass, ClassAmong, Clipping, MAX_STEPS, TargetId};
 use serde::{Deserialize, Serialize};
 
 use crate::closed_loop_result::ClosedLoopResult;
@@ -56,11 +60,60 @@ pub enum StudyKind {
     Touch,
     /// Given closed loops (representatives of an earlier study's attractors).
     Spectra,
+    /// Rest on each face over a range of one body or environment parameter.
+    Sweep,
+}
+
+/// The parameter a `sweep` study varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SweepParam {
+    /// Gravity, m/s^2.
+    Gravity,
+    /// Ground friction coefficient.
+    Friction,
+    /// Passive tendon stiffness, N/m.
+    KPas,
+    /// Actuated tendon stiffness, N/m.
+    KAct,
+}
+
+impl SweepParam {
+    /// The name in specs and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SweepParam::Gravity => "gravity",
+            SweepParam::Friction => "friction",
+            SweepParam::KPas => "k_pas",
+            SweepParam::KAct => "k_act",
+        }
+    }
+
+    /// Its unit.
+    pub fn unit(self) -> &'static str {
+        match self {
+            SweepParam::Gravity => "m/s^2",
+            SweepParam::Friction => "",
+            SweepParam::KPas | SweepParam::KAct => "N/m",
+        }
+    }
+
+    /// `overrides` with this parameter set to `value`.
+    pub fn set(self, overrides: Overrides, value: f64) -> Overrides {
+        let mut o = overrides;
+        match self {
+            SweepParam::Gravity => o.gravity = Some(value),
+            SweepParam::Friction => o.friction = Some(value),
+            SweepParam::KPas => o.k_pas = Some(value),
+            SweepParam::KAct => o.k_act = Some(value),
+        }
+        o
+    }
 }
 
 impl StudyKind {
     /// Every kind, in the order the command line lists them.
-    pub const ALL: [StudyKind; 9] = [
+    pub const ALL: [StudyKind; 10] = [
         StudyKind::Persistence,
         StudyKind::Faces,
         StudyKind::Basin,
@@ -70,6 +123,7 @@ impl StudyKind {
         StudyKind::Region,
         StudyKind::Touch,
         StudyKind::Spectra,
+        StudyKind::Sweep,
     ];
 
     /// What the kind does, in one line, with the paper's figure (`mfprc study --help`).
@@ -98,6 +152,9 @@ impl StudyKind {
             StudyKind::Spectra => {
                 "ACF and power spectrum of each distinct attractor of an earlier study (`--of DIR`, Fig. 10)"
             }
+            StudyKind::Sweep => {
+                "Beyond the paper: from rest on each face over a range of gravity, friction or a stiffness, the body built at each value (parameter-selected behaviours)"
+            }
         }
     }
 
@@ -121,6 +178,7 @@ impl StudyKind {
             StudyKind::Region => "region",
             StudyKind::Touch => "touch",
             StudyKind::Spectra => "spectra",
+            StudyKind::Sweep => "sweep",
         }
     }
 }
@@ -176,6 +234,20 @@ pub struct StudySpec {
     /// `spectra`: the closed loops (none). The fields above do not apply to them.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub cases: Vec<ClosedLoopSpec>,
+    /// Body and environment of every rest or drive start (none: the subject's robot).
+    #[serde(skip_serializing_if = "Overrides::is_empty")]
+    pub overrides: Overrides,
+    /// `persistence` of a plan's subject: the training segments (plan positions) whose end
+    /// states the loops start from (none: `s_A^I` and `s_B^I`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub segments: Vec<usize>,
+    /// `sweep`: the parameter varied (gravity).
+    pub sweep_param: SweepParam,
+    /// `sweep`: its range, both ends included when on the step (1.62..9.81 m/s^2, the Moon
+    /// to the Earth).
+    pub sweep_range: [f64; 2],
+    /// `sweep`: the step (0.5).
+    pub sweep_step: f64,
     /// Early attractor identification for every closed loop (`crate::early_stop`); None (the
     /// default): every loop runs its full length, bit for bit as without the field.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -207,6 +279,11 @@ impl Default for StudySpec {
             k_act_step: 0.5,
             touch_windows: Vec::new(),
             cases: Vec::new(),
+            overrides: Overrides::default(),
+            segments: Vec::new(),
+            sweep_param: SweepParam::Gravity,
+            sweep_range: [1.62, 9.81],
+            sweep_step: 0.5,
             early_stop: None,
         }
     }
@@ -273,6 +350,38 @@ impl StudySpec {
                 "is for `touch` and `basin` studies (windows of their drives)",
             ));
         }
+        if !self.overrides.is_empty() {
+            self.overrides
+                .validate("study.overrides")
+                .map_err(|e| StudyError {
+                    field: e.field,
+                    reason: e.reason,
+                })?;
+            if !matches!(
+                self.kind,
+                StudyKind::Faces | StudyKind::Basin | StudyKind::Touch | StudyKind::Sweep
+            ) {
+                return Err(bad(
+                    "overrides",
+                    "build the body of rest and drive starts (`faces`, `basin`, `touch`, \
+                     `sweep`); this study starts from trained states",
+                ));
+            }
+        }
+        if !self.segments.is_empty() {
+            if self.kind != StudyKind::Persistence {
+                return Err(bad("segments", "is for `persistence` studies only"));
+            }
+            if self.segments.len() > MAX_SEGMENTS {
+                return Err(bad("segments", format!("at most {MAX_SEGMENTS}")));
+            }
+            if let Some(i) = self.segments.iter().find(|&&i| i >= MAX_SEGMENTS) {
+                return Err(bad(
+                    "segments",
+                    format!("must be below {MAX_SEGMENTS}, got {i}"),
+                ));
+            }
+        }
         if self.kind == StudyKind::Touch && self.touch_windows.is_empty() {
             return Err(bad("touch_windows", "must name at least one window"));
         }
@@ -288,7 +397,10 @@ impl StudySpec {
         }
         match self.kind {
             StudyKind::Persistence => {}
-            StudyKind::Faces => {
+            StudyKind::Faces | StudyKind::Sweep => {
+                if self.kind == StudyKind::Sweep {
+                    self.validate_sweep()?;
+                }
                 if self.faces.is_empty() {
                     return Err(bad("faces", "must name at least one face"));
                 }
@@ -407,6 +519,46 @@ impl StudySpec {
         Ok(())
     }
 
+    fn validate_sweep(&self) -> Result<(), StudyError> {
+        let [lo, hi] = self.sweep_range;
+        let param = self.sweep_param.as_str();
+        let positive = self.sweep_param != SweepParam::Friction;
+        let ok = |x: f64| x.is_finite() && if positive { x > 0.0 } else { x >= 0.0 };
+        if !(ok(lo) && ok(hi) && lo <= hi) {
+            return Err(bad(
+                "sweep_range",
+                format!(
+                    "needs {} low <= high for {param}, got {lo}..{hi}",
+                    if positive { "0 <" } else { "0 <=" }
+                ),
+            ));
+        }
+        if !(self.sweep_step.is_finite() && self.sweep_step > 0.0) {
+            return Err(bad(
+                "sweep_step",
+                format!("must be a positive number, got {}", self.sweep_step),
+            ));
+        }
+        let n = ((hi - lo) / self.sweep_step).floor() + 1.0;
+        if n > MAX_BIFURCATION_VALUES as f64 {
+            return Err(bad(
+                "sweep_step",
+                format!("gives {n} values, more than {MAX_BIFURCATION_VALUES}"),
+            ));
+        }
+        let probe = self.sweep_param.set(self.overrides, hi);
+        if let Err(e) = probe.validate("overrides") {
+            return Err(bad("sweep_range", e.reason));
+        }
+        Ok(())
+    }
+
+    /// The values of a `sweep` study: from `sweep_range[0]` by `sweep_step` while not above
+    /// `sweep_range[1]` (as `low + i * step`, like [`StudySpec::bifurcation_values`]).
+    pub fn sweep_values(&self) -> Vec<f64> {
+        steps_from(self.sweep_range, self.sweep_step)
+    }
+
     /// The grid coordinates of `basin` (ends included; a grid of 1 is the low end).
     pub fn axis(range: [f64; 2], grid: usize) -> Vec<f64> {
         if grid <= 1 {
@@ -420,17 +572,7 @@ impl StudySpec {
     /// The `k_act` values of a bifurcation study: from `k_act[0]` by `k_act_step` while not
     /// above `k_act[1]` (computed as `low + i * step`, so no error accumulates).
     pub fn bifurcation_values(&self) -> Vec<f64> {
-        let [lo, hi] = self.k_act;
-        let step = self.k_act_step;
-        if !(step > 0.0 && lo <= hi) {
-            return vec![lo];
-        }
-        // Half a step of slack keeps `hi` when it is a multiple of the step from `lo`.
-        let n = ((hi - lo) / step + 0.5).floor() as usize + 1;
-        (0..n.min(MAX_BIFURCATION_VALUES + 1))
-            .map(|i| lo + i as f64 * step)
-            .filter(|&k| k <= hi + step * 1e-9)
-            .collect()
+        steps_from(self.k_act, self.k_act_step)
     }
 
     /// The `(k_pas, k_act)` of each job pair of a stiffness or bifurcation study, in job
@@ -460,8 +602,13 @@ impl StudySpec {
     }
 
     fn job(&self, initial: InitialCondition, pushes: Vec<Push>) -> ClosedLoopSpec {
+        let overrides = match initial {
+            InitialCondition::Rest { .. } | InitialCondition::Drive { .. } => self.overrides,
+            _ => Overrides::default(),
+        };
         ClosedLoopSpec {
             initial,
+            overrides,
             steps: self.steps,
             clipping: self.clipping,
             stiffness: self.stiffness,
@@ -500,9 +647,24 @@ impl StudySpec {
     /// face, used by `basin` without `drive_face`.
     pub fn jobs(&self, default_face: u8) -> Vec<ClosedLoopSpec> {
         match self.kind {
+            StudyKind::Persistence if !self.segments.is_empty() => self
+                .segments
+                .iter()
+                .map(|&index| self.job(InitialCondition::Segment { index }, Vec::new()))
+                .collect(),
             StudyKind::Persistence => TargetId::BOTH
                 .map(|target| self.job(InitialCondition::Trained { target }, Vec::new()))
                 .to_vec(),
+            StudyKind::Sweep => self
+                .sweep_values()
+                .into_iter()
+                .flat_map(|value| {
+                    self.faces.iter().map(move |&face| ClosedLoopSpec {
+                        overrides: self.sweep_param.set(self.overrides, value),
+                        ..self.job(InitialCondition::Rest { face }, Vec::new())
+                    })
+                })
+                .collect(),
             StudyKind::Faces => self
                 .faces
                 .iter()
@@ -554,7 +716,9 @@ impl StudySpec {
     /// Number of jobs.
     pub fn job_count(&self) -> usize {
         match self.kind {
+            StudyKind::Persistence if !self.segments.is_empty() => self.segments.len(),
             StudyKind::Persistence | StudyKind::Switch => 2,
+            StudyKind::Sweep => self.faces.len() * self.sweep_values().len(),
             StudyKind::Faces => self.faces.len(),
             StudyKind::Basin | StudyKind::Touch => self.grid * self.grid,
             StudyKind::Spectra => self.cases.len(),
@@ -564,8 +728,23 @@ impl StudySpec {
     }
 }
 
+/// `range[0] + i * step` while not above `range[1]` (at most one more than
+/// [`MAX_BIFURCATION_VALUES`], which validation refuses).
+fn steps_from(range: [f64; 2], step: f64) -> Vec<f64> {
+    let [lo, hi] = range;
+    if !(step > 0.0 && lo <= hi) {
+        return vec![lo];
+    }
+    // Half a step of slack keeps `hi` when it is a multiple of the step from `lo`.
+    let n = ((hi - lo) / step + 0.5).floor() as usize + 1;
+    (0..n.min(MAX_BIFURCATION_VALUES + 1))
+        .map(|i| lo + i as f64 * step)
+        .filter(|&k| k <= hi + step * 1e-9)
+        .collect()
+}
+
 /// The attractor a result converged to, as a label for grouping: `A` and `B` for the trained
-/// attractors, otherwise the class with the final bottom face (`periodic@16`), since the
+/// attractors (a plan subject's: the name of the target among its K), otherwise the class with the final bottom face (`periodic@16`), since the
 /// paper finds one attractor per bottom face; `diverged` and `unclassified` for the rest.
 pub fn attractor_label(result: &ClosedLoopResult) -> String {
     if result.diverged.is_some() {
@@ -576,6 +755,14 @@ pub fn attractor_label(result: &ClosedLoopResult) -> String {
         .map_or_else(|| "none".to_string(), |f| f.to_string());
     if result.steps == 0 {
         return format!("open_loop@{face}");
+    }
+    if let Some(among) = &result.among {
+        return match (&among.target, among.classification.class) {
+            (Some(name), _) => name.clone(),
+            (None, ClassAmong::FixedPoint) => format!("fixed_point@{face}"),
+            (None, ClassAmong::Periodic) => format!("periodic@{face}"),
+            (None, _) => format!("other@{face}"),
+        };
     }
     let Some(c) = &result.classification else {
         return "unclassified".into();

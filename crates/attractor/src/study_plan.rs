@@ -30,7 +30,8 @@ pub const SECONDS_PER_TRAINING_STEP: f64 = 3.6 / 40_000.0;
 /// each, a cautious half.
 pub fn early_stop_fraction(kind: StudyKind) -> f64 {
     match kind {
-        StudyKind::Faces => 0.54,
+        // `sweep` jobs are rest starts like `faces`' (its own fraction is not measured).
+        StudyKind::Faces | StudyKind::Sweep => 0.54,
         StudyKind::Basin => 0.60,
         StudyKind::Stiffness => 0.63,
         StudyKind::Region => 0.57,
@@ -134,8 +135,9 @@ fn job_steps(job: &ClosedLoopSpec, train_steps: usize) -> (usize, usize, usize) 
     (job.steps, drive, retrain)
 }
 
-/// Row order of attractor labels (`attractor_label`): A, B, then fixed points, periodic
-/// and other attractors, open loops, diverged, unclassified; within a kind by face number.
+/// Row order of attractor labels (`attractor_label`): A, B (and a plan's other targets by
+/// name), then fixed points, periodic and other attractors, open loops, diverged,
+/// unclassified; within a kind by face number.
 pub fn label_order(label: &str) -> (u8, u8, String) {
     let rank = match label.split_once('@').map_or(label, |(kind, _)| kind) {
         "A" => 0,
@@ -146,6 +148,8 @@ pub fn label_order(label: &str) -> (u8, u8, String) {
         "open_loop" => 5,
         "diverged" => 5,
         "unclassified" => 6,
+        // A plan's target, named freely.
+        _ if !label.contains('@') => 1,
         _ => 7,
     };
     let face = label

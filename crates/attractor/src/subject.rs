@@ -3,20 +3,31 @@
 //! reservoir samples. Made once by [`Subject::train`], then carried by every closed-loop job
 //! as bytes ([`Subject::encode`]) and named by the SHA-256 of those bytes ([`SubjectId`]).
 //!
-//! The encoding is versioned ([`SUBJECT_FORMAT`]); decoding checks everything a closed loop
-//! relies on (config, phenotype, finite weights, restorable snapshots), so a corrupt or
-//! foreign file is refused with a message instead of failing later on a worker.
+//! A subject of a training plan ([`Subject::train_plan`]) also carries the plan's K targets and
+//! every segment's end (`crate::subject_plan`).
+//!
+//! The encoding is versioned ([`SUBJECT_FORMAT`], and [`PLAN_SUBJECT_FORMAT`] for a plan's
+//! subject); decoding checks everything a closed loop relies on (config, phenotype, finite
+//! weights, restorable snapshots), so a corrupt or foreign file is refused with a message
+//! instead of failing later on a worker.
 
+use mfprc_reservoir::plan::{PlanEvaluator, PlanFailure};
 use mfprc_reservoir::{
     EvalConfig, EvalFailure, EvalObserver, Evaluator, GENE_COUNT, Phenotype, RESERVOIR_DIM,
-    Readout, TargetId,
+    Readout, Target, TargetId,
 };
 use mfprc_tensegrity::{ReservoirMeasurement, Robot, RobotSnapshot};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-/// Version of [`Subject::encode`]'s format; a decoder refuses any other.
+use crate::subject_plan::{PlanSubjectWire, SegmentWire, SubjectPlan, decode_plan};
+
+/// Version of [`Subject::encode`]'s format for a phenotype's subject; a decoder refuses any
+/// other but [`PLAN_SUBJECT_FORMAT`].
 pub const SUBJECT_FORMAT: u32 = 1;
+
+/// The format of a training plan's subject.
+pub const PLAN_SUBJECT_FORMAT: u32 = 2;
 
 /// Largest encoded subject accepted (two snapshots are about 30 KB).
 pub const MAX_SUBJECT_BYTES: usize = 4 << 20;
@@ -40,6 +51,9 @@ pub struct Subject {
     pub initial_bottom_faces: [Option<u8>; 2],
     /// Teacher-forced one-step NRMSE per channel on the A and B training data.
     pub teacher_forced_nrmse: [[f64; 2]; 2],
+    /// A training plan's targets and segment ends (its plan is `config.plan`); None for the
+    /// paper's procedure.
+    pub plan: Option<SubjectPlan>,
 }
 
 /// SHA-256 of a subject's encoding: its content address.
@@ -141,7 +155,80 @@ impl Subject {
             last_samples: training.last_samples,
             initial_bottom_faces: training.final_bottom_faces,
             teacher_forced_nrmse: training.readout.teacher_forced_nrmse,
+            plan: None,
         })
+    }
+
+    /// Trains `config.plan` with the free targets' `genes` (`PlanEvaluator::train`: the
+    /// readout bits its evaluation fits, and every segment's end). The phenotype and
+    /// `s_A^I`, `s_B^I` are those of the first two targets (`crate::subject_plan`).
+    pub fn train_plan(
+        source: impl Into<String>,
+        genes: &[f64],
+        config: &EvalConfig,
+        evaluator: &mut PlanEvaluator,
+    ) -> Result<Subject, SubjectError> {
+        let plan = config
+            .plan
+            .as_ref()
+            .ok_or_else(|| SubjectError::Training("the config has no training plan".into()))?;
+        let training = evaluator
+            .train(plan, genes, config, &mut ())
+            .map_err(|f| SubjectError::Training(describe_plan_failure(&f)))?;
+        let part = SubjectPlan::of(genes, &training);
+        Ok(Subject::of_plan(
+            source.into(),
+            config.clone(),
+            training.readout.readout,
+            part,
+            std::array::from_fn(|k| {
+                let i = SubjectPlan::trained_segments(plan)[k];
+                training.segments[i]
+                    .teacher_forced_nrmse
+                    .unwrap_or([f64::NAN; 2])
+            }),
+        ))
+    }
+
+    /// A plan's subject from its parts (the phenotype and trained states derived).
+    fn of_plan(
+        source: String,
+        config: EvalConfig,
+        readout: Readout,
+        part: SubjectPlan,
+        teacher_forced_nrmse: [[f64; 2]; 2],
+    ) -> Subject {
+        let plan = config.plan.as_ref().expect("a plan's config");
+        let ends = SubjectPlan::trained_segments(plan).map(|i| &part.segments[i]);
+        Subject {
+            source,
+            phenotype: part.phenotype(),
+            readout,
+            initial_states: ends.map(|e| e.state.clone()),
+            last_samples: ends.map(|e| ReservoirMeasurement(e.last_sample)),
+            initial_bottom_faces: ends.map(|e| e.bottom_face),
+            teacher_forced_nrmse,
+            plan: Some(part),
+            config,
+        }
+    }
+
+    /// The targets closed loops are classified against: a plan's K, else `[d_A, d_B]`.
+    pub fn targets(&self) -> Vec<Target> {
+        match &self.plan {
+            Some(p) => p.targets.clone(),
+            None => Target::pair(&self.phenotype).to_vec(),
+        }
+    }
+
+    /// The targets' names, in [`Subject::targets`]' order (`A`, `B` without a plan).
+    pub fn target_names(&self) -> Vec<String> {
+        match &self.config.plan {
+            Some(plan) if self.plan.is_some() => {
+                plan.targets.iter().map(|t| t.name.clone()).collect()
+            }
+            _ => vec!["A".into(), "B".into()],
+        }
     }
 
     /// The target index of `id` (0 for A, 1 for B).
@@ -154,6 +241,20 @@ impl Subject {
 
     /// The versioned binary form; deterministic (the same subject gives the same bytes).
     pub fn encode(&self) -> Vec<u8> {
+        if let Some(part) = &self.plan {
+            let wire = PlanSubjectWire {
+                format: PLAN_SUBJECT_FORMAT,
+                source: self.source.clone(),
+                genes: part.genes.clone(),
+                config_json: serde_json::to_string(&self.config).expect("a config serialises"),
+                weights: self.readout.weights.iter().flatten().copied().collect(),
+                bias: self.readout.bias,
+                segments: part.segments.iter().map(SegmentWire::of).collect(),
+                teacher_forced_nrmse: self.teacher_forced_nrmse,
+            };
+            return bincode::serde::encode_to_vec(&wire, bincode::config::standard())
+                .expect("a subject encodes");
+        }
         let wire = SubjectWire {
             format: SUBJECT_FORMAT,
             source: self.source.clone(),
@@ -178,15 +279,24 @@ impl Subject {
                 bytes.len()
             )));
         }
+        // Both formats begin with their number.
+        let (format, _): (u32, usize) =
+            bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+                .map_err(|e| SubjectError::Decode(e.to_string()))?;
+        if format == PLAN_SUBJECT_FORMAT {
+            return Subject::decode_plan(bytes);
+        }
+        if format != SUBJECT_FORMAT {
+            return Err(SubjectError::Invalid {
+                field: "format",
+                reason: format!(
+                    "is {format}, this build reads {SUBJECT_FORMAT} and {PLAN_SUBJECT_FORMAT}"
+                ),
+            });
+        }
         let (wire, used): (SubjectWire, usize) =
             bincode::serde::decode_from_slice(bytes, bincode::config::standard())
                 .map_err(|e| SubjectError::Decode(e.to_string()))?;
-        if wire.format != SUBJECT_FORMAT {
-            return Err(SubjectError::Invalid {
-                field: "format",
-                reason: format!("is {}, this build reads {SUBJECT_FORMAT}", wire.format),
-            });
-        }
         if used != bytes.len() {
             return Err(SubjectError::Decode(format!(
                 "{} trailing bytes",
@@ -194,33 +304,20 @@ impl Subject {
             )));
         }
         let invalid = |field, reason: String| SubjectError::Invalid { field, reason };
-        let config: EvalConfig = serde_json::from_str(&wire.config_json)
-            .map_err(|e| invalid("config", e.to_string()))?;
-        config
-            .validate()
-            .map_err(|e| invalid("config", e.to_string()))?;
+        let config = decode_config(&wire.config_json)?;
+        if config.plan.is_some() {
+            return Err(invalid(
+                "config",
+                format!(
+                    "has a training plan, which a format {SUBJECT_FORMAT} subject cannot carry"
+                ),
+            ));
+        }
         let phenotype = Phenotype::from_genes(&wire.genes);
         phenotype
             .validate(&config.bounds)
             .map_err(|e| invalid("phenotype", e.to_string()))?;
-        if wire.weights.len() != 2 * RESERVOIR_DIM {
-            return Err(invalid(
-                "readout",
-                format!(
-                    "has {} weights, expected {}",
-                    wire.weights.len(),
-                    2 * RESERVOIR_DIM
-                ),
-            ));
-        }
-        if !wire.weights.iter().chain(&wire.bias).all(|w| w.is_finite()) {
-            return Err(invalid("readout", "has non-finite weights".into()));
-        }
-        let mut readout = Readout::zeros();
-        for (c, row) in readout.weights.iter_mut().enumerate() {
-            row.copy_from_slice(&wire.weights[c * RESERVOIR_DIM..(c + 1) * RESERVOIR_DIM]);
-        }
-        readout.bias = wire.bias;
+        let readout = decode_readout(&wire.weights, wire.bias)?;
         let mut last_samples = [ReservoirMeasurement([0.0; RESERVOIR_DIM]); 2];
         for (k, s) in wire.last_samples.iter().enumerate() {
             if s.len() != RESERVOIR_DIM || !s.iter().all(|x| x.is_finite()) {
@@ -262,13 +359,78 @@ impl Subject {
             last_samples,
             initial_bottom_faces: wire.initial_bottom_faces,
             teacher_forced_nrmse: wire.teacher_forced_nrmse,
+            plan: None,
         })
+    }
+
+    /// [`Subject::decode`] of format 2: a plan's subject.
+    fn decode_plan(bytes: &[u8]) -> Result<Subject, SubjectError> {
+        let (wire, used): (PlanSubjectWire, usize) =
+            bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+                .map_err(|e| SubjectError::Decode(e.to_string()))?;
+        if used != bytes.len() {
+            return Err(SubjectError::Decode(format!(
+                "{} trailing bytes",
+                bytes.len() - used
+            )));
+        }
+        let config = decode_config(&wire.config_json)?;
+        let readout = decode_readout(&wire.weights, wire.bias)?;
+        let part = decode_plan(wire.genes, &config, wire.segments)
+            .map_err(|(field, reason)| SubjectError::Invalid { field, reason })?;
+        Ok(Subject::of_plan(
+            wire.source,
+            config,
+            readout,
+            part,
+            wire.teacher_forced_nrmse,
+        ))
     }
 
     /// The content address of this subject's encoding.
     pub fn id(&self) -> SubjectId {
         SubjectId::of(&self.encode())
     }
+}
+
+/// The stored config, checked.
+fn decode_config(json: &str) -> Result<EvalConfig, SubjectError> {
+    let invalid = |reason: String| SubjectError::Invalid {
+        field: "config",
+        reason,
+    };
+    let config: EvalConfig = serde_json::from_str(json).map_err(|e| invalid(e.to_string()))?;
+    config.validate().map_err(|e| invalid(e.to_string()))?;
+    Ok(config)
+}
+
+/// The stored readout, checked.
+fn decode_readout(weights: &[f64], bias: [f64; 2]) -> Result<Readout, SubjectError> {
+    let invalid = |reason: String| SubjectError::Invalid {
+        field: "readout",
+        reason,
+    };
+    if weights.len() != 2 * RESERVOIR_DIM {
+        return Err(invalid(format!(
+            "has {} weights, expected {}",
+            weights.len(),
+            2 * RESERVOIR_DIM
+        )));
+    }
+    if !weights.iter().chain(&bias).all(|w| w.is_finite()) {
+        return Err(invalid("has non-finite weights".into()));
+    }
+    let mut readout = Readout::zeros();
+    for (c, row) in readout.weights.iter_mut().enumerate() {
+        row.copy_from_slice(&weights[c * RESERVOIR_DIM..(c + 1) * RESERVOIR_DIM]);
+    }
+    readout.bias = bias;
+    Ok(readout)
+}
+
+/// A one-line description of a plan's training failure for people.
+pub fn describe_plan_failure(failure: &PlanFailure) -> String {
+    failure.to_string()
 }
 
 /// A one-line description of an evaluation failure for people.

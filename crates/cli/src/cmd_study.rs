@@ -8,10 +8,11 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use mfprc_attractor::{ClosedLoopResult, Push, Stiffness, StudyKind, StudySpec, Subject, zoom_box};
-use mfprc_reservoir::{Clipping, EvalConfig, Evaluator, Phenotype, TargetId};
+use mfprc_attractor::{
+    ClosedLoopResult, Push, Stiffness, StudyKind, StudySpec, Subject, SweepParam, zoom_box,
+};
+use mfprc_reservoir::{Clipping, TargetId};
 use mfprc_runs::{EncodedSubject, StudyRun};
-use serde::Serialize;
 
 use crate::connect::ConnectArgs;
 use crate::embedded::Embedded;
@@ -19,8 +20,10 @@ use crate::study_files::write_study_files;
 use crate::study_kind_arg::StudyKindArg;
 use crate::study_level::{Cluster, clipping_note, run_level, timing_line};
 use crate::study_report::{
-    basin_level, bifurcation_examples, bifurcation_slice, print_rows, stiffness_map, touch_grid,
+    basin_level, bifurcation_examples, bifurcation_slice, print_rows, stiffness_map, sweep_map,
+    touch_grid,
 };
+use crate::study_subject::{SubjectArgs, resolve_subject, write_subject};
 use mfprc_figures::BasinLevel;
 
 /// Arguments of `mfprc study`.
@@ -34,6 +37,25 @@ pub struct StudyArgs {
     /// `RUN_ID:CANDIDATE` of a run on `--coordinator`.
     #[arg(long, default_value = "table2")]
     pub subject: String,
+    /// A training plan (`plans/*.toml`, docs/plans.md): the subject is trained by it, and
+    /// `--subject` gives its free targets' genes (a JSON file of them by name, or a phenotype
+    /// for a plan with two free targets; `table2` for Table 1's). A plan run's candidate
+    /// (`DIR:ID`) carries its plan already.
+    #[arg(long)]
+    pub plan: Option<PathBuf>,
+    /// Gravity of every rest or drive start, m/s^2 (`faces`, `basin`, `touch`, `sweep`; the
+    /// body is built with it and its resting state found anew).
+    #[arg(long)]
+    pub gravity: Option<f64>,
+    /// Ground friction coefficient of every rest or drive start (as --gravity).
+    #[arg(long)]
+    pub friction: Option<f64>,
+    /// `sweep`: the parameter varied: `gravity`, `friction`, `k_pas` or `k_act`.
+    #[arg(long, default_value = "gravity")]
+    pub param: String,
+    /// `sweep`: its values `LO,HI,STEP` (default 1.62,9.81,0.5 for gravity).
+    #[arg(long)]
+    pub range: Option<String>,
     /// Training procedure (an `EvalConfig` TOML); default: the run's own for a candidate,
     /// else the paper's.
     #[arg(long)]
@@ -307,6 +329,36 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     if args.of.is_some() {
         bail!("--of is for `spectra`");
     }
+    spec.overrides.gravity = args.gravity;
+    spec.overrides.friction = args.friction;
+    if kind == StudyKind::Sweep {
+        spec.sweep_param = match args.param.as_str() {
+            "gravity" => SweepParam::Gravity,
+            "friction" => SweepParam::Friction,
+            "k_pas" | "k-pas" => SweepParam::KPas,
+            "k_act" | "k-act" => SweepParam::KAct,
+            other => bail!("--param must be gravity, friction, k_pas or k_act, got `{other}`"),
+        };
+        if let Some(r) = &args.range {
+            let v: Vec<f64> = r
+                .split(',')
+                .map(|s| s.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| anyhow::anyhow!("--range must be `LO,HI,STEP`, got `{r}`"))?;
+            let [lo, hi, step] = v.as_slice() else {
+                bail!("--range must be `LO,HI,STEP`, got `{r}`");
+            };
+            spec.sweep_range = [*lo, *hi];
+            spec.sweep_step = *step;
+        } else if spec.sweep_param != SweepParam::Gravity {
+            bail!(
+                "--range LO,HI,STEP is needed for a sweep of {}",
+                spec.sweep_param.as_str()
+            );
+        }
+    } else if args.range.is_some() || args.param != "gravity" {
+        bail!("--param and --range are for `sweep`");
+    }
     spec.from = match args.from.to_ascii_lowercase().as_str() {
         "a" => TargetId::A,
         "b" => TargetId::B,
@@ -344,77 +396,6 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     Ok(spec)
 }
 
-fn read_config(path: &Path) -> anyhow::Result<EvalConfig> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    toml::from_str(&text).with_context(|| format!("in {}", path.display()))
-}
-
-/// The trained system the flags name.
-async fn resolve_subject(args: &StudyArgs) -> anyhow::Result<Subject> {
-    let source = args.subject.clone();
-    let (phenotype, run_config) = if source == "table2" {
-        (Phenotype::table2(), None)
-    } else if source.ends_with(".subject") {
-        let bytes = std::fs::read(&source).with_context(|| format!("reading {source}"))?;
-        if args.config.is_some() || args.train_steps.is_some() {
-            bail!("a .subject file is already trained: --config and --train-steps do not apply");
-        }
-        return Subject::decode(&bytes).map_err(|e| anyhow::anyhow!("{source}: {e}"));
-    } else if crate::candidate::split(&source).is_some() {
-        let c = crate::candidate::resolve(&source, connect_args(args).as_ref()).await?;
-        let phenotype = c.phenotype.with_context(|| {
-            format!(
-                "candidate {} is of a training plan; studies of a plan's subject are not \
-                 available yet (docs/plans.md)",
-                c.id
-            )
-        })?;
-        (phenotype, Some(c.config))
-    } else {
-        let text = std::fs::read_to_string(&source)
-            .with_context(|| format!("reading the phenotype file {source}"))?;
-        let p: Phenotype = serde_json::from_str(&text).with_context(|| format!("in {source}"))?;
-        (p, None)
-    };
-    let mut config = match &args.config {
-        Some(path) => read_config(path)?,
-        None => run_config.unwrap_or_default(),
-    };
-    if let Some(steps) = args.train_steps {
-        config.open_loop_steps = steps;
-        config.closed_loop_steps = steps;
-    }
-    config
-        .validate()
-        .map_err(|e| anyhow::anyhow!("training config: {e}"))?;
-    if config.plan.is_some() {
-        bail!(
-            "the training config has a training plan; studies of a plan's subject are not \
-             available yet (docs/plans.md)"
-        );
-    }
-    phenotype
-        .validate(&config.bounds)
-        .map_err(|e| anyhow::anyhow!("phenotype of {source}: {e}"))?;
-    eprintln!(
-        "training {source}: 2 open loops of {} steps and the ridge readout",
-        config.open_loop_steps
-    );
-    let t = Instant::now();
-    let subject = tokio::task::spawn_blocking(move || {
-        // One-off, before any job: the two open loops side by side when two cores are free.
-        let parallel = crate::parallel::default_threads() >= 2;
-        let mut evaluator = Evaluator::new().with_parallel_targets(parallel);
-        Subject::train(source, &phenotype, &config, &mut evaluator, &mut ())
-    })
-    .await
-    .context("training thread")?
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
-    eprintln!("trained in {:.1} s", t.elapsed().as_secs_f64());
-    Ok(subject)
-}
-
 fn connect_args(args: &StudyArgs) -> Option<ConnectArgs> {
     args.coordinator.as_ref().map(|c| ConnectArgs {
         coordinator: c.clone(),
@@ -427,35 +408,18 @@ fn connect_args(args: &StudyArgs) -> Option<ConnectArgs> {
     })
 }
 
-/// A human-readable description of the subject, written beside its bytes.
-#[derive(Serialize)]
-struct SubjectJson<'a> {
-    id: String,
-    source: &'a str,
-    phenotype: &'a Phenotype,
-    open_loop_steps: usize,
-    readout: &'a mfprc_reservoir::Readout,
-    initial_bottom_faces: [Option<u8>; 2],
-    teacher_forced_nrmse: [[f64; 2]; 2],
-}
-
-fn write_subject(out: &Path, subject: &Subject, bytes: &[u8]) -> anyhow::Result<()> {
-    std::fs::write(out.join("subject.subject"), bytes)
-        .with_context(|| format!("writing {}", out.join("subject.subject").display()))?;
-    let json = SubjectJson {
-        id: mfprc_attractor::SubjectId::of(bytes).to_hex(),
-        source: &subject.source,
-        phenotype: &subject.phenotype,
-        open_loop_steps: subject.config.open_loop_steps,
-        readout: &subject.readout,
-        initial_bottom_faces: subject.initial_bottom_faces,
-        teacher_forced_nrmse: subject.teacher_forced_nrmse,
-    };
-    std::fs::write(
-        out.join("subject.json"),
-        serde_json::to_string_pretty(&json)?,
-    )?;
-    Ok(())
+/// `spec` made for `subject`: a plan's subject's `persistence` runs from the end of each
+/// target's first training segment (K loops, not two).
+fn for_subject(mut spec: StudySpec, subject: &Subject) -> anyhow::Result<StudySpec> {
+    if let (Some(plan), Some(_)) = (&subject.config.plan, &subject.plan)
+        && spec.kind == StudyKind::Persistence
+        && spec.segments.is_empty()
+    {
+        spec.segments = plan.first_segments();
+        spec.validate()
+            .map_err(|e| anyhow::anyhow!("invalid study: {e}"))?;
+    }
+    Ok(spec)
 }
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
@@ -510,12 +474,20 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
                 (plan.subject, plan.bytes, plan.sources)
             }
             None => {
-                let subject = resolve_subject(&args).await?;
+                let subject = resolve_subject(&SubjectArgs {
+                    subject: args.subject.clone(),
+                    config: args.config.clone(),
+                    train_steps: args.train_steps,
+                    plan: args.plan.clone(),
+                    connect: connect_args(&args),
+                })
+                .await?;
                 let bytes = subject.encode();
                 (subject, bytes, Vec::new())
             }
         };
         write_subject(&out, &subject, &bytes)?;
+        let spec = for_subject(spec.clone(), &subject)?;
         let encoded = std::sync::Arc::new(EncodedSubject::new(bytes));
         let cluster = match connect_args(&args) {
             Some(c) => Cluster::Remote(c.client().await?),
@@ -635,11 +607,21 @@ async fn run_all(
                 rows.len()
             );
         }
+        // A plan's subject names its K targets in the legends.
+        let targets = match &subject.plan {
+            Some(_) => subject.target_names(),
+            None => Vec::new(),
+        };
         match spec.kind {
             StudyKind::Persistence => {
-                if results_only.len() == 2 {
+                if results_only.len() == rows.len() && !rows.is_empty() {
                     mfprc_figures::persistence_figures(&dir, &results_only, &note)?;
                 }
+            }
+            StudyKind::Sweep => {
+                let mut map = sweep_map(&level_spec, &rows);
+                map.targets = targets.clone();
+                mfprc_figures::sweep_figures(&dir, &map, &note)?;
             }
             StudyKind::Faces => {
                 let faces: Vec<u8> = rows
@@ -656,14 +638,14 @@ async fn run_all(
                 }
             }
             StudyKind::Stiffness | StudyKind::Region => {
-                mfprc_figures::stiffness_figures(&dir, &stiffness_map(&level_spec, &rows), &note)?;
+                let mut map = stiffness_map(&level_spec, &rows);
+                map.targets = targets.clone();
+                mfprc_figures::stiffness_figures(&dir, &map, &note)?;
             }
             StudyKind::Bifurcation => {
-                mfprc_figures::bifurcation_figures(
-                    &dir,
-                    &bifurcation_slice(&level_spec, &rows),
-                    &note,
-                )?;
+                let mut slice = bifurcation_slice(&level_spec, &rows);
+                slice.targets = targets.clone();
+                mfprc_figures::bifurcation_figures(&dir, &slice, &note)?;
                 if let Some(examples) = &args.examples {
                     let examples = bifurcation_examples(&level_spec, &rows, examples)?;
                     mfprc_figures::bifurcation_example_figures(
@@ -685,6 +667,7 @@ async fn run_all(
                     mfprc_figures::touch_figures(&dir, &touch_grid(&level_spec, &rows), &note)?;
                 }
                 let mut b = basin_level(&level_spec, &rows);
+                b.targets = targets.clone();
                 b.next_box = if level + 1 < levels {
                     zoom_box(&b.classes, &b.ps, &b.qs, args.zoom_factor)
                 } else {

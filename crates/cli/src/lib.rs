@@ -34,4 +34,5 @@ mod study_region;
 mod study_replay;
 mod study_report;
 mod study_spectra;
+mod study_subject;
 mod watch;

@@ -125,20 +125,52 @@ pub fn write_study_files(
     let mut f = std::io::BufWriter::new(
         std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
     );
+    // Columns only studies with a built body or a plan's subject have, so every other
+    // study's file keeps its bytes.
+    let any =
+        |f: fn(&ClosedLoopResult) -> bool| rows.iter().any(|r| r.result.as_ref().is_some_and(f));
+    let with_body = any(|r| !r.overrides.is_empty());
+    let with_plan = any(|r| r.among.is_some());
+    let extra = |on: bool, cells: usize| if on { ",".repeat(cells) } else { String::new() };
     writeln!(
         f,
-        "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps,k_pas,k_act"
+        "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps,k_pas,k_act{}{}",
+        if with_body {
+            ",body_k_pas,body_k_act,gravity,friction"
+        } else {
+            ""
+        },
+        if with_plan {
+            ",plan_target,plan_errors"
+        } else {
+            ""
+        },
     )?;
     for row in &rows {
         let Some(r) = &row.result else {
             // The job, 12 empty cells, the attractor `failed`, 15 empty cells.
-            writeln!(f, "{}{}failed{}", row.job, ",".repeat(13), ",".repeat(15))?;
+            writeln!(
+                f,
+                "{}{}failed{}{}{}",
+                row.job,
+                ",".repeat(13),
+                ",".repeat(15),
+                extra(with_body, 4),
+                extra(with_plan, 2)
+            )?;
             continue;
         };
         let (initial, target, face, p, q) = match r.initial {
             InitialCondition::Trained { target } => (
                 "trained",
                 target.to_string(),
+                String::new(),
+                String::new(),
+                String::new(),
+            ),
+            InitialCondition::Segment { index } => (
+                "segment",
+                index.to_string(),
                 String::new(),
                 String::new(),
                 String::new(),
@@ -195,6 +227,23 @@ pub fn write_study_files(
             opt(r.stiffness.or(r.retrain).map(|k| k.passive)),
             opt(r.stiffness.or(r.retrain).map(|k| k.actuator)),
         ];
+        let mut cells = cells.to_vec();
+        if with_body {
+            let o = &r.overrides;
+            cells.extend([o.k_pas, o.k_act, o.gravity, o.friction].map(opt));
+        }
+        if with_plan {
+            let among = r.among.as_ref();
+            cells.push(opt(among.and_then(|a| a.target.clone())));
+            cells.push(among.map_or_else(String::new, |a| {
+                a.classification
+                    .errors
+                    .iter()
+                    .map(|e| e.error.to_string())
+                    .collect::<Vec<_>>()
+                    .join(";")
+            }));
+        }
         writeln!(f, "{}", cells.join(","))?;
     }
     f.flush()?;

@@ -92,6 +92,17 @@ pub fn write_study_replay(
             subject.config.open_loop_steps as u64,
             None,
         ),
+        InitialCondition::Segment { index } => {
+            let part = subject
+                .plan
+                .as_ref()
+                .context("a segment start needs a training plan's subject")?;
+            let end = part
+                .segments
+                .get(index)
+                .with_context(|| format!("the subject's plan has no segment {index}"))?;
+            (Some(part.targets[end.target]), end.step, None)
+        }
         InitialCondition::Rest { .. } => (None, 0, None),
         InitialCondition::Drive { p, q, steps, .. } => {
             let segment = recorder.begin(&format!("drive u(p = {p}, q = {q})"), 0);

@@ -91,6 +91,7 @@ pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
         };
         let (initial, p, q) = match r.initial {
             InitialCondition::Trained { target } => (format!("s_{target}^I"), None, None),
+            InitialCondition::Segment { index } => (format!("segment {index}"), None, None),
             InitialCondition::Rest { face } => (format!("rest {face}"), None, None),
             InitialCondition::Drive { p, q, .. } => ("drive".to_string(), Some(p), Some(q)),
         };
@@ -139,6 +140,7 @@ pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
         rows.len(),
         match kind {
             StudyKind::Faces => "faces",
+            StudyKind::Sweep => "rest starts",
             _ => "closed loops",
         },
         labels.len(),
@@ -173,6 +175,7 @@ pub fn stiffness_map(spec: &StudySpec, rows: &[StudyRow]) -> mfprc_figures::Stif
         distance,
         window: spec.final_window,
         pre_learning: spec.kind == StudyKind::Region,
+        targets: Vec::new(),
     }
 }
 
@@ -196,6 +199,7 @@ pub fn bifurcation_slice(spec: &StudySpec, rows: &[StudyRow]) -> mfprc_figures::
         k_act,
         extrema,
         classes,
+        targets: Vec::new(),
     }
 }
 
@@ -221,6 +225,33 @@ pub fn basin_level(spec: &StudySpec, rows: &[StudyRow]) -> BasinLevel {
         classes,
         faces,
         next_box: None,
+        targets: Vec::new(),
+    }
+}
+
+/// The sweep of a `sweep` study's rows (values outer, faces inner).
+pub fn sweep_map(spec: &StudySpec, rows: &[StudyRow]) -> mfprc_figures::SweepMap {
+    let values = spec.sweep_values();
+    let n = spec.faces.len().max(1);
+    let mut classes = vec![vec![6i64; n]; values.len()];
+    let mut extrema = vec![vec![Vec::new(); n]; values.len()];
+    for row in rows {
+        let (v, f) = (row.job as usize / n, row.job as usize % n);
+        if v < values.len()
+            && let Some(r) = &row.result
+        {
+            classes[v][f] = class_code(r) as i64;
+            extrema[v][f] = r.y1_maxima.iter().chain(&r.y1_minima).copied().collect();
+        }
+    }
+    mfprc_figures::SweepMap {
+        param: spec.sweep_param.as_str().into(),
+        unit: spec.sweep_param.unit().into(),
+        values,
+        faces: spec.faces.clone(),
+        classes,
+        extrema,
+        targets: Vec::new(),
     }
 }
 

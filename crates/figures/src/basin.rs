@@ -84,7 +84,8 @@ impl Figure for BasinFigure<'_> {
         let body = draw_title(root, &self.title)?;
         let (_, h) = body.dim_in_pixel();
         let (maps, legend) = body.split_vertically(h.saturating_sub(BASIN_LEGEND_PX));
-        draw_basin_legend(&legend, true)?;
+        let targets = self.levels.first().map_or(&[][..], |l| &l.targets[..]);
+        draw_basin_legend(&legend, true, targets)?;
         if self.levels.is_empty() {
             maps.draw_text(
                 "no levels",
@@ -108,6 +109,7 @@ impl Figure for BasinFigure<'_> {
 pub(crate) fn draw_basin_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     faces: bool,
+    targets: &[String],
 ) -> Result<()> {
     let font = ("sans-serif", 13).into_font();
     let mut x = 16;
@@ -115,7 +117,8 @@ pub(crate) fn draw_basin_legend<DB: DrawingBackend>(
     area.draw_text("class:", &font.color(&BLACK), (x, y))
         .map_err(err)?;
     x += 52;
-    for (code, name) in CLASS_NAMES {
+    for (code, name) in class_names(targets) {
+        let name = name.as_str();
         area.draw(&Rectangle::new(
             [(x, y), (x + 14, y + 14)],
             class_color(code).filled(),

@@ -20,6 +20,7 @@ mod reproduce;
 mod spectra;
 mod stiffness;
 mod style;
+mod sweep;
 mod switch;
 #[cfg(test)]
 mod tests;
@@ -39,5 +40,6 @@ pub use spectra::{
 };
 pub use stiffness::{BifurcationSlice, StiffnessMap, bifurcation_figures, stiffness_figures};
 pub use style::BasinLevel;
+pub use sweep::{SweepMap, sweep_figures};
 pub use switch::switch_figures;
 pub use touch::{TouchGrid, touch_figures};

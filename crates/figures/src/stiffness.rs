@@ -27,6 +27,8 @@ pub struct StiffnessMap {
     pub window: usize,
     /// Retrained at each point (the pre-learning region, Fig. 9) rather than the readout kept.
     pub pre_learning: bool,
+    /// A training plan's target names, for the legend (empty: A and B).
+    pub targets: Vec<String>,
 }
 
 /// A bifurcation slice: per `k_act` value and initial condition, y1's local maxima and
@@ -38,6 +40,8 @@ pub struct BifurcationSlice {
     /// `extrema[ic][i]`: maxima and minima of y1 at `k_act[i]`.
     pub extrema: [Vec<Vec<f64>>; 2],
     pub classes: [Vec<i64>; 2],
+    /// A training plan's target names, for the legend (empty: A and B).
+    pub targets: Vec<String>,
 }
 
 const IC_NAMES: [&str; 2] = ["from s_A^I", "from s_B^I"];
@@ -129,7 +133,7 @@ impl Figure for MapFigure<'_> {
         let body = draw_title(root, &self.title)?;
         let (_, h) = body.dim_in_pixel();
         let (maps, legend) = body.split_vertically(h.saturating_sub(BASIN_LEGEND_PX));
-        draw_basin_legend(&legend, false)?;
+        draw_basin_legend(&legend, false, &self.map.targets)?;
         let cells = maps.split_evenly((2, 2));
         for ic in 0..2 {
             self.panel(&cells[ic], ic, false)?;
@@ -176,7 +180,7 @@ pub fn bifurcation_figures(dir: &Path, slice: &BifurcationSlice, note: &str) -> 
     let mut panels = Vec::new();
     for ic in 0..2 {
         let mut curves = Vec::new();
-        for (code, name) in CLASS_NAMES {
+        for (code, name) in class_names(&slice.targets) {
             let points: Vec<(f64, f64)> = slice
                 .k_act
                 .iter()

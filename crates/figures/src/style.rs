@@ -24,6 +24,8 @@ pub struct BasinLevel {
     pub faces: Vec<Vec<Option<u8>>>,
     /// The region of the next zoom level (p range, q range), drawn as a black box.
     pub next_box: Option<([f64; 2], [f64; 2])>,
+    /// A training plan's target names, for the legend (empty: A and B).
+    pub targets: Vec<String>,
 }
 
 /// Delay of the delay embeddings of Fig. 5, steps.
@@ -45,6 +47,35 @@ pub(crate) const CLASS_NAMES: [(i64, &str); 7] = [
     (4, "other"),
     (5, "diverged"),
     (6, "unclassified"),
+];
+
+/// The legend of class codes for a subject with these targets (empty: A and B): a plan's
+/// targets by name (codes 0, 1, then 7 onwards: `mfprc_attractor::target_class_code`), then
+/// the untrained classes.
+pub(crate) fn class_names(targets: &[String]) -> Vec<(i64, String)> {
+    if targets.is_empty() {
+        return CLASS_NAMES
+            .iter()
+            .map(|&(c, n)| (c, n.to_string()))
+            .collect();
+    }
+    let mut names: Vec<(i64, String)> = targets
+        .iter()
+        .enumerate()
+        .map(|(k, name)| (mfprc_attractor::target_class_code(k) as i64, name.clone()))
+        .collect();
+    names.extend(CLASS_NAMES[2..].iter().map(|&(c, n)| (c, n.to_string())));
+    names
+}
+
+/// Colours of a plan's targets after the first two (class codes 7 onwards).
+const TARGET_COLORS: [RGBColor; 6] = [
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+    RGBColor(0, 0, 128),
+    RGBColor(128, 64, 0),
 ];
 
 /// A 20-colour categorical palette (matplotlib's tab20) for the bottom faces 1..=20.
@@ -87,6 +118,7 @@ pub(crate) fn class_color(code: i64) -> RGBColor {
         3 => COLOR_PERIODIC,
         4 => COLOR_OTHER,
         5 | 6 => COLOR_GREY,
+        k @ 7.. => TARGET_COLORS[(k as usize - 7) % TARGET_COLORS.len()],
         _ => WHITE,
     }
 }
@@ -121,6 +153,8 @@ pub(crate) fn label_name(label: &str) -> String {
             Some(("periodic", f)) => format!("Periodic attractor @ face {f}"),
             Some(("other", f)) => format!("Other attractor @ face {f}"),
             Some(("open_loop", f)) => format!("Open loop, bottom face {f}"),
+            // A training plan's target by its name.
+            None => format!("Attractor {other}"),
             _ => other.to_string(),
         },
     }
@@ -156,6 +190,7 @@ pub(crate) fn start_name(r: &ClosedLoopResult) -> String {
             TargetId::A => "s_A^I".into(),
             TargetId::B => "s_B^I".into(),
         },
+        InitialCondition::Segment { index } => format!("end of training segment {index}"),
         InitialCondition::Rest { face } => format!("rest on face {face}"),
         InitialCondition::Drive { p, q, face, .. } => {
             format!("drive p = {p:.3}, q = {q:.3} from face {face}")

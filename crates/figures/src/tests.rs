@@ -209,6 +209,7 @@ fn level(n: usize, with_faces: bool, next_box: bool) -> BasinLevel {
         classes,
         faces,
         next_box: next_box.then_some(([0.2, 0.4], [0.6, 0.8])),
+        targets: Vec::new(),
     }
 }
 

@@ -90,7 +90,7 @@ impl Figure for TouchFigure<'_> {
         let body = draw_title(root, &self.title)?;
         let (_, h) = body.dim_in_pixel();
         let (rows, legend) = body.split_vertically(h.saturating_sub(BASIN_LEGEND_PX));
-        draw_basin_legend(&legend, true)?;
+        draw_basin_legend(&legend, true, &[])?;
         let g = self.grid;
         if g.windows.is_empty() {
             return Ok(());
@@ -104,6 +104,7 @@ impl Figure for TouchFigure<'_> {
                 classes: vec![vec![6; g.ps.len()]; g.qs.len()],
                 faces: g.faces[w].clone(),
                 next_box: None,
+                targets: Vec::new(),
             };
             let [start, end] = g.windows[w];
             let title = format!("steps {start}..{end}: bottom face");

@@ -41,4 +41,4 @@ pub use outcome::{
     CheckSummary, PairDifference, PlanEvaluation, PlanFailure, PlanObserver, PlanReadout,
     SegmentSummary,
 };
-pub use run::{PlanEvaluator, class_name};
+pub use run::{PlanEvaluator, PlanSegmentEnd, PlanTraining, class_name};

@@ -148,6 +148,27 @@ impl Overrides {
         spec
     }
 
+    /// Checks each value (stiffness and gravity finite and positive, friction finite and not
+    /// negative); the error's field is `at.KEY`.
+    pub fn validate(&self, at: &str) -> Result<(), PlanError> {
+        for (key, value) in self.named() {
+            if let Some(x) = value {
+                let ok = match key {
+                    "k_pas" | "k_act" | "gravity" => x.is_finite() && x > 0.0,
+                    _ => x.is_finite() && x >= 0.0,
+                };
+                if !ok {
+                    let need = if key == "friction" { ">= 0" } else { "> 0" };
+                    return Err(PlanError::new(
+                        format!("{at}.{key}"),
+                        format!("must be a finite number {need}, got {x}"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     fn named(&self) -> [(&'static str, Option<f64>); 4] {
         [
             ("k_pas", self.k_pas),
@@ -481,22 +502,7 @@ impl TrainingPlan {
                 }
             }
         }
-        for (key, value) in overrides.named() {
-            if let Some(x) = value {
-                let ok = match key {
-                    "k_pas" | "k_act" | "gravity" => x.is_finite() && x > 0.0,
-                    _ => x.is_finite() && x >= 0.0,
-                };
-                if !ok {
-                    let need = if key == "friction" { ">= 0" } else { "> 0" };
-                    return Err(PlanError::new(
-                        format!("{at}.{key}"),
-                        format!("must be a finite number {need}, got {x}"),
-                    ));
-                }
-            }
-        }
-        Ok(())
+        overrides.validate(at)
     }
 
     /// Control steps of all segments and checks with the config's defaults; refused over

@@ -26,6 +26,38 @@ use crate::target::Target;
 use crate::{RESERVOIR_DIM, ReservoirSample};
 use mfprc_tensegrity::{Face, Observation, Robot, RobotSnapshot, RobotSpec};
 
+/// Where one training segment ended ([`PlanEvaluator::train`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanSegmentEnd {
+    /// The segment's name.
+    pub name: String,
+    /// Position of its target in the plan.
+    pub target: usize,
+    /// The robot (its body is the segment's, overrides included).
+    pub state: RobotSnapshot,
+    /// `r` at its last step: a continuing closed loop's first command is `W` times it.
+    pub last_sample: ReservoirSample,
+    /// The global control step after its last one.
+    pub step: u64,
+    /// Its bottom face over the final `locomotion_window` steps.
+    pub bottom_face: Option<u8>,
+}
+
+/// A trained plan without its checks ([`PlanEvaluator::train`]).
+#[derive(Clone, Debug)]
+pub struct PlanTraining {
+    /// The K targets, in plan order.
+    pub targets: Vec<Target>,
+    /// The one readout.
+    pub readout: PlanReadout,
+    /// Each segment as it ran (teacher forcing on each target's first).
+    pub segments: Vec<SegmentSummary>,
+    /// Where each segment ended, in plan order.
+    pub ends: Vec<PlanSegmentEnd>,
+    /// Physics steps simulated.
+    pub physics_steps: u64,
+}
+
 /// Reusable state for evaluating plans: metric scratch and the resting states made so far
 /// (one per robot and face; settling costs about 7 000 physics steps).
 #[derive(Debug, Default)]
@@ -288,6 +320,52 @@ impl PlanEvaluator {
             solver: fit.solver,
             relative_residual: fit.relative_residual,
             samples: fit.samples,
+        })
+    }
+
+    /// Trains `plan` with the free targets' `genes` without its checks: the targets, the
+    /// readout (the same bits as [`PlanEvaluator::evaluate`] fits) and where each segment
+    /// ended, from which closed loops continue exactly like the plan's checks (a study's
+    /// subject of a plan).
+    pub fn train(
+        &mut self,
+        plan: &TrainingPlan,
+        genes: &[f64],
+        config: &EvalConfig,
+        observer: &mut dyn PlanObserver,
+    ) -> Result<PlanTraining, PlanFailure> {
+        check_config(plan, config)?;
+        let targets =
+            plan.targets_for(genes, &config.bounds)
+                .map_err(|e| PlanFailure::InvalidGenes {
+                    message: e.to_string(),
+                })?;
+        let mut trained = self
+            .run_segments(plan, &targets, config, observer)
+            .map_err(|(failure, _)| failure)?;
+        observer.training();
+        let readout = Self::fit(&mut trained, plan, &targets)
+            .map_err(|message| PlanFailure::Readout { message })?;
+        let ends = trained
+            .ends
+            .into_iter()
+            .zip(&trained.segments)
+            .zip(&plan.train)
+            .map(|((end, summary), segment)| PlanSegmentEnd {
+                name: segment.name.clone(),
+                target: plan.target_index(&segment.target).expect("validated"),
+                state: end.state,
+                last_sample: end.last_sample,
+                step: end.step,
+                bottom_face: summary.bottom_face,
+            })
+            .collect();
+        Ok(PlanTraining {
+            targets,
+            readout,
+            segments: trained.segments,
+            ends,
+            physics_steps: trained.physics_steps,
         })
     }
 
