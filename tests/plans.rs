@@ -281,3 +281,152 @@ fn the_papers_plan_reproduces_the_papers_objectives() {
         digest(Some(plan), "evolve-planned")
     );
 }
+
+fn study_csv(dir: &std::path::Path) -> String {
+    std::fs::read_to_string(dir.join("study.csv")).unwrap()
+}
+
+/// The cells of column `name` of a study CSV's rows.
+fn column(csv: &str, name: &str) -> Vec<String> {
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let i = header
+        .iter()
+        .position(|h| *h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    csv.lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(i).unwrap_or_default().to_string())
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_plan_subject_is_studied_alike_embedded_and_on_two_workers() {
+    let scratch = Scratch::new("plan-studies");
+    let plan = scratch.path("three.toml");
+    std::fs::write(&plan, THREE).unwrap();
+    let plan_arg = plan.to_str().unwrap();
+    let c = start_default_coordinator(&scratch).await;
+    let _w1 = start_worker(&scratch, &c.addr, None, 1, "w1");
+    let _w2 = start_worker(&scratch, &c.addr, None, 1, "w2");
+    let short = ["--train-steps", "300", "--steps", "600"];
+    let kinds: [(&[&str], usize, &str); 4] = [
+        (&["persistence"], 3, "persistence_outputs"),
+        (
+            &["faces", "--faces", "1,8", "--gravity", "1.62"],
+            2,
+            "attractors",
+        ),
+        (
+            &["sweep", "--faces", "1,8", "--range", "1.62,9.81,8.19"],
+            4,
+            "sweep",
+        ),
+        (&["region", "--grid", "2"], 8, "stiffness"),
+    ];
+    for (kind, jobs, figure) in kinds {
+        let embedded = scratch.path(&format!("{}-embedded", kind[0]));
+        let mut args = vec!["study"];
+        args.extend(kind);
+        args.extend(["--plan", plan_arg]);
+        args.extend(short);
+        args.extend(["--workers", "2", "--out", embedded.to_str().unwrap()]);
+        let (stdout, _) = mfprc(&args);
+        let csv = study_csv(&embedded);
+        assert_eq!(csv.lines().count(), jobs + 1, "{}: {csv}", kind[0]);
+        // Every loop is classified among the three targets.
+        assert!(
+            column(&csv, "plan_errors")
+                .iter()
+                .all(|e| e.split(';').count() == 3),
+            "{}: {csv}",
+            kind[0]
+        );
+        for ext in ["png", "svg"] {
+            assert!(
+                embedded.join(format!("{figure}.{ext}")).is_file(),
+                "{figure}"
+            );
+        }
+        let subject: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(embedded.join("subject.json")).unwrap())
+                .unwrap();
+        assert_eq!(subject["plan"]["targets"].as_array().unwrap().len(), 3);
+        assert!(!stdout.contains("Some("), "{stdout}");
+        let cluster = scratch.path(&format!("{}-cluster", kind[0]));
+        let mut args = vec!["study"];
+        args.extend(kind);
+        args.extend(["--plan", plan_arg]);
+        args.extend(short);
+        args.extend(["--coordinator", &c.addr, "--out", cluster.to_str().unwrap()]);
+        mfprc(&args);
+        assert_eq!(
+            study_csv(&cluster),
+            csv,
+            "{}: cluster and embedded differ",
+            kind[0]
+        );
+    }
+    // Persistence runs from each target's own trained state, the end of its first segment.
+    let csv = study_csv(&scratch.path("persistence-embedded"));
+    assert_eq!(column(&csv, "initial"), ["segment"; 3]);
+    assert_eq!(column(&csv, "target"), ["0", "1", "2"]);
+    // The Moon's faces and the sweep's values are in their rows.
+    let csv = study_csv(&scratch.path("faces-embedded"));
+    assert_eq!(column(&csv, "gravity"), ["1.62"; 2]);
+    let csv = study_csv(&scratch.path("sweep-embedded"));
+    assert_eq!(column(&csv, "gravity"), ["1.62", "1.62", "9.81", "9.81"]);
+    assert_eq!(column(&csv, "face"), ["1", "8", "1", "8"]);
+    // A subject file of a plan is reused as it is (format 2 carries the plan).
+    let reused = scratch.path("reused");
+    let subject = scratch.path("persistence-embedded/subject.subject");
+    mfprc(&[
+        "study",
+        "persistence",
+        "--subject",
+        subject.to_str().unwrap(),
+        "--steps",
+        "600",
+        "--out",
+        reused.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        study_csv(&reused),
+        study_csv(&scratch.path("persistence-embedded"))
+    );
+    // Overrides of a study from trained states, and --plan with a trained subject file, are
+    // refused with what is wrong.
+    for (args, says) in [
+        (
+            vec!["persistence", "--plan", plan_arg, "--gravity", "1.62"],
+            "study.overrides",
+        ),
+        (
+            vec![
+                "persistence",
+                "--plan",
+                plan_arg,
+                "--subject",
+                subject.to_str().unwrap(),
+            ],
+            "--plan do not apply",
+        ),
+        (vec!["sweep", "--param", "mass"], "--param must be"),
+        (
+            vec!["faces", "--range", "1,2,1"],
+            "--param and --range are for `sweep`",
+        ),
+    ] {
+        let out = Command::new(MFPRC)
+            .arg("study")
+            .args(&args)
+            .args(short)
+            .args(["--out", scratch.path("refused").to_str().unwrap()])
+            .env_remove("MFPRC_TOKEN")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?}");
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}

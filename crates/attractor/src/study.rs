@@ -554,9 +554,19 @@ impl StudySpec {
     }
 
     /// The values of a `sweep` study: from `sweep_range[0]` by `sweep_step` while not above
-    /// `sweep_range[1]` (as `low + i * step`, like [`StudySpec::bifurcation_values`]).
+    /// `sweep_range[1]` (as `low + i * step`, like [`StudySpec::bifurcation_values`], the
+    /// last one the high end itself when it is one within rounding).
     pub fn sweep_values(&self) -> Vec<f64> {
-        steps_from(self.sweep_range, self.sweep_step)
+        let hi = self.sweep_range[1];
+        let mut values = steps_from(self.sweep_range, self.sweep_step);
+        // A last value within rounding of the high end is the high end (9.81, not
+        // 9.809999999999999, for 1.62 + 8.19).
+        if let Some(last) = values.last_mut()
+            && (*last - hi).abs() <= self.sweep_step * 1e-9
+        {
+            *last = hi;
+        }
+        values
     }
 
     /// The grid coordinates of `basin` (ends included; a grid of 1 is the low end).

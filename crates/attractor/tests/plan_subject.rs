@@ -245,7 +245,13 @@ fn a_sweep_study_lists_values_then_faces() {
     spec.sweep_range = [1.62, 9.81];
     spec.sweep_step = 4.0;
     spec.validate().unwrap();
-    assert_eq!(spec.sweep_values(), vec![1.62, 1.62 + 4.0, 1.62 + 2.0 * 4.0]);
+    assert_eq!(
+        spec.sweep_values(),
+        vec![1.62, 1.62 + 4.0, 1.62 + 2.0 * 4.0]
+    );
+    let mut to_earth = spec.clone();
+    to_earth.sweep_step = 8.19;
+    assert_eq!(to_earth.sweep_values(), [1.62, 9.81], "the high end itself");
     let jobs = spec.jobs(19);
     assert_eq!((jobs.len(), spec.job_count()), (6, 6));
     assert_eq!(jobs[3].initial, InitialCondition::Rest { face: 8 });
