@@ -69,6 +69,7 @@ fn result(
         initial,
         stiffness: None,
         retrain: None,
+        overrides: Default::default(),
         steps,
         clipping: Clipping::AfterDivergence { min: 0.2, max: 2.0 },
         clipped: false,
@@ -81,6 +82,7 @@ fn result(
         speed: 0.01,
         path_length: 0.2,
         classification: class.map(classification),
+        among: None,
         y1_maxima: Vec::new(),
         y1_minima: Vec::new(),
         tail,
@@ -377,4 +379,33 @@ fn spectra_and_bifurcation_example_figures() {
     let svg = assert_written(dir.path(), "bifurcation-examples");
     assert!(svg.contains("k_act = 390.5 N/m"));
     assert!(svg.contains("from s_B^I: no result"));
+}
+
+#[test]
+fn a_sweep_names_a_plans_targets() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    // Three values of gravity, two faces: C (code 7) on the Moon, A then B on Earth.
+    let map = crate::SweepMap {
+        param: "gravity".into(),
+        unit: "m/s^2".into(),
+        values: vec![1.62, 5.0, 9.81],
+        faces: vec![1, 8],
+        classes: vec![vec![7, 7], vec![3, 6], vec![0, 1]],
+        extrema: vec![
+            vec![vec![0.5, 0.9], vec![0.4]],
+            vec![vec![0.6], vec![]],
+            vec![vec![0.2, 1.1], vec![0.7, 0.8]],
+        ],
+        targets: vec!["crawl".into(), "rock".into(), "moonwalk".into()],
+    };
+    crate::sweep_figures(dir, &map, "test").unwrap();
+    let svg = assert_written(dir, "sweep");
+    for name in ["crawl", "rock", "moonwalk", "periodic", "unclassified"] {
+        assert!(svg.contains(name), "legend names {name}");
+    }
+    assert!(
+        !svg.contains(">A<"),
+        "no A and B for a plan with other names"
+    );
 }
