@@ -393,6 +393,34 @@ async fn a_plan_subject_is_studied_alike_embedded_and_on_two_workers() {
         study_csv(&reused),
         study_csv(&scratch.path("persistence-embedded"))
     );
+    // A faces study of a plan with checks from rest is counted against the plan's mapping.
+    let designed = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../plans/designed-basin.toml"
+    );
+    let mapped = scratch.path("mapped");
+    let (stdout, _) = mfprc(&[
+        "study",
+        "faces",
+        "--plan",
+        designed,
+        "--faces",
+        "1,6",
+        "--train-steps",
+        "300",
+        "--steps",
+        "600",
+        "--out",
+        mapped.to_str().unwrap(),
+    ]);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("against the plan's mapping: "))
+        .unwrap_or_else(|| panic!("no mapping line in {stdout}"));
+    assert!(
+        line.contains(" of 2 faces reach their designated attractor"),
+        "{line}"
+    );
     // Overrides of a study from trained states, and --plan with a trained subject file, are
     // refused with what is wrong.
     for (args, says) in [

@@ -296,6 +296,7 @@ fn run(
                         ClassAmong::Target { index } => Some(names[index].clone()),
                         _ => None,
                     },
+                    names: names.clone(),
                     classification,
                 });
             }

@@ -116,6 +116,8 @@ pub struct ClosedLoopResult {
 pub struct PlanClass {
     /// The name of the target it reproduces (None: no target).
     pub target: Option<String>,
+    /// The targets' names, in plan order (what `classification.errors` are against).
+    pub names: Vec<String>,
     /// The class with every quantity that decided it.
     pub classification: ClassificationAmong,
 }

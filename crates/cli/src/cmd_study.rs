@@ -20,8 +20,8 @@ use crate::study_files::write_study_files;
 use crate::study_kind_arg::StudyKindArg;
 use crate::study_level::{Cluster, clipping_note, run_level, timing_line};
 use crate::study_report::{
-    basin_level, bifurcation_examples, bifurcation_slice, print_rows, stiffness_map, sweep_map,
-    touch_grid,
+    basin_level, bifurcation_examples, bifurcation_slice, plan_mapping, print_rows, stiffness_map,
+    sweep_map, touch_grid,
 };
 use crate::study_subject::{SubjectArgs, resolve_subject, write_subject};
 use mfprc_figures::BasinLevel;
@@ -589,6 +589,14 @@ async fn run_all(
         std::fs::write(dir.join("study.toml"), run.to_toml_string())
             .with_context(|| format!("writing {}", dir.join("study.toml").display()))?;
         print_rows(spec.kind, &rows);
+        if let (StudyKind::Faces, Some(plan), Some(_)) =
+            (spec.kind, &subject.config.plan, &subject.plan)
+        {
+            let standard = subject.config.robot.resting.face.label();
+            if let Some(line) = plan_mapping(plan, standard, &level_spec, &rows) {
+                println!("{line}");
+            }
+        }
         if matches!(spec.kind, StudyKind::Stiffness | StudyKind::Region)
             && let Some(m) = crate::study_region::Multifunction::of_rows(&rows)
         {

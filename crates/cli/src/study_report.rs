@@ -311,3 +311,55 @@ pub fn bifurcation_examples(
         })
         .collect()
 }
+
+/// A `faces` study of a plan's subject counted against the plan's mapping: each face that a
+/// check of the plan starts from at rest, with the study's body (its overrides), and expects
+/// a target of (`standard`: the face of a check that names none); None when the plan maps not
+/// every face of the study.
+pub fn plan_mapping(
+    plan: &mfprc_reservoir::plan::TrainingPlan,
+    standard: u8,
+    spec: &StudySpec,
+    rows: &[StudyRow],
+) -> Option<String> {
+    use mfprc_reservoir::plan::Start;
+    let mut hits = Vec::new();
+    let mut misses = Vec::new();
+    for (job, &face) in spec.faces.iter().enumerate() {
+        let expected =
+            plan.closed_loop
+                .iter()
+                .find_map(|check| match (&check.start, &check.expect) {
+                    (Start::Rest { face: f }, Some(expect))
+                        if f.unwrap_or(standard) == face && check.overrides == spec.overrides =>
+                    {
+                        Some(expect)
+                    }
+                    _ => None,
+                })?;
+        let got = rows
+            .iter()
+            .find(|r| r.job as usize == job)
+            .map_or("failed", |r| r.attractor.as_str());
+        if got == expected {
+            hits.push(face.to_string());
+        } else {
+            misses.push(format!("{face} ({got})"));
+        }
+    }
+    let n = hits.len() + misses.len();
+    Some(format!(
+        "against the plan's mapping: {} of {n} faces reach their designated attractor{}{}",
+        hits.len(),
+        if hits.is_empty() {
+            String::new()
+        } else {
+            format!(" (faces {})", hits.join(", "))
+        },
+        if misses.is_empty() {
+            String::new()
+        } else {
+            format!("; the others end elsewhere: {}", misses.join(", "))
+        }
+    ))
+}

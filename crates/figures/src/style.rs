@@ -166,6 +166,20 @@ pub(crate) fn outcome(r: &ClosedLoopResult) -> String {
         return format!("diverged at step {}", d.step);
     }
     let name = label_name(&attractor_label(r));
+    if let Some(among) = &r.among {
+        // A plan's subject: the error against each of its targets.
+        let errors: Vec<String> = among
+            .names
+            .iter()
+            .zip(&among.classification.errors)
+            .map(|(n, e)| format!("E_{n} {:.3}", e.error))
+            .collect();
+        return format!(
+            "{name} ({}, ACF {:.2})",
+            errors.join(", "),
+            among.classification.acf.value
+        );
+    }
     match &r.classification {
         Some(c) => format!(
             "{name} (E_A {:.3}, E_B {:.3}, ACF {:.2})",
@@ -198,9 +212,11 @@ pub(crate) fn start_name(r: &ClosedLoopResult) -> String {
     }
 }
 
-/// A blue for runs from `s_A^I`, orange from `s_B^I`; otherwise by position.
+/// A blue for runs from `s_A^I`, orange from `s_B^I`, a plan's segment end in the colour of
+/// the class it reaches; otherwise by position.
 pub(crate) fn start_color(r: &ClosedLoopResult, index: usize) -> RGBColor {
     match r.initial {
+        InitialCondition::Segment { .. } => result_color(r),
         InitialCondition::Trained {
             target: TargetId::A,
         } => COLOR_A,
