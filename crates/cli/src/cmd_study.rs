@@ -1,4 +1,4 @@
-//! `mfprc study persistence|faces|basin|switch|stiffness|bifurcation|region|touch|spectra`:
+//! `mfprc study persistence|faces|basin|switch|stiffness|bifurcation|region|touch|spectra|sweep`:
 //! the paper's attractor and body-parameter studies of a trained system as study runs, embedded (a coordinator and in-process workers, like `mfprc evolve`)
 //! or on a cluster (`--coordinator`). Writes the subject, a CSV per study level with only
 //! deterministic columns (so 1 worker, N workers and embedded give the same bytes), the full
