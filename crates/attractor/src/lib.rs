@@ -17,6 +17,8 @@ pub mod observer;
 pub mod spectra;
 pub mod study;
 pub mod study_plan;
+pub mod study_sweep;
+pub mod study_zoom;
 pub mod subject;
 pub mod subject_plan;
 
@@ -33,10 +35,12 @@ pub use drive::drive_signal;
 pub use early_stop::{EarlyStop, EarlyStopRecord, IdentifiedKind};
 pub use observer::ClosedLoopObserver;
 pub use spectra::{OutputSpectra, output_spectra};
-pub use study::{StudyError, StudyKind, StudySpec, SweepParam, attractor_label, zoom_box};
+pub use study::{StudyError, StudyKind, StudySpec, attractor_label};
 pub use study_plan::{
     SECONDS_PER_STEP, SECONDS_PER_TRAINING_STEP, SpectraPlanError, SpectraStudy, StudyCost,
     early_stop_fraction, evaluation_seconds, label_order, plan_evaluation_seconds, spectra_study,
 };
+pub use study_sweep::SweepParam;
+pub use study_zoom::zoom_box;
 pub use subject::{PLAN_SUBJECT_FORMAT, Subject, SubjectError, SubjectId};
 pub use subject_plan::SubjectPlan;

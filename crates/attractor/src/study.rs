@@ -28,6 +28,7 @@ use crate::closed_loop_spec::{
     validate_stiffness,
 };
 use crate::early_stop::EarlyStop;
+pub use crate::study_sweep::SweepParam;
 
 /// Largest basin grid side (90 000 closed loops).
 pub const MAX_GRID: usize = 300;
@@ -62,53 +63,6 @@ pub enum StudyKind {
     Spectra,
     /// Rest on each face over a range of one body or environment parameter.
     Sweep,
-}
-
-/// The parameter a `sweep` study varies.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SweepParam {
-    /// Gravity, m/s^2.
-    Gravity,
-    /// Ground friction coefficient.
-    Friction,
-    /// Passive tendon stiffness, N/m.
-    KPas,
-    /// Actuated tendon stiffness, N/m.
-    KAct,
-}
-
-impl SweepParam {
-    /// The name in specs and on the command line.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            SweepParam::Gravity => "gravity",
-            SweepParam::Friction => "friction",
-            SweepParam::KPas => "k_pas",
-            SweepParam::KAct => "k_act",
-        }
-    }
-
-    /// Its unit.
-    pub fn unit(self) -> &'static str {
-        match self {
-            SweepParam::Gravity => "m/s^2",
-            SweepParam::Friction => "",
-            SweepParam::KPas | SweepParam::KAct => "N/m",
-        }
-    }
-
-    /// `overrides` with this parameter set to `value`.
-    pub fn set(self, overrides: Overrides, value: f64) -> Overrides {
-        let mut o = overrides;
-        match self {
-            SweepParam::Gravity => o.gravity = Some(value),
-            SweepParam::Friction => o.friction = Some(value),
-            SweepParam::KPas => o.k_pas = Some(value),
-            SweepParam::KAct => o.k_act = Some(value),
-        }
-        o
-    }
 }
 
 impl StudyKind {
@@ -784,46 +738,6 @@ pub fn attractor_label(result: &ClosedLoopResult) -> String {
         AttractorClass::Periodic => format!("periodic@{face}"),
         AttractorClass::Other => format!("other@{face}"),
     }
-}
-
-/// The black-box rule of the zoomed basin maps: the `size x size` block of grid cells (the
-/// next level's region, `size = ceil(grid / factor)`) holding the most class changes between
-/// 4-neighbours, ties broken by the lowest `(row, column)`. `classes[q_index][p_index]`.
-/// Returns `(p range, q range)` of the block's points, or None when nothing changes.
-pub fn zoom_box(
-    classes: &[Vec<i64>],
-    ps: &[f64],
-    qs: &[f64],
-    factor: usize,
-) -> Option<([f64; 2], [f64; 2])> {
-    let rows = classes.len();
-    let cols = classes.first()?.len();
-    if rows < 2 || cols < 2 || factor < 2 {
-        return None;
-    }
-    let size = rows.min(cols).div_ceil(factor).max(2);
-    let mut best: Option<(usize, usize, usize)> = None;
-    for r in 0..=rows - size {
-        for c in 0..=cols - size {
-            let mut n = 0;
-            for rr in r..r + size {
-                for cc in c..c + size {
-                    // Count only changes inside the block.
-                    if cc + 1 < c + size && classes[rr][cc] != classes[rr][cc + 1] {
-                        n += 1;
-                    }
-                    if rr + 1 < r + size && classes[rr][cc] != classes[rr + 1][cc] {
-                        n += 1;
-                    }
-                }
-            }
-            if n > 0 && best.is_none_or(|(b, _, _)| n > b) {
-                best = Some((n, r, c));
-            }
-        }
-    }
-    let (_, r, c) = best?;
-    Some(([ps[c], ps[c + size - 1]], [qs[r], qs[r + size - 1]]))
 }
 
 #[cfg(test)]

@@ -264,19 +264,22 @@ mod tests {
             "B",
             "fixed_point@10",
             "A",
+            "mystery@4",
             "fixed_point@2",
-            "x",
+            "C",
         ];
         labels.sort_by_key(|l| label_order(l));
+        // A plan's third target (any name without a face) right after B; an unknown kind last.
         assert_eq!(
             labels,
             [
                 "A",
                 "B",
+                "C",
                 "fixed_point@2",
                 "fixed_point@10",
                 "periodic@3",
-                "x"
+                "mystery@4"
             ]
         );
     }

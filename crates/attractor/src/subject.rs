@@ -286,6 +286,11 @@ impl Subject {
         if format == PLAN_SUBJECT_FORMAT {
             return Subject::decode_plan(bytes);
         }
+        // Bytes that are no subject at all fail here, before their first number is taken
+        // for a format.
+        let (wire, used): (SubjectWire, usize) =
+            bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+                .map_err(|e| SubjectError::Decode(e.to_string()))?;
         if format != SUBJECT_FORMAT {
             return Err(SubjectError::Invalid {
                 field: "format",
@@ -294,9 +299,6 @@ impl Subject {
                 ),
             });
         }
-        let (wire, used): (SubjectWire, usize) =
-            bincode::serde::decode_from_slice(bytes, bincode::config::standard())
-                .map_err(|e| SubjectError::Decode(e.to_string()))?;
         if used != bytes.len() {
             return Err(SubjectError::Decode(format!(
                 "{} trailing bytes",

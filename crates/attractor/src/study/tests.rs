@@ -1,6 +1,7 @@
 //! Tests of `study`.
 
 use super::*;
+use crate::study_zoom::zoom_box;
 
 #[test]
 fn basin_jobs_are_q_major_with_ends() {
