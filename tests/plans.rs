@@ -309,7 +309,7 @@ async fn a_plan_subject_is_studied_alike_embedded_and_on_two_workers() {
     let _w1 = start_worker(&scratch, &c.addr, None, 1, "w1");
     let _w2 = start_worker(&scratch, &c.addr, None, 1, "w2");
     let short = ["--train-steps", "300", "--steps", "600"];
-    let kinds: [(&[&str], usize, &str); 4] = [
+    let kinds: [(&[&str], usize, &str); 6] = [
         (&["persistence"], 3, "persistence_outputs"),
         (
             &["faces", "--faces", "1,8", "--gravity", "1.62"],
@@ -322,6 +322,16 @@ async fn a_plan_subject_is_studied_alike_embedded_and_on_two_workers() {
             "sweep",
         ),
         (&["region", "--grid", "2"], 8, "stiffness"),
+        (
+            &["basin", "--grid", "2", "--drive-steps", "300"],
+            4,
+            "basin",
+        ),
+        (
+            &["bifurcation", "--k-pas", "375", "--k-act", "370,380,10"],
+            4,
+            "bifurcation",
+        ),
     ];
     for (kind, jobs, figure) in kinds {
         let embedded = scratch.path(&format!("{}-embedded", kind[0]));
