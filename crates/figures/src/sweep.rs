@@ -69,6 +69,8 @@ pub fn sweep_figures(dir: &Path, map: &SweepMap, note: &str) -> Result<()> {
             extrema.push(c);
         }
     }
+    // The trained targets on top: the untrained classes, often many more points, first.
+    extrema.reverse();
     let n = map.faces.len();
     let panels = vec![
         Panel {
