@@ -12,57 +12,7 @@ use tonic::Code;
 
 /// Three behaviours: A and B free, C fixed; B trained from rest on face 8, C under stiffer
 /// passive tendons; one check from rest expecting nothing.
-const THREE: &str = r#"
-version = 1
-locomotion = ["A"]
-
-[[targets]]
-name = "A"
-
-[[targets]]
-name = "B"
-
-[[targets]]
-name = "C"
-a = [0.2, 0.15]
-omega = [30.0, 30.0]
-phi = [0.0, 1.57]
-b = [0.7, 0.7]
-
-[[train]]
-name = "A"
-target = "A"
-
-[[train]]
-name = "B"
-target = "B"
-face = 8
-
-[[train]]
-name = "C"
-target = "C"
-k_pas = 400.0
-
-[[closed_loop]]
-name = "A"
-after = "A"
-expect = "A"
-
-[[closed_loop]]
-name = "B"
-after = "B"
-expect = "B"
-
-[[closed_loop]]
-name = "C"
-after = "C"
-expect = "C"
-
-[[closed_loop]]
-name = "rest3"
-face = 3
-steps = 200
-"#;
+const THREE: &str = include_str!("support/three-targets.toml");
 
 fn mfprc(args: &[&str]) -> (String, String) {
     let out = Command::new(MFPRC)

@@ -291,13 +291,16 @@ fn run(
                     metrics,
                 )
                 .ok()
-                .map(|classification| PlanClass {
-                    target: match classification.class {
+                .map(|classification| {
+                    let target = match classification.class {
                         ClassAmong::Target { index } => Some(names[index].clone()),
                         _ => None,
-                    },
-                    names: names.clone(),
-                    classification,
+                    };
+                    PlanClass {
+                        target,
+                        names,
+                        classification,
+                    }
                 });
             }
         }

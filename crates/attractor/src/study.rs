@@ -708,8 +708,9 @@ fn steps_from(range: [f64; 2], step: f64) -> Vec<f64> {
 }
 
 /// The attractor a result converged to, as a label for grouping: `A` and `B` for the trained
-/// attractors (a plan subject's: the name of the target among its K), otherwise the class with the final bottom face (`periodic@16`), since the
-/// paper finds one attractor per bottom face; `diverged` and `unclassified` for the rest.
+/// attractors (for a plan's subject, the name of the target among its K), otherwise the class
+/// with the final bottom face (`periodic@16`), since the paper finds one attractor per bottom
+/// face; `diverged` and `unclassified` for the rest.
 pub fn attractor_label(result: &ClosedLoopResult) -> String {
     if result.diverged.is_some() {
         return "diverged".into();

@@ -11,10 +11,10 @@
 //! weights, restorable snapshots), so a corrupt or foreign file is refused with a message
 //! instead of failing later on a worker.
 
-use mfprc_reservoir::plan::{PlanEvaluator, PlanFailure};
+use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_reservoir::{
     EvalConfig, EvalFailure, EvalObserver, Evaluator, GENE_COUNT, Phenotype, RESERVOIR_DIM,
-    Readout, Target, TargetId,
+    Readout, TargetId,
 };
 use mfprc_tensegrity::{ReservoirMeasurement, Robot, RobotSnapshot};
 use serde::{Deserialize, Serialize};
@@ -174,7 +174,7 @@ impl Subject {
             .ok_or_else(|| SubjectError::Training("the config has no training plan".into()))?;
         let training = evaluator
             .train(plan, genes, config, &mut ())
-            .map_err(|f| SubjectError::Training(describe_plan_failure(&f)))?;
+            .map_err(|f| SubjectError::Training(f.to_string()))?;
         let part = SubjectPlan::of(genes, &training);
         Ok(Subject::of_plan(
             source.into(),
@@ -213,21 +213,13 @@ impl Subject {
         }
     }
 
-    /// The targets closed loops are classified against: a plan's K, else `[d_A, d_B]`.
-    pub fn targets(&self) -> Vec<Target> {
-        match &self.plan {
-            Some(p) => p.targets.clone(),
-            None => Target::pair(&self.phenotype).to_vec(),
-        }
-    }
-
-    /// The targets' names, in [`Subject::targets`]' order (`A`, `B` without a plan).
+    /// The names of the targets closed loops are classified against: a plan's K, in plan
+    /// order, else `A`, `B`. (A subject has a plan part exactly when its config has a plan:
+    /// `Subject::train` refuses a plan and decoding checks it.)
     pub fn target_names(&self) -> Vec<String> {
         match &self.config.plan {
-            Some(plan) if self.plan.is_some() => {
-                plan.targets.iter().map(|t| t.name.clone()).collect()
-            }
-            _ => vec!["A".into(), "B".into()],
+            Some(plan) => plan.targets.iter().map(|t| t.name.clone()).collect(),
+            None => vec!["A".into(), "B".into()],
         }
     }
 
@@ -428,11 +420,6 @@ fn decode_readout(weights: &[f64], bias: [f64; 2]) -> Result<Readout, SubjectErr
     }
     readout.bias = bias;
     Ok(readout)
-}
-
-/// A one-line description of a plan's training failure for people.
-pub fn describe_plan_failure(failure: &PlanFailure) -> String {
-    failure.to_string()
 }
 
 /// A one-line description of an evaluation failure for people.

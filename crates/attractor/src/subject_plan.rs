@@ -62,11 +62,9 @@ impl SubjectPlan {
     }
 }
 
-/// One segment end as stored.
+/// One segment end as stored (its name and target are the plan's, in the same bytes).
 #[derive(Serialize, Deserialize)]
 pub(crate) struct SegmentWire {
-    name: String,
-    target: u32,
     state: Vec<u8>,
     last_sample: Vec<f64>,
     step: u64,
@@ -76,8 +74,6 @@ pub(crate) struct SegmentWire {
 impl SegmentWire {
     pub(crate) fn of(end: &PlanSegmentEnd) -> SegmentWire {
         SegmentWire {
-            name: end.name.clone(),
-            target: end.target as u32,
             state: end.state.bytes.clone(),
             last_sample: end.last_sample.to_vec(),
             step: end.step,
@@ -124,37 +120,28 @@ pub(crate) fn decode_plan(
     }
     let mut ends = Vec::with_capacity(segments.len());
     for (wire, segment) in segments.into_iter().zip(&plan.train) {
-        let target = plan.target_index(&segment.target).expect("validated");
-        if wire.name != segment.name || wire.target as usize != target {
-            return Err((
-                "segments",
-                format!("segment {} is not the plan's {}", wire.name, segment.name),
-            ));
-        }
+        let name = &segment.name;
         if wire.last_sample.len() != RESERVOIR_DIM
             || !wire.last_sample.iter().all(|x| x.is_finite())
         {
             return Err((
                 "segments",
-                format!(
-                    "segment {} needs {RESERVOIR_DIM} finite last samples",
-                    wire.name
-                ),
+                format!("segment {name} needs {RESERVOIR_DIM} finite last samples"),
             ));
         }
         if let Some(face) = wire.bottom_face.filter(|f| !(1..=20).contains(f)) {
             return Err((
                 "segments",
-                format!("segment {}: face {face} is not in 1..=20", wire.name),
+                format!("segment {name}: face {face} is not in 1..=20"),
             ));
         }
         let state = RobotSnapshot { bytes: wire.state };
-        Robot::restore(&state).map_err(|e| ("segments", format!("{}: {e}", wire.name)))?;
+        Robot::restore(&state).map_err(|e| ("segments", format!("{name}: {e}")))?;
         let mut last_sample = [0.0; RESERVOIR_DIM];
         last_sample.copy_from_slice(&wire.last_sample);
         ends.push(PlanSegmentEnd {
-            name: wire.name,
-            target,
+            name: name.clone(),
+            target: plan.target_index(&segment.target).expect("validated"),
             state,
             last_sample,
             step: wire.step,

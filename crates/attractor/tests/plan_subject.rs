@@ -13,43 +13,9 @@ use mfprc_reservoir::{Clipping, EvalConfig, Evaluator, Phenotype, TargetId};
 
 const STEPS: usize = 600;
 
-/// A and B free, C fixed; B from rest on face 8, C under stiffer passive tendons.
-const THREE: &str = r#"
-version = 1
-locomotion = ["A"]
-
-[[targets]]
-name = "A"
-
-[[targets]]
-name = "B"
-
-[[targets]]
-name = "C"
-a = [0.2, 0.15]
-omega = [30.0, 30.0]
-phi = [0.0, 1.57]
-b = [0.7, 0.7]
-
-[[train]]
-name = "A"
-target = "A"
-
-[[train]]
-name = "B"
-target = "B"
-face = 8
-
-[[train]]
-name = "C"
-target = "C"
-k_pas = 400.0
-
-[[closed_loop]]
-name = "A"
-after = "A"
-expect = "A"
-"#;
+/// The end-to-end tests' K = 3 plan: A and B free, C fixed; B from rest on face 8, C under
+/// stiffer passive tendons.
+const THREE: &str = include_str!("../../../tests/support/three-targets.toml");
 
 fn config_with(plan: TrainingPlan) -> EvalConfig {
     EvalConfig {
@@ -64,6 +30,18 @@ fn three() -> Subject {
     Subject::train_plan("three", &genes, &config, &mut PlanEvaluator::new()).expect("trains")
 }
 
+/// Table 2's pair trained by the paper's procedure.
+fn paper() -> Subject {
+    Subject::train(
+        "table2",
+        &Phenotype::table2(),
+        &EvalConfig::quick(STEPS),
+        &mut Evaluator::new(),
+        &mut (),
+    )
+    .unwrap()
+}
+
 fn loop_from(initial: InitialCondition) -> ClosedLoopSpec {
     ClosedLoopSpec {
         initial,
@@ -75,14 +53,7 @@ fn loop_from(initial: InitialCondition) -> ClosedLoopSpec {
 
 #[test]
 fn the_paper_plan_makes_the_paper_subject() {
-    let paper = Subject::train(
-        "table2",
-        &Phenotype::table2(),
-        &EvalConfig::quick(STEPS),
-        &mut Evaluator::new(),
-        &mut (),
-    )
-    .unwrap();
+    let paper = paper();
     let config = config_with(TrainingPlan::paper());
     let genes = Phenotype::table2().to_genes();
     let plan = Subject::train_plan("table2", &genes, &config, &mut PlanEvaluator::new()).unwrap();
@@ -184,14 +155,7 @@ fn a_three_target_subject_round_trips_and_runs_from_every_segment() {
     )
     .unwrap_err();
     assert_eq!(e.field, "initial.index");
-    let paper = Subject::train(
-        "table2",
-        &Phenotype::table2(),
-        &EvalConfig::quick(STEPS),
-        &mut Evaluator::new(),
-        &mut (),
-    )
-    .unwrap();
+    let paper = paper();
     let e = run_closed_loop(
         &paper,
         &loop_from(InitialCondition::Segment { index: 0 }),
@@ -289,11 +253,12 @@ fn retraining_a_plan_subject_runs_its_plan() {
 #[test]
 fn corrupt_plan_subjects_are_refused() {
     let subject = three();
-    // Another plan in the config: the stored segments are not its segments.
+    // Another plan in the config: one segment more than the stored ends.
     let mut other = subject.clone();
     let mut plan = TrainingPlan::from_toml_str(THREE).unwrap();
-    plan.train[2].name = "C2".into();
-    plan.closed_loop[0].name = "A".into();
+    let mut extra = plan.train[0].clone();
+    extra.name = "A2".into();
+    plan.train.push(extra);
     other.config.plan = Some(plan);
     match Subject::decode(&other.encode()) {
         Err(SubjectError::Invalid { field, .. }) => assert_eq!(field, "segments"),

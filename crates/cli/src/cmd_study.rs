@@ -411,7 +411,7 @@ fn connect_args(args: &StudyArgs) -> Option<ConnectArgs> {
 /// `spec` made for `subject`: a plan's subject's `persistence` runs from the end of each
 /// target's first training segment (K loops, not two).
 fn for_subject(mut spec: StudySpec, subject: &Subject) -> anyhow::Result<StudySpec> {
-    if let (Some(plan), Some(_)) = (&subject.config.plan, &subject.plan)
+    if let Some(plan) = &subject.config.plan
         && spec.kind == StudyKind::Persistence
         && spec.segments.is_empty()
     {
@@ -589,9 +589,7 @@ async fn run_all(
         std::fs::write(dir.join("study.toml"), run.to_toml_string())
             .with_context(|| format!("writing {}", dir.join("study.toml").display()))?;
         print_rows(spec.kind, &rows);
-        if let (StudyKind::Faces, Some(plan), Some(_)) =
-            (spec.kind, &subject.config.plan, &subject.plan)
-        {
+        if let (StudyKind::Faces, Some(plan)) = (spec.kind, &subject.config.plan) {
             let standard = subject.config.robot.resting.face.label();
             if let Some(line) = plan_mapping(plan, standard, &level_spec, &rows) {
                 println!("{line}");
@@ -615,11 +613,8 @@ async fn run_all(
                 rows.len()
             );
         }
-        // A plan's subject names its K targets in the legends.
-        let targets = match &subject.plan {
-            Some(_) => subject.target_names(),
-            None => Vec::new(),
-        };
+        // A plan's subject names its K targets in the legends (A and B without a plan).
+        let targets = subject.target_names();
         match spec.kind {
             StudyKind::Persistence => {
                 if results_only.len() == rows.len() && !rows.is_empty() {

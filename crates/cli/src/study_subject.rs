@@ -99,9 +99,14 @@ pub(crate) async fn resolve_subject(args: &SubjectArgs) -> anyhow::Result<Subjec
             "the training config has a training plan: give the plan's genes (--plan FILE \
              --subject GENES, or a plan run's candidate DIR:ID)"
         ),
-        (Genes::Phenotype(p), None) => p
-            .validate(&config.bounds)
-            .map_err(|e| anyhow::anyhow!("phenotype of {source}: {e}"))?,
+        (Genes::Phenotype(p), None) => {
+            p.validate(&config.bounds)
+                .map_err(|e| anyhow::anyhow!("phenotype of {source}: {e}"))?;
+            eprintln!(
+                "training {source}: 2 open loops of {} steps and the ridge readout",
+                config.open_loop_steps
+            );
+        }
         (Genes::Plan(_), None) => unreachable!("plan genes come with a plan"),
         (Genes::Plan(_), Some(plan)) => {
             let steps = plan
@@ -114,16 +119,10 @@ pub(crate) async fn resolve_subject(args: &SubjectArgs) -> anyhow::Result<Subjec
             );
         }
     }
-    if matches!(genes, Genes::Phenotype(_)) {
-        eprintln!(
-            "training {source}: 2 open loops of {} steps and the ridge readout",
-            config.open_loop_steps
-        );
-    }
     // A plan's subject is named by its plan and its genes, as the user gave them.
-    let source = match (&args.plan, &genes) {
-        (Some(plan), _) => format!("{source} by {}", plan.display()),
-        _ => source,
+    let source = match &args.plan {
+        Some(plan) => format!("{source} by {}", plan.display()),
+        None => source,
     };
     let t = Instant::now();
     let subject = tokio::task::spawn_blocking(move || match genes {

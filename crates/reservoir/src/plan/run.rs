@@ -54,8 +54,6 @@ pub struct PlanTraining {
     pub segments: Vec<SegmentSummary>,
     /// Where each segment ended, in plan order.
     pub ends: Vec<PlanSegmentEnd>,
-    /// Physics steps simulated.
-    pub physics_steps: u64,
 }
 
 /// Reusable state for evaluating plans: metric scratch and the resting states made so far
@@ -365,7 +363,6 @@ impl PlanEvaluator {
             readout,
             segments: trained.segments,
             ends,
-            physics_steps: trained.physics_steps,
         })
     }
 
