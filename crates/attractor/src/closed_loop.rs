@@ -1,5 +1,6 @@
 //! One closed loop of a trained system from a chosen initial condition: `y(t) = W r(t - 1)`,
-//! `u(t) = clip(y(t))`, exactly as in `evaluate`'s closed loop, for `steps` control steps,
+//! `u(t) = clip(y(t))` (plus a plan's label offset, `drive::command_offset`), exactly as in
+//! `evaluate`'s closed loop, for `steps` control steps,
 //! with the stiffness optionally changed after training and scripted pushes on the way.
 //!
 //! Memory does not grow with `steps`: the outputs are kept in a ring of the longest window
@@ -14,7 +15,7 @@
 
 use std::collections::VecDeque;
 
-use mfprc_reservoir::plan::PlanEvaluator;
+use mfprc_reservoir::plan::{PlanEvaluator, offset_command};
 use mfprc_reservoir::{
     ClassAmong, Clipping, MetricScratch, ReservoirSample, Target, classify, classify_among,
     clipped_command,
@@ -23,7 +24,7 @@ use mfprc_tensegrity::{NODE_COUNT, Observation, Robot, TouchCounter};
 
 use crate::closed_loop_result::{ClosedLoopDivergence, ClosedLoopResult, PlanClass, TracePoint};
 use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, MAX_EXTREMA, Stiffness, bad};
-use crate::drive::{NoStart, Start, prepare};
+use crate::drive::{NoStart, Start, command_offset, prepare};
 use crate::early_stop::{Detector, EarlyStopRecord, Identified};
 use crate::observer::ClosedLoopObserver;
 use crate::subject::Subject;
@@ -492,6 +493,7 @@ fn closed_loop(
         .filter(|_| spec.trace_every == 0)
         .map(Detector::new);
     let windows = keep.max(spec.final_window);
+    let offset = command_offset(subject, spec);
     let mut early = None;
     let mut done = 0;
     for i in 0..spec.steps {
@@ -523,8 +525,9 @@ fn closed_loop(
             });
             break;
         }
-        let u = clipped_command(y, clip);
-        clipped_steps += usize::from(u != y);
+        let clipped = clipped_command(y, clip);
+        clipped_steps += usize::from(clipped != y);
+        let u = offset_command(clipped, offset);
         robot.observe(&mut observation);
         observer.closed_loop_step(i, &observation, y, u);
         if let Some(d) = &mut detector {

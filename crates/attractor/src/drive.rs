@@ -2,6 +2,7 @@
 //! open-loop drive by `u_{p,q}` (paper Eqs. basin_input and basin_param) with the touch
 //! sensors' rates and bottom face over chosen windows of the drive (Fig. 12).
 
+use mfprc_reservoir::plan::offset_command;
 use mfprc_reservoir::{RESERVOIR_DIM, ReservoirSample, Sinusoid, Target};
 use mfprc_tensegrity::{Face, Observation, Robot, TouchCounter};
 
@@ -9,6 +10,7 @@ use crate::closed_loop_result::TouchWindow;
 use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, InitialCondition, bad};
 use crate::observer::ClosedLoopObserver;
 use crate::subject::Subject;
+use crate::subject_plan::SubjectPlan;
 
 /// `u_{p,q}`: the paper's interpolation between the two targets.
 pub fn drive_signal(subject: &Subject, p: f64, q: f64) -> Target {
@@ -24,6 +26,24 @@ pub fn drive_signal(subject: &Subject, p: f64, q: f64) -> Target {
             mix(&a.channels[0], &b.channels[0], p),
             mix(&a.channels[1], &b.channels[1], q),
         ],
+    }
+}
+
+/// The label offset on the motor commands of a loop from `spec.initial`
+/// (`Overrides::command_offset`): a trained or segment start carries its training segment's,
+/// a rest or drive start the spec's `overrides`.
+pub(crate) fn command_offset(subject: &Subject, spec: &ClosedLoopSpec) -> Option<[f64; 2]> {
+    let plan = subject.config.plan.as_ref();
+    match spec.initial {
+        InitialCondition::Trained { target } => plan.and_then(|plan| {
+            plan.segment_command_offset(SubjectPlan::trained_segments(plan)[Subject::index(target)])
+        }),
+        InitialCondition::Segment { index } => plan
+            .filter(|plan| index < plan.train.len())
+            .and_then(|plan| plan.segment_command_offset(index)),
+        InitialCondition::Rest { .. } | InitialCondition::Drive { .. } => {
+            spec.overrides.command_offset
+        }
     }
 }
 
@@ -122,6 +142,7 @@ pub(crate) fn prepare(
             let mut robot = Robot::resting_on(robot_spec, face)
                 .map_err(|e| bad("initial.face", format!("no resting state: {e}")))?;
             let drive = drive_signal(subject, p, q);
+            let offset = command_offset(subject, spec);
             let mut touch = TouchCounter::default();
             let mut windows = vec![TouchCounter::default(); spec.touch_windows.len()];
             let mut previous = [0.0; RESERVOIR_DIM];
@@ -136,7 +157,7 @@ pub(crate) fn prepare(
                     }
                 }
                 previous = observation.measurement.0;
-                let u = drive.at_step(t as i64);
+                let u = offset_command(drive.at_step(t as i64), offset);
                 observer.drive_step(t, &observation, u);
                 if let Err(d) = robot.step(u) {
                     return Err(NoStart::DriveDiverged {

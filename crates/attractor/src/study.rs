@@ -13,7 +13,8 @@
 //! | `spectra` | the closed loops in `cases`, as given (one per distinct attractor of an earlier study, with a long `tail` for the ACF and power spectrum, Fig. 10) |
 //! | `sweep` | beyond the paper: for each value of `sweep_param` from `sweep_range[0]` by `sweep_step` (outer), from rest on each face in `faces` (inner), the body built with that value (a parameter-selected behaviour's map) |
 //!
-//! `overrides` (gravity, friction, stiffnesses) builds the body of every rest or drive start.
+//! `overrides` (gravity, friction, stiffnesses, a label offset) builds the body of every rest or
+//! drive start.
 //!
 //! Job `i` is candidate `i` of the study run; its result depends only on the subject and the
 //! job, so a study's results are the same however and wherever its jobs run.

@@ -203,6 +203,72 @@ fn overrides_build_the_body_of_rest_starts_only() {
 }
 
 #[test]
+fn a_label_offset_follows_its_segment_and_the_rest_starts_that_ask_for_it() {
+    let plan =
+        TrainingPlan::from_toml_str(include_str!("../../../tests/support/labelled.toml")).unwrap();
+    let config = config_with(plan.clone());
+    let genes = Phenotype::table2().to_genes();
+    let evaluation = PlanEvaluator::new().evaluate(&plan, &genes, &config, &mut ());
+    let subject =
+        Subject::train_plan("labelled", &genes, &config, &mut PlanEvaluator::new()).unwrap();
+    let same = |spec: ClosedLoopSpec| ClosedLoopSpec {
+        clipping: config.clipping,
+        ..spec
+    };
+    let mut scratch = ClosedLoopScratch::default();
+    let mut errors = |spec: ClosedLoopSpec| {
+        let r = run_closed_loop(&subject, &same(spec), &mut scratch).unwrap();
+        let among = r.among.expect("classified");
+        among
+            .classification
+            .errors
+            .iter()
+            .map(|e| e.error.to_bits())
+            .collect::<Vec<_>>()
+    };
+    let check = |k: usize| -> Vec<u64> {
+        let c = evaluation.checks[k].classification.as_ref().unwrap();
+        c.errors.iter().map(|e| e.error.to_bits()).collect()
+    };
+    // From B's segment end (s_B^I): the label comes with it, as in the plan's check.
+    assert_eq!(
+        errors(loop_from(InitialCondition::Segment { index: 1 })),
+        check(1)
+    );
+    assert_eq!(
+        errors(loop_from(InitialCondition::Trained {
+            target: TargetId::B
+        })),
+        check(1)
+    );
+    // From rest: labelled only when the study asks, like the plan's two rest checks.
+    let labelled = ClosedLoopSpec {
+        overrides: Overrides {
+            command_offset: Some([0.1, 0.1]),
+            ..Overrides::default()
+        },
+        ..loop_from(InitialCondition::Rest { face: 19 })
+    };
+    assert_eq!(errors(labelled.clone()), check(2));
+    assert_eq!(
+        errors(loop_from(InitialCondition::Rest { face: 19 })),
+        check(3)
+    );
+    assert_ne!(check(2), check(3), "the label changes the loop");
+    let out_of_range = ClosedLoopSpec {
+        overrides: Overrides {
+            command_offset: Some([0.0, -0.5]),
+            ..Overrides::default()
+        },
+        ..labelled
+    };
+    assert_eq!(
+        out_of_range.validate().unwrap_err().field,
+        "overrides.command_offset"
+    );
+}
+
+#[test]
 fn a_sweep_study_lists_values_then_faces() {
     let mut spec = StudySpec::new(StudyKind::Sweep);
     spec.faces = vec![1, 8];

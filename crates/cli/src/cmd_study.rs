@@ -50,6 +50,10 @@ pub struct StudyArgs {
     /// Ground friction coefficient of every rest or drive start (as --gravity).
     #[arg(long)]
     pub friction: Option<f64>,
+    /// A label offset `C1,C2` on both motor commands of every rest or drive start (a plan's
+    /// `command_offset`, docs/plans.md): `u = clip(W r) + c`.
+    #[arg(long, value_name = "C1,C2")]
+    pub command_offset: Option<String>,
     /// `sweep`: the parameter varied: `gravity`, `friction`, `k_pas` or `k_act`.
     #[arg(long, default_value = "gravity")]
     pub param: String,
@@ -331,6 +335,17 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     }
     spec.overrides.gravity = args.gravity;
     spec.overrides.friction = args.friction;
+    if let Some(c) = &args.command_offset {
+        let v: Vec<f64> = c
+            .split(',')
+            .map(|s| s.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| anyhow::anyhow!("--command-offset must be `C1,C2`, got `{c}`"))?;
+        let [c1, c2] = v.as_slice() else {
+            bail!("--command-offset must be `C1,C2`, got `{c}`");
+        };
+        spec.overrides.command_offset = Some([*c1, *c2]);
+    }
     if kind == StudyKind::Sweep {
         spec.sweep_param = match args.param.as_str() {
             "gravity" => SweepParam::Gravity,

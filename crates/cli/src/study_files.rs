@@ -131,10 +131,11 @@ pub fn write_study_files(
         |f: fn(&ClosedLoopResult) -> bool| rows.iter().any(|r| r.result.as_ref().is_some_and(f));
     let with_body = any(|r| !r.overrides.is_empty());
     let with_plan = any(|r| r.among.is_some());
+    let with_label = any(|r| r.overrides.command_offset.is_some());
     let extra = |on: bool, cells: usize| if on { ",".repeat(cells) } else { String::new() };
     writeln!(
         f,
-        "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps,k_pas,k_act{}{}",
+        "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps,k_pas,k_act{}{}{}",
         if with_body {
             ",body_k_pas,body_k_act,gravity,friction"
         } else {
@@ -145,18 +146,20 @@ pub fn write_study_files(
         } else {
             ""
         },
+        if with_label { ",command_offset" } else { "" },
     )?;
     for row in &rows {
         let Some(r) = &row.result else {
             // The job, 12 empty cells, the attractor `failed`, 15 empty cells.
             writeln!(
                 f,
-                "{}{}failed{}{}{}",
+                "{}{}failed{}{}{}{}",
                 row.job,
                 ",".repeat(13),
                 ",".repeat(15),
                 extra(with_body, 4),
-                extra(with_plan, 2)
+                extra(with_plan, 2),
+                extra(with_label, 1)
             )?;
             continue;
         };
@@ -243,6 +246,13 @@ pub fn write_study_files(
                     .collect::<Vec<_>>()
                     .join(";")
             }));
+        }
+        if with_label {
+            cells.push(
+                r.overrides
+                    .command_offset
+                    .map_or_else(String::new, |c| format!("{};{}", c[0], c[1])),
+            );
         }
         writeln!(f, "{}", cells.join(","))?;
     }

@@ -24,8 +24,15 @@
 //! A segment or check at rest starts at global step 0 with the robot built from the config's
 //! robot with its overrides (its resting state found anew); one after a segment continues that
 //! segment's end state, its time and its last reservoir sample (the first closed-loop command is
-//! `W r(T - 1)`, as in the paper). After a segment only the stiffnesses may change (on the live
-//! robot, as in the paper's post-learning sweeps); gravity and friction are inherited.
+//! `W r(T - 1)`, as in the paper). After a segment only the stiffnesses and the command offset may
+//! change (on the live robot, as in the paper's post-learning sweeps); gravity and friction are
+//! inherited.
+//!
+//! # Labels
+//!
+//! [`Overrides::command_offset`] is a label input: a constant added to the motor commands of a
+//! segment and of the checks that carry the same label, so the body itself tells the readout
+//! which behaviour is asked for (for example one offset on Earth, another on the Moon).
 
 mod format;
 mod genome;
@@ -34,8 +41,9 @@ mod parse;
 mod run;
 
 pub use format::{
-    LoopCheck, MAX_PLAN_STEPS, MAX_SEGMENTS, MAX_TARGETS, Overrides, PLAN_VERSION, PlanError,
-    PlanTarget, Start, TargetGenes, TrainSegment, TrainingPlan,
+    LoopCheck, MAX_COMMAND_OFFSET, MAX_PLAN_STEPS, MAX_SEGMENTS, MAX_TARGETS, Overrides,
+    PLAN_VERSION, PlanError, PlanTarget, Start, TargetGenes, TrainSegment, TrainingPlan,
+    offset_command,
 };
 pub use outcome::{
     CheckSummary, PairDifference, PlanEvaluation, PlanFailure, PlanObserver, PlanReadout,

@@ -1,11 +1,12 @@
 //! Training plans: the paper's plan gives `evaluate`'s bits; plans parse, round-trip and are
 //! refused with the field named; a K = 3 plan with rest starts, overrides and a check that
-//! expects nothing runs end to end.
+//! expects nothing runs end to end; a label offset reaches the motors and is inherited.
 
-use mfprc_reservoir::plan::{PlanEvaluator, PlanFailure, TrainingPlan};
+use mfprc_reservoir::plan::{PlanEvaluator, PlanFailure, PlanObserver, TrainingPlan};
 use mfprc_reservoir::{
     AttractorClass, ClassAmong, Clipping, EvalConfig, Phenotype, RECONSTRUCTION_ERROR_CAP, evaluate,
 };
+use mfprc_tensegrity::Observation;
 
 const STEPS: usize = 1200;
 
@@ -253,6 +254,80 @@ fn genes_that_do_not_fit_the_plan_are_recorded_failures() {
     assert_eq!(e.fitness, mfprc_reservoir::Fitness::WORST);
 }
 
+/// The test plan with a label input (B's segment and checks carry `command_offset`).
+const LABELLED: &str = include_str!("../../../tests/support/labelled.toml");
+
+/// Every motor command of training segment 1 and of checks 1 and 2.
+#[derive(Default)]
+struct Commands {
+    segment: Vec<(u64, [f64; 2])>,
+    check_outputs: Vec<(usize, [f64; 2], [f64; 2])>,
+}
+
+impl PlanObserver for Commands {
+    fn segment_step(&mut self, segment: usize, step: u64, _: &Observation, u: [f64; 2]) {
+        if segment == 1 {
+            self.segment.push((step, u));
+        }
+    }
+    fn check_step(&mut self, check: usize, _: u64, _: &Observation, y: [f64; 2], u: [f64; 2]) {
+        self.check_outputs.push((check, y, u));
+    }
+}
+
+#[test]
+fn a_label_offset_reaches_the_motors_and_is_inherited() {
+    let plan = TrainingPlan::from_toml_str(LABELLED).unwrap();
+    assert_eq!(
+        TrainingPlan::from_toml_str(&plan.to_toml_string()).unwrap(),
+        plan
+    );
+    assert_eq!(plan.segment_command_offset(0), None);
+    assert_eq!(plan.segment_command_offset(1), Some([0.1, 0.1]));
+    assert_eq!(
+        plan.inherited_command_offset(&plan.closed_loop[1].start),
+        Some([0.1, 0.1]),
+        "the check after B inherits B's label"
+    );
+    let config = EvalConfig {
+        clipping: Clipping::Off,
+        ..EvalConfig::quick(400)
+    };
+    let genes = Phenotype::table2().to_genes();
+    let mut seen = Commands::default();
+    let e = PlanEvaluator::new().evaluate(&plan, &genes, &config, &mut seen);
+    assert!(e.failures.is_empty(), "{:?}", e.failures);
+    // Training: u = d_B(t) + c.
+    let targets = plan.targets_for(&genes, &config.bounds).unwrap();
+    assert_eq!(seen.segment.len(), 400);
+    for (t, u) in &seen.segment {
+        let d = targets[1].at_step(*t as i64);
+        assert_eq!(u, &[d[0] + 0.1, d[1] + 0.1], "step {t}");
+    }
+    // Closed loops: u = y + c where labelled (B, B-rest), u = y elsewhere (A, rest).
+    for (check, y, u) in &seen.check_outputs {
+        let want = match check {
+            1 | 2 => [y[0] + 0.1, y[1] + 0.1],
+            _ => *y,
+        };
+        assert_eq!(u, &want, "check {check}");
+    }
+    // The label changes B's data and so the readout and every loop; an unlabelled twin
+    // differs, and a zero label is no label at all (the same bits).
+    let unlabelled = |c: Option<[f64; 2]>| {
+        let mut p = plan.clone();
+        p.train[1].overrides.command_offset = c;
+        p.closed_loop[2].overrides.command_offset = c;
+        PlanEvaluator::new().evaluate(&p, &genes, &config, &mut ())
+    };
+    let none = unlabelled(None);
+    assert_ne!(none.fitness.to_array(), e.fitness.to_array());
+    assert_eq!(
+        none.readout.as_ref().map(|r| r.readout.clone()),
+        unlabelled(Some([0.0, 0.0])).readout.map(|r| r.readout)
+    );
+}
+
 /// (plan text, the field its error must name, a word of the reason).
 const MALFORMED: &[(&str, &str, &str)] = &[
     ("version = 1\n[[targets]\n", "plan", "TOML"),
@@ -423,6 +498,21 @@ const MALFORMED: &[(&str, &str, &str)] = &[
     ),
     ("version = 1\ntargets = 3\n", "targets", "array of tables"),
     (
+        "version = 1\n[[targets]]\nname = \"A\"\n[[train]]\nname = \"s\"\ntarget = \"A\"\ncommand_offset = [0.5, 0]\n[[closed_loop]]\nname = \"c\"\nexpect = \"A\"\n",
+        "train[0].command_offset",
+        "within -0.4..=0.4",
+    ),
+    (
+        "version = 1\n[[targets]]\nname = \"A\"\n[[train]]\nname = \"s\"\ntarget = \"A\"\n[[closed_loop]]\nname = \"c\"\nexpect = \"A\"\ncommand_offset = [nan, 0]\n",
+        "closed_loop[0].command_offset",
+        "finite",
+    ),
+    (
+        "version = 1\n[[targets]]\nname = \"A\"\n[[train]]\nname = \"s\"\ntarget = \"A\"\ncommand_offset = 0.1\n[[closed_loop]]\nname = \"c\"\nexpect = \"A\"\n",
+        "train[0].command_offset",
+        "two numbers",
+    ),
+    (
         "version = 1\n[[targets]]\nname = \"A\"\n[[train]]\nname = \"s\"\ntarget = \"A\"\nsteps = 9000000\n[[train]]\nname = \"t\"\ntarget = \"A\"\nsteps = 9000000\n[[train]]\nname = \"u\"\ntarget = \"A\"\nsteps = 9000000\n[[train]]\nname = \"v\"\ntarget = \"A\"\nsteps = 9000000\n[[train]]\nname = \"w\"\ntarget = \"A\"\nsteps = 9000000\n[[train]]\nname = \"x\"\ntarget = \"A\"\nsteps = 9000000\n[[closed_loop]]\nname = \"c\"\nexpect = \"A\"\n",
         "plan",
         "control steps in all",
@@ -522,6 +612,8 @@ const PIECES: &[&str] = &[
     "k_pas = 400\n",
     "gravity = 1.62\n",
     "friction = nan\n",
+    "command_offset = [0.1, -0.1]\n",
+    "command_offset = [9, 0]\n",
     "[[closed_loop]]\nname = \"c\"\nafter = \"s\"\nexpect = \"A\"\n",
     "[[closed_loop]]\nname = \"d\"\nface = 2\n",
     "expect = \"B\"\n",

@@ -105,8 +105,9 @@ pub enum Start {
 }
 
 /// Body and environment values of a segment or check that differ from the config's robot.
-/// At rest they build the robot; after a segment only the stiffnesses can change (on the live
-/// robot, as the paper's post-learning sweeps do), and gravity and friction are inherited.
+/// At rest they build the robot; after a segment only the stiffnesses and the command offset
+/// can change (on the live robot, as the paper's post-learning sweeps do), and gravity and
+/// friction are inherited.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Overrides {
@@ -122,6 +123,27 @@ pub struct Overrides {
     /// Ground friction coefficient.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<f64>,
+    /// A constant added to both motor commands, `u(t) = d(t) + c` while a segment trains and
+    /// `u(t) = clip(W r(t - 1)) + c` in a closed loop, while the readout still learns and
+    /// outputs `d`: the parameter-aware input channel of the paper's Sec. 5.3, its label
+    /// carried by the two actuators' rest lengths `L (u_i + c_i)` instead of a third actuator.
+    /// None adds nothing (not even 0.0, so the bits stay). A segment or check continuing
+    /// another inherits its offset unless it sets one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command_offset: Option<[f64; 2]>,
+}
+
+/// The largest `|c_i|` of a command offset: the motor commands of the phenotype bounds stay
+/// in (0, 2) with it (offsets `b` in 0.4..1.0, amplitudes up to 0.5).
+pub const MAX_COMMAND_OFFSET: f64 = 0.4;
+
+/// `u` with the label offset `c` added (module docs of [`Overrides::command_offset`]); none
+/// leaves `u` untouched.
+pub fn offset_command(u: [f64; 2], c: Option<[f64; 2]>) -> [f64; 2] {
+    match c {
+        Some(c) => [u[0] + c[0], u[1] + c[1]],
+        None => u,
+    }
 }
 
 impl Overrides {
@@ -165,6 +187,18 @@ impl Overrides {
                     ));
                 }
             }
+        }
+        if let Some(c) = self.command_offset
+            && !c.iter().all(|x| x.abs() <= MAX_COMMAND_OFFSET)
+        {
+            return Err(PlanError::new(
+                format!("{at}.command_offset"),
+                format!(
+                    "must be two finite numbers within -{MAX_COMMAND_OFFSET}..={MAX_COMMAND_OFFSET}, \
+                     got [{}, {}]",
+                    c[0], c[1]
+                ),
+            ));
         }
         Ok(())
     }
@@ -285,6 +319,27 @@ impl TrainingPlan {
     /// Position of the training segment called `name`.
     pub fn segment_index(&self, name: &str) -> Option<usize> {
         self.train.iter().position(|s| s.name == name)
+    }
+
+    /// The command offset training segment `index` runs with: its own, or the one of the
+    /// segment it continues (module docs of [`Overrides::command_offset`]).
+    pub fn segment_command_offset(&self, index: usize) -> Option<[f64; 2]> {
+        let segment = &self.train[index];
+        segment
+            .overrides
+            .command_offset
+            .or_else(|| self.inherited_command_offset(&segment.start))
+    }
+
+    /// The command offset a start after a segment inherits (none at rest).
+    pub fn inherited_command_offset(&self, start: &Start) -> Option<[f64; 2]> {
+        match start {
+            Start::Rest { .. } => None,
+            // Validated plans only continue earlier segments, so this ends.
+            Start::After { segment } => self
+                .segment_index(segment)
+                .and_then(|k| self.segment_command_offset(k)),
+        }
     }
 
     /// The first training segment of each target (what F1 and F2 measure), in target order.

@@ -150,6 +150,7 @@ impl<'a> Fields<'a> {
             k_act: self.number("k_act")?,
             gravity: self.number("gravity")?,
             friction: self.number("friction")?,
+            command_offset: self.pair("command_offset")?,
         })
     }
 }
@@ -166,7 +167,7 @@ fn describe(v: &toml::Value) -> String {
     }
 }
 
-const OVERRIDE_KEYS: [&str; 4] = ["k_pas", "k_act", "gravity", "friction"];
+const OVERRIDE_KEYS: [&str; 5] = ["k_pas", "k_act", "gravity", "friction", "command_offset"];
 
 impl TrainingPlan {
     /// Parses and validates a plan from TOML (the format of `plans/*.toml`).
@@ -285,6 +286,9 @@ impl TrainingPlan {
                 if let Some(x) = value {
                     let _ = writeln!(out, "{key} = {x:?}");
                 }
+            }
+            if let Some(c) = o.command_offset {
+                let _ = writeln!(out, "command_offset = [{:?}, {:?}]", c[0], c[1]);
             }
         };
         for t in &self.targets {

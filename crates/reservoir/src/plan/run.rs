@@ -8,7 +8,7 @@
 //! in `tests/plan.rs`), while a check restores its start from a snapshot (which continues bit
 //! for bit) instead of moving the segment's robot.
 
-use super::format::{Overrides, Start, TrainingPlan};
+use super::format::{Overrides, Start, TrainingPlan, offset_command};
 use super::outcome::{
     CheckSummary, PairDifference, PlanEvaluation, PlanFailure, PlanObserver, PlanReadout,
     SegmentSummary,
@@ -219,6 +219,7 @@ impl PlanEvaluator {
                 })?;
             let physics_before = robot.physics_steps();
             let target = &targets[plan.target_index(&segment.target).expect("validated")];
+            let offset = plan.segment_command_offset(i);
             let steps = segment.steps.unwrap_or(config.open_loop_steps);
             let mut record = SegmentRecord {
                 r: Vec::with_capacity(steps),
@@ -227,7 +228,7 @@ impl PlanEvaluator {
             let mut touch = Vec::with_capacity(window.min(steps));
             let mut spin: f64 = 0.0;
             for t in first_step..first_step + steps as u64 {
-                let u = target.at_step(t as i64);
+                let u = offset_command(target.at_step(t as i64), offset);
                 robot.observe(&mut observation);
                 record.r.push(observation.measurement.0);
                 record.com.push(observation.com);
@@ -624,6 +625,10 @@ impl PlanEvaluator {
                 name: format!("closed loop {}", check.name),
                 message,
             })?;
+        let offset = check
+            .overrides
+            .command_offset
+            .or_else(|| plan.inherited_command_offset(&check.start));
         let physics_before = robot.physics_steps();
         let mut observation = Observation::default();
         let mut previous: [f64; RESERVOIR_DIM] = match last {
@@ -657,8 +662,9 @@ impl PlanEvaluator {
                 ));
                 break;
             }
-            let u = clipped_command(y, clip);
-            run.clipped_steps += usize::from(u != y);
+            let clipped = clipped_command(y, clip);
+            run.clipped_steps += usize::from(clipped != y);
+            let u = offset_command(clipped, offset);
             robot.observe(&mut observation);
             run.y.push(y);
             run.com.push(observation.com);
