@@ -262,7 +262,15 @@ async fn a_plan_subject_is_studied_alike_embedded_and_on_two_workers() {
     let kinds: [(&[&str], usize, &str); 6] = [
         (&["persistence"], 3, "persistence_outputs"),
         (
-            &["faces", "--faces", "1,8", "--gravity", "1.62"],
+            &[
+                "faces",
+                "--faces",
+                "1,8",
+                "--gravity",
+                "1.62",
+                "--command-offset",
+                "0.1,-0.1",
+            ],
             2,
             "attractors",
         ),
@@ -330,9 +338,10 @@ async fn a_plan_subject_is_studied_alike_embedded_and_on_two_workers() {
     let csv = study_csv(&scratch.path("persistence-embedded"));
     assert_eq!(column(&csv, "initial"), ["segment"; 3]);
     assert_eq!(column(&csv, "target"), ["0", "1", "2"]);
-    // The Moon's faces and the sweep's values are in their rows.
+    // The Moon's faces with their label, and the sweep's values, are in their rows.
     let csv = study_csv(&scratch.path("faces-embedded"));
     assert_eq!(column(&csv, "gravity"), ["1.62"; 2]);
+    assert_eq!(column(&csv, "command_offset"), ["0.1;-0.1"; 2]);
     let csv = study_csv(&scratch.path("sweep-embedded"));
     assert_eq!(column(&csv, "gravity"), ["1.62", "1.62", "9.81", "9.81"]);
     assert_eq!(column(&csv, "face"), ["1", "8", "1", "8"]);
@@ -399,6 +408,14 @@ async fn a_plan_subject_is_studied_alike_embedded_and_on_two_workers() {
             "--plan do not apply",
         ),
         (vec!["sweep", "--param", "mass"], "--param must be"),
+        (
+            vec!["faces", "--command-offset", "0.5,0"],
+            "study.overrides.command_offset",
+        ),
+        (
+            vec!["faces", "--command-offset", "up"],
+            "--command-offset must be `C1,C2`",
+        ),
         (
             vec!["faces", "--range", "1,2,1"],
             "--param and --range are for `sweep`",
