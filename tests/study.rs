@@ -33,22 +33,29 @@ fn study(args: &[&str]) -> std::process::Output {
     output
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn basin_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
-    let scratch = Scratch::new("basin");
-    let basin = ["basin", "--grid", "4", "--drive-steps", "500"];
+/// Runs the study `kind` embedded, then on a coordinator with two workers, one SIGKILLed once
+/// two jobs are in; asserts the two `study.csv` (and each of `also`) have the same bytes.
+/// Returns the scratch, the coordinator, the cluster run's id and the embedded `study.csv`.
+async fn killed_worker_matches_embedded(
+    name: &str,
+    kind: &[&str],
+    rows: usize,
+    figures: &[&str],
+    also: &[&str],
+) -> (Scratch, CoordinatorProc, u64, Vec<u8>) {
+    let scratch = Scratch::new(name);
     let embedded = scratch.path("embedded");
-    let mut args: Vec<&str> = basin.to_vec();
+    let mut args: Vec<&str> = kind.to_vec();
     args.extend(SHORT);
     args.extend(["--workers", "2", "--out", embedded.to_str().unwrap()]);
     study(&args);
     let expected = std::fs::read(embedded.join("study.csv")).unwrap();
     assert_eq!(
         String::from_utf8_lossy(&expected).lines().count(),
-        17,
-        "a header and 16 grid points"
+        rows + 1,
+        "a header and a row per job"
     );
-    for figure in ["basin.png", "basin.svg"] {
+    for figure in figures {
         assert!(embedded.join(figure).is_file(), "{figure} written");
     }
 
@@ -66,7 +73,7 @@ async fn basin_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
     let mut victim = start_worker(&scratch, &c.addr, None, 1, "victim");
     let _survivor = start_worker(&scratch, &c.addr, None, 1, "survivor");
     let cluster = scratch.path("cluster");
-    let mut args: Vec<&str> = basin.to_vec();
+    let mut args: Vec<&str> = kind.to_vec();
     args.extend(SHORT);
     args.extend(["--coordinator", &c.addr, "--out", cluster.to_str().unwrap()]);
     let mut child = Command::new(MFPRC)
@@ -105,13 +112,26 @@ async fn basin_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
     assert_eq!(end.state, mfprc_runs::RunState::Finished);
     let status = child.wait().unwrap();
     assert!(status.success(), "mfprc study --coordinator failed");
-    let got = std::fs::read(cluster.join("study.csv")).unwrap();
-    assert_eq!(
-        String::from_utf8_lossy(&got),
-        String::from_utf8_lossy(&expected),
-        "cluster and embedded study.csv differ"
-    );
+    for file in std::iter::once(&"study.csv").chain(also) {
+        assert_eq!(
+            String::from_utf8_lossy(&std::fs::read(cluster.join(file)).unwrap()),
+            String::from_utf8_lossy(&std::fs::read(embedded.join(file)).unwrap()),
+            "cluster and embedded {file} differ"
+        );
+    }
+    (scratch, c, run_id, expected)
+}
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn basin_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
+    let (scratch, c, run_id, expected) = killed_worker_matches_embedded(
+        "basin",
+        &["basin", "--grid", "4", "--drive-steps", "500"],
+        16,
+        &["basin.png", "basin.svg"],
+        &[],
+    )
+    .await;
     // `mfprc export` of the study run writes the same CSV.
     let exported = scratch.path("exported");
     let output = Command::new(MFPRC)
@@ -132,6 +152,68 @@ async fn basin_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
         String::from_utf8_lossy(&output.stderr)
     );
     assert_eq!(std::fs::read(exported.join("study.csv")).unwrap(), expected);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn stability_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
+    let (scratch, _c, _run_id, expected) = killed_worker_matches_embedded(
+        "stability",
+        &[
+            "stability",
+            "--samples",
+            "12",
+            "--drive-steps",
+            "300",
+            "--faces",
+            "1,8,19",
+            "--early-stop",
+        ],
+        12,
+        &["stability.png", "stability.svg"],
+        &["stability.csv", "convergence.csv"],
+    )
+    .await;
+    // Every sample is a drive from one of the study's faces, and the fractions add up.
+    let table = |text: &str| -> Vec<Vec<String>> {
+        text.lines()
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    };
+    let rows = table(&String::from_utf8_lossy(&expected));
+    let header = &rows[0];
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    for row in &rows[1..] {
+        assert_eq!(row[col("initial")], "drive");
+        assert!(
+            ["1", "8", "19"].contains(&row[col("face")].as_str()),
+            "{row:?}"
+        );
+    }
+    let fractions = std::fs::read_to_string(scratch.path("embedded/stability.csv")).unwrap();
+    let fractions = table(&fractions);
+    assert_eq!(
+        fractions[0],
+        [
+            "samples",
+            "attractor",
+            "count",
+            "fraction",
+            "ci_low",
+            "ci_high"
+        ]
+    );
+    let counted: usize = fractions[1..]
+        .iter()
+        .map(|r| r[2].parse::<usize>().unwrap())
+        .sum();
+    assert_eq!(counted, 12);
+    for r in &fractions[1..] {
+        let [f, lo, hi] = [3, 4, 5].map(|i| r[i].parse::<f64>().unwrap());
+        assert!(
+            lo <= f && f <= hi && (0.0..=1.0).contains(&lo) && hi <= 1.0,
+            "{r:?}"
+        );
+    }
 }
 
 #[test]
@@ -236,6 +318,9 @@ fn bad_study_flags_are_clear_errors() {
         ),
         (vec!["faces", "--examples", "380"], "--examples"),
         (vec!["touch", "--early-stop"], "--early-stop"),
+        (vec!["stability", "--samples", "0"], "study.samples"),
+        (vec!["stability", "--drive-face", "3"], "study.drive_face"),
+        (vec!["faces", "--samples", "50"], "--samples and --seed"),
         (
             vec!["persistence", "--subject", "no-such-file.json"],
             "no-such-file.json",

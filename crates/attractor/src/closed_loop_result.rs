@@ -235,3 +235,37 @@ impl ClosedLoopResult {
         ]
     }
 }
+
+/// The attractor a result converged to, as a label for grouping: `A` and `B` for the trained
+/// attractors (for a plan's subject, the name of the target among its K), otherwise the class
+/// with the final bottom face (`periodic@16`), since the paper finds one attractor per bottom
+/// face; `diverged` and `unclassified` for the rest.
+pub fn attractor_label(result: &ClosedLoopResult) -> String {
+    if result.diverged.is_some() {
+        return "diverged".into();
+    }
+    let face = result
+        .final_bottom_face
+        .map_or_else(|| "none".to_string(), |f| f.to_string());
+    if result.steps == 0 {
+        return format!("open_loop@{face}");
+    }
+    if let Some(among) = &result.among {
+        return match (&among.target, among.classification.class) {
+            (Some(name), _) => name.clone(),
+            (None, ClassAmong::FixedPoint) => format!("fixed_point@{face}"),
+            (None, ClassAmong::Periodic) => format!("periodic@{face}"),
+            (None, _) => format!("other@{face}"),
+        };
+    }
+    let Some(c) = &result.classification else {
+        return "unclassified".into();
+    };
+    match c.class {
+        AttractorClass::A => "A".into(),
+        AttractorClass::B => "B".into(),
+        AttractorClass::FixedPoint => format!("fixed_point@{face}"),
+        AttractorClass::Periodic => format!("periodic@{face}"),
+        AttractorClass::Other => format!("other@{face}"),
+    }
+}

@@ -17,6 +17,7 @@ pub mod observer;
 pub mod spectra;
 pub mod study;
 pub mod study_plan;
+pub mod study_stability;
 pub mod study_sweep;
 pub mod study_zoom;
 pub mod subject;
@@ -27,18 +28,22 @@ pub use closed_loop::{
     run_closed_loop_retrained, run_closed_loop_shadowed,
 };
 pub use closed_loop_result::{
-    ClosedLoopDivergence, ClosedLoopResult, PlanClass, TouchWindow, TracePoint, class_code,
-    target_class_code,
+    ClosedLoopDivergence, ClosedLoopResult, PlanClass, TouchWindow, TracePoint, attractor_label,
+    class_code, target_class_code,
 };
 pub use closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, InitialCondition, Push, Stiffness};
 pub use drive::drive_signal;
 pub use early_stop::{EarlyStop, EarlyStopRecord, IdentifiedKind};
 pub use observer::ClosedLoopObserver;
 pub use spectra::{OutputSpectra, output_spectra};
-pub use study::{StudyError, StudyKind, StudySpec, attractor_label};
+pub use study::{StudyError, StudyKind, StudySpec};
 pub use study_plan::{
     SECONDS_PER_STEP, SECONDS_PER_TRAINING_STEP, SpectraPlanError, SpectraStudy, StudyCost,
     early_stop_fraction, evaluation_seconds, label_order, plan_evaluation_seconds, spectra_study,
+};
+pub use study_stability::{
+    BasinFraction, MAX_STABILITY_SAMPLES, StabilityDraw, Z95, basin_fractions, stability_prefixes,
+    wilson_interval,
 };
 pub use study_sweep::SweepParam;
 pub use study_zoom::zoom_box;

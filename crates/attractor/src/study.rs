@@ -12,6 +12,7 @@
 //! | `touch` | the open-loop drives of `basin` alone (no closed loop), each reporting its `touch_windows` (Fig. 12) |
 //! | `spectra` | the closed loops in `cases`, as given (one per distinct attractor of an earlier study, with a long `tail` for the ACF and power spectrum, Fig. 10) |
 //! | `sweep` | beyond the paper: for each value of `sweep_param` from `sweep_range[0]` by `sweep_step` (outer), from rest on each face in `faces` (inner), the body built with that value (a parameter-selected behaviour's map) |
+//! | `stability` | beyond the paper: `samples` drives by `u_{p,q}` of `drive_steps` from rest, `(p, q)` and face drawn with `seed` (`crate::study_stability`), each then a closed loop |
 //!
 //! `overrides` (gravity, friction, stiffnesses, a label offset) builds the body of every rest or
 //! drive start.
@@ -20,10 +21,9 @@
 //! job, so a study's results are the same however and wherever its jobs run.
 
 use mfprc_reservoir::plan::{MAX_SEGMENTS, Overrides};
-use mfprc_reservoir::{AttractorClass, ClassAmong, Clipping, MAX_STEPS, TargetId};
+use mfprc_reservoir::{Clipping, MAX_STEPS, TargetId};
 use serde::{Deserialize, Serialize};
 
-use crate::closed_loop_result::ClosedLoopResult;
 use crate::closed_loop_spec::{
     ClosedLoopSpec, InitialCondition, Push, Stiffness, validate_clipping, validate_face,
     validate_stiffness,
@@ -64,11 +64,13 @@ pub enum StudyKind {
     Spectra,
     /// Rest on each face over a range of one body or environment parameter.
     Sweep,
+    /// Random drives from random faces: basin fractions with confidence intervals.
+    Stability,
 }
 
 impl StudyKind {
     /// Every kind, in the order the command line lists them.
-    pub const ALL: [StudyKind; 10] = [
+    pub const ALL: [StudyKind; 11] = [
         StudyKind::Persistence,
         StudyKind::Faces,
         StudyKind::Basin,
@@ -79,6 +81,7 @@ impl StudyKind {
         StudyKind::Touch,
         StudyKind::Spectra,
         StudyKind::Sweep,
+        StudyKind::Stability,
     ];
 
     /// What the kind does, in one line, with the paper's figure (`mfprc study --help`).
@@ -110,6 +113,9 @@ impl StudyKind {
             StudyKind::Sweep => {
                 "Beyond the paper: from rest on each face over a range of gravity, friction or a stiffness, the body built at each value (parameter-selected behaviours)"
             }
+            StudyKind::Stability => {
+                "Beyond the paper: basin stability, each attractor's fraction of random drives u_{p,q} from random faces with a 95 % interval"
+            }
         }
     }
 
@@ -134,6 +140,7 @@ impl StudyKind {
             StudyKind::Touch => "touch",
             StudyKind::Spectra => "spectra",
             StudyKind::Sweep => "sweep",
+            StudyKind::Stability => "stability",
         }
     }
 }
@@ -203,6 +210,12 @@ pub struct StudySpec {
     pub sweep_range: [f64; 2],
     /// `sweep`: the step (0.5).
     pub sweep_step: f64,
+    /// `stability`: the samples drawn (100; `crate::study_stability`).
+    #[serde(skip_serializing_if = "is_default_samples")]
+    pub samples: usize,
+    /// `stability`: the sampler's seed (1).
+    #[serde(skip_serializing_if = "is_default_seed")]
+    pub seed: u64,
     /// Early attractor identification for every closed loop (`crate::early_stop`); None (the
     /// default): every loop runs its full length, bit for bit as without the field.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -239,9 +252,22 @@ impl Default for StudySpec {
             sweep_param: SweepParam::Gravity,
             sweep_range: [1.62, 9.81],
             sweep_step: 0.5,
+            samples: DEFAULT_SAMPLES,
+            seed: DEFAULT_SEED,
             early_stop: None,
         }
     }
+}
+
+const DEFAULT_SAMPLES: usize = 100;
+const DEFAULT_SEED: u64 = 1;
+
+fn is_default_samples(n: &usize) -> bool {
+    *n == DEFAULT_SAMPLES
+}
+
+fn is_default_seed(n: &u64) -> bool {
+    *n == DEFAULT_SEED
 }
 
 /// A study spec that cannot be used; `field` is dotted from the `study` table.
@@ -254,7 +280,7 @@ pub struct StudyError {
     pub reason: String,
 }
 
-fn bad(field: &str, reason: impl Into<String>) -> StudyError {
+pub(crate) fn bad(field: &str, reason: impl Into<String>) -> StudyError {
     StudyError {
         field: format!("study.{field}"),
         reason: reason.into(),
@@ -314,12 +340,16 @@ impl StudySpec {
                 })?;
             if !matches!(
                 self.kind,
-                StudyKind::Faces | StudyKind::Basin | StudyKind::Touch | StudyKind::Sweep
+                StudyKind::Faces
+                    | StudyKind::Basin
+                    | StudyKind::Touch
+                    | StudyKind::Sweep
+                    | StudyKind::Stability
             ) {
                 return Err(bad(
                     "overrides",
                     "build the body of rest and drive starts (`faces`, `basin`, `touch`, \
-                     `sweep`); this study starts from trained states",
+                     `sweep`, `stability`); this study starts from trained states",
                 ));
             }
         }
@@ -356,31 +386,10 @@ impl StudySpec {
                 if self.kind == StudyKind::Sweep {
                     self.validate_sweep()?;
                 }
-                if self.faces.is_empty() {
-                    return Err(bad("faces", "must name at least one face"));
-                }
-                for (i, &f) in self.faces.iter().enumerate() {
-                    validate_face("", f).map_err(|e| bad(&format!("faces[{i}]"), e.reason))?;
-                }
-                let mut sorted = self.faces.clone();
-                sorted.sort_unstable();
-                sorted.dedup();
-                if sorted.len() != self.faces.len() {
-                    return Err(bad("faces", "names a face twice"));
-                }
+                self.validate_faces()?;
             }
             StudyKind::Basin | StudyKind::Touch => {
-                for (name, r) in [("p", self.p), ("q", self.q)] {
-                    if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
-                        return Err(bad(
-                            name,
-                            format!("needs finite low < high, got {}..{}", r[0], r[1]),
-                        ));
-                    }
-                    if r[0] < -10.0 || r[1] > 10.0 {
-                        return Err(bad(name, "must lie in [-10, 10]"));
-                    }
-                }
+                self.validate_drive()?;
                 if !(1..=MAX_GRID).contains(&self.grid) {
                     return Err(bad(
                         "grid",
@@ -390,13 +399,8 @@ impl StudySpec {
                 if let Some(f) = self.drive_face {
                     validate_face("", f).map_err(|e| bad("drive_face", e.reason))?;
                 }
-                if !(1..=MAX_STEPS).contains(&self.drive_steps) {
-                    return Err(bad(
-                        "drive_steps",
-                        format!("must be in 1..={MAX_STEPS}, got {}", self.drive_steps),
-                    ));
-                }
             }
+            StudyKind::Stability => self.validate_stability()?,
             StudyKind::Switch => {
                 if self.pushes.is_empty() {
                     return Err(bad("pushes", "must hold at least one push"));
@@ -608,6 +612,45 @@ impl StudySpec {
         }
     }
 
+    /// `faces`: at least one, each a face label, none twice.
+    pub(crate) fn validate_faces(&self) -> Result<(), StudyError> {
+        if self.faces.is_empty() {
+            return Err(bad("faces", "must name at least one face"));
+        }
+        for (i, &f) in self.faces.iter().enumerate() {
+            validate_face("", f).map_err(|e| bad(&format!("faces[{i}]"), e.reason))?;
+        }
+        let mut sorted = self.faces.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        if sorted.len() != self.faces.len() {
+            return Err(bad("faces", "names a face twice"));
+        }
+        Ok(())
+    }
+
+    /// The drives' `p` and `q` ranges and length.
+    pub(crate) fn validate_drive(&self) -> Result<(), StudyError> {
+        for (name, r) in [("p", self.p), ("q", self.q)] {
+            if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
+                return Err(bad(
+                    name,
+                    format!("needs finite low < high, got {}..{}", r[0], r[1]),
+                ));
+            }
+            if r[0] < -10.0 || r[1] > 10.0 {
+                return Err(bad(name, "must lie in [-10, 10]"));
+            }
+        }
+        if !(1..=MAX_STEPS).contains(&self.drive_steps) {
+            return Err(bad(
+                "drive_steps",
+                format!("must be in 1..={MAX_STEPS}, got {}", self.drive_steps),
+            ));
+        }
+        Ok(())
+    }
+
     /// The jobs, in candidate order (module docs); `default_face` is the subject's resting
     /// face, used by `basin` without `drive_face`.
     pub fn jobs(&self, default_face: u8) -> Vec<ClosedLoopSpec> {
@@ -675,6 +718,12 @@ impl StudySpec {
                 })
                 .collect(),
             StudyKind::Spectra => self.cases.clone(),
+            StudyKind::Stability => (0..self.samples)
+                .map(|i| {
+                    let d = self.stability_draw(i);
+                    self.drive_job(d.p, d.q, d.face)
+                })
+                .collect(),
         }
     }
 
@@ -687,6 +736,7 @@ impl StudySpec {
             StudyKind::Faces => self.faces.len(),
             StudyKind::Basin | StudyKind::Touch => self.grid * self.grid,
             StudyKind::Spectra => self.cases.len(),
+            StudyKind::Stability => self.samples,
             StudyKind::Stiffness | StudyKind::Region => 2 * self.grid * self.grid,
             StudyKind::Bifurcation => 2 * self.bifurcation_values().len(),
         }
@@ -706,40 +756,6 @@ fn steps_from(range: [f64; 2], step: f64) -> Vec<f64> {
         .map(|i| lo + i as f64 * step)
         .filter(|&k| k <= hi + step * 1e-9)
         .collect()
-}
-
-/// The attractor a result converged to, as a label for grouping: `A` and `B` for the trained
-/// attractors (for a plan's subject, the name of the target among its K), otherwise the class
-/// with the final bottom face (`periodic@16`), since the paper finds one attractor per bottom
-/// face; `diverged` and `unclassified` for the rest.
-pub fn attractor_label(result: &ClosedLoopResult) -> String {
-    if result.diverged.is_some() {
-        return "diverged".into();
-    }
-    let face = result
-        .final_bottom_face
-        .map_or_else(|| "none".to_string(), |f| f.to_string());
-    if result.steps == 0 {
-        return format!("open_loop@{face}");
-    }
-    if let Some(among) = &result.among {
-        return match (&among.target, among.classification.class) {
-            (Some(name), _) => name.clone(),
-            (None, ClassAmong::FixedPoint) => format!("fixed_point@{face}"),
-            (None, ClassAmong::Periodic) => format!("periodic@{face}"),
-            (None, _) => format!("other@{face}"),
-        };
-    }
-    let Some(c) = &result.classification else {
-        return "unclassified".into();
-    };
-    match c.class {
-        AttractorClass::A => "A".into(),
-        AttractorClass::B => "B".into(),
-        AttractorClass::FixedPoint => format!("fixed_point@{face}"),
-        AttractorClass::Periodic => format!("periodic@{face}"),
-        AttractorClass::Other => format!("other@{face}"),
-    }
 }
 
 #[cfg(test)]

@@ -32,7 +32,8 @@ pub fn early_stop_fraction(kind: StudyKind) -> f64 {
     match kind {
         // `sweep` jobs are rest starts like `faces`' (its own fraction is not measured).
         StudyKind::Faces | StudyKind::Sweep => 0.54,
-        StudyKind::Basin => 0.60,
+        // `stability` jobs are drives like `basin`'s (its own fraction is not measured).
+        StudyKind::Basin | StudyKind::Stability => 0.60,
         StudyKind::Stiffness => 0.63,
         StudyKind::Region => 0.57,
         StudyKind::Bifurcation => 0.66,

@@ -30,8 +30,9 @@ pub enum Command {
     /// Evolve target signals with NSGA-II in one process (embedded coordinator and workers).
     Evolve(cmd_evolve::EvolveArgs),
     /// Attractor and body-parameter studies of a trained system (persistence, faces, basin,
-    /// switch, stiffness, bifurcation, region, touch, spectra), embedded or on a coordinator.
-    Study(cmd_study::StudyArgs),
+    /// switch, stiffness, bifurcation, region, touch, spectra, sweep, stability), embedded or
+    /// on a coordinator.
+    Study(Box<cmd_study::StudyArgs>),
     /// Submit a run spec to a coordinator.
     Submit(cmd_client::SubmitArgs),
     /// Follow a run on a coordinator: a progress bar per generation, best/mean and hypervolume.
@@ -62,7 +63,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Reproduce(args) => cmd_reproduce::run(args),
         Command::Optimize(args) => cmd_optimize::run(args),
         Command::Evolve(args) => cmd_evolve::run(args),
-        Command::Study(args) => cmd_study::run(args),
+        Command::Study(args) => cmd_study::run(*args),
         Command::Submit(args) => cmd_client::run_submit(args),
         Command::Watch(args) => cmd_client::run_watch(args),
         Command::Runs(args) => cmd_client::run_runs(args),

@@ -1,4 +1,4 @@
-//! `mfprc study persistence|faces|basin|switch|stiffness|bifurcation|region|touch|spectra|sweep`:
+//! `mfprc study persistence|faces|basin|switch|stiffness|bifurcation|region|touch|spectra|sweep|stability`:
 //! the paper's attractor and body-parameter studies of a trained system as study runs, embedded (a coordinator and in-process workers, like `mfprc evolve`)
 //! or on a cluster (`--coordinator`). Writes the subject, a CSV per study level with only
 //! deterministic columns (so 1 worker, N workers and embedded give the same bytes), the full
@@ -54,6 +54,14 @@ pub struct StudyArgs {
     /// `command_offset`, docs/plans.md): `u = clip(W r) + c`.
     #[arg(long, value_name = "C1,C2")]
     pub command_offset: Option<String>,
+    /// `stability`: random initial conditions drawn (100, 400, 1 600, ...: the fractions are
+    /// reported at each of these below it too).
+    #[arg(long, default_value_t = 100)]
+    pub samples: usize,
+    /// `stability`: the sampler's seed (the same seed gives the same draws, and the first N
+    /// of more samples are the draws of N).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
     /// `sweep`: the parameter varied: `gravity`, `friction`, `k_pas` or `k_act`.
     #[arg(long, default_value = "gravity")]
     pub param: String,
@@ -322,6 +330,12 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     }
     spec.drive_steps = args.drive_steps;
     spec.drive_face = args.drive_face;
+    if kind == StudyKind::Stability {
+        spec.samples = args.samples;
+        spec.seed = args.seed;
+    } else if args.samples != 100 || args.seed != 1 {
+        bail!("--samples and --seed are for `stability`");
+    }
     spec.touch_windows = match (&args.touch_windows, kind) {
         (Some(w), _) => parse_windows(w)?,
         (None, StudyKind::Touch) => default_touch_windows(args.drive_steps),
@@ -603,7 +617,10 @@ async fn run_all(
         // What `spectra --of` and people read back: the study exactly as submitted.
         std::fs::write(dir.join("study.toml"), run.to_toml_string())
             .with_context(|| format!("writing {}", dir.join("study.toml").display()))?;
-        print_rows(spec.kind, &rows);
+        // A stability study's hundreds of samples are summed up by its own report instead.
+        if spec.kind != StudyKind::Stability {
+            print_rows(spec.kind, &rows);
+        }
         if let (StudyKind::Faces, Some(plan)) = (spec.kind, &subject.config.plan) {
             let standard = subject.config.robot.resting.face.label();
             if let Some(line) = plan_mapping(plan, standard, &level_spec, &rows) {
@@ -635,6 +652,9 @@ async fn run_all(
                 if results_only.len() == rows.len() && !rows.is_empty() {
                     mfprc_figures::persistence_figures(&dir, &results_only, &note)?;
                 }
+            }
+            StudyKind::Stability => {
+                crate::study_stability::report_stability(&dir, &level_spec, &rows, &note)?;
             }
             StudyKind::Sweep => {
                 let mut map = sweep_map(&level_spec, &rows);

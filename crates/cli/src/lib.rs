@@ -34,5 +34,6 @@ mod study_region;
 mod study_replay;
 mod study_report;
 mod study_spectra;
+mod study_stability;
 mod study_subject;
 mod watch;

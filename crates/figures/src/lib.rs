@@ -18,6 +18,7 @@ mod panels;
 mod plan;
 mod reproduce;
 mod spectra;
+mod stability;
 mod stiffness;
 mod style;
 mod sweep;
@@ -38,6 +39,7 @@ pub use reproduce::{EvaluationTrace, reproduce_figures};
 pub use spectra::{
     AttractorSpectra, BifurcationExample, bifurcation_example_figures, spectra_figures,
 };
+pub use stability::{StabilityAttractor, StabilityChart, stability_figures};
 pub use stiffness::{BifurcationSlice, StiffnessMap, bifurcation_figures, stiffness_figures};
 pub use style::BasinLevel;
 pub use sweep::{SweepMap, sweep_figures};

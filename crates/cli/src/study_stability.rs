@@ -1,0 +1,131 @@
+//! The report of a `stability` study (basin stability, `mfprc_attractor::study_stability`):
+//! `stability.csv` (each attractor's basin fraction and 95 % Wilson interval at 100, 400,
+//! 1 600, ... samples and at all of them), `convergence.csv` (when its loops were identified),
+//! the printed table, and `stability.png`.
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::Context;
+use mfprc_attractor::{StudySpec, basin_fractions, class_code, label_order, stability_prefixes};
+use mfprc_figures::{StabilityAttractor, StabilityChart};
+
+use crate::study_files::StudyRow;
+
+/// Writes the files and figure of a `stability` study and prints its fractions.
+pub fn report_stability(
+    dir: &Path,
+    spec: &StudySpec,
+    rows: &[StudyRow],
+    note: &str,
+) -> anyhow::Result<()> {
+    let labels: Vec<String> = rows.iter().map(|r| r.attractor.clone()).collect();
+    let mut order = labels.clone();
+    order.sort_by_key(|l| label_order(l));
+    order.dedup();
+    let prefixes = stability_prefixes(labels.len());
+    let fractions = basin_fractions(&labels, &prefixes, &order);
+
+    let path = dir.join("stability.csv");
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    writeln!(f, "samples,attractor,count,fraction,ci_low,ci_high")?;
+    for b in &fractions {
+        writeln!(
+            f,
+            "{},{},{},{},{},{}",
+            b.samples, b.attractor, b.count, b.fraction, b.low, b.high
+        )?;
+    }
+    f.flush()?;
+
+    let attractors: Vec<StabilityAttractor> = order
+        .iter()
+        .map(|label| {
+            let mine: Vec<&StudyRow> = rows.iter().filter(|r| &r.attractor == label).collect();
+            let first = mine.iter().find_map(|r| r.result.as_ref());
+            let mut identified_at: Vec<usize> = mine
+                .iter()
+                .filter_map(|r| r.result.as_ref()?.early_stop.map(|e| e.simulated_steps))
+                .collect();
+            identified_at.sort_unstable();
+            StabilityAttractor {
+                label: label.clone(),
+                class_code: first.map_or(6, |r| class_code(r) as i64),
+                face: first.and_then(|r| r.final_bottom_face),
+                identified_at,
+            }
+        })
+        .collect();
+
+    let path = dir.join("convergence.csv");
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    writeln!(
+        f,
+        "attractor,samples,identified,median_step,p90_step,max_step"
+    )?;
+    for a in &attractors {
+        let n = labels.iter().filter(|l| **l == a.label).count();
+        let at = &a.identified_at;
+        let quantile = |q: f64| -> String {
+            if at.is_empty() {
+                return String::new();
+            }
+            let i = ((at.len() - 1) as f64 * q).round() as usize;
+            at[i].to_string()
+        };
+        writeln!(
+            f,
+            "{},{n},{},{},{},{}",
+            a.label,
+            at.len(),
+            quantile(0.5),
+            quantile(0.9),
+            quantile(1.0)
+        )?;
+    }
+    f.flush()?;
+
+    let n = labels.len();
+    println!(
+        "basin stability over {n} samples (seed {}): drives of {} steps from a random face, (p, q) uniform in [{}, {}] x [{}, {}]",
+        spec.seed, spec.drive_steps, spec.p[0], spec.p[1], spec.q[0], spec.q[1]
+    );
+    for b in fractions.iter().filter(|b| b.samples == n) {
+        println!(
+            "  {:<18} {:>5} of {n}  {:.3}  95 % interval [{:.3}, {:.3}]",
+            b.attractor, b.count, b.fraction, b.low, b.high
+        );
+    }
+    if prefixes.len() > 1 {
+        let widths: Vec<String> = prefixes
+            .iter()
+            .map(|&m| {
+                let widest = fractions
+                    .iter()
+                    .filter(|b| b.samples == m)
+                    .map(|b| b.high - b.low)
+                    .fold(0.0, f64::max);
+                format!("{m}: {widest:.3}")
+            })
+            .collect();
+        println!("  widest interval by samples: {}", widths.join(", "));
+    }
+    if spec.early_stop.is_none() {
+        println!("  identification times: not measured (run with --early-stop)");
+    }
+    mfprc_figures::stability_figures(
+        dir,
+        &StabilityChart {
+            attractors,
+            fractions,
+            samples: n,
+            steps: spec.steps,
+        },
+        note,
+    )?;
+    Ok(())
+}
