@@ -217,6 +217,80 @@ async fn stability_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
 }
 
 #[test]
+fn a_catalogue_numbers_the_attractors_of_several_studies_and_keeps_them() {
+    let scratch = Scratch::new("catalog");
+    let faces = scratch.path("faces");
+    let persistence = scratch.path("persistence");
+    let mut args = vec!["faces", "--faces", "1,8,19"];
+    args.extend(SHORT);
+    args.extend(["--out", faces.to_str().unwrap()]);
+    study(&args);
+    let mut args = vec!["persistence"];
+    args.extend(SHORT);
+    args.extend(["--out", persistence.to_str().unwrap()]);
+    study(&args);
+    let out = scratch.path("catalog");
+    let (f, p, o) = (
+        faces.to_str().unwrap(),
+        persistence.to_str().unwrap(),
+        out.to_str().unwrap(),
+    );
+    let first = study(&["catalog", "--of", f, p, "--out", o]);
+    let stdout = String::from_utf8_lossy(&first.stdout);
+    assert!(stdout.contains("distinct attractors"), "{stdout}");
+    let members = std::fs::read_to_string(out.join("members.csv")).unwrap();
+    let rows: Vec<&str> = members.lines().collect();
+    assert_eq!(rows[0], "study,job,attractor,id");
+    assert_eq!(rows.len(), 1 + 3 + 2, "three faces and two trained states");
+    let catalog = std::fs::read_to_string(out.join("catalog.csv")).unwrap();
+    let entries = catalog.lines().count() - 1;
+    assert!(entries >= 1);
+    // Every loop with a result has a number among the entries.
+    for row in &rows[1..] {
+        let id: usize = row.rsplit(',').next().unwrap().parse().unwrap();
+        assert!((1..=entries).contains(&id), "{row}");
+    }
+    // Read back with one of its studies again: nothing new, every number kept.
+    let again = study(&["catalog", "--of", f, "--out", o]);
+    assert!(String::from_utf8_lossy(&again.stdout).contains("(0 new)"));
+    assert_eq!(
+        std::fs::read_to_string(out.join("catalog.csv")).unwrap(),
+        catalog
+    );
+    // Another subject's study is refused, naming it; so is a folder that is no study.
+    let other = scratch.path("other");
+    study(&[
+        "faces",
+        "--faces",
+        "2",
+        "--train-steps",
+        "400",
+        "--steps",
+        "1500",
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    for (of, says) in [
+        (other.to_str().unwrap(), "a catalogue is one subject's"),
+        (scratch.path("nothing").to_str().unwrap(), "nothing"),
+    ] {
+        let output = Command::new(MFPRC)
+            .args(["study", "catalog", "--of", of, "--out", o])
+            .output()
+            .unwrap();
+        assert!(!output.status.success());
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains(says), "{stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(out.join("catalog.csv")).unwrap(),
+        catalog,
+        "a refused catalogue run changes nothing"
+    );
+}
+
+#[test]
 fn faces_study_embedded_resumes_and_reuses_its_subject() {
     let scratch = Scratch::new("faces");
     let out = scratch.path("faces");

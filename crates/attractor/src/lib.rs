@@ -8,6 +8,7 @@
 //! Like the other domain crates it reads no clock, file or environment: a closed loop is a pure
 //! function of the subject's bytes and the spec, so any worker computes the same bits.
 
+pub mod catalog;
 pub mod closed_loop;
 pub mod closed_loop_result;
 pub mod closed_loop_spec;
@@ -23,6 +24,7 @@ pub mod study_zoom;
 pub mod subject;
 pub mod subject_plan;
 
+pub use catalog::{AttractorFeatures, Catalog, CatalogEntry, CatalogMember, CatalogTolerance};
 pub use closed_loop::{
     ClosedLoopScratch, retrain, run_closed_loop, run_closed_loop_observed,
     run_closed_loop_retrained, run_closed_loop_shadowed,

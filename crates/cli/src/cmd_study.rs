@@ -126,9 +126,10 @@ pub struct StudyArgs {
     /// 100..200, 200..400, 400..600, 600..1000 and the final 1000 steps.
     #[arg(long)]
     pub touch_windows: Option<String>,
-    /// `spectra`: the folder of a finished study (as written by `mfprc study`).
-    #[arg(long)]
-    pub of: Option<PathBuf>,
+    /// `spectra`: the folder of a finished study (as written by `mfprc study`); `catalog`:
+    /// one or more.
+    #[arg(long, num_args = 1..)]
+    pub of: Vec<PathBuf>,
     /// `bifurcation`: k_act values `K1,K2,...` whose attractors are drawn in the (y1, y2)
     /// plane (Fig. 8d; the nearest value of the slice is used).
     #[arg(long)]
@@ -262,9 +263,12 @@ fn default_touch_windows(drive_steps: usize) -> Vec<[usize; 2]> {
 
 /// The study the flags describe (validated).
 fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
-    let kind = match args.kind.0 {
-        StudyKind::Spectra => bail!("`spectra` is planned from its source study (--of)"),
-        kind => kind,
+    let kind = match args.kind {
+        StudyKindArg::Study(StudyKind::Spectra) => {
+            bail!("`spectra` is planned from its source study (--of)")
+        }
+        StudyKindArg::Study(kind) => kind,
+        StudyKindArg::Catalog => bail!("`catalog` runs no study"),
     };
     let mut spec = StudySpec::new(kind);
     spec.steps = args.steps;
@@ -344,8 +348,8 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     if args.examples.is_some() && kind != StudyKind::Bifurcation {
         bail!("--examples is for `bifurcation`");
     }
-    if args.of.is_some() {
-        bail!("--of is for `spectra`");
+    if !args.of.is_empty() {
+        bail!("--of is for `spectra` and `catalog`");
     }
     spec.overrides.gravity = args.gravity;
     spec.overrides.friction = args.friction;
@@ -452,13 +456,16 @@ fn for_subject(mut spec: StudySpec, subject: &Subject) -> anyhow::Result<StudySp
 }
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
-    let spectra = match args.kind.0 {
-        StudyKind::Spectra => {
-            let of = args.of.as_ref().ok_or_else(|| {
-                anyhow::anyhow!(
-                    "`mfprc study spectra` needs --of DIR, the folder of a finished study"
-                )
-            })?;
+    if args.kind == StudyKindArg::Catalog {
+        return crate::study_catalog::run(&args.of, args.out.as_deref());
+    }
+    let spectra = match args.kind {
+        StudyKindArg::Study(StudyKind::Spectra) => {
+            let of = match args.of.as_slice() {
+                [of] => of,
+                [] => bail!("`mfprc study spectra` needs --of DIR, the folder of a finished study"),
+                _ => bail!("`mfprc study spectra` takes one --of DIR"),
+            };
             if args.subject != "table2" || args.config.is_some() || args.train_steps.is_some() {
                 bail!(
                     "`spectra` studies the subject of --of: --subject, --config and --train-steps do not apply"
@@ -485,7 +492,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     if args.verbose {
         crate::logging::init(false);
     }
-    let out = match (&args.out, &args.of) {
+    let out = match (&args.out, args.of.first()) {
         (Some(out), _) => out.clone(),
         (None, Some(of)) if spectra.is_some() => of.join("spectra"),
         _ => PathBuf::from("study-out").join(spec.kind.as_str()),

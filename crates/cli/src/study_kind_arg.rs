@@ -1,17 +1,23 @@
 //! The study kind on the command line: `mfprc_attractor::StudyKind` as a clap value, its
-//! names and one-line help taken from the kind itself (no second list to keep in step).
+//! names and one-line help taken from the kind itself (no second list to keep in step), and
+//! `catalog`, which runs no jobs but matches the attractors of finished studies.
 
 use mfprc_attractor::StudyKind;
 
-/// A [`StudyKind`] parsed from the command line.
+/// A [`StudyKind`], or `catalog`, parsed from the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StudyKindArg(pub StudyKind);
+pub enum StudyKindArg {
+    /// A study that runs closed loops.
+    Study(StudyKind),
+    /// `mfprc study catalog --of DIR...` (`crate::study_catalog`).
+    Catalog,
+}
 
-const VARIANTS: [StudyKindArg; StudyKind::ALL.len()] = {
-    let mut out = [StudyKindArg(StudyKind::ALL[0]); StudyKind::ALL.len()];
+const VARIANTS: [StudyKindArg; StudyKind::ALL.len() + 1] = {
+    let mut out = [StudyKindArg::Catalog; StudyKind::ALL.len() + 1];
     let mut i = 0;
-    while i < out.len() {
-        out[i] = StudyKindArg(StudyKind::ALL[i]);
+    while i < StudyKind::ALL.len() {
+        out[i] = StudyKindArg::Study(StudyKind::ALL[i]);
         i += 1;
     }
     out
@@ -23,6 +29,13 @@ impl clap::ValueEnum for StudyKindArg {
     }
 
     fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
-        Some(clap::builder::PossibleValue::new(self.0.as_str()).help(self.0.about()))
+        Some(match self {
+            StudyKindArg::Study(kind) => {
+                clap::builder::PossibleValue::new(kind.as_str()).help(kind.about())
+            }
+            StudyKindArg::Catalog => clap::builder::PossibleValue::new("catalog").help(
+                "Beyond the paper: the distinct attractors of finished studies of one subject (`--of DIR...`), matched by class, bottom face and features, each with a stable number",
+            ),
+        })
     }
 }
