@@ -38,14 +38,12 @@ pub struct StabilityChart {
     pub steps: usize,
 }
 
-/// A trained attractor keeps its class colour; an untrained one takes its final face's.
-fn color_of(a: &StabilityAttractor) -> RGBColor {
+/// A trained attractor keeps its class colour; the `k`-th untrained one takes colour `k` of
+/// the 20-colour palette (attractors on one face, or of one class, stay apart).
+fn color_of(a: &StabilityAttractor, k: usize) -> RGBColor {
     match a.class_code {
         0 | 1 | 7.. => class_color(a.class_code),
-        _ => match a.face {
-            Some(_) => face_color(a.face),
-            None => class_color(a.class_code),
-        },
+        _ => FACE_PALETTE[(k + 4) % FACE_PALETTE.len()],
     }
 }
 
@@ -53,8 +51,12 @@ fn color_of(a: &StabilityAttractor) -> RGBColor {
 pub fn stability_figures(dir: &Path, chart: &StabilityChart, note: &str) -> Result<()> {
     let mut fractions = Vec::new();
     let mut times = Vec::new();
+    let mut untrained = 0;
     for a in &chart.attractors {
-        let color = color_of(a);
+        let color = color_of(a, untrained);
+        if !matches!(a.class_code, 0 | 1 | 7..) {
+            untrained += 1;
+        }
         let of = |f: fn(&BasinFraction) -> f64| -> Vec<(f64, f64)> {
             chart
                 .fractions
