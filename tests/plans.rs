@@ -414,7 +414,7 @@ async fn a_plan_subject_is_studied_alike_embedded_and_on_two_workers() {
         ),
         (
             vec!["faces", "--command-offset", "up"],
-            "--command-offset must be `C1,C2`",
+            "--command-offset must be two numbers",
         ),
         (
             vec!["faces", "--range", "1,2,1"],

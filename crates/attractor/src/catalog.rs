@@ -150,6 +150,17 @@ pub struct CatalogEntry {
 }
 
 impl CatalogEntry {
+    /// The studies its loops come from, in order of first appearance.
+    pub fn studies(&self) -> Vec<&str> {
+        let mut out: Vec<&str> = Vec::new();
+        for m in &self.members {
+            if !out.contains(&m.study.as_str()) {
+                out.push(&m.study);
+            }
+        }
+        out
+    }
+
     /// Its name in tables and figures: `#3 periodic@16`.
     pub fn name(&self) -> String {
         let face = self

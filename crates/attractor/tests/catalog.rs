@@ -111,6 +111,12 @@ fn numbers_never_change_as_studies_are_added() {
     let mut back: Catalog = serde_json::from_str(&text).unwrap();
     assert_eq!(back, c);
     assert_eq!(back.add("switch", 0, &spot), 2);
+    // Its studies in order of first appearance, each once, however the loops interleave.
+    assert_eq!(back.add("faces", 7, &spot), 2);
+    assert_eq!(
+        back.entry(2).unwrap().studies(),
+        ["faces", "basin", "switch"]
+    );
     assert_eq!(
         back.add("switch", 1, &features("other", 7, 0.1, 0.3, None)),
         4

@@ -354,15 +354,7 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     spec.overrides.gravity = args.gravity;
     spec.overrides.friction = args.friction;
     if let Some(c) = &args.command_offset {
-        let v: Vec<f64> = c
-            .split(',')
-            .map(|s| s.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|_| anyhow::anyhow!("--command-offset must be `C1,C2`, got `{c}`"))?;
-        let [c1, c2] = v.as_slice() else {
-            bail!("--command-offset must be `C1,C2`, got `{c}`");
-        };
-        spec.overrides.command_offset = Some([*c1, *c2]);
+        spec.overrides.command_offset = Some(pair("command-offset", c)?);
     }
     if kind == StudyKind::Sweep {
         spec.sweep_param = match args.param.as_str() {

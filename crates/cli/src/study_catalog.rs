@@ -135,8 +135,7 @@ pub fn run(of: &[PathBuf], out: Option<&Path>) -> anyhow::Result<()> {
     let opt = |x: Option<String>| x.unwrap_or_default();
     for e in &catalog.entries {
         let x = &e.features;
-        let mut studies: Vec<&str> = e.members.iter().map(|m| m.study.as_str()).collect();
-        studies.dedup();
+        let studies = e.studies();
         writeln!(
             f,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
@@ -186,8 +185,7 @@ pub fn run(of: &[PathBuf], out: Option<&Path>) -> anyhow::Result<()> {
         }
     );
     for e in &catalog.entries {
-        let mut studies: Vec<&str> = e.members.iter().map(|m| m.study.as_str()).collect();
-        studies.dedup();
+        let studies = e.studies();
         println!(
             "  {:<20} {:>5} loops, speed {:.3} m/s, in {}",
             e.name(),

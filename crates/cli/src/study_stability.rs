@@ -53,7 +53,6 @@ pub fn report_stability(
             StabilityAttractor {
                 label: label.clone(),
                 class_code: first.map_or(6, |r| class_code(r) as i64),
-                face: first.and_then(|r| r.final_bottom_face),
                 identified_at,
             }
         })

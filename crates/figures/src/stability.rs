@@ -18,8 +18,6 @@ pub struct StabilityAttractor {
     pub label: String,
     /// Its class code (`mfprc_attractor::class_code`).
     pub class_code: i64,
-    /// Its final bottom face, if any.
-    pub face: Option<u8>,
     /// The closed-loop step at which each of its loops was identified by early
     /// identification (empty without it), sorted.
     pub identified_at: Vec<usize>,
