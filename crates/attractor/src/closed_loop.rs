@@ -22,11 +22,14 @@ use mfprc_reservoir::{
 };
 use mfprc_tensegrity::{NODE_COUNT, Observation, Robot, TouchCounter};
 
-use crate::closed_loop_result::{ClosedLoopDivergence, ClosedLoopResult, PlanClass, TracePoint};
+use crate::closed_loop_result::{
+    ClosedLoopDivergence, ClosedLoopResult, ParameterValue, PlanClass, TracePoint,
+};
 use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, MAX_EXTREMA, Stiffness, bad};
 use crate::drive::{NoStart, Start, command_offset, prepare};
 use crate::early_stop::{Detector, EarlyStopRecord, Identified};
 use crate::observer::ClosedLoopObserver;
+use crate::study_sweep::SweepParam;
 use crate::subject::Subject;
 
 impl ClosedLoopResult {
@@ -202,15 +205,96 @@ fn run(
             reason,
             physics_steps,
         }) => {
-            return Ok((
-                ClosedLoopResult::drive_diverged(spec, step, reason, physics_steps),
-                None,
-            ));
+            let mut result = ClosedLoopResult::drive_diverged(spec, step, reason, physics_steps);
+            result.parameter = spec.continuation.as_ref().map(|c| ParameterValue {
+                param: c.param,
+                value: c.values[0],
+            });
+            return Ok((result, None));
         }
     };
     if spec.steps == 0 {
         return Ok((ClosedLoopResult::drive_only(spec, start), None));
     }
+    let chain = spec.continuation.as_ref();
+    if let Some(c) = chain {
+        set_parameter(&mut start.robot, c.param, c.values[0]);
+    }
+    let (mut result, mut early, mut end) =
+        from_start(subject, spec, start, scratch, observer, shadow)?;
+    let Some(c) = chain else {
+        return Ok((result, early));
+    };
+    let at = |value| {
+        Some(ParameterValue {
+            param: c.param,
+            value,
+        })
+    };
+    result.parameter = at(c.values[0]);
+    if let Some(e) = &mut early {
+        e.parameter = at(c.values[0]);
+    }
+    if shadow {
+        // The validation of early identification compares single loops: a chain's first.
+        return Ok((result, early));
+    }
+    let mut bottom_face = result.final_bottom_face;
+    for &value in &c.values[1..] {
+        // A diverged loop has no state to continue from: the chain ends there.
+        let Some(last) = end.take() else { break };
+        let mut robot = last.robot;
+        set_parameter(&mut robot, c.param, value);
+        let start = Start {
+            robot,
+            previous: last.previous,
+            first_step: last.step,
+            bottom_face,
+            physics_steps: 0,
+            drive_touch: Vec::new(),
+        };
+        let (mut link, _, next) = from_start(subject, spec, start, scratch, observer, false)?;
+        link.parameter = at(value);
+        bottom_face = link.final_bottom_face;
+        result.continued.push(link);
+        end = next;
+    }
+    Ok((result, early))
+}
+
+/// Sets a continuation parameter on the live simulation.
+fn set_parameter(robot: &mut Robot, param: SweepParam, value: f64) {
+    match param {
+        SweepParam::Gravity => robot.set_gravity(value),
+        SweepParam::Friction => robot.set_ground_friction(value),
+        SweepParam::KPas => robot.set_passive_stiffness(value),
+        SweepParam::KAct => robot.set_actuator_stiffness(value),
+    }
+}
+
+/// Where a loop that did not diverge ended: the state a continuation goes on from.
+struct LoopEnd {
+    robot: Robot,
+    /// The last reservoir sample (the next output's input).
+    previous: ReservoirSample,
+    /// The global step count reached.
+    step: u64,
+}
+
+/// What one loop from a made start gives: its result, early identification's in a shadowed
+/// loop, and its end state (None after a divergence).
+type FromStart = (ClosedLoopResult, Option<ClosedLoopResult>, Option<LoopEnd>);
+
+/// The closed loop from `start` with the spec's clipping policy (a rerun clipped after a
+/// divergence), classified, with its extrema and tail.
+fn from_start(
+    subject: &Subject,
+    spec: &ClosedLoopSpec,
+    mut start: Start,
+    scratch: &mut ClosedLoopScratch,
+    observer: &mut dyn ClosedLoopObserver,
+    shadow: bool,
+) -> Result<FromStart, ClosedLoopError> {
     let ic_physics = start.physics_steps;
     let drive_touch = std::mem::take(&mut start.drive_touch);
     let bounds = match spec.clipping {
@@ -223,7 +307,7 @@ fn run(
     };
     let (previous, first_step, ic_face) = (start.previous, start.first_step, start.bottom_face);
     observer.closed_loop_start(false);
-    let (mut result, mut early) = closed_loop(
+    let (mut result, mut early, mut end) = closed_loop(
         subject,
         spec,
         start.robot,
@@ -239,7 +323,7 @@ fn run(
             Robot::restore(&snapshot).map_err(|e| bad("initial", format!("snapshot: {e}")))?;
         observer.closed_loop_start(true);
         let first_early = early.take();
-        let (rerun_result, rerun_early) = closed_loop(
+        let (rerun_result, rerun_early, rerun_end) = closed_loop(
             subject,
             spec,
             robot,
@@ -250,6 +334,7 @@ fn run(
             shadow,
         );
         result = rerun_result;
+        end = rerun_end;
         physics += result.physics_steps;
         result.clip_triggered = true;
         // Identified before the unclipped loop diverged: early stopping would not have rerun.
@@ -324,7 +409,12 @@ fn run(
     });
     let ring = scratch.outputs.make_contiguous();
     finish(&mut result, physics, ring, &mut scratch.metrics);
-    Ok((result, early))
+    let end = end.map(|(robot, previous, done)| LoopEnd {
+        robot,
+        previous,
+        step: first_step + done as u64,
+    });
+    Ok((result, early, end))
 }
 
 /// The result early identification gives at closed-loop step `done`: the final windows
@@ -437,6 +527,8 @@ impl FinalWindow {
             physics_steps: s.physics_steps,
             drive_touch: Vec::new(),
             early_stop: s.early_stop,
+            parameter: None,
+            continued: Vec::new(),
         }
     }
 }
@@ -457,7 +549,11 @@ fn closed_loop(
     scratch: &mut ClosedLoopScratch,
     observer: &mut dyn ClosedLoopObserver,
     shadow: bool,
-) -> (ClosedLoopResult, Option<EarlyOutcome>) {
+) -> (
+    ClosedLoopResult,
+    Option<EarlyOutcome>,
+    Option<(Robot, ReservoirSample, usize)>,
+) {
     let config = &subject.config;
     let classifier = &config.classifier;
     let keep = [
@@ -582,7 +678,7 @@ fn closed_loop(
             if !shadow {
                 scratch.outputs.clear();
                 scratch.outputs.extend(ring);
-                return (result, None);
+                return (result, None, Some((robot, previous, done)));
             }
             early = Some((result, ring));
             detector = None;
@@ -602,5 +698,6 @@ fn closed_loop(
             early_stop: None,
         },
     );
-    (result, early)
+    let end = result.diverged.is_none().then_some((robot, previous, done));
+    (result, early, end)
 }

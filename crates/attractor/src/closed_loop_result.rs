@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::closed_loop_spec::{ClosedLoopSpec, InitialCondition, Stiffness};
 use crate::early_stop::EarlyStopRecord;
+use crate::study_sweep::SweepParam;
 
 /// The 12 touch sensors over one window `[start, end)` of an open-loop drive.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -109,6 +110,23 @@ pub struct ClosedLoopResult {
     /// for, and the final windows come from the identified attractor).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub early_stop: Option<EarlyStopRecord>,
+    /// The parameter value the loop ran with, set after its initial condition (a spec's
+    /// `continuation`; None without one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameter: Option<ParameterValue>,
+    /// A continuation chain's further loops, each from the end state of the one before at the
+    /// chain's next value, in chain order (empty without a chain, and after a divergence).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub continued: Vec<ClosedLoopResult>,
+}
+
+/// One value of a continuation parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ParameterValue {
+    /// The parameter.
+    pub param: SweepParam,
+    /// Its value.
+    pub value: f64,
 }
 
 /// A closed loop's class among a plan's K targets.
@@ -202,6 +220,8 @@ impl ClosedLoopResult {
             physics_steps: 0,
             drive_touch: Vec::new(),
             early_stop: None,
+            parameter: None,
+            continued: Vec::new(),
         }
     }
 

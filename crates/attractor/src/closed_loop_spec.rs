@@ -8,6 +8,7 @@ use mfprc_tensegrity::{Face, NODE_COUNT};
 use serde::{Deserialize, Serialize};
 
 use crate::early_stop::EarlyStop;
+use crate::study_sweep::SweepParam;
 
 /// Most touch windows of one drive.
 pub const MAX_TOUCH_WINDOWS: usize = 64;
@@ -18,6 +19,9 @@ pub const MAX_TRACE_POINTS: usize = 200_000;
 pub const MAX_PUSHES: usize = 1000;
 /// Most local extrema of `y1` reported (each of maxima and minima).
 pub const MAX_EXTREMA: usize = 2000;
+
+/// Most values of one continuation chain.
+pub const MAX_CHAIN_VALUES: usize = 1001;
 
 /// Where a closed loop starts.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -62,6 +66,21 @@ pub struct Stiffness {
     pub passive: f64,
     /// Both actuators, N/m.
     pub actuator: f64,
+}
+
+/// A parameter set on the live simulation at the initial condition, post-learning (the
+/// readout kept, like [`Stiffness`]), and a continuation chain: the loop runs at `values[0]`,
+/// then on from its end state with the parameter set to each further value in turn (a
+/// continuation study's sweep up or down, `crate::study_continuation`). The loop of every
+/// value has the spec's length, clipping and early identification; a loop that diverges ends
+/// the chain.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Continuation {
+    /// The parameter (gravity, ground friction, `k_pas` or `k_act`).
+    pub param: SweepParam,
+    /// Its values, in the order the chain visits them (1..=[`MAX_CHAIN_VALUES`]).
+    pub values: Vec<f64>,
 }
 
 /// An external impulse on one node before closed-loop step `step` (counted from the start of
@@ -121,6 +140,10 @@ pub struct ClosedLoopSpec {
     /// still to come or with a trace.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub early_stop: Option<EarlyStop>,
+    /// A parameter set after the initial condition, and the values a chain continues to
+    /// ([`Continuation`]); None (the default): the body as the initial condition left it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub continuation: Option<Continuation>,
 }
 
 impl Default for ClosedLoopSpec {
@@ -141,6 +164,7 @@ impl Default for ClosedLoopSpec {
             trace_every: 0,
             touch_windows: Vec::new(),
             early_stop: None,
+            continuation: None,
         }
     }
 }
@@ -331,6 +355,9 @@ impl ClosedLoopSpec {
         if let Some(e) = &self.early_stop {
             e.validate().map_err(|(field, reason)| bad(field, reason))?;
         }
+        if let Some(c) = &self.continuation {
+            self.validate_continuation(c)?;
+        }
         if self.trace_every > 0 && self.steps / self.trace_every > MAX_TRACE_POINTS {
             return Err(bad(
                 "trace_every",
@@ -339,6 +366,53 @@ impl ClosedLoopSpec {
                     self.steps, self.trace_every
                 ),
             ));
+        }
+        Ok(())
+    }
+
+    fn validate_continuation(&self, c: &Continuation) -> Result<(), ClosedLoopError> {
+        if c.values.is_empty() || c.values.len() > MAX_CHAIN_VALUES {
+            return Err(bad(
+                "continuation.values",
+                format!(
+                    "must hold 1..={MAX_CHAIN_VALUES} values, got {}",
+                    c.values.len()
+                ),
+            ));
+        }
+        for (i, &v) in c.values.iter().enumerate() {
+            let ok = match c.param {
+                SweepParam::Friction => v.is_finite() && (0.0..=1e3).contains(&v),
+                SweepParam::Gravity => v.is_finite() && v > 0.0 && v <= 1e3,
+                SweepParam::KPas | SweepParam::KAct => v.is_finite() && v > 0.0 && v <= 1e6,
+            };
+            if !ok {
+                let range = match c.param {
+                    SweepParam::Friction => "[0, 1000]",
+                    SweepParam::Gravity => "(0, 1000] m/s^2",
+                    _ => "(0, 1e6] N/m",
+                };
+                return Err(bad(
+                    format!("continuation.values[{i}]"),
+                    format!("must be a {} in {range}, got {v}", c.param.as_str()),
+                ));
+            }
+        }
+        for (field, set) in [
+            ("stiffness", self.stiffness.is_some()),
+            ("retrain", self.retrain.is_some()),
+            ("pushes", !self.pushes.is_empty()),
+        ] {
+            if set {
+                return Err(bad(
+                    field,
+                    "cannot be combined with `continuation`, which sets the body after the \
+                     initial condition",
+                ));
+            }
+        }
+        if self.steps == 0 {
+            return Err(bad("steps", "must be at least 2 with `continuation`"));
         }
         Ok(())
     }

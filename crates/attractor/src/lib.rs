@@ -12,11 +12,13 @@ pub mod catalog;
 pub mod closed_loop;
 pub mod closed_loop_result;
 pub mod closed_loop_spec;
+pub mod continuation;
 pub mod drive;
 pub mod early_stop;
 pub mod observer;
 pub mod spectra;
 pub mod study;
+pub mod study_continuation;
 pub mod study_plan;
 pub mod study_stability;
 pub mod study_sweep;
@@ -30,15 +32,23 @@ pub use closed_loop::{
     run_closed_loop_retrained, run_closed_loop_shadowed,
 };
 pub use closed_loop_result::{
-    ClosedLoopDivergence, ClosedLoopResult, PlanClass, TouchWindow, TracePoint, attractor_label,
-    class_code, target_class_code,
+    ClosedLoopDivergence, ClosedLoopResult, ParameterValue, PlanClass, TouchWindow, TracePoint,
+    attractor_label, class_code, target_class_code,
 };
-pub use closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, InitialCondition, Push, Stiffness};
+pub use closed_loop_spec::{
+    ClosedLoopError, ClosedLoopSpec, Continuation, InitialCondition, MAX_CHAIN_VALUES, Push,
+    Stiffness,
+};
+pub use continuation::{
+    Branch, BranchPoint, ContinuationLoop, ContinuationStart, Continued, HysteresisWindow, NEAR,
+    continuation_branches, continuation_loops,
+};
 pub use drive::drive_signal;
 pub use early_stop::{EarlyStop, EarlyStopRecord, IdentifiedKind};
 pub use observer::ClosedLoopObserver;
 pub use spectra::{OutputSpectra, output_spectra};
 pub use study::{StudyError, StudyKind, StudySpec};
+pub use study_continuation::{CHAINS, Direction};
 pub use study_plan::{
     SECONDS_PER_STEP, SECONDS_PER_TRAINING_STEP, SpectraPlanError, SpectraStudy, StudyCost,
     early_stop_fraction, evaluation_seconds, label_order, plan_evaluation_seconds, spectra_study,

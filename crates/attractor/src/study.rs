@@ -13,6 +13,7 @@
 //! | `spectra` | the closed loops in `cases`, as given (one per distinct attractor of an earlier study, with a long `tail` for the ACF and power spectrum, Fig. 10) |
 //! | `sweep` | beyond the paper: for each value of `sweep_param` from `sweep_range[0]` by `sweep_step` (outer), from rest on each face in `faces` (inner), the body built with that value (a parameter-selected behaviour's map) |
 //! | `stability` | beyond the paper: `samples` drives by `u_{p,q}` of `drive_steps` from rest, `(p, q)` and face drawn with `seed` (`crate::study_stability`), each then a closed loop |
+//! | `continuation` | beyond the paper: four chains (from `s_A^I` and `s_B^I`, up then down the values of `sweep_param`, each loop from the end state of the one before), then for each value `s_A^I`, `s_B^I` and the `samples` draws of `stability`, the value set after the initial condition (`crate::study_continuation`) |
 //!
 //! `overrides` (gravity, friction, stiffnesses, a label offset) builds the body of every rest or
 //! drive start.
@@ -66,11 +67,13 @@ pub enum StudyKind {
     Sweep,
     /// Random drives from random faces: basin fractions with confidence intervals.
     Stability,
+    /// Attractors followed across a parameter, with sweeps up and down from neighbours.
+    Continuation,
 }
 
 impl StudyKind {
     /// Every kind, in the order the command line lists them.
-    pub const ALL: [StudyKind; 11] = [
+    pub const ALL: [StudyKind; 12] = [
         StudyKind::Persistence,
         StudyKind::Faces,
         StudyKind::Basin,
@@ -82,6 +85,7 @@ impl StudyKind {
         StudyKind::Spectra,
         StudyKind::Sweep,
         StudyKind::Stability,
+        StudyKind::Continuation,
     ];
 
     /// What the kind does, in one line, with the paper's figure (`mfprc study --help`).
@@ -116,6 +120,9 @@ impl StudyKind {
             StudyKind::Stability => {
                 "Beyond the paper: basin stability, each attractor's fraction of random drives u_{p,q} from random faces with a 95 % interval"
             }
+            StudyKind::Continuation => {
+                "Beyond the paper: attractors as branches across k_act, k_pas, gravity or friction, with sweeps up and down from each neighbour's end state (hysteresis)"
+            }
         }
     }
 
@@ -141,6 +148,7 @@ impl StudyKind {
             StudyKind::Spectra => "spectra",
             StudyKind::Sweep => "sweep",
             StudyKind::Stability => "stability",
+            StudyKind::Continuation => "continuation",
         }
     }
 }
@@ -203,17 +211,18 @@ pub struct StudySpec {
     /// states the loops start from (none: `s_A^I` and `s_B^I`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub segments: Vec<usize>,
-    /// `sweep`: the parameter varied (gravity).
+    /// `sweep`, `continuation`: the parameter varied (gravity).
     pub sweep_param: SweepParam,
-    /// `sweep`: its range, both ends included when on the step (1.62..9.81 m/s^2, the Moon
+    /// `sweep`, `continuation`: its range, both ends included when on the step (1.62..9.81 m/s^2, the Moon
     /// to the Earth).
     pub sweep_range: [f64; 2],
-    /// `sweep`: the step (0.5).
+    /// `sweep`, `continuation`: the step (0.5).
     pub sweep_step: f64,
-    /// `stability`: the samples drawn (100; `crate::study_stability`).
+    /// `stability`: the samples drawn (100; `crate::study_stability`); `continuation`: the
+    /// draws at each value (the same draws at every value).
     #[serde(skip_serializing_if = "is_default_samples")]
     pub samples: usize,
-    /// `stability`: the sampler's seed (1).
+    /// `stability`, `continuation`: the sampler's seed (1).
     #[serde(skip_serializing_if = "is_default_seed")]
     pub seed: u64,
     /// Early attractor identification for every closed loop (`crate::early_stop`); None (the
@@ -345,11 +354,13 @@ impl StudySpec {
                     | StudyKind::Touch
                     | StudyKind::Sweep
                     | StudyKind::Stability
+                    | StudyKind::Continuation
             ) {
                 return Err(bad(
                     "overrides",
                     "build the body of rest and drive starts (`faces`, `basin`, `touch`, \
-                     `sweep`, `stability`); this study starts from trained states",
+                     `sweep`, `stability`, `continuation`); this study starts from trained \
+                     states",
                 ));
             }
         }
@@ -401,6 +412,7 @@ impl StudySpec {
                 }
             }
             StudyKind::Stability => self.validate_stability()?,
+            StudyKind::Continuation => self.validate_continuation()?,
             StudyKind::Switch => {
                 if self.pushes.is_empty() {
                     return Err(bad("pushes", "must hold at least one push"));
@@ -478,7 +490,7 @@ impl StudySpec {
         Ok(())
     }
 
-    fn validate_sweep(&self) -> Result<(), StudyError> {
+    pub(crate) fn validate_sweep(&self) -> Result<(), StudyError> {
         let [lo, hi] = self.sweep_range;
         let param = self.sweep_param.as_str();
         let positive = self.sweep_param != SweepParam::Friction;
@@ -570,7 +582,7 @@ impl StudySpec {
         }
     }
 
-    fn job(&self, initial: InitialCondition, pushes: Vec<Push>) -> ClosedLoopSpec {
+    pub(crate) fn job(&self, initial: InitialCondition, pushes: Vec<Push>) -> ClosedLoopSpec {
         let overrides = match initial {
             InitialCondition::Rest { .. } | InitialCondition::Drive { .. } => self.overrides,
             _ => Overrides::default(),
@@ -591,7 +603,7 @@ impl StudySpec {
     }
 
     /// The job of a `basin` or `touch` grid point (drive only for `touch`).
-    fn drive_job(&self, p: f64, q: f64, face: u8) -> ClosedLoopSpec {
+    pub(crate) fn drive_job(&self, p: f64, q: f64, face: u8) -> ClosedLoopSpec {
         let job = self.job(
             InitialCondition::Drive {
                 p,
@@ -724,6 +736,7 @@ impl StudySpec {
                     self.drive_job(d.p, d.q, d.face)
                 })
                 .collect(),
+            StudyKind::Continuation => self.continuation_jobs(),
         }
     }
 
@@ -737,6 +750,10 @@ impl StudySpec {
             StudyKind::Basin | StudyKind::Touch => self.grid * self.grid,
             StudyKind::Spectra => self.cases.len(),
             StudyKind::Stability => self.samples,
+            StudyKind::Continuation => {
+                crate::study_continuation::CHAINS.len()
+                    + self.sweep_values().len() * (2 + self.samples)
+            }
             StudyKind::Stiffness | StudyKind::Region => 2 * self.grid * self.grid,
             StudyKind::Bifurcation => 2 * self.bifurcation_values().len(),
         }

@@ -33,7 +33,8 @@ pub fn early_stop_fraction(kind: StudyKind) -> f64 {
         // `sweep` jobs are rest starts like `faces`' (its own fraction is not measured).
         StudyKind::Faces | StudyKind::Sweep => 0.54,
         // `stability` jobs are drives like `basin`'s (its own fraction is not measured).
-        StudyKind::Basin | StudyKind::Stability => 0.60,
+        // `continuation` jobs are mostly drives (its own fraction is not measured).
+        StudyKind::Basin | StudyKind::Stability | StudyKind::Continuation => 0.60,
         StudyKind::Stiffness => 0.63,
         StudyKind::Region => 0.57,
         StudyKind::Bifurcation => 0.66,
@@ -121,7 +122,7 @@ pub fn plan_evaluation_seconds(
     steps as f64 * SECONDS_PER_STEP
 }
 
-/// Control steps one job simulates: its closed loop, its drive, and for a pre-learning job
+/// Control steps one job simulates: its closed loop (each of a chain's), its drive, and for a pre-learning job
 /// the two open loops of training (`train_steps` each).
 fn job_steps(job: &ClosedLoopSpec, train_steps: usize) -> (usize, usize, usize) {
     let drive = match job.initial {
@@ -133,7 +134,9 @@ fn job_steps(job: &ClosedLoopSpec, train_steps: usize) -> (usize, usize, usize) 
     } else {
         0
     };
-    (job.steps, drive, retrain)
+    // A continuation chain runs a loop of `steps` at each of its values.
+    let loops = job.continuation.as_ref().map_or(1, |c| c.values.len());
+    (job.steps * loops, drive, retrain)
 }
 
 /// Row order of attractor labels (`attractor_label`): A, B (and a plan's other targets by

@@ -54,18 +54,19 @@ pub struct StudyArgs {
     /// `command_offset`, docs/plans.md): `u = clip(W r) + c`.
     #[arg(long, value_name = "C1,C2")]
     pub command_offset: Option<String>,
-    /// `stability`: random initial conditions drawn (100, 400, 1 600, ...: the fractions are
-    /// reported at each of these below it too).
-    #[arg(long, default_value_t = 100)]
-    pub samples: usize,
-    /// `stability`: the sampler's seed (the same seed gives the same draws, and the first N
-    /// of more samples are the draws of N).
+    /// `stability`: random initial conditions drawn (default 100; the fractions are reported
+    /// at 100, 400, 1 600, ... below it too); `continuation`: draws at each value (default 16).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// `stability`, `continuation`: the sampler's seed (the same seed gives the same draws,
+    /// and the first N of more samples are the draws of N).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// `sweep`: the parameter varied: `gravity`, `friction`, `k_pas` or `k_act`.
+    /// `sweep`, `continuation`: the parameter varied: `gravity`, `friction`, `k_pas` or
+    /// `k_act`.
     #[arg(long, default_value = "gravity")]
     pub param: String,
-    /// `sweep`: its values `LO,HI,STEP` (default 1.62,9.81,0.5 for gravity).
+    /// `sweep`, `continuation`: its values `LO,HI,STEP` (default 1.62,9.81,0.5 for gravity).
     #[arg(long)]
     pub range: Option<String>,
     /// Training procedure (an `EvalConfig` TOML); default: the run's own for a candidate,
@@ -334,12 +335,15 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     }
     spec.drive_steps = args.drive_steps;
     spec.drive_face = args.drive_face;
-    if kind == StudyKind::Stability {
-        spec.samples = args.samples;
-        spec.seed = args.seed;
-    } else if args.samples != 100 || args.seed != 1 {
-        bail!("--samples and --seed are for `stability`");
+    match kind {
+        StudyKind::Stability => spec.samples = args.samples.unwrap_or(100),
+        StudyKind::Continuation => spec.samples = args.samples.unwrap_or(16),
+        _ if args.samples.is_some() || args.seed != 1 => {
+            bail!("--samples and --seed are for `stability` and `continuation`")
+        }
+        _ => {}
     }
+    spec.seed = args.seed;
     spec.touch_windows = match (&args.touch_windows, kind) {
         (Some(w), _) => parse_windows(w)?,
         (None, StudyKind::Touch) => default_touch_windows(args.drive_steps),
@@ -356,7 +360,7 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     if let Some(c) = &args.command_offset {
         spec.overrides.command_offset = Some(pair("command-offset", c)?);
     }
-    if kind == StudyKind::Sweep {
+    if matches!(kind, StudyKind::Sweep | StudyKind::Continuation) {
         spec.sweep_param = match args.param.as_str() {
             "gravity" => SweepParam::Gravity,
             "friction" => SweepParam::Friction,
@@ -377,12 +381,13 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
             spec.sweep_step = *step;
         } else if spec.sweep_param != SweepParam::Gravity {
             bail!(
-                "--range LO,HI,STEP is needed for a sweep of {}",
+                "--range LO,HI,STEP is needed for a {} of {}",
+                kind.as_str(),
                 spec.sweep_param.as_str()
             );
         }
     } else if args.range.is_some() || args.param != "gravity" {
-        bail!("--param and --range are for `sweep`");
+        bail!("--param and --range are for `sweep` and `continuation`");
     }
     spec.from = match args.from.to_ascii_lowercase().as_str() {
         "a" => TargetId::A,
@@ -616,8 +621,9 @@ async fn run_all(
         // What `spectra --of` and people read back: the study exactly as submitted.
         std::fs::write(dir.join("study.toml"), run.to_toml_string())
             .with_context(|| format!("writing {}", dir.join("study.toml").display()))?;
-        // A stability study's hundreds of samples are summed up by its own report instead.
-        if spec.kind != StudyKind::Stability {
+        // A stability or continuation study's hundreds of loops are summed up by its own
+        // report instead.
+        if !matches!(spec.kind, StudyKind::Stability | StudyKind::Continuation) {
             print_rows(spec.kind, &rows);
         }
         if let (StudyKind::Faces, Some(plan)) = (spec.kind, &subject.config.plan) {
@@ -654,6 +660,9 @@ async fn run_all(
             }
             StudyKind::Stability => {
                 crate::study_stability::report_stability(&dir, &level_spec, &rows, &note)?;
+            }
+            StudyKind::Continuation => {
+                crate::study_continuation::report_continuation(&dir, &level_spec, &rows, &note)?;
             }
             StudyKind::Sweep => {
                 let mut map = sweep_map(&level_spec, &rows);

@@ -28,6 +28,7 @@ mod run_files;
 mod run_output;
 mod run_spec_args;
 mod study_catalog;
+mod study_continuation;
 mod study_files;
 mod study_kind_arg;
 mod study_level;

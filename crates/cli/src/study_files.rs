@@ -71,10 +71,15 @@ pub struct StudyTiming {
 }
 
 impl StudyTiming {
-    /// The closed-loop steps of `rows`: represented, simulated, and the jobs stopped early.
+    /// The closed-loop steps of `rows` (a chain's every loop): represented, simulated, and the
+    /// loops stopped early.
     pub fn steps_of(rows: &[StudyRow]) -> (u64, u64, usize) {
         let mut out = (0u64, 0u64, 0usize);
-        for r in rows.iter().filter_map(|r| r.result.as_ref()) {
+        let loops = rows
+            .iter()
+            .filter_map(|r| r.result.as_ref())
+            .flat_map(|r| std::iter::once(r).chain(&r.continued));
+        for r in loops {
             out.0 += r.steps as u64;
             out.1 += r.early_stop.map_or(r.steps, |e| e.simulated_steps) as u64;
             out.2 += usize::from(r.early_stop.is_some());
@@ -132,10 +137,11 @@ pub fn write_study_files(
     let with_body = any(|r| !r.overrides.is_empty());
     let with_plan = any(|r| r.among.is_some());
     let with_label = any(|r| r.overrides.command_offset.is_some());
+    let with_param = any(|r| r.parameter.is_some());
     let extra = |on: bool, cells: usize| if on { ",".repeat(cells) } else { String::new() };
     writeln!(
         f,
-        "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps,k_pas,k_act{}{}{}",
+        "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps,k_pas,k_act{}{}{}{}",
         if with_body {
             ",body_k_pas,body_k_act,gravity,friction"
         } else {
@@ -147,114 +153,129 @@ pub fn write_study_files(
             ""
         },
         if with_label { ",command_offset" } else { "" },
+        if with_param {
+            ",parameter,value,link"
+        } else {
+            ""
+        },
     )?;
     for row in &rows {
         let Some(r) = &row.result else {
             // The job, 12 empty cells, the attractor `failed`, 15 empty cells.
             writeln!(
                 f,
-                "{}{}failed{}{}{}{}",
+                "{}{}failed{}{}{}{}{}",
                 row.job,
                 ",".repeat(13),
                 ",".repeat(15),
                 extra(with_body, 4),
                 extra(with_plan, 2),
-                extra(with_label, 1)
+                extra(with_label, 1),
+                extra(with_param, 3)
             )?;
             continue;
         };
-        let (initial, target, face, p, q) = match r.initial {
-            InitialCondition::Trained { target } => (
-                "trained",
-                target.to_string(),
-                String::new(),
-                String::new(),
-                String::new(),
-            ),
-            InitialCondition::Segment { index } => (
-                "segment",
-                index.to_string(),
-                String::new(),
-                String::new(),
-                String::new(),
-            ),
-            InitialCondition::Rest { face } => (
-                "rest",
-                String::new(),
-                face.to_string(),
-                String::new(),
-                String::new(),
-            ),
-            InitialCondition::Drive { p, q, face, .. } => (
-                "drive",
-                String::new(),
-                face.to_string(),
-                p.to_string(),
-                q.to_string(),
-            ),
-        };
-        let c = r.classification.as_ref();
-        let clipping = match r.clipping {
-            Clipping::Off => "off".to_string(),
-            Clipping::Always { min, max } => format!("always {min}..{max}"),
-            Clipping::AfterDivergence { min, max } => format!("after_divergence {min}..{max}"),
-        };
-        let cells = [
-            row.job.to_string(),
-            initial.to_string(),
-            target,
-            face,
-            p,
-            q,
-            r.steps.to_string(),
-            clipping,
-            r.clipped.to_string(),
-            r.clip_triggered.to_string(),
-            r.clipped_fraction.to_string(),
-            opt(r.diverged.as_ref().map(|d| d.step)),
-            (class_code(r) as i64).to_string(),
-            row.attractor.clone(),
-            opt(c.map(|c| c.error_a.error)),
-            opt(c.map(|c| c.error_b.error)),
-            opt(c.map(|c| c.output_range)),
-            opt(c.map(|c| c.acf.value)),
-            opt(c.and_then(|c| c.acf.lag)),
-            opt(r.initial_bottom_face),
-            opt(r.final_bottom_face),
-            r.distance.to_string(),
-            r.speed.to_string(),
-            r.path_length.to_string(),
-            r.y1_maxima.len().to_string(),
-            r.y1_minima.len().to_string(),
-            r.physics_steps.to_string(),
-            opt(r.stiffness.or(r.retrain).map(|k| k.passive)),
-            opt(r.stiffness.or(r.retrain).map(|k| k.actuator)),
-        ];
-        let mut cells = cells.to_vec();
-        if with_body {
-            let o = &r.overrides;
-            cells.extend([o.k_pas, o.k_act, o.gravity, o.friction].map(opt));
+        // A continuation chain's further loops follow its own, as rows of the same job.
+        let links = std::iter::once(r).chain(&r.continued).enumerate();
+        for (link, r) in links {
+            let (initial, target, face, p, q) = match r.initial {
+                InitialCondition::Trained { target } => (
+                    "trained",
+                    target.to_string(),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                ),
+                InitialCondition::Segment { index } => (
+                    "segment",
+                    index.to_string(),
+                    String::new(),
+                    String::new(),
+                    String::new(),
+                ),
+                InitialCondition::Rest { face } => (
+                    "rest",
+                    String::new(),
+                    face.to_string(),
+                    String::new(),
+                    String::new(),
+                ),
+                InitialCondition::Drive { p, q, face, .. } => (
+                    "drive",
+                    String::new(),
+                    face.to_string(),
+                    p.to_string(),
+                    q.to_string(),
+                ),
+            };
+            let c = r.classification.as_ref();
+            let clipping = match r.clipping {
+                Clipping::Off => "off".to_string(),
+                Clipping::Always { min, max } => format!("always {min}..{max}"),
+                Clipping::AfterDivergence { min, max } => format!("after_divergence {min}..{max}"),
+            };
+            let cells = [
+                row.job.to_string(),
+                initial.to_string(),
+                target,
+                face,
+                p,
+                q,
+                r.steps.to_string(),
+                clipping,
+                r.clipped.to_string(),
+                r.clip_triggered.to_string(),
+                r.clipped_fraction.to_string(),
+                opt(r.diverged.as_ref().map(|d| d.step)),
+                (class_code(r) as i64).to_string(),
+                attractor_label(r),
+                opt(c.map(|c| c.error_a.error)),
+                opt(c.map(|c| c.error_b.error)),
+                opt(c.map(|c| c.output_range)),
+                opt(c.map(|c| c.acf.value)),
+                opt(c.and_then(|c| c.acf.lag)),
+                opt(r.initial_bottom_face),
+                opt(r.final_bottom_face),
+                r.distance.to_string(),
+                r.speed.to_string(),
+                r.path_length.to_string(),
+                r.y1_maxima.len().to_string(),
+                r.y1_minima.len().to_string(),
+                r.physics_steps.to_string(),
+                opt(r.stiffness.or(r.retrain).map(|k| k.passive)),
+                opt(r.stiffness.or(r.retrain).map(|k| k.actuator)),
+            ];
+            let mut cells = cells.to_vec();
+            if with_body {
+                let o = &r.overrides;
+                cells.extend([o.k_pas, o.k_act, o.gravity, o.friction].map(opt));
+            }
+            if with_plan {
+                let among = r.among.as_ref();
+                cells.push(opt(among.and_then(|a| a.target.clone())));
+                cells.push(among.map_or_else(String::new, |a| {
+                    a.classification
+                        .errors
+                        .iter()
+                        .map(|e| e.error.to_string())
+                        .collect::<Vec<_>>()
+                        .join(";")
+                }));
+            }
+            if with_param {
+                cells.push(opt(r.parameter.map(|v| v.param.as_str())));
+                cells.push(opt(r.parameter.map(|v| v.value)));
+                cells.push(link.to_string());
+            }
+            if with_label {
+                cells.push(
+                    r.overrides
+                        .command_offset
+                        .map_or_else(String::new, |c| format!("{};{}", c[0], c[1])),
+                );
+            }
+            writeln!(f, "{}", cells.join(","))?;
         }
-        if with_plan {
-            let among = r.among.as_ref();
-            cells.push(opt(among.and_then(|a| a.target.clone())));
-            cells.push(among.map_or_else(String::new, |a| {
-                a.classification
-                    .errors
-                    .iter()
-                    .map(|e| e.error.to_string())
-                    .collect::<Vec<_>>()
-                    .join(";")
-            }));
-        }
-        if with_label {
-            cells.push(
-                r.overrides
-                    .command_offset
-                    .map_or_else(String::new, |c| format!("{};{}", c[0], c[1])),
-            );
-        }
-        writeln!(f, "{}", cells.join(","))?;
     }
     f.flush()?;
     let timing = timing.map(|t| {

@@ -11,6 +11,7 @@
 
 mod basin;
 mod chart;
+mod continuation;
 mod error;
 mod evolution;
 mod faces;
@@ -28,6 +29,9 @@ mod tests;
 mod touch;
 
 pub use basin::basin_figures;
+pub use continuation::{
+    ContinuationBranch, ContinuationChain, ContinuationChart, continuation_figures,
+};
 pub use error::{FigureError, Result};
 pub use evolution::{
     EvolutionData, evolution_figure_svg, evolution_figures, gene_names, run_evolution_figure_svg,

@@ -90,6 +90,8 @@ fn result(
         physics_steps: 100_000,
         drive_touch: Vec::new(),
         early_stop: None,
+        parameter: None,
+        continued: Vec::new(),
     }
 }
 

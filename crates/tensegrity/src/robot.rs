@@ -334,6 +334,40 @@ impl Robot {
         self.state.actuator_stiffness = stiffness;
     }
 
+    /// Gravity, m/s^2 (down).
+    pub fn gravity(&self) -> f64 {
+        self.state.spec.simulation.gravity
+    }
+
+    /// Changes gravity on the live simulation (a post-learning change of the environment, as
+    /// [`Robot::set_passive_stiffness`] is of the body). The same value changes nothing.
+    pub fn set_gravity(&mut self, gravity: f64) {
+        if gravity == self.state.spec.simulation.gravity {
+            return;
+        }
+        self.state.spec.simulation.gravity = gravity;
+        self.state.world.gravity = Vector::new(0.0, 0.0, -(gravity as Real));
+    }
+
+    /// Ground friction coefficient (of the floor and of every bar, as built).
+    pub fn ground_friction(&self) -> f64 {
+        self.state.spec.ground.friction
+    }
+
+    /// Changes the friction coefficient of the floor and of every bar on the live simulation,
+    /// as [`Robot`]'s builder sets both. The same value changes nothing (rapier would mark the
+    /// colliders modified).
+    pub fn set_ground_friction(&mut self, friction: f64) {
+        if friction == self.state.spec.ground.friction {
+            return;
+        }
+        self.state.spec.ground.friction = friction;
+        let st = &mut self.state;
+        for c in st.bar_colliders.into_iter().chain([st.ground]) {
+            st.world.colliders[c].set_friction(friction as Real);
+        }
+    }
+
     /// An external impulse `impulse` (N s, world frame) on node `node` (0..12, a bar tip),
     /// applied at once to the bar's velocities: a scripted perturbation (a kick, a push that
     /// rolls the robot onto another face). Errors on a bad node or a non-finite impulse.
