@@ -377,6 +377,16 @@ async fn malformed_studies_are_refused_and_nothing_is_stored() {
             bytes.clone(),
             "study.stiffness.passive",
         ),
+        (
+            format!("{head}kind = \"continuation\"\nsweep_step = 0.0\n"),
+            bytes.clone(),
+            "study.sweep_step",
+        ),
+        (
+            format!("{head}kind = \"continuation\"\ntail = 0\n"),
+            bytes.clone(),
+            "study.tail",
+        ),
         (format!("{head}kind = \"faces\"\n"), Vec::new(), "subject"),
         (
             format!("{head}kind = \"faces\"\n"),
