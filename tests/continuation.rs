@@ -86,18 +86,31 @@ fn bad_continuation_flags_are_clear_errors() {
     for (args, needle) in [
         (vec!["--param", "k_act"], "--range LO,HI,STEP is needed"),
         (vec!["--param", "k_act", "--range", "370,380"], "--range"),
-        (vec!["--param", "stiff", "--range", "1,2,1"], "--param must be"),
+        (
+            vec!["--param", "stiff", "--range", "1,2,1"],
+            "--param must be",
+        ),
         (
             vec!["--param", "k_act", "--range", "380,370,1"],
             "study.sweep_range",
         ),
-        (vec!["--param", "k_act", "--range", "370,380,0"], "study.sweep_step"),
+        (
+            vec!["--param", "k_act", "--range", "370,380,0"],
+            "study.sweep_step",
+        ),
         (
             vec!["--param", "k_act", "--range", "350,400,0.01"],
             "study.sweep_step",
         ),
         (
-            vec!["--param", "k_act", "--range", "370,380,5", "--stiffness", "375,375"],
+            vec![
+                "--param",
+                "k_act",
+                "--range",
+                "370,380,5",
+                "--stiffness",
+                "375,375",
+            ],
             "study.stiffness",
         ),
         (

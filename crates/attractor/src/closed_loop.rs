@@ -8,6 +8,12 @@
 //! path and bottom face are accumulated on the fly, and the optional trace is decimated and
 //! capped ([`MAX_TRACE_POINTS`]).
 //!
+//! With a `continuation` the parameter is set on the live simulation once the initial
+//! condition is made (before the snapshot a clipped rerun starts from), and each further value
+//! of the chain starts a loop from the end state of the one before: its robot (where early
+//! identification stopped it), its last reservoir sample and its step count. The chain's loops
+//! are the result's `continued`.
+//!
 //! Time: a closed loop from `s_X^I` continues the global step count at `T`; from rest at 0;
 //! after a drive of `n` steps at `n`. (The classifier's time shifts of up to 500 steps cover
 //! a full period of any target in the phenotype bounds, so the origin does not change a

@@ -126,10 +126,12 @@ impl StudyKind {
         }
     }
 
-    /// What the kind's jobs are, for people: "open-loop drives" for `touch`, else "closed loops".
+    /// What the kind's jobs are, for people: "open-loop drives" for `touch`, "jobs" for
+    /// `continuation` (whose chains are jobs of many loops), else "closed loops".
     pub fn job_noun(self) -> &'static str {
         match self {
             StudyKind::Touch => "open-loop drives",
+            StudyKind::Continuation => "jobs",
             _ => "closed loops",
         }
     }

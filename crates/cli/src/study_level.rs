@@ -96,6 +96,16 @@ pub async fn run_level(
             "{label}: study run {run_id}, {} closed loops as their source study ran them",
             run.study.job_count()
         ),
+        StudyKind::Continuation => {
+            let values = run.study.sweep_values().len();
+            eprintln!(
+                "{label}: study run {run_id}, {} jobs: 4 chains of {values} closed loops, then {} closed loops, each of {} steps ({})",
+                run.study.job_count(),
+                run.study.job_count() - 4,
+                run.study.steps,
+                clipping_note(&run.study.clipping)
+            )
+        }
         _ => eprintln!(
             "{label}: study run {run_id}, {} closed loops of {} steps ({})",
             run.study.job_count(),
