@@ -2,10 +2,14 @@
 //! `global_continuation` with basin-overlap matching, Datseris et al. 2023), and its
 //! hysteresis: where the sweeps up and down from the same trained state disagree.
 //!
-//! **At each value** the loops are grouped into distinct attractors by the catalogue's rule
-//! (`crate::catalog`: class, final face, output means and ranges, speed, within
-//! [`CatalogTolerance`]); a diverged loop joins the value's `diverged` group. A group's basin
-//! fraction is its share of the value's draws, with the 95 % Wilson interval.
+//! **At each value** the loops are grouped into distinct attractors: a loop joins the first
+//! group whose representative (its first loop) has the same final face and output means,
+//! ranges and speed within [`CONTINUATION_TOLERANCE`]; a diverged loop joins the value's
+//! `diverged` group. Unlike the catalogue (`crate::catalog`) the class is not compared: one
+//! crawl is `A`, `periodic` or `other` as its errors cross the classifier's threshold (Table
+//! 1's face-3 crawl is all three at 375 N/m), and its speed over a 1 000-step window varies by
+//! 0.05 m/s with the phase it ends at, hence the looser speed. A group's basin fraction is its
+//! share of the value's draws, with the 95 % Wilson interval.
 //!
 //! **Between consecutive values** a group continues a group at the value before only if the
 //! two are near: the same final face (or both diverged), and output means, ranges and speed
@@ -203,6 +207,14 @@ pub struct Continued {
 /// How far a branch may move between consecutive values, in tolerances of each feature.
 pub const NEAR: f64 = 3.0;
 
+/// The tolerances of a continuation's groups (module docs): the catalogue's, with speed to
+/// 0.05 m/s.
+pub const CONTINUATION_TOLERANCE: CatalogTolerance = CatalogTolerance {
+    mean: 0.05,
+    range: 0.1,
+    speed: 0.05,
+};
+
 /// How far apart two groups' features are, in tolerances (infinite across faces, and between
 /// a diverged group and any other); the class is not compared (module docs).
 fn distance(
@@ -250,10 +262,8 @@ pub fn continuation_branches(
         let at = &mut groups[l.value];
         let found = match &features {
             None => at.iter().position(|g| g.features.is_none()),
-            Some(f) => at.iter().position(|g| {
-                g.features
-                    .as_ref()
-                    .is_some_and(|gf| gf.matches(f, tolerance))
+            Some(_) => at.iter().position(|g| {
+                g.features.is_some() && distance(&g.features, &features, tolerance) <= 1.0
             }),
         };
         match found {

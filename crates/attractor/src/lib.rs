@@ -40,8 +40,8 @@ pub use closed_loop_spec::{
     Stiffness,
 };
 pub use continuation::{
-    Branch, BranchPoint, ContinuationLoop, ContinuationStart, Continued, HysteresisWindow, NEAR,
-    continuation_branches, continuation_loops,
+    Branch, BranchPoint, CONTINUATION_TOLERANCE, ContinuationLoop, ContinuationStart, Continued,
+    HysteresisWindow, NEAR, continuation_branches, continuation_loops,
 };
 pub use drive::drive_signal;
 pub use early_stop::{EarlyStop, EarlyStopRecord, IdentifiedKind};

@@ -9,8 +9,8 @@ use std::path::Path;
 
 use anyhow::Context;
 use mfprc_attractor::{
-    CHAINS, CatalogTolerance, ClosedLoopResult, ContinuationStart, Continued, Direction, StudySpec,
-    class_code, continuation_branches, continuation_loops,
+    CHAINS, CONTINUATION_TOLERANCE, ClosedLoopResult, ContinuationStart, Continued, Direction,
+    StudySpec, class_code, continuation_branches, continuation_loops,
 };
 use mfprc_figures::{ContinuationBranch, ContinuationChain, ContinuationChart};
 
@@ -52,6 +52,9 @@ fn describe_starts(starts: &[ContinuationStart], samples: usize) -> String {
     parts.join("; ")
 }
 
+/// Branches named in the figure's legends (all are in `branches.csv`).
+const LEGEND: usize = 12;
+
 fn create(dir: &Path, name: &str) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
     let path = dir.join(name);
     Ok(std::io::BufWriter::new(
@@ -73,7 +76,7 @@ pub fn report_continuation(
         }
     }
     let loops = continuation_loops(spec, &results);
-    let c = continuation_branches(spec, &loops, &CatalogTolerance::default());
+    let c = continuation_branches(spec, &loops, &CONTINUATION_TOLERANCE);
     let param = spec.sweep_param;
 
     let mut f = create(dir, "branches.csv")?;
@@ -182,6 +185,23 @@ pub fn report_continuation(
 
     print_summary(spec, &c);
 
+    // The legend names the branches that matter most: the longest-lived, then the largest.
+    let mut rank: Vec<(usize, usize, u64)> = c
+        .branches
+        .iter()
+        .map(|b| {
+            let peak = c
+                .points
+                .iter()
+                .filter(|p| p.branch == b.id)
+                .map(|p| p.draws)
+                .max()
+                .unwrap_or(0);
+            (b.id, b.last - b.first, peak as u64)
+        })
+        .collect();
+    rank.sort_by_key(|&(id, span, peak)| (std::cmp::Reverse((span, peak)), id));
+    let named: Vec<usize> = rank.iter().take(LEGEND).map(|r| r.0).collect();
     let branches = c
         .branches
         .iter()
@@ -201,7 +221,11 @@ pub fn report_continuation(
                 .flat_map(|(v, ext)| ext.into_iter().map(move |y| (v, y)))
                 .collect();
             ContinuationBranch {
-                label: format!("#{} {}", b.id, b.label),
+                label: if named.contains(&b.id) {
+                    format!("#{} {}", b.id, b.label)
+                } else {
+                    String::new()
+                },
                 class_code: first.map_or(6, |r| class_code(r) as i64),
                 fractions: mine()
                     .map(|p| (p.value, p.fraction, p.low, p.high))
@@ -210,6 +234,14 @@ pub fn report_continuation(
             }
         })
         .collect();
+    let note = if c.branches.len() > LEGEND {
+        format!(
+            "{note}; {} branches, the {LEGEND} longest named (all in branches.csv)",
+            c.branches.len()
+        )
+    } else {
+        note.to_string()
+    };
     mfprc_figures::continuation_figures(
         dir,
         &ContinuationChart {
@@ -219,7 +251,7 @@ pub fn report_continuation(
             branches,
             chains: chain_series,
         },
-        note,
+        &note,
     )?;
     Ok(())
 }
