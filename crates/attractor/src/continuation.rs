@@ -24,7 +24,9 @@
 //! step must be small enough for a branch to move less than [`NEAR`] tolerances per step.
 //!
 //! **Hysteresis**: a value where the up and the down chain from the same trained state sit on
-//! different branches has two attractors reachable by following one of them: a bistable window.
+//! different branches more than [`NEAR`] tolerances apart has two attractors reachable by
+//! following one of them: a bistable window. (Near branches are not counted: the windowed
+//! features of an irregular attractor fragment it into many near branches.)
 
 use mfprc_reservoir::TargetId;
 use serde::{Deserialize, Serialize};
@@ -362,7 +364,7 @@ pub fn continuation_branches(
                 .collect()
         })
         .collect();
-    let hysteresis = hysteresis_windows(&values, &chains, &points);
+    let hysteresis = hysteresis_windows(&values, &chains, &points, tolerance);
     Continued {
         values,
         samples: spec.samples,
@@ -407,13 +409,15 @@ fn hysteresis_windows(
     values: &[f64],
     chains: &[Vec<Option<usize>>],
     points: &[BranchPoint],
+    tolerance: &CatalogTolerance,
 ) -> Vec<HysteresisWindow> {
-    let label = |j: usize, id: usize| {
-        points
-            .iter()
-            .find(|p| p.value_index == j && p.branch == id)
-            .map(|p| p.label.clone())
-            .unwrap_or_default()
+    let point = |j: usize, id: usize| points.iter().find(|p| p.value_index == j && p.branch == id);
+    let label = |j: usize, id: usize| point(j, id).map(|p| p.label.clone()).unwrap_or_default();
+    // Two branches far apart: an irregular attractor's windows fragment it into near branches,
+    // which are not two attractors.
+    let apart = |j: usize, u: usize, d: usize| match (point(j, u), point(j, d)) {
+        (Some(a), Some(b)) => distance(&a.features, &b.features, tolerance) > NEAR,
+        _ => false,
     };
     let mut out = Vec::new();
     for target in TargetId::BOTH {
@@ -428,7 +432,7 @@ fn hysteresis_windows(
         let mut open: Option<HysteresisWindow> = None;
         for j in 0..values.len() {
             let differ = match (up[j], down[j]) {
-                (Some(u), Some(d)) => (u != d).then_some((u, d)),
+                (Some(u), Some(d)) => (u != d && apart(j, u, d)).then_some((u, d)),
                 _ => None,
             };
             match (differ, &mut open) {

@@ -66,7 +66,7 @@ pub struct StudyTiming {
     pub closed_loop_steps: u64,
     /// Closed-loop steps simulated (fewer with early identification).
     pub simulated_closed_loop_steps: u64,
-    /// Jobs early identification stopped.
+    /// Closed loops early identification stopped (a chain's each).
     pub early_stopped_jobs: usize,
 }
 

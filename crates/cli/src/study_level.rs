@@ -151,10 +151,14 @@ pub fn timing_line(timing: &StudyTiming, rows: &[StudyRow]) -> String {
         ""
     };
     let (closed, simulated, stopped) = StudyTiming::steps_of(rows);
+    // A continuation chain's loops count one by one.
+    let loops: usize = rows
+        .iter()
+        .map(|r| 1 + r.result.as_ref().map_or(0, |r| r.continued.len()))
+        .sum();
     let early = if stopped > 0 {
         format!(
-            "; early identification stopped {stopped} of {} jobs: {simulated} of {closed} closed-loop steps simulated ({:.1}x fewer)",
-            rows.len(),
+            "; early identification stopped {stopped} of {loops} closed loops: {simulated} of {closed} closed-loop steps simulated ({:.1}x fewer)",
             closed as f64 / simulated.max(1) as f64
         )
     } else {
