@@ -752,10 +752,7 @@ impl StudySpec {
             StudyKind::Basin | StudyKind::Touch => self.grid * self.grid,
             StudyKind::Spectra => self.cases.len(),
             StudyKind::Stability => self.samples,
-            StudyKind::Continuation => {
-                crate::study_continuation::CHAINS.len()
-                    + self.sweep_values().len() * (2 + self.samples)
-            }
+            StudyKind::Continuation => self.continuation_job_count(),
             StudyKind::Stiffness | StudyKind::Region => 2 * self.grid * self.grid,
             StudyKind::Bifurcation => 2 * self.bifurcation_values().len(),
         }

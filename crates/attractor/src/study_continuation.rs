@@ -93,6 +93,11 @@ impl StudySpec {
         jobs
     }
 
+    /// The number of jobs: the chains, then two trained starts and the draws per value.
+    pub(crate) fn continuation_job_count(&self) -> usize {
+        CHAINS.len() + self.sweep_values().len() * (2 + self.samples)
+    }
+
     /// The fields a `continuation` study uses: the parameter's range and step, the draws
     /// (`samples` may be 0: the trained starts and the chains alone), `faces` and the drives.
     pub(crate) fn validate_continuation(&self) -> Result<(), StudyError> {
