@@ -466,6 +466,22 @@ fn branches_are_born_continue_split_and_end_and_the_chains_show_hysteresis() {
     assert_eq!(w.target, TargetId::B);
     assert_eq!(w.values, [1.0, 3.0]);
     assert_eq!((w.up.0, w.down.0), (1, 2));
+    // Two near branches are not two attractors: down from s_A^I on Z at the last value, up on
+    // X, 1.6 tolerances apart, is no window.
+    let mut near = results.clone();
+    near[2] = chain(&template, &[0.68, 0.55, 0.5]);
+    let refs: Vec<Option<&ClosedLoopResult>> = near.iter().map(Some).collect();
+    let c = continuation_branches(
+        &spec,
+        &continuation_loops(&spec, &refs),
+        &CatalogTolerance::default(),
+    );
+    assert_eq!(
+        c.chains[2],
+        [Some(1), Some(1), Some(3)],
+        "Z is born third here"
+    );
+    assert!(c.hysteresis.iter().all(|w| w.target == TargetId::B));
     // A chain that ended early (a divergence) has no loop at the later values.
     results[3].continued.truncate(1);
     let refs: Vec<Option<&ClosedLoopResult>> = results.iter().map(Some).collect();
