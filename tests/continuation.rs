@@ -5,9 +5,6 @@
 
 mod support;
 
-use std::process::Command;
-
-use support::MFPRC;
 use support::studies::*;
 
 fn table(text: &str) -> Vec<Vec<String>> {
@@ -118,22 +115,11 @@ fn bad_continuation_flags_are_clear_errors() {
             "study.drive_face",
         ),
     ] {
-        let output = Command::new(MFPRC)
-            .arg("study")
-            .arg("continuation")
-            .args(&args)
-            .args(SHORT)
-            .output()
-            .unwrap();
-        assert!(!output.status.success(), "{args:?} was accepted");
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert!(stderr.contains(needle), "{args:?}: {stderr}");
-        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        let args: Vec<&str> = std::iter::once("continuation")
+            .chain(args)
+            .chain(SHORT.iter().copied())
+            .collect();
+        assert_study_refused(&args, needle);
     }
-    let output = Command::new(MFPRC)
-        .args(["study", "faces", "--param", "k_act"])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(stderr.contains("`sweep` and `continuation`"), "{stderr}");
+    assert_study_refused(&["faces", "--param", "k_act"], "`sweep` and `continuation`");
 }

@@ -293,15 +293,7 @@ fn bad_study_flags_are_clear_errors() {
             "no-such-file.json",
         ),
     ] {
-        let output = Command::new(MFPRC)
-            .arg("study")
-            .args(&args)
-            .output()
-            .unwrap();
-        assert!(!output.status.success(), "{args:?} was accepted");
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert!(stderr.contains(needle), "{args:?}: {stderr}");
-        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert_study_refused(&args, needle);
     }
 }
 

@@ -26,6 +26,19 @@ pub fn study(args: &[&str]) -> std::process::Output {
     output
 }
 
+/// Asserts `mfprc study ARGS...` fails with `needle` in its error, and without a panic.
+pub fn assert_study_refused(args: &[&str], needle: &str) {
+    let output = Command::new(MFPRC)
+        .arg("study")
+        .args(args)
+        .output()
+        .expect("mfprc study runs");
+    assert!(!output.status.success(), "{args:?} was accepted");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains(needle), "{args:?}: {stderr}");
+    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+}
+
 /// Runs the study `kind` embedded, then on a coordinator with two workers, one SIGKILLed once
 /// two jobs are in; asserts the two `study.csv` (and each of `also`) have the same bytes.
 /// Returns the scratch, the coordinator, the cluster run's id and the embedded `study.csv`.

@@ -212,10 +212,7 @@ fn run(
             physics_steps,
         }) => {
             let mut result = ClosedLoopResult::drive_diverged(spec, step, reason, physics_steps);
-            result.parameter = spec.continuation.as_ref().map(|c| ParameterValue {
-                param: c.param,
-                value: c.values[0],
-            });
+            result.parameter = first_value(spec);
             return Ok((result, None));
         }
     };
@@ -231,15 +228,9 @@ fn run(
     let Some(c) = chain else {
         return Ok((result, early));
     };
-    let at = |value| {
-        Some(ParameterValue {
-            param: c.param,
-            value,
-        })
-    };
-    result.parameter = at(c.values[0]);
+    result.parameter = first_value(spec);
     if let Some(e) = &mut early {
-        e.parameter = at(c.values[0]);
+        e.parameter = result.parameter;
     }
     if shadow {
         // The validation of early identification compares single loops: a chain's first.
@@ -260,12 +251,23 @@ fn run(
             drive_touch: Vec::new(),
         };
         let (mut link, _, next) = from_start(subject, spec, start, scratch, observer, false)?;
-        link.parameter = at(value);
+        link.parameter = Some(ParameterValue {
+            param: c.param,
+            value,
+        });
         bottom_face = link.final_bottom_face;
         result.continued.push(link);
         end = next;
     }
     Ok((result, early))
+}
+
+/// The parameter value a spec's (first) loop runs with.
+fn first_value(spec: &ClosedLoopSpec) -> Option<ParameterValue> {
+    spec.continuation.as_ref().map(|c| ParameterValue {
+        param: c.param,
+        value: c.values[0],
+    })
 }
 
 /// Sets a continuation parameter on the live simulation.

@@ -19,10 +19,10 @@
 
 use mfprc_reservoir::TargetId;
 
+use crate::ClosedLoopSpec;
 use crate::closed_loop_spec::{Continuation, InitialCondition, MAX_CHAIN_VALUES};
 use crate::study::{StudyError, StudySpec, bad};
 use crate::study_sweep::SweepParam;
-use crate::{ClosedLoopSpec, MAX_STABILITY_SAMPLES};
 
 /// The direction of a chain through the values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,25 +109,10 @@ impl StudySpec {
                 format!("gives {n} values, more than a chain's {MAX_CHAIN_VALUES}"),
             ));
         }
-        if self.samples > MAX_STABILITY_SAMPLES {
-            return Err(bad(
-                "samples",
-                format!(
-                    "must be in 0..={MAX_STABILITY_SAMPLES} draws per value, got {}",
-                    self.samples
-                ),
-            ));
-        }
         if self.stiffness.is_some() {
             return Err(bad(
                 "stiffness",
                 "is set by a `continuation` study's parameter: leave it out",
-            ));
-        }
-        if self.drive_face.is_some() {
-            return Err(bad(
-                "drive_face",
-                "is drawn by a `continuation` study from `faces`: leave it out",
             ));
         }
         if self.tail == 0 {
@@ -136,7 +121,7 @@ impl StudySpec {
                 "must be at least 1: a `continuation` study matches attractors by their final outputs",
             ));
         }
-        self.validate_faces()?;
-        self.validate_drive()
+        // `samples` may be 0: the trained starts and the chains alone.
+        self.validate_draws(0)
     }
 }

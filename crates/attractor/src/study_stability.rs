@@ -148,14 +148,21 @@ pub fn basin_fractions(
 }
 
 impl StudySpec {
-    /// The fields a `stability` study uses: `samples`, `faces`, the drives' ranges and length;
-    /// `drive_face` is refused (the face is drawn).
+    /// The fields a `stability` study uses: `samples` (at least one), `faces`, the drives'
+    /// ranges and length; `drive_face` is refused (the face is drawn).
     pub(crate) fn validate_stability(&self) -> Result<(), StudyError> {
-        if !(1..=MAX_STABILITY_SAMPLES).contains(&self.samples) {
+        self.validate_draws(1)
+    }
+
+    /// The sampler's fields, for `stability` and `continuation`: `samples` in
+    /// `least..=`[`MAX_STABILITY_SAMPLES`], no `drive_face` (the face is drawn from `faces`),
+    /// the faces and the drives.
+    pub(crate) fn validate_draws(&self, least: usize) -> Result<(), StudyError> {
+        if !(least..=MAX_STABILITY_SAMPLES).contains(&self.samples) {
             return Err(bad(
                 "samples",
                 format!(
-                    "must be in 1..={MAX_STABILITY_SAMPLES}, got {}",
+                    "must be in {least}..={MAX_STABILITY_SAMPLES}, got {}",
                     self.samples
                 ),
             ));
@@ -163,7 +170,10 @@ impl StudySpec {
         if self.drive_face.is_some() {
             return Err(bad(
                 "drive_face",
-                "is drawn by a `stability` study from `faces`: leave it out",
+                format!(
+                    "is drawn by a `{}` study from `faces`: leave it out",
+                    self.kind.as_str()
+                ),
             ));
         }
         self.validate_faces()?;

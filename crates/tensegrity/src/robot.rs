@@ -334,11 +334,6 @@ impl Robot {
         self.state.actuator_stiffness = stiffness;
     }
 
-    /// Gravity, m/s^2 (down).
-    pub fn gravity(&self) -> f64 {
-        self.state.spec.simulation.gravity
-    }
-
     /// Changes gravity on the live simulation (a post-learning change of the environment, as
     /// [`Robot::set_passive_stiffness`] is of the body). The same value changes nothing.
     pub fn set_gravity(&mut self, gravity: f64) {
@@ -347,11 +342,6 @@ impl Robot {
         }
         self.state.spec.simulation.gravity = gravity;
         self.state.world.gravity = Vector::new(0.0, 0.0, -(gravity as Real));
-    }
-
-    /// Ground friction coefficient (of the floor and of every bar, as built).
-    pub fn ground_friction(&self) -> f64 {
-        self.state.spec.ground.friction
     }
 
     /// Changes the friction coefficient of the floor and of every bar on the live simulation,
