@@ -49,13 +49,26 @@ pub async fn killed_worker_matches_embedded(
     figures: &[&str],
     also: &[&str],
 ) -> (Scratch, CoordinatorProc, u64, Vec<u8>) {
+    killed_worker_matches_embedded_at(name, kind, "study.csv", rows, figures, also).await
+}
+
+/// [`killed_worker_matches_embedded`] for a study whose first level's `study.csv` is at
+/// `main` (`level-0/study.csv` of a multi-level study); the worker is killed in that level.
+pub async fn killed_worker_matches_embedded_at(
+    name: &str,
+    kind: &[&str],
+    main: &str,
+    rows: usize,
+    figures: &[&str],
+    also: &[&str],
+) -> (Scratch, CoordinatorProc, u64, Vec<u8>) {
     let scratch = Scratch::new(name);
     let embedded = scratch.path("embedded");
     let mut args: Vec<&str> = kind.to_vec();
     args.extend(SHORT);
     args.extend(["--workers", "2", "--out", embedded.to_str().unwrap()]);
     study(&args);
-    let expected = std::fs::read(embedded.join("study.csv")).unwrap();
+    let expected = std::fs::read(embedded.join(main)).unwrap();
     assert_eq!(
         String::from_utf8_lossy(&expected).lines().count(),
         rows + 1,
@@ -118,7 +131,7 @@ pub async fn killed_worker_matches_embedded(
     assert_eq!(end.state, mfprc_runs::RunState::Finished);
     let status = child.wait().unwrap();
     assert!(status.success(), "mfprc study --coordinator failed");
-    for file in std::iter::once(&"study.csv").chain(also) {
+    for file in std::iter::once(&main).chain(also) {
         assert_eq!(
             String::from_utf8_lossy(&std::fs::read(cluster.join(file)).unwrap()),
             String::from_utf8_lossy(&std::fs::read(embedded.join(file)).unwrap()),

@@ -31,9 +31,12 @@ use mfprc_tensegrity::{NODE_COUNT, Observation, Robot, TouchCounter};
 use crate::closed_loop_result::{
     ClosedLoopDivergence, ClosedLoopResult, ParameterValue, PlanClass, TracePoint,
 };
-use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, MAX_EXTREMA, Stiffness, bad};
-use crate::drive::{NoStart, Start, command_offset, prepare};
+use crate::closed_loop_spec::{
+    ClosedLoopError, ClosedLoopSpec, InitialCondition, MAX_EXTREMA, Stiffness, bad,
+};
+use crate::drive::{NoStart, Start, command_offset, drive_signal, prepare};
 use crate::early_stop::{Detector, EarlyStopRecord, Identified};
+use crate::lyapunov::{Lyapunov, LyapunovOf, LyapunovRecord, Rule, measure};
 use crate::observer::ClosedLoopObserver;
 use crate::study_sweep::SweepParam;
 use crate::subject::Subject;
@@ -217,7 +220,12 @@ fn run(
         }
     };
     if spec.steps == 0 {
-        return Ok((ClosedLoopResult::drive_only(spec, start), None));
+        let lyapunov = spec
+            .lyapunov
+            .map(|l| drive_lyapunov(subject, spec, &start, &l));
+        let mut result = ClosedLoopResult::drive_only(spec, start);
+        result.lyapunov = lyapunov;
+        return Ok((result, None));
     }
     let chain = spec.continuation.as_ref();
     if let Some(c) = chain {
@@ -225,6 +233,9 @@ fn run(
     }
     let (mut result, mut early, mut end) =
         from_start(subject, spec, start, scratch, observer, shadow)?;
+    if let (Some(l), Some(last)) = (&spec.lyapunov, &end) {
+        result.lyapunov = Some(closed_loop_lyapunov(subject, spec, &result, last, l));
+    }
     let Some(c) = chain else {
         return Ok((result, early));
     };
@@ -260,6 +271,46 @@ fn run(
         end = next;
     }
     Ok((result, early))
+}
+
+/// The exponent of a drive going on from where `start` ended it (validation makes the start
+/// a drive).
+fn drive_lyapunov(
+    subject: &Subject,
+    spec: &ClosedLoopSpec,
+    start: &Start,
+    l: &Lyapunov,
+) -> LyapunovRecord {
+    let InitialCondition::Drive { p, q, steps, .. } = spec.initial else {
+        unreachable!("validated: lyapunov without a closed loop needs a drive")
+    };
+    let rule = Rule::Drive {
+        drive: drive_signal(subject, p, q),
+        first_step: steps,
+        offset: command_offset(subject, spec),
+    };
+    measure(&start.robot, start.previous, &rule, l, LyapunovOf::Drive)
+}
+
+/// The exponent of the closed loop from where it ended, under the clipping the loop ran with.
+fn closed_loop_lyapunov(
+    subject: &Subject,
+    spec: &ClosedLoopSpec,
+    result: &ClosedLoopResult,
+    end: &LoopEnd,
+    l: &Lyapunov,
+) -> LyapunovRecord {
+    let clip = match spec.clipping {
+        Clipping::Always { min, max } => Some([min, max]),
+        Clipping::AfterDivergence { min, max } if result.clipped => Some([min, max]),
+        _ => None,
+    };
+    let rule = Rule::ClosedLoop {
+        subject,
+        clip,
+        offset: command_offset(subject, spec),
+    };
+    measure(&end.robot, end.previous, &rule, l, LyapunovOf::ClosedLoop)
 }
 
 /// The parameter value a spec's (first) loop runs with.
@@ -537,6 +588,7 @@ impl FinalWindow {
             early_stop: s.early_stop,
             parameter: None,
             continued: Vec::new(),
+            lyapunov: None,
         }
     }
 }

@@ -10,6 +10,8 @@ use mfprc_reservoir::{
 use mfprc_tensegrity::NODE_COUNT;
 use serde::{Deserialize, Serialize};
 
+use crate::lyapunov::LyapunovRecord;
+
 use crate::closed_loop_spec::{ClosedLoopSpec, InitialCondition, Stiffness};
 use crate::early_stop::EarlyStopRecord;
 use crate::study_sweep::SweepParam;
@@ -118,6 +120,10 @@ pub struct ClosedLoopResult {
     /// chain's next value, in chain order (empty without a chain, and after a divergence).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub continued: Vec<ClosedLoopResult>,
+    /// The finite-time Lyapunov exponent measured from where the loop (or, with no closed
+    /// loop, the drive) ended (a spec's `lyapunov`; None without one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lyapunov: Option<LyapunovRecord>,
 }
 
 /// One value of a continuation parameter.
@@ -222,6 +228,7 @@ impl ClosedLoopResult {
             early_stop: None,
             parameter: None,
             continued: Vec::new(),
+            lyapunov: None,
         }
     }
 

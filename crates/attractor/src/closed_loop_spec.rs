@@ -8,6 +8,7 @@ use mfprc_tensegrity::{Face, NODE_COUNT};
 use serde::{Deserialize, Serialize};
 
 use crate::early_stop::EarlyStop;
+use crate::lyapunov::Lyapunov;
 use crate::study_sweep::SweepParam;
 
 /// Most touch windows of one drive.
@@ -144,6 +145,11 @@ pub struct ClosedLoopSpec {
     /// ([`Continuation`]); None (the default): the body as the initial condition left it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub continuation: Option<Continuation>,
+    /// Measure the finite-time Lyapunov exponent from where the loop ends (on its attractor),
+    /// or with `steps` 0 from the end of a drive, the drive going on (`crate::lyapunov`); None
+    /// (the default): not measured.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lyapunov: Option<Lyapunov>,
 }
 
 impl Default for ClosedLoopSpec {
@@ -165,6 +171,7 @@ impl Default for ClosedLoopSpec {
             touch_windows: Vec::new(),
             early_stop: None,
             continuation: None,
+            lyapunov: None,
         }
     }
 }
@@ -357,6 +364,22 @@ impl ClosedLoopSpec {
         }
         if let Some(c) = &self.continuation {
             self.validate_continuation(c)?;
+        }
+        if let Some(l) = &self.lyapunov {
+            l.validate()
+                .map_err(|(field, reason)| bad(format!("lyapunov.{field}"), reason))?;
+            if self.continuation.is_some() {
+                return Err(bad(
+                    "lyapunov",
+                    "cannot be combined with `continuation`: a chain has no one end state",
+                ));
+            }
+            if self.steps == 0 && !matches!(self.initial, InitialCondition::Drive { .. }) {
+                return Err(bad(
+                    "lyapunov",
+                    "with no closed loop (steps 0) needs a drive to go on with",
+                ));
+            }
         }
         if self.trace_every > 0 && self.steps / self.trace_every > MAX_TRACE_POINTS {
             return Err(bad(

@@ -15,11 +15,17 @@ pub mod closed_loop_spec;
 pub mod continuation;
 pub mod drive;
 pub mod early_stop;
+pub mod lyapunov;
 pub mod observer;
+pub mod shock;
 pub mod spectra;
+mod splitmix;
 pub mod study;
 pub mod study_continuation;
+pub mod study_kind;
+pub mod study_lyapunov;
 pub mod study_plan;
+pub mod study_shock;
 pub mod study_stability;
 pub mod study_sweep;
 pub mod study_zoom;
@@ -45,7 +51,14 @@ pub use continuation::{
 };
 pub use drive::drive_signal;
 pub use early_stop::{EarlyStop, EarlyStopRecord, IdentifiedKind};
+pub use lyapunov::{
+    Lyapunov, LyapunovDirection, LyapunovOf, LyapunovRecord, MAX_LYAPUNOV_STEPS, project_neutral,
+};
 pub use observer::ClosedLoopObserver;
+pub use shock::{
+    MAX_BISECTIONS, MAX_DIRECTIONS, ShockBracket, ShockError, ShockGrid, ShockOutcome, ShockRay,
+    ShockSearch, ShockSearchError, shock_outcome,
+};
 pub use spectra::{OutputSpectra, output_spectra};
 pub use study::{StudyError, StudyKind, StudySpec};
 pub use study_continuation::{CHAINS, Direction};
@@ -53,6 +66,7 @@ pub use study_plan::{
     SECONDS_PER_STEP, SECONDS_PER_TRAINING_STEP, SpectraPlanError, SpectraStudy, StudyCost,
     early_stop_fraction, evaluation_seconds, label_order, plan_evaluation_seconds, spectra_study,
 };
+pub use study_shock::{MAX_SHOCKS, shock_of_job};
 pub use study_stability::{
     BasinFraction, MAX_STABILITY_SAMPLES, StabilityDraw, Z95, basin_fractions, stability_prefixes,
     wilson_interval,

@@ -13,6 +13,8 @@
 //! | `spectra` | the closed loops in `cases`, as given (one per distinct attractor of an earlier study, with a long `tail` for the ACF and power spectrum, Fig. 10) |
 //! | `sweep` | beyond the paper: for each value of `sweep_param` from `sweep_range[0]` by `sweep_step` (outer), from rest on each face in `faces` (inner), the body built with that value (a parameter-selected behaviour's map) |
 //! | `stability` | beyond the paper: `samples` drives by `u_{p,q}` of `drive_steps` from rest, `(p, q)` and face drawn with `seed` (`crate::study_stability`), each then a closed loop |
+//! | `shock` | beyond the paper: one level of the minimal-shock search, from `s_X^I` (`from`) unperturbed, then once with each of `pushes` alone (`crate::study_shock`, `crate::shock`) |
+//! | `lyapunov` | beyond the paper: from `s_A^I` and `s_B^I` (or each of `cases`, an earlier study's distinct attractors), a closed loop then its finite-time Lyapunov exponent; then the drives by `d_A` and `d_B` from the resting face, each then its conditional exponent (`crate::study_lyapunov`, `crate::lyapunov`) |
 //! | `continuation` | beyond the paper: four chains (from `s_A^I` and `s_B^I`, up then down the values of `sweep_param`, each loop from the end state of the one before), then for each value `s_A^I`, `s_B^I` and the `samples` draws of `stability`, the value set after the initial condition (`crate::study_continuation`) |
 //!
 //! `overrides` (gravity, friction, stiffnesses, a label offset) builds the body of every rest or
@@ -30,6 +32,8 @@ use crate::closed_loop_spec::{
     validate_stiffness,
 };
 use crate::early_stop::EarlyStop;
+use crate::lyapunov::Lyapunov;
+pub use crate::study_kind::StudyKind;
 pub use crate::study_sweep::SweepParam;
 
 /// Largest basin grid side (90 000 closed loops).
@@ -40,120 +44,6 @@ pub const MAX_BIFURCATION_VALUES: usize = 20_001;
 
 /// Most closed loops of a `spectra` study.
 pub const MAX_SPECTRA_CASES: usize = 256;
-
-/// What a study varies.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StudyKind {
-    /// Both trained initial conditions for a long closed loop.
-    Persistence,
-    /// Rest on each bottom face.
-    Faces,
-    /// Drives interpolating the targets over a `(p, q)` grid.
-    Basin,
-    /// A trained attractor, with and without a scripted perturbation.
-    Switch,
-    /// Both trained attractors over a post-learning `(k_pas, k_act)` map.
-    Stiffness,
-    /// Both trained attractors along a post-learning `k_act` slice.
-    Bifurcation,
-    /// Both trained attractors after training anew over a `(k_pas, k_act)` map.
-    Region,
-    /// Open-loop drives over a `(p, q)` grid, touch sensors over time windows.
-    Touch,
-    /// Given closed loops (representatives of an earlier study's attractors).
-    Spectra,
-    /// Rest on each face over a range of one body or environment parameter.
-    Sweep,
-    /// Random drives from random faces: basin fractions with confidence intervals.
-    Stability,
-    /// Attractors followed across a parameter, with sweeps up and down from neighbours.
-    Continuation,
-}
-
-impl StudyKind {
-    /// Every kind, in the order the command line lists them.
-    pub const ALL: [StudyKind; 12] = [
-        StudyKind::Persistence,
-        StudyKind::Faces,
-        StudyKind::Basin,
-        StudyKind::Switch,
-        StudyKind::Stiffness,
-        StudyKind::Bifurcation,
-        StudyKind::Region,
-        StudyKind::Touch,
-        StudyKind::Spectra,
-        StudyKind::Sweep,
-        StudyKind::Stability,
-        StudyKind::Continuation,
-    ];
-
-    /// What the kind does, in one line, with the paper's figure (`mfprc study --help`).
-    pub fn about(self) -> &'static str {
-        match self {
-            StudyKind::Persistence => {
-                "Both trained attractors from s_A^I and s_B^I in closed loop, 80 000 steps by default (Fig. 3, which gives no length)"
-            }
-            StudyKind::Faces => "From rest on each of the 20 bottom faces (Fig. 5)",
-            StudyKind::Basin => {
-                "From the end of drives u_{p,q} over a (p, q) grid, with zoom levels (Figs. 7, 11)"
-            }
-            StudyKind::Switch => "A trained attractor, then a scripted push (Fig. 6)",
-            StudyKind::Stiffness => {
-                "Post-learning: both trained attractors over a (k_pas, k_act) map, readout kept (Fig. 8a, c)"
-            }
-            StudyKind::Bifurcation => {
-                "Post-learning: both trained attractors along k_act at one k_pas, as a bifurcation diagram of y1's extrema (Fig. 8b)"
-            }
-            StudyKind::Region => {
-                "Pre-learning: the whole training again for each (k_pas, k_act), then both closed loops: the region of multifunctionality (Fig. 9)"
-            }
-            StudyKind::Touch => {
-                "Open-loop drives u_{p,q} over a (p, q) grid alone: touch sensors and bottom face over time windows (Fig. 12)"
-            }
-            StudyKind::Spectra => {
-                "ACF and power spectrum of each distinct attractor of an earlier study (`--of DIR`, Fig. 10)"
-            }
-            StudyKind::Sweep => {
-                "Beyond the paper: from rest on each face over a range of gravity, friction or a stiffness, the body built at each value (parameter-selected behaviours)"
-            }
-            StudyKind::Stability => {
-                "Beyond the paper: basin stability, each attractor's fraction of random drives u_{p,q} from random faces with a 95 % interval"
-            }
-            StudyKind::Continuation => {
-                "Beyond the paper: attractors as branches across k_act, k_pas, gravity or friction, with sweeps up and down from each neighbour's end state (hysteresis)"
-            }
-        }
-    }
-
-    /// What the kind's jobs are, for people: "open-loop drives" for `touch`, "jobs" for
-    /// `continuation` (whose chains are jobs of many loops), else "closed loops".
-    pub fn job_noun(self) -> &'static str {
-        match self {
-            StudyKind::Touch => "open-loop drives",
-            StudyKind::Continuation => "jobs",
-            _ => "closed loops",
-        }
-    }
-
-    /// The name used in specs and on the command line.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            StudyKind::Persistence => "persistence",
-            StudyKind::Faces => "faces",
-            StudyKind::Basin => "basin",
-            StudyKind::Switch => "switch",
-            StudyKind::Stiffness => "stiffness",
-            StudyKind::Bifurcation => "bifurcation",
-            StudyKind::Region => "region",
-            StudyKind::Touch => "touch",
-            StudyKind::Spectra => "spectra",
-            StudyKind::Sweep => "sweep",
-            StudyKind::Stability => "stability",
-            StudyKind::Continuation => "continuation",
-        }
-    }
-}
 
 /// A study (the `[study]` table of a study run spec). Fields that another kind uses are
 /// ignored; every field has the documented default.
@@ -187,9 +77,9 @@ pub struct StudySpec {
     pub drive_face: Option<u8>,
     /// `basin`: drive length (20 000).
     pub drive_steps: usize,
-    /// `switch`: which trained initial condition (B).
+    /// `switch`, `shock`: which trained initial condition (B).
     pub from: TargetId,
-    /// `switch`: the perturbation script.
+    /// `switch`: the perturbation script; `shock`: the level's shocks, one job each.
     pub pushes: Vec<Push>,
     /// `stiffness`: the range of the passive stiffness, N/m (the paper's 350..400).
     pub k_pas: [f64; 2],
@@ -231,6 +121,9 @@ pub struct StudySpec {
     /// default): every loop runs its full length, bit for bit as without the field.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub early_stop: Option<EarlyStop>,
+    /// `lyapunov`: how each exponent is measured (`crate::lyapunov`'s defaults).
+    #[serde(skip_serializing_if = "is_default_lyapunov")]
+    pub lyapunov: Lyapunov,
 }
 
 impl Default for StudySpec {
@@ -266,8 +159,13 @@ impl Default for StudySpec {
             samples: DEFAULT_SAMPLES,
             seed: DEFAULT_SEED,
             early_stop: None,
+            lyapunov: Lyapunov::default(),
         }
     }
+}
+
+fn is_default_lyapunov(l: &Lyapunov) -> bool {
+    *l == Lyapunov::default()
 }
 
 const DEFAULT_SAMPLES: usize = 100;
@@ -325,8 +223,8 @@ impl StudySpec {
             }
             return Ok(());
         }
-        if !self.cases.is_empty() {
-            return Err(bad("cases", "is for `spectra` studies only"));
+        if !self.cases.is_empty() && self.kind != StudyKind::Lyapunov {
+            return Err(bad("cases", "is for `spectra` and `lyapunov` studies only"));
         }
         if let Some(e) = &self.early_stop {
             e.validate().map_err(|(field, reason)| StudyError {
@@ -415,6 +313,8 @@ impl StudySpec {
             }
             StudyKind::Stability => self.validate_stability()?,
             StudyKind::Continuation => self.validate_continuation()?,
+            StudyKind::Shock => self.validate_shock()?,
+            StudyKind::Lyapunov => self.validate_lyapunov()?,
             StudyKind::Switch => {
                 if self.pushes.is_empty() {
                     return Err(bad("pushes", "must hold at least one push"));
@@ -739,6 +639,8 @@ impl StudySpec {
                 })
                 .collect(),
             StudyKind::Continuation => self.continuation_jobs(),
+            StudyKind::Shock => self.shock_jobs(),
+            StudyKind::Lyapunov => self.lyapunov_jobs(default_face),
         }
     }
 
@@ -753,6 +655,8 @@ impl StudySpec {
             StudyKind::Spectra => self.cases.len(),
             StudyKind::Stability => self.samples,
             StudyKind::Continuation => self.continuation_job_count(),
+            StudyKind::Shock => 1 + self.pushes.len(),
+            StudyKind::Lyapunov => self.cases.len().max(2) + 2,
             StudyKind::Stiffness | StudyKind::Region => 2 * self.grid * self.grid,
             StudyKind::Bifurcation => 2 * self.bifurcation_values().len(),
         }

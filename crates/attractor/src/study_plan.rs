@@ -21,13 +21,19 @@ pub const SECONDS_PER_STEP: f64 = 4.16 / 80_000.0;
 /// those take 2.09 s: `closed_loop_cost`).
 pub const SECONDS_PER_TRAINING_STEP: f64 = 3.6 / 40_000.0;
 
+/// Control steps one snapshot restore with a body state set costs in a Lyapunov measurement,
+/// measured: Table 1's `s_A^I` loop measured over 4 000 steps with 4 directions renormalised
+/// every 10 took 7 s beyond its loop's 4 s, of which its 20 000 control steps are 1 s: 6 s
+/// for 1 600 restores, 3.75 ms or about 70 control steps each.
+pub const RESTORE_STEPS: usize = 70;
+
 /// Fraction of its closed-loop steps a job with early identification simulates, by study
 /// kind, measured (docs/studies.md, "Early attractor identification": the simulated
 /// closed-loop steps over those the jobs stand for): the mean over the validation studies of
 /// c261, Table 1's pair and c1082, whose own fractions differ far more than the kinds do
 /// (the 12 x 12 basin: 0.06, 0.75 and 0.99). `region` is that of the whole 41 x 41 region of
 /// c261 (153.1 M of its 269.0 M closed-loop steps); `persistence` and `switch`, two loops
-/// each, a cautious half.
+/// each, and `shock`, a switch per job, a cautious half.
 pub fn early_stop_fraction(kind: StudyKind) -> f64 {
     match kind {
         // `sweep` jobs are rest starts like `faces`' (its own fraction is not measured).
@@ -38,7 +44,10 @@ pub fn early_stop_fraction(kind: StudyKind) -> f64 {
         StudyKind::Stiffness => 0.63,
         StudyKind::Region => 0.57,
         StudyKind::Bifurcation => 0.66,
-        StudyKind::Persistence | StudyKind::Switch => 0.5,
+        // `shock` loops are switch loops with one push (their own fraction is not measured).
+        StudyKind::Persistence | StudyKind::Switch | StudyKind::Shock => 0.5,
+        // Its loops reach their attractors like `persistence`'s (not measured).
+        StudyKind::Lyapunov => 0.5,
         // No closed loop, or cases that always run their full length.
         StudyKind::Touch | StudyKind::Spectra => 1.0,
     }
@@ -136,7 +145,12 @@ fn job_steps(job: &ClosedLoopSpec, train_steps: usize) -> (usize, usize, usize) 
     };
     // A continuation chain runs a loop of `steps` at each of its values.
     let loops = job.continuation.as_ref().map_or(1, |c| c.values.len());
-    (job.steps * loops, drive, retrain)
+    // A Lyapunov measurement steps the reference and each copy, and restores a snapshot per
+    // copy at each renormalisation; it is not stopped early.
+    let lyapunov = job.lyapunov.map_or(0, |l| {
+        l.steps * (l.directions + 1) + (l.steps / l.every) * l.directions * RESTORE_STEPS
+    });
+    (job.steps * loops, drive + lyapunov, retrain)
 }
 
 /// Row order of attractor labels (`attractor_label`): A, B (and a plan's other targets by

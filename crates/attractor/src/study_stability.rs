@@ -15,6 +15,7 @@
 //! `z = 1.96` (Wilson 1927): unlike the normal approximation it stays inside `[0, 1]` and is
 //! not empty at `k = 0` or `k = n`, which small basins need.
 
+use crate::splitmix::{splitmix64, unit};
 use crate::study::{StudyError, StudySpec, bad};
 
 /// The normal quantile of a two-sided 95 % interval.
@@ -34,19 +35,6 @@ pub fn stability_prefixes(samples: usize) -> Vec<usize> {
     }
     out.push(samples);
     out
-}
-
-/// SplitMix64's output for `state` (Steele, Lea and Flood 2014).
-fn splitmix64(state: u64) -> u64 {
-    let mut z = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// A uniform number in `[0, 1)` from the 53 high bits.
-fn unit(bits: u64) -> f64 {
-    (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 /// One drawn initial condition of a `stability` study.

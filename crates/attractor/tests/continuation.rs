@@ -10,17 +10,12 @@ use mfprc_attractor::{
     Direction, InitialCondition, Push, Stiffness, StudyKind, StudySpec, Subject, SweepParam,
     continuation_branches, continuation_loops, run_closed_loop,
 };
-use mfprc_reservoir::{EvalConfig, Evaluator, Phenotype, TargetId};
+use mfprc_reservoir::TargetId;
+
+mod common;
 
 fn subject() -> Subject {
-    Subject::train(
-        "table2",
-        &Phenotype::table2(),
-        &EvalConfig::quick(600),
-        &mut Evaluator::new(),
-        &mut (),
-    )
-    .unwrap()
+    common::quick_table2()
 }
 
 fn from(target: TargetId, param: SweepParam, values: &[f64]) -> ClosedLoopSpec {

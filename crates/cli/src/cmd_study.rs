@@ -1,4 +1,4 @@
-//! `mfprc study persistence|faces|basin|switch|stiffness|bifurcation|region|touch|spectra|sweep|stability`:
+//! `mfprc study KIND` (`mfprc_attractor::StudyKind`, and `catalog`):
 //! the paper's attractor and body-parameter studies of a trained system as study runs, embedded (a coordinator and in-process workers, like `mfprc evolve`)
 //! or on a cluster (`--coordinator`). Writes the subject, a CSV per study level with only
 //! deterministic columns (so 1 worker, N workers and embedded give the same bytes), the full
@@ -9,14 +9,15 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use mfprc_attractor::{
-    ClosedLoopResult, Push, Stiffness, StudyKind, StudySpec, Subject, SweepParam, zoom_box,
+    ClosedLoopResult, Stiffness, StudyKind, StudySpec, Subject, SweepParam, zoom_box,
 };
-use mfprc_reservoir::{Clipping, TargetId};
+use mfprc_reservoir::TargetId;
 use mfprc_runs::{EncodedSubject, StudyRun};
 
 use crate::connect::ConnectArgs;
 use crate::embedded::Embedded;
 use crate::study_files::write_study_files;
+use crate::study_flags::{default_touch_windows, pair, parse_clip, parse_push, parse_windows};
 use crate::study_kind_arg::StudyKindArg;
 use crate::study_level::{Cluster, clipping_note, run_level, timing_line};
 use crate::study_report::{
@@ -127,15 +128,15 @@ pub struct StudyArgs {
     /// 100..200, 200..400, 400..600, 600..1000 and the final 1000 steps.
     #[arg(long)]
     pub touch_windows: Option<String>,
-    /// `spectra`: the folder of a finished study (as written by `mfprc study`); `catalog`:
-    /// one or more.
+    /// `spectra`, `lyapunov`: the folder of a finished study (as written by `mfprc study`);
+    /// `catalog`: one or more.
     #[arg(long, num_args = 1..)]
     pub of: Vec<PathBuf>,
     /// `bifurcation`: k_act values `K1,K2,...` whose attractors are drawn in the (y1, y2)
     /// plane (Fig. 8d; the nearest value of the slice is used).
     #[arg(long)]
     pub examples: Option<String>,
-    /// `switch`: the trained initial condition, `a` or `b`.
+    /// `switch`, `shock`: the trained initial condition, `a` or `b`.
     #[arg(long, default_value = "b")]
     pub from: String,
     /// `switch`: a push `STEP:NODE:X,Y,Z` (impulse in N s on node 0..11 before closed-loop
@@ -170,96 +171,14 @@ pub struct StudyArgs {
     #[arg(long)]
     pub verbose: bool,
     #[command(flatten)]
+    pub shock: crate::study_shock::ShockArgs,
+    #[command(flatten)]
+    pub lyapunov: crate::study_lyapunov::LyapunovArgs,
+    #[command(flatten)]
     pub replay: crate::replay_file::ReplayArgs,
     /// With --replay: which job of the study (of its last level) to replay.
     #[arg(long, default_value_t = 0)]
     pub replay_job: usize,
-}
-
-fn pair(field: &str, text: &str) -> anyhow::Result<[f64; 2]> {
-    let v: Vec<f64> = text
-        .split(',')
-        .map(|s| s.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| anyhow::anyhow!("--{field} must be two numbers `A,B`, got `{text}`"))?;
-    match v.as_slice() {
-        [a, b] => Ok([*a, *b]),
-        _ => bail!("--{field} must be two numbers `A,B`, got `{text}`"),
-    }
-}
-
-fn parse_clip(text: &str) -> anyhow::Result<Clipping> {
-    if text == "off" {
-        return Ok(Clipping::Off);
-    }
-    if let Some(rest) = text.strip_prefix("after:") {
-        let [min, max] = pair("clip", rest)?;
-        return Ok(Clipping::AfterDivergence { min, max });
-    }
-    let [min, max] = pair("clip", text)?;
-    Ok(Clipping::Always { min, max })
-}
-
-fn parse_push(text: &str) -> anyhow::Result<Push> {
-    let parts: Vec<&str> = text.splitn(3, ':').collect();
-    let err = || anyhow::anyhow!("--push must be `STEP:NODE:X,Y,Z`, got `{text}`");
-    let [step, node, xyz] = parts.as_slice() else {
-        return Err(err());
-    };
-    let impulse: Vec<f64> = xyz
-        .split(',')
-        .map(|s| s.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| err())?;
-    let impulse: [f64; 3] = impulse.try_into().map_err(|_| err())?;
-    Ok(Push {
-        step: step.trim().parse().map_err(|_| err())?,
-        node: node.trim().parse().map_err(|_| err())?,
-        impulse,
-    })
-}
-
-/// `START..END,...` of `--touch-windows`.
-fn parse_windows(text: &str) -> anyhow::Result<Vec<[usize; 2]>> {
-    text.split(',')
-        .map(|w| {
-            let (a, b) = w.trim().split_once("..").ok_or_else(|| {
-                anyhow::anyhow!("--touch-windows must be `START..END,...`, got `{w}`")
-            })?;
-            let parse = |v: &str| {
-                v.trim().parse::<usize>().map_err(|_| {
-                    anyhow::anyhow!("--touch-windows must be `START..END,...` in steps, got `{w}`")
-                })
-            };
-            Ok([parse(a)?, parse(b)?])
-        })
-        .collect()
-}
-
-/// The default windows of a `touch` study: the first 1000 steps, where the paper sees the
-/// bottom face settle (about 600 steps), and the final 1000.
-fn default_touch_windows(drive_steps: usize) -> Vec<[usize; 2]> {
-    let mut w: Vec<[usize; 2]> = [
-        [0, 50],
-        [50, 100],
-        [100, 200],
-        [200, 400],
-        [400, 600],
-        [600, 1000],
-    ]
-    .into_iter()
-    .filter(|w| w[1] <= drive_steps)
-    .collect();
-    let last = [
-        drive_steps
-            .saturating_sub(1000)
-            .max(w.last().map_or(0, |l| l[1])),
-        drive_steps,
-    ];
-    if last[0] < last[1] {
-        w.push(last);
-    }
-    w
 }
 
 /// The study the flags describe (validated).
@@ -353,7 +272,10 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
         bail!("--examples is for `bifurcation`");
     }
     if !args.of.is_empty() {
-        bail!("--of is for `spectra` and `catalog`");
+        bail!("--of is for `spectra`, `lyapunov` and `catalog`");
+    }
+    if let Some(l) = args.lyapunov.lyapunov(kind)? {
+        spec.lyapunov = l;
     }
     spec.overrides.gravity = args.gravity;
     spec.overrides.friction = args.friction;
@@ -405,6 +327,12 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
     });
     if kind == StudyKind::Switch && spec.pushes.is_empty() {
         bail!("`mfprc study switch` needs at least one --push STEP:NODE:X,Y,Z");
+    }
+    if kind == StudyKind::Shock && !spec.pushes.is_empty() {
+        bail!("--push is for `switch`; `shock` pushes the grid of --nodes and --directions");
+    }
+    if let Some(grid) = args.shock.grid(kind, spec.steps)? {
+        spec = crate::study_shock::first_level(spec, &grid);
     }
     if args.zoom > 0 && (kind != StudyKind::Basin || args.zoom_factor < 2) {
         bail!("--zoom is for `basin`, with --zoom-factor of at least 2");
@@ -470,6 +398,28 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             }
             Some(crate::study_spectra::plan(of)?)
         }
+        StudyKindArg::Study(StudyKind::Lyapunov) if !args.of.is_empty() => {
+            let [of] = args.of.as_slice() else {
+                bail!("`mfprc study lyapunov` takes one --of DIR");
+            };
+            if args.subject != "table2" || args.config.is_some() || args.train_steps.is_some() {
+                bail!(
+                    "`lyapunov --of` studies the subject of --of: --subject, --config and --train-steps do not apply"
+                );
+            }
+            let mut plan = crate::study_spectra::plan(of)?;
+            let mut spec = StudySpec::new(StudyKind::Lyapunov);
+            spec.cases = std::mem::take(&mut plan.spec.cases);
+            spec.drive_steps = args.drive_steps;
+            spec.drive_face = args.drive_face;
+            if let Some(l) = args.lyapunov.lyapunov(StudyKind::Lyapunov)? {
+                spec.lyapunov = l;
+            }
+            spec.validate()
+                .map_err(|e| anyhow::anyhow!("invalid study: {e}"))?;
+            plan.spec = spec;
+            Some(plan)
+        }
         _ => None,
     };
     let spec = match &spectra {
@@ -491,7 +441,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     }
     let out = match (&args.out, args.of.first()) {
         (Some(out), _) => out.clone(),
-        (None, Some(of)) if spectra.is_some() => of.join("spectra"),
+        (None, Some(of)) if spectra.is_some() => of.join(spec.kind.as_str()),
         _ => PathBuf::from("study-out").join(spec.kind.as_str()),
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
@@ -500,7 +450,8 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         let (subject, bytes, sources) = match spectra {
             Some(plan) => {
                 eprintln!(
-                    "spectra of {} distinct attractors of {}",
+                    "{} of {} distinct attractors of {}",
+                    spec.kind.as_str(),
                     plan.sources.len(),
                     plan.source_name
                 );
@@ -583,6 +534,11 @@ async fn run_all(
             spec.steps,
         ),
     };
+    if let Some(grid) = args.shock.grid(spec.kind, spec.steps)? {
+        let last = crate::study_shock::run_shock(cluster, spec, grid, encoded, subject, out, &note)
+            .await?;
+        return write_replay(args, subject, &last).await;
+    }
     let levels = if spec.kind == StudyKind::Basin {
         args.zoom + 1
     } else {
@@ -621,9 +577,11 @@ async fn run_all(
         // What `spectra --of` and people read back: the study exactly as submitted.
         std::fs::write(dir.join("study.toml"), run.to_toml_string())
             .with_context(|| format!("writing {}", dir.join("study.toml").display()))?;
-        // A stability or continuation study's hundreds of loops are summed up by its own
-        // report instead.
-        if !matches!(spec.kind, StudyKind::Stability | StudyKind::Continuation) {
+        // A stability, continuation or lyapunov study is summed up by its own report instead.
+        if !matches!(
+            spec.kind,
+            StudyKind::Stability | StudyKind::Continuation | StudyKind::Lyapunov
+        ) {
             print_rows(spec.kind, &rows);
         }
         if let (StudyKind::Faces, Some(plan)) = (spec.kind, &subject.config.plan) {
@@ -708,6 +666,10 @@ async fn run_all(
             StudyKind::Spectra => {
                 crate::study_spectra::write_spectra(&dir, subject, sources, &rows, &note)?;
             }
+            StudyKind::Shock => unreachable!("a shock search runs in `study_shock`"),
+            StudyKind::Lyapunov => {
+                crate::study_lyapunov::report_lyapunov(&dir, &level_spec, &rows, sources, &note)?;
+            }
             StudyKind::Basin => {
                 if !level_spec.touch_windows.is_empty() {
                     mfprc_figures::touch_figures(&dir, &touch_grid(&level_spec, &rows), &note)?;
@@ -738,12 +700,17 @@ async fn run_all(
             }
         }
     }
+    write_replay(args, subject, &level_spec).await
+}
+
+/// `--replay FILE.html`: job `--replay-job` of the study's last level, replayed in 3D.
+async fn write_replay(args: &StudyArgs, subject: &Subject, spec: &StudySpec) -> anyhow::Result<()> {
     if let Some(path) = &args.replay.replay {
         let (path, replay, subject, spec) = (
             path.clone(),
             args.replay.clone(),
             subject.clone(),
-            level_spec.clone(),
+            spec.clone(),
         );
         let job = args.replay_job;
         tokio::task::spawn_blocking(move || {

@@ -112,6 +112,13 @@ pub fn read_study_json(text: &str) -> serde_json::Result<Vec<StudyRow>> {
     })
 }
 
+/// A buffered file to write a CSV or report into; the error names the path.
+pub fn create_file(path: &Path) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
+    Ok(std::io::BufWriter::new(
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
+    ))
+}
+
 pub fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
     v.map_or_else(String::new, |v| v.to_string())
 }

@@ -4,7 +4,8 @@
 //! ([`evolution_figures`]: the objective curves of the paper's Fig. 2(d), the hypervolume,
 //! the front by rank, the genes; [`evolution_figure_svg`] for the dashboard), and of the
 //! attractor studies (the paper's Figs. 3, 5-12: persistence, faces, basins, switching,
-//! post-learning stiffness and bifurcation, the pre-learning region, spectra, touch windows).
+//! post-learning stiffness and bifurcation, the pre-learning region, spectra, touch windows)
+//! and those beyond the paper (stability, continuation, the minimal critical shock, Lyapunov exponents).
 //!
 //! Sans-io apart from the files it is asked to write: it takes the data (results, levels,
 //! maps) and a folder, and text for PNG uses the font compiled in (`assets/DejaVuSans.ttf`).
@@ -15,9 +16,11 @@ mod continuation;
 mod error;
 mod evolution;
 mod faces;
+mod lyapunov;
 mod panels;
 mod plan;
 mod reproduce;
+mod shock;
 mod spectra;
 mod stability;
 mod stiffness;
@@ -38,8 +41,10 @@ pub use evolution::{
     run_evolution_figures,
 };
 pub use faces::{faces_figures, persistence_figures};
+pub use lyapunov::{LyapunovChart, LyapunovCurve, lyapunov_figures};
 pub use plan::{PlanTrace, plan_figures};
 pub use reproduce::{EvaluationTrace, reproduce_figures};
+pub use shock::{ShockChart, ShockDestination, ShockRayResult, shock_figures};
 pub use spectra::{
     AttractorSpectra, BifurcationExample, bifurcation_example_figures, spectra_figures,
 };

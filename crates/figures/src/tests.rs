@@ -92,6 +92,7 @@ fn result(
         early_stop: None,
         parameter: None,
         continued: Vec::new(),
+        lyapunov: None,
     }
 }
 

@@ -7,6 +7,7 @@
 //! snapshots that continue bit-identically, live stiffness changes, and typed [`Divergence`]
 //! errors instead of NaN. No async, no I/O, no clocks.
 
+pub mod body_state;
 mod contact_gate;
 mod divergence;
 mod equilibrium;
@@ -15,6 +16,7 @@ mod sensors;
 mod spec;
 pub mod topology;
 
+pub use body_state::{BarState, BodyState, TANGENT_DIM, Tangent};
 pub use equilibrium::{Equilibrium, EquilibriumError, passive_equilibrium};
 pub use robot::{Divergence, DivergenceReason, Robot, RobotError, RobotSnapshot};
 pub use sensors::{Observation, ReservoirMeasurement, TouchCounter, bottom_face};

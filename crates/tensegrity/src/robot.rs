@@ -6,6 +6,8 @@
 //! and torque about its centre of mass). Rapier integrates in f32 (its fastest build; see
 //! docs/physics.md). The hot loop allocates nothing.
 
+mod body;
+
 use crate::contact_gate::{ContactGate, GateBudgets, GateGeometry};
 pub use crate::divergence::{Divergence, DivergenceReason};
 use crate::equilibrium::{Equilibrium, EquilibriumError, face_down, passive_equilibrium};

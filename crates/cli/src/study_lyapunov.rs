@@ -1,0 +1,195 @@
+//! `mfprc study lyapunov [--of DIR]`: the flags of the measurement
+//! (`mfprc_attractor::lyapunov`) and the report: `lyapunov.csv` (each job's exponent, the
+//! directions' mean and spread), `lyapunov-running.csv` (each direction's running value over
+//! time, its convergence), the printed table and `lyapunov.png`.
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::bail;
+use mfprc_attractor::{
+    AttractorFeatures, Catalog, CatalogTolerance, InitialCondition, Lyapunov, LyapunovOf,
+    StudyKind, StudySpec, class_code,
+};
+use mfprc_figures::{LyapunovChart, LyapunovCurve};
+
+use crate::study_files::{StudyRow, create_file};
+
+/// The flags of the measurement (all `lyapunov` only).
+#[derive(Debug, Default, clap::Args)]
+pub struct LyapunovArgs {
+    /// `lyapunov`: control steps measured (default 4000).
+    #[arg(long)]
+    pub lyapunov_steps: Option<usize>,
+    /// `lyapunov`: control steps between renormalisations (default 50).
+    #[arg(long)]
+    pub renormalise_every: Option<usize>,
+    /// `lyapunov`: perturbed copies, each from its own random direction (default 4).
+    #[arg(long)]
+    pub perturbations: Option<usize>,
+    /// `lyapunov`: the distance copies are set back to, in tendon lengths (m) and rates (m/s)
+    /// (default 0.01).
+    #[arg(long)]
+    pub perturbation_size: Option<f64>,
+}
+
+impl LyapunovArgs {
+    /// The measurement the flags describe; an error names the flag.
+    pub fn lyapunov(&self, kind: StudyKind) -> anyhow::Result<Option<Lyapunov>> {
+        let any = self.lyapunov_steps.is_some()
+            || self.renormalise_every.is_some()
+            || self.perturbations.is_some()
+            || self.perturbation_size.is_some();
+        if kind != StudyKind::Lyapunov {
+            if any {
+                bail!(
+                    "--lyapunov-steps, --renormalise-every, --perturbations and --perturbation-size are for `lyapunov`"
+                );
+            }
+            return Ok(None);
+        }
+        let d = Lyapunov::default();
+        let l = Lyapunov {
+            steps: self.lyapunov_steps.unwrap_or(d.steps),
+            every: self.renormalise_every.unwrap_or(d.every),
+            directions: self.perturbations.unwrap_or(d.directions),
+            size: self.perturbation_size.unwrap_or(d.size),
+        };
+        l.validate().map_err(|(field, reason)| {
+            let flag = match field {
+                "steps" => "--lyapunov-steps",
+                "every" => "--renormalise-every",
+                "directions" => "--perturbations",
+                _ => "--perturbation-size",
+            };
+            anyhow::anyhow!("{flag} {reason}")
+        })?;
+        Ok(Some(l))
+    }
+}
+
+/// What a job started from, for people.
+fn start_name(row: &StudyRow, sources: &[(u64, String)]) -> String {
+    let Some(r) = &row.result else {
+        return "failed".into();
+    };
+    match r.initial {
+        InitialCondition::Trained { target } => format!("s_{target}^I"),
+        InitialCondition::Drive { p, .. } if r.steps == 0 => {
+            if p == 0.0 { "drive d_A" } else { "drive d_B" }.to_string()
+        }
+        _ => sources.get(row.job as usize).map_or_else(
+            || format!("job {}", row.job),
+            |(job, label)| format!("{label} (source job {job})"),
+        ),
+    }
+}
+
+/// Writes the files and figure of a `lyapunov` study and prints its exponents; `sources` are
+/// the source jobs and labels of `--of`'s cases (empty for the trained states).
+pub fn report_lyapunov(
+    dir: &Path,
+    spec: &StudySpec,
+    rows: &[StudyRow],
+    sources: &[(u64, String)],
+    note: &str,
+) -> anyhow::Result<()> {
+    let mut catalog = Catalog::new(CatalogTolerance::default());
+    let path = dir.join("lyapunov.csv");
+    let mut f = create_file(&path)?;
+    writeln!(
+        f,
+        "job,start,of,attractor,catalog,exponent_per_s,min_per_s,max_per_s,directions,failed_directions,failure"
+    )?;
+    let path = dir.join("lyapunov-running.csv");
+    let mut running = create_file(&path)?;
+    writeln!(running, "job,direction,seconds,exponent_per_s")?;
+    let l = spec.lyapunov;
+    println!(
+        "largest finite-time Lyapunov exponents: {} steps, {} directions renormalised every {} steps to a distance of {} in r",
+        l.steps, l.directions, l.every, l.size
+    );
+    let mut curves = Vec::new();
+    for row in rows {
+        let start = start_name(row, sources);
+        let record = row.result.as_ref().and_then(|r| r.lyapunov.as_ref());
+        let name = match row.result.as_ref().and_then(AttractorFeatures::of) {
+            Some(features) if record.is_some_and(|r| r.of == LyapunovOf::ClosedLoop) => {
+                let id = catalog.add("lyapunov", row.job, &features);
+                catalog.entry(id).map(|e| e.name()).unwrap_or_default()
+            }
+            _ => String::new(),
+        };
+        let Some(record) = record else {
+            writeln!(f, "{},{start},,{},,,,,,,no result", row.job, row.attractor)?;
+            println!("  {start:<28} {:<18} no result", row.attractor);
+            continue;
+        };
+        let failed = record
+            .directions
+            .iter()
+            .filter(|d| d.exponent.is_none())
+            .count();
+        let failure = record
+            .failure
+            .clone()
+            .or_else(|| record.directions.iter().find_map(|d| d.failure.clone()))
+            .unwrap_or_default()
+            .replace([',', '"'], ";");
+        let opt = |v: Option<f64>| v.map_or_else(String::new, |v| v.to_string());
+        let spread = record.spread();
+        writeln!(
+            f,
+            "{},{start},{},{},{name},{},{},{},{},{failed},{failure}",
+            row.job,
+            record.of.as_str(),
+            row.attractor,
+            opt(record.mean()),
+            opt(spread.map(|s| s[0])),
+            opt(spread.map(|s| s[1])),
+            record.directions.len(),
+        )?;
+        for (k, d) in record.directions.iter().enumerate() {
+            for p in &d.running {
+                writeln!(running, "{},{k},{},{}", row.job, p[0], p[1])?;
+            }
+        }
+        let shown = if name.is_empty() {
+            row.attractor.clone()
+        } else {
+            name
+        };
+        match (record.mean(), spread) {
+            (Some(m), Some([lo, hi])) => println!(
+                "  {start:<28} {shown:<18} {m:+.3} /s  (directions {lo:+.3} .. {hi:+.3}){}",
+                if failed > 0 {
+                    format!(", {failed} failed")
+                } else {
+                    String::new()
+                }
+            ),
+            _ => println!("  {start:<28} {shown:<18} no exponent: {failure}"),
+        }
+        curves.push(LyapunovCurve {
+            label: format!("{start}: {shown}"),
+            class_code: row.result.as_ref().map_or(6, |r| class_code(r) as i64),
+            drive: record.of == LyapunovOf::Drive,
+            running: record
+                .directions
+                .iter()
+                .map(|d| d.running.clone())
+                .collect(),
+        });
+    }
+    f.flush()?;
+    running.flush()?;
+    mfprc_figures::lyapunov_figures(
+        dir,
+        &LyapunovChart {
+            curves,
+            size: l.size,
+        },
+        note,
+    )?;
+    Ok(())
+}
