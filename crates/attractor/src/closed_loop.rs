@@ -21,10 +21,9 @@
 
 use std::collections::VecDeque;
 
-use mfprc_reservoir::plan::{PlanEvaluator, offset_command};
+use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_reservoir::{
     ClassAmong, Clipping, MetricScratch, ReservoirSample, Target, classify, classify_among,
-    clipped_command,
 };
 use mfprc_tensegrity::{NODE_COUNT, Observation, Robot, TouchCounter};
 
@@ -36,6 +35,7 @@ use crate::closed_loop_spec::{
 };
 use crate::drive::{NoStart, Start, command_offset, drive_signal, prepare};
 use crate::early_stop::{Detector, EarlyStopRecord, Identified};
+use crate::feedback::{Feedback, feedback};
 use crate::lyapunov::{Lyapunov, LyapunovOf, LyapunovRecord, Rule, measure};
 use crate::observer::ClosedLoopObserver;
 use crate::study_sweep::SweepParam;
@@ -667,23 +667,14 @@ fn closed_loop(
         if diverged.is_some() {
             break;
         }
-        let y = subject.readout.apply(&previous);
-        if !(y[0].is_finite() && y[1].is_finite())
-            || y[0].abs() > config.max_output
-            || y[1].abs() > config.max_output
-        {
-            diverged = Some(ClosedLoopDivergence {
-                step: i,
-                reason: format!(
-                    "readout output ({}, {}) beyond {}",
-                    y[0], y[1], config.max_output
-                ),
-            });
-            break;
-        }
-        let clipped = clipped_command(y, clip);
+        let Feedback { y, clipped, u } = match feedback(subject, &previous, clip, offset) {
+            Ok(command) => command,
+            Err(reason) => {
+                diverged = Some(ClosedLoopDivergence { step: i, reason });
+                break;
+            }
+        };
         clipped_steps += usize::from(clipped != y);
-        let u = offset_command(clipped, offset);
         robot.observe(&mut observation);
         observer.closed_loop_step(i, &observation, y, u);
         if let Some(d) = &mut detector {

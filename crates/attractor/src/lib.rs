@@ -15,6 +15,7 @@ pub mod closed_loop_spec;
 pub mod continuation;
 pub mod drive;
 pub mod early_stop;
+mod feedback;
 pub mod lyapunov;
 pub mod observer;
 pub mod shock;

@@ -28,10 +28,11 @@
 use serde::{Deserialize, Serialize};
 
 use mfprc_reservoir::plan::offset_command;
-use mfprc_reservoir::{RESERVOIR_DIM, ReservoirSample, Target, clipped_command};
+use mfprc_reservoir::{RESERVOIR_DIM, ReservoirSample, Target};
 use mfprc_tensegrity::body_state::BAR_TANGENT_DIM;
 use mfprc_tensegrity::{BodyState, Observation, Robot, TANGENT_DIM, Tangent};
 
+use crate::feedback::feedback;
 use crate::splitmix::{splitmix64, unit};
 use crate::subject::Subject;
 
@@ -39,7 +40,7 @@ use crate::subject::Subject;
 pub const MAX_LYAPUNOV_STEPS: usize = 1_000_000;
 
 /// Most perturbation directions.
-pub const MAX_DIRECTIONS: usize = 64;
+pub const MAX_PERTURBATIONS: usize = 64;
 
 /// Running values kept per direction.
 const CHECKPOINTS: usize = 50;
@@ -90,10 +91,13 @@ impl Lyapunov {
                 ),
             ));
         }
-        if !(1..=MAX_DIRECTIONS).contains(&self.directions) {
+        if !(1..=MAX_PERTURBATIONS).contains(&self.directions) {
             return Err((
                 "directions",
-                format!("must be in 1..={MAX_DIRECTIONS}, got {}", self.directions),
+                format!(
+                    "must be in 1..={MAX_PERTURBATIONS}, got {}",
+                    self.directions
+                ),
             ));
         }
         if !(self.size.is_finite() && self.size >= 1e-7 && self.size <= 1e-1) {
@@ -203,20 +207,7 @@ impl Rule<'_> {
                 subject,
                 clip,
                 offset,
-            } => {
-                let y = subject.readout.apply(&twin.previous);
-                let bound = subject.config.max_output;
-                if !(y[0].is_finite() && y[1].is_finite())
-                    || y[0].abs() > bound
-                    || y[1].abs() > bound
-                {
-                    return Err(format!(
-                        "readout output ({}, {}) beyond {bound}",
-                        y[0], y[1]
-                    ));
-                }
-                offset_command(clipped_command(y, *clip), *offset)
-            }
+            } => feedback(subject, &twin.previous, *clip, *offset)?.u,
             Rule::Drive {
                 drive,
                 first_step,

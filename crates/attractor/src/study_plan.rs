@@ -22,10 +22,11 @@ pub const SECONDS_PER_STEP: f64 = 4.16 / 80_000.0;
 pub const SECONDS_PER_TRAINING_STEP: f64 = 3.6 / 40_000.0;
 
 /// Control steps one snapshot restore with a body state set costs in a Lyapunov measurement,
-/// measured: Table 1's `s_A^I` loop measured over 4 000 steps with 4 directions renormalised
-/// every 10 took 7 s beyond its loop's 4 s, of which its 20 000 control steps are 1 s: 6 s
-/// for 1 600 restores, 3.75 ms or about 70 control steps each.
-pub const RESTORE_STEPS: usize = 70;
+/// measured on an idle 2-core machine: `mfprc study lyapunov --subject table2 --early-stop
+/// --workers 1` took 1.31 s for `s_B^I`'s job, of which its 4 000-step loop is 0.21 s and the
+/// measurement's 20 000 control steps (4 000 by the reference and 4 copies) 1.04 s, leaving
+/// 0.06 s for its 328 restores: 0.18 ms, about 4 control steps, each.
+pub const RESTORE_STEPS: usize = 4;
 
 /// Fraction of its closed-loop steps a job with early identification simulates, by study
 /// kind, measured (docs/studies.md, "Early attractor identification": the simulated

@@ -176,14 +176,34 @@ fn bracket_text(b: &ShockBracket) -> String {
     )
 }
 
-/// A destination's name and class code (its colour).
-struct Destination {
-    label: String,
-    class_code: i64,
+/// Prints one line of a group of rays (`indent` before it) and writes its row: the group's
+/// name, how many of its rays left, and its smallest shock.
+fn group_row<'a>(
+    f: &mut impl Write,
+    indent: &str,
+    name: &str,
+    brackets: impl Iterator<Item = &'a ShockBracket>,
+) -> anyhow::Result<()> {
+    let Some((rays, best)) = smallest(brackets) else {
+        return Ok(());
+    };
+    println!(
+        "{indent}{name:<18} {rays:>3} rays, smallest {}",
+        bracket_text(best)
+    );
+    writeln!(
+        f,
+        "{name},{rays},{},{},{},{}",
+        best.stays,
+        best.leaves.unwrap_or_default(),
+        best.ray.node,
+        best.ray.azimuth
+    )?;
+    Ok(())
 }
 
-/// Writes `shock.csv`, `shock-attractors.csv`, `shock.json`, the figure, and prints the
-/// summary.
+/// Writes `shock.csv`, `shock-attractors.csv`, `shock-labels.csv`, `shock.json`, the
+/// figure, and prints the summary.
 fn report_shock(
     out: &Path,
     search: &ShockSearch,
@@ -209,7 +229,7 @@ fn report_shock(
         .entry(source_id)
         .map(|e| e.name())
         .unwrap_or_default();
-    let mut destinations: Vec<Destination> = Vec::new();
+    let mut destinations: Vec<ShockDestination> = Vec::new();
     let mut ray_destination: Vec<Option<usize>> = Vec::new();
     for b in &search.brackets {
         let Some((level, job)) = b.destination_job else {
@@ -226,7 +246,7 @@ fn report_shock(
         let k = match destinations.iter().position(|d| d.label == label) {
             Some(k) => k,
             None => {
-                destinations.push(Destination {
+                destinations.push(ShockDestination {
                     label: label.clone(),
                     class_code: result_of(level, job).map_or(6, |r| class_code(r) as i64),
                 });
@@ -264,8 +284,7 @@ fn report_shock(
     f.flush()?;
 
     println!(
-        "minimal critical shock from {source_name} ({}): {} rays ({} nodes x {} horizontal directions), pushes before closed-loop step {}, up to {} N s, {} bisections",
-        search.source_label.as_deref().unwrap_or("?"),
+        "minimal critical shock from {source_name}: {} rays ({} nodes x {} horizontal directions), pushes before closed-loop step {}, up to {} N s, {} bisections",
         search.brackets.len(),
         search.grid.nodes.len(),
         search.grid.directions,
@@ -312,23 +331,7 @@ fn report_shock(
             .zip(&ray_destination)
             .filter(|(_, rd)| **rd == Some(k))
             .map(|(b, _)| b);
-        let Some((rays, best)) = smallest(mine) else {
-            continue;
-        };
-        println!(
-            "  into {:<18} {rays:>3} rays, smallest {}",
-            d.label,
-            bracket_text(best)
-        );
-        writeln!(
-            f,
-            "{},{rays},{},{},{},{}",
-            d.label,
-            best.stays,
-            best.leaves.unwrap_or_default(),
-            best.ray.node,
-            best.ray.azimuth
-        )?;
+        group_row(&mut f, "  into ", &d.label, mine)?;
     }
     f.flush()?;
     // By label (class and face): the crawls the catalogue tells apart by speed are one `A`
@@ -352,21 +355,7 @@ fn report_shock(
             .brackets
             .iter()
             .filter(|b| b.destination_label.as_deref() == Some(label));
-        let Some((rays, best)) = smallest(mine) else {
-            continue;
-        };
-        println!(
-            "    {label:<18} {rays:>3} rays, smallest {}",
-            bracket_text(best)
-        );
-        writeln!(
-            f,
-            "{label},{rays},{},{},{},{}",
-            best.stays,
-            best.leaves.unwrap_or_default(),
-            best.ray.node,
-            best.ray.azimuth
-        )?;
+        group_row(&mut f, "    ", label, mine)?;
     }
     f.flush()?;
 
@@ -398,13 +387,7 @@ fn report_shock(
                 destination: *d,
             })
             .collect(),
-        destinations: destinations
-            .iter()
-            .map(|d| ShockDestination {
-                label: d.label.clone(),
-                class_code: d.class_code,
-            })
-            .collect(),
+        destinations,
         max_impulse: search.grid.max_impulse,
     };
     mfprc_figures::shock_figures(out, &chart, note)?;
