@@ -57,9 +57,15 @@ async fn lyapunov_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
 
     // `--of` the faces of a short study: one closed loop per distinct attractor, then the
     // two drives.
+    // Both filed in one catalogue: each attractor is named by the subject's catalogue (these
+    // short irregular loops need not match their sources: the measurement runs on after the
+    // loop, and the tail it is matched by moves with it).
     let faces = scratch.path("faces");
+    let catalog = scratch.path("catalog");
+    let c = catalog.to_str().unwrap();
     let mut args = vec!["faces", "--faces", "1,8", "--out", faces.to_str().unwrap()];
     args.extend(SHORT);
+    args.extend(["--catalog", c]);
     study(&args);
     let out = scratch.path("faces-lyapunov");
     let mut args = vec![
@@ -68,12 +74,24 @@ async fn lyapunov_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
         faces.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
+        "--catalog",
+        c,
     ];
     args.extend(MEASURE);
     study(&args);
     let rows = table(&std::fs::read_to_string(out.join("lyapunov.csv")).unwrap());
     assert!(rows.len() >= 1 + 1 + 2, "{rows:?}");
     assert!(rows[1][1].contains("source job"), "{rows:?}");
+    let filed = table(&std::fs::read_to_string(out.join("catalog-ids.csv")).unwrap());
+    let names = table(&std::fs::read_to_string(catalog.join("catalog.csv")).unwrap());
+    let col = |name: &str| rows[0].iter().position(|h| h == name).unwrap();
+    for r in &rows[1..] {
+        let mine = filed.iter().find(|f| f[0] == r[col("job")]).unwrap();
+        assert_eq!(r[col("catalog")], mine[3], "{r:?}");
+        if r[col("of")] == "closed_loop" {
+            assert!(names.iter().any(|n| n[1] == mine[3]), "{r:?}");
+        }
+    }
 }
 
 #[test]

@@ -107,6 +107,40 @@ async fn stability_on_a_cluster_with_a_sigkilled_worker_matches_embedded() {
             "{r:?}"
         );
     }
+    // With the subject's catalogue, each fraction names the numbers of its loops.
+    let numbered = scratch.path("numbered");
+    let catalog = scratch.path("catalog");
+    let mut args = vec![
+        "stability",
+        "--samples",
+        "12",
+        "--drive-steps",
+        "300",
+        "--faces",
+        "1,8,19",
+        "--early-stop",
+        "--out",
+        numbered.to_str().unwrap(),
+        "--catalog",
+        catalog.to_str().unwrap(),
+    ];
+    args.extend(SHORT);
+    study(&args);
+    assert_eq!(std::fs::read(numbered.join("study.csv")).unwrap(), expected);
+    let filed = table(&std::fs::read_to_string(numbered.join("catalog-ids.csv")).unwrap());
+    let numbered = table(&std::fs::read_to_string(numbered.join("stability.csv")).unwrap());
+    assert_eq!(numbered[0].last().unwrap(), "catalog");
+    for r in &numbered[1..] {
+        let mut ids: Vec<&str> = filed[1..]
+            .iter()
+            .filter(|f| f[1] == r[1] && !f[2].is_empty())
+            .map(|f| f[2].as_str())
+            .collect();
+        ids.sort_by_key(|id| id.parse::<usize>().unwrap());
+        ids.dedup();
+        assert_eq!(r[6], ids.join(";"), "{r:?}");
+    }
+    assert!(catalog.join("catalog.json").is_file());
 }
 
 #[test]
@@ -133,15 +167,17 @@ fn a_catalogue_numbers_the_attractors_of_several_studies_and_keeps_them() {
     assert!(stdout.contains("distinct attractors"), "{stdout}");
     let members = std::fs::read_to_string(out.join("members.csv")).unwrap();
     let rows: Vec<&str> = members.lines().collect();
-    assert_eq!(rows[0], "study,job,attractor,id");
+    assert_eq!(rows[0], "study,job,id,name");
     assert_eq!(rows.len(), 1 + 3 + 2, "three faces and two trained states");
     let catalog = std::fs::read_to_string(out.join("catalog.csv")).unwrap();
     let entries = catalog.lines().count() - 1;
     assert!(entries >= 1);
     // Every loop with a result has a number among the entries.
     for row in &rows[1..] {
-        let id: usize = row.rsplit(',').next().unwrap().parse().unwrap();
+        let cells: Vec<&str> = row.split(',').collect();
+        let id: usize = cells[2].parse().unwrap();
         assert!((1..=entries).contains(&id), "{row}");
+        assert!(cells[3].starts_with(&format!("#{id} ")), "{row}");
     }
     // Read back with one of its studies again: nothing new, every number kept.
     let again = study(&["catalog", "--of", f, "--out", o]);
@@ -180,6 +216,64 @@ fn a_catalogue_numbers_the_attractors_of_several_studies_and_keeps_them() {
         std::fs::read_to_string(out.join("catalog.csv")).unwrap(),
         catalog,
         "a refused catalogue run changes nothing"
+    );
+
+    // A study run with --catalog files its loops there and names them by its numbers: the
+    // same loops as `persistence`'s join the same attractors, and study.csv keeps its bytes.
+    let numbered = scratch.path("persistence-numbered");
+    let mut args = vec!["persistence"];
+    args.extend(SHORT);
+    args.extend(["--out", numbered.to_str().unwrap(), "--catalog", o]);
+    let run = study(&args);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(stdout.contains("0 new to it"), "{stdout}");
+    assert_eq!(
+        std::fs::read(numbered.join("study.csv")).unwrap(),
+        std::fs::read(persistence.join("study.csv")).unwrap(),
+        "--catalog changes no study.csv byte"
+    );
+    let ids_of = |study: &str| -> Vec<String> {
+        std::fs::read_to_string(out.join("members.csv"))
+            .unwrap()
+            .lines()
+            .filter(|l| l.starts_with(&format!("{study},")))
+            .map(|l| l.split(',').nth(2).unwrap().to_string())
+            .collect()
+    };
+    let filed = std::fs::read_to_string(numbered.join("catalog-ids.csv")).unwrap();
+    let rows: Vec<&str> = filed.lines().collect();
+    assert_eq!(rows[0], "job,attractor,id,name");
+    let ids: Vec<String> = rows[1..]
+        .iter()
+        .map(|l| l.split(',').nth(2).unwrap().to_string())
+        .collect();
+    assert_eq!(
+        ids,
+        ids_of(p),
+        "the numbers `catalog --of` gave the same loops"
+    );
+    assert_eq!(ids_of(numbered.to_str().unwrap()), ids);
+    let svg = std::fs::read_to_string(numbered.join("persistence_outputs.svg")).unwrap();
+    assert!(
+        svg.contains(&format!("#{}", ids[0])),
+        "the figure names the number"
+    );
+    // Another subject's study is refused before its jobs run, and the catalogue is unchanged.
+    let before = std::fs::read_to_string(out.join("catalog.json")).unwrap();
+    let output = Command::new(MFPRC)
+        .args(["study", "faces", "--faces", "2", "--train-steps", "400"])
+        .args(["--steps", "1500", "--catalog", o, "--out"])
+        .arg(scratch.path("other-numbered"))
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("a catalogue is one subject's"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!scratch.path("other-numbered/study.csv").exists());
+    assert_eq!(
+        std::fs::read_to_string(out.join("catalog.json")).unwrap(),
+        before
     );
 }
 

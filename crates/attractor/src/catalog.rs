@@ -204,14 +204,9 @@ impl Catalog {
         if let Some(e) = self.entries.iter().find(|e| e.members.contains(&member)) {
             return e.id;
         }
-        let tolerance = self.tolerance;
-        if let Some(e) = self
-            .entries
-            .iter_mut()
-            .find(|e| e.features.matches(features, &tolerance))
-        {
-            e.members.push(member);
-            return e.id;
+        if let Some(id) = self.find(features) {
+            self.entries[id - 1].members.push(member);
+            return id;
         }
         let id = self.entries.len() + 1;
         self.entries.push(CatalogEntry {
@@ -220,6 +215,15 @@ impl Catalog {
             members: vec![member],
         });
         id
+    }
+
+    /// The attractor a loop with `features` would join, without filing it (none: it would be
+    /// a new one).
+    pub fn find(&self, features: &AttractorFeatures) -> Option<usize> {
+        self.entries
+            .iter()
+            .find(|e| e.features.matches(features, &self.tolerance))
+            .map(|e| e.id)
     }
 
     /// The entry `id`.

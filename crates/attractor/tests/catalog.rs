@@ -117,6 +117,11 @@ fn numbers_never_change_as_studies_are_added() {
         back.entry(2).unwrap().studies(),
         ["faces", "basin", "switch"]
     );
+    // Looked up, an attractor is found without being filed; an unknown one is not found.
+    let before = back.clone();
+    assert_eq!(back.find(&features("B", 19, 0.93, 0.005, None)), Some(2));
+    assert_eq!(back.find(&features("other", 7, 0.1, 0.3, None)), None);
+    assert_eq!(back, before, "find files nothing");
     assert_eq!(
         back.add("switch", 1, &features("other", 7, 0.1, 0.3, None)),
         4

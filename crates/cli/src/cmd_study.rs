@@ -14,6 +14,7 @@ use mfprc_attractor::{
 use mfprc_reservoir::TargetId;
 use mfprc_runs::{EncodedSubject, StudyRun};
 
+use crate::catalog_store::{CatalogStore, ids_by_class};
 use crate::connect::ConnectArgs;
 use crate::embedded::Embedded;
 use crate::study_files::write_study_files;
@@ -155,6 +156,12 @@ pub struct StudyArgs {
     /// Output folder (default `study-out/KIND`).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// The subject's catalogue folder (as `mfprc study catalog --out DIR` writes it; begun if
+    /// absent): the study's loops are filed in it, and its CSVs and figures name each
+    /// attractor by the catalogue's number (docs/studies.md, "The catalogue of distinct
+    /// attractors"). A catalogue of another subject is refused before anything runs.
+    #[arg(long, value_name = "DIR")]
+    pub catalog: Option<PathBuf>,
     /// Embedded: jobs at once (default one per core).
     #[arg(long)]
     pub workers: Option<u32>,
@@ -382,8 +389,21 @@ fn for_subject(mut spec: StudySpec, subject: &Subject) -> anyhow::Result<StudySp
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     if args.kind == StudyKindArg::Catalog {
-        return crate::study_catalog::run(&args.of, args.out.as_deref());
+        let out = match (&args.catalog, &args.out) {
+            (Some(c), Some(o)) if c != o => bail!(
+                "`mfprc study catalog` writes one catalogue: --catalog {} and --out {} differ",
+                c.display(),
+                o.display()
+            ),
+            (c, o) => c.as_ref().or(o.as_ref()),
+        };
+        return crate::study_catalog::run(&args.of, out.map(PathBuf::as_path));
     }
+    let mut catalog = args
+        .catalog
+        .as_deref()
+        .map(CatalogStore::open)
+        .transpose()?;
     let spectra = match args.kind {
         StudyKindArg::Study(StudyKind::Spectra) => {
             let of = match args.of.as_slice() {
@@ -473,6 +493,9 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         write_subject(&out, &subject, &bytes)?;
         let spec = for_subject(spec.clone(), &subject)?;
         let encoded = std::sync::Arc::new(EncodedSubject::new(bytes));
+        if let Some(c) = &mut catalog {
+            c.check_subject(&encoded.id.to_hex(), &out.display().to_string())?;
+        }
         let cluster = match connect_args(&args) {
             Some(c) => Cluster::Remote(c.client().await?),
             None => {
@@ -487,7 +510,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             }
         };
         let outcome = tokio::select! {
-            r = run_all(&cluster, &spec, &encoded, &subject, &sources, &args, &out) => r,
+            r = run_all(&cluster, &spec, &encoded, &subject, &sources, &args, &out, catalog.as_mut()) => r,
             _ = tokio::signal::ctrl_c() => {
                 eprintln!("interrupted: the study resumes when the same command runs again");
                 Err(anyhow::anyhow!("interrupted"))
@@ -505,7 +528,9 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
 }
 
 /// Runs every level of the study and writes its files and figures; `sources` are the
-/// source jobs and labels of a `spectra` study's cases.
+/// source jobs and labels of a `spectra` study's cases; each level's loops are filed in
+/// `catalog`, whose numbers the figures and CSVs then name.
+#[allow(clippy::too_many_arguments)]
 async fn run_all(
     cluster: &Cluster,
     spec: &StudySpec,
@@ -514,6 +539,7 @@ async fn run_all(
     sources: &[(u64, String)],
     args: &StudyArgs,
     out: &Path,
+    mut catalog: Option<&mut CatalogStore>,
 ) -> anyhow::Result<()> {
     let source = subject.source.as_str();
     let train_steps = subject.config.open_loop_steps;
@@ -535,8 +561,10 @@ async fn run_all(
         ),
     };
     if let Some(grid) = args.shock.grid(spec.kind, spec.steps)? {
-        let last = crate::study_shock::run_shock(cluster, spec, grid, encoded, subject, out, &note)
-            .await?;
+        let last = crate::study_shock::run_shock(
+            cluster, spec, grid, encoded, subject, out, &note, catalog,
+        )
+        .await?;
         return write_replay(args, subject, &last).await;
     }
     let levels = if spec.kind == StudyKind::Basin {
@@ -599,6 +627,18 @@ async fn run_all(
             };
             println!("{}", m.line(trained));
         }
+        // Each row's catalogue number (empty without --catalog), and by class for legends.
+        let ids = match catalog.as_deref_mut() {
+            Some(c) => c.file_level(&dir, &rows)?,
+            None => Vec::new(),
+        };
+        let by_class = ids_by_class(&rows, &ids);
+        let result_ids: Vec<Option<usize>> = rows
+            .iter()
+            .zip(&ids)
+            .filter(|(r, _)| r.result.is_some())
+            .map(|(_, id)| *id)
+            .collect();
         let results_only: Vec<ClosedLoopResult> =
             rows.iter().filter_map(|r| r.result.clone()).collect();
         if results_only.len() < rows.len() {
@@ -613,18 +653,25 @@ async fn run_all(
         match spec.kind {
             StudyKind::Persistence => {
                 if results_only.len() == rows.len() && !rows.is_empty() {
-                    mfprc_figures::persistence_figures(&dir, &results_only, &note)?;
+                    mfprc_figures::persistence_figures(&dir, &results_only, &result_ids, &note)?;
                 }
             }
             StudyKind::Stability => {
-                crate::study_stability::report_stability(&dir, &level_spec, &rows, &note)?;
+                crate::study_stability::report_stability(&dir, &level_spec, &rows, &ids, &note)?;
             }
             StudyKind::Continuation => {
-                crate::study_continuation::report_continuation(&dir, &level_spec, &rows, &note)?;
+                crate::study_continuation::report_continuation(
+                    &dir,
+                    &level_spec,
+                    &rows,
+                    catalog.as_deref(),
+                    &note,
+                )?;
             }
             StudyKind::Sweep => {
                 let mut map = sweep_map(&level_spec, &rows);
                 map.targets = targets.clone();
+                map.catalog = by_class.clone();
                 mfprc_figures::sweep_figures(&dir, &map, &note)?;
             }
             StudyKind::Faces => {
@@ -633,7 +680,7 @@ async fn run_all(
                     .filter(|r| r.result.is_some())
                     .filter_map(|r| level_spec.faces.get(r.job as usize).copied())
                     .collect();
-                mfprc_figures::faces_figures(&dir, &faces, &results_only, &note)?;
+                mfprc_figures::faces_figures(&dir, &faces, &results_only, &result_ids, &note)?;
             }
             StudyKind::Switch => {
                 let steps: Vec<usize> = level_spec.pushes.iter().map(|p| p.step).collect();
@@ -644,11 +691,13 @@ async fn run_all(
             StudyKind::Stiffness | StudyKind::Region => {
                 let mut map = stiffness_map(&level_spec, &rows);
                 map.targets = targets.clone();
+                map.catalog = by_class.clone();
                 mfprc_figures::stiffness_figures(&dir, &map, &note)?;
             }
             StudyKind::Bifurcation => {
                 let mut slice = bifurcation_slice(&level_spec, &rows);
                 slice.targets = targets.clone();
+                slice.catalog = by_class.clone();
                 mfprc_figures::bifurcation_figures(&dir, &slice, &note)?;
                 if let Some(examples) = &args.examples {
                     let examples = bifurcation_examples(&level_spec, &rows, examples)?;
@@ -664,11 +713,18 @@ async fn run_all(
                 mfprc_figures::touch_figures(&dir, &touch_grid(&level_spec, &rows), &note)?;
             }
             StudyKind::Spectra => {
-                crate::study_spectra::write_spectra(&dir, subject, sources, &rows, &note)?;
+                crate::study_spectra::write_spectra(&dir, subject, sources, &rows, &ids, &note)?;
             }
             StudyKind::Shock => unreachable!("a shock search runs in `study_shock`"),
             StudyKind::Lyapunov => {
-                crate::study_lyapunov::report_lyapunov(&dir, &level_spec, &rows, sources, &note)?;
+                crate::study_lyapunov::report_lyapunov(
+                    &dir,
+                    &level_spec,
+                    &rows,
+                    sources,
+                    catalog.as_deref().map(|c| (c, &ids[..])),
+                    &note,
+                )?;
             }
             StudyKind::Basin => {
                 if !level_spec.touch_windows.is_empty() {
@@ -676,6 +732,7 @@ async fn run_all(
                 }
                 let mut b = basin_level(&level_spec, &rows);
                 b.targets = targets.clone();
+                b.catalog = by_class.clone();
                 b.next_box = if level + 1 < levels {
                     zoom_box(&b.classes, &b.ps, &b.qs, args.zoom_factor)
                 } else {

@@ -9,6 +9,7 @@ pub mod coordinator_daemon;
 pub mod worker_daemon;
 
 mod candidate;
+mod catalog_store;
 mod cmd_client;
 mod cmd_evolve;
 mod cmd_optimize;

@@ -14,7 +14,8 @@ use mfprc_attractor::{
 };
 use mfprc_figures::{ContinuationBranch, ContinuationChain, ContinuationChart};
 
-use crate::study_files::StudyRow;
+use crate::catalog_store::{CatalogStore, ids_cell};
+use crate::study_files::{StudyRow, opt};
 
 /// `y1`'s extrema of a loop, or its tail's last `y1` for a fixed point (which has none).
 fn y1_extrema(r: &ClosedLoopResult) -> Vec<f64> {
@@ -62,11 +63,15 @@ fn create(dir: &Path, name: &str) -> anyhow::Result<std::io::BufWriter<std::fs::
     ))
 }
 
-/// Writes the files and figure of a `continuation` study and prints its branches.
+/// Writes the files and figure of a `continuation` study and prints its branches. With the
+/// subject's `catalog`, `continuation.csv` and `branches.csv` gain a `catalog` column: the
+/// attractor each branch point's representative loop is in (looked up, not filed: a chain's
+/// later loops are not jobs of their own), and a branch's numbers over its points.
 pub fn report_continuation(
     dir: &Path,
     spec: &StudySpec,
     rows: &[StudyRow],
+    catalog: Option<&CatalogStore>,
     note: &str,
 ) -> anyhow::Result<()> {
     let mut results: Vec<Option<&ClosedLoopResult>> = vec![None; spec.job_count()];
@@ -78,11 +83,22 @@ pub fn report_continuation(
     let loops = continuation_loops(spec, &results);
     let c = continuation_branches(spec, &loops, &CONTINUATION_TOLERANCE);
     let param = spec.sweep_param;
+    // Each point's catalogue number (None without a catalogue or a match).
+    let point_ids: Vec<Option<usize>> = c
+        .points
+        .iter()
+        .map(|p| catalog.and_then(|k| k.catalog.find(p.features.as_ref()?)))
+        .collect();
+    let column = if catalog.is_some() { ",catalog" } else { "" };
 
     let mut f = create(dir, "branches.csv")?;
-    writeln!(f, "branch,label,parent,first_{0},last_{0}", param.as_str())?;
+    writeln!(
+        f,
+        "branch,label,parent,first_{0},last_{0}{column}",
+        param.as_str()
+    )?;
     for b in &c.branches {
-        writeln!(
+        write!(
             f,
             "{},{},{},{},{}",
             b.id,
@@ -91,16 +107,29 @@ pub fn report_continuation(
             c.values[b.first],
             c.values[b.last]
         )?;
+        if catalog.is_some() {
+            let mut ids: Vec<usize> = c
+                .points
+                .iter()
+                .zip(&point_ids)
+                .filter(|(p, _)| p.branch == b.id)
+                .filter_map(|(_, id)| *id)
+                .collect();
+            ids.sort_unstable();
+            ids.dedup();
+            write!(f, ",{}", ids_cell(&ids))?;
+        }
+        writeln!(f)?;
     }
     f.flush()?;
 
     let mut f = create(dir, "continuation.csv")?;
     writeln!(
         f,
-        "{},branch,label,draws,fraction,ci_low,ci_high,y1_min,y1_max,speed,starts",
+        "{},branch,label,draws,fraction,ci_low,ci_high,y1_min,y1_max,speed,starts{column}",
         param.as_str()
     )?;
-    for p in &c.points {
+    for (p, id) in c.points.iter().zip(&point_ids) {
         let (lo, hi) = p
             .features
             .as_ref()
@@ -111,7 +140,7 @@ pub fn report_continuation(
             .features
             .as_ref()
             .map_or_else(String::new, |f| f.speed.to_string());
-        writeln!(
+        write!(
             f,
             "{},{},{},{},{},{},{},{lo},{hi},{speed},{}",
             p.value,
@@ -123,6 +152,10 @@ pub fn report_continuation(
             p.high,
             describe_starts(&p.starts, c.samples)
         )?;
+        if catalog.is_some() {
+            write!(f, ",{}", opt(*id))?;
+        }
+        writeln!(f)?;
     }
     f.flush()?;
 

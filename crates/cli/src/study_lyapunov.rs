@@ -13,6 +13,7 @@ use mfprc_attractor::{
 };
 use mfprc_figures::{LyapunovChart, LyapunovCurve};
 
+use crate::catalog_store::CatalogStore;
 use crate::study_files::{StudyRow, create_file};
 
 /// The flags of the measurement (all `lyapunov` only).
@@ -86,12 +87,15 @@ fn start_name(row: &StudyRow, sources: &[(u64, String)]) -> String {
 }
 
 /// Writes the files and figure of a `lyapunov` study and prints its exponents; `sources` are
-/// the source jobs and labels of `--of`'s cases (empty for the trained states).
+/// the source jobs and labels of `--of`'s cases (empty for the trained states). The loops'
+/// `catalog` names are the subject's catalogue's with `--catalog` (its store and the rows'
+/// numbers), else those of a catalogue of this study alone.
 pub fn report_lyapunov(
     dir: &Path,
     spec: &StudySpec,
     rows: &[StudyRow],
     sources: &[(u64, String)],
+    subject_catalog: Option<(&CatalogStore, &[Option<usize>])>,
     note: &str,
 ) -> anyhow::Result<()> {
     let mut catalog = Catalog::new(CatalogTolerance::default());
@@ -110,13 +114,22 @@ pub fn report_lyapunov(
         l.steps, l.directions, l.every, l.size
     );
     let mut curves = Vec::new();
-    for row in rows {
+    for (k, row) in rows.iter().enumerate() {
         let start = start_name(row, sources);
         let record = row.result.as_ref().and_then(|r| r.lyapunov.as_ref());
         let name = match row.result.as_ref().and_then(AttractorFeatures::of) {
             Some(features) if record.is_some_and(|r| r.of == LyapunovOf::ClosedLoop) => {
-                let id = catalog.add("lyapunov", row.job, &features);
-                catalog.entry(id).map(|e| e.name()).unwrap_or_default()
+                match subject_catalog {
+                    Some((store, ids)) => ids
+                        .get(k)
+                        .copied()
+                        .flatten()
+                        .map_or_else(String::new, |id| store.name(id)),
+                    None => {
+                        let id = catalog.add("lyapunov", row.job, &features);
+                        catalog.entry(id).map(|e| e.name()).unwrap_or_default()
+                    }
+                }
             }
             _ => String::new(),
         };

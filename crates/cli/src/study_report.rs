@@ -176,6 +176,7 @@ pub fn stiffness_map(spec: &StudySpec, rows: &[StudyRow]) -> mfprc_figures::Stif
         window: spec.final_window,
         pre_learning: spec.kind == StudyKind::Region,
         targets: Vec::new(),
+        catalog: mfprc_figures::ClassIds::new(),
     }
 }
 
@@ -200,6 +201,7 @@ pub fn bifurcation_slice(spec: &StudySpec, rows: &[StudyRow]) -> mfprc_figures::
         extrema,
         classes,
         targets: Vec::new(),
+        catalog: mfprc_figures::ClassIds::new(),
     }
 }
 
@@ -226,6 +228,7 @@ pub fn basin_level(spec: &StudySpec, rows: &[StudyRow]) -> BasinLevel {
         faces,
         next_box: None,
         targets: Vec::new(),
+        catalog: mfprc_figures::ClassIds::new(),
     }
 }
 
@@ -252,6 +255,7 @@ pub fn sweep_map(spec: &StudySpec, rows: &[StudyRow]) -> mfprc_figures::SweepMap
         classes,
         extrema,
         targets: Vec::new(),
+        catalog: mfprc_figures::ClassIds::new(),
     }
 }
 

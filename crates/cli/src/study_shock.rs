@@ -17,6 +17,7 @@ use mfprc_attractor::{
 use mfprc_figures::{ShockChart, ShockDestination, ShockRayResult};
 use mfprc_runs::{EncodedSubject, StudyRun};
 
+use crate::catalog_store::CatalogStore;
 use crate::study_files::{StudyRow, create_file, write_study_files};
 use crate::study_level::{Cluster, run_level, timing_line};
 
@@ -89,7 +90,9 @@ pub fn first_level(mut spec: StudySpec, grid: &ShockGrid) -> StudySpec {
 }
 
 /// Runs every level of the search from `spec` (its pushes are replaced level by level) and
-/// writes the report; returns the last level's spec (for `--replay`).
+/// writes the report; returns the last level's spec (for `--replay`). Each level's loops
+/// are filed in the subject's `catalog` when given.
+#[allow(clippy::too_many_arguments)] // the study's parts, as `cmd_study::run_all` holds them
 pub async fn run_shock(
     cluster: &Cluster,
     spec: &StudySpec,
@@ -98,6 +101,7 @@ pub async fn run_shock(
     subject: &Subject,
     out: &Path,
     note: &str,
+    mut catalog: Option<&mut CatalogStore>,
 ) -> anyhow::Result<StudySpec> {
     let source = subject.source.as_str();
     let train_steps = subject.config.open_loop_steps;
@@ -132,6 +136,9 @@ pub async fn run_shock(
         eprintln!("{}", timing_line(&timing, &rows));
         std::fs::write(dir.join("study.toml"), run.to_toml_string())
             .with_context(|| format!("writing {}", dir.join("study.toml").display()))?;
+        if let Some(c) = catalog.as_deref_mut() {
+            c.file_level(&dir, &rows)?;
+        }
         let by_job: Vec<Option<&ClosedLoopResult>> = (0..=tests.len() as u64)
             .map(|j| rows.iter().find(|r| r.job == j)?.result.as_ref())
             .collect();
@@ -148,7 +155,7 @@ pub async fn run_shock(
         );
         levels.push(rows);
     }
-    report_shock(out, &search, &levels, note)?;
+    report_shock(out, &search, &levels, catalog.map(|c| &c.catalog), note)?;
     Ok(level_spec)
 }
 
@@ -203,11 +210,13 @@ fn group_row<'a>(
 }
 
 /// Writes `shock.csv`, `shock-attractors.csv`, `shock-labels.csv`, `shock.json`, the
-/// figure, and prints the summary.
+/// figure, and prints the summary; attractors are numbered by the subject's catalogue when
+/// given (its levels' loops already filed in it), else by a catalogue of this search alone.
 fn report_shock(
     out: &Path,
     search: &ShockSearch,
     levels: &[Vec<StudyRow>],
+    subject_catalog: Option<&Catalog>,
     note: &str,
 ) -> anyhow::Result<()> {
     let result_of = |level: usize, job: u64| -> Option<&ClosedLoopResult> {
@@ -218,8 +227,11 @@ fn report_shock(
             .result
             .as_ref()
     };
-    // The catalogue of the search: the source is #1, destinations follow in ray order.
-    let mut catalog = Catalog::new(search.tolerance);
+    // The catalogue of the search: the source is #1, destinations follow in ray order. A copy
+    // of the subject's gives its numbers instead: each loop joins the entry it was filed in.
+    let mut catalog = subject_catalog
+        .cloned()
+        .unwrap_or_else(|| Catalog::new(search.tolerance));
     let source_features = search
         .source
         .as_ref()

@@ -115,12 +115,13 @@ pub fn write_spectra(
     subject: &Subject,
     sources: &[(u64, String)],
     rows: &[StudyRow],
+    ids: &[Option<usize>],
     note: &str,
 ) -> anyhow::Result<()> {
     let classifier = &subject.config.classifier;
     let mut scratch = MetricScratch::default();
     let mut cases = Vec::new();
-    for (row, (source_job, source_label)) in rows.iter().zip(sources) {
+    for (k, (row, (source_job, source_label))) in rows.iter().zip(sources).enumerate() {
         let Some(r) = &row.result else {
             eprintln!("job {} has no result; its attractor is left out", row.job);
             continue;
@@ -150,8 +151,10 @@ pub fn write_spectra(
             &mut scratch,
         )
         .map_err(|e| anyhow::anyhow!("spectra of job {}: {e}", row.job))?;
+        // With a catalogue, the attractor by its number too: `periodic@16 #3`.
+        let id = ids.get(k).copied().flatten();
         cases.push(AttractorSpectra {
-            label: source_label.clone(),
+            label: mfprc_figures::with_ids(source_label, &Vec::from_iter(id)),
             job: *source_job,
             spectra,
         });

@@ -10,13 +10,17 @@ use anyhow::Context;
 use mfprc_attractor::{StudySpec, basin_fractions, class_code, label_order, stability_prefixes};
 use mfprc_figures::{StabilityAttractor, StabilityChart};
 
+use crate::catalog_store::{ids_by_label, ids_cell};
 use crate::study_files::StudyRow;
 
-/// Writes the files and figure of a `stability` study and prints its fractions.
+/// Writes the files and figure of a `stability` study and prints its fractions; `ids` are
+/// the rows' catalogue numbers (empty without a catalogue; with one, `stability.csv` gains a
+/// `catalog` column and the legend names them).
 pub fn report_stability(
     dir: &Path,
     spec: &StudySpec,
     rows: &[StudyRow],
+    ids: &[Option<usize>],
     note: &str,
 ) -> anyhow::Result<()> {
     let labels: Vec<String> = rows.iter().map(|r| r.attractor.clone()).collect();
@@ -25,18 +29,29 @@ pub fn report_stability(
     order.dedup();
     let prefixes = stability_prefixes(labels.len());
     let fractions = basin_fractions(&labels, &prefixes, &order);
+    let label_ids = ids_by_label(rows, ids);
+    let numbers = |label: &str| label_ids.get(label).cloned().unwrap_or_default();
 
     let path = dir.join("stability.csv");
     let mut f = std::io::BufWriter::new(
         std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
     );
-    writeln!(f, "samples,attractor,count,fraction,ci_low,ci_high")?;
+    let catalogued = !ids.is_empty();
+    writeln!(
+        f,
+        "samples,attractor,count,fraction,ci_low,ci_high{}",
+        if catalogued { ",catalog" } else { "" }
+    )?;
     for b in &fractions {
-        writeln!(
+        write!(
             f,
             "{},{},{},{},{},{}",
             b.samples, b.attractor, b.count, b.fraction, b.low, b.high
         )?;
+        if catalogued {
+            write!(f, ",{}", ids_cell(&numbers(&b.attractor)))?;
+        }
+        writeln!(f)?;
     }
     f.flush()?;
 
@@ -52,6 +67,7 @@ pub fn report_stability(
             identified_at.sort_unstable();
             StabilityAttractor {
                 label: label.clone(),
+                catalog: numbers(label),
                 class_code: first.map_or(6, |r| class_code(r) as i64),
                 identified_at,
             }
@@ -95,8 +111,20 @@ pub fn report_stability(
     );
     for b in fractions.iter().filter(|b| b.samples == n) {
         println!(
-            "  {:<18} {:>5} of {n}  {:.3}  95 % interval [{:.3}, {:.3}]",
-            b.attractor, b.count, b.fraction, b.low, b.high
+            "  {:<18} {:>5} of {n}  {:.3}  95 % interval [{:.3}, {:.3}]{}",
+            b.attractor,
+            b.count,
+            b.fraction,
+            b.low,
+            b.high,
+            if catalogued {
+                format!(
+                    "  {}",
+                    mfprc_figures::with_ids("catalogue", &numbers(&b.attractor))
+                )
+            } else {
+                String::new()
+            }
         );
     }
     if prefixes.len() > 1 {

@@ -84,8 +84,18 @@ impl Figure for BasinFigure<'_> {
         let body = draw_title(root, &self.title)?;
         let (_, h) = body.dim_in_pixel();
         let (maps, legend) = body.split_vertically(h.saturating_sub(BASIN_LEGEND_PX));
+        // Every level's catalogue numbers in one legend.
         let targets = self.levels.first().map_or(&[][..], |l| &l.targets[..]);
-        draw_basin_legend(&legend, true, targets)?;
+        let mut catalog = ClassIds::new();
+        for level in self.levels {
+            for (code, ids) in &level.catalog {
+                let all = catalog.entry(*code).or_default();
+                all.extend(ids);
+                all.sort_unstable();
+                all.dedup();
+            }
+        }
+        draw_basin_legend(&legend, true, targets, &catalog)?;
         if self.levels.is_empty() {
             maps.draw_text(
                 "no levels",
@@ -110,6 +120,7 @@ pub(crate) fn draw_basin_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     faces: bool,
     targets: &[String],
+    catalog: &ClassIds,
 ) -> Result<()> {
     let font = ("sans-serif", 13).into_font();
     let mut x = 16;
@@ -117,7 +128,7 @@ pub(crate) fn draw_basin_legend<DB: DrawingBackend>(
     area.draw_text("class:", &font.color(&BLACK), (x, y))
         .map_err(err)?;
     x += 52;
-    for (code, name) in class_names(targets) {
+    for (code, name) in class_names(targets, catalog) {
         let name = name.as_str();
         area.draw(&Rectangle::new(
             [(x, y), (x + 14, y + 14)],

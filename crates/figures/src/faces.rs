@@ -86,18 +86,26 @@ pub(crate) fn attractor_panels(
 
 /// Fig. 5: one row per distinct attractor (grouped by `mfprc_attractor::attractor_label`),
 /// with the (y1, y2) plane and delay embeddings of y1 and y2 from each result's `tail`, the
-/// faces that reach it named in the row title. `note` (e.g. the clipping policy) goes in the
-/// figure title. Writes `attractors.png` / `attractors.svg`.
+/// faces that reach it named in the row title, with the catalogue numbers of its loops when
+/// `catalog` (one per result, or empty) has them. `note` (e.g. the clipping policy) goes in
+/// the figure title. Writes `attractors.png` / `attractors.svg`.
 pub fn faces_figures(
     dir: &Path,
     faces: &[u8],
     results: &[ClosedLoopResult],
+    catalog: &[Option<usize>],
     note: &str,
 ) -> Result<()> {
     ensure!(
         faces.len() == results.len(),
         "faces figures: {} faces for {} results",
         faces.len(),
+        results.len()
+    );
+    ensure!(
+        catalog.is_empty() || catalog.len() == results.len(),
+        "faces figures: {} catalogue numbers for {} results",
+        catalog.len(),
         results.len()
     );
     let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
@@ -119,6 +127,12 @@ pub fn faces_figures(
                 .collect::<Vec<_>>()
                 .join(", ");
             let noun = if members.len() == 1 { "face" } else { "faces" };
+            let mut ids: Vec<usize> = members
+                .iter()
+                .filter_map(|&i| catalog.get(i).copied().flatten())
+                .collect();
+            ids.sort_unstable();
+            ids.dedup();
             let numbers = first.classification.as_ref().map_or_else(String::new, |c| {
                 format!(
                     "  (E_A {:.3}, E_B {:.3}, ACF {:.2})",
@@ -126,7 +140,10 @@ pub fn faces_figures(
                 )
             });
             Row {
-                title: Some(format!("{}: {noun} {list}{numbers}", label_name(label))),
+                title: Some(format!(
+                    "{}: {noun} {list}{numbers}",
+                    with_ids(&label_name(label), &ids)
+                )),
                 panels: attractor_panels(first, result_color(first), Some(faces[members[0]])),
             }
         })
@@ -149,9 +166,18 @@ pub fn faces_figures(
 /// Persistence (paper Fig. 6): the closed loops from `s_A^I` (`results[0]`) and `s_B^I`
 /// (`results[1]`). Writes `persistence_outputs` (y1 and y2 over closed-loop step, from each
 /// trace or else the tail), `persistence_plane` (the (y1, y2) plane of each tail) and, when
-/// a trace was recorded, `persistence_com` (the COM xy paths), each `.png` / `.svg`.
-pub fn persistence_figures(dir: &Path, results: &[ClosedLoopResult], note: &str) -> Result<()> {
-    let heading = |r: &ClosedLoopResult| format!("from {}: {}", start_name(r), outcome(r));
+/// a trace was recorded, `persistence_com` (the COM xy paths), each `.png` / `.svg`. A row
+/// names its loop's catalogue number when `catalog` (one per result, or empty) has it.
+pub fn persistence_figures(
+    dir: &Path,
+    results: &[ClosedLoopResult],
+    catalog: &[Option<usize>],
+    note: &str,
+) -> Result<()> {
+    let heading = |i: usize, r: &ClosedLoopResult| {
+        let ids: Vec<usize> = catalog.get(i).copied().flatten().into_iter().collect();
+        with_ids(&format!("from {}: {}", start_name(r), outcome(r)), &ids)
+    };
 
     let rows = results
         .iter()
@@ -178,7 +204,7 @@ pub fn persistence_figures(dir: &Path, results: &[ClosedLoopResult], note: &str)
                 })
                 .collect();
             Row {
-                title: Some(heading(r)),
+                title: Some(heading(i, r)),
                 panels,
             }
         })

@@ -50,7 +50,7 @@ pub use spectra::{
 };
 pub use stability::{StabilityAttractor, StabilityChart, stability_figures};
 pub use stiffness::{BifurcationSlice, StiffnessMap, bifurcation_figures, stiffness_figures};
-pub use style::BasinLevel;
+pub use style::{BasinLevel, ClassIds, with_ids};
 pub use sweep::{SweepMap, sweep_figures};
 pub use switch::switch_figures;
 pub use touch::{TouchGrid, touch_figures};

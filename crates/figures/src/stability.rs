@@ -16,6 +16,8 @@ use crate::style::*;
 pub struct StabilityAttractor {
     /// Its label (`attractor_label`).
     pub label: String,
+    /// The catalogue numbers of its loops (empty without a catalogue), named in the legend.
+    pub catalog: Vec<usize>,
     /// Its class code (`mfprc_attractor::class_code`).
     pub class_code: i64,
     /// The closed-loop step at which each of its loops was identified by early
@@ -63,8 +65,11 @@ pub fn stability_figures(dir: &Path, chart: &StabilityChart, note: &str) -> Resu
                 .map(|b| ((b.samples as f64).log10(), f(b)))
                 .collect()
         };
-        let mut line = Curve::line(a.label.clone(), of(|b| b.fraction), color);
+        let name = with_ids(&a.label, &a.catalog);
+        let mut line = Curve::line(name.clone(), of(|b| b.fraction), color);
         line.width = 2;
+        // Dots too: a study below 400 samples has one sample size, a line of one point.
+        line.dots = true;
         fractions.push(line);
         for edge in [of(|b| b.low), of(|b| b.high)] {
             let mut c = Curve::line("", edge, color);
@@ -80,7 +85,7 @@ pub fn stability_figures(dir: &Path, chart: &StabilityChart, note: &str) -> Resu
                 .enumerate()
                 .map(|(i, &t)| (t as f64, (i + 1) as f64 / n))
                 .collect();
-            let mut c = Curve::line(a.label.clone(), points, color);
+            let mut c = Curve::line(name.clone(), points, color);
             c.width = 2;
             times.push(c);
         }

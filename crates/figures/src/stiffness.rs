@@ -29,6 +29,8 @@ pub struct StiffnessMap {
     pub pre_learning: bool,
     /// A training plan's target names, for the legend (empty: A and B).
     pub targets: Vec<String>,
+    /// The catalogue numbers of each class's attractors, for the legend.
+    pub catalog: ClassIds,
 }
 
 /// A bifurcation slice: per `k_act` value and initial condition, y1's local maxima and
@@ -42,6 +44,8 @@ pub struct BifurcationSlice {
     pub classes: [Vec<i64>; 2],
     /// A training plan's target names, for the legend (empty: A and B).
     pub targets: Vec<String>,
+    /// The catalogue numbers of each class's attractors, for the legend.
+    pub catalog: ClassIds,
 }
 
 const IC_NAMES: [&str; 2] = ["from s_A^I", "from s_B^I"];
@@ -133,7 +137,7 @@ impl Figure for MapFigure<'_> {
         let body = draw_title(root, &self.title)?;
         let (_, h) = body.dim_in_pixel();
         let (maps, legend) = body.split_vertically(h.saturating_sub(BASIN_LEGEND_PX));
-        draw_basin_legend(&legend, false, &self.map.targets)?;
+        draw_basin_legend(&legend, false, &self.map.targets, &self.map.catalog)?;
         let cells = maps.split_evenly((2, 2));
         for ic in 0..2 {
             self.panel(&cells[ic], ic, false)?;
@@ -180,7 +184,7 @@ pub fn bifurcation_figures(dir: &Path, slice: &BifurcationSlice, note: &str) -> 
     let mut panels = Vec::new();
     for ic in 0..2 {
         let mut curves = Vec::new();
-        for (code, name) in class_names(&slice.targets) {
+        for (code, name) in class_names(&slice.targets, &slice.catalog) {
             let points: Vec<(f64, f64)> = slice
                 .k_act
                 .iter()

@@ -26,6 +26,28 @@ pub struct BasinLevel {
     pub next_box: Option<([f64; 2], [f64; 2])>,
     /// A training plan's target names, for the legend (empty: A and B).
     pub targets: Vec<String>,
+    /// The subject's catalogue numbers of the attractors of each class, for the legend
+    /// (empty without a catalogue).
+    pub catalog: ClassIds,
+}
+
+/// The catalogue numbers (`mfprc_attractor::Catalog`) of a study's attractors by class code,
+/// named in the legends of the figures coloured by class: `periodic #3 #5 +2`.
+pub type ClassIds = std::collections::BTreeMap<i64, Vec<usize>>;
+
+/// Catalogue numbers shown in a legend entry before the rest are counted (`+2`).
+const LEGEND_IDS: usize = 3;
+
+/// `name` with its catalogue numbers: `periodic #3 #5 +2` (just `name` without any).
+pub fn with_ids(name: &str, ids: &[usize]) -> String {
+    let mut out = name.to_string();
+    for id in ids.iter().take(LEGEND_IDS) {
+        out.push_str(&format!(" #{id}"));
+    }
+    if ids.len() > LEGEND_IDS {
+        out.push_str(&format!(" +{}", ids.len() - LEGEND_IDS));
+    }
+    out
 }
 
 /// Delay of the delay embeddings of Fig. 5, steps.
@@ -51,20 +73,27 @@ pub(crate) const CLASS_NAMES: [(i64, &str); 7] = [
 
 /// The legend of class codes for a subject with these targets (empty: A and B): a plan's
 /// targets by name (codes 0, 1, then 7 onwards: `mfprc_attractor::target_class_code`), then
-/// the untrained classes.
-pub(crate) fn class_names(targets: &[String]) -> Vec<(i64, String)> {
-    if targets.is_empty() {
-        return CLASS_NAMES
+/// the untrained classes; each with its catalogue numbers from `catalog`.
+pub(crate) fn class_names(targets: &[String], catalog: &ClassIds) -> Vec<(i64, String)> {
+    let mut names: Vec<(i64, String)> = if targets.is_empty() {
+        CLASS_NAMES
             .iter()
             .map(|&(c, n)| (c, n.to_string()))
+            .collect()
+    } else {
+        let mut names: Vec<(i64, String)> = targets
+            .iter()
+            .enumerate()
+            .map(|(k, name)| (mfprc_attractor::target_class_code(k) as i64, name.clone()))
             .collect();
+        names.extend(CLASS_NAMES[2..].iter().map(|&(c, n)| (c, n.to_string())));
+        names
+    };
+    for (code, name) in &mut names {
+        if let Some(ids) = catalog.get(code) {
+            *name = with_ids(name, ids);
+        }
     }
-    let mut names: Vec<(i64, String)> = targets
-        .iter()
-        .enumerate()
-        .map(|(k, name)| (mfprc_attractor::target_class_code(k) as i64, name.clone()))
-        .collect();
-    names.extend(CLASS_NAMES[2..].iter().map(|&(c, n)| (c, n.to_string())));
     names
 }
 

@@ -27,6 +27,8 @@ pub struct SweepMap {
     pub extrema: Vec<Vec<Vec<f64>>>,
     /// A training plan's target names, for the legend (empty: A and B).
     pub targets: Vec<String>,
+    /// The catalogue numbers of each class's attractors, for the legend.
+    pub catalog: ClassIds,
 }
 
 /// Writes `sweep.png` / `sweep.svg`: faces per class against the parameter, and y1's extrema.
@@ -38,7 +40,7 @@ pub fn sweep_figures(dir: &Path, map: &SweepMap, note: &str) -> Result<()> {
     };
     let mut counts = Vec::new();
     let mut extrema = Vec::new();
-    for (code, name) in class_names(&map.targets) {
+    for (code, name) in class_names(&map.targets, &map.catalog) {
         let per_value: Vec<(f64, f64)> = map
             .values
             .iter()

@@ -131,7 +131,7 @@ fn faces_figure_has_a_row_per_attractor() {
         empty,
     ];
     let faces = [17, 3, 1, 2, 4, 5, 6];
-    faces_figures(dir.path(), &faces, &results, NOTE).unwrap();
+    faces_figures(dir.path(), &faces, &results, &[], NOTE).unwrap();
     let svg = assert_written(dir.path(), "attractors");
     assert!(svg.contains("Attractor A: faces 17, 1"), "row title");
     assert!(svg.contains("Attractor B: face 2"));
@@ -144,9 +144,18 @@ fn faces_figure_has_a_row_per_attractor() {
     assert!(pos("Attractor A:") < pos("Attractor B:"));
     assert!(pos("Attractor B:") < pos("Fixed point @ face 3"));
 
-    assert!(faces_figures(dir.path(), &faces[..2], &results, NOTE).is_err());
+    assert!(faces_figures(dir.path(), &faces[..2], &results, &[], NOTE).is_err());
+    // With a catalogue, each row names its loops' numbers; a wrong count is refused.
+    let catalog = [Some(1), Some(4), Some(2), Some(3), None, None, None];
+    let numbered = tempfile::tempdir().unwrap();
+    faces_figures(numbered.path(), &faces, &results, &catalog, NOTE).unwrap();
+    let svg = assert_written(numbered.path(), "attractors");
+    assert!(svg.contains("Attractor A #1 #2: faces 17, 1"), "row title");
+    assert!(svg.contains("Attractor B #3: face 2"));
+    assert!(svg.contains("Fixed point @ face 3 #4"));
+    assert!(faces_figures(dir.path(), &faces, &results, &catalog[..2], NOTE).is_err());
     let empty_dir = tempfile::tempdir().unwrap();
-    faces_figures(empty_dir.path(), &[], &[], NOTE).unwrap();
+    faces_figures(empty_dir.path(), &[], &[], &[], NOTE).unwrap();
     assert_written(empty_dir.path(), "attractors");
 }
 
@@ -163,7 +172,7 @@ fn persistence_figures_with_and_without_trace() {
         result(a, Some(AttractorClass::A), 1, true, 0.0),
         result(b, Some(AttractorClass::B), 2, true, 1.0),
     ];
-    persistence_figures(dir.path(), &results, NOTE).unwrap();
+    persistence_figures(dir.path(), &results, &[], NOTE).unwrap();
     let svg = assert_written(dir.path(), "persistence_outputs");
     assert!(svg.contains("s_A^I") && svg.contains("s_B^I"));
     assert_written(dir.path(), "persistence_plane");
@@ -174,7 +183,7 @@ fn persistence_figures_with_and_without_trace() {
         result(a, Some(AttractorClass::A), 1, false, 0.0),
         result(b, Some(AttractorClass::FixedPoint), 2, false, 1.0),
     ];
-    persistence_figures(dir.path(), &results, NOTE).unwrap();
+    persistence_figures(dir.path(), &results, &[], NOTE).unwrap();
     assert_written(dir.path(), "persistence_outputs");
     assert_written(dir.path(), "persistence_plane");
     assert!(!dir.path().join("persistence_com.png").exists());
@@ -215,6 +224,7 @@ fn level(n: usize, with_faces: bool, next_box: bool) -> BasinLevel {
         faces,
         next_box: next_box.then_some(([0.2, 0.4], [0.6, 0.8])),
         targets: Vec::new(),
+        catalog: crate::ClassIds::new(),
     }
 }
 
@@ -401,6 +411,7 @@ fn a_sweep_names_a_plans_targets() {
             vec![vec![0.2, 1.1], vec![0.7, 0.8]],
         ],
         targets: vec!["crawl".into(), "rock".into(), "moonwalk".into()],
+        catalog: crate::ClassIds::new(),
     };
     crate::sweep_figures(dir, &map, "test").unwrap();
     let svg = assert_written(dir, "sweep");
@@ -411,4 +422,37 @@ fn a_sweep_names_a_plans_targets() {
         !svg.contains(">A<"),
         "no A and B for a plan with other names"
     );
+}
+
+#[test]
+fn class_legends_name_the_catalogue_numbers() {
+    assert_eq!(crate::with_ids("periodic", &[]), "periodic");
+    assert_eq!(crate::with_ids("periodic", &[3, 5]), "periodic #3 #5");
+    assert_eq!(crate::with_ids("A", &[1, 2, 4, 6, 9]), "A #1 #2 #4 +2");
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    let map = crate::SweepMap {
+        param: "gravity".into(),
+        unit: "m/s^2".into(),
+        values: vec![1.62, 9.81],
+        faces: vec![1, 8],
+        classes: vec![vec![3, 3], vec![0, 1]],
+        extrema: vec![vec![vec![0.5], vec![0.4]], vec![vec![0.2], vec![0.7]]],
+        targets: Vec::new(),
+        catalog: crate::ClassIds::from([(0, vec![1]), (1, vec![2]), (3, vec![3, 7])]),
+    };
+    crate::sweep_figures(dir, &map, "test").unwrap();
+    let svg = assert_written(dir, "sweep");
+    for name in ["A #1", "B #2", "periodic #3 #7"] {
+        assert!(svg.contains(name), "legend names {name}");
+    }
+    // A basin map's legend too, its levels' numbers together.
+    let mut first = level(4, true, true);
+    first.catalog = crate::ClassIds::from([(0, vec![1])]);
+    let mut second = level(4, true, false);
+    second.catalog = crate::ClassIds::from([(0, vec![6]), (2, vec![4])]);
+    crate::basin_figures(dir, &[first, second], "test").unwrap();
+    let svg = assert_written(dir, "basin");
+    assert!(svg.contains("A #1 #6"), "levels' numbers merged");
+    assert!(svg.contains("fixed point #4"));
 }

@@ -90,7 +90,7 @@ impl Figure for TouchFigure<'_> {
         let body = draw_title(root, &self.title)?;
         let (_, h) = body.dim_in_pixel();
         let (rows, legend) = body.split_vertically(h.saturating_sub(BASIN_LEGEND_PX));
-        draw_basin_legend(&legend, true, &[])?;
+        draw_basin_legend(&legend, true, &[], &ClassIds::new())?;
         let g = self.grid;
         if g.windows.is_empty() {
             return Ok(());
@@ -105,6 +105,7 @@ impl Figure for TouchFigure<'_> {
                 faces: g.faces[w].clone(),
                 next_box: None,
                 targets: Vec::new(),
+                catalog: ClassIds::new(),
             };
             let [start, end] = g.windows[w];
             let title = format!("steps {start}..{end}: bottom face");
