@@ -5,6 +5,7 @@
 #![allow(dead_code)]
 
 pub mod browser;
+pub mod faults;
 pub mod studies;
 
 use std::path::{Path, PathBuf};

@@ -36,7 +36,7 @@ pub enum Command {
     /// Submit a run spec to a coordinator.
     Submit(cmd_client::SubmitArgs),
     /// Follow a run on a coordinator: a progress bar per generation, best/mean and hypervolume.
-    Watch(cmd_client::RunArgs),
+    Watch(cmd_client::WatchArgs),
     /// List the runs on a coordinator.
     Runs(cmd_client::RunsArgs),
     /// Show a run's state and Pareto front.

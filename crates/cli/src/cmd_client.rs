@@ -27,6 +27,9 @@ pub struct SubmitArgs {
     /// Watch the run after submitting it.
     #[arg(long)]
     pub watch: bool,
+    /// With --watch: how long to keep reconnecting when the coordinator is lost.
+    #[arg(long, default_value_t = 300.0, value_name = "SECONDS")]
+    pub reconnect_for: f64,
     /// Print only the run id.
     #[arg(long)]
     pub quiet: bool,
@@ -47,6 +50,19 @@ pub struct RunArgs {
     pub run_id: u64,
     #[command(flatten)]
     pub connect: ConnectArgs,
+}
+
+/// Arguments of `mfprc watch`.
+#[derive(Debug, clap::Args)]
+pub struct WatchArgs {
+    /// Run id.
+    pub run_id: u64,
+    #[command(flatten)]
+    pub connect: ConnectArgs,
+    /// How long to keep reconnecting when the coordinator is lost (a network fault, a
+    /// restart) before giving up with exit status 5.
+    #[arg(long, default_value_t = 300.0, value_name = "SECONDS")]
+    pub reconnect_for: f64,
 }
 
 /// Arguments of `mfprc runs`.
@@ -113,6 +129,14 @@ pub fn ended_ok(end: &RunSummary) -> anyhow::Result<()> {
     }
 }
 
+/// `--reconnect-for` as a duration (refused unless finite and not negative).
+fn reconnect_for(seconds: f64) -> anyhow::Result<std::time::Duration> {
+    if !(seconds.is_finite() && seconds >= 0.0) {
+        anyhow::bail!("--reconnect-for must be a number of seconds, 0 or more; got {seconds}");
+    }
+    Ok(std::time::Duration::from_secs_f64(seconds))
+}
+
 /// A fresh idempotency key: 128 bits from the process's randomly keyed hasher, the time
 /// and the process id (no global state; unique per invocation).
 fn new_request_id() -> String {
@@ -168,7 +192,7 @@ pub fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
             );
         }
         if args.watch {
-            let end = watch(&mut client, run.run_id).await?;
+            let end = watch(&mut client, run.run_id, reconnect_for(args.reconnect_for)?).await?;
             print_summary(&end);
             ended_ok(&end)?;
         }
@@ -177,10 +201,11 @@ pub fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
 }
 
 /// Exits 0 only when the run finished (see `cli_error` for the codes).
-pub fn run_watch(args: RunArgs) -> anyhow::Result<()> {
+pub fn run_watch(args: WatchArgs) -> anyhow::Result<()> {
+    let window = reconnect_for(args.reconnect_for)?;
     runtime()?.block_on(async {
         let mut client = args.connect.client().await?;
-        let end = watch(&mut client, args.run_id).await?;
+        let end = watch(&mut client, args.run_id, window).await?;
         print_summary(&end);
         ended_ok(&end)
     })

@@ -121,7 +121,7 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
             db.display()
         );
         let watched = tokio::select! {
-            r = watch(&mut client, run_id) => r,
+            r = watch(&mut client, run_id, crate::watch::DEFAULT_RECONNECT) => r,
             _ = tokio::signal::ctrl_c() => {
                 eprintln!("interrupted: the run stays in {} and resumes when the same command runs again", db.display());
                 Err(anyhow::anyhow!("interrupted"))

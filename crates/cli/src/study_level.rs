@@ -113,7 +113,7 @@ pub async fn run_level(
             clipping_note(&run.study.clipping)
         ),
     }
-    let end = watch(&mut client, run_id).await?;
+    let end = watch(&mut client, run_id, crate::watch::DEFAULT_RECONNECT).await?;
     if end.state != RunState::Finished {
         bail!(
             "study run {run_id} ended {}{}",

@@ -33,13 +33,49 @@ pub fn generation_line(stats: &GenerationStats, names: &[String], dirs: &[Direct
     line
 }
 
+/// How long a watch keeps reconnecting by default when the coordinator is lost.
+pub const DEFAULT_RECONNECT: Duration = Duration::from_secs(300);
+
+/// Whether a failed watch call may succeed when tried again (the network or the coordinator
+/// went away), rather than being an answer (no such run, not allowed).
+fn retryable(s: &tonic::Status) -> bool {
+    use tonic::Code;
+    !matches!(
+        s.code(),
+        Code::NotFound
+            | Code::Unauthenticated
+            | Code::PermissionDenied
+            | Code::InvalidArgument
+            | Code::FailedPrecondition
+            | Code::Unimplemented
+    )
+}
+
 /// Follows a run until it ends, with a progress bar per generation; returns its end state.
-pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Result<RunSummary> {
-    let mut stream = client
-        .watch_run(pb::WatchRunRequest { run_id })
-        .await
-        .map_err(status_error)?
-        .into_inner();
+/// A watch cut off (the network, a coordinator restart) reconnects by itself, with backoff,
+/// for up to `reconnect_for` since it was last connected, then gives up (exit status 5).
+pub async fn watch(
+    client: &mut CoordinatorClient,
+    run_id: u64,
+    reconnect_for: Duration,
+) -> anyhow::Result<RunSummary> {
+    let mut lost: Option<(Instant, String)> = None;
+    let mut backoff = Duration::from_millis(100);
+    let mut stream = loop {
+        match client.watch_run(pb::WatchRunRequest { run_id }).await {
+            Ok(s) => break s.into_inner(),
+            Err(s) if retryable(&s) => {
+                let since = lost.get_or_insert_with(|| (Instant::now(), s.message().to_string()));
+                if since.0.elapsed() > reconnect_for {
+                    return Err(status_error(s));
+                }
+                tokio::time::sleep(backoff).await;
+                backoff = (backoff * 2).min(Duration::from_secs(5));
+            }
+            Err(s) => return Err(status_error(s)),
+        }
+    };
+    lost = None;
     let tty = std::io::stderr().is_terminal();
     let style = |unit: &str| {
         ProgressStyle::with_template(&format!(
@@ -75,15 +111,35 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
         Some(b) if tty => b.println(line),
         _ => eprintln!("{line}"),
     };
-    let cut_off = |s: tonic::Status| {
-        exit(
-            EXIT_DISCONNECTED,
-            format!("the watch of run {run_id} was cut off: {}", status_error(s)),
-        )
-    };
-    while let Some(event) = stream.message().await.map_err(cut_off)? {
+    loop {
+        let event = match stream.message().await {
+            Ok(Some(event)) => event,
+            // Cut off, or ended before the run did: reconnect, unless the answer is final.
+            Ok(None) => {
+                if let Some(s) = last.as_ref().filter(|s| s.state.is_terminal()) {
+                    return Ok(s.clone());
+                }
+                stream =
+                    reconnect(client, run_id, reconnect_for, &mut lost, "the stream ended").await?;
+                continue;
+            }
+            Err(s) if retryable(&s) => {
+                stream = reconnect(client, run_id, reconnect_for, &mut lost, s.message()).await?;
+                continue;
+            }
+            Err(s) => {
+                return Err(exit(
+                    EXIT_DISCONNECTED,
+                    format!("the watch of run {run_id} was cut off: {}", status_error(s)),
+                ));
+            }
+        };
         match event.event {
             Some(pb::run_event::Event::Snapshot(run)) => {
+                // A reconnected watch starts again from a snapshot: its bar replaces the old.
+                if let Some(b) = bar.take() {
+                    b.finish_and_clear();
+                }
                 let summary = RunSummary::try_from(&run)?;
                 names = summary.objective_names.clone();
                 dirs = summary.directions();
@@ -162,17 +218,51 @@ pub async fn watch(client: &mut CoordinatorClient, run_id: u64) -> anyhow::Resul
             None => {}
         }
     }
-    if let Some(b) = bar.take() {
-        b.finish_and_clear();
+}
+
+/// Watches run `run_id` again after the stream was lost (`why`), retrying with backoff until
+/// `reconnect_for` has passed since the watch was last connected (`lost` remembers since
+/// when and why); says so on stderr when it goes and when it is back.
+async fn reconnect(
+    client: &mut CoordinatorClient,
+    run_id: u64,
+    reconnect_for: Duration,
+    lost: &mut Option<(Instant, String)>,
+    why: &str,
+) -> anyhow::Result<tonic::Streaming<pb::RunEvent>> {
+    if lost.is_none() {
+        eprintln!(
+            "lost the coordinator ({why}); reconnecting for up to {}",
+            human_seconds(reconnect_for.as_secs_f64())
+        );
+        *lost = Some((Instant::now(), why.to_string()));
     }
-    match last {
-        Some(s) if s.state.is_terminal() => Ok(s),
-        _ => Err(exit(
-            EXIT_DISCONNECTED,
-            format!(
-                "the watch of run {run_id} ended before the run did (the coordinator stopped?)"
-            ),
-        )),
+    let mut backoff = Duration::from_millis(100);
+    loop {
+        let (since, first) = lost.as_ref().expect("set above");
+        if since.elapsed() > reconnect_for {
+            return Err(exit(
+                EXIT_DISCONNECTED,
+                format!(
+                    "the watch of run {run_id} was cut off ({first}) and could not reconnect within {}",
+                    human_seconds(reconnect_for.as_secs_f64())
+                ),
+            ));
+        }
+        tokio::time::sleep(backoff).await;
+        backoff = (backoff * 2).min(Duration::from_secs(5));
+        match client.watch_run(pb::WatchRunRequest { run_id }).await {
+            Ok(s) => {
+                eprintln!(
+                    "reconnected after {}; following run {run_id} again",
+                    human_seconds(since.elapsed().as_secs_f64())
+                );
+                *lost = None;
+                return Ok(s.into_inner());
+            }
+            Err(s) if retryable(&s) => {}
+            Err(s) => return Err(status_error(s)),
+        }
     }
 }
 
