@@ -9,6 +9,7 @@
 //! forgiven ([`Core::forgive`]), so a pause never evicts healthy workers.
 
 use std::collections::{HashMap, VecDeque};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, mpsc};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -302,6 +303,8 @@ impl Handle {
 pub struct Driver {
     thread: Option<JoinHandle<Result<(), StoreError>>>,
     tx: mpsc::Sender<Command>,
+    /// Set when stopping, so a commit waiting for disk space gives up.
+    stopping: Arc<AtomicBool>,
 }
 
 impl Driver {
@@ -317,14 +320,17 @@ impl Driver {
         };
         let metrics = Arc::new(CoordinatorMetrics::default());
         let loop_metrics = metrics.clone();
+        let stopping = Arc::new(AtomicBool::new(false));
+        let loop_stopping = stopping.clone();
         let thread = std::thread::Builder::new()
             .name("mfprc-driver".into())
-            .spawn(move || DriverLoop::new(core, store, loop_metrics).run(rx))
+            .spawn(move || DriverLoop::new(core, store, loop_metrics, loop_stopping).run(rx))
             .expect("the driver thread starts");
         (
             Driver {
                 thread: Some(thread),
                 tx: tx.clone(),
+                stopping,
             },
             Handle {
                 tx,
@@ -336,6 +342,7 @@ impl Driver {
 
     /// Stops the thread after the commands already sent, and waits for it (blocking).
     pub fn stop(mut self) -> Result<(), StoreError> {
+        self.stopping.store(true, Ordering::Relaxed);
         let _ = self.tx.send(Command::Stop);
         match self.thread.take().map(JoinHandle::join) {
             Some(Ok(r)) => r,
@@ -355,6 +362,7 @@ impl Driver {
 
 impl Drop for Driver {
     fn drop(&mut self) {
+        self.stopping.store(true, Ordering::Relaxed);
         let _ = self.tx.send(Command::Stop);
     }
 }
@@ -386,6 +394,8 @@ struct DriverLoop {
     metrics: Arc<CoordinatorMetrics>,
     /// A commit failed mid-batch: the loop stops without answering the batch.
     poisoned: Option<String>,
+    /// The driver is stopping (ends a wait for disk space).
+    stopping: Arc<AtomicBool>,
 }
 
 fn unix_ms() -> i64 {
@@ -395,7 +405,12 @@ fn unix_ms() -> i64 {
 }
 
 impl DriverLoop {
-    fn new(core: Core, store: Store, metrics: Arc<CoordinatorMetrics>) -> DriverLoop {
+    fn new(
+        core: Core,
+        store: Store,
+        metrics: Arc<CoordinatorMetrics>,
+        stopping: Arc<AtomicBool>,
+    ) -> DriverLoop {
         DriverLoop {
             core,
             store,
@@ -405,13 +420,15 @@ impl DriverLoop {
             committed: Vec::new(),
             metrics,
             poisoned: None,
+            stopping,
         }
     }
 
     fn run(mut self, rx: mpsc::Receiver<Command>) -> Result<(), StoreError> {
         // Actions of the restore (runs failed or finished while restoring) go first.
         let restored = self.core.drain_actions();
-        self.store.apply(&restored)?;
+        self.store
+            .apply_waiting_for_space(&restored, &self.stopping)?;
         // When the loop last finished a batch, and how long it then meant to sleep at most.
         let mut mark = Instant::now();
         loop {
@@ -473,7 +490,7 @@ impl DriverLoop {
                 tracing::error!(error = %e, "a commit failed; the coordinator stops without acknowledging this batch (a restart resumes from the database)");
                 return Err(StoreError::CommitFailed(e));
             }
-            if let Err(e) = self.store.apply(&actions) {
+            if let Err(e) = self.store.apply_waiting_for_space(&actions, &self.stopping) {
                 tracing::error!(error = %e, "cannot persist; the coordinator stops (a restart resumes from the database)");
                 return Err(e);
             }
@@ -553,7 +570,7 @@ impl DriverLoop {
                             // Rows of this batch are not committed yet: commit what the
                             // batch has produced so far first, so the answer is current.
                             let pending = core.drain_actions();
-                            match self.store.apply(&pending) {
+                            match self.store.apply_waiting_for_space(&pending, &self.stopping) {
                                 Ok(()) => {
                                     self.committed.extend(pending);
                                     if on_driver {

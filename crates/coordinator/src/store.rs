@@ -94,6 +94,9 @@ pub enum Durability {
     Full,
 }
 
+/// How often a commit that failed for want of space is tried again.
+pub const DISK_RETRY: std::time::Duration = std::time::Duration::from_millis(500);
+
 /// A failed database operation.
 #[derive(Debug, Error)]
 pub enum StoreError {
@@ -105,10 +108,30 @@ pub enum StoreError {
         found: i64,
         expected: i64,
     },
+    #[error(
+        "database {path} is read-only, and the coordinator writes every result there: make it writable, or name another --database"
+    )]
+    ReadOnly { path: String },
+    #[error(
+        "database {path} is damaged (SQLite's integrity_check: {verdict}); it is left as it is: restore it from a backup (`sqlite3 FILE .backup`), or name another --database to start afresh"
+    )]
+    Damaged { path: String, verdict: String },
     #[error("corrupt row in {table}: {reason}")]
     Corrupt { table: &'static str, reason: String },
     #[error("a commit failed: {0}")]
     CommitFailed(String),
+}
+
+impl StoreError {
+    /// Whether the failure is a full disk (or quota), or a failed write: what freeing space
+    /// can cure without anyone changing the data.
+    pub fn is_out_of_space(&self) -> bool {
+        matches!(
+            self,
+            StoreError::Sqlite(rusqlite::Error::SqliteFailure(f, _))
+                if matches!(f.code, rusqlite::ErrorCode::DiskFull | rusqlite::ErrorCode::SystemIoFailure)
+        )
+    }
 }
 
 /// The store (one connection; the coordinator's driver thread owns it).
@@ -125,6 +148,37 @@ pub struct Store {
 #[derive(Debug)]
 pub struct StoreReader {
     conn: Connection,
+}
+
+/// Refuses an existing database this coordinator must not write to: read-only, not a
+/// database, or damaged by `integrity_check`'s verdict (its first 8 findings).
+fn check_existing(conn: &Connection, path: &str) -> Result<(), StoreError> {
+    if conn.is_readonly(rusqlite::MAIN_DB)? {
+        return Err(StoreError::ReadOnly {
+            path: path.to_string(),
+        });
+    }
+    let damaged = |verdict: String| StoreError::Damaged {
+        path: path.to_string(),
+        verdict,
+    };
+    let verdict: Vec<String> = {
+        let mut stmt = match conn.prepare("PRAGMA integrity_check(8)") {
+            Ok(s) => s,
+            Err(e) => return Err(damaged(e.to_string())),
+        };
+        let rows = stmt
+            .query_map([], |r| r.get::<_, String>(0))
+            .and_then(|rows| rows.collect::<Result<Vec<_>, _>>());
+        match rows {
+            Ok(v) => v,
+            Err(e) => return Err(damaged(e.to_string())),
+        }
+    };
+    if verdict != ["ok"] {
+        return Err(damaged(verdict.join("; ")));
+    }
+    Ok(())
 }
 
 fn f64s_to_blob(v: &[f64]) -> Vec<u8> {
@@ -144,13 +198,20 @@ fn blob_to_f64s(b: &[u8]) -> Result<Vec<f64>, StoreError> {
 }
 
 impl Store {
-    /// Opens (creating if needed) the database at `path`.
+    /// Opens (creating if needed) the database at `path`. An existing database is checked
+    /// before anything is written to it: one that is read-only, or that SQLite's
+    /// `integrity_check` finds damaged, is refused and left untouched.
     pub fn open(path: &Path, options: StoreOptions) -> Result<Store, StoreError> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             let _ = std::fs::create_dir_all(dir);
         }
+        let shown = path.display().to_string();
+        let existed = std::fs::metadata(path).is_ok_and(|m| m.len() > 0);
         let conn = Connection::open(path)?;
-        let mut store = Store::init(conn, options, &path.display().to_string())?;
+        if existed {
+            check_existing(&conn, &shown)?;
+        }
+        let mut store = Store::init(conn, options, &shown)?;
         store.path = Some(path.to_path_buf());
         Ok(store)
     }
@@ -238,6 +299,55 @@ impl Store {
             options,
             path: None,
         })
+    }
+
+    /// [`Store::apply`], waiting out a full disk: while the commit fails for want of space
+    /// (or a failed write), it logs one clear error, retries every `DISK_RETRY`, and carries
+    /// on when a write succeeds. Nothing is acknowledged meanwhile, so nothing is leased
+    /// (health reads NOT_SERVING: the driver does not answer). `stop` ends the wait with
+    /// the error (the batch unacknowledged; a restart resumes from what was committed).
+    pub fn apply_waiting_for_space(
+        &mut self,
+        actions: &[Action],
+        stop: &std::sync::atomic::AtomicBool,
+    ) -> Result<(), StoreError> {
+        let mut since: Option<std::time::Instant> = None;
+        loop {
+            match self.apply(actions) {
+                Ok(()) => {
+                    if let Some(t) = since {
+                        tracing::warn!(
+                            database = %self.shown(),
+                            waited_s = t.elapsed().as_secs_f64(),
+                            "the database accepts writes again: carrying on"
+                        );
+                    }
+                    return Ok(());
+                }
+                Err(e) if e.is_out_of_space() => {
+                    if since.is_none() {
+                        tracing::error!(
+                            database = %self.shown(),
+                            error = %e,
+                            "cannot write the database (its disk is full?): nothing is acknowledged or leased until a write succeeds; free space and the coordinator carries on by itself"
+                        );
+                        since = Some(std::time::Instant::now());
+                    }
+                    if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                        return Err(e);
+                    }
+                    std::thread::sleep(DISK_RETRY);
+                }
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
+    /// The database's path for logs (`:memory:` for one in memory).
+    fn shown(&self) -> String {
+        self.path
+            .as_ref()
+            .map_or_else(|| ":memory:".to_string(), |p| p.display().to_string())
     }
 
     /// Carries out the persisting actions in one transaction (events are skipped).
