@@ -94,6 +94,19 @@ pub enum Durability {
     Full,
 }
 
+/// What to tell someone whose database has another schema version than this coordinator's.
+fn schema_message(path: &str, found: i64, expected: i64) -> String {
+    if found > expected {
+        format!(
+            "database {path} has schema version {found}, written by a newer mfprc; this coordinator reads schema versions 1 to {expected}: run the release that wrote it (a newer database is never downgraded), or name another --database"
+        )
+    } else {
+        format!(
+            "database {path} has schema version {found}, which no mfprc release wrote; this coordinator reads schema versions 1 to {expected}: it is left as it is; name another --database"
+        )
+    }
+}
+
 /// How often a commit that failed for want of space is tried again.
 pub const DISK_RETRY: std::time::Duration = std::time::Duration::from_millis(500);
 
@@ -102,7 +115,7 @@ pub const DISK_RETRY: std::time::Duration = std::time::Duration::from_millis(500
 pub enum StoreError {
     #[error("database: {0}")]
     Sqlite(#[from] rusqlite::Error),
-    #[error("database {path}: schema version {found}, this coordinator uses {expected}")]
+    #[error("{}", schema_message(path, *found, *expected))]
     Schema {
         path: String,
         found: i64,
@@ -148,6 +161,40 @@ pub struct Store {
 #[derive(Debug)]
 pub struct StoreReader {
     conn: Connection,
+}
+
+/// Whether the database has the table `name`.
+fn has_table(conn: &Connection, name: &str) -> Result<bool, StoreError> {
+    Ok(conn.query_row(
+        "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name = ?1",
+        [name],
+        |r| r.get::<_, i64>(0),
+    )? > 0)
+}
+
+/// Refuses a database whose schema version this coordinator cannot read, before anything
+/// (a pragma included) is written to it.
+fn check_version(conn: &Connection, path: &str) -> Result<(), StoreError> {
+    if has_table(conn, "meta")? {
+        let found: Option<String> = conn
+            .query_row(
+                "SELECT value FROM meta WHERE key = 'schema_version'",
+                [],
+                |r| r.get(0),
+            )
+            .optional()?;
+        if let Some(found) = found.map(|v| v.parse::<i64>().unwrap_or(-1))
+            && found != 1
+            && found != SCHEMA_VERSION
+        {
+            return Err(StoreError::Schema {
+                path: path.to_string(),
+                found,
+                expected: SCHEMA_VERSION,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Refuses an existing database this coordinator must not write to: read-only, not a
@@ -210,6 +257,7 @@ impl Store {
         let conn = Connection::open(path)?;
         if existed {
             check_existing(&conn, &shown)?;
+            check_version(&conn, &shown)?;
         }
         let mut store = Store::init(conn, options, &shown)?;
         store.path = Some(path.to_path_buf());
@@ -252,14 +300,7 @@ impl Store {
             },
         )?;
         conn.pragma_update(None, "foreign_keys", "ON")?;
-        let had_runs: bool = conn
-            .query_row(
-                "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name = 'runs'",
-                [],
-                |r| r.get::<_, i64>(0),
-            )
-            .map(|n| n > 0)?;
-        if had_runs {
+        if has_table(&conn, "runs")? {
             migrate_v1(&conn)?;
         }
         conn.execute_batch(SCHEMA)?;

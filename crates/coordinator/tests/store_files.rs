@@ -1,6 +1,7 @@
 //! The database file at start: a damaged one (truncated, random bytes in a page, not a
 //! database at all) is refused with its path and SQLite's `integrity_check` verdict and left
-//! byte for byte as it was; a sound one with runs opens and keeps them.
+//! byte for byte as it was; a sound one with runs opens and keeps them; one of a newer
+//! schema version is refused naming both versions and what to do.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -114,4 +115,38 @@ fn a_damaged_database_is_refused_and_left_untouched() {
     std::fs::write(&garbage, vec![0x5a; 3 * page]).unwrap();
     let text = refused(&garbage);
     assert!(text.contains("not a database"), "{text}");
+}
+
+#[test]
+fn a_newer_schema_version_is_refused_naming_both() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("newer.sqlite");
+    written(&path);
+    let conn = rusqlite::Connection::open(&path).unwrap();
+    conn.execute(
+        "UPDATE meta SET value = '7' WHERE key = 'schema_version'",
+        [],
+    )
+    .unwrap();
+    drop(conn);
+    let before = std::fs::read(&path).unwrap();
+    let e = Store::open(&path, StoreOptions::default()).unwrap_err();
+    let text = e.to_string();
+    assert!(matches!(e, StoreError::Schema { found: 7, .. }), "{text}");
+    for says in [
+        "schema version 7",
+        "schema versions 1 to 2",
+        "newer mfprc",
+        "run the release that wrote it",
+    ] {
+        assert!(text.contains(says), "{text}");
+    }
+    let after = std::fs::read(&path).unwrap();
+    let first = before.iter().zip(&after).position(|(a, b)| a != b);
+    assert!(
+        after.len() == before.len() && first.is_none(),
+        "never downgraded: {} bytes became {}, first difference at {first:?}",
+        before.len(),
+        after.len()
+    );
 }
