@@ -1,6 +1,8 @@
 //! The coordinator's web dashboard (`mfprc-coordinator --http`): every HTTP endpoint with
 //! and without the token, and the page in headless Chromium with a finished and a running
-//! run: the run list, the objective curves and the front render from live data.
+//! run: the run list, the objective curves and the front render from live data; with TLS
+//! configured, HTTPS with the coordinator's certificate, 401 on every route without the
+//! token, and the token in no log line.
 
 mod support;
 
@@ -348,4 +350,115 @@ fn evolve_serves_the_dashboard_of_its_embedded_coordinator() {
         std::thread::sleep(Duration::from_millis(50));
     }
     child.kill();
+}
+
+/// A GET over HTTPS, trusting only `ca`, through Python's `ssl` (the CI machine has python3):
+/// (status, the start of the body); status 0 when no HTTP answer came.
+fn https_get(url: &str, ca: &std::path::Path, token: Option<&str>) -> (u16, String) {
+    const SCRIPT: &str = r#"
+import ssl, sys, urllib.request, urllib.error
+url, ca, token = sys.argv[1], sys.argv[2], sys.argv[3]
+request = urllib.request.Request(url)
+if token:
+    request.add_header("Authorization", "Bearer " + token)
+try:
+    r = urllib.request.urlopen(request, context=ssl.create_default_context(cafile=ca), timeout=20)
+    print(r.status)
+    sys.stdout.write(r.read(4000).decode(errors="replace"))
+except urllib.error.HTTPError as e:
+    print(e.code)
+except Exception as e:
+    print(0)
+    sys.stdout.write(str(e))
+"#;
+    let out = std::process::Command::new("python3")
+        .args(["-c", SCRIPT, url])
+        .arg(ca)
+        .arg(token.unwrap_or(""))
+        .output()
+        .expect("python3 runs");
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let (status, body) = text.split_once('\n').unwrap_or((&text, ""));
+    (status.trim().parse().unwrap_or(0), body.to_string())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_tls_the_dashboard_serves_https_behind_the_token_and_logs_no_token() {
+    let scratch = Scratch::new("dashboard-https");
+    let pki = make_pki(&scratch);
+    let opts = CoordinatorOptions {
+        token: Some(TOKEN.into()),
+        tls: Some(pki.clone()),
+        http: true,
+        ..CoordinatorOptions::default()
+    };
+    let c = start_coordinator(&scratch, &scratch.path("db.sqlite"), &opts, "a").await;
+    let port = c
+        .http
+        .clone()
+        .unwrap()
+        .rsplit(':')
+        .next()
+        .unwrap()
+        .to_string();
+    let base = format!("https://localhost:{port}");
+    let mut client = client_tls(&c.addr, Some(TOKEN), c.tls.as_ref().unwrap()).await;
+    let run = submit(&mut client, &test_problem_spec("zdt1", 8, 1, 1, 0)).await;
+    let _w = start_worker_with(
+        &scratch,
+        &c.addr,
+        Some(TOKEN),
+        2,
+        "w",
+        &["--tls-ca", pki.ca.to_str().unwrap()],
+    );
+    wait_finished_tls(&c, run).await;
+    // Every route: 401 without the token (the login form's page included), 200 with it.
+    for path in [
+        "/".to_string(),
+        "/api/runs".into(),
+        format!("/api/runs/{run}"),
+        format!("/api/runs/{run}/figures/objectives.svg"),
+        format!("/api/runs/{run}/candidates/0/replay"),
+        "/api/workers".into(),
+        "/api/events?max_s=1".into(),
+    ] {
+        let (status, body) = https_get(&format!("{base}{path}"), &pki.ca, None);
+        assert_eq!(status, 401, "{path} without the token: {body}");
+        let (status, body) = https_get(&format!("{base}{path}"), &pki.ca, Some("wrong"));
+        assert_eq!(status, 401, "{path} with a wrong token: {body}");
+    }
+    let (status, body) = https_get(&format!("{base}/api/runs"), &pki.ca, Some(TOKEN));
+    assert_eq!(status, 200, "{body}");
+    assert!(body.contains("\"finished\""), "{body}");
+    // Signing in by the address: the token travels in it, and is logged nowhere.
+    let (status, body) = https_get(&format!("{base}/?token={TOKEN}"), &pki.ca, None);
+    assert_eq!(status, 200, "{body}");
+    // Plain HTTP on the HTTPS port gets no page.
+    let (status, _, _) = get(&c.http.clone().unwrap(), "/api/runs", &[]);
+    assert_ne!(status, 200);
+    // A client that does not trust the CA gets nothing either.
+    let other = make_pki(&Scratch::new("dashboard-other-ca"));
+    let (status, body) = https_get(&format!("{base}/api/runs"), &other.ca, Some(TOKEN));
+    assert_eq!(status, 0, "{body}");
+    let log = std::fs::read_to_string(scratch.path("coordinator-a.log")).unwrap();
+    assert!(log.contains("dashboard listening (https)"), "{log}");
+    assert!(!log.contains(TOKEN), "the token is never logged");
+}
+
+async fn wait_finished_tls(c: &CoordinatorProc, run_id: u64) {
+    let mut cl = client_tls(&c.addr, Some(TOKEN), c.tls.as_ref().unwrap()).await;
+    let start = std::time::Instant::now();
+    loop {
+        let run = cl
+            .get_run(mfprc_proto::pb::GetRunRequest { run_id })
+            .await
+            .unwrap()
+            .into_inner();
+        if run.state == mfprc_proto::pb::RunState::Finished as i32 {
+            return;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "not finished");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
 }

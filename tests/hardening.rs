@@ -498,11 +498,12 @@ async fn exit_codes_idempotent_submits_and_deletion() {
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
     let out = mfprc(&["show", &run_id.to_string(), "--coordinator", &c.addr]);
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
-    // The coordinator stops under a watch: exit 5.
+    // The coordinator stops under a watch: it reconnects for --reconnect-for, then exit 5.
     let _slow = start_worker(&scratch, &c.addr, None, 1, "slow");
     std::fs::write(&spec_path, test_problem_spec("zdt2", 4, 50, 2, 200)).unwrap();
     let mut watcher = Command::new(MFPRC)
         .args(["submit", spec, "--coordinator", &c.addr, "--watch"])
+        .args(["--reconnect-for", "2"])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()

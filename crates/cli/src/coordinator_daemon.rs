@@ -64,8 +64,8 @@ pub struct Args {
     /// Serve Prometheus metrics at http://ADDR/metrics (and /healthz); off by default.
     #[arg(long)]
     metrics_listen: Option<SocketAddr>,
-    /// Serve the read-only web dashboard at http://ADDR/ (behind the token when there is
-    /// one); off by default.
+    /// Serve the read-only web dashboard at http://ADDR/, or https://ADDR/ with --tls-cert
+    /// (behind the token when there is one); off by default.
     #[arg(long, value_name = "ADDR")]
     http: Option<SocketAddr>,
     /// Write the dashboard's bound address (host:port) to this file once listening.
@@ -126,11 +126,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let config = config(&args)?;
     let Started { notifier, runtime } = daemon::start(config.log_format == LogFormat::Json, None)?;
     let token = config.token.clone();
+    // The dashboard serves HTTPS with the gRPC side's certificate when TLS is configured.
+    let dashboard_tls = config.tls.as_ref().map(|t| (t.cert.clone(), t.key.clone()));
     runtime.block_on(async {
         let coordinator = Coordinator::start_with(config, notifier).await?;
         let _dashboard = match args.http {
             Some(addr) => {
-                let d = mfprc_dashboard::serve(addr, coordinator.handle().clone(), token)
+                let tls = dashboard_tls
+                    .as_ref()
+                    .map(|(c, k)| (c.as_path(), k.as_path()));
+                let d = mfprc_dashboard::serve(addr, coordinator.handle().clone(), token, tls)
                     .await
                     .with_context(|| format!("serving the dashboard on {addr}"))?;
                 if let Some(path) = &args.http_addr_file {

@@ -103,6 +103,7 @@ impl Embedded {
             addr,
             self.coordinator.handle().clone(),
             Some(self.token.clone()),
+            None,
         )
         .await
         .map_err(|e| anyhow::anyhow!("serving the dashboard on {addr}: {e}"))?;

@@ -9,6 +9,8 @@
 //! form needs it (an `Authorization: Bearer` header, or the `mfprc_token` cookie the login
 //! form sets); without it `/api/*` answers 401 and `/` the login form with 401.
 
+mod https;
+
 use std::net::SocketAddr;
 use std::time::Duration;
 
@@ -71,12 +73,18 @@ impl Drop for Dashboard {
 }
 
 /// Binds `addr` and serves the dashboard of the coordinator whose driver `handle` is, behind
-/// `token` when there is one.
+/// `token` when there is one; over HTTPS with `tls` (a certificate chain and its key, PEM:
+/// the coordinator's own), else over plain HTTP.
 pub async fn serve(
     addr: SocketAddr,
     handle: Handle,
     token: Option<String>,
+    tls: Option<(&std::path::Path, &std::path::Path)>,
 ) -> std::io::Result<Dashboard> {
+    // The certificate is read before binding, so a bad one is an error at start.
+    let acceptor = tls
+        .map(|(cert, key)| https::acceptor(cert, key))
+        .transpose()?;
     let listener = tokio::net::TcpListener::bind(addr).await?;
     let local_addr = listener.local_addr()?;
     let app = router(AppState {
@@ -85,12 +93,20 @@ pub async fn serve(
         token,
         replays: std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
     });
-    tracing::info!(addr = %local_addr, "dashboard listening (http)");
-    let task = tokio::spawn(async move {
-        if let Err(e) = axum::serve(listener, app).await {
-            tracing::error!(error = %e, "dashboard stopped");
+    let task = match acceptor {
+        Some(acceptor) => {
+            tracing::info!(addr = %local_addr, "dashboard listening (https)");
+            tokio::spawn(https::serve(listener, acceptor, app))
         }
-    });
+        None => {
+            tracing::info!(addr = %local_addr, "dashboard listening (http)");
+            tokio::spawn(async move {
+                if let Err(e) = axum::serve(listener, app).await {
+                    tracing::error!(error = %e, "dashboard stopped");
+                }
+            })
+        }
+    };
     Ok(Dashboard { local_addr, task })
 }
 
