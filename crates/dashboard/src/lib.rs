@@ -502,7 +502,9 @@ async fn evolution_figure(
 
 /// A candidate of an MF-PRC run evaluated again here with the run's own config, as a 3D
 /// replay page (`mfprc reproduce --from RUN:ID --replay`, in the browser). The evaluation is
-/// deterministic, so the replay shows the loops the stored objectives came from.
+/// deterministic, so the replay shows the loops the stored objectives came from. One runs at
+/// a time: a request while one runs is refused (429), not queued, so no client can pile up
+/// evaluations on the coordinator.
 async fn candidate_replay(
     State(state): State<AppState>,
     headers: HeaderMap,
@@ -511,6 +513,12 @@ async fn candidate_replay(
     if !authorised(state.token.as_deref(), &headers) {
         return unauthorised();
     }
+    let Ok(_permit) = state.replays.clone().try_acquire_owned() else {
+        return json_error(
+            StatusCode::TOO_MANY_REQUESTS,
+            "a replay is running (one at a time): try again when it has ended".to_string(),
+        );
+    };
     let results = match state
         .service
         .get_results(tonic::Request::new(pb::GetResultsRequest {
@@ -552,9 +560,6 @@ async fn candidate_replay(
     let phenotype = match mfprc_reservoir::Phenotype::try_from_gene_slice(&individual.genes) {
         Ok(p) => p,
         Err(e) => return bad_request(format!("candidate {candidate}'s genes: {e}")),
-    };
-    let Ok(_permit) = state.replays.acquire().await else {
-        return (StatusCode::SERVICE_UNAVAILABLE, "shutting down").into_response();
     };
     let title = format!("run {id}, candidate {candidate}: {}", spec.name);
     let page = tokio::task::spawn_blocking(move || {
@@ -658,6 +663,50 @@ mod tests {
         assert!(authorised(Some("s3cret"), &h));
         h.insert(header::COOKIE, "mfprc_token=wrong".parse().unwrap());
         assert!(!authorised(Some("s3cret"), &h));
+    }
+
+    #[tokio::test]
+    async fn a_replay_while_one_runs_is_refused_not_queued() {
+        use axum::body::Body;
+        use axum::http::Request;
+        use tower::ServiceExt;
+        let config = mfprc_coordinator::CoreConfig {
+            lease_timeout: Duration::from_secs(10),
+            heartbeat_interval: Duration::from_secs(2),
+            max_attempts: 3,
+            result_cache: false,
+            cache_entries: 0,
+        };
+        let (driver, handle) = mfprc_coordinator::driver::Driver::start(
+            mfprc_coordinator::core::Core::new(config, 1),
+            mfprc_coordinator::Store::open_in_memory().unwrap(),
+        );
+        let state = AppState {
+            service: ClientService::new(handle.clone()),
+            handle,
+            token: None,
+            replays: std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
+        };
+        let app = router(state.clone());
+        let replay = || {
+            Request::get("/api/runs/1/candidates/0/replay")
+                .body(Body::empty())
+                .unwrap()
+        };
+        // A replay is running: the next request is refused at once.
+        let running = state.replays.clone().try_acquire_owned().unwrap();
+        let r = app.clone().oneshot(replay()).await.unwrap();
+        assert_eq!(r.status(), StatusCode::TOO_MANY_REQUESTS);
+        // Once it has ended, the request goes on (to the unknown run, here).
+        drop(running);
+        let r = app.oneshot(replay()).await.unwrap();
+        assert_eq!(r.status(), StatusCode::NOT_FOUND);
+        assert_eq!(
+            state.replays.available_permits(),
+            1,
+            "the permit is given back"
+        );
+        driver.stop().unwrap();
     }
 
     #[test]
