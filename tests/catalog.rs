@@ -121,8 +121,9 @@ fn a_catalogue_numbers_the_attractors_of_several_studies_and_keeps_them() {
     );
     assert_eq!(ids_of(numbered.to_str().unwrap()), ids);
     let svg = std::fs::read_to_string(numbered.join("persistence_outputs.svg")).unwrap();
+    // At the end of a row title's text: a colour such as `#1F77B4` would match a bare `#1`.
     assert!(
-        svg.contains(&format!("#{}", ids[0])),
+        svg.contains(&format!(" #{}\n</text>", ids[0])),
         "the figure names the number"
     );
     // Another subject's study is refused before its jobs run, and the catalogue is unchanged.

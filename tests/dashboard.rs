@@ -412,7 +412,7 @@ async fn with_tls_the_dashboard_serves_https_behind_the_token_and_logs_no_token(
         "w",
         &["--tls-ca", pki.ca.to_str().unwrap()],
     );
-    wait_finished_tls(&c, run).await;
+    wait_finished_tls(&c.addr, Some(TOKEN), c.tls.as_ref(), run).await;
     // Every route: 401 without the token (the login form's page included), 200 with it.
     for path in [
         "/".to_string(),
@@ -444,21 +444,4 @@ async fn with_tls_the_dashboard_serves_https_behind_the_token_and_logs_no_token(
     let log = std::fs::read_to_string(scratch.path("coordinator-a.log")).unwrap();
     assert!(log.contains("dashboard listening (https)"), "{log}");
     assert!(!log.contains(TOKEN), "the token is never logged");
-}
-
-async fn wait_finished_tls(c: &CoordinatorProc, run_id: u64) {
-    let mut cl = client_tls(&c.addr, Some(TOKEN), c.tls.as_ref().unwrap()).await;
-    let start = std::time::Instant::now();
-    loop {
-        let run = cl
-            .get_run(mfprc_proto::pb::GetRunRequest { run_id })
-            .await
-            .unwrap()
-            .into_inner();
-        if run.state == mfprc_proto::pb::RunState::Finished as i32 {
-            return;
-        }
-        assert!(start.elapsed() < Duration::from_secs(60), "not finished");
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
 }

@@ -48,6 +48,13 @@ impl Mount {
     }
 }
 
+/// A tmpfs on `dir`, or none after saying why the test is skipped.
+fn tmpfs_or_skip(dir: &Path, size: &str) -> Option<Mount> {
+    Mount::tmpfs(dir, size)
+        .map_err(|why| eprintln!("skipped: {why}"))
+        .ok()
+}
+
 impl Drop for Mount {
     fn drop(&mut self) {
         let _ = Command::new("umount").arg("-l").arg(&self.0).status();
@@ -156,12 +163,8 @@ async fn a_damaged_database_is_refused_at_start_and_never_overwritten() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_read_only_filesystem_is_refused_naming_the_path() {
     let scratch = Scratch::new("disks-readonly");
-    let mount = match Mount::tmpfs(&scratch.path("disk"), "8m") {
-        Ok(m) => m,
-        Err(why) => {
-            eprintln!("skipped: {why}");
-            return;
-        }
+    let Some(mount) = tmpfs_or_skip(&scratch.path("disk"), "8m") else {
+        return;
     };
     let db = scratch.path("disk/db.sqlite");
     sound_database(&scratch, &db, "a").await;
@@ -175,12 +178,8 @@ async fn a_read_only_filesystem_is_refused_naming_the_path() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_full_disk_stops_the_coordinator_until_space_is_freed_and_loses_nothing() {
     let scratch = Scratch::new("disks-full");
-    let _mount = match Mount::tmpfs(&scratch.path("disk"), "4m") {
-        Ok(m) => m,
-        Err(why) => {
-            eprintln!("skipped: {why}");
-            return;
-        }
+    let Some(_mount) = tmpfs_or_skip(&scratch.path("disk"), "4m") else {
+        return;
     };
     let db = scratch.path("disk/db.sqlite");
     // 8 x 40 evaluations of 40 ms on 4 slots.

@@ -41,12 +41,6 @@ fn text(o: &Output) -> String {
     )
 }
 
-async fn scrape(port: u16) -> String {
-    let (status, body) = http_get(port, "/metrics").await;
-    assert_eq!(status, 200, "{body}");
-    body
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_coordinator_paused_six_times_past_the_lease_timeout_changes_nothing() {
     let scratch = Scratch::new("pause-coordinator");
@@ -95,7 +89,7 @@ async fn a_coordinator_paused_six_times_past_the_lease_timeout_changes_nothing()
             .all(|e| e.outcome.is_valid() && e.failure.is_none()),
         "no candidate failed"
     );
-    let m = scrape(metrics_port).await;
+    let m = scrape_metrics(metrics_port).await;
     assert_eq!(metric(&m, "mfprc_leases_expired_total"), Some(0.0), "{m}");
     assert!(
         metric(&m, "mfprc_driver_stalls_total").unwrap() >= 6.0,
@@ -165,7 +159,7 @@ async fn a_worker_paused_past_its_lease_is_refused_and_changes_nothing() {
     signal(sleeper.pid(), "CONT");
     let end = wait_finished(&c.addr, None, run_id).await;
     assert_eq!(end.population_digest, expected);
-    let m = scrape(metrics_port).await;
+    let m = scrape_metrics(metrics_port).await;
     assert!(
         metric(&m, "mfprc_leases_expired_total").unwrap() >= 1.0,
         "the sleeper's leases expired: {m}"

@@ -19,9 +19,7 @@ use support::*;
 const BACK_TO_WORK: Duration = Duration::from_secs(30);
 
 async fn accepted(port: u16) -> f64 {
-    let (status, body) = http_get(port, "/metrics").await;
-    assert_eq!(status, 200, "{body}");
-    metric(&body, "mfprc_worker_accepted_total").unwrap_or(0.0)
+    metric(&scrape_metrics(port).await, "mfprc_worker_accepted_total").unwrap_or(0.0)
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -137,7 +135,7 @@ async fn latency_resets_and_a_blackhole_past_the_lease_change_nothing() {
     ids.sort_unstable();
     ids.dedup();
     assert_eq!(ids.len(), 8 * 30, "no evaluation stored twice");
-    let (_, m) = http_get(metrics_port, "/metrics").await;
+    let m = scrape_metrics(metrics_port).await;
     eprintln!(
         "leases expired {:?}, workers {:?}, proxy connections {} (workers) and {} (watch), resets {}",
         metric(&m, "mfprc_leases_expired_total"),

@@ -222,6 +222,13 @@ pub async fn try_http_get(port: u16, path: &str) -> Option<(u16, String)> {
 }
 
 /// The value of an unlabelled sample `name` in a Prometheus exposition.
+/// The Prometheus page served on `port` of 127.0.0.1 (asserting 200).
+pub async fn scrape_metrics(port: u16) -> String {
+    let (status, body) = http_get(port, "/metrics").await;
+    assert_eq!(status, 200, "{body}");
+    body
+}
+
 pub fn metric(text: &str, name: &str) -> Option<f64> {
     text.lines()
         .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.trim().parse().ok())
@@ -485,13 +492,23 @@ pub async fn follow(
 
 /// Waits for the run to end, reconnecting while the coordinator is away.
 pub async fn wait_finished(addr: &str, token: Option<&str>, run_id: u64) -> RunSummary {
+    wait_finished_tls(addr, token, None, run_id).await
+}
+
+/// [`wait_finished`] over TLS with `tls` (none: plain).
+pub async fn wait_finished_tls(
+    addr: &str,
+    token: Option<&str>,
+    tls: Option<&ClientTls>,
+    run_id: u64,
+) -> RunSummary {
     let start = Instant::now();
     loop {
         assert!(
             start.elapsed() < Duration::from_secs(120),
             "run {run_id} did not finish"
         );
-        let Ok(channel) = connect(addr, token, None).await else {
+        let Ok(channel) = connect(addr, token, tls).await else {
             tokio::time::sleep(Duration::from_millis(20)).await;
             continue;
         };

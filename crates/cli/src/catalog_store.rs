@@ -220,25 +220,27 @@ impl CatalogStore {
 /// The attractor numbers of `rows` by class code (`mfprc_attractor::class_code`), for the
 /// legends of the figures coloured by class.
 pub fn ids_by_class(rows: &[StudyRow], ids: &[Option<usize>]) -> BTreeMap<i64, Vec<usize>> {
-    let mut out: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
-    for (row, id) in rows.iter().zip(ids) {
-        if let (Some(r), Some(id)) = (&row.result, id) {
-            out.entry(class_code(r) as i64).or_default().push(*id);
-        }
-    }
-    for v in out.values_mut() {
-        v.sort_unstable();
-        v.dedup();
-    }
-    out
+    ids_by(rows, ids, |row| {
+        row.result.as_ref().map(|r| class_code(r) as i64)
+    })
 }
 
-/// The attractor numbers of `rows` by label (`StudyRow::attractor`), in the same order.
+/// The attractor numbers of `rows` by label (`StudyRow::attractor`).
 pub fn ids_by_label(rows: &[StudyRow], ids: &[Option<usize>]) -> BTreeMap<String, Vec<usize>> {
-    let mut out: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    ids_by(rows, ids, |row| Some(row.attractor.clone()))
+}
+
+/// The distinct attractor numbers of `rows` (`ids[i]` is row `i`'s) grouped by `key`, each
+/// group sorted.
+fn ids_by<K: Ord>(
+    rows: &[StudyRow],
+    ids: &[Option<usize>],
+    key: impl Fn(&StudyRow) -> Option<K>,
+) -> BTreeMap<K, Vec<usize>> {
+    let mut out: BTreeMap<K, Vec<usize>> = BTreeMap::new();
     for (row, id) in rows.iter().zip(ids) {
-        if let Some(id) = id {
-            out.entry(row.attractor.clone()).or_default().push(*id);
+        if let (Some(k), Some(id)) = (key(row), id) {
+            out.entry(k).or_default().push(*id);
         }
     }
     for v in out.values_mut() {

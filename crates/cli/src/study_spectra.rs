@@ -154,7 +154,7 @@ pub fn write_spectra(
         // With a catalogue, the attractor by its number too: `periodic@16 #3`.
         let id = ids.get(k).copied().flatten();
         cases.push(AttractorSpectra {
-            label: mfprc_figures::with_ids(source_label, &Vec::from_iter(id)),
+            label: mfprc_figures::with_ids(source_label, id.as_slice()),
             job: *source_job,
             spectra,
         });

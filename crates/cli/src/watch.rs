@@ -60,22 +60,13 @@ pub async fn watch(
     reconnect_for: Duration,
 ) -> anyhow::Result<RunSummary> {
     let mut lost: Option<(Instant, String)> = None;
-    let mut backoff = Duration::from_millis(100);
-    let mut stream = loop {
-        match client.watch_run(pb::WatchRunRequest { run_id }).await {
-            Ok(s) => break s.into_inner(),
-            Err(s) if retryable(&s) => {
-                let since = lost.get_or_insert_with(|| (Instant::now(), s.message().to_string()));
-                if since.0.elapsed() > reconnect_for {
-                    return Err(status_error(s));
-                }
-                tokio::time::sleep(backoff).await;
-                backoff = (backoff * 2).min(Duration::from_secs(5));
-            }
-            Err(s) => return Err(status_error(s)),
+    let mut stream = match client.watch_run(pb::WatchRunRequest { run_id }).await {
+        Ok(s) => s.into_inner(),
+        Err(s) if retryable(&s) => {
+            reconnect(client, run_id, reconnect_for, &mut lost, s.message()).await?
         }
+        Err(s) => return Err(status_error(s)),
     };
-    lost = None;
     let tty = std::io::stderr().is_terminal();
     let style = |unit: &str| {
         ProgressStyle::with_template(&format!(

@@ -318,22 +318,16 @@ impl Store {
                     [SCHEMA_VERSION.to_string()],
                 )?;
             }
-            Some(v) => {
-                let found = v.parse::<i64>().unwrap_or(-1);
-                if found == 1 {
-                    conn.execute(
-                        "UPDATE meta SET value = ?1 WHERE key = 'schema_version'",
-                        [SCHEMA_VERSION.to_string()],
-                    )?;
-                    tracing::info!(database = path, "schema migrated from version 1 to 2");
-                } else if found != SCHEMA_VERSION {
-                    return Err(StoreError::Schema {
-                        path: path.to_string(),
-                        found,
-                        expected: SCHEMA_VERSION,
-                    });
-                }
+            Some(v) if v.parse::<i64>() == Ok(1) => {
+                conn.execute(
+                    "UPDATE meta SET value = ?1 WHERE key = 'schema_version'",
+                    [SCHEMA_VERSION.to_string()],
+                )?;
+                tracing::info!(database = path, "schema migrated from version 1 to 2");
             }
+            // Any version but 1 and this one was refused by `check_version`, before anything
+            // was written.
+            Some(_) => {}
         }
         Ok(Store {
             conn,

@@ -89,11 +89,12 @@ impl Figure for BasinFigure<'_> {
         let mut catalog = ClassIds::new();
         for level in self.levels {
             for (code, ids) in &level.catalog {
-                let all = catalog.entry(*code).or_default();
-                all.extend(ids);
-                all.sort_unstable();
-                all.dedup();
+                catalog.entry(*code).or_default().extend(ids);
             }
+        }
+        for ids in catalog.values_mut() {
+            ids.sort_unstable();
+            ids.dedup();
         }
         draw_basin_legend(&legend, true, targets, &catalog)?;
         if self.levels.is_empty() {

@@ -175,8 +175,11 @@ pub fn persistence_figures(
     note: &str,
 ) -> Result<()> {
     let heading = |i: usize, r: &ClosedLoopResult| {
-        let ids: Vec<usize> = catalog.get(i).copied().flatten().into_iter().collect();
-        with_ids(&format!("from {}: {}", start_name(r), outcome(r)), &ids)
+        let id = catalog.get(i).copied().flatten();
+        with_ids(
+            &format!("from {}: {}", start_name(r), outcome(r)),
+            id.as_slice(),
+        )
     };
 
     let rows = results
