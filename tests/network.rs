@@ -166,3 +166,54 @@ async fn latency_resets_and_a_blackhole_past_the_lease_change_nothing() {
         "it saw the last generation: {log}"
     );
 }
+
+/// A study's jobs name their subject by its SHA-256; each worker fetches the bytes once and
+/// keeps them. Measured through a counting proxy: the bytes sent to the workers per job.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_study_sends_its_subject_to_each_worker_once() {
+    let scratch = Scratch::new("wire-bytes");
+    let c = start_default_coordinator(&scratch).await;
+    let proxy = FaultProxy::start(c.port).await;
+    let ports = [free_port(), free_port()];
+    let _workers: Vec<Proc> = ports
+        .iter()
+        .enumerate()
+        .map(|(i, port)| {
+            let listen = format!("127.0.0.1:{port}");
+            let metrics = ["--metrics-listen", &listen];
+            start_worker_with(&scratch, &proxy.addr, None, 1, &format!("w{i}"), &metrics)
+        })
+        .collect();
+    let out = scratch.path("faces");
+    let faces = "1,2,3,4,5,6,7,8,9,10,11,12";
+    let mut args = vec!["faces", "--faces", faces];
+    args.extend(studies::SHORT);
+    args.extend(["--coordinator", &c.addr, "--out", out.to_str().unwrap()]);
+    studies::study(&args);
+    let jobs = 12u64;
+    let subject = std::fs::metadata(out.join("subject.subject"))
+        .unwrap()
+        .len();
+    let (up, down) = proxy.bytes();
+    let per_job = down / jobs;
+    eprintln!(
+        "subject {subject} bytes; to the workers {down} bytes ({per_job} a job), from them {up} ({} a job)",
+        up / jobs
+    );
+    for port in ports {
+        let fetches = metric(
+            &scrape_metrics(port).await,
+            "mfprc_worker_subject_fetches_total",
+        );
+        assert!(
+            fetches <= Some(1.0),
+            "a worker fetched the subject {fetches:?} times"
+        );
+    }
+    // Each of the two workers fetched the subject at most once; the rest is the jobs' specs,
+    // leases and heartbeats.
+    assert!(
+        down < 2 * subject + jobs * 4096,
+        "{down} bytes to the workers for {jobs} jobs of a {subject}-byte subject"
+    );
+}

@@ -48,6 +48,9 @@ struct Shared {
     conns: Mutex<Vec<Conn>>,
     accepted: AtomicU64,
     resets: AtomicU64,
+    /// Bytes forwarded towards the upstream (the coordinator), and back.
+    upstream_bytes: AtomicU64,
+    downstream_bytes: AtomicU64,
 }
 
 impl Shared {
@@ -127,6 +130,14 @@ impl FaultProxy {
     pub fn resets(&self) -> u64 {
         self.shared.resets.load(Ordering::Relaxed)
     }
+
+    /// Bytes forwarded so far: (towards the coordinator, back from it).
+    pub fn bytes(&self) -> (u64, u64) {
+        (
+            self.shared.upstream_bytes.load(Ordering::Relaxed),
+            self.shared.downstream_bytes.load(Ordering::Relaxed),
+        )
+    }
 }
 
 impl Drop for FaultProxy {
@@ -174,10 +185,11 @@ async fn accept_loop(
             let (cr, cw) = client.into_split();
             let (ur, uw) = upstream.into_split();
             let mut tasks = Vec::new();
-            for (r, w) in [(cr, uw), (ur, cw)] {
+            for (r, w, upstream) in [(cr, uw, true), (ur, cw, false)] {
                 let (tx, rx) = mpsc::unbounded_channel();
+                let counted = (shared2.clone(), upstream);
                 tasks.push(tokio::spawn(read_side(r, tx, fault.clone())).abort_handle());
-                tasks.push(tokio::spawn(write_side(w, rx, fault.clone())).abort_handle());
+                tasks.push(tokio::spawn(write_side(w, rx, fault.clone(), counted)).abort_handle());
             }
             shared2.conns.lock().expect("lock").push(Conn { tasks });
         });
@@ -210,7 +222,13 @@ async fn write_side(
     mut w: tokio::net::tcp::OwnedWriteHalf,
     mut rx: mpsc::UnboundedReceiver<(Instant, Vec<u8>)>,
     mut fault: watch::Receiver<Fault>,
+    (shared, upstream): (Arc<Shared>, bool),
 ) {
+    let counter = if upstream {
+        &shared.upstream_bytes
+    } else {
+        &shared.downstream_bytes
+    };
     while let Some((at, bytes)) = rx.recv().await {
         let latency = match *fault.borrow() {
             Fault::Latency(d) => Some(d),
@@ -223,6 +241,7 @@ async fn write_side(
         if w.write_all(&bytes).await.is_err() {
             return;
         }
+        counter.fetch_add(bytes.len() as u64, Ordering::Relaxed);
     }
     let _ = w.shutdown().await;
 }

@@ -14,7 +14,9 @@ use std::sync::{Arc, Mutex, mpsc};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use mfprc_runs::{JobResult, RunEvent, RunId, RunPlan, RunResults, RunSummary};
+use mfprc_runs::{
+    EncodedSubject, JobResult, RunEvent, RunId, RunPlan, RunResults, RunSummary, SubjectId,
+};
 use thiserror::Error;
 use tokio::sync::{broadcast, oneshot};
 
@@ -128,6 +130,10 @@ enum Command {
     },
     Stats {
         reply: Reply<DriverStats>,
+    },
+    Subject {
+        id: SubjectId,
+        reply: Reply<Option<Arc<EncodedSubject>>>,
     },
     /// Ends every watch stream and long poll, and refuses new leases (graceful shutdown).
     Drain {
@@ -289,6 +295,11 @@ impl Handle {
     pub async fn deregister(&self, worker: WorkerId) -> Result<(), DriverError> {
         call!(self, Deregister { worker })
     }
+    /// The subject a study of this coordinator holds, by its SHA-256.
+    pub async fn subject(&self, id: SubjectId) -> Result<Option<Arc<EncodedSubject>>, DriverError> {
+        call!(self, Subject { id })
+    }
+
     pub async fn stats(&self) -> Result<DriverStats, DriverError> {
         call!(self, Stats {})
     }
@@ -684,6 +695,9 @@ impl DriverLoop {
                     worker_views: core.worker_views(Instant::now()),
                 };
                 replies.push(defer(reply, Ok(stats)));
+            }
+            Command::Subject { id, reply } => {
+                replies.push(defer(reply, Ok(core.subject(&id))));
             }
             Command::Drain { reply } => {
                 self.draining = true;

@@ -5,7 +5,7 @@
 use std::pin::Pin;
 use std::time::Duration;
 
-use mfprc_proto::convert::{event_to_pb, snapshot_to_pb};
+use mfprc_proto::convert::{event_to_pb, job_to_pb_by_reference, sha256_of, snapshot_to_pb};
 use mfprc_proto::pb;
 use mfprc_runs::{JobResult, RunEvent, RunPlan, SpecError};
 use tokio::sync::broadcast::error::RecvError;
@@ -28,6 +28,7 @@ pub enum ServiceError {
     Driver(DriverError),
     BadRequest(String),
     Precondition(String),
+    NotFound(String),
 }
 
 impl From<DriverError> for ServiceError {
@@ -48,6 +49,7 @@ pub fn to_status(e: ServiceError) -> Status {
         ServiceError::Spec(e) => Status::invalid_argument(e.to_string()),
         ServiceError::BadRequest(m) => Status::invalid_argument(m),
         ServiceError::Precondition(m) => Status::failed_precondition(m),
+        ServiceError::NotFound(m) => Status::not_found(m),
         ServiceError::Driver(DriverError::Core(e)) => {
             let m = e.to_string();
             match e {
@@ -266,7 +268,7 @@ impl pb::worker_hub_server::WorkerHub for WorkerService {
                         lease_id: a.lease_id,
                         run_id: a.run_id,
                         candidate_id: a.candidate_id.0,
-                        job: Some((&a.job).into()),
+                        job: Some(job_to_pb_by_reference(&a.job)),
                     })
                     .collect(),
             })
@@ -327,6 +329,24 @@ impl pb::worker_hub_server::WorkerHub for WorkerService {
         ok(async {
             self.handle.deregister(r.worker_id).await?;
             Ok(pb::DeregisterResponse {})
+        }
+        .await)
+    }
+
+    async fn get_subject(
+        &self,
+        request: Request<pb::GetSubjectRequest>,
+    ) -> Result<pb::GetSubjectResponse> {
+        let r = request.into_inner();
+        ok(async {
+            let id = sha256_of(&r.subject_sha256, "subject_sha256")
+                .map_err(|e| ServiceError::BadRequest(e.to_string()))?;
+            let subject = self.handle.subject(id).await?.ok_or_else(|| {
+                ServiceError::NotFound(format!("no run holds the subject {}", id.to_hex()))
+            })?;
+            Ok(pb::GetSubjectResponse {
+                subject: subject.bytes.clone(),
+            })
         }
         .await)
     }

@@ -7,7 +7,7 @@ use thiserror::Error;
 
 use mfprc_runs::{
     CacheKey, EncodedSubject, EvaluationRecord, Job, JobResult, RunEvent, RunResults, RunState,
-    RunSummary,
+    RunSummary, SubjectId,
 };
 
 use crate::pb;
@@ -32,6 +32,7 @@ impl From<&Job> for pb::Job {
                 pb::job::Kind::ClosedLoop(pb::ClosedLoopJob {
                     subject: subject.bytes.clone(),
                     spec_json: spec_json.to_string(),
+                    subject_sha256: Vec::new(),
                 })
             }
             Job::TestProblem {
@@ -50,14 +51,77 @@ impl From<&Job> for pb::Job {
     }
 }
 
+/// A job as a coordinator leases it: like `pb::Job::from`, but a closed loop names its subject
+/// by SHA-256 instead of carrying its bytes (a worker fetches them once, [`subject_reference`]).
+pub fn job_to_pb_by_reference(job: &Job) -> pb::Job {
+    match job {
+        Job::ClosedLoop { subject, spec_json } => pb::Job {
+            kind: Some(pb::job::Kind::ClosedLoop(pb::ClosedLoopJob {
+                subject: Vec::new(),
+                spec_json: spec_json.to_string(),
+                subject_sha256: subject.id.0.to_vec(),
+            })),
+        },
+        other => other.into(),
+    }
+}
+
+/// The subject a job names by reference and does not carry: `None` for every other job.
+/// A reference that is not 32 bytes is invalid.
+pub fn subject_reference(job: &pb::Job) -> Result<Option<SubjectId>, ConvertError> {
+    match &job.kind {
+        Some(pb::job::Kind::ClosedLoop(c))
+            if c.subject.is_empty() && !c.subject_sha256.is_empty() =>
+        {
+            sha256_of(&c.subject_sha256, "closed_loop.subject_sha256").map(Some)
+        }
+        _ => Ok(None),
+    }
+}
+
+/// A SHA-256 sent as bytes (`field` names it in the error).
+pub fn sha256_of(bytes: &[u8], field: &'static str) -> Result<SubjectId, ConvertError> {
+    let id: [u8; 32] = bytes.try_into().map_err(|_| ConvertError::Invalid {
+        field,
+        reason: format!("is {} bytes, a SHA-256 is 32", bytes.len()),
+    })?;
+    Ok(SubjectId(id))
+}
+
+/// A leased job as a domain job: a closed loop that names its subject by reference takes it
+/// from `subject` (the worker's copy, fetched by [`subject_reference`]'s id), which must be
+/// that subject.
+pub fn job_from_pb(
+    job: pb::Job,
+    subject: Option<Arc<EncodedSubject>>,
+) -> Result<Job, ConvertError> {
+    if let Some(id) = subject_reference(&job)? {
+        let Some(pb::job::Kind::ClosedLoop(c)) = job.kind else {
+            unreachable!("a reference is a closed loop's")
+        };
+        let subject = subject
+            .filter(|s| s.id == id)
+            .ok_or(ConvertError::Missing("closed_loop.subject"))?;
+        return Ok(Job::ClosedLoop {
+            subject,
+            spec_json: Arc::from(c.spec_json),
+        });
+    }
+    Job::try_from(job)
+}
+
 impl TryFrom<pb::Job> for Job {
     type Error = ConvertError;
+    /// A job that carries all it needs (a closed loop with its subject's bytes).
     fn try_from(job: pb::Job) -> Result<Job, ConvertError> {
         match job.kind.ok_or(ConvertError::Missing("job.kind"))? {
             pb::job::Kind::Mfprc(m) => Ok(Job::Mfprc {
                 genes: m.genes,
                 config_json: Arc::from(m.eval_config_json),
             }),
+            pb::job::Kind::ClosedLoop(c) if c.subject.is_empty() => {
+                Err(ConvertError::Missing("closed_loop.subject"))
+            }
             pb::job::Kind::ClosedLoop(c) => Ok(Job::ClosedLoop {
                 subject: Arc::new(EncodedSubject::new(c.subject)),
                 spec_json: Arc::from(c.spec_json),
@@ -410,5 +474,44 @@ mod tests {
         };
         assert_eq!(Job::try_from(pb::Job::from(&job)).unwrap(), job);
         assert!(Job::try_from(pb::Job { kind: None }).is_err());
+    }
+
+    #[test]
+    fn a_closed_loop_travels_by_reference_and_takes_only_its_own_subject() {
+        let subject = Arc::new(EncodedSubject::new(vec![7; 1000]));
+        let job = Job::ClosedLoop {
+            subject: subject.clone(),
+            spec_json: Arc::from("{}"),
+        };
+        let leased = job_to_pb_by_reference(&job);
+        assert!(
+            prost::Message::encoded_len(&leased) < 100,
+            "no subject bytes"
+        );
+        assert_eq!(subject_reference(&leased).unwrap(), Some(subject.id));
+        assert_eq!(
+            job_from_pb(leased.clone(), None).unwrap_err(),
+            ConvertError::Missing("closed_loop.subject")
+        );
+        let other = Arc::new(EncodedSubject::new(vec![8; 1000]));
+        assert!(
+            job_from_pb(leased.clone(), Some(other)).is_err(),
+            "another subject"
+        );
+        assert_eq!(job_from_pb(leased, Some(subject)).unwrap(), job);
+        // The full form still converts without a fetch.
+        assert_eq!(subject_reference(&pb::Job::from(&job)).unwrap(), None);
+        assert_eq!(Job::try_from(pb::Job::from(&job)).unwrap(), job);
+        let short = pb::Job {
+            kind: Some(pb::job::Kind::ClosedLoop(pb::ClosedLoopJob {
+                subject_sha256: vec![1; 5],
+                ..Default::default()
+            })),
+        };
+        let err = subject_reference(&short).unwrap_err().to_string();
+        assert!(
+            err.contains("closed_loop.subject_sha256") && err.contains("5 bytes"),
+            "{err}"
+        );
     }
 }

@@ -16,6 +16,7 @@ pub mod study_run;
 
 pub use encoded_subject::EncodedSubject;
 pub use job::{CacheKey, EVALUATOR_ID, Job, JobResult, JobTemplate};
+pub use mfprc_attractor::SubjectId;
 pub use run::{
     EvaluationRecord, RunEvent, RunId, RunResults, RunState, RunSummary, population_digest,
 };

@@ -3,11 +3,13 @@
 //! is [`workers`].
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
+use std::sync::Arc;
 use std::time::Instant;
 
 use mfprc_nsga2::{CandidateId, Engine, TellProgress};
 use mfprc_runs::{
-    CacheKey, EvaluationRecord, Job, RunEvent, RunId, RunPlan, RunResults, RunState, RunSummary,
+    CacheKey, EncodedSubject, EvaluationRecord, Job, RunEvent, RunId, RunPlan, RunResults,
+    RunState, RunSummary, SubjectId,
 };
 
 use crate::cache::{Cached, ResultCache};
@@ -489,6 +491,16 @@ impl Core {
             population_digest: p.digest(),
             dispatched: run.dispatched,
         })
+    }
+
+    /// The subject whose SHA-256 is `id`, from any study this core holds (workers fetch
+    /// the subject a leased job names by reference).
+    pub fn subject(&self, id: &SubjectId) -> Option<Arc<EncodedSubject>> {
+        self.runs
+            .values()
+            .filter_map(|run| run.plan.subject())
+            .find(|s| s.id == *id)
+            .cloned()
     }
 
     /// Summaries of every run, in id order.

@@ -2,8 +2,12 @@
 //! closed-loop jobs (study). The core drives both through this one interface, so leases,
 //! the result cache, persistence, restarts and events work the same for either.
 
+use std::sync::Arc;
+
 use mfprc_nsga2::{CandidateId, Engine, GenerationStats, Individual, Outcome, TellProgress};
-use mfprc_runs::{CacheKey, EvaluationRecord, Job, JobTemplate, RunPlan, RunSpec, StudyRun};
+use mfprc_runs::{
+    CacheKey, EncodedSubject, EvaluationRecord, Job, JobTemplate, RunPlan, RunSpec, StudyRun,
+};
 use sha2::{Digest, Sha256};
 
 /// A run's candidate source.
@@ -102,6 +106,14 @@ impl Plan {
         match self {
             Plan::Evolution { .. } => "evolution",
             Plan::Study(_) => "study",
+        }
+    }
+
+    /// The subject, for a study.
+    pub(crate) fn subject(&self) -> Option<&Arc<EncodedSubject>> {
+        match self {
+            Plan::Evolution { .. } => None,
+            Plan::Study(s) => Some(&s.run.subject),
         }
     }
 

@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 
 use mfprc_ops::{Counter, Exposition, Gauge, Histogram, MetricsSource, Notifier};
 use mfprc_proto::client::connect;
+use mfprc_proto::convert::job_from_pb;
 use mfprc_proto::{WorkerHubClient, pb};
 use mfprc_runs::{Job, JobResult};
 use thiserror::Error;
@@ -23,6 +24,7 @@ use tonic::{Code, Status};
 
 use crate::config::WorkerConfig;
 use crate::execute::execute;
+use crate::subjects::SubjectCache;
 
 /// Why a worker gave up.
 #[derive(Debug, Error)]
@@ -49,6 +51,8 @@ pub struct WorkerMetrics {
     pub accepted: Counter,
     pub evaluation_seconds: Histogram,
     pub connected: Gauge,
+    /// Subjects fetched from the coordinator (once per study and worker, unless evicted).
+    pub subject_fetches: Counter,
 }
 
 impl Default for WorkerMetrics {
@@ -60,6 +64,7 @@ impl Default for WorkerMetrics {
             accepted: Counter::default(),
             evaluation_seconds: Histogram::new(mfprc_ops::metrics::EVALUATION_BUCKETS),
             connected: Gauge::default(),
+            subject_fetches: Counter::default(),
         }
     }
 }
@@ -92,6 +97,11 @@ impl MetricsSource for WorkerMetrics {
                     "mfprc_worker_accepted_total",
                     "Results the coordinator accepted.",
                     self.accepted.get(),
+                )
+                .counter(
+                    "mfprc_worker_subject_fetches_total",
+                    "Subjects fetched from the coordinator.",
+                    self.subject_fetches.get(),
                 )
                 .histogram(
                     "mfprc_worker_evaluation_seconds",
@@ -209,6 +219,7 @@ async fn run_loop(
     metrics: &Arc<WorkerMetrics>,
 ) -> Result<WorkerStats, WorkerError> {
     let mut ready = false;
+    let subjects = Arc::new(SubjectCache::default());
     let (stop_tx, stop_rx) = watch::channel(false);
     tokio::spawn(async move {
         shutdown.await;
@@ -238,7 +249,8 @@ async fn run_loop(
             }
             Err(e) => return Err(WorkerError::Setup(e.to_string())),
         };
-        let mut client = WorkerHubClient::new(channel);
+        // A fetched subject may be 4 MiB (`MAX_SUBJECT_BYTES`), tonic's default limit.
+        let mut client = WorkerHubClient::new(channel).max_decoding_message_size(8 << 20);
         let registration = client
             .register(pb::RegisterRequest {
                 name: name.clone(),
@@ -287,6 +299,7 @@ async fn run_loop(
             poll_wait_ms: config.poll_wait_ms,
             drain_timeout: config.drain_timeout(),
             metrics: metrics.clone(),
+            subjects: subjects.clone(),
         };
         let end = session.run(stop_rx.clone(), &mut stats).await;
         metrics.connected.set(0);
@@ -323,6 +336,7 @@ struct Session {
     poll_wait_ms: u32,
     drain_timeout: Duration,
     metrics: Arc<WorkerMetrics>,
+    subjects: Arc<SubjectCache>,
 }
 
 type Acquire =
@@ -373,7 +387,7 @@ impl Session {
                     match r {
                         Ok(response) => {
                             for item in response.into_inner().items {
-                                self.start_job(item, &held, &mut jobs);
+                                self.start_job(item, &held, &mut jobs).await;
                             }
                         }
                         Err(s) if s.code() == Code::NotFound => {
@@ -449,7 +463,9 @@ impl Session {
         }
     }
 
-    fn start_job(
+    /// Starts a leased job on a blocking thread, first fetching the subject it names by
+    /// reference unless this worker holds it.
+    async fn start_job(
         &self,
         item: pb::WorkItem,
         held: &Arc<Mutex<BTreeSet<u64>>>,
@@ -458,10 +474,20 @@ impl Session {
         let lease_id = item.lease_id;
         held.lock().expect("lock").insert(lease_id);
         self.metrics.busy_slots.inc();
-        let job: Result<Job, _> = item
-            .job
-            .ok_or(mfprc_proto::ConvertError::Missing("job"))
-            .and_then(Job::try_from);
+        let job: Result<Job, String> = match item.job {
+            None => Err(mfprc_proto::ConvertError::Missing("job").to_string()),
+            Some(job) => {
+                let fetched = || self.metrics.subject_fetches.inc();
+                match self
+                    .subjects
+                    .resolve(&job, &self.client, &self.worker_id, fetched)
+                    .await
+                {
+                    Ok(subject) => job_from_pb(job, subject).map_err(|e| e.to_string()),
+                    Err(e) => Err(e),
+                }
+            }
+        };
         tracing::debug!(worker_id = %self.worker_id, lease_id, run_id = item.run_id, candidate = item.candidate_id, "job leased");
         jobs.spawn_blocking(move || {
             let result = match job {
@@ -470,7 +496,7 @@ impl Session {
                 }
                 Err(e) => Some(JobResult {
                     objectives: Vec::new(),
-                    failure: Some(e.to_string()),
+                    failure: Some(e),
                     duration_s: 0.0,
                     diagnostics_json: String::new(),
                     unsupported: true,
