@@ -366,6 +366,12 @@ impl pb::worker_hub_server::WorkerHub for RefusingHub {
     ) -> Result<tonic::Response<pb::DeregisterResponse>, tonic::Status> {
         Err(tonic::Status::unimplemented(""))
     }
+    async fn get_subject(
+        &self,
+        _: tonic::Request<pb::GetSubjectRequest>,
+    ) -> Result<tonic::Response<pb::GetSubjectResponse>, tonic::Status> {
+        Err(tonic::Status::unimplemented(""))
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

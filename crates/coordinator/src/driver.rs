@@ -14,17 +14,18 @@ use std::sync::{Arc, Mutex, mpsc};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use mfprc_runs::{
-    EncodedSubject, JobResult, RunEvent, RunId, RunPlan, RunResults, RunSummary, SubjectId,
-};
+use mfprc_runs::{RunEvent, RunId, RunSummary};
 use thiserror::Error;
-use tokio::sync::{broadcast, oneshot};
+use tokio::sync::broadcast;
+
+mod handle;
+
+pub use handle::Handle;
+use handle::{Command, Reply};
 
 use crate::metrics::CoordinatorMetrics;
-use crate::store::{Store, StoreError, StoreReader};
-use mfprc_scheduler::{
-    Action, Assignment, Core, CoreError, CoreStats, LeaseId, ReportAck, WorkerId,
-};
+use crate::store::{Store, StoreError};
+use mfprc_scheduler::{Action, Assignment, Core, CoreError, CoreStats, WorkerId};
 
 /// Events buffered per watched run before slow watchers skip some.
 const EVENT_BUFFER: usize = 4096;
@@ -61,87 +62,6 @@ pub struct Subscription {
     pub events: Option<broadcast::Receiver<RunEvent>>,
 }
 
-type Reply<T> = oneshot::Sender<Result<T, DriverError>>;
-
-enum Command {
-    Submit {
-        spec: Box<RunPlan>,
-        spec_toml: String,
-        request_id: Option<String>,
-        reply: Reply<RunSummary>,
-    },
-    Delete {
-        run_id: RunId,
-        reply: Reply<()>,
-    },
-    GetRun {
-        run_id: RunId,
-        reply: Reply<RunSummary>,
-    },
-    ListRuns {
-        reply: Reply<Vec<RunSummary>>,
-    },
-    Watch {
-        run_id: RunId,
-        reply: Reply<Subscription>,
-    },
-    Cancel {
-        run_id: RunId,
-        reply: Reply<RunSummary>,
-    },
-    Results {
-        run_id: RunId,
-        /// Read the evaluations here (no reader connection); implies `flush`.
-        on_driver: bool,
-        /// Commit what is pending before answering (the evaluations are wanted).
-        flush: bool,
-        reply: Reply<RunResults>,
-    },
-    Register {
-        name: String,
-        capacity: u32,
-        reply: Reply<Registration>,
-    },
-    Acquire {
-        worker: WorkerId,
-        max: u32,
-        wait: Duration,
-        reply: Reply<Vec<Assignment>>,
-    },
-    Heartbeat {
-        worker: WorkerId,
-        leases: Vec<LeaseId>,
-        reply: Reply<Vec<LeaseId>>,
-    },
-    Report {
-        worker: WorkerId,
-        lease_id: LeaseId,
-        result: Box<JobResult>,
-        reply: Reply<ReportAck>,
-    },
-    Release {
-        worker: WorkerId,
-        leases: Vec<LeaseId>,
-        reply: Reply<()>,
-    },
-    Deregister {
-        worker: WorkerId,
-        reply: Reply<()>,
-    },
-    Stats {
-        reply: Reply<DriverStats>,
-    },
-    Subject {
-        id: SubjectId,
-        reply: Reply<Option<Arc<EncodedSubject>>>,
-    },
-    /// Ends every watch stream and long poll, and refuses new leases (graceful shutdown).
-    Drain {
-        reply: Reply<()>,
-    },
-    Stop,
-}
-
 /// The core's counters and gauges, for metrics and the health check.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DriverStats {
@@ -154,159 +74,6 @@ pub struct DriverStats {
     pub cached: usize,
     /// Every registered worker.
     pub worker_views: Vec<mfprc_scheduler::WorkerView>,
-}
-
-/// The async side's handle on the driver (cheap to clone).
-#[derive(Clone, Debug)]
-pub struct Handle {
-    tx: mpsc::Sender<Command>,
-    reader: Option<Arc<Mutex<StoreReader>>>,
-    metrics: Arc<CoordinatorMetrics>,
-}
-
-impl std::fmt::Debug for Command {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("Command")
-    }
-}
-
-macro_rules! call {
-    ($self:ident, $variant:ident { $($field:ident),* }) => {{
-        let (reply, rx) = oneshot::channel();
-        $self
-            .tx
-            .send(Command::$variant { $($field,)* reply })
-            .map_err(|_| DriverError::Stopped)?;
-        rx.await.map_err(|_| DriverError::Stopped)?
-    }};
-}
-
-impl Handle {
-    pub async fn submit(
-        &self,
-        spec: RunPlan,
-        spec_toml: String,
-    ) -> Result<RunSummary, DriverError> {
-        self.submit_keyed(spec, spec_toml, None).await
-    }
-    /// Submits with an idempotency key: a retry with the same key and text answers the
-    /// same run.
-    pub async fn submit_keyed(
-        &self,
-        spec: RunPlan,
-        spec_toml: String,
-        request_id: Option<String>,
-    ) -> Result<RunSummary, DriverError> {
-        let spec = Box::new(spec);
-        call!(
-            self,
-            Submit {
-                spec,
-                spec_toml,
-                request_id
-            }
-        )
-    }
-    /// Deletes an ended run and its stored rows.
-    pub async fn delete(&self, run_id: RunId) -> Result<(), DriverError> {
-        call!(self, Delete { run_id })
-    }
-    /// The metrics the driver keeps.
-    pub fn metrics(&self) -> &Arc<CoordinatorMetrics> {
-        &self.metrics
-    }
-    pub async fn get_run(&self, run_id: RunId) -> Result<RunSummary, DriverError> {
-        call!(self, GetRun { run_id })
-    }
-    pub async fn list_runs(&self) -> Result<Vec<RunSummary>, DriverError> {
-        call!(self, ListRuns {})
-    }
-    pub async fn watch(&self, run_id: RunId) -> Result<Subscription, DriverError> {
-        call!(self, Watch { run_id })
-    }
-    pub async fn cancel(&self, run_id: RunId) -> Result<RunSummary, DriverError> {
-        call!(self, Cancel { run_id })
-    }
-    /// The run's results; its evaluations (possibly many rows) are read on a blocking
-    /// thread through the read-only connection, not on the driver thread.
-    pub async fn results(
-        &self,
-        run_id: RunId,
-        include_evaluations: bool,
-    ) -> Result<RunResults, DriverError> {
-        let reader = self.reader.clone().filter(|_| include_evaluations);
-        let on_driver = include_evaluations && reader.is_none();
-        // The driver commits what is pending first, so the reader sees every accepted row.
-        let flush = include_evaluations;
-        let mut results = call!(
-            self,
-            Results {
-                run_id,
-                on_driver,
-                flush
-            }
-        )?;
-        if let Some(reader) = reader {
-            results.evaluations = tokio::task::spawn_blocking(move || {
-                reader.lock().expect("the reader lock").evaluations(run_id)
-            })
-            .await
-            .map_err(|_| DriverError::Stopped)??;
-        }
-        Ok(results)
-    }
-    pub async fn register(&self, name: String, capacity: u32) -> Result<Registration, DriverError> {
-        call!(self, Register { name, capacity })
-    }
-    pub async fn acquire(
-        &self,
-        worker: WorkerId,
-        max: u32,
-        wait: Duration,
-    ) -> Result<Vec<Assignment>, DriverError> {
-        call!(self, Acquire { worker, max, wait })
-    }
-    pub async fn heartbeat(
-        &self,
-        worker: WorkerId,
-        leases: Vec<LeaseId>,
-    ) -> Result<Vec<LeaseId>, DriverError> {
-        call!(self, Heartbeat { worker, leases })
-    }
-    pub async fn report(
-        &self,
-        worker: WorkerId,
-        lease_id: LeaseId,
-        result: JobResult,
-    ) -> Result<ReportAck, DriverError> {
-        let result = Box::new(result);
-        call!(
-            self,
-            Report {
-                worker,
-                lease_id,
-                result
-            }
-        )
-    }
-    pub async fn release(&self, worker: WorkerId, leases: Vec<LeaseId>) -> Result<(), DriverError> {
-        call!(self, Release { worker, leases })
-    }
-    pub async fn deregister(&self, worker: WorkerId) -> Result<(), DriverError> {
-        call!(self, Deregister { worker })
-    }
-    /// The subject a study of this coordinator holds, by its SHA-256.
-    pub async fn subject(&self, id: SubjectId) -> Result<Option<Arc<EncodedSubject>>, DriverError> {
-        call!(self, Subject { id })
-    }
-
-    pub async fn stats(&self) -> Result<DriverStats, DriverError> {
-        call!(self, Stats {})
-    }
-    /// Ends watch streams and long polls; new leases are refused from now on.
-    pub async fn drain(&self) -> Result<(), DriverError> {
-        call!(self, Drain {})
-    }
 }
 
 /// The driver thread.
@@ -382,6 +149,7 @@ struct Parked {
     worker: WorkerId,
     max: u32,
     deadline: Instant,
+    asked: Instant,
     reply: Reply<Vec<Assignment>>,
 }
 
@@ -390,6 +158,30 @@ type Deferred = Box<dyn FnOnce() + Send>;
 
 fn defer<T: Send + 'static>(reply: Reply<T>, value: Result<T, DriverError>) -> Deferred {
     Box::new(move || {
+        let _ = reply.send(value);
+    })
+}
+
+/// Like [`defer`] for a lease request; one answered with jobs is timed from `asked` to its
+/// answer (after the batch is persisted) into `lease_seconds`, or `lease_wait_seconds` when it
+/// waited for work in a long poll.
+fn defer_lease(
+    metrics: &Arc<CoordinatorMetrics>,
+    waited: bool,
+    asked: Instant,
+    reply: Reply<Vec<Assignment>>,
+    value: Result<Vec<Assignment>, DriverError>,
+) -> Deferred {
+    let metrics = metrics.clone();
+    Box::new(move || {
+        if matches!(&value, Ok(items) if !items.is_empty()) {
+            let histogram = if waited {
+                &metrics.lease_wait_seconds
+            } else {
+                &metrics.lease_seconds
+            };
+            histogram.observe(asked.elapsed().as_secs_f64());
+        }
         let _ = reply.send(value);
     })
 }
@@ -628,6 +420,7 @@ impl DriverLoop {
                 worker,
                 max,
                 wait,
+                asked,
                 reply,
             } => {
                 if self.draining {
@@ -640,10 +433,14 @@ impl DriverLoop {
                             worker,
                             max,
                             deadline: now + wait,
+                            asked,
                             reply,
                         });
                     }
-                    r => replies.push(defer(reply, r.map_err(DriverError::from))),
+                    r => {
+                        let r = r.map_err(DriverError::from);
+                        replies.push(defer_lease(&self.metrics, false, asked, reply, r));
+                    }
                 }
             }
             Command::Heartbeat {
@@ -721,7 +518,10 @@ impl DriverLoop {
             if self.core.has_queued_work() {
                 match self.core.acquire(now, &p.worker, p.max) {
                     Ok(items) if items.is_empty() && p.deadline > now => still.push_back(p),
-                    r => replies.push(defer(p.reply, r.map_err(DriverError::from))),
+                    r => {
+                        let r = r.map_err(DriverError::from);
+                        replies.push(defer_lease(&self.metrics, true, p.asked, p.reply, r));
+                    }
                 }
             } else if p.deadline <= now {
                 replies.push(defer(p.reply, Ok(Vec::new())));

@@ -4,7 +4,7 @@
 use std::sync::atomic::AtomicBool;
 
 use mfprc_ops::Histogram;
-use mfprc_ops::metrics::{EVALUATION_BUCKETS, LATENCY_BUCKETS};
+use mfprc_ops::metrics::{EVALUATION_BUCKETS, LATENCY_BUCKETS, LEASE_BUCKETS};
 
 /// Metrics the driver thread records.
 #[derive(Debug)]
@@ -13,6 +13,11 @@ pub struct CoordinatorMetrics {
     pub batch_seconds: Histogram,
     /// Seconds per accepted evaluation, as the worker measured it.
     pub evaluation_seconds: Histogram,
+    /// Seconds from a worker's lease request to its answer (sent once the batch is
+    /// persisted), for requests that found jobs queued.
+    pub lease_seconds: Histogram,
+    /// The same for long polls that waited for work before they got jobs.
+    pub lease_wait_seconds: Histogram,
     /// Whether the driver answered the last health probe in time.
     pub driver_responsive: AtomicBool,
 }
@@ -22,6 +27,8 @@ impl Default for CoordinatorMetrics {
         CoordinatorMetrics {
             batch_seconds: Histogram::new(LATENCY_BUCKETS),
             evaluation_seconds: Histogram::new(EVALUATION_BUCKETS),
+            lease_seconds: Histogram::new(LEASE_BUCKETS),
+            lease_wait_seconds: Histogram::new(LEASE_BUCKETS),
             driver_responsive: AtomicBool::new(true),
         }
     }

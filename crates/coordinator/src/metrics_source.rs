@@ -94,6 +94,16 @@ impl MetricsSource for CoordinatorMetricsSource {
                 "mfprc_evaluation_seconds",
                 "Seconds per accepted evaluation (worker-measured).",
                 &m.evaluation_seconds,
+            )
+            .histogram(
+                "mfprc_lease_seconds",
+                "Seconds from a lease request to its jobs, for requests that found jobs queued.",
+                &m.lease_seconds,
+            )
+            .histogram(
+                "mfprc_lease_wait_seconds",
+                "Seconds from a lease request to its jobs, for long polls that waited for work.",
+                &m.lease_wait_seconds,
             );
             e.finish()
         })

@@ -54,6 +54,13 @@ pub const LATENCY_BUCKETS: &[f64] = &[
     0.0001, 0.0005, 0.001, 0.005, 0.01, 0.05, 0.1, 0.5, 1.0, 5.0, 10.0,
 ];
 
+/// Buckets (seconds) for lease latency, from a worker's request to its job: 0.1 ms .. 30 s,
+/// about three a decade, fine enough for a p99 within a factor of about 2.
+pub const LEASE_BUCKETS: &[f64] = &[
+    0.0001, 0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0,
+    10.0, 30.0,
+];
+
 /// A cumulative histogram with fixed buckets; the sum is kept in microunits.
 #[derive(Debug)]
 pub struct Histogram {
