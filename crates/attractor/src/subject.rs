@@ -32,6 +32,15 @@ pub const PLAN_SUBJECT_FORMAT: u32 = 2;
 /// Largest encoded subject accepted (two snapshots are about 30 KB).
 pub const MAX_SUBJECT_BYTES: usize = 4 << 20;
 
+/// The decoding configuration: `standard()` (what encodes) with a limit on the bytes a decode
+/// may claim for byte strings and strings, so a length field that claims more than the input
+/// holds is refused before anything is allocated for it (fuzzing found a 4 GiB allocation
+/// from one forged length). Within an input of at most [`MAX_SUBJECT_BYTES`], no valid subject
+/// claims more than the input's length.
+fn bincode_limited() -> impl bincode::config::Config {
+    bincode::config::standard().with_limit::<{ 2 * MAX_SUBJECT_BYTES }>()
+}
+
 /// A trained MF-PRC system (module docs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Subject {
@@ -272,16 +281,15 @@ impl Subject {
             )));
         }
         // Both formats begin with their number.
-        let (format, _): (u32, usize) =
-            bincode::serde::decode_from_slice(bytes, bincode::config::standard())
-                .map_err(|e| SubjectError::Decode(e.to_string()))?;
+        let (format, _): (u32, usize) = bincode::serde::decode_from_slice(bytes, bincode_limited())
+            .map_err(|e| SubjectError::Decode(e.to_string()))?;
         if format == PLAN_SUBJECT_FORMAT {
             return Subject::decode_plan(bytes);
         }
         // Bytes that are no subject at all fail here, before their first number is taken
         // for a format.
         let (wire, used): (SubjectWire, usize) =
-            bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+            bincode::serde::decode_from_slice(bytes, bincode_limited())
                 .map_err(|e| SubjectError::Decode(e.to_string()))?;
         if format != SUBJECT_FORMAT {
             return Err(SubjectError::Invalid {
@@ -360,7 +368,7 @@ impl Subject {
     /// [`Subject::decode`] of format 2: a plan's subject.
     fn decode_plan(bytes: &[u8]) -> Result<Subject, SubjectError> {
         let (wire, used): (PlanSubjectWire, usize) =
-            bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+            bincode::serde::decode_from_slice(bytes, bincode_limited())
                 .map_err(|e| SubjectError::Decode(e.to_string()))?;
         if used != bytes.len() {
             return Err(SubjectError::Decode(format!(

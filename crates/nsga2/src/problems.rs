@@ -47,9 +47,13 @@ pub const PROBLEM_NAMES: &[&str] = &[
     "dtlz7",
 ];
 
+/// The most objectives a DTLZ problem may have here (a run spec allows 10).
+pub const MAX_DTLZ_OBJECTIVES: usize = 1000;
+
 /// The problem called `name` (case-insensitive) with its usual number of genes; `n_obj`
-/// sets the DTLZ objective count (default 3, at least 2) and must be `None` or `Some(2)` for
-/// ZDT. `None` for an unknown name or an impossible objective count.
+/// sets the DTLZ objective count (default 3, at least 2, at most [`MAX_DTLZ_OBJECTIVES`]) and
+/// must be `None` or `Some(2)` for ZDT. `None` for an unknown name or an impossible objective
+/// count.
 pub fn problem(name: &str, n_obj: Option<usize>) -> Option<Problem> {
     let lower = name.to_ascii_lowercase();
     let (name, kind) = match lower.as_str() {
@@ -83,7 +87,9 @@ pub fn problem(name: &str, n_obj: Option<usize>) -> Option<Problem> {
         (n, 2)
     } else {
         let m = n_obj.unwrap_or(3);
-        if m < 2 {
+        // Bounded: a worker builds the problem a job names before it checks the genes, and
+        // a count of 2^32 objectives would allocate its bounds first (found by fuzzing).
+        if !(2..=MAX_DTLZ_OBJECTIVES).contains(&m) {
             return None;
         }
         let k = match kind {
@@ -338,6 +344,10 @@ mod tests {
         assert!(problem("zdt1", Some(3)).is_none());
         assert!(problem("nope", None).is_none());
         assert_eq!(problem("dtlz2", Some(5)).unwrap().n_var(), 14);
+        // A forged objective count is refused before anything is allocated for it.
+        assert!(problem("dtlz2", Some(MAX_DTLZ_OBJECTIVES)).is_some());
+        assert!(problem("dtlz2", Some(MAX_DTLZ_OBJECTIVES + 1)).is_none());
+        assert!(problem("dtlz7", Some(u32::MAX as usize)).is_none());
     }
 
     #[test]

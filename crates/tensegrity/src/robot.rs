@@ -7,6 +7,7 @@
 //! docs/physics.md). The hot loop allocates nothing.
 
 mod body;
+mod snapshot;
 
 use crate::contact_gate::{ContactGate, GateBudgets, GateGeometry};
 pub use crate::divergence::{Divergence, DivergenceReason};
@@ -700,48 +701,38 @@ impl Robot {
             .map(|&h| f64::from(self.state.world.bodies[h].kinetic_energy()))
             .sum()
     }
-
-    /// Stores the whole dynamic state.
-    pub fn snapshot(&self) -> RobotSnapshot {
-        let bytes = bincode::serde::encode_to_vec(&self.state, bincode::config::standard())
-            .expect("robot state always encodes");
-        RobotSnapshot { bytes }
-    }
-
-    /// Rebuilds a robot from a snapshot; stepping it continues bit-identically.
-    pub fn restore(snapshot: &RobotSnapshot) -> Result<Robot, RobotError> {
-        let (state, _): (RobotState, usize) =
-            bincode::serde::decode_from_slice(&snapshot.bytes, bincode::config::standard())
-                .map_err(|e| RobotError::Snapshot(e.to_string()))?;
-        state.spec.validate()?;
-        let groups = state
-            .bar_colliders
-            .map(|c| state.world.colliders[c].collision_groups());
-        let decoded = ContactGate::decode(&groups, state.spec.simulation.bar_collisions);
-        let mut state = state;
-        // The pipeline is not part of a snapshot: a fresh one counts statistics again.
-        state.world.physics_pipeline.counters.disable();
-        let mut robot = Robot {
-            state,
-            nodes: NodeKinematics::default(),
-            node_forces: [[0.0; 3]; NODE_COUNT],
-            gate: decoded,
-            gate_budgets: GateBudgets::default(),
-        };
-        if decoded.is_none() {
-            // A snapshot from before contact gating: every pair on, the floor re-encoded.
-            let ground = robot.state.ground;
-            robot.state.world.colliders[ground].set_collision_groups(ContactGate::floor_groups());
-            robot.set_contact_gating(true);
-        }
-        robot.update_node_kinematics();
-        Ok(robot)
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A snapshot whose handles are not its world's is refused (fuzzing found one that
+    /// panicked at the first index).
+    #[test]
+    fn a_snapshot_with_foreign_handles_is_refused() {
+        let robot =
+            Robot::placed(&RobotSpec::default(), Face::from_label(1).unwrap(), 0.05).unwrap();
+        let decode = |bytes: &[u8]| -> RobotState {
+            bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+                .unwrap()
+                .0
+        };
+        let encode = |state: &RobotState| RobotSnapshot {
+            bytes: bincode::serde::encode_to_vec(state, bincode::config::standard()).unwrap(),
+        };
+        let mut state = decode(&robot.snapshot().bytes);
+        state.bar_colliders[0] = ColliderHandle::from_raw_parts(99, 0);
+        let err = Robot::restore(&encode(&state)).unwrap_err().to_string();
+        assert!(err.contains("a bar's collider"), "{err}");
+        let mut state = decode(&robot.snapshot().bytes);
+        state.bar_colliders.swap(0, 1);
+        assert!(
+            Robot::restore(&encode(&state)).is_err(),
+            "a collider on another bar"
+        );
+        assert!(Robot::restore(&robot.snapshot()).is_ok());
+    }
 
     /// A snapshot as robots made them before contact gating: bars in group 1 meeting groups
     /// 1 and 2, the floor in every group.
