@@ -414,7 +414,7 @@ pub fn coordinator_requests(subject: &[u8]) {
     let (mut answered, mut refused, mut runs) = (0u64, 0u64, 0u64);
     fuzz("coordinator requests", call(subject.to_vec()), |call| {
         n += 1;
-        if n % CASES_PER_COORDINATOR == 0 {
+        if n.is_multiple_of(CASES_PER_COORDINATOR) {
             harness = rt.block_on(InProcess::start());
         }
         let submit = matches!(call, Call::Submit(..));

@@ -14,18 +14,17 @@ use std::sync::{Arc, Mutex, mpsc};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use mfprc_runs::{RunEvent, RunId, RunSummary};
-use thiserror::Error;
+use mfprc_runs::{RunEvent, RunId};
 use tokio::sync::broadcast;
 
 mod handle;
 
-pub use handle::Handle;
 use handle::{Command, Reply};
+pub use handle::{DriverError, DriverStats, Handle, Registration, Subscription};
 
 use crate::metrics::CoordinatorMetrics;
 use crate::store::{Store, StoreError};
-use mfprc_scheduler::{Action, Assignment, Core, CoreError, CoreStats, WorkerId};
+use mfprc_scheduler::{Action, Assignment, Core, CoreError, WorkerId};
 
 /// Events buffered per watched run before slow watchers skip some.
 const EVENT_BUFFER: usize = 4096;
@@ -35,46 +34,6 @@ const MAX_BATCH: usize = 512;
 const MAX_SLEEP: Duration = Duration::from_millis(250);
 /// A wake-up this much later than asked counts as a stall.
 const STALL_SLACK: Duration = Duration::from_millis(100);
-
-/// Why a command failed.
-#[derive(Debug, Error)]
-pub enum DriverError {
-    #[error(transparent)]
-    Core(#[from] CoreError),
-    #[error(transparent)]
-    Store(#[from] StoreError),
-    #[error("the coordinator is shutting down")]
-    Stopped,
-}
-
-/// What [`Handle::register`] tells a worker.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Registration {
-    pub worker_id: WorkerId,
-    pub heartbeat_interval: Duration,
-    pub lease_timeout: Duration,
-}
-
-/// A watch subscription: the run now, and its future events (none once it has ended).
-#[derive(Debug)]
-pub struct Subscription {
-    pub snapshot: RunSummary,
-    pub events: Option<broadcast::Receiver<RunEvent>>,
-}
-
-/// The core's counters and gauges, for metrics and the health check.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct DriverStats {
-    pub core: CoreStats,
-    /// Runs by state name (`running`, `finished`, `failed`, `cancelled`).
-    pub runs: Vec<(&'static str, u64)>,
-    pub queued: usize,
-    pub leases: usize,
-    pub workers: usize,
-    pub cached: usize,
-    /// Every registered worker.
-    pub worker_views: Vec<mfprc_scheduler::WorkerView>,
-}
 
 /// The driver thread.
 #[derive(Debug)]

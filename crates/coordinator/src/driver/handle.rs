@@ -1,16 +1,61 @@
-//! The async side of the driver: the [`Handle`] services hold, and the [`Command`]s it
-//! sends the driver thread, each with the channel its answer comes back on.
+//! The async side of the driver: the [`Handle`] services hold, what it answers
+//! ([`DriverError`], [`Registration`], [`Subscription`], [`DriverStats`]), and the
+//! [`Command`]s it sends the driver thread, each with the channel its answer comes back on.
 
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
 
-use mfprc_runs::{EncodedSubject, JobResult, RunId, RunPlan, RunResults, RunSummary, SubjectId};
+use mfprc_runs::{
+    EncodedSubject, JobResult, RunEvent, RunId, RunPlan, RunResults, RunSummary, SubjectId,
+};
 use tokio::sync::oneshot;
 
-use super::{DriverError, DriverStats, Registration, Subscription};
+use thiserror::Error;
+use tokio::sync::broadcast;
+
 use crate::metrics::CoordinatorMetrics;
-use crate::store::StoreReader;
-use mfprc_scheduler::{Assignment, LeaseId, ReportAck, WorkerId};
+use crate::store::{StoreError, StoreReader};
+use mfprc_scheduler::{Assignment, CoreError, CoreStats, LeaseId, ReportAck, WorkerId};
+
+/// Why a command failed.
+#[derive(Debug, Error)]
+pub enum DriverError {
+    #[error(transparent)]
+    Core(#[from] CoreError),
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("the coordinator is shutting down")]
+    Stopped,
+}
+
+/// What [`Handle::register`] tells a worker.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Registration {
+    pub worker_id: WorkerId,
+    pub heartbeat_interval: Duration,
+    pub lease_timeout: Duration,
+}
+
+/// A watch subscription: the run now, and its future events (none once it has ended).
+#[derive(Debug)]
+pub struct Subscription {
+    pub snapshot: RunSummary,
+    pub events: Option<broadcast::Receiver<RunEvent>>,
+}
+
+/// The core's counters and gauges, for metrics and the health check.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DriverStats {
+    pub core: CoreStats,
+    /// Runs by state name (`running`, `finished`, `failed`, `cancelled`).
+    pub runs: Vec<(&'static str, u64)>,
+    pub queued: usize,
+    pub leases: usize,
+    pub workers: usize,
+    pub cached: usize,
+    /// Every registered worker.
+    pub worker_views: Vec<mfprc_scheduler::WorkerView>,
+}
 
 pub(super) type Reply<T> = oneshot::Sender<Result<T, DriverError>>;
 
