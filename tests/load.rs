@@ -288,7 +288,7 @@ async fn many_workers_killed_and_restarted_two_coordinator_restarts_and_many_wat
     }
     eprintln!(
         "watch streams: {peak} open at once (sampled {watchers_at_once}), {} to {} events each",
-        seen.iter().min().unwrap(),
-        seen.iter().max().unwrap()
+        seen.iter().min().unwrap_or(&0),
+        seen.iter().max().unwrap_or(&0)
     );
 }

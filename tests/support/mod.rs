@@ -221,7 +221,6 @@ pub async fn try_http_get(port: u16, path: &str) -> Option<(u16, String)> {
     Some((status, body))
 }
 
-/// The value of an unlabelled sample `name` in a Prometheus exposition.
 /// The Prometheus page served on `port` of 127.0.0.1 (asserting 200).
 pub async fn scrape_metrics(port: u16) -> String {
     let (status, body) = http_get(port, "/metrics").await;
@@ -229,6 +228,7 @@ pub async fn scrape_metrics(port: u16) -> String {
     body
 }
 
+/// The value of an unlabelled sample `name` in a Prometheus exposition.
 pub fn metric(text: &str, name: &str) -> Option<f64> {
     text.lines()
         .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.trim().parse().ok())
