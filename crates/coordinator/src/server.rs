@@ -171,11 +171,17 @@ impl Coordinator {
                 .set_service_status(name, ServingStatus::Serving)
                 .await;
         }
-        let reflection = tonic_reflection::server::Builder::configure()
-            .register_encoded_file_descriptor_set(mfprc_proto::FILE_DESCRIPTOR_SET)
-            .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
-            .build_v1()
-            .map_err(|e| CoordinatorError::Transport(e.to_string()))?;
+        // Both reflection versions: v1 for grpcurl and current tools, v1alpha for the clients
+        // that speak only it (Python's `grpcio-reflection`, older tools).
+        let described = || {
+            tonic_reflection::server::Builder::configure()
+                .register_encoded_file_descriptor_set(mfprc_proto::FILE_DESCRIPTOR_SET)
+                .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+        };
+        let reflection_error =
+            |e: tonic_reflection::server::Error| CoordinatorError::Transport(e.to_string());
+        let reflection = described().build_v1().map_err(reflection_error)?;
+        let reflection_v1alpha = described().build_v1alpha().map_err(reflection_error)?;
 
         let metrics_server = match config.metrics_listen {
             None => None,
@@ -228,6 +234,7 @@ impl Coordinator {
         let router = builder
             .add_service(health)
             .add_service(reflection)
+            .add_service(reflection_v1alpha)
             .add_service(clients)
             .add_service(workers);
 
