@@ -357,7 +357,8 @@ fn robot_files() {
     let seeds = vec![mfprc_tensegrity::DEFAULT_ROBOT_TOML.to_string()];
     fuzz("robot files", text_input(seeds), |text| {
         if let Ok(spec) = RobotSpec::from_toml_str(&text) {
-            // A spec that validates must build (no step is taken: that is the physics' cost).
+            // A spec that validates is built: a body without an equilibrium is an error, not a
+            // panic (no step is taken: that is the physics' cost).
             if spec.validate().is_ok() {
                 let _ = Robot::placed(&spec, Face::from_label(1).expect("face 1"), 0.05);
             }

@@ -205,7 +205,7 @@ async fn many_workers_killed_and_restarted_two_coordinator_restarts_and_many_wat
     let kill_every = Duration::from_millis(seconds * 1000 / kills);
     let mut last_kill = Instant::now();
     let mut draw = Draw(0x2545_F491_4F6C_DD1D);
-    let (mut worker_kills, mut coordinator_kills, mut restarts) = (0usize, 0usize, 0usize);
+    let (mut worker_kills, mut coordinator_kills) = (0usize, 0usize);
     let mut watchers_at_once = 0usize;
     let mut direct = client(&c.addr, None).await;
     loop {
@@ -237,8 +237,13 @@ async fn many_workers_killed_and_restarted_two_coordinator_restarts_and_many_wat
         let victim = draw.below(workers);
         fleet[victim].kill();
         worker_kills += 1;
-        restarts += 1;
-        fleet[victim] = start_worker(&scratch, &c.addr, None, 1, &format!("w{victim}-{restarts}"));
+        fleet[victim] = start_worker(
+            &scratch,
+            &c.addr,
+            None,
+            1,
+            &format!("w{victim}-{worker_kills}"),
+        );
     }
     let wall = started.elapsed();
     figures.take(&c, metrics_port).await;

@@ -200,18 +200,17 @@ async fn a_study_sends_its_subject_to_each_worker_once() {
         "subject {subject} bytes; to the workers {down} bytes ({per_job} a job), from them {up} ({} a job)",
         up / jobs
     );
+    let mut fetches = Vec::new();
     for port in ports {
-        let fetches = metric(
-            &scrape_metrics(port).await,
-            "mfprc_worker_subject_fetches_total",
-        );
-        assert!(
-            fetches <= Some(1.0),
-            "a worker fetched the subject {fetches:?} times"
-        );
+        let m = scrape_metrics(port).await;
+        fetches.push(metric(&m, "mfprc_worker_subject_fetches_total").expect("the metric"));
     }
-    // Each of the two workers fetched the subject at most once; the rest is the jobs' specs,
-    // leases and heartbeats.
+    // Each worker fetched the subject at most once, and the jobs ran on fetched bytes.
+    assert!(
+        fetches.iter().all(|&n| n <= 1.0) && fetches.iter().sum::<f64>() >= 1.0,
+        "fetches per worker: {fetches:?}"
+    );
+    // Beside the fetches: the jobs' specs, leases and heartbeats.
     assert!(
         down < 2 * subject + jobs * 4096,
         "{down} bytes to the workers for {jobs} jobs of a {subject}-byte subject"

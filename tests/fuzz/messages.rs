@@ -160,9 +160,9 @@ fn job_result() -> impl Strategy<Value = pb::JobResult> {
 }
 
 fn call(subject: Vec<u8>) -> impl Strategy<Value = Call> {
-    let id_hex = SubjectId::of(&subject);
+    let subject_id = SubjectId::of(&subject);
     let mut seeds = evolution_seeds();
-    seeds.extend(study_seeds(&id_hex));
+    seeds.extend(study_seeds(&subject_id));
     let subjects = prop_oneof![
         2 => Just(Vec::new()),
         2 => Just(subject.clone()),
@@ -185,7 +185,7 @@ fn call(subject: Vec<u8>) -> impl Strategy<Value = Call> {
         },
     );
     let sha = prop_oneof![
-        2 => Just(id_hex.0.to_vec()),
+        2 => Just(subject_id.0.to_vec()),
         1 => prop::collection::vec(any::<u8>(), 0..40),
     ];
     let wait = prop_oneof![3 => Just(0u32), 1 => any::<u32>()];

@@ -5,7 +5,7 @@
 use std::pin::Pin;
 use std::time::Duration;
 
-use mfprc_proto::convert::{event_to_pb, job_to_pb_by_reference, sha256_of, snapshot_to_pb};
+use mfprc_proto::convert::{event_to_pb, job_to_pb_by_reference, parse_sha256, snapshot_to_pb};
 use mfprc_proto::pb;
 use mfprc_runs::{JobResult, RunEvent, RunPlan, SpecError};
 use tokio::sync::broadcast::error::RecvError;
@@ -339,7 +339,7 @@ impl pb::worker_hub_server::WorkerHub for WorkerService {
     ) -> Result<pb::GetSubjectResponse> {
         let r = request.into_inner();
         ok(async {
-            let id = sha256_of(&r.subject_sha256, "subject_sha256")
+            let id = parse_sha256(&r.subject_sha256, "subject_sha256")
                 .map_err(|e| ServiceError::BadRequest(e.to_string()))?;
             let subject = self.handle.subject(id).await?.ok_or_else(|| {
                 ServiceError::NotFound(format!("no run holds the subject {}", id.to_hex()))

@@ -73,14 +73,14 @@ pub fn subject_reference(job: &pb::Job) -> Result<Option<SubjectId>, ConvertErro
         Some(pb::job::Kind::ClosedLoop(c))
             if c.subject.is_empty() && !c.subject_sha256.is_empty() =>
         {
-            sha256_of(&c.subject_sha256, "closed_loop.subject_sha256").map(Some)
+            parse_sha256(&c.subject_sha256, "closed_loop.subject_sha256").map(Some)
         }
         _ => Ok(None),
     }
 }
 
-/// A SHA-256 sent as bytes (`field` names it in the error).
-pub fn sha256_of(bytes: &[u8], field: &'static str) -> Result<SubjectId, ConvertError> {
+/// A SHA-256 sent as bytes, read as a subject id (`field` names it in the error).
+pub fn parse_sha256(bytes: &[u8], field: &'static str) -> Result<SubjectId, ConvertError> {
     let id: [u8; 32] = bytes.try_into().map_err(|_| ConvertError::Invalid {
         field,
         reason: format!("is {} bytes, a SHA-256 is 32", bytes.len()),

@@ -249,8 +249,9 @@ async fn run_loop(
             }
             Err(e) => return Err(WorkerError::Setup(e.to_string())),
         };
-        // A fetched subject may be 4 MiB (`MAX_SUBJECT_BYTES`), tonic's default limit.
-        let mut client = WorkerHubClient::new(channel).max_decoding_message_size(8 << 20);
+        // A fetched subject may be as large as `MAX_SUBJECT_BYTES`, tonic's default limit.
+        let mut client = WorkerHubClient::new(channel)
+            .max_decoding_message_size(2 * mfprc_attractor::subject::MAX_SUBJECT_BYTES);
         let registration = client
             .register(pb::RegisterRequest {
                 name: name.clone(),

@@ -48,8 +48,8 @@ impl Robot {
 }
 
 impl RobotState {
-    /// Whether the handles the robot indexes by are those of its world: the bars' bodies,
-    /// each bar's collider attached to its bar, and the floor. Bytes that decode but break
+    /// Refuses a state whose handles, the ones the robot indexes by, are not its world's: the
+    /// bars' bodies, each bar's collider attached to its bar, and the floor. Bytes that decode but break
     /// this (a forged or damaged snapshot; found by fuzzing) would panic at the first index.
     fn check_handles(&self) -> Result<(), RobotError> {
         let world = &self.world;
