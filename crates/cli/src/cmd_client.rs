@@ -139,7 +139,7 @@ fn reconnect_for(seconds: f64) -> anyhow::Result<std::time::Duration> {
 
 /// A fresh idempotency key: 128 bits from the process's randomly keyed hasher, the time
 /// and the process id (no global state; unique per invocation).
-fn new_request_id() -> String {
+pub fn new_request_id() -> String {
     use std::hash::{BuildHasher, Hasher};
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)

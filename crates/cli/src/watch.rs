@@ -9,8 +9,8 @@ use mfprc_nsga2::{Direction, GenerationStats};
 use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_runs::RunSummary;
 
-use crate::cli_error::{EXIT_DISCONNECTED, exit, status_error};
 use crate::study_report::human_seconds;
+use crate::watch_events::{RunEvents, WatchItem};
 
 /// One line per completed generation: best and mean of each objective, front size, HV.
 pub fn generation_line(stats: &GenerationStats, names: &[String], dirs: &[Direction]) -> String {
@@ -36,37 +36,16 @@ pub fn generation_line(stats: &GenerationStats, names: &[String], dirs: &[Direct
 /// How long a watch keeps reconnecting by default when the coordinator is lost.
 pub const DEFAULT_RECONNECT: Duration = Duration::from_secs(300);
 
-/// Whether a failed watch call may succeed when tried again (the network or the coordinator
-/// went away), rather than being an answer (no such run, not allowed).
-fn retryable(s: &tonic::Status) -> bool {
-    use tonic::Code;
-    !matches!(
-        s.code(),
-        Code::NotFound
-            | Code::Unauthenticated
-            | Code::PermissionDenied
-            | Code::InvalidArgument
-            | Code::FailedPrecondition
-            | Code::Unimplemented
-    )
-}
-
 /// Follows a run until it ends, with a progress bar per generation; returns its end state.
 /// A watch cut off (the network, a coordinator restart) reconnects by itself, with backoff,
-/// for up to `reconnect_for` since it was last connected, then gives up (exit status 5).
+/// for up to `reconnect_for` since it was last connected, then gives up (exit status 5;
+/// `watch_events`).
 pub async fn watch(
     client: &mut CoordinatorClient,
     run_id: u64,
     reconnect_for: Duration,
 ) -> anyhow::Result<RunSummary> {
-    let mut lost: Option<(Instant, String)> = None;
-    let mut stream = match client.watch_run(pb::WatchRunRequest { run_id }).await {
-        Ok(s) => s.into_inner(),
-        Err(s) if retryable(&s) => {
-            reconnect(client, run_id, reconnect_for, &mut lost, s.message()).await?
-        }
-        Err(s) => return Err(status_error(s)),
-    };
+    let mut events = RunEvents::new(client.clone(), run_id, reconnect_for);
     let tty = std::io::stderr().is_terminal();
     let style = |unit: &str| {
         ProgressStyle::with_template(&format!(
@@ -96,37 +75,32 @@ pub async fn watch(
     let mut dirs = Vec::new();
     let mut bar: Option<ProgressBar> = None;
     let mut shown_generation: Option<u32> = None;
-    let mut last: Option<RunSummary> = None;
     let mut plain = PlainProgress::default();
     let say = |bar: &Option<ProgressBar>, line: String| match bar {
         Some(b) if tty => b.println(line),
         _ => eprintln!("{line}"),
     };
     loop {
-        let event = match stream.message().await {
-            Ok(Some(event)) => event,
-            // Cut off, or ended before the run did: reconnect, unless the answer is final.
-            Ok(None) => {
-                if let Some(s) = last.as_ref().filter(|s| s.state.is_terminal()) {
-                    return Ok(s.clone());
-                }
-                stream =
-                    reconnect(client, run_id, reconnect_for, &mut lost, "the stream ended").await?;
+        let event = match events.next().await? {
+            Some(WatchItem::Event(event)) => event,
+            Some(WatchItem::Lost { why, reconnect_for }) => {
+                eprintln!(
+                    "lost the coordinator ({why}); reconnecting for up to {}",
+                    human_seconds(reconnect_for.as_secs_f64())
+                );
                 continue;
             }
-            Err(s) if retryable(&s) => {
-                stream = reconnect(client, run_id, reconnect_for, &mut lost, s.message()).await?;
+            Some(WatchItem::Reconnected { after }) => {
+                eprintln!(
+                    "reconnected after {}; following run {run_id} again",
+                    human_seconds(after.as_secs_f64())
+                );
                 continue;
             }
-            Err(s) => {
-                return Err(exit(
-                    EXIT_DISCONNECTED,
-                    format!("the watch of run {run_id} was cut off: {}", status_error(s)),
-                ));
-            }
+            None => anyhow::bail!("the watch of run {run_id} ended without the run's end"),
         };
-        match event.event {
-            Some(pb::run_event::Event::Snapshot(run)) => {
+        match event {
+            pb::run_event::Event::Snapshot(run) => {
                 // A reconnected watch starts again from a snapshot: its bar replaces the old.
                 if let Some(b) = bar.take() {
                     b.finish_and_clear();
@@ -170,9 +144,8 @@ pub async fn watch(
                     bar = Some(b);
                     shown_generation = Some(summary.generation);
                 }
-                last = Some(summary);
             }
-            Some(pb::run_event::Event::Progress(p)) => {
+            pb::run_event::Event::Progress(p) => {
                 if shown_generation != Some(p.generation) {
                     if let Some(b) = bar.take() {
                         b.finish_and_clear();
@@ -192,7 +165,7 @@ pub async fn watch(
                     plain.update(Instant::now(), p.done as u64, p.total as u64, &what);
                 }
             }
-            Some(pb::run_event::Event::GenerationCompleted(stats)) => {
+            pb::run_event::Event::GenerationCompleted(stats) => {
                 let stats = GenerationStats::from(&stats);
                 say(&bar, generation_line(&stats, &names, &dirs));
                 if let Some(b) = bar.take() {
@@ -200,59 +173,12 @@ pub async fn watch(
                 }
                 shown_generation = None;
             }
-            Some(pb::run_event::Event::Ended(run)) => {
+            pb::run_event::Event::Ended(run) => {
                 if let Some(b) = bar.take() {
                     b.finish_and_clear();
                 }
                 return Ok(RunSummary::try_from(&run)?);
             }
-            None => {}
-        }
-    }
-}
-
-/// Watches run `run_id` again after the stream was lost (`why`), retrying with backoff until
-/// `reconnect_for` has passed since the watch was last connected (`lost` remembers since
-/// when and why); says so on stderr when it goes and when it is back.
-async fn reconnect(
-    client: &mut CoordinatorClient,
-    run_id: u64,
-    reconnect_for: Duration,
-    lost: &mut Option<(Instant, String)>,
-    why: &str,
-) -> anyhow::Result<tonic::Streaming<pb::RunEvent>> {
-    if lost.is_none() {
-        eprintln!(
-            "lost the coordinator ({why}); reconnecting for up to {}",
-            human_seconds(reconnect_for.as_secs_f64())
-        );
-        *lost = Some((Instant::now(), why.to_string()));
-    }
-    let mut backoff = Duration::from_millis(100);
-    loop {
-        let (since, first) = lost.as_ref().expect("set above");
-        if since.elapsed() > reconnect_for {
-            return Err(exit(
-                EXIT_DISCONNECTED,
-                format!(
-                    "the watch of run {run_id} was cut off ({first}) and could not reconnect within {}",
-                    human_seconds(reconnect_for.as_secs_f64())
-                ),
-            ));
-        }
-        tokio::time::sleep(backoff).await;
-        backoff = (backoff * 2).min(Duration::from_secs(5));
-        match client.watch_run(pb::WatchRunRequest { run_id }).await {
-            Ok(s) => {
-                eprintln!(
-                    "reconnected after {}; following run {run_id} again",
-                    human_seconds(since.elapsed().as_secs_f64())
-                );
-                *lost = None;
-                return Ok(s.into_inner());
-            }
-            Err(s) if retryable(&s) => {}
-            Err(s) => return Err(status_error(s)),
         }
     }
 }
