@@ -21,10 +21,14 @@ from ._native import MfprcError
 __all__ = ["RunResults", "StudyResults", "load_run", "load_study"]
 
 
+# pandas 3 parses floats exactly by default (and deprecates the option); before it, only the
+# "round_trip" parser keeps every double's bits.
+_EXACT = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
+
+
 def _csv(path: Path) -> pd.DataFrame:
-    # "round_trip" keeps every double's bits. Only an empty field is missing (NaN): a label
-    # such as "None" or "NA" stays text.
-    return pd.read_csv(path, float_precision="round_trip", keep_default_na=False, na_values=[""])
+    # Only an empty field is missing (NaN): a label such as "None" or "NA" stays text.
+    return pd.read_csv(path, keep_default_na=False, na_values=[""], **_EXACT)
 
 
 def _folder(path: str | os.PathLike[str], needs: str, what: str) -> Path:
@@ -46,7 +50,9 @@ class RunResults:
             crowding, the objectives, the attractor classes and the genes).
         population: ``population.csv``, the final population, the same columns.
         evaluations: ``evaluations.csv``, every evaluation of the run in order (generation,
-            cached, worker, duration, failure, objectives, classes, genes).
+            cached, worker, duration, failure, objectives, classes, genes). Its ``failure``
+            is the recorded text from ``results.json`` (the CSV writes its quotes and commas
+            as ``;``), missing where the evaluation did not fail.
         history: one row per generation from ``results.json`` (evaluations, failures,
             hypervolume, and min/mean/max of each objective as ``NAME_min`` ...).
         results: ``results.json`` as a dict (``mfprc show --json``'s form: the run's summary,
@@ -94,11 +100,15 @@ def load_run(path: str | os.PathLike[str]) -> RunResults:
     results = json.loads((folder / "results.json").read_text())
     if not (folder / "front.csv").is_file():
         raise MfprcError(f"{folder} has no front.csv: it is not an evolution's results folder")
+    evaluations = _csv(folder / "evaluations.csv")
+    stored = results.get("evaluations", [])
+    if "failure" in evaluations and [e.get("candidate_id") for e in stored] == list(evaluations["candidate_id"]):
+        evaluations["failure"] = pd.Series([e.get("failure") for e in stored], dtype=object)
     return RunResults(
         folder=folder,
         front=_csv(folder / "front.csv"),
         population=_csv(folder / "population.csv"),
-        evaluations=_csv(folder / "evaluations.csv"),
+        evaluations=evaluations,
         history=_history(results),
         results=results,
     )

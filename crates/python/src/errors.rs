@@ -34,7 +34,8 @@ create_exception!(
 
 /// The Python exception for an error, with the CLI's message.
 pub fn py_error(e: anyhow::Error) -> PyErr {
-    let message = format!("{e:#}");
+    // A TOML error ends its snippet with a newline; an exception's message does not.
+    let message = format!("{e:#}").trim_end().to_string();
     match e.downcast_ref::<Exit>().map(|x| x.code) {
         Some(EXIT_RUN_FAILED) => RunFailed::new_err(message),
         Some(EXIT_RUN_CANCELLED) => RunCancelled::new_err(message),

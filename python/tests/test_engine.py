@@ -1,0 +1,162 @@
+"""The engine from Python has the CLI's bits: `Robot.simulate` against `mfprc simulate`,
+`evaluate` against `mfprc reproduce`, `Subject` against `mfprc study`; errors carry the
+CLI's messages; Ctrl-C stops a long call."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import mfprc
+from conftest import mfprc as run_mfprc
+
+STEPS = 400
+
+
+def test_simulate_has_the_bits_of_mfprc_simulate(tmp_path: Path) -> None:
+    out = tmp_path / "sim.csv"
+    run_mfprc("simulate", "--target", "a", "--steps", STEPS, "--window", 100, "--out", out)
+    with open(out) as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == STEPS
+    cli = lambda *cols: np.array([[float(r[c]) for c in cols] for r in rows])  # noqa: E731
+
+    robot = mfprc.Robot.default()
+    u = mfprc.target_signal("a", STEPS)
+    sim = robot.simulate(u)
+    assert sim.r.shape == (STEPS, 48) and sim["r"] is sim.r
+    # Bit for bit: the CSV holds shortest round-trip decimals, float() reads them exactly.
+    np.testing.assert_array_equal(sim.u, cli("u1", "u2"))
+    np.testing.assert_array_equal(sim.com, cli("com_x", "com_y", "com_z"))
+    np.testing.assert_array_equal(sim.r, cli(*[f"r{k}" for k in range(1, 49)]))
+    np.testing.assert_array_equal(sim.face, [int(r["bottom_face"]) for r in rows])
+    masks = (sim.touch * (1 << np.arange(12))).sum(axis=1)
+    np.testing.assert_array_equal(masks, [int(r["touch_mask"]) for r in rows])
+    np.testing.assert_array_equal(sim.step, np.arange(STEPS))
+    assert robot.control_step == STEPS
+
+
+def test_a_snapshot_continues_bit_for_bit() -> None:
+    robot = mfprc.Robot.default(face=5)
+    u = mfprc.target_signal("b", 300)
+    robot.simulate(u[:200])
+    state = robot.snapshot()
+    first = robot.simulate(u[200:])
+    robot.restore(state)
+    assert robot.control_step == 200
+    again = robot.simulate(u[200:])
+    np.testing.assert_array_equal(first.r, again.r)
+    np.testing.assert_array_equal(first.com, again.com)
+    np.testing.assert_array_equal(again.step, np.arange(200, 300))
+    with pytest.raises(mfprc.MfprcError, match="invalid robot snapshot"):
+        robot.restore(b"not a snapshot")
+
+
+def test_evaluate_has_the_bits_of_mfprc_reproduce(tmp_path: Path) -> None:
+    run_mfprc("reproduce", "--steps", 300, "--threads", 1, "--out", tmp_path / "rep")
+    summary = json.loads((tmp_path / "rep" / "summary.json").read_text())
+    evaluation = mfprc.evaluate(steps=300)
+    objectives = evaluation.pop("objectives")
+    assert evaluation == summary["evaluation"]
+    fitness = summary["evaluation"]["fitness"]
+    assert objectives == [fitness["locomotion"], fitness["behavior_difference"], fitness["reconstruction"]]
+    # Side by side: the same bits.
+    both = mfprc.evaluate(steps=300, threads=2)
+    both.pop("objectives")
+    assert both == summary["evaluation"]
+
+
+def test_a_subject_and_its_closed_loops_are_the_studys(tmp_path: Path) -> None:
+    out = tmp_path / "faces"
+    run_mfprc(
+        "study", "faces", "--train-steps", 300, "--steps", 300, "--final-window", 100, "--out", out,
+    )
+    study = mfprc.load_study(out)
+    assert study.kind == "faces" and len(study.rows) == 20
+    stored = mfprc.Subject.load(study.subject_path)
+    trained = mfprc.Subject.train(steps=300)
+    assert stored.sha256 == trained.sha256 == study.subject_sha256
+    assert stored.to_bytes() == trained.to_bytes()
+    assert stored.weights.shape == (2, 48)
+    for job in (0, 7, 19):
+        expected = study.results()[job]
+        face = expected["initial"]["face"]
+        loop = trained.closed_loop(face, steps=300, final_window=100)
+        assert loop.result == expected
+        assert loop.label == study.rows["attractor"][job]
+        assert loop.y.shape == (300, 2) and loop.com.shape == (300, 3)
+        # The last outputs are the study's tail.
+        np.testing.assert_array_equal(loop.y[-len(expected["tail"]):], np.array(expected["tail"]))
+    a = trained.closed_loop("a", steps=200)
+    assert a.cls in ("A", "B", "other", "diverged")
+    assert mfprc.Subject.from_bytes(trained.to_bytes()).sha256 == trained.sha256
+
+
+def cli_error(*args: str | Path) -> str:
+    done = run_mfprc(*args, check=False)
+    assert done.returncode == 1, done.stderr
+    # The message may span lines (a TOML error shows the line it is about).
+    assert "error: " in done.stderr, done.stderr
+    return done.stderr[done.stderr.index("error: ") + len("error: ") :].rstrip("\n")
+
+
+def test_errors_carry_the_clis_messages(tmp_path: Path, repo: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text((repo / "robots" / "default.toml").read_text().replace("[passive]", "[passive]\nspring = 1.0", 1))
+    expected = cli_error("simulate", "--robot", bad, "--steps", "10", "--out", tmp_path / "x.csv")
+    with pytest.raises(mfprc.MfprcError) as e:
+        mfprc.Robot.from_file(bad)
+    assert str(e.value) == expected
+    assert "spring" in str(e.value)
+
+    config = tmp_path / "config.toml"
+    config.write_text("open_loop_steps = 0\n")
+    expected = cli_error("reproduce", "--config", config, "--out", tmp_path / "r")
+    with pytest.raises(mfprc.MfprcError) as e:
+        mfprc.evaluate(config=config)
+    assert str(e.value) == expected and "open_loop_steps" in expected
+
+    with pytest.raises(mfprc.MfprcError, match="phenotype"):
+        mfprc.evaluate(phenotype=[0.1] * 15)
+    with pytest.raises(mfprc.MfprcError, match="unknown field `stepz`"):
+        mfprc.Subject.train(steps=50).closed_loop("a", steps=10, stepz=3)
+    with pytest.raises(mfprc.MfprcError, match="u: expected a"):
+        mfprc.Robot.default().simulate(np.zeros((10, 3)))
+    with pytest.raises(mfprc.MfprcError, match="not finite"):
+        mfprc.Robot.default().simulate(np.full((10, 2), np.nan))
+    with pytest.raises(mfprc.MfprcError, match="No such file"):
+        mfprc.Subject.load(tmp_path / "missing.subject")
+
+
+INTERRUPTED = """
+import signal, threading, os, time, mfprc
+robot = mfprc.Robot.default()
+u = mfprc.target_signal("a", 2_000_000)
+threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+started = time.monotonic()
+try:
+    {call}
+except KeyboardInterrupt:
+    print("interrupted after", time.monotonic() - started)
+"""
+
+
+@pytest.mark.parametrize("call", ["robot.simulate(u)", "mfprc.evaluate(steps=100000)"])
+def test_ctrl_c_interrupts_a_long_call(call: str) -> None:
+    done = subprocess.run(
+        [sys.executable, "-c", INTERRUPTED.format(call=call)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    words = done.stdout.split()
+    assert words[:2] == ["interrupted", "after"], done.stdout + done.stderr
+    # The whole call would take tens of seconds; it stops within a few polls of the signal.
+    assert float(words[2]) < 5.0
