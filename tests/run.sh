@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The README's test command: installs what the tests need beyond the Rust toolchain (Chromium
-# for the browser tests, tests/replay.rs) and runs the whole workspace's tests in release.
+# for the browser tests, tests/replay.rs), runs the whole workspace's tests in release, then
+# installs the Python package as the README says (`pip install ./python`, into
+# target/python-venv) and runs its tests (python/tests) against the binaries just built.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ -z "${MFPRC_CHROMIUM:-}" ] && ! command -v chromium >/dev/null 2>&1 \
@@ -12,3 +14,19 @@ if [ -z "${MFPRC_CHROMIUM:-}" ] && ! command -v chromium >/dev/null 2>&1 \
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null
 fi
 cargo test --release --workspace "$@"
+
+echo "== python: pip install ./python and pytest python/tests"
+VENV=target/python-venv
+if [ ! -x "$VENV/bin/python" ]; then
+  if ! python3 -m venv "$VENV"; then
+    # Debian's python3 keeps venv in a package of its own.
+    SUDO=""
+    if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq python3-venv >/dev/null
+    rm -rf "$VENV"
+    python3 -m venv "$VENV"
+  fi
+fi
+"$VENV/bin/pip" install -q --disable-pip-version-check "./python[test]"
+MFPRC_BIN_DIR="$PWD/target/release" "$VENV/bin/pytest" -q -p no:cacheprovider python/tests

@@ -10,11 +10,13 @@ exceptions. Every result has the bits the ``mfprc`` command computes for the sam
 - :class:`Subject`: a trained system and its closed loops (``mfprc study``).
 - :func:`load_run`, :func:`load_study`: an evolution's or a study's folder as DataFrames.
 - :class:`Client`: a coordinator: submit, watch, list, cancel, export.
+- :func:`cli`: any ``mfprc`` command (the package also installs the ``mfprc`` command).
 
 Errors are :class:`MfprcError` with the CLI's message; Ctrl-C interrupts any long call.
 """
 
 from ._native import Disconnected, MfprcError, RunCancelled, RunFailed, evaluator_id, version
+from .cli import CliResult, cli
 from .client import Client, Event
 from .engine import (
     ClosedLoop,
@@ -30,6 +32,7 @@ from .results import RunResults, StudyResults, load_run, load_study
 __version__ = version()
 
 __all__ = [
+    "CliResult",
     "Client",
     "ClosedLoop",
     "Disconnected",
@@ -43,6 +46,7 @@ __all__ = [
     "SimulationDiverged",
     "StudyResults",
     "Subject",
+    "cli",
     "evaluate",
     "evaluator_id",
     "load_run",

@@ -149,6 +149,12 @@ class StudyResults:
         path = self.folder / "subject.subject"
         return path if path.is_file() else None
 
+    @property
+    def traces(self) -> pd.DataFrame | None:
+        """``traces.csv``: each job's decimated trace (a study run with ``--trace-every``, and
+        ``persistence`` and ``switch`` by default), or None when the study kept none."""
+        return self.tables.get("traces")
+
     def results(self) -> list[dict[str, Any]]:
         """Each job's whole closed-loop result (``study.json``'s rows), in job order."""
         return [row["result"] for row in self.summary.get("rows", [])]

@@ -134,8 +134,11 @@ def test_errors_carry_the_clis_messages(tmp_path: Path, repo: Path) -> None:
         mfprc.Subject.load(tmp_path / "missing.subject")
 
 
+# Python turns SIGINT into KeyboardInterrupt only if SIGINT was not ignored when it started (a
+# background job's is): the handler a terminal or notebook session has is set explicitly.
 INTERRUPTED = """
 import signal, threading, os, time, mfprc
+signal.signal(signal.SIGINT, signal.default_int_handler)
 robot = mfprc.Robot.default()
 u = mfprc.target_signal("a", 2_000_000)
 threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()

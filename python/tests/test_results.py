@@ -49,7 +49,7 @@ def test_load_study_reads_a_basin_study(tmp_path: Path) -> None:
     out = tmp_path / "basin"
     run_mfprc(
         "study", "basin", "--grid", 3, "--zoom", 0, "--train-steps", 300, "--steps", 300,
-        "--final-window", 100, "--drive-steps", 200, "--out", out,
+        "--final-window", 100, "--drive-steps", 200, "--trace-every", 50, "--out", out,
     )
     study = mfprc.load_study(out)
     assert study.kind == "basin"
@@ -64,6 +64,9 @@ def test_load_study_reads_a_basin_study(tmp_path: Path) -> None:
     assert grid.shape == (3, 3)
     assert study.summary["timing"]["slots"] >= 1
     assert len(study.subject_sha256) == 64
+    # The traces: 300 steps every 50 for each of the 9 jobs.
+    assert study.traces is not None and set(study.traces["job"]) == set(range(9))
+    assert len(study.traces) == sum(len(r["trace"]) for r in study.results()) > 0
 
 
 def test_loaders_refuse_other_folders(tmp_path: Path, evolved: Path) -> None:

@@ -43,12 +43,18 @@ pub fn exit(code: u8, message: impl Into<String>) -> anyhow::Error {
 
 /// Prints `result`'s error as `error: ...` (its causes joined by `: `) and picks the code.
 pub fn finish(result: anyhow::Result<()>) -> ExitCode {
+    ExitCode::from(report(result))
+}
+
+/// [`finish`] as a number (0 on success), for a caller that is not `main`: the Python
+/// package's `mfprc` command.
+pub fn report(result: anyhow::Result<()>) -> u8 {
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => 0,
         Err(e) => {
             let code = e.downcast_ref::<Exit>().map_or(EXIT_ERROR, |x| x.code);
             eprintln!("error: {e:#}");
-            ExitCode::from(code)
+            code
         }
     }
 }

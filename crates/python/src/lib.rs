@@ -1,11 +1,12 @@
 //! The `mfprc._native` extension module: the Rust engine behind the Python package in
 //! `python/` (`python/mfprc` wraps it with docstrings and type hints). Thin, like the CLI: the
 //! robot (`robot`), the evaluation (`evaluate`), trained subjects and their closed loops
-//! (`subject`) and the cluster client (`client`) call the same library functions as `mfprc`,
+//! (`subject`), the cluster client (`client`) and the command line (`cli`) call the same library functions as `mfprc`,
 //! so results have the CLI's bits and errors its messages (`errors`). Every long call
 //! releases the GIL and stops on Ctrl-C (`interrupt`); values cross as numpy arrays or as
 //! JSON-shaped objects (`json`); arguments are read as the CLI reads them (`inputs`).
 
+mod cli;
 mod client;
 mod errors;
 mod evaluate;
@@ -37,6 +38,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<subject::PySubject>()?;
     m.add_class::<client::PyClient>()?;
     m.add_class::<client::RunWatch>()?;
+    m.add_function(wrap_pyfunction!(cli::cli_main, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(evaluator_id, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
