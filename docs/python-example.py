@@ -2,8 +2,10 @@
 code (`python docs/python-example.py` from the repository, in the environment of the README's
 `pip install`; add `matplotlib`). A notebook runs the same cells.
 
-MFPRC_EXAMPLE_QUICK=1 runs it at toy lengths (what python/tests runs), and
-MFPRC_EXAMPLE_OUT=DIR writes the figures and the study there instead of docs/figures.
+It works from the repository's root, so the subject is named as a user gives it. The basin
+study goes to results/python-basin-study (not committed). MFPRC_EXAMPLE_QUICK=1 runs it at
+toy lengths (what python/tests runs), and MFPRC_EXAMPLE_OUT=DIR writes the figures and the
+study there instead.
 """
 
 import os
@@ -18,11 +20,14 @@ import numpy as np  # noqa: E402
 
 import mfprc  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
 QUICK = os.environ.get("MFPRC_EXAMPLE_QUICK") == "1"
-OUT = Path(os.environ.get("MFPRC_EXAMPLE_OUT", ROOT / "docs" / "figures"))
+ASKED = os.environ.get("MFPRC_EXAMPLE_OUT")
+ASKED = Path(ASKED).resolve() if ASKED else None
+os.chdir(Path(__file__).resolve().parents[1])
+OUT = ASKED or Path("docs/figures")
+STUDY = (ASKED or Path("results")) / "python-basin-study"
 OUT.mkdir(parents=True, exist_ok=True)
-PAIR = ROOT / "phenotypes" / "evolved-p64g20-s1-c1082.json"
+PAIR = "phenotypes/evolved-p64g20-s1-c1082.json"
 
 # Lengths: the paper's T = 20 000 training steps and 80 000 closed-loop steps.
 TRAIN = 500 if QUICK else 20_000
@@ -79,7 +84,7 @@ ax.set_title(f"COM path over {LOOP} closed-loop steps", fontsize=9)
 fig.savefig(OUT / "python-com-paths.png", dpi=110)
 
 # 3. A basin study run by the CLI (the package carries it), then loaded as DataFrames.
-study_dir = OUT / "python-basin-study"
+study_dir = STUDY
 grid = 3 if QUICK else 8
 started = time.perf_counter()
 mfprc.cli(
