@@ -334,7 +334,8 @@ class Subject:
     @property
     def weights(self) -> npt.NDArray[np.float64]:
         """The readout ``W``, ``(2, 48)``."""
-        return self.info["weights"]
+        weights: npt.NDArray[np.float64] = self.info["weights"]
+        return weights
 
     def closed_loop(
         self,

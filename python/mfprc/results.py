@@ -23,12 +23,13 @@ __all__ = ["RunResults", "StudyResults", "load_run", "load_study"]
 
 # pandas 3 parses floats exactly by default (and deprecates the option); before it, only the
 # "round_trip" parser keeps every double's bits.
-_EXACT = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
+_EXACT: dict[str, Any] = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
 
 
 def _csv(path: Path) -> pd.DataFrame:
     # Only an empty field is missing (NaN): a label such as "None" or "NA" stays text.
-    return pd.read_csv(path, keep_default_na=False, na_values=[""], **_EXACT)
+    frame: pd.DataFrame = pd.read_csv(path, keep_default_na=False, na_values=[""], **_EXACT)
+    return frame
 
 
 def _folder(path: str | os.PathLike[str], needs: str, what: str) -> Path:
