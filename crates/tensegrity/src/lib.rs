@@ -14,6 +14,7 @@ mod equilibrium;
 mod robot;
 mod sensors;
 mod spec;
+pub mod structure;
 pub mod topology;
 
 pub use body_state::{BarState, BodyState, TANGENT_DIM, Tangent};

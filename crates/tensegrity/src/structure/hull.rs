@@ -1,0 +1,109 @@
+//! A structure's faces: the triangles of its nodes' convex hull, the faces it can rest on.
+//! A hull facet with more than three nodes on its plane (a prism's square end) is split into a
+//! fan from its smallest node, in the facet's cyclic order, so every face is a node triple as
+//! the six-bar's are. Faces are sorted node triples in lexicographic order; face label `k` is
+//! the `k`-th (1-based), which is the six-bar's labelling (`crate::topology::FACES`, tested).
+
+/// The hull's triangles, sorted (module docs); empty if the points are all on one plane.
+pub fn hull_faces(points: &[[f64; 3]]) -> Vec<[usize; 3]> {
+    let n = points.len();
+    let scale = points
+        .iter()
+        .flat_map(|p| p.iter().map(|v| v.abs()))
+        .fold(0.0f64, f64::max)
+        .max(1e-12);
+    let eps = 1e-9 * scale;
+    let mut facets: Vec<Vec<usize>> = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            for k in j + 1..n {
+                let normal = cross(sub(points[j], points[i]), sub(points[k], points[i]));
+                let length = norm(normal);
+                if length < eps * scale {
+                    continue;
+                }
+                let unit = normal.map(|v| v / length);
+                let side = |m: usize| dot(unit, sub(points[m], points[i]));
+                let (mut above, mut below) = (false, false);
+                for m in 0..n {
+                    let s = side(m);
+                    above |= s > eps;
+                    below |= s < -eps;
+                }
+                if above && below {
+                    continue;
+                }
+                let on: Vec<usize> = (0..n).filter(|&m| side(m).abs() <= eps).collect();
+                if !facets.contains(&on) {
+                    facets.push(on);
+                }
+            }
+        }
+    }
+    let mut faces: Vec<[usize; 3]> = Vec::new();
+    for facet in &facets {
+        let ring = cyclic_order(points, facet);
+        let first = ring
+            .iter()
+            .position(|&v| v == *facet.iter().min().expect("a facet has nodes"))
+            .expect("the smallest node is on the ring");
+        let ring: Vec<usize> = ring[first..]
+            .iter()
+            .chain(&ring[..first])
+            .copied()
+            .collect();
+        for w in 1..ring.len() - 1 {
+            let mut t = [ring[0], ring[w], ring[w + 1]];
+            t.sort_unstable();
+            faces.push(t);
+        }
+    }
+    faces.sort_unstable();
+    faces.dedup();
+    faces
+}
+
+/// A planar facet's nodes in order around its centroid.
+fn cyclic_order(points: &[[f64; 3]], facet: &[usize]) -> Vec<usize> {
+    if facet.len() == 3 {
+        return facet.to_vec();
+    }
+    let mut centre = [0.0; 3];
+    for &v in facet {
+        for a in 0..3 {
+            centre[a] += points[v][a] / facet.len() as f64;
+        }
+    }
+    let u = sub(points[facet[0]], centre);
+    let normal = cross(u, sub(points[facet[1]], centre));
+    let w = cross(normal, u);
+    let mut by_angle: Vec<(f64, usize)> = facet
+        .iter()
+        .map(|&v| {
+            let d = sub(points[v], centre);
+            (dot(d, w).atan2(dot(d, u)), v)
+        })
+        .collect();
+    by_angle.sort_by(|a, b| a.0.total_cmp(&b.0));
+    by_angle.into_iter().map(|(_, v)| v).collect()
+}
+
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
