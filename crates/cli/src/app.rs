@@ -3,7 +3,8 @@
 use clap::{Parser, Subcommand};
 
 use crate::{
-    cli_error, cmd_client, cmd_evolve, cmd_optimize, cmd_reproduce, cmd_simulate, cmd_study,
+    cli_error, cmd_client, cmd_evolve, cmd_optimize, cmd_reproduce, cmd_simulate, cmd_structure,
+    cmd_study,
 };
 
 /// Multifunctional physical reservoir computing on a simulated six-bar tensegrity robot.
@@ -33,6 +34,9 @@ pub enum Command {
     /// switch, stiffness, bifurcation, region, touch, spectra, sweep, stability), embedded or
     /// on a coordinator.
     Study(Box<cmd_study::StudyArgs>),
+    /// Check a robot file's [structure] (any tensegrity), find its stable prestressed form and
+    /// draw it (bodies other than the six-bar are not simulated yet).
+    Structure(cmd_structure::StructureArgs),
     /// Submit a run spec to a coordinator.
     Submit(cmd_client::SubmitArgs),
     /// Follow a run on a coordinator: a progress bar per generation, best/mean and hypervolume.
@@ -64,6 +68,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Optimize(args) => cmd_optimize::run(args),
         Command::Evolve(args) => cmd_evolve::run(args),
         Command::Study(args) => cmd_study::run(*args),
+        Command::Structure(args) => cmd_structure::run(args),
         Command::Submit(args) => cmd_client::run_submit(args),
         Command::Watch(args) => cmd_client::run_watch(args),
         Command::Runs(args) => cmd_client::run_runs(args),

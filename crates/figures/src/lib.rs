@@ -24,6 +24,7 @@ mod shock;
 mod spectra;
 mod stability;
 mod stiffness;
+mod structure;
 mod style;
 mod sweep;
 mod switch;
@@ -50,6 +51,7 @@ pub use spectra::{
 };
 pub use stability::{StabilityAttractor, StabilityChart, stability_figures};
 pub use stiffness::{BifurcationSlice, StiffnessMap, bifurcation_figures, stiffness_figures};
+pub use structure::structure_figures;
 pub use style::{BasinLevel, ClassIds, with_ids};
 pub use sweep::{SweepMap, sweep_figures};
 pub use switch::switch_figures;

@@ -205,7 +205,7 @@ pub(crate) fn face_down(eq: &Equilibrium, face: Face) -> [[f64; 3]; NODE_COUNT] 
 }
 
 /// Rotation matrix taking direction `from` onto direction `to` (Rodrigues).
-fn rotation_between(from: [f64; 3], to: [f64; 3]) -> [[f64; 3]; 3] {
+pub(crate) fn rotation_between(from: [f64; 3], to: [f64; 3]) -> [[f64; 3]; 3] {
     let unit = |v: [f64; 3]| {
         let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         v.map(|c| c / n)

@@ -432,6 +432,48 @@ impl StructureSpec {
     }
 }
 
+/// A robot file that cannot be read: its robot sections or its `[structure]`.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotFileError {
+    /// The robot sections (`[bars]`, `[passive]`, ...).
+    #[error(transparent)]
+    Spec(#[from] crate::SpecError),
+    /// The `[structure]` table.
+    #[error(transparent)]
+    Structure(#[from] StructureError),
+}
+
+/// Reads a robot file that may have a `[structure]` (module docs): its robot spec (the
+/// defaults of its members) and its structure, both checked. A file without one reads
+/// exactly as `RobotSpec::from_toml_str` reads it.
+pub fn parse_robot_file(
+    text: &str,
+) -> Result<(crate::RobotSpec, Option<StructureSpec>), RobotFileError> {
+    let mut table: toml::Table = text.parse().map_err(crate::SpecError::Parse)?;
+    let Some(structure) = table.remove("structure") else {
+        return Ok((crate::RobotSpec::from_toml_str(text)?, None));
+    };
+    let spec: crate::RobotSpec = toml::Value::Table(table)
+        .try_into()
+        .map_err(crate::SpecError::Parse)?;
+    spec.validate()?;
+    let structure: StructureSpec =
+        structure
+            .try_into()
+            .map_err(|e: toml::de::Error| StructureError {
+                field: "structure".into(),
+                reason: e.message().trim_end().to_string(),
+            })?;
+    structure.validate(&MemberDefaults::of(&spec))?;
+    Ok((spec, Some(structure)))
+}
+
+/// Whether a robot file's text has a `[structure]` table.
+pub fn has_structure(text: &str) -> bool {
+    text.parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("structure"))
+}
+
 fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }

@@ -43,7 +43,7 @@ impl Default for FormFinding {
 }
 
 /// A structure's stable prestressed equilibrium.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Form {
     /// Node positions, centred on the origin, m.
     pub nodes: Vec<[f64; 3]>,

@@ -107,3 +107,34 @@ pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 pub(crate) fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
+
+/// `points` turned so that `face` (three of them on the hull) lies at the bottom, its outward
+/// normal pointing down (-z), and lifted so the face is at z = 0: how the structure rests on
+/// it.
+pub fn resting_on(points: &[[f64; 3]], face: [usize; 3]) -> Vec<[f64; 3]> {
+    let [a, b, c] = face.map(|v| points[v]);
+    let mut normal = cross(sub(b, a), sub(c, a));
+    let centroid = {
+        let mut m = [0.0; 3];
+        for p in points {
+            for k in 0..3 {
+                m[k] += p[k] / points.len() as f64;
+            }
+        }
+        m
+    };
+    // Outward: away from the centroid of all the points.
+    if dot(normal, sub(a, centroid)) < 0.0 {
+        normal = normal.map(|v| -v);
+    }
+    let rot = crate::equilibrium::rotation_between(normal, [0.0, 0.0, -1.0]);
+    let turned: Vec<[f64; 3]> = points
+        .iter()
+        .map(|p| [0, 1, 2].map(|r| rot[r][0] * p[0] + rot[r][1] * p[1] + rot[r][2] * p[2]))
+        .collect();
+    let floor = turned.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min);
+    turned
+        .into_iter()
+        .map(|p| [p[0], p[1], p[2] - floor])
+        .collect()
+}

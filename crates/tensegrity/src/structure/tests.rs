@@ -343,3 +343,51 @@ fn a_bar_with_a_missing_node_is_a_parse_error_naming_it() {
             .unwrap_err();
     assert!(e.to_string().contains("unknown field `lenght`"), "{e}");
 }
+
+#[test]
+fn the_shipped_structures_read_and_find_their_forms() {
+    for (text, bars, faces) in [
+        (include_str!("../../../../robots/prism3.toml"), 3, 8),
+        (include_str!("../../../../robots/prism4.toml"), 4, 12),
+    ] {
+        let (spec, structure) = parse_robot_file(text).unwrap();
+        let structure = structure.expect("a [structure]");
+        assert_eq!(structure.bars.len(), bars);
+        assert!(has_structure(text));
+        let form = find_form(
+            &structure,
+            &MemberDefaults::of(&spec),
+            &FormFinding::default(),
+        )
+        .unwrap();
+        assert_eq!(form.faces.len(), faces);
+    }
+    // A file without one reads as the robot spec it is.
+    let default = include_str!("../../../../robots/default.toml");
+    let (spec, structure) = parse_robot_file(default).unwrap();
+    assert!(structure.is_none() && !has_structure(default));
+    assert_eq!(spec, RobotSpec::default());
+}
+
+#[test]
+fn a_robot_files_structure_errors_name_the_field() {
+    let base = include_str!("../../../../robots/prism3.toml");
+    let bad = base.replace(
+        "{ nodes = [4, 1] },   # sides",
+        "{ nodes = [4, 5] },   # sides",
+    );
+    let e = parse_robot_file(&bad).unwrap_err().to_string();
+    assert!(
+        e.contains("`structure.cables[8].nodes`") && e.contains("structure.bars[2]"),
+        "{e}"
+    );
+    let bad = base.replace("\n[structure]\n", "\n[structure]\nnodez = []\n");
+    let e = parse_robot_file(&bad).unwrap_err().to_string();
+    assert!(
+        e.contains("`structure`") && e.contains("unknown field `nodez`"),
+        "{e}"
+    );
+    let bad = base.replace("stiffness = 375.0", "stiffness = -1.0");
+    let e = parse_robot_file(&bad).unwrap_err().to_string();
+    assert!(e.contains("passive.stiffness"), "{e}");
+}
