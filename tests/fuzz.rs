@@ -4,6 +4,7 @@
 //!
 //! Targets: run specs and study specs (`RunPlan::from_submission`, then the stored form and a
 //! study's job list), robot files (`RobotSpec::from_toml_str`, then building the body),
+//! robot files with a `[structure]` (`parse_robot_file`, then form-finding),
 //! subject bytes (`Subject::decode`), every request the coordinator's two gRPC services
 //! accept (handled by an in-process driver on an in-memory store), and every answer a worker
 //! takes from a coordinator (its job conversion, subject check and job execution). Inputs
@@ -362,6 +363,29 @@ fn robot_files() {
             if spec.validate().is_ok() {
                 let _ = Robot::placed(&spec, Face::from_label(1).expect("face 1"), 0.05);
             }
+        }
+    });
+}
+
+#[test]
+fn structure_files() {
+    use mfprc_tensegrity::structure::form_finding::{FormFinding, find_form};
+    use mfprc_tensegrity::structure::{MemberDefaults, parse_robot_file};
+    let seeds = vec![
+        include_str!("../robots/prism3.toml").to_string(),
+        include_str!("../robots/prism4.toml").to_string(),
+    ];
+    fuzz("structure files", text_input(seeds), |text| {
+        // What checks out is form-found (on a short budget: the descent's cost is not what is
+        // tested; the hull and the stability check on what it reaches are): an answer or a
+        // refusal, never a panic.
+        if let Ok((spec, Some(structure))) = parse_robot_file(&text) {
+            let settings = FormFinding {
+                max_iterations: 2_000,
+                starts: 1,
+                ..FormFinding::default()
+            };
+            let _ = find_form(&structure, &MemberDefaults::of(&spec), &settings);
         }
     });
 }

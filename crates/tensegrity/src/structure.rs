@@ -27,6 +27,9 @@ pub const MAX_CABLES: usize = 256;
 pub const MAX_ACTUATORS: usize = 8;
 /// Fewest cables at a node: a bar end held by fewer can move freely (a mechanism).
 pub const MIN_CABLES_PER_NODE: usize = 3;
+/// Longest bar or cable rest length, and farthest coordinate, m: a robot, not a bridge (and
+/// far from where the geometry's squares overflow).
+pub const MAX_LENGTH: f64 = 1000.0;
 
 /// A tensegrity's members (module docs). Each member's omitted values take the robot file's
 /// `[bars]`, `[passive]` and `[actuators]` values ([`MemberDefaults`]).
@@ -155,6 +158,15 @@ fn positive(field: String, v: f64) -> Result<(), StructureError> {
     } else {
         invalid(field, format!("must be a finite number > 0, got {v}"))
     }
+}
+
+/// A length: finite, > 0 and at most [`MAX_LENGTH`].
+fn length(field: String, v: f64) -> Result<(), StructureError> {
+    positive(field.clone(), v)?;
+    if v > MAX_LENGTH {
+        return invalid(field, format!("must be at most {MAX_LENGTH} m, got {v}"));
+    }
+    Ok(())
 }
 
 fn non_negative(field: String, v: f64) -> Result<(), StructureError> {
@@ -289,10 +301,13 @@ impl StructureSpec {
                 );
             }
             for (n, p) in coordinates.iter().enumerate() {
-                if !p.iter().all(|v| v.is_finite()) {
+                if !p.iter().all(|v| v.is_finite() && v.abs() <= MAX_LENGTH) {
                     return invalid(
                         format!("structure.nodes[{n}]"),
-                        format!("must be finite, got [{}, {}, {}]", p[0], p[1], p[2]),
+                        format!(
+                            "must be finite and within {MAX_LENGTH} m of the origin, got [{}, {}, {}]",
+                            p[0], p[1], p[2]
+                        ),
                     );
                 }
                 if let Some(m) = (0..n).find(|&m| distance(coordinates[m], *p) < 1e-9) {
@@ -305,8 +320,7 @@ impl StructureSpec {
         }
         for (b, bar) in self.bars.iter().enumerate() {
             let field = |name: &str| format!("structure.bars[{b}].{name}");
-            let length = or(bar.length, defaults.bar_length);
-            positive(field("length"), length)?;
+            length(field("length"), or(bar.length, defaults.bar_length))?;
             if let (Some(l), Some(coordinates)) = (bar.length, &self.nodes) {
                 let d = distance(coordinates[bar.nodes[0]], coordinates[bar.nodes[1]]);
                 if (l - d).abs() > 1e-6 * l.max(1.0) {
@@ -316,13 +330,16 @@ impl StructureSpec {
                     );
                 }
             }
-            let length = self.bar_lengths(defaults)[b];
+            let bar_length = self.bar_lengths(defaults)[b];
+            length(field("length"), bar_length)?;
             let radius = or(bar.radius, defaults.bar_radius);
             positive(field("radius"), radius)?;
-            if 2.0 * radius >= length {
+            if 2.0 * radius >= bar_length {
                 return invalid(
                     field("radius"),
-                    format!("must be less than half of the bar's length {length} m, got {radius}"),
+                    format!(
+                        "must be less than half of the bar's length {bar_length} m, got {radius}"
+                    ),
                 );
             }
             positive(field("density"), or(bar.density, defaults.bar_density))?;
@@ -387,7 +404,7 @@ impl StructureSpec {
                 or(cable.stiffness, defaults.cable_stiffness),
             )?;
             non_negative(field("damping"), or(cable.damping, defaults.cable_damping))?;
-            positive(
+            length(
                 field("rest_length"),
                 or(cable.rest_length, defaults.cable_rest_length),
             )?;

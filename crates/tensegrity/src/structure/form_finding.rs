@@ -230,7 +230,8 @@ pub fn find_form(
             members.project(&mut x);
             iterations += 1;
         }
-        if residual >= settings.tolerance {
+        // Not `>=`: a residual that overflowed to NaN has not converged either.
+        if !(residual < settings.tolerance) {
             last_error.get_or_insert(FormError::NoEquilibrium {
                 residual,
                 iterations,

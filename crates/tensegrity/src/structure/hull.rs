@@ -7,6 +7,9 @@
 /// The hull's triangles, sorted (module docs); empty if the points are all on one plane.
 pub fn hull_faces(points: &[[f64; 3]]) -> Vec<[usize; 3]> {
     let n = points.len();
+    if !points.iter().flatten().all(|v| v.is_finite()) {
+        return Vec::new();
+    }
     let scale = points
         .iter()
         .flat_map(|p| p.iter().map(|v| v.abs()))
@@ -34,7 +37,8 @@ pub fn hull_faces(points: &[[f64; 3]]) -> Vec<[usize; 3]> {
                     continue;
                 }
                 let on: Vec<usize> = (0..n).filter(|&m| side(m).abs() <= eps).collect();
-                if !facets.contains(&on) {
+                // At least the triple itself, unless rounding at extreme scales lost it.
+                if on.len() >= 3 && !facets.contains(&on) {
                     facets.push(on);
                 }
             }

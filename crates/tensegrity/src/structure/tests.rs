@@ -391,3 +391,56 @@ fn a_robot_files_structure_errors_name_the_field() {
     let e = parse_robot_file(&bad).unwrap_err().to_string();
     assert!(e.contains("passive.stiffness"), "{e}");
 }
+
+/// The angle each bar turns about the prism's axis from its bottom end to its top end, deg.
+fn bar_rotations(nodes: &[[f64; 3]], n: usize) -> Vec<f64> {
+    use super::hull::{cross, dot, norm, sub};
+    let mean = |ends: usize| {
+        let mut m = [0.0; 3];
+        for b in 0..n {
+            for k in 0..3 {
+                m[k] += nodes[2 * b + ends][k] / n as f64;
+            }
+        }
+        m
+    };
+    let (bottom, top) = (mean(0), mean(1));
+    let axis = sub(top, bottom).map(|v| v / norm(sub(top, bottom)));
+    let flat = |p: [f64; 3], c: [f64; 3]| {
+        let v = sub(p, c);
+        let along = dot(v, axis);
+        [0, 1, 2].map(|k| v[k] - along * axis[k])
+    };
+    let u = flat(nodes[0], bottom).map(|v| v / norm(flat(nodes[0], bottom)));
+    let w = cross(axis, u);
+    let angle = |v: [f64; 3]| dot(v, w).atan2(dot(v, u)).to_degrees();
+    (0..n)
+        .map(|b| {
+            (angle(flat(nodes[2 * b + 1], top)) - angle(flat(nodes[2 * b], bottom)))
+                .rem_euclid(360.0)
+        })
+        .collect()
+}
+
+#[test]
+fn the_prisms_twist_by_the_analytic_angle() {
+    // A regular n-bar prism is in stable equilibrium when each bar turns by 90 + 180 / n
+    // degrees about the axis (Tibert and Pellegrino, "Review of form-finding methods for
+    // tensegrity structures", Int. J. Space Structures 18(4), 2003).
+    for (text, n) in [
+        (include_str!("../../../../robots/prism3.toml"), 3),
+        (include_str!("../../../../robots/prism4.toml"), 4),
+    ] {
+        let (spec, structure) = parse_robot_file(text).unwrap();
+        let form = find_form(
+            &structure.unwrap(),
+            &MemberDefaults::of(&spec),
+            &FormFinding::default(),
+        )
+        .unwrap();
+        for r in bar_rotations(&form.nodes, n) {
+            let expected = 90.0 + 180.0 / n as f64;
+            assert!((r - expected).abs() < 1e-6, "{n} bars: {r} vs {expected}");
+        }
+    }
+}
