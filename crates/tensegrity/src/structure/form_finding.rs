@@ -230,8 +230,8 @@ pub fn find_form(
             members.project(&mut x);
             iterations += 1;
         }
-        // Not `>=`: a residual that overflowed to NaN has not converged either.
-        if !(residual < settings.tolerance) {
+        // A residual that overflowed to NaN has not converged either.
+        if residual.is_nan() || residual >= settings.tolerance {
             last_error.get_or_insert(FormError::NoEquilibrium {
                 residual,
                 iterations,
