@@ -7,6 +7,7 @@
 //! artificial damping for the barely damped "breathing" mode (each cable's length is stationary
 //! at Jessen's form, so tendon dampers do not act on it to first order).
 
+use crate::relaxation::{Members, cross, dot, norm, sub};
 use crate::spec::RobotSpec;
 use crate::topology::{BAR_COUNT, CABLE_COUNT, CABLES, Face, NODE_COUNT, symmetric_nodes};
 
@@ -46,23 +47,6 @@ pub struct EquilibriumError {
 const MAX_ITERATIONS: u32 = 500_000;
 const TOLERANCE: f64 = 1e-11;
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 /// Finds the passive equilibrium of `spec`'s structure.
 pub fn passive_equilibrium(spec: &RobotSpec) -> Result<Equilibrium, EquilibriumError> {
     let l = spec.bars.length;
@@ -77,27 +61,17 @@ pub fn passive_equilibrium(spec: &RobotSpec) -> Result<Equilibrium, EquilibriumE
         p[1] += 0.02 * l * (2.1 * s + 0.4).sin();
         p[2] += 0.02 * l * (0.7 * s + 1.1).cos();
     }
-    project_bars(&mut x, l);
+    let members = Members {
+        bars: (0..BAR_COUNT).map(|b| ([2 * b, 2 * b + 1], l)).collect(),
+        cables: CABLES.iter().map(|&nodes| (nodes, k, rest)).collect(),
+    };
     // Each node feels 4 cables: the energy Hessian is at most about 8 k, so this step is stable.
     let step = 1.0 / (8.0 * k);
     let mut forces = [[0.0; 3]; NODE_COUNT];
-    let mut residual = f64::INFINITY;
-    let mut iterations = 0;
-    while iterations < MAX_ITERATIONS {
-        cable_forces(&x, k, rest, &mut forces);
-        residual = bar_residual(&x, &forces);
-        if residual < TOLERANCE {
-            break;
-        }
-        for (p, f) in x.iter_mut().zip(&forces) {
-            for a in 0..3 {
-                p[a] += step * f[a];
-            }
-        }
-        project_bars(&mut x, l);
-        iterations += 1;
-    }
-    if residual >= TOLERANCE {
+    let (residual, iterations) =
+        members.descend(&mut x, &mut forces, step, MAX_ITERATIONS, TOLERANCE);
+    // A residual that overflowed to NaN has not converged either.
+    if residual.is_nan() || residual >= TOLERANCE {
         return Err(EquilibriumError {
             residual,
             iterations,
@@ -127,56 +101,6 @@ pub fn passive_equilibrium(spec: &RobotSpec) -> Result<Equilibrium, EquilibriumE
         residual,
         iterations,
     })
-}
-
-fn cable_forces(
-    x: &[[f64; 3]; NODE_COUNT],
-    k: f64,
-    rest: f64,
-    forces: &mut [[f64; 3]; NODE_COUNT],
-) {
-    *forces = [[0.0; 3]; NODE_COUNT];
-    for [i, j] in CABLES {
-        let d = sub(x[j], x[i]);
-        let len = norm(d);
-        let tension = k * (len - rest);
-        for a in 0..3 {
-            let f = tension * d[a] / len;
-            forces[i][a] += f;
-            forces[j][a] -= f;
-        }
-    }
-}
-
-/// Largest net force or torque (about the bar centre) over the bars.
-fn bar_residual(x: &[[f64; 3]; NODE_COUNT], forces: &[[f64; 3]; NODE_COUNT]) -> f64 {
-    let mut worst: f64 = 0.0;
-    for b in 0..BAR_COUNT {
-        let (p, q) = (2 * b, 2 * b + 1);
-        let net = [
-            forces[p][0] + forces[q][0],
-            forces[p][1] + forces[q][1],
-            forces[p][2] + forces[q][2],
-        ];
-        let half = sub(x[p], x[q]).map(|v| 0.5 * v);
-        let torque = cross(half, sub(forces[p], forces[q]));
-        worst = worst.max(norm(net)).max(norm(torque));
-    }
-    worst
-}
-
-/// Restores each bar's node-to-node length about its midpoint.
-fn project_bars(x: &mut [[f64; 3]; NODE_COUNT], l: f64) {
-    for b in 0..BAR_COUNT {
-        let (p, q) = (2 * b, 2 * b + 1);
-        let mid = [0, 1, 2].map(|a| 0.5 * (x[p][a] + x[q][a]));
-        let d = sub(x[p], x[q]);
-        let s = 0.5 * l / norm(d);
-        for a in 0..3 {
-            x[p][a] = mid[a] + s * d[a];
-            x[q][a] = mid[a] - s * d[a];
-        }
-    }
 }
 
 /// Distance between the (infinite) axes of bars `a` and `b`.

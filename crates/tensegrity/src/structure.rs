@@ -234,19 +234,6 @@ impl StructureSpec {
             .collect()
     }
 
-    /// Which bar each node ends (the first bar naming it).
-    fn bar_of_nodes(&self) -> Vec<Option<usize>> {
-        let mut owner = vec![None; self.node_count()];
-        for (b, bar) in self.bars.iter().enumerate() {
-            for &n in &bar.nodes {
-                if n < owner.len() && owner[n].is_none() {
-                    owner[n] = Some(b);
-                }
-            }
-        }
-        owner
-    }
-
     /// Checks every member (module docs); the first problem found, with its field.
     pub fn validate(&self, defaults: &MemberDefaults) -> Result<(), StructureError> {
         let bars = self.bars.len();
@@ -318,9 +305,10 @@ impl StructureSpec {
                 }
             }
         }
-        for (b, bar) in self.bars.iter().enumerate() {
+        let lengths = self.bar_lengths(defaults);
+        for (b, (bar, &bar_length)) in self.bars.iter().zip(&lengths).enumerate() {
             let field = |name: &str| format!("structure.bars[{b}].{name}");
-            length(field("length"), or(bar.length, defaults.bar_length))?;
+            length(field("length"), bar_length)?;
             if let (Some(l), Some(coordinates)) = (bar.length, &self.nodes) {
                 let d = distance(coordinates[bar.nodes[0]], coordinates[bar.nodes[1]]);
                 if (l - d).abs() > 1e-6 * l.max(1.0) {
@@ -330,8 +318,6 @@ impl StructureSpec {
                     );
                 }
             }
-            let bar_length = self.bar_lengths(defaults)[b];
-            length(field("length"), bar_length)?;
             let radius = or(bar.radius, defaults.bar_radius);
             positive(field("radius"), radius)?;
             if 2.0 * radius >= bar_length {
@@ -356,7 +342,6 @@ impl StructureSpec {
                 ),
             );
         }
-        let owner = self.bar_of_nodes();
         let mut per_node = vec![0usize; nodes];
         let mut tendons: Vec<([usize; 2], String)> = Vec::new();
         let mut check_tendon = |field: String,
@@ -492,7 +477,7 @@ pub fn has_structure(text: &str) -> bool {
 }
 
 fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    crate::relaxation::norm(crate::relaxation::sub(a, b))
 }
 
 #[cfg(test)]

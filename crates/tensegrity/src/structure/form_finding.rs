@@ -1,8 +1,8 @@
 //! Form-finding: a structure's prestressed equilibrium when its robot file gives no node
 //! coordinates (no gravity, no contact, actuators slack), and the check that it is stable.
 //!
-//! The method is the six-bar's (`crate::equilibrium`) made general: projected gradient
-//! descent on the cables' elastic energy `sum k (l - l0)^2 / 2`, the bars rigid node-to-node
+//! The method is the six-bar's (`crate::equilibrium`) made general, the same relaxation
+//! (`crate::relaxation`): projected gradient descent on the cables' elastic energy `sum k (l - l0)^2 / 2`, the bars rigid node-to-node
 //! constraints restored about their midpoints after each step. It is dynamic relaxation with
 //! the inertia taken out: bar lengths are given, which the force-density method cannot take
 //! (it fixes force-to-length ratios and finds lengths), and a descent ends at a minimum of
@@ -18,8 +18,9 @@
 //! tensions and the bars' compressions: its eigenvalues (Jacobi's method) must be positive
 //! but for the rigid motions.
 
-use super::hull::{cross, dot, hull_faces, norm, sub};
+use super::hull::hull_faces;
 use super::{MemberDefaults, StructureSpec};
+use crate::relaxation::{Members, dot, norm, sub};
 
 /// Form-finding's settings; `Default` is what robot files get.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -113,70 +114,27 @@ fn splitmix(state: &mut u64) -> f64 {
     ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
 }
 
-struct Members {
-    bars: Vec<([usize; 2], f64)>,
-    cables: Vec<([usize; 2], f64, f64)>,
-}
-
-impl Members {
-    fn of(spec: &StructureSpec, defaults: &MemberDefaults) -> Members {
-        let lengths = spec.bar_lengths(defaults);
-        Members {
-            bars: spec
-                .bars
-                .iter()
-                .zip(lengths)
-                .map(|(b, l)| (b.nodes, l))
-                .collect(),
-            cables: spec
-                .cables
-                .iter()
-                .map(|c| {
-                    (
-                        c.nodes,
-                        c.stiffness.unwrap_or(defaults.cable_stiffness).max(1e-9),
-                        c.rest_length.unwrap_or(defaults.cable_rest_length),
-                    )
-                })
-                .collect(),
-        }
-    }
-
-    fn forces(&self, x: &[[f64; 3]], forces: &mut [[f64; 3]]) {
-        forces.iter_mut().for_each(|f| *f = [0.0; 3]);
-        for &([i, j], k, rest) in &self.cables {
-            let d = sub(x[j], x[i]);
-            let length = norm(d);
-            let tension = k * (length - rest);
-            for a in 0..3 {
-                let f = tension * d[a] / length;
-                forces[i][a] += f;
-                forces[j][a] -= f;
-            }
-        }
-    }
-
-    fn residual(&self, x: &[[f64; 3]], forces: &[[f64; 3]]) -> f64 {
-        let mut worst: f64 = 0.0;
-        for &([p, q], _) in &self.bars {
-            let net = [0, 1, 2].map(|a| forces[p][a] + forces[q][a]);
-            let half = sub(x[p], x[q]).map(|v| 0.5 * v);
-            let torque = cross(half, sub(forces[p], forces[q]));
-            worst = worst.max(norm(net)).max(norm(torque));
-        }
-        worst
-    }
-
-    fn project(&self, x: &mut [[f64; 3]]) {
-        for &([p, q], l) in &self.bars {
-            let mid = [0, 1, 2].map(|a| 0.5 * (x[p][a] + x[q][a]));
-            let d = sub(x[p], x[q]);
-            let s = 0.5 * l / norm(d).max(1e-12);
-            for a in 0..3 {
-                x[p][a] = mid[a] + s * d[a];
-                x[q][a] = mid[a] - s * d[a];
-            }
-        }
+/// The structure's bars and cables with their values (defaults filled in).
+fn members_of(spec: &StructureSpec, defaults: &MemberDefaults) -> Members {
+    let lengths = spec.bar_lengths(defaults);
+    Members {
+        bars: spec
+            .bars
+            .iter()
+            .zip(lengths)
+            .map(|(b, l)| (b.nodes, l))
+            .collect(),
+        cables: spec
+            .cables
+            .iter()
+            .map(|c| {
+                (
+                    c.nodes,
+                    c.stiffness.unwrap_or(defaults.cable_stiffness).max(1e-9),
+                    c.rest_length.unwrap_or(defaults.cable_rest_length),
+                )
+            })
+            .collect(),
     }
 }
 
@@ -187,7 +145,7 @@ pub fn find_form(
     defaults: &MemberDefaults,
     settings: &FormFinding,
 ) -> Result<Form, FormError> {
-    let members = Members::of(spec, defaults);
+    let members = members_of(spec, defaults);
     let n = spec.node_count();
     let longest = members.bars.iter().map(|b| b.1).fold(0.0, f64::max);
     let mut stiffest = vec![0.0; n];
@@ -212,24 +170,14 @@ pub fn find_form(
                     .collect::<Vec<_>>()
             }
         };
-        members.project(&mut x);
         let mut forces = vec![[0.0; 3]; n];
-        let mut residual = f64::INFINITY;
-        let mut iterations = 0;
-        while iterations < settings.max_iterations {
-            members.forces(&x, &mut forces);
-            residual = members.residual(&x, &forces);
-            if residual < settings.tolerance {
-                break;
-            }
-            for (p, f) in x.iter_mut().zip(&forces) {
-                for a in 0..3 {
-                    p[a] += step * f[a];
-                }
-            }
-            members.project(&mut x);
-            iterations += 1;
-        }
+        let (residual, iterations) = members.descend(
+            &mut x,
+            &mut forces,
+            step,
+            settings.max_iterations,
+            settings.tolerance,
+        );
         // A residual that overflowed to NaN has not converged either.
         if residual.is_nan() || residual >= settings.tolerance {
             last_error.get_or_insert(FormError::NoEquilibrium {

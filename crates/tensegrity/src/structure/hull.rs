@@ -4,6 +4,8 @@
 //! the six-bar's are. Faces are sorted node triples in lexicographic order; face label `k` is
 //! the `k`-th (1-based), which is the six-bar's labelling (`crate::topology::FACES`, tested).
 
+use crate::relaxation::{cross, dot, norm, sub};
+
 /// The hull's triangles, sorted (module docs); empty if the points are all on one plane.
 pub fn hull_faces(points: &[[f64; 3]]) -> Vec<[usize; 3]> {
     let n = points.len();
@@ -90,26 +92,6 @@ fn cyclic_order(points: &[[f64; 3]], facet: &[usize]) -> Vec<usize> {
         .collect();
     by_angle.sort_by(|a, b| a.0.total_cmp(&b.0));
     by_angle.into_iter().map(|(_, v)| v).collect()
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
 }
 
 /// `points` turned so that `face` (three of them on the hull) lies at the bottom, its outward

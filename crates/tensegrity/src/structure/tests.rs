@@ -394,7 +394,7 @@ fn a_robot_files_structure_errors_name_the_field() {
 
 /// The angle each bar turns about the prism's axis from its bottom end to its top end, deg.
 fn bar_rotations(nodes: &[[f64; 3]], n: usize) -> Vec<f64> {
-    use super::hull::{cross, dot, norm, sub};
+    use crate::relaxation::{cross, dot, norm, sub};
     let mean = |ends: usize| {
         let mut m = [0.0; 3];
         for b in 0..n {
