@@ -155,6 +155,50 @@ pub fn new_request_id() -> String {
     format!("mfprc-{:016x}{:016x}", halves[0], halves[1])
 }
 
+/// Submits `request`; a lost reply is retried with the same key, so the coordinator answers
+/// the run the first attempt created instead of starting a second one.
+pub async fn submit(
+    client: &mut mfprc_proto::CoordinatorClient,
+    request: pb::SubmitRunRequest,
+) -> anyhow::Result<pb::Run> {
+    let mut attempt = 0;
+    loop {
+        match client.submit_run(request.clone()).await {
+            Ok(r) => {
+                return r
+                    .into_inner()
+                    .run
+                    .context("the coordinator answered without a run");
+            }
+            Err(s) if s.code() == tonic::Code::Unavailable && attempt < 3 => {
+                attempt += 1;
+                tokio::time::sleep(std::time::Duration::from_millis(500 << attempt)).await;
+            }
+            Err(s) => return Err(status_error(s)),
+        }
+    }
+}
+
+/// What the coordinator's grpc.health.v1 service answers for `service` (empty: the server).
+/// It answers without the token, so the connection carries none.
+pub async fn health(
+    connect: &ConnectArgs,
+    service: String,
+) -> anyhow::Result<tonic_health::pb::health_check_response::ServingStatus> {
+    let tls = connect.tls();
+    let channel = mfprc_proto::client::endpoint(&connect.coordinator, tls.as_ref())?
+        .connect()
+        .await
+        .with_context(|| format!("connecting to {}", connect.coordinator))?;
+    let mut health = tonic_health::pb::health_client::HealthClient::new(channel);
+    Ok(health
+        .check(tonic_health::pb::HealthCheckRequest { service })
+        .await
+        .map_err(status_error)?
+        .into_inner()
+        .status())
+}
+
 pub fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
     let text = args.spec.text()?;
     let subject = match &args.subject {
@@ -168,21 +212,7 @@ pub fn run_submit(args: SubmitArgs) -> anyhow::Result<()> {
     };
     runtime()?.block_on(async {
         let mut client = args.connect.client().await?;
-        // A lost reply is retried with the same key: the coordinator answers the run the
-        // first attempt created instead of starting a second one.
-        let mut attempt = 0;
-        let run = loop {
-            match client.submit_run(request.clone()).await {
-                Ok(r) => break r.into_inner(),
-                Err(s) if s.code() == tonic::Code::Unavailable && attempt < 3 => {
-                    attempt += 1;
-                    tokio::time::sleep(std::time::Duration::from_millis(500 << attempt)).await;
-                }
-                Err(s) => return Err(status_error(s)),
-            }
-        }
-        .run
-        .context("the coordinator answered without a run")?;
+        let run = submit(&mut client, request).await?;
         if args.quiet {
             println!("{}", run.run_id);
         } else {
@@ -312,20 +342,7 @@ pub fn run_delete(args: RunArgs) -> anyhow::Result<()> {
 pub fn run_health(args: HealthArgs) -> anyhow::Result<()> {
     use tonic_health::pb::health_check_response::ServingStatus;
     runtime()?.block_on(async {
-        let tls = args.connect.tls();
-        let channel = mfprc_proto::client::endpoint(&args.connect.coordinator, tls.as_ref())?
-            .connect()
-            .await
-            .with_context(|| format!("connecting to {}", args.connect.coordinator))?;
-        let mut health = tonic_health::pb::health_client::HealthClient::new(channel);
-        let status = health
-            .check(tonic_health::pb::HealthCheckRequest {
-                service: args.service.clone(),
-            })
-            .await
-            .map_err(status_error)?
-            .into_inner()
-            .status();
+        let status = health(&args.connect, args.service.clone()).await?;
         println!("{}", status.as_str_name());
         if status != ServingStatus::Serving {
             bail!("not serving");

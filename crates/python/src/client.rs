@@ -9,7 +9,6 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-use anyhow::Context;
 use mfprc_cli::cli_error::status_error;
 use mfprc_cli::connect::{ConnectArgs, fetch_results, runtime};
 use mfprc_cli::watch_events::{RunEvents, WatchItem};
@@ -82,6 +81,30 @@ fn run_summary<'py>(py: Python<'py>, run: &pb::Run) -> PyResult<Bound<'py, PyDic
     summary(py, &RunSummary::try_from(run).or_py()?)
 }
 
+impl PyClient {
+    /// One plain RPC on a fresh handle of the connection: its answer, or the status as the
+    /// CLI words it.
+    fn call<T, F, Fut>(&self, py: Python<'_>, rpc: F) -> PyResult<T>
+    where
+        F: FnOnce(CoordinatorClient) -> Fut,
+        Fut: Future<Output = Result<tonic::Response<T>, tonic::Status>> + Send,
+        T: Send,
+    {
+        block_on(py, &self.runtime, rpc(self.client.clone()))?
+            .map(tonic::Response::into_inner)
+            .map_err(|s| py_error(status_error(s)))
+    }
+
+    /// A run's results with every evaluation.
+    fn fetch(&self, py: Python<'_>, run_id: u64) -> PyResult<mfprc_runs::RunResults> {
+        let mut client = self.client.clone();
+        block_on(py, &self.runtime, async move {
+            fetch_results(&mut client, run_id, true).await
+        })?
+        .or_py()
+    }
+}
+
 #[pymethods]
 impl PyClient {
     #[new]
@@ -152,86 +175,55 @@ impl PyClient {
         };
         let mut client = self.client.clone();
         let run = block_on(py, &self.runtime, async move {
-            // A lost reply is retried with the same key, as `mfprc submit` does.
-            let mut attempt = 0;
-            loop {
-                match client.submit_run(request.clone()).await {
-                    Ok(r) => break Ok(r.into_inner().run),
-                    Err(s) if s.code() == tonic::Code::Unavailable && attempt < 3 => {
-                        attempt += 1;
-                        tokio::time::sleep(Duration::from_millis(500 << attempt)).await;
-                    }
-                    Err(s) => break Err(status_error(s)),
-                }
-            }
+            mfprc_cli::cmd_client::submit(&mut client, request).await
         })?
-        .or_py()?
-        .context("the coordinator answered without a run")
         .or_py()?;
         Ok(run.run_id)
     }
 
     /// Every run the coordinator holds, as summaries.
     fn runs<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        let mut client = self.client.clone();
-        let runs = block_on(py, &self.runtime, async move {
-            client.list_runs(pb::ListRunsRequest {}).await
-        })?
-        .map_err(|s| py_error(status_error(s)))?
-        .into_inner()
-        .runs;
+        let runs = self
+            .call(py, |mut c| async move {
+                c.list_runs(pb::ListRunsRequest {}).await
+            })?
+            .runs;
         runs.iter().map(|r| run_summary(py, r)).collect()
     }
 
     /// One run's summary.
     fn show<'py>(&self, py: Python<'py>, run_id: u64) -> PyResult<Bound<'py, PyDict>> {
-        let mut client = self.client.clone();
-        let run = block_on(py, &self.runtime, async move {
-            client.get_run(pb::GetRunRequest { run_id }).await
-        })?
-        .map_err(|s| py_error(status_error(s)))?
-        .into_inner();
+        let run = self.call(py, |mut c| async move {
+            c.get_run(pb::GetRunRequest { run_id }).await
+        })?;
         run_summary(py, &run)
     }
 
     /// A run's results as `mfprc show --json` prints them (with every evaluation).
     fn results<'py>(&self, py: Python<'py>, run_id: u64) -> PyResult<Bound<'py, PyAny>> {
-        let mut client = self.client.clone();
-        let results = block_on(py, &self.runtime, async move {
-            fetch_results(&mut client, run_id, true).await
-        })?
-        .or_py()?;
+        let results = self.fetch(py, run_id)?;
         to_py(py, &mfprc_cli::run_files::ResultsJson::new(&results))
     }
 
     /// Cancels a run; answers its summary.
     fn cancel<'py>(&self, py: Python<'py>, run_id: u64) -> PyResult<Bound<'py, PyDict>> {
-        let mut client = self.client.clone();
-        let run = block_on(py, &self.runtime, async move {
-            client.cancel_run(pb::CancelRunRequest { run_id }).await
-        })?
-        .map_err(|s| py_error(status_error(s)))?
-        .into_inner();
+        let run = self.call(py, |mut c| async move {
+            c.cancel_run(pb::CancelRunRequest { run_id }).await
+        })?;
         run_summary(py, &run)
     }
 
     /// Deletes a run and its results.
     fn delete(&self, py: Python<'_>, run_id: u64) -> PyResult<()> {
-        let mut client = self.client.clone();
-        block_on(py, &self.runtime, async move {
-            client.delete_run(pb::DeleteRunRequest { run_id }).await
-        })?
-        .map_err(|s| py_error(status_error(s)))?;
+        self.call(py, |mut c| async move {
+            c.delete_run(pb::DeleteRunRequest { run_id }).await
+        })?;
         Ok(())
     }
 
     /// Writes a run's files into `out` as `mfprc export` does; answers whether it was a study.
     fn export(&self, py: Python<'_>, run_id: u64, out: PathBuf) -> PyResult<bool> {
-        let mut client = self.client.clone();
-        let results = block_on(py, &self.runtime, async move {
-            fetch_results(&mut client, run_id, true).await
-        })?
-        .or_py()?;
+        let results = self.fetch(py, run_id)?;
         let study = results.summary.is_study();
         py.detach(|| {
             if study {
@@ -247,24 +239,12 @@ impl PyClient {
     /// The coordinator's grpc.health.v1 status (`SERVING`, ...), of `service` or the server.
     #[pyo3(signature = (service=String::new()))]
     fn health(&self, py: Python<'_>, service: String) -> PyResult<String> {
-        let tls = self.connect.tls();
-        let address = self.connect.coordinator.clone();
+        let connect = self.connect.clone();
         let status = block_on(py, &self.runtime, async move {
-            let channel = mfprc_proto::client::endpoint(&address, tls.as_ref())?
-                .connect()
-                .await
-                .with_context(|| format!("connecting to {address}"))?;
-            let mut health = tonic_health::pb::health_client::HealthClient::new(channel);
-            let status = health
-                .check(tonic_health::pb::HealthCheckRequest { service })
-                .await
-                .map_err(status_error)?
-                .into_inner()
-                .status();
-            anyhow::Ok(status.as_str_name().to_string())
+            mfprc_cli::cmd_client::health(&connect, service).await
         })?
         .or_py()?;
-        Ok(status)
+        Ok(status.as_str_name().to_string())
     }
 
     /// Follows a run: an iterator of its events, reconnecting for up to `reconnect_for`
