@@ -28,5 +28,17 @@ if [ ! -x "$VENV/bin/python" ]; then
     python3 -m venv "$VENV"
   fi
 fi
-"$VENV/bin/pip" install -q --disable-pip-version-check "./python[test]"
+# The extension must reuse what `cargo test` just compiled (crates/python/Cargo.toml keeps the
+# features the same): if maturin recompiles a workspace crate or rapier, the install costs
+# about 12 minutes on 2 cores instead of 1, so say so and stop.
+PIP_LOG=target/python-install.log
+"$VENV/bin/pip" install -v --disable-pip-version-check "./python[test]" >"$PIP_LOG" 2>&1 \
+  || { tail -n 40 "$PIP_LOG"; exit 1; }
+RECOMPILED=$(grep -oE 'Compiling (mfprc-[a-z]+|rapier3d|parry3d|faer) ' "$PIP_LOG" \
+  | awk '$2 != "mfprc-python" {print $2}' | sort -u | paste -sd, - | sed 's/,/, /g')
+if [ -n "$RECOMPILED" ]; then
+  echo "the Python extension's build recompiled what cargo test had built: $RECOMPILED"
+  echo "(its dependencies' features differ from the workspace's; see crates/python/Cargo.toml)"
+  exit 1
+fi
 MFPRC_BIN_DIR="$PWD/target/release" "$VENV/bin/pytest" -q -p no:cacheprovider python/tests
