@@ -34,7 +34,7 @@ fi
 PIP_LOG=target/python-install.log
 "$VENV/bin/pip" install -v --disable-pip-version-check "./python[test]" >"$PIP_LOG" 2>&1 \
   || { tail -n 40 "$PIP_LOG"; exit 1; }
-RECOMPILED=$(grep -oE 'Compiling (mfprc-[a-z]+|rapier3d|parry3d|faer) ' "$PIP_LOG" \
+RECOMPILED=$({ grep -oE 'Compiling (mfprc-[a-z]+|rapier3d|parry3d|faer) ' "$PIP_LOG" || true; } \
   | awk '$2 != "mfprc-python" {print $2}' | sort -u | paste -sd, - | sed 's/,/, /g')
 if [ -n "$RECOMPILED" ]; then
   echo "the Python extension's build recompiled what cargo test had built: $RECOMPILED"
