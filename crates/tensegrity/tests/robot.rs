@@ -228,3 +228,30 @@ fn contact_gating_changes_no_bit() {
     }
     assert!(bar_contacts > 0, "the kicks made no bar touch another");
 }
+
+/// FNV-1a over 64-bit words: a digest that stays the same across Rust versions.
+fn fnv(words: impl IntoIterator<Item = u64>) -> u64 {
+    words.into_iter().fold(0xcbf2_9ce4_8422_2325, |h, w| {
+        w.to_le_bytes()
+            .iter()
+            .fold(h, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+    })
+}
+
+/// The six-bar's trajectory and snapshot keep their bits (the stored digests of existing runs
+/// and the Table 2 reproduce CSVs rest on them): a refactoring of the physics that changes
+/// one bit of 1 500 control steps from two faces, or of the snapshot's bytes, fails here.
+#[test]
+fn the_six_bars_trajectory_and_snapshot_keep_their_bits() {
+    let spec = RobotSpec::default();
+    let mut words = Vec::new();
+    for label in [1, 12] {
+        let mut robot = Robot::resting_on(&spec, Face::from_label(label).unwrap()).unwrap();
+        words.extend(run(&mut robot, 1_500).into_iter().flatten());
+        let snapshot = robot.snapshot().bytes;
+        words.push(snapshot.len() as u64);
+        words.extend(snapshot.iter().map(|&b| u64::from(b)));
+    }
+    let digest = fnv(words);
+    assert_eq!(digest, 0x443c_db6d_45f8_bf1a, "digest {digest:#018x}");
+}
