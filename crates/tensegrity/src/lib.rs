@@ -11,6 +11,7 @@ pub mod body_state;
 mod contact_gate;
 mod divergence;
 mod equilibrium;
+mod physics;
 mod relaxation;
 mod robot;
 mod sensors;

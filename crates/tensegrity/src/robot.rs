@@ -12,9 +12,10 @@ mod snapshot;
 use crate::contact_gate::{ContactGate, GateBudgets, GateGeometry};
 pub use crate::divergence::{Divergence, DivergenceReason};
 use crate::equilibrium::{Equilibrium, EquilibriumError, face_down, passive_equilibrium};
+use crate::physics::{self, BarShape, f3, v3};
 use crate::sensors::Observation;
 use crate::spec::{RobotSpec, SpecError};
-use crate::topology::{BAR_COUNT, CABLE_COUNT, CABLES, Face, NODE_COUNT};
+use crate::topology::{BAR_COUNT, CABLES, Face, NODE_COUNT};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -94,13 +95,6 @@ impl std::fmt::Debug for Robot {
     }
 }
 
-fn v3(a: [f64; 3]) -> Vector {
-    Vector::new(a[0] as Real, a[1] as Real, a[2] as Real)
-}
-fn f3(v: Vector) -> [f64; 3] {
-    [f64::from(v.x), f64::from(v.y), f64::from(v.z)]
-}
-
 impl Robot {
     /// The standard resting state: `spec.resting.face` down, settled, at time 0.
     pub fn resting(spec: &RobotSpec) -> Result<Robot, RobotError> {
@@ -143,66 +137,27 @@ impl Robot {
         nodes: &[[f64; 3]; NODE_COUNT],
         height: f64,
     ) -> Robot {
-        let sim = &spec.simulation;
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -(sim.gravity as Real));
-        let ip = &mut world.integration_parameters;
-        ip.dt = sim.timestep as Real;
-        ip.num_solver_iterations = sim.solver_iterations as usize;
-        ip.max_ccd_substeps = sim.ccd_substeps as usize;
-        // Recycled contacts may report distances up to 5 cm stale; touch sensing needs fresh ones.
-        ip.contact_recycling = false;
-        // Benchmark statistics only (a walk over every contact bucket each step).
-        world.physics_pipeline.counters.disable();
-
-        let half = spec.bars.length / 2.0;
-        let cylinder_half = half - spec.bars.radius;
-        // Lowest capsule point over all bars, to place the robot `height` above the floor.
-        let mut lowest = f64::INFINITY;
-        for b in 0..BAR_COUNT {
-            let (p, q) = (nodes[2 * b], nodes[2 * b + 1]);
-            let c = [0, 1, 2].map(|a| 0.5 * (p[a] + q[a]));
-            let axis_z = (p[2] - q[2]) / spec.bars.length;
-            lowest = lowest.min(c[2] - cylinder_half * axis_z.abs() - spec.bars.radius);
-        }
-        let lift = height - lowest;
-
-        let ground = world.insert_collider(
-            ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
-                .friction(spec.ground.friction as Real)
-                .restitution(spec.ground.restitution as Real)
-                .collision_groups(ContactGate::floor_groups())
-                .build(),
-            None,
-        );
+        let mut world = physics::new_world(&spec.simulation);
+        let shapes = std::array::from_fn::<_, BAR_COUNT, _>(|b| BarShape {
+            ends: [2 * b, 2 * b + 1],
+            length: spec.bars.length,
+            radius: spec.bars.radius,
+            density: spec.bars.density,
+        });
         // Every pair starts on; without bar collisions bars only ever meet the ground.
-        let gate = ContactGate::all_on(sim.bar_collisions);
-        let mut bars = [RigidBodyHandle::invalid(); BAR_COUNT];
-        let mut bar_colliders = [ColliderHandle::invalid(); BAR_COUNT];
-        for b in 0..BAR_COUNT {
-            let (p, q) = (nodes[2 * b], nodes[2 * b + 1]);
-            let c = [
-                0.5 * (p[0] + q[0]),
-                0.5 * (p[1] + q[1]),
-                0.5 * (p[2] + q[2]) + lift,
-            ];
-            let axis = v3([p[0] - q[0], p[1] - q[1], p[2] - q[2]]).normalize();
-            let pose = Pose::from_parts(v3(c), Rotation::from_rotation_arc(Vector::Z, axis));
-            let body = RigidBodyBuilder::dynamic()
-                .pose(pose)
-                .can_sleep(false)
-                .build();
-            let collider =
-                ColliderBuilder::capsule_z(cylinder_half as Real, spec.bars.radius as Real)
-                    .density(spec.bars.density as Real)
-                    .friction(spec.ground.friction as Real)
-                    .restitution(spec.ground.restitution as Real)
-                    .collision_groups(gate.bar_groups(b))
-                    .build();
-            let (h, ch) = world.insert(body, collider);
-            bars[b] = h;
-            bar_colliders[b] = ch;
-        }
+        let gate = ContactGate::all_on(spec.simulation.bar_collisions);
+        let (ground, bars, bar_colliders) = physics::insert_floor_and_bars(
+            &mut world,
+            &spec.ground,
+            &shapes,
+            nodes,
+            height,
+            ContactGate::floor_groups(),
+            |b| gate.bar_groups(b),
+        );
+        let bars: [RigidBodyHandle; BAR_COUNT] = bars.try_into().expect("one body per bar");
+        let bar_colliders: [ColliderHandle; BAR_COUNT] =
+            bar_colliders.try_into().expect("one collider per bar");
         let state = RobotState {
             spec: spec.clone(),
             world,
@@ -284,11 +239,7 @@ impl Robot {
     }
 
     fn set_body_damping(&mut self, linear: f64, angular: f64) {
-        for &h in &self.state.bars {
-            let body = &mut self.state.world.bodies[h];
-            body.set_linear_damping(linear as Real);
-            body.set_angular_damping(angular as Real);
-        }
+        physics::set_damping(&mut self.state.world, &self.state.bars, linear, angular);
     }
 
     /// The spec this robot was built from (stiffness may since have been changed live).
@@ -410,17 +361,13 @@ impl Robot {
     fn node_kinematics(&self) -> NodeKinematics {
         let half = (self.state.spec.bars.length / 2.0) as Real;
         let mut nodes = NodeKinematics::default();
-        for (b, &h) in self.state.bars.iter().enumerate() {
-            let body = &self.state.world.bodies[h];
-            let pose = body.position();
-            let axis = pose.rotation * Vector::Z;
-            let p = pose.translation + axis * half;
-            let q = pose.translation - axis * half;
-            nodes.position[2 * b] = f3(p);
-            nodes.position[2 * b + 1] = f3(q);
-            nodes.velocity[2 * b] = f3(body.velocity_at_point(p));
-            nodes.velocity[2 * b + 1] = f3(body.velocity_at_point(q));
-        }
+        physics::read_nodes(
+            &self.state.world,
+            &self.state.bars,
+            |b| ([2 * b, 2 * b + 1], half),
+            &mut nodes.position,
+            &mut nodes.velocity,
+        );
         nodes
     }
 
@@ -430,19 +377,9 @@ impl Robot {
 
     /// Adds the force of a spring-damper between nodes i and j to `node_forces`.
     #[inline]
-    fn add_tendon(&mut self, [i, j]: [usize; 2], stiffness: f64, damping: f64, rest: f64) {
+    fn add_tendon(&mut self, pair: [usize; 2], stiffness: f64, damping: f64, rest: f64) {
         let (x, v) = (&self.nodes.position, &self.nodes.velocity);
-        let d = [x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]];
-        let length = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        let e = [d[0] / length, d[1] / length, d[2] / length];
-        let rate =
-            (v[j][0] - v[i][0]) * e[0] + (v[j][1] - v[i][1]) * e[1] + (v[j][2] - v[i][2]) * e[2];
-        // Tension (positive when stretched); it pulls i towards j and j towards i.
-        let tension = stiffness * (length - rest) + damping * rate;
-        for a in 0..3 {
-            self.node_forces[i][a] += tension * e[a];
-            self.node_forces[j][a] -= tension * e[a];
-        }
+        physics::add_tendon(x, v, &mut self.node_forces, pair, stiffness, damping, rest);
     }
 
     fn physics_step(&mut self) -> Result<(), Divergence> {
@@ -467,27 +404,14 @@ impl Robot {
         for (k, pair) in self.state.spec.actuators.nodes.into_iter().enumerate() {
             self.add_tendon(pair, ka, ca, l * self.state.u[k]);
         }
-        for b in 0..BAR_COUNT {
-            let (p, q) = (2 * b, 2 * b + 1);
-            let (fp, fq) = (self.node_forces[p], self.node_forces[q]);
-            if !fp.iter().chain(&fq).all(|f| f.is_finite()) {
-                return Err(self.divergence(DivergenceReason::NonFiniteState));
-            }
-            let body = &mut self.state.world.bodies[self.state.bars[b]];
-            let com = f3(body.center_of_mass());
-            let (xp, xq) = (self.nodes.position[p], self.nodes.position[q]);
-            let rp = [xp[0] - com[0], xp[1] - com[1], xp[2] - com[2]];
-            let rq = [xq[0] - com[0], xq[1] - com[1], xq[2] - com[2]];
-            let force = [fp[0] + fq[0], fp[1] + fq[1], fp[2] + fq[2]];
-            let torque = [
-                rp[1] * fp[2] - rp[2] * fp[1] + rq[1] * fq[2] - rq[2] * fq[1],
-                rp[2] * fp[0] - rp[0] * fp[2] + rq[2] * fq[0] - rq[0] * fq[2],
-                rp[0] * fp[1] - rp[1] * fp[0] + rq[0] * fq[1] - rq[1] * fq[0],
-            ];
-            body.reset_forces(false);
-            body.reset_torques(false);
-            body.add_force(v3(force), false);
-            body.add_torque(v3(torque), false);
+        if let Err(reason) = physics::apply_node_forces(
+            &mut self.state.world,
+            &self.state.bars,
+            |b| [2 * b, 2 * b + 1],
+            &self.nodes.position,
+            &self.node_forces,
+        ) {
+            return Err(self.divergence(reason));
         }
         if self.state.spec.ground.emulate_rolling_friction {
             self.apply_rolling_friction(floor_pairs);
@@ -497,86 +421,26 @@ impl Robot {
         Ok(())
     }
 
-    /// MuJoCo-style rolling and torsional friction at floor contacts, as user torques: at each
-    /// contact with normal force N, a torque of at most mu_roll N opposes the bar's angular
-    /// velocity tangent to the floor and at most mu_torsion N opposes its component along the
-    /// normal; each is capped so it cannot reverse that component within one step.
-    ///
-    /// `floor_pairs` masks the bars whose floor pair was gated on during the last physics
-    /// step; the others' pairs were filtered out in that step (rapier keeps such a pair but
-    /// clears it), so they hold no impulse and need no lookup.
+    /// MuJoCo-style rolling and torsional friction at floor contacts (module `physics`);
+    /// `floor_pairs` masks the bars whose floor pair was gated on during the last physics step.
     fn apply_rolling_friction(&mut self, floor_pairs: u32) {
         let st = &mut self.state;
-        let dt = st.spec.simulation.timestep;
-        let (mu_roll, mu_torsion) = (
-            st.spec.ground.rolling_friction,
-            st.spec.ground.torsional_friction,
+        physics::apply_rolling_friction(
+            &mut st.world,
+            st.ground,
+            &st.bars,
+            &st.bar_colliders,
+            floor_pairs,
+            &st.spec.ground,
+            st.spec.simulation.timestep,
         );
-        for b in 0..BAR_COUNT {
-            if floor_pairs & (1 << b) == 0 {
-                continue;
-            }
-            let Some(pair) = st
-                .world
-                .narrow_phase
-                .contact_pair(st.ground, st.bar_colliders[b])
-            else {
-                continue;
-            };
-            let normal_impulse: f64 = pair
-                .solver_manifolds()
-                .iter()
-                .flat_map(|m| m.points.iter())
-                .map(|p| f64::from(p.data.impulse))
-                .sum();
-            if normal_impulse <= 0.0 {
-                continue;
-            }
-            let normal_force = normal_impulse / dt;
-            let body = &mut st.world.bodies[st.bars[b]];
-            let w = f3(body.angvel());
-            let inertia = f64::from(
-                body.mass_properties()
-                    .local_mprops
-                    .principal_inertia()
-                    .min_element(),
-            );
-            let cap = |omega: f64| (inertia * omega / dt).max(0.0);
-            let spin = w[2];
-            let rolling = [w[0], w[1], 0.0];
-            let rolling_rate = (rolling[0] * rolling[0] + rolling[1] * rolling[1]).sqrt();
-            let mut torque = [0.0; 3];
-            if rolling_rate > 0.0 {
-                let t = (mu_roll * normal_force).min(cap(rolling_rate));
-                torque[0] -= t * rolling[0] / rolling_rate;
-                torque[1] -= t * rolling[1] / rolling_rate;
-            }
-            if spin != 0.0 {
-                let t = (mu_torsion * normal_force).min(cap(spin.abs()));
-                torque[2] -= t * spin.signum();
-            }
-            body.add_torque(v3(torque), false);
-        }
     }
 
     fn check_state(&self) -> Result<(), Divergence> {
         let sim = &self.state.spec.simulation;
         let floor = -self.state.spec.bars.radius;
-        for &h in &self.state.bars {
-            let body = &self.state.world.bodies[h];
-            let (x, v, w) = (body.translation(), body.linvel(), body.angvel());
-            if !(x.is_finite() && v.is_finite() && w.is_finite() && body.rotation().is_finite()) {
-                return Err(self.divergence(DivergenceReason::NonFiniteState));
-            }
-            let speed = f64::from(v.length());
-            if speed > sim.max_linear_speed {
-                return Err(self.divergence(DivergenceReason::LinearSpeed { speed }));
-            }
-            let spin = f64::from(w.length());
-            if spin > sim.max_angular_speed {
-                return Err(self.divergence(DivergenceReason::AngularSpeed { speed: spin }));
-            }
-        }
+        physics::check_bars(&self.state.world, &self.state.bars, sim)
+            .map_err(|reason| self.divergence(reason))?;
         for node in self.node_kinematics().position {
             if node[2] < floor {
                 return Err(self.divergence(DivergenceReason::ThroughFloor { height: node[2] }));
@@ -591,32 +455,13 @@ impl Robot {
             position: nodes,
             velocity: velocities,
         } = self.node_kinematics();
-        let mut com = [0.0; 3];
-        let mut total_mass = 0.0;
-        for (b, &h) in self.state.bars.iter().enumerate() {
-            let body = &self.state.world.bodies[h];
-            let m = f64::from(body.mass());
-            let c = f3(body.center_of_mass());
-            for a in 0..3 {
-                com[a] += m * c[a];
-            }
-            total_mass += m;
-            out.axial_spin[b] = f64::from(body.angvel().dot(body.rotation() * Vector::Z));
-        }
-        for a in 0..3 {
-            com[a] /= total_mass;
-        }
-        let r = &mut out.measurement.0;
-        for (k, &[i, j]) in CABLES.iter().enumerate() {
-            let d = [0, 1, 2].map(|a| nodes[j][a] - nodes[i][a]);
-            let length = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            let rate = (0..3)
-                .map(|a| (velocities[j][a] - velocities[i][a]) * d[a])
-                .sum::<f64>()
-                / length;
-            r[k] = length;
-            r[CABLE_COUNT + k] = rate;
-        }
+        let com = physics::centre_of_mass(&self.state.world, &self.state.bars, &mut out.axial_spin);
+        physics::measure_cables(
+            CABLES.iter().copied(),
+            &nodes,
+            &velocities,
+            &mut out.measurement.0,
+        );
         out.nodes = nodes;
         out.com = com;
         out.touch = self.touching_nodes();
@@ -628,26 +473,14 @@ impl Robot {
         let st = &self.state;
         let threshold = st.spec.sensing.touch_distance as Real;
         let mut touch = [false; NODE_COUNT];
-        for b in 0..BAR_COUNT {
-            let bar = st.bar_colliders[b];
-            let Some(pair) = st.world.narrow_phase.contact_pair(st.ground, bar) else {
-                continue;
-            };
-            let bar_is_first = pair.collider1 == bar;
-            for manifold in pair.manifolds() {
-                for point in &manifold.points {
-                    if point.dist > threshold {
-                        continue;
-                    }
-                    let local = if bar_is_first {
-                        point.local_p1
-                    } else {
-                        point.local_p2
-                    };
-                    touch[2 * b + usize::from(local.z < 0.0)] = true;
-                }
-            }
-        }
+        physics::sense_touch(
+            &st.world,
+            st.ground,
+            &st.bar_colliders,
+            |b| [2 * b, 2 * b + 1],
+            threshold,
+            &mut touch,
+        );
         touch
     }
 

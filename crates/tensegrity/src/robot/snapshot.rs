@@ -5,7 +5,7 @@
 use super::{Robot, RobotError, RobotState};
 use crate::contact_gate::{ContactGate, GateBudgets};
 use crate::robot::{NodeKinematics, RobotSnapshot};
-use crate::topology::{BAR_COUNT, NODE_COUNT};
+use crate::topology::NODE_COUNT;
 
 impl Robot {
     /// Stores the whole dynamic state.
@@ -52,23 +52,7 @@ impl RobotState {
     /// bars' bodies, each bar's collider attached to its bar, and the floor. Bytes that decode but break
     /// this (a forged or damaged snapshot; found by fuzzing) would panic at the first index.
     fn check_handles(&self) -> Result<(), RobotError> {
-        let world = &self.world;
-        let bad = |what: &str| Err(RobotError::Snapshot(format!("{what} is not in its world")));
-        if world.bodies.len() != BAR_COUNT || world.colliders.len() != BAR_COUNT + 1 {
-            return bad("a body or collider count");
-        }
-        for (&bar, &collider) in self.bars.iter().zip(&self.bar_colliders) {
-            if world.bodies.get(bar).is_none() {
-                return bad("a bar's body");
-            }
-            match world.colliders.get(collider) {
-                Some(c) if c.parent() == Some(bar) => {}
-                _ => return bad("a bar's collider"),
-            }
-        }
-        match world.colliders.get(self.ground) {
-            Some(c) if c.parent().is_none() => Ok(()),
-            _ => bad("the floor"),
-        }
+        crate::physics::check_handles(&self.world, &self.bars, &self.bar_colliders, self.ground)
+            .map_err(RobotError::Snapshot)
     }
 }
