@@ -28,6 +28,14 @@ pub enum DivergenceReason {
         /// The node's height, m.
         height: f64,
     },
+    /// A structure's motor command was NaN or infinite (the six-bar reports
+    /// `NonFiniteInput`).
+    NonFiniteMotor {
+        /// The motor (0-based).
+        motor: usize,
+        /// Its command.
+        value: f64,
+    },
 }
 
 impl std::fmt::Display for DivergenceReason {
@@ -41,6 +49,9 @@ impl std::fmt::Display for DivergenceReason {
             }
             DivergenceReason::ThroughFloor { height } => {
                 write!(f, "node {height:.3} m below the floor")
+            }
+            DivergenceReason::NonFiniteMotor { motor, value } => {
+                write!(f, "non-finite motor command u{} = {value}", motor + 1)
             }
         }
     }

@@ -87,31 +87,49 @@ impl TouchCounter {
 
     /// The three most frequently touching nodes, sorted (ties go to the lower node index).
     pub fn top_three(&self) -> [usize; 3] {
-        let mut order: [usize; NODE_COUNT] = std::array::from_fn(|i| i);
-        order.sort_by(|&a, &b| self.counts[b].cmp(&self.counts[a]).then(a.cmp(&b)));
-        let mut top = [order[0], order[1], order[2]];
-        top.sort_unstable();
-        top
+        top_three(&self.counts)
     }
 
     /// The bottom face: the face whose corners are the three most frequently touching nodes,
     /// or `None` if those three do not form a face (or nothing touched).
     pub fn bottom_face(&self) -> Option<Face> {
-        let top = self.top_three();
-        if self.counts[top[0]]
-            .min(self.counts[top[1]])
-            .min(self.counts[top[2]])
-            == 0
-        {
-            return None;
-        }
-        Face::from_nodes(top)
+        most_touching(&self.counts).and_then(Face::from_nodes)
     }
 
     /// Number of samples added.
     pub fn samples(&self) -> u32 {
         self.samples
     }
+}
+
+/// The three nodes with the highest counts, sorted (ties go to the lower node index);
+/// `counts` has at least three.
+fn top_three(counts: &[u32]) -> [usize; 3] {
+    let mut top = [usize::MAX; 3];
+    for rank in 0..3 {
+        let mut best = None;
+        for (node, &count) in counts.iter().enumerate() {
+            if top[..rank].contains(&node) {
+                continue;
+            }
+            if best.is_none_or(|b: usize| count > counts[b]) {
+                best = Some(node);
+            }
+        }
+        top[rank] = best.expect("at least three nodes");
+    }
+    top.sort_unstable();
+    top
+}
+
+/// The three most frequently touching nodes, sorted, if all three touched at all: the corners
+/// of the bottom face when they are a face (Appendix D's rule, for any node count).
+pub(crate) fn most_touching(counts: &[u32]) -> Option<[usize; 3]> {
+    if counts.len() < 3 {
+        return None;
+    }
+    let top = top_three(counts);
+    (top.iter().all(|&n| counts[n] > 0)).then_some(top)
 }
 
 /// The bottom face over the last `window` entries of a touch history.

@@ -10,11 +10,14 @@
 //! reservoir channels, in cable order; an actuator is not a cable (the six-bar's two are
 //! tendons beside its 24 cables).
 //!
-//! Not yet simulated: the live robot (`crate::Robot`) still builds the six-bar of
-//! `crate::topology`; this is the data model, its checks and its geometry.
+//! `live.rs` simulates any structure ([`StructureRobot`]); the six-bar's own `crate::Robot`
+//! keeps its fixed-size state, whose snapshot bytes stored runs depend on.
 
 pub mod form_finding;
 pub mod hull;
+pub mod live;
+
+pub use live::{BodyObservation, StructureRobot, StructureRobotError};
 
 use serde::{Deserialize, Serialize};
 

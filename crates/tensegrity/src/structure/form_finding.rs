@@ -44,7 +44,7 @@ impl Default for FormFinding {
 }
 
 /// A structure's stable prestressed equilibrium.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Form {
     /// Node positions, centred on the origin, m.
     pub nodes: Vec<[f64; 3]>,

@@ -1,0 +1,170 @@
+//! Any structure as a live robot (`StructureRobot`): the shipped prisms rest on their faces,
+//! crawl under a drive, report typed divergences and refusals, and continue bit-identically
+//! from snapshots.
+
+use mfprc_tensegrity::structure::form_finding::{Form, FormFinding, find_form};
+use mfprc_tensegrity::structure::{
+    MemberDefaults, StructureRobot, StructureRobotError, StructureSpec, parse_robot_file,
+};
+use mfprc_tensegrity::{DivergenceReason, Face, Robot, RobotSnapshot, RobotSpec};
+
+fn body(file: &str) -> (RobotSpec, StructureSpec, Form) {
+    let path = format!("{}/../../robots/{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(path).unwrap();
+    let (spec, structure) = parse_robot_file(&text).unwrap();
+    let structure = structure.unwrap();
+    let form = find_form(
+        &structure,
+        &MemberDefaults::of(&spec),
+        &FormFinding::default(),
+    )
+    .unwrap();
+    (spec, structure, form)
+}
+
+/// The paper's target A as a drive.
+fn drive(t: u64) -> [f64; 2] {
+    let s = t as f64 * 0.01;
+    [
+        0.2563 * (42.73 * s + 0.4945).sin() + 0.4467,
+        0.2264 * (45.24 * s + 4.214).sin() + 0.6040,
+    ]
+}
+
+/// Touch counts over `steps` control steps under `u(t)`.
+fn touch_counts(robot: &mut StructureRobot, steps: u64, u: impl Fn(u64) -> [f64; 2]) -> Vec<u32> {
+    let mut obs = robot.new_observation();
+    let mut counts = vec![0u32; obs.touch.len()];
+    for _ in 0..steps {
+        let t = robot.control_step();
+        robot.observe(&mut obs);
+        for (c, &on) in counts.iter_mut().zip(&obs.touch) {
+            *c += u32::from(on);
+        }
+        robot.step(&u(t)).unwrap();
+    }
+    counts
+}
+
+/// Every resting state lies on a face: the one asked for, or for the two fan halves of a
+/// prism's square end (module `hull`), the other half of the same square.
+#[test]
+fn the_prisms_rest_on_their_faces() {
+    for (file, faces, own) in [("prism3.toml", 8, 8), ("prism4.toml", 12, 10)] {
+        let (spec, structure, form) = body(file);
+        assert_eq!(form.faces.len(), faces, "{file}");
+        let mut on_own_face = 0;
+        for label in 1..=faces {
+            let mut robot = StructureRobot::resting_on(&spec, &structure, &form, label).unwrap();
+            let counts = touch_counts(&mut robot, 100, |_| [1.0, 1.0]);
+            let rests = robot.bottom_face(&counts).expect("rests on a face");
+            let (asked, got) = (form.faces[label - 1], form.faces[rests - 1]);
+            let shared = asked.iter().filter(|n| got.contains(n)).count();
+            assert!(shared >= 2, "{file}: face {label} rests on {rests}");
+            on_own_face += usize::from(rests == label);
+        }
+        assert_eq!(on_own_face, own, "{file}");
+    }
+}
+
+/// Target A crawls the triangular prism over a metre in 30 s from face 1, where it turns
+/// over to face 6; every structure here survives the drive from every face.
+#[test]
+fn a_drive_moves_the_prisms_without_diverging() {
+    let (spec, structure, form) = body("prism3.toml");
+    let mut robot = StructureRobot::resting_on(&spec, &structure, &form, 1).unwrap();
+    let mut obs = robot.new_observation();
+    robot.observe(&mut obs);
+    let start = obs.com;
+    let counts = touch_counts(&mut robot, 3_000, drive);
+    robot.observe(&mut obs);
+    let moved = ((obs.com[0] - start[0]).powi(2) + (obs.com[1] - start[1]).powi(2)).sqrt();
+    assert!(moved > 1.0, "moved {moved} m");
+    assert_eq!(robot.bottom_face(&counts), Some(6));
+    let (spec, structure, form) = body("prism4.toml");
+    for label in [2, 9] {
+        let mut robot = StructureRobot::resting_on(&spec, &structure, &form, label).unwrap();
+        touch_counts(&mut robot, 1_500, drive);
+    }
+}
+
+/// The measurement is every cable's length then rate, and the observation is sized by the
+/// structure.
+#[test]
+fn the_reservoir_is_every_cables_length_and_rate() {
+    let (spec, structure, form) = body("prism4.toml");
+    let mut robot = StructureRobot::resting_on(&spec, &structure, &form, 1).unwrap();
+    assert_eq!(robot.measurement_dim(), 2 * structure.cables.len());
+    assert_eq!(robot.motor_count(), 2);
+    robot.step(&[0.8, 1.1]).unwrap();
+    let mut obs = robot.new_observation();
+    robot.observe(&mut obs);
+    assert_eq!(obs.touch.len(), 8);
+    for (k, c) in structure.cables.iter().enumerate() {
+        let [i, j] = c.nodes;
+        let d: f64 = (0..3)
+            .map(|a| (obs.nodes[j][a] - obs.nodes[i][a]).powi(2))
+            .sum();
+        assert!((obs.measurement[k] - d.sqrt()).abs() < 1e-12, "cable {k}");
+    }
+    let rates = &obs.measurement[structure.cables.len()..];
+    assert!(rates.iter().any(|r| r.abs() > 1e-6), "a cable moves");
+}
+
+#[test]
+fn snapshots_continue_bit_identically_and_garbage_is_refused() {
+    let (spec, structure, form) = body("prism3.toml");
+    let mut robot = StructureRobot::resting_on(&spec, &structure, &form, 3).unwrap();
+    touch_counts(&mut robot, 200, drive);
+    let snapshot = robot.snapshot();
+    let mut restored = StructureRobot::restore(&snapshot).unwrap();
+    assert_eq!(restored.control_step(), 200);
+    let (mut a, mut b) = (robot.new_observation(), restored.new_observation());
+    for t in 200..600 {
+        robot.step(&drive(t)).unwrap();
+        restored.step(&drive(t)).unwrap();
+        robot.observe(&mut a);
+        restored.observe(&mut b);
+        assert_eq!(a, b, "control step {t}");
+    }
+    for bytes in [
+        vec![],
+        vec![7; 40],
+        snapshot.bytes[..snapshot.bytes.len() / 2].to_vec(),
+    ] {
+        let err = StructureRobot::restore(&RobotSnapshot { bytes }).unwrap_err();
+        assert!(matches!(err, StructureRobotError::Snapshot(_)), "{err}");
+    }
+    // A six-bar's snapshot is not a structure's.
+    let six_bar = Robot::placed(&RobotSpec::default(), Face::from_label(1).unwrap(), 0.05);
+    assert!(StructureRobot::restore(&six_bar.unwrap().snapshot()).is_err());
+}
+
+#[test]
+fn bad_faces_commands_and_forms_are_refused_with_reasons() {
+    let (spec, structure, form) = body("prism3.toml");
+    for label in [0, 9] {
+        let err = StructureRobot::resting_on(&spec, &structure, &form, label).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            format!("face {label} is not one of the structure's faces 1..=8")
+        );
+    }
+    let mut robot = StructureRobot::resting_on(&spec, &structure, &form, 1).unwrap();
+    let err = robot.step(&[1.0, f64::NAN]).unwrap_err();
+    assert!(matches!(
+        err.reason,
+        DivergenceReason::NonFiniteMotor { motor: 1, .. }
+    ));
+    assert!(
+        err.to_string().contains("non-finite motor command u2"),
+        "{err}"
+    );
+    let mut other = form.clone();
+    other.nodes.pop();
+    let err = StructureRobot::resting_on(&spec, &structure, &other, 1).unwrap_err();
+    assert!(
+        err.to_string().contains("5 node positions for 6 nodes"),
+        "{err}"
+    );
+}
