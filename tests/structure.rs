@@ -1,6 +1,6 @@
 //! `mfprc structure` on the shipped bodies (issue 23): each robot file's [structure] is
-//! checked, its form found and drawn; a bad one is refused naming the field; and the
-//! simulation commands refuse a body they cannot build yet, saying so.
+//! checked, its form found and drawn, and `mfprc simulate` drives it; a bad one is refused
+//! naming the field; and the commands that run the six-bar only refuse a structure, saying so.
 
 use std::process::Command;
 
@@ -50,16 +50,77 @@ fn the_shipped_bodies_find_their_forms_and_draw_them() {
                 "{figure}"
             );
         }
-        // The simulation does not build these bodies yet, and says so instead of misreading them.
+        // The six-bar's other commands do not run these bodies yet, and say so instead of
+        // misreading them.
         let done = Command::new(MFPRC)
             .current_dir(&root)
-            .args(["simulate", "--steps", "10", "--robot", file, "--out"])
-            .arg(out.join("x.csv"))
+            .args(["reproduce", "--robot", file, "--out"])
+            .arg(out.join("reproduce"))
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&done.stderr);
         assert_eq!(done.status.code(), Some(1), "{stderr}");
         assert!(stderr.contains("has a [structure] of its own"), "{stderr}");
+        assert!(stderr.contains("runs the six-bar only so far"), "{stderr}");
+    }
+}
+
+/// `mfprc simulate --robot` drives a structure: its CSV has a reservoir column per cable
+/// length and rate, its summary a touch rate per node and a face of its hull.
+#[test]
+fn simulate_drives_a_structure_from_its_file() {
+    let root = env!("CARGO_MANIFEST_DIR").to_string() + "/../..";
+    for (file, cables, nodes, faces) in [
+        ("robots/prism3.toml", 9, 6, 8),
+        ("robots/prism4.toml", 12, 8, 12),
+    ] {
+        let out = scratch(&format!("simulate-{}", file.trim_start_matches("robots/")));
+        let done = Command::new(MFPRC)
+            .current_dir(&root)
+            .args([
+                "simulate", "--steps", "600", "--window", "300", "--face", "2",
+            ])
+            .args(["--robot", file, "--out"])
+            .arg(out.join("drive.csv"))
+            .arg("--summary-json")
+            .arg(out.join("summary.json"))
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&done.stdout);
+        assert!(
+            done.status.success(),
+            "{stdout}{}",
+            String::from_utf8_lossy(&done.stderr)
+        );
+        assert!(stdout.contains(&format!(" of {faces} (nodes ")), "{stdout}");
+        let csv = std::fs::read_to_string(out.join("drive.csv")).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        assert_eq!(header.len(), 9 + 2 * cables, "{file}");
+        assert_eq!(*header.last().unwrap(), format!("r{}", 2 * cables));
+        assert_eq!(csv.lines().count(), 601);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["start_face"], 2);
+        assert_eq!(summary["touch_rates"].as_array().unwrap().len(), nodes);
+        assert!(summary["diverged"].is_null());
+        assert!(summary["physics_steps_per_s"].as_f64().unwrap() > 0.0);
+        // A face the hull does not have is refused with the faces it has.
+        let done = Command::new(MFPRC)
+            .current_dir(&root)
+            .args(["simulate", "--steps", "5", "--face", "30", "--robot", file])
+            .arg("--out")
+            .arg(out.join("x.csv"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&done.stderr);
+        assert_eq!(done.status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.contains(&format!(
+                "--face 30 is not one of {file}'s faces 1..={faces}"
+            )),
+            "{stderr}"
+        );
     }
 }
 

@@ -1,67 +1,71 @@
 //! `mfprc simulate`: open-loop drive of the robot with a Lissajous signal, CSV plus summary.
 
-use crate::robot_file::load_robot_spec;
 use anyhow::{Context, bail};
 use mfprc_reservoir::metrics::{locomotion_distance, path_length};
 use mfprc_reservoir::{Phenotype, Sinusoid, Target, TargetId};
+use mfprc_tensegrity::RobotSpec;
 use mfprc_tensegrity::{Face, Observation, Robot, TouchCounter, bottom_face};
 use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Arguments of `mfprc simulate`.
+/// Arguments of `mfprc simulate` (the six-bar's drive here, a structure's in
+/// `cmd_simulate_structure`; `app` reads the robot file and picks).
 #[derive(Debug, clap::Args)]
 pub struct SimulateArgs {
-    /// Robot spec (TOML); default: the built-in robot (robots/default.toml).
+    /// Robot file (TOML): the six-bar's spec, or any structure with a `[structure]`
+    /// (robots/prism3.toml); default: the built-in robot (robots/default.toml).
     #[arg(long)]
-    robot: Option<PathBuf>,
-    /// Bottom face label 1..=20 of the resting state; default: the robot spec's.
+    pub(crate) robot: Option<PathBuf>,
+    /// Bottom face label of the resting state: 1..=20 for the six-bar (default: the robot
+    /// spec's), 1..=F for a structure's F hull faces (default 1).
     #[arg(long)]
-    face: Option<u8>,
+    pub(crate) face: Option<u8>,
     /// Control steps (10 ms each).
     #[arg(long, default_value_t = 20_000)]
-    steps: u64,
+    pub(crate) steps: u64,
     /// Which target of the paper's phenotype (its Table 1) drives the robot: a or b.
     #[arg(long, default_value = "a")]
-    target: String,
+    pub(crate) target: String,
     /// Custom drive instead of Table 2: "a1,omega1,phi1,b1,a2,omega2,phi2,b2".
     #[arg(long)]
-    lissajous: Option<String>,
+    pub(crate) lissajous: Option<String>,
     /// Window (final control steps) for distance, speed, path length and bottom face.
     #[arg(long, default_value_t = 5_000)]
-    window: usize,
-    /// CSV output: step, time, u, COM, bottom face (trailing 100 steps), touch mask, r1..r48.
+    pub(crate) window: usize,
+    /// CSV output: step, time, u, COM, bottom face (trailing 100 steps), touch mask, r1..r48
+    /// (a structure: r1..r(2C) for its C cables).
     #[arg(long, default_value = "simulate.csv")]
-    out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Also write the summary as JSON to this file.
     #[arg(long)]
-    summary_json: Option<PathBuf>,
+    pub(crate) summary_json: Option<PathBuf>,
     #[command(flatten)]
-    replay: crate::replay_file::ReplayArgs,
+    pub(crate) replay: crate::replay_file::ReplayArgs,
 }
 
 /// What `mfprc simulate` prints.
 #[derive(Debug, Serialize)]
-struct SimulationSummary {
-    control_steps: u64,
-    diverged: Option<String>,
-    window: usize,
-    distance_m: f64,
-    speed_m_s: f64,
-    path_length_m: f64,
-    start_face: u8,
-    bottom_face: Option<u8>,
-    bottom_face_nodes: Option<[usize; 3]>,
-    touch_rates: [f64; 12],
-    max_axial_spin_rad_s: f64,
+pub(crate) struct SimulationSummary {
+    pub(crate) control_steps: u64,
+    pub(crate) diverged: Option<String>,
+    pub(crate) window: usize,
+    pub(crate) distance_m: f64,
+    pub(crate) speed_m_s: f64,
+    pub(crate) path_length_m: f64,
+    pub(crate) start_face: u8,
+    pub(crate) bottom_face: Option<u8>,
+    pub(crate) bottom_face_nodes: Option<[usize; 3]>,
+    pub(crate) touch_rates: Vec<f64>,
+    pub(crate) max_axial_spin_rad_s: f64,
     /// The whole command, settling and CSV included.
-    wall_s: f64,
+    pub(crate) wall_s: f64,
     /// Physics steps over the time spent stepping and sensing the robot (no CSV, no settling).
-    physics_steps_per_s: f64,
+    pub(crate) physics_steps_per_s: f64,
 }
 
-fn parse_drive(args: &SimulateArgs) -> anyhow::Result<Target> {
+pub(crate) fn parse_drive(args: &SimulateArgs) -> anyhow::Result<Target> {
     if let Some(text) = &args.lissajous {
         let values: Vec<f64> = text
             .split(',')
@@ -92,8 +96,8 @@ fn parse_drive(args: &SimulateArgs) -> anyhow::Result<Target> {
     Ok(Target::from_phenotype(&Phenotype::table2(), id))
 }
 
-pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
-    let mut spec = load_robot_spec(args.robot.as_deref())?;
+/// The six-bar's drive, `spec` read from `--robot`.
+pub(crate) fn run(args: SimulateArgs, mut spec: RobotSpec) -> anyhow::Result<()> {
     if let Some(label) = args.face {
         spec.resting.face =
             Face::from_label(label).with_context(|| format!("--face {label} is not in 1..=20"))?;
@@ -181,11 +185,32 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         start_face: spec.resting.face.label(),
         bottom_face: face.map(Face::label),
         bottom_face_nodes: face.map(Face::nodes),
-        touch_rates: counter.rates(),
+        touch_rates: counter.rates().to_vec(),
         max_axial_spin_rad_s: max_spin,
         wall_s: started.elapsed().as_secs_f64(),
         physics_steps_per_s: robot.physics_steps() as f64 / physics_wall,
     };
+    let face_line = match face {
+        Some(f) => format!(
+            "{f} ({})",
+            match f.kind() {
+                mfprc_tensegrity::FaceKind::Cable => "three cables",
+                mfprc_tensegrity::FaceKind::Virtual => "two cables and a virtual edge",
+            }
+        ),
+        None => "none (top three touching nodes are not a face)".to_string(),
+    };
+    let replay = replay.map(|r| r.finish());
+    report(&args, &summary, &face_line, replay.as_ref())
+}
+
+/// Prints the summary, writes the replay and the summary's JSON, and fails if it diverged.
+pub(crate) fn report(
+    args: &SimulateArgs,
+    summary: &SimulationSummary,
+    face_line: &str,
+    replay: Option<&mfprc_replay::Replay>,
+) -> anyhow::Result<()> {
     println!("wrote {}", args.out.display());
     println!("control steps      {}", summary.control_steps);
     if let Some(why) = &summary.diverged {
@@ -195,16 +220,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     println!("distance           {:.3} m", summary.distance_m);
     println!("speed              {:.4} m/s", summary.speed_m_s);
     println!("path length        {:.3} m", summary.path_length_m);
-    match face {
-        Some(f) => println!(
-            "bottom face        {f} ({})",
-            match f.kind() {
-                mfprc_tensegrity::FaceKind::Cable => "three cables",
-                mfprc_tensegrity::FaceKind::Virtual => "two cables and a virtual edge",
-            }
-        ),
-        None => println!("bottom face        none (top three touching nodes are not a face)"),
-    }
+    println!("bottom face        {face_line}");
     println!(
         "max axial spin     {:.1} rad/s",
         summary.max_axial_spin_rad_s
@@ -214,12 +230,12 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     if let (Some(path), Some(r)) = (&args.replay.replay, replay) {
         crate::replay_file::write_replay(
             path,
-            &r.finish(),
+            r,
             &format!("mfprc simulate: {} control steps", summary.control_steps),
         )?;
     }
     if let Some(path) = &args.summary_json {
-        std::fs::write(path, serde_json::to_string_pretty(&summary)?)
+        std::fs::write(path, serde_json::to_string_pretty(summary)?)
             .with_context(|| format!("writing {}", path.display()))?;
     }
     if summary.diverged.is_some() {
