@@ -5,7 +5,10 @@
 //! `R` is 48 x N (one reservoir sample per column), `D` is 2 x N (the targets of the *next*
 //! step, paired with the samples by the caller). Because `A = R R^T + beta I` is symmetric,
 //! `W = D R^T A^-1` is computed as `W^T = A^-1 (R D^T)`: one 48 x 48 system with two right-hand
-//! sides, never an explicit inverse. The segments of the multifunctional training set (`r_A`
+//! sides, never an explicit inverse. Any other body's reservoir works the same way at its own
+//! dimension ([`RidgeAccumulator::with_dim`], [`RidgeAccumulator::add_columns`]): 48 is the
+//! six-bar's, the default, and the dimension is a run-time number, so the six-bar's fits are
+//! the same computation at 48 whichever entry point fed them. The segments of the multifunctional training set (`r_A`
 //! then `r_B`) are added one after the other, so the two open-loop records are never copied
 //! into one matrix.
 
@@ -107,25 +110,37 @@ pub enum RidgeSolver {
 /// A linear readout `y = W r + c` (`c = 0` unless fitted with a bias).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Readout {
-    /// Rows of `W`: `weights[c][i]` multiplies `r_{i+1}` in output channel `c`.
+    /// Rows of `W`, one weight per reservoir channel (48 for the six-bar): `weights[c][i]`
+    /// multiplies `r_{i+1}` in output channel `c`. Both rows have the same length.
     #[serde(with = "weight_rows")]
-    pub weights: [[f64; RESERVOIR_DIM]; 2],
+    pub weights: [Vec<f64>; 2],
     /// The bias `c` (zero without a bias term).
     pub bias: [f64; 2],
 }
 
 impl Readout {
-    /// The all-zero readout.
+    /// The all-zero readout of the six-bar's 48 channels.
     pub fn zeros() -> Self {
+        Readout::zeros_of(RESERVOIR_DIM)
+    }
+
+    /// The all-zero readout of `dim` reservoir channels.
+    pub fn zeros_of(dim: usize) -> Self {
         Readout {
-            weights: [[0.0; RESERVOIR_DIM]; 2],
+            weights: [vec![0.0; dim], vec![0.0; dim]],
             bias: [0.0; 2],
         }
     }
 
-    /// `y = W r + c`; allocation-free, summed in index order.
+    /// Reservoir channels it reads.
+    pub fn dim(&self) -> usize {
+        self.weights[0].len()
+    }
+
+    /// `y = W r + c`; allocation-free, summed in index order. `r` has [`Readout::dim`]
+    /// values.
     #[inline]
-    pub fn apply(&self, r: &ReservoirSample) -> [f64; 2] {
+    pub fn apply(&self, r: &[f64]) -> [f64; 2] {
         let mut y = self.bias;
         for (out, row) in y.iter_mut().zip(&self.weights) {
             *out += row.iter().zip(r).map(|(w, x)| w * x).sum::<f64>();
@@ -136,8 +151,8 @@ impl Readout {
     /// Frobenius norm of `W` (bias excluded), as the reference's `W_fro_norm`.
     pub fn frobenius_norm(&self) -> f64 {
         self.weights
-            .as_flattened()
             .iter()
+            .flatten()
             .map(|w| w * w)
             .sum::<f64>()
             .sqrt()
@@ -146,38 +161,31 @@ impl Readout {
     /// Largest `|W_ij|` (bias excluded), as the reference's `W_max_abs`.
     pub fn max_abs_weight(&self) -> f64 {
         self.weights
-            .as_flattened()
             .iter()
+            .flatten()
             .fold(0.0, |m, w| m.max(w.abs()))
     }
 }
 
-/// Serialises the two 48-weight rows as sequences (serde's array impls stop at 32).
+/// Serialises the two weight rows as sequences (the bytes of the fixed 48-weight rows they
+/// were before any other dimension existed); reading refuses rows of unequal or zero length.
 mod weight_rows {
     use serde::{Deserialize, Deserializer, Serialize, Serializer, de::Error};
 
-    use crate::RESERVOIR_DIM;
-
-    pub fn serialize<S: Serializer>(
-        rows: &[[f64; RESERVOIR_DIM]; 2],
-        s: S,
-    ) -> Result<S::Ok, S::Error> {
+    pub fn serialize<S: Serializer>(rows: &[Vec<f64>; 2], s: S) -> Result<S::Ok, S::Error> {
         [&rows[0][..], &rows[1][..]].serialize(s)
     }
 
-    pub fn deserialize<'de, D: Deserializer<'de>>(
-        d: D,
-    ) -> Result<[[f64; RESERVOIR_DIM]; 2], D::Error> {
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[Vec<f64>; 2], D::Error> {
         let [r0, r1] = <[Vec<f64>; 2]>::deserialize(d)?;
-        let row = |v: Vec<f64>| -> Result<[f64; RESERVOIR_DIM], D::Error> {
-            let n = v.len();
-            v.try_into().map_err(|_| {
-                D::Error::custom(format!(
-                    "readout row has {n} weights, expected {RESERVOIR_DIM}"
-                ))
-            })
-        };
-        Ok([row(r0)?, row(r1)?])
+        if r0.is_empty() || r0.len() != r1.len() {
+            return Err(D::Error::custom(format!(
+                "readout rows have {} and {} weights, expected the same number, at least one",
+                r0.len(),
+                r1.len()
+            )));
+        }
+        Ok([r0, r1])
     }
 }
 
@@ -209,12 +217,14 @@ pub struct RidgeFit {
 #[derive(Clone, Debug)]
 pub struct RidgeAccumulator {
     config: RidgeConfig,
+    /// Reservoir channels per sample.
+    dim: usize,
     /// Lower triangle (diagonal included) of `sum_t r_t r_t^T`; the upper part is unused.
     gram: Mat<f64>,
     /// `sum_t r_t d_t^T` (48 x 2).
     cross: Mat<f64>,
     /// `sum_t r_t`, only maintained with a bias.
-    sum_samples: [f64; RESERVOIR_DIM],
+    sum_samples: Vec<f64>,
     /// `sum_t d_t`, only maintained with a bias.
     sum_targets: [f64; 2],
     count: usize,
@@ -227,14 +237,21 @@ pub struct RidgeAccumulator {
 }
 
 impl RidgeAccumulator {
-    /// An empty accumulator for `config`.
+    /// An empty accumulator for `config` and the six-bar's 48 channels.
     pub fn new(config: RidgeConfig) -> Self {
-        let p = RESERVOIR_DIM + usize::from(config.bias);
+        RidgeAccumulator::with_dim(config, RESERVOIR_DIM)
+    }
+
+    /// An empty accumulator for `config` and samples of `dim` channels (at least 1).
+    pub fn with_dim(config: RidgeConfig, dim: usize) -> Self {
+        assert!(dim > 0, "a reservoir has at least one channel");
+        let p = dim + usize::from(config.bias);
         RidgeAccumulator {
             config,
-            gram: Mat::zeros(RESERVOIR_DIM, RESERVOIR_DIM),
-            cross: Mat::zeros(RESERVOIR_DIM, 2),
-            sum_samples: [0.0; RESERVOIR_DIM],
+            dim,
+            gram: Mat::zeros(dim, dim),
+            cross: Mat::zeros(dim, 2),
+            sum_samples: vec![0.0; dim],
             sum_targets: [0.0; 2],
             count: 0,
             poisoned: None,
@@ -264,7 +281,7 @@ impl RidgeAccumulator {
     pub fn clear(&mut self) {
         self.gram.fill(0.0);
         self.cross.fill(0.0);
-        self.sum_samples = [0.0; RESERVOIR_DIM];
+        self.sum_samples.fill(0.0);
         self.sum_targets = [0.0; 2];
         self.count = 0;
         self.poisoned = None;
@@ -278,24 +295,39 @@ impl RidgeAccumulator {
         samples: &[ReservoirSample],
         targets: &[[f64; 2]],
     ) -> Result<(), RidgeError> {
+        assert_eq!(
+            self.dim, RESERVOIR_DIM,
+            "48-channel samples need a 48-channel fit"
+        );
+        self.add_columns(samples.as_flattened(), targets)
+    }
+
+    /// [`RidgeAccumulator::add`] for samples of this accumulator's dimension, one after the
+    /// other in `columns` (`R` column-major: `columns.len()` is `dim` times the number of
+    /// targets).
+    pub fn add_columns(&mut self, columns: &[f64], targets: &[[f64; 2]]) -> Result<(), RidgeError> {
         if let Some(err) = &self.poisoned {
             return Err(err.clone());
         }
-        if samples.len() != targets.len() {
+        let dim = self.dim;
+        if columns.len() != dim * targets.len() {
             return Err(RidgeError::LengthMismatch {
-                samples: samples.len(),
+                samples: columns.len() / dim,
                 targets: targets.len(),
             });
         }
-        let n = samples.len();
+        let n = targets.len();
         if n == 0 {
             return Ok(());
         }
         // Chunks small enough to stay in L2 between the two products, so R is read from
         // memory once (the 2-column product alone is memory-bound).
-        for (samples, targets) in samples.chunks(GRAM_CHUNK).zip(targets.chunks(GRAM_CHUNK)) {
-            let k = samples.len();
-            let r = MatRef::from_column_major_slice(samples.as_flattened(), RESERVOIR_DIM, k);
+        for (samples, targets) in columns
+            .chunks(GRAM_CHUNK * dim)
+            .zip(targets.chunks(GRAM_CHUNK))
+        {
+            let k = targets.len();
+            let r = MatRef::from_column_major_slice(samples, dim, k);
             let d = MatRef::from_column_major_slice(targets.as_flattened(), 2, k);
             triangular::matmul(
                 self.gram.as_mut(),
@@ -318,7 +350,7 @@ impl RidgeAccumulator {
             );
         }
         if self.config.bias {
-            for (sample, target) in samples.iter().zip(targets) {
+            for (sample, target) in columns.chunks(dim).zip(targets) {
                 for (sum, x) in self.sum_samples.iter_mut().zip(sample) {
                     *sum += x;
                 }
@@ -326,16 +358,15 @@ impl RidgeAccumulator {
                 self.sum_targets[1] += target[1];
             }
         }
-        let finite = (0..RESERVOIR_DIM).all(|i| self.gram[(i, i)].is_finite())
-            && (0..RESERVOIR_DIM)
-                .all(|i| self.cross[(i, 0)].is_finite() && self.cross[(i, 1)].is_finite())
+        let finite = (0..dim).all(|i| self.gram[(i, i)].is_finite())
+            && (0..dim).all(|i| self.cross[(i, 0)].is_finite() && self.cross[(i, 1)].is_finite())
             && self
                 .sum_samples
                 .iter()
                 .chain(&self.sum_targets)
                 .all(|x| x.is_finite());
         if !finite {
-            let err = self.culprit(samples, targets);
+            let err = self.culprit(columns, targets);
             self.poisoned = Some(err.clone());
             return Err(err);
         }
@@ -344,9 +375,9 @@ impl RidgeAccumulator {
     }
 
     /// Names the first non-finite input of a rejected segment (error path only).
-    fn culprit(&self, samples: &[ReservoirSample], targets: &[[f64; 2]]) -> RidgeError {
-        if let Some(k) = samples
-            .iter()
+    fn culprit(&self, columns: &[f64], targets: &[[f64; 2]]) -> RidgeError {
+        if let Some(k) = columns
+            .chunks(self.dim)
             .position(|s| s.iter().any(|x| !x.is_finite()))
         {
             RidgeError::NonFiniteSample {
@@ -379,7 +410,7 @@ impl RidgeAccumulator {
         if self.count == 0 {
             return Err(RidgeError::Empty);
         }
-        let n = RESERVOIR_DIM;
+        let n = self.dim;
         let p = n + usize::from(self.config.bias);
         // Full symmetric system from the lower triangle (LU and the residual need both halves).
         for j in 0..n {
@@ -432,7 +463,7 @@ impl RidgeAccumulator {
                 residual: relative_residual,
             });
         }
-        let mut readout = Readout::zeros();
+        let mut readout = Readout::zeros_of(n);
         for (c, row) in readout.weights.iter_mut().enumerate() {
             for (i, w) in row.iter_mut().enumerate() {
                 *w = self.solution[(i, c)];
@@ -469,19 +500,31 @@ pub fn teacher_forced_nrmse(
     samples: &[ReservoirSample],
     targets: &[[f64; 2]],
 ) -> Result<[f64; 2], RidgeError> {
-    if samples.len() != targets.len() {
+    teacher_forced_nrmse_columns(readout, samples.as_flattened(), targets)
+}
+
+/// [`teacher_forced_nrmse`] for samples of the readout's dimension, one after the other in
+/// `columns`.
+pub fn teacher_forced_nrmse_columns(
+    readout: &Readout,
+    columns: &[f64],
+    targets: &[[f64; 2]],
+) -> Result<[f64; 2], RidgeError> {
+    let dim = readout.dim();
+    if columns.len() != dim * targets.len() {
         return Err(RidgeError::LengthMismatch {
-            samples: samples.len(),
+            samples: columns.len() / dim,
             targets: targets.len(),
         });
     }
-    if samples.is_empty() {
+    if targets.is_empty() {
         return Err(RidgeError::Empty);
     }
+    let samples = columns.chunks(dim);
     let mut squared = [0.0; 2];
     let mut low = [f64::INFINITY; 2];
     let mut high = [f64::NEG_INFINITY; 2];
-    for (k, (r, d)) in samples.iter().zip(targets).enumerate() {
+    for (k, (r, d)) in samples.zip(targets).enumerate() {
         let y = readout.apply(r);
         for c in 0..2 {
             if !d[c].is_finite() {
@@ -495,7 +538,7 @@ pub fn teacher_forced_nrmse(
             return Err(RidgeError::NonFiniteSample { index: k });
         }
     }
-    let n = samples.len() as f64;
+    let n = targets.len() as f64;
     let mut out = [0.0; 2];
     for c in 0..2 {
         let range = high[c] - low[c];

@@ -62,14 +62,14 @@ fn normal_equation_solve(
     w
 }
 
-fn max_relative_error(w: &[[f64; RESERVOIR_DIM]; 2], reference: &[[f64; RESERVOIR_DIM]; 2]) -> f64 {
+fn max_relative_error<R: AsRef<[f64]>>(w: &[Vec<f64>; 2], reference: &[R; 2]) -> f64 {
     let scale = reference
-        .as_flattened()
         .iter()
+        .flat_map(|r| r.as_ref())
         .fold(0.0f64, |m, x| m.max(x.abs()));
-    w.as_flattened()
-        .iter()
-        .zip(reference.as_flattened())
+    w.iter()
+        .flatten()
+        .zip(reference.iter().flat_map(|r| r.as_ref()))
         .map(|(a, b)| (a - b).abs() / scale)
         .fold(0.0, f64::max)
 }
@@ -160,7 +160,7 @@ fn recovers_an_exact_linear_map() {
     let w0: [[f64; RESERVOIR_DIM]; 2] =
         std::array::from_fn(|_| std::array::from_fn(|_| 4.0 * noise(&mut state)));
     let readout0 = Readout {
-        weights: w0,
+        weights: w0.map(|row| row.to_vec()),
         bias: [0.0; 2],
     };
     let targets: Vec<[f64; 2]> = samples.iter().map(|r| readout0.apply(r)).collect();
@@ -173,7 +173,7 @@ fn recovers_an_exact_linear_map() {
 
     // With a bias: D = W0 R + c.
     let readout1 = Readout {
-        weights: w0,
+        weights: w0.map(|row| row.to_vec()),
         bias: [0.7, -0.3],
     };
     let targets: Vec<[f64; 2]> = samples.iter().map(|r| readout1.apply(r)).collect();
@@ -295,13 +295,10 @@ fn readout_serde_round_trip() {
         .readout;
     let json = serde_json::to_string(&readout).unwrap();
     assert_eq!(serde_json::from_str::<Readout>(&json).unwrap(), readout);
-    let err =
-        serde_json::from_str::<Readout>(r#"{"weights":[[1.0],[2.0]],"bias":[0,0]}"#).unwrap_err();
-    assert!(
-        err.to_string()
-            .contains("readout row has 1 weights, expected 48"),
-        "{err}"
-    );
+    // A readout of another dimension reads as such; where it meets a body, its dimension is
+    // checked against the body's (a subject's readout: `Subject::decode`).
+    let other: Readout = serde_json::from_str(r#"{"weights":[[1.0],[2.0]],"bias":[0,0]}"#).unwrap();
+    assert_eq!(other.dim(), 1);
 }
 
 #[test]
@@ -317,4 +314,83 @@ fn teacher_forced_errors() {
     // y = 0: rms(0..9) / 9 and rms(1..-8) / 9.
     let rms0 = ((0..10).map(|k| (k * k) as f64).sum::<f64>() / 10.0).sqrt() / 9.0;
     assert!((e[0] - rms0).abs() < 1e-15);
+}
+
+/// Another body's reservoir (18 channels: a triangular prism's 9 cables) is fitted at its own
+/// dimension: an exact linear map is recovered, with and without a bias, across segments.
+#[test]
+fn any_dimension_recovers_an_exact_linear_map() {
+    let dim = 18;
+    let mut state = 11u64;
+    let columns: Vec<f64> = (0..400 * dim)
+        .map(|i| noise(&mut state) + 0.02 * (i % dim) as f64)
+        .collect();
+    let w0: [Vec<f64>; 2] = std::array::from_fn(|_| (0..dim).map(|_| noise(&mut state)).collect());
+    for bias in [[0.0, 0.0], [0.4, -1.1]] {
+        let truth = Readout {
+            weights: w0.clone(),
+            bias,
+        };
+        let targets: Vec<[f64; 2]> = columns.chunks(dim).map(|r| truth.apply(r)).collect();
+        let config = RidgeConfig {
+            beta: 1e-12,
+            bias: bias != [0.0, 0.0],
+        };
+        let mut acc = RidgeAccumulator::with_dim(config, dim);
+        acc.add_columns(&columns[..150 * dim], &targets[..150])
+            .unwrap();
+        acc.add_columns(&columns[150 * dim..], &targets[150..])
+            .unwrap();
+        let fit = acc.fit().unwrap();
+        assert_eq!(fit.readout.dim(), dim);
+        assert!(max_relative_error(&fit.readout.weights, &w0) < 1e-9);
+        for c in 0..2 {
+            assert!((fit.readout.bias[c] - bias[c]).abs() < 1e-8, "{bias:?}");
+        }
+        let teacher = teacher_forced_nrmse_columns(&fit.readout, &columns, &targets).unwrap();
+        assert!(teacher.iter().all(|e| *e < 1e-9), "{teacher:?}");
+    }
+    let mut acc = RidgeAccumulator::with_dim(RidgeConfig::default(), dim);
+    assert_eq!(
+        acc.add_columns(&columns[..dim * 3 + 1], &[[0.0; 2]; 3]),
+        Err(RidgeError::LengthMismatch {
+            samples: 3,
+            targets: 3
+        })
+    );
+}
+
+/// The six-bar's fit is the same computation whichever entry point feeds it: `add` on
+/// 48-arrays and `add_columns` on their flat columns give the same bits.
+#[test]
+fn columns_and_arrays_fit_the_same_bits() {
+    let samples = random_samples(2500, 5);
+    let targets: Vec<[f64; 2]> = samples.iter().map(|r| [r[3] - r[40], r[7] * 0.5]).collect();
+    let mut arrays = RidgeAccumulator::new(RidgeConfig::default());
+    arrays.add(&samples, &targets).unwrap();
+    let mut columns = RidgeAccumulator::with_dim(RidgeConfig::default(), RESERVOIR_DIM);
+    columns
+        .add_columns(samples.as_flattened(), &targets)
+        .unwrap();
+    let (a, b) = (arrays.fit().unwrap(), columns.fit().unwrap());
+    let bits = |r: &Readout| {
+        r.weights
+            .iter()
+            .flatten()
+            .map(|w| w.to_bits())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&a.readout), bits(&b.readout));
+}
+
+#[test]
+fn readouts_with_unequal_rows_are_refused() {
+    let json = r#"{"weights":[[1.0,2.0],[3.0]],"bias":[0.0,0.0]}"#;
+    let err = serde_json::from_str::<Readout>(json)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("readout rows have 2 and 1 weights"), "{err}");
+    let json = r#"{"weights":[[1.0,2.0],[3.0,4.0]],"bias":[0.0,0.5]}"#;
+    let readout: Readout = serde_json::from_str(json).unwrap();
+    assert_eq!(readout.apply(&[1.0, 1.0]), [3.0, 7.5]);
 }
