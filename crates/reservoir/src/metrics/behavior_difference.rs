@@ -5,7 +5,8 @@
 //!
 //! 1. Take the final `W = min(window, len_A, len_B)` samples of each record (default 5000) and
 //!    set `S = min(max_shift, W / 2)` (default 500) and `n = W - S` (default 4500).
-//! 2. z-score each of the 48 dimensions of each record separately over its `W` samples:
+//! 2. z-score each of the 48 dimensions (another body's own number, through
+//!    [`behavior_difference_columns`]) of each record separately over its `W` samples:
 //!    `z(t) = (r(t) - mean) / std` with the population standard deviation. A dimension that is
 //!    constant over the window (std = 0) has `z = 0` (the reference would produce NaN).
 //! 3. For `s = 0..=S` compare `z_A(t)` with `z_B(t + s)`, `t = 0..n`:
@@ -51,9 +52,6 @@ use serde::{Deserialize, Serialize};
 use crate::metrics::scratch::BehaviorBuffers;
 use crate::metrics::{MetricError, MetricScratch, min_max, squared_distance, sum_of_squares};
 use crate::{RESERVOIR_DIM, ReservoirSample};
-
-// Dimensions are cross-correlated in pairs.
-const _: () = assert!(RESERVOIR_DIM.is_multiple_of(2));
 
 /// How the shifted difference of the z-scored records is normalised (module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -128,17 +126,41 @@ pub fn behavior_difference(
     config: &BehaviorDifferenceConfig,
     scratch: &mut MetricScratch,
 ) -> Result<BehaviorDifference, MetricError> {
-    if r_a.is_empty() {
+    behavior_difference_columns(
+        r_a.as_flattened(),
+        r_b.as_flattened(),
+        RESERVOIR_DIM,
+        config,
+        scratch,
+    )
+}
+
+/// [`behavior_difference`] for another body's reservoir: each record holds its samples of
+/// `dim` channels one after the other. At `dim` = 48 this is the six-bar's computation, bit
+/// for bit. Panics if `dim` is 0 or does not divide a record's length.
+pub fn behavior_difference_columns(
+    r_a: &[f64],
+    r_b: &[f64],
+    dim: usize,
+    config: &BehaviorDifferenceConfig,
+    scratch: &mut MetricScratch,
+) -> Result<BehaviorDifference, MetricError> {
+    assert!(
+        dim > 0 && r_a.len().is_multiple_of(dim) && r_b.len().is_multiple_of(dim),
+        "records of whole {dim}-channel samples"
+    );
+    let (len_a, len_b) = (r_a.len() / dim, r_b.len() / dim);
+    if len_a == 0 {
         return Err(MetricError::Empty {
             series: "reservoir A",
         });
     }
-    if r_b.is_empty() {
+    if len_b == 0 {
         return Err(MetricError::Empty {
             series: "reservoir B",
         });
     }
-    let window = config.window.min(r_a.len()).min(r_b.len());
+    let window = config.window.min(len_a).min(len_b);
     if window == 0 {
         return Err(MetricError::Empty {
             series: "behaviour window",
@@ -148,21 +170,25 @@ pub fn behavior_difference(
     let n = window - max_shift;
     let shifts = max_shift + 1;
     let buffers = &mut scratch.behavior;
-    z_score(r_a, window, "reservoir A", &mut buffers.z_a)?;
-    z_score(r_b, window, "reservoir B", &mut buffers.z_b)?;
+    z_score(r_a, dim, window, "reservoir A", buffers, Side::A)?;
+    z_score(r_b, dim, window, "reservoir B", buffers, Side::B)?;
 
     buffers.cross.clear();
-    buffers.cross.resize(RESERVOIR_DIM * shifts, 0.0);
+    buffers.cross.resize(dim * shifts, 0.0);
     buffers.energy_b.clear();
-    buffers.energy_b.resize(RESERVOIR_DIM * shifts, 0.0);
+    buffers.energy_b.resize(dim * shifts, 0.0);
     let fft_len = crate::metrics::fast_fft_len(window);
     let (forward, inverse) = scratch.fft.get(fft_len);
-    for j in (0..RESERVOIR_DIM).step_by(2) {
-        cross_correlate_pair(buffers, j, window, n, shifts, &forward, &inverse);
+    for j in (0..dim).step_by(2) {
+        let paired = j + 1 < dim;
+        cross_correlate_pair(buffers, j, paired, window, n, shifts, &forward, &inverse);
     }
-    let mut energy_a = [0.0; RESERVOIR_DIM];
-    let mut range = [0.0; RESERVOIR_DIM];
-    for j in 0..RESERVOIR_DIM {
+    let (energy_a, range) = (&mut buffers.energy_a, &mut buffers.range);
+    energy_a.clear();
+    energy_a.resize(dim, 0.0);
+    range.clear();
+    range.resize(dim, 0.0);
+    for j in 0..dim {
         let a = &buffers.z_a[j * window..j * window + n];
         let b = &buffers.z_b[j * window..(j + 1) * window];
         energy_a[j] = sum_of_squares(a);
@@ -184,7 +210,7 @@ pub fn behavior_difference(
     for s in 0..shifts {
         let mut total = 0.0;
         let mut normalised = 0.0;
-        for j in 0..RESERVOIR_DIM {
+        for j in 0..dim {
             let k = j * shifts + s;
             let squared = (energy_a[j] + buffers.energy_b[k] - 2.0 * buffers.cross[k]).max(0.0);
             total += squared;
@@ -192,7 +218,7 @@ pub fn behavior_difference(
                 normalised += (squared / nf).sqrt() / range[j];
             }
         }
-        let rmse = (total / (RESERVOIR_DIM as f64 * nf)).sqrt();
+        let rmse = (total / (dim as f64 * nf)).sqrt();
         let range_norm = if ranged_dims > 0 {
             normalised / ranged_dims as f64
         } else {
@@ -213,11 +239,11 @@ pub fn behavior_difference(
         squared_distance(a, b)
     };
     let s = best_rmse.1;
-    let total: f64 = (0..RESERVOIR_DIM).map(|j| squared_difference(j, s)).sum();
-    let rmse = (total / (RESERVOIR_DIM as f64 * nf)).sqrt();
+    let total: f64 = (0..dim).map(|j| squared_difference(j, s)).sum();
+    let rmse = (total / (dim as f64 * nf)).sqrt();
     let s = best_range_norm.1;
     let range_norm = if ranged_dims > 0 {
-        (0..RESERVOIR_DIM)
+        (0..dim)
             .filter(|&j| range[j] > 0.0)
             .map(|j| (squared_difference(j, s) / nf).sqrt() / range[j])
             .sum::<f64>()
@@ -240,10 +266,13 @@ pub fn behavior_difference(
 }
 
 /// Writes `c_d(s) = sum_{t<n} z_Ad(t) z_Bd(t+s)`, `s = 0..shifts`, for dimensions `d = j, j+1`
-/// into `buffers.cross` (module docs, "Computation").
+/// into `buffers.cross` (module docs, "Computation"); for `j` alone when not `paired` (the
+/// last of an odd number of dimensions; its partner's spectrum is then zero).
+#[allow(clippy::too_many_arguments)]
 fn cross_correlate_pair(
     buffers: &mut BehaviorBuffers,
     j: usize,
+    paired: bool,
     window: usize,
     n: usize,
     shifts: usize,
@@ -260,6 +289,11 @@ fn cross_correlate_pair(
         .into_iter()
         .enumerate()
     {
+        if d == 1 && !paired {
+            spectrum.clear();
+            spectrum.resize(fft_len, zero);
+            continue;
+        }
         let a = &buffers.z_a[(j + d) * window..(j + d) * window + n];
         let b = &buffers.z_b[(j + d) * window..(j + d + 1) * window];
         spectrum.clear();
@@ -286,31 +320,43 @@ fn cross_correlate_pair(
     for s in 0..shifts {
         let c = buffers.cross_spectrum[s];
         buffers.cross[j * shifts + s] = c.re * norm;
-        buffers.cross[(j + 1) * shifts + s] = c.im * norm;
+        if paired {
+            buffers.cross[(j + 1) * shifts + s] = c.im * norm;
+        }
     }
 }
 
-/// z-scores the final `window` samples of `record` per dimension into `out`, dimension-major
-/// (`out[j * window + t]`); constant dimensions become 0.
+/// Which record a z-score is for.
+#[derive(Clone, Copy)]
+enum Side {
+    A,
+    B,
+}
+
+/// z-scores the final `window` samples of `record` (`dim` channels each) per dimension into
+/// the side's buffer, dimension-major (`out[j * window + t]`); constant dimensions become 0.
 fn z_score(
-    record: &[ReservoirSample],
+    record: &[f64],
+    dim: usize,
     window: usize,
     series: &'static str,
-    out: &mut Vec<f64>,
+    buffers: &mut BehaviorBuffers,
+    side: Side,
 ) -> Result<(), MetricError> {
-    let start = record.len() - window;
-    let samples = &record[start..];
+    let start = record.len() / dim - window;
+    let samples = || record[start * dim..].chunks(dim);
     let w = window as f64;
-    let mut mean = [0.0; RESERVOIR_DIM];
-    for r in samples {
+    let (mean, spread) = (&mut buffers.mean, &mut buffers.spread);
+    mean.clear();
+    mean.resize(dim, 0.0);
+    for r in samples() {
         for (m, x) in mean.iter_mut().zip(r) {
             *m += x;
         }
     }
     // A NaN or infinity anywhere makes its dimension's sum non-finite; only then scan for it.
     if mean.iter().any(|m| !m.is_finite()) {
-        let k = samples
-            .iter()
+        let k = samples()
             .position(|r| r.iter().any(|x| !x.is_finite()))
             .unwrap_or(0);
         return Err(MetricError::NonFinite {
@@ -319,20 +365,27 @@ fn z_score(
         });
     }
     mean.iter_mut().for_each(|m| *m /= w);
-    let mut variance = [0.0; RESERVOIR_DIM];
-    for r in samples {
-        for ((v, x), m) in variance.iter_mut().zip(r).zip(&mean) {
+    spread.clear();
+    spread.resize(dim, 0.0);
+    for r in samples() {
+        for ((v, x), m) in spread.iter_mut().zip(r).zip(mean.iter()) {
             *v += (x - m) * (x - m);
         }
     }
-    let std = variance.map(|v| (v / w).sqrt());
+    // The variance becomes the standard deviation in place.
+    spread.iter_mut().for_each(|v| *v = (*v / w).sqrt());
+    let (mean, std) = (&buffers.mean, &buffers.spread);
+    let out = match side {
+        Side::A => &mut buffers.z_a,
+        Side::B => &mut buffers.z_b,
+    };
     out.clear();
-    out.resize(RESERVOIR_DIM * window, 0.0);
+    out.resize(dim * window, 0.0);
     // Transpose in blocks of 8 dimensions (one cache line of a sample) so each pass reads every
     // sample's line once and writes 8 contiguous streams.
-    for block in (0..RESERVOIR_DIM).step_by(8) {
-        let dims = block..(block + 8).min(RESERVOIR_DIM);
-        for (t, r) in samples.iter().enumerate() {
+    for block in (0..dim).step_by(8) {
+        let dims = block..(block + 8).min(dim);
+        for (t, r) in samples().enumerate() {
             for j in dims.clone() {
                 // A constant dimension has no spread to normalise by: z = 0 rather than 0/0.
                 out[j * window + t] = if std[j] > 0.0 {
@@ -367,11 +420,23 @@ mod tests {
         window: usize,
         max_shift: usize,
     ) -> (f64, usize, f64, usize) {
+        let columns = |r: &[ReservoirSample]| r.iter().map(|x| x.to_vec()).collect::<Vec<_>>();
+        direct_of(&columns(ra), &columns(rb), RESERVOIR_DIM, window, max_shift)
+    }
+
+    /// `direct` for samples of `dim` channels.
+    fn direct_of(
+        ra: &[Vec<f64>],
+        rb: &[Vec<f64>],
+        dim: usize,
+        window: usize,
+        max_shift: usize,
+    ) -> (f64, usize, f64, usize) {
         let window = window.min(ra.len()).min(rb.len());
         let max_shift = max_shift.min(window / 2);
-        let z = |r: &[ReservoirSample]| -> Vec<Vec<f64>> {
+        let z = |r: &[Vec<f64>]| -> Vec<Vec<f64>> {
             let r = &r[r.len() - window..];
-            (0..RESERVOIR_DIM)
+            (0..dim)
                 .map(|j| {
                     let m = r.iter().map(|x| x[j]).sum::<f64>() / window as f64;
                     let sd =
@@ -394,15 +459,15 @@ mod tests {
             .collect();
         let (mut b1, mut b2) = ((f64::INFINITY, 0), (f64::INFINITY, 0));
         for s in 0..=max_shift {
-            let per_dim: Vec<f64> = (0..RESERVOIR_DIM)
+            let per_dim: Vec<f64> = (0..dim)
                 .map(|j| {
                     (0..n)
                         .map(|t| (za[j][t] - zb[j][t + s]).powi(2))
                         .sum::<f64>()
                 })
                 .collect();
-            let e1 = (per_dim.iter().sum::<f64>() / (n * RESERVOIR_DIM) as f64).sqrt();
-            let dims: Vec<usize> = (0..RESERVOIR_DIM).filter(|&j| rng[j] > 0.0).collect();
+            let e1 = (per_dim.iter().sum::<f64>() / (n * dim) as f64).sqrt();
+            let dims: Vec<usize> = (0..dim).filter(|&j| rng[j] > 0.0).collect();
             let e2 = dims
                 .iter()
                 .map(|&j| (per_dim[j] / n as f64).sqrt() / rng[j])
@@ -527,6 +592,55 @@ mod tests {
         .unwrap();
         assert_eq!((f2.window, f2.max_shift), (50, 25));
         assert!(f2.rmse.value.is_finite() && f2.range_norm.value.is_finite());
+    }
+
+    /// Another body's reservoir (18 channels, and an odd 5, whose last dimension has no
+    /// partner in the paired FFT) matches the reference algorithm at its own dimension, and
+    /// the six-bar's 48 give the same bits through either entry point.
+    #[test]
+    fn any_dimension_matches_the_reference_algorithm() {
+        let mut state = 23u64;
+        for dim in [18, 5] {
+            let mut record = |len: usize, f: f64| -> Vec<Vec<f64>> {
+                (0..len)
+                    .map(|t| {
+                        (0..dim)
+                            .map(|j| {
+                                (t as f64 * f * (1.0 + 0.2 * j as f64)).sin()
+                                    + 0.2 * noise(&mut state)
+                            })
+                            .collect()
+                    })
+                    .collect()
+            };
+            let (ra, rb) = (record(420, 0.05), record(380, 0.06));
+            let config = BehaviorDifferenceConfig {
+                window: 300,
+                max_shift: 60,
+                ..Default::default()
+            };
+            let mut scratch = MetricScratch::default();
+            let f2 =
+                behavior_difference_columns(&ra.concat(), &rb.concat(), dim, &config, &mut scratch)
+                    .unwrap();
+            let (e1, s1, e2, s2) = direct_of(&ra, &rb, dim, 300, 60);
+            assert_eq!((f2.rmse.shift, f2.range_norm.shift), (s1, s2), "dim {dim}");
+            assert!((f2.rmse.value - e1).abs() < 1e-12 * e1, "dim {dim}");
+            assert!((f2.range_norm.value - e2).abs() < 1e-12 * e2, "dim {dim}");
+        }
+        let ra = periodic_record(900, 97, 0, 3);
+        let rb = periodic_record(900, 89, 4, 7);
+        let mut scratch = MetricScratch::default();
+        let config = BehaviorDifferenceConfig::default();
+        let arrays = behavior_difference(&ra, &rb, &config, &mut scratch).unwrap();
+        let (a, b) = (ra.as_flattened(), rb.as_flattened());
+        let columns =
+            behavior_difference_columns(a, b, RESERVOIR_DIM, &config, &mut scratch).unwrap();
+        assert_eq!(arrays.rmse.value.to_bits(), columns.rmse.value.to_bits());
+        assert_eq!(
+            arrays.range_norm.value.to_bits(),
+            columns.range_norm.value.to_bits()
+        );
     }
 
     #[test]

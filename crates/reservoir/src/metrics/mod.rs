@@ -14,7 +14,7 @@ pub mod shifted_nrmse;
 pub use autocorrelation::{AcfPeak, acf_peak, mean_acf};
 pub use behavior_difference::{
     BehaviorDifference, BehaviorDifferenceConfig, BehaviorNormalisation, ShiftedError,
-    behavior_difference,
+    behavior_difference, behavior_difference_columns,
 };
 pub use error::MetricError;
 pub use locomotion::{locomotion_distance, path_length};

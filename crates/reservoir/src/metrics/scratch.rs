@@ -98,4 +98,9 @@ pub(crate) struct BehaviorBuffers {
     pub(crate) spectrum_k: Vec<Complex<f64>>,
     pub(crate) cross_spectrum: Vec<Complex<f64>>,
     pub(crate) fft_scratch: Vec<Complex<f64>>,
+    /// Per dimension: `sum_t z_Aj(t)^2`, the z-range of A, a record's mean and its spread.
+    pub(crate) energy_a: Vec<f64>,
+    pub(crate) range: Vec<f64>,
+    pub(crate) mean: Vec<f64>,
+    pub(crate) spread: Vec<f64>,
 }
