@@ -17,19 +17,15 @@
 //!
 //! Nothing here reads clocks: progress and timings are the caller's, through [`EvalObserver`].
 
-use crate::classify::classify;
 pub use crate::eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS};
 use crate::evaluation::{
-    ClosedLoopSummary, EvalFailure, EvalObserver, Evaluation, OpenLoopSummary, ReadoutSummary,
-    Stage,
+    EvalFailure, EvalObserver, Evaluation, OpenLoopSummary, ReadoutSummary, Stage,
 };
-use crate::fitness::{Fitness, RECONSTRUCTION_ERROR_CAP, locomotion_fitness};
-use crate::metrics::{
-    MetricScratch, behavior_difference, final_window, locomotion_distance, path_length,
-    shifted_nrmse,
-};
+use crate::fitness::{Fitness, locomotion_fitness};
+use crate::metrics::{MetricScratch, behavior_difference};
 use crate::phenotype::Phenotype;
 use crate::ridge::{RidgeAccumulator, teacher_forced_nrmse};
+use crate::scoring::{ClosedLoopRecord, score_closed_loops};
 use crate::simulations::{
     ClosedLoopRun, OpenLoopRun, Record, Simulation, bottom_face_label, closed_loop, open_loop,
     run_both,
@@ -309,71 +305,30 @@ impl Evaluator {
 
         // F3 and diagnostics.
         observer.stage(Stage::Metrics);
-        let mut errors = [RECONSTRUCTION_ERROR_CAP; 2];
-        for id in TargetId::BOTH {
-            let k = index(id);
-            let run = runs[k].take().expect("closed loop ran");
+        let runs = runs.map(|r| r.expect("closed loop ran"));
+        for (k, run) in runs.iter().enumerate() {
             physics_steps += run.robot.physics_steps() - open_physics[k];
-            let record = &self.records[k];
-            let first_step = config.open_loop_steps as i64;
-            let mut summary = ClosedLoopSummary {
-                steps: record.y.len(),
-                clipped,
-                clipped_fraction: run.clipped_steps as f64 / record.y.len().max(1) as f64,
-                reconstruction: None,
-                classification: None,
-                distance: locomotion_distance(&record.closed_com, window),
-                path_length: path_length(&record.closed_com, window),
-                bottom_face: bottom_face_label(&record.closed_touch, window),
-                max_axial_spin: run.max_axial_spin,
-            };
-            if let Some((step, reason)) = run.diverged {
-                evaluation.failures.push(EvalFailure::ClosedLoopDiverged {
-                    target: id,
-                    step,
-                    reason,
-                });
-            } else {
-                let (y, start) =
-                    final_window(&record.y, first_step, config.fitness.reconstruction_window);
-                match shifted_nrmse(
-                    y,
-                    start,
-                    &targets[k],
-                    config.fitness.reconstruction_max_shift,
-                    &mut self.scratch,
-                ) {
-                    Ok(e) => {
-                        errors[k] = if e.error.is_finite() {
-                            e.error.min(RECONSTRUCTION_ERROR_CAP)
-                        } else {
-                            RECONSTRUCTION_ERROR_CAP
-                        };
-                        summary.reconstruction = Some(e);
-                    }
-                    Err(e) => evaluation.failures.push(EvalFailure::Metric {
-                        what: format!("reconstruction {id:?}"),
-                        message: e.to_string(),
-                    }),
-                }
-                match classify(
-                    &record.y,
-                    first_step,
-                    &targets[0],
-                    &targets[1],
-                    &config.classifier,
-                    &mut self.scratch,
-                ) {
-                    Ok(c) => summary.classification = Some(c),
-                    Err(e) => evaluation.failures.push(EvalFailure::Metric {
-                        what: format!("classification {id:?}"),
-                        message: e.to_string(),
-                    }),
-                }
-            }
-            evaluation.closed_loop[k] = Some(summary);
         }
-        evaluation.fitness = Fitness::new(f1, f2, -(errors[0] + errors[1]));
+        let closed = [0, 1].map(|k| {
+            let (record, run) = (&self.records[k], &runs[k]);
+            ClosedLoopRecord {
+                y: &record.y,
+                com: &record.closed_com,
+                bottom_face: bottom_face_label(&record.closed_touch, window),
+                diverged: run.diverged.clone(),
+                clipped_steps: run.clipped_steps,
+                max_axial_spin: run.max_axial_spin,
+            }
+        });
+        let f3 = score_closed_loops(
+            closed,
+            clipped,
+            &targets,
+            config,
+            &mut self.scratch,
+            &mut evaluation,
+        );
+        evaluation.fitness = Fitness::new(f1, f2, f3);
         evaluation.physics_steps = physics_steps;
         observer.stage(Stage::Done);
         evaluation

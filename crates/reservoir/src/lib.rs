@@ -26,6 +26,7 @@ pub mod metrics;
 pub mod phenotype;
 pub mod plan;
 pub mod ridge;
+mod scoring;
 mod simulations;
 pub mod target;
 
