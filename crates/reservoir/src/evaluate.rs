@@ -17,6 +17,7 @@
 //!
 //! Nothing here reads clocks: progress and timings are the caller's, through [`EvalObserver`].
 
+use crate::RESERVOIR_DIM;
 pub use crate::eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS};
 use crate::evaluation::{
     EvalFailure, EvalObserver, Evaluation, OpenLoopSummary, ReadoutSummary, Stage,
@@ -24,8 +25,7 @@ use crate::evaluation::{
 use crate::fitness::{Fitness, locomotion_fitness};
 use crate::metrics::{MetricScratch, behavior_difference};
 use crate::phenotype::Phenotype;
-use crate::ridge::{RidgeAccumulator, teacher_forced_nrmse};
-use crate::scoring::{ClosedLoopRecord, score_closed_loops};
+use crate::scoring::{ClosedLoopRecord, behaviour_objective, score_closed_loops, train_readout};
 use crate::simulations::{
     ClosedLoopRun, OpenLoopRun, Record, Simulation, bottom_face_label, closed_loop, open_loop,
     run_both,
@@ -187,24 +187,16 @@ impl Evaluator {
         let [rec_a, rec_b] = &self.records;
         let f1 = locomotion_fitness(&rec_a.com, &rec_b.com, &config.fitness);
         observer.stage(Stage::Metrics);
-        let f2 = match behavior_difference(
-            &rec_a.r,
-            &rec_b.r,
-            &config.fitness.behavior,
-            &mut self.scratch,
-        ) {
-            Ok(bd) => {
-                evaluation.behavior_difference = Some(bd);
-                bd.value(config.fitness.behavior.normalisation)
-            }
-            Err(e) => {
-                evaluation.failures.push(EvalFailure::Metric {
-                    what: "behavior_difference".into(),
-                    message: e.to_string(),
-                });
-                Fitness::WORST.behavior_difference
-            }
-        };
+        let f2 = behaviour_objective(
+            behavior_difference(
+                &rec_a.r,
+                &rec_b.r,
+                &config.fitness.behavior,
+                &mut self.scratch,
+            ),
+            config,
+            &mut evaluation,
+        );
 
         // 2. Readout.
         observer.stage(Stage::Training);
@@ -438,26 +430,8 @@ impl Evaluator {
         targets: &[Target; 2],
         config: &EvalConfig,
     ) -> Result<ReadoutSummary, String> {
-        let mut accumulator = RidgeAccumulator::new(config.ridge);
-        let mut next_targets: [Vec<[f64; 2]>; 2] = [Vec::new(), Vec::new()];
-        for (k, record) in self.records.iter().enumerate() {
-            // D holds d(t + 1) for each r(t).
-            let d = &mut next_targets[k];
-            d.resize(record.r.len(), [0.0; 2]);
-            targets[k].fill(1, d);
-            accumulator.add(&record.r, d).map_err(|e| e.to_string())?;
-        }
-        let fit = accumulator.fit().map_err(|e| e.to_string())?;
-        let mut teacher = [[f64::NAN; 2]; 2];
-        for (k, record) in self.records.iter().enumerate() {
-            teacher[k] = teacher_forced_nrmse(&fit.readout, &record.r, &next_targets[k])
-                .map_err(|e| e.to_string())?;
-        }
-        Ok(ReadoutSummary {
-            readout: fit.readout,
-            solver: fit.solver,
-            relative_residual: fit.relative_residual,
-            teacher_forced_nrmse: teacher,
-        })
+        let [a, b] = &self.records;
+        let records = [a.r.as_flattened(), b.r.as_flattened()];
+        train_readout(records, RESERVOIR_DIM, targets, config)
     }
 }

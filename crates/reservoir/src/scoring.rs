@@ -1,15 +1,100 @@
-//! F3 and the closed-loop diagnostics of one evaluation, from what the two closed loops
-//! recorded: shared by the six-bar's procedure (`evaluate`) and any structure's
-//! (`structure_evaluate`), so both score a closed loop the same way.
+//! What the paper's procedure computes from its records, whatever the body: the open-loop
+//! summary, F2's objective, the trained readout, and F3 with the closed-loop diagnostics.
+//! Shared by the six-bar's procedure (`evaluate`) and any structure's (`structure_evaluate`),
+//! so both train and score the same way; the reservoir's dimension is the body's.
 
 use crate::classify::classify;
 use crate::eval_config::EvalConfig;
-use crate::evaluation::{ClosedLoopSummary, EvalFailure, Evaluation};
-use crate::fitness::RECONSTRUCTION_ERROR_CAP;
-use crate::metrics::{
-    MetricScratch, final_window, locomotion_distance, path_length, shifted_nrmse,
+use crate::evaluation::{
+    ClosedLoopSummary, EvalFailure, Evaluation, OpenLoopSummary, ReadoutSummary,
 };
+use crate::fitness::{Fitness, RECONSTRUCTION_ERROR_CAP};
+use crate::metrics::{
+    BehaviorDifference, MetricError, MetricScratch, final_window, locomotion_distance, path_length,
+    shifted_nrmse,
+};
+use crate::ridge::{RidgeAccumulator, teacher_forced_nrmse_columns};
 use crate::target::{Target, TargetId};
+
+/// An open loop's summary from its centre-of-mass record, its bottom face over the
+/// locomotion window and its largest axial spin.
+pub(crate) fn open_loop_summary(
+    com: &[[f64; 3]],
+    bottom_face: Option<u8>,
+    max_axial_spin: f64,
+    config: &EvalConfig,
+) -> OpenLoopSummary {
+    let window = config.fitness.locomotion_window;
+    let distance = locomotion_distance(com, window);
+    let duration = window.min(com.len()) as f64 * config.robot.control_period();
+    OpenLoopSummary {
+        steps: com.len(),
+        distance,
+        speed: if duration > 0.0 {
+            distance / duration
+        } else {
+            0.0
+        },
+        path_length: path_length(com, window),
+        bottom_face,
+        max_axial_spin,
+    }
+}
+
+/// F2 from the behaviour difference, recorded in `evaluation`; a failed metric scores worst.
+pub(crate) fn behaviour_objective(
+    result: Result<BehaviorDifference, MetricError>,
+    config: &EvalConfig,
+    evaluation: &mut Evaluation,
+) -> f64 {
+    match result {
+        Ok(bd) => {
+            evaluation.behavior_difference = Some(bd);
+            bd.value(config.fitness.behavior.normalisation)
+        }
+        Err(e) => {
+            evaluation.failures.push(EvalFailure::Metric {
+                what: "behavior_difference".into(),
+                message: e.to_string(),
+            });
+            Fitness::WORST.behavior_difference
+        }
+    }
+}
+
+/// The multifunctional readout from both open loops' records (`dim` channels a sample, one
+/// sample after the other): `R = [r_A, r_B]` paired with the next step's targets, and the
+/// teacher-forced error on each half.
+pub(crate) fn train_readout(
+    records: [&[f64]; 2],
+    dim: usize,
+    targets: &[Target; 2],
+    config: &EvalConfig,
+) -> Result<ReadoutSummary, String> {
+    let mut accumulator = RidgeAccumulator::with_dim(config.ridge, dim);
+    let mut next_targets: [Vec<[f64; 2]>; 2] = [Vec::new(), Vec::new()];
+    for (k, columns) in records.iter().enumerate() {
+        // D holds d(t + 1) for each r(t).
+        let d = &mut next_targets[k];
+        d.resize(columns.len() / dim, [0.0; 2]);
+        targets[k].fill(1, d);
+        accumulator
+            .add_columns(columns, d)
+            .map_err(|e| e.to_string())?;
+    }
+    let fit = accumulator.fit().map_err(|e| e.to_string())?;
+    let mut teacher = [[f64::NAN; 2]; 2];
+    for (k, columns) in records.iter().enumerate() {
+        teacher[k] = teacher_forced_nrmse_columns(&fit.readout, columns, &next_targets[k])
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(ReadoutSummary {
+        readout: fit.readout,
+        solver: fit.solver,
+        relative_residual: fit.relative_residual,
+        teacher_forced_nrmse: teacher,
+    })
+}
 
 /// What one closed loop left to score.
 #[derive(Debug)]

@@ -9,8 +9,8 @@
 
 use crate::eval_config::{EvalConfig, clipped_command};
 use crate::evaluation::{EvalFailure, EvalObserver, OpenLoopSummary, Stage};
-use crate::metrics::{locomotion_distance, path_length};
 use crate::ridge::Readout;
+use crate::scoring::open_loop_summary;
 use crate::target::{Target, TargetId};
 use crate::{RESERVOIR_DIM, ReservoirSample};
 use mfprc_tensegrity::{Observation, Robot, RobotSnapshot, bottom_face};
@@ -103,20 +103,12 @@ pub(crate) fn open_loop(
             break;
         }
     }
-    let distance = locomotion_distance(&record.com, window);
-    let duration = window.min(record.com.len()) as f64 * config.robot.control_period();
-    let summary = OpenLoopSummary {
-        steps: record.r.len(),
-        distance,
-        speed: if duration > 0.0 {
-            distance / duration
-        } else {
-            0.0
-        },
-        path_length: path_length(&record.com, window),
-        bottom_face: bottom_face_label(&record.touch, window),
-        max_axial_spin: spin,
-    };
+    let summary = open_loop_summary(
+        &record.com,
+        bottom_face_label(&record.touch, window),
+        spin,
+        config,
+    );
     let physics_steps = robot.physics_steps();
     OpenLoopRun {
         robot: match diverged {
