@@ -2,8 +2,7 @@
 //! (summary.json, CSV time series, PNG and SVG figures in the spirit of the paper's Fig. 3).
 
 use crate::candidate::FromJson;
-use crate::robot_file::load_robot_spec;
-use crate::run_output::face;
+use crate::robot_file::load_robot_file;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use mfprc_figures::EvaluationTrace;
@@ -164,8 +163,17 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         (None, Some(c)) => c.config.clone(),
         (None, None) => EvalConfig::default(),
     };
+    let mut structure = None;
     if args.robot.is_some() {
-        config.robot = load_robot_spec(args.robot.as_deref())?;
+        let file = load_robot_file(args.robot.as_deref())?;
+        config.robot = file.spec;
+        structure = file.structure;
+        if structure.is_some() && (args.plan.is_some() || args.replay.replay.is_some()) {
+            anyhow::bail!(
+                "--plan and --replay run the six-bar only so far; {} is a structure",
+                args.robot.as_deref().unwrap_or(Path::new("")).display()
+            );
+        }
     }
     if let Some(steps) = args.steps {
         config.open_loop_steps = steps;
@@ -211,6 +219,9 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     };
     phenotype.validate(&config.bounds)?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    if let (Some(body), Some(robot)) = (&structure, &args.robot) {
+        return crate::cmd_reproduce_structure::run(robot, &config, body, &phenotype, &out);
+    }
 
     let total = 2 * (config.open_loop_steps + config.closed_loop_steps) as u64;
     let progress = ProgressBar::new(total);
@@ -316,7 +327,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         write_csvs(TargetId::B)?;
         mfprc_figures::reproduce_figures(&out, &recorder.open, &recorder.closed, &targets)?;
     }
-    print_summary(&evaluation, total_wall, threads, &out);
+    crate::evaluation_report::print_evaluation(&evaluation, total_wall, threads, &out);
     if let (Some(path), Some(r)) = (&args.replay.replay, recorder.replay.take()) {
         crate::replay_file::write_replay(
             path,
@@ -404,52 +415,4 @@ fn write_csv(
     }
     out.flush()?;
     Ok(())
-}
-
-fn print_summary(evaluation: &Evaluation, wall: f64, threads: usize, dir: &Path) {
-    let f = &evaluation.fitness;
-    println!("results in {}", dir.display());
-    println!(
-        "F1 = {:.4} m   F2 = {:.4}   F3 = {:.4}",
-        f.locomotion, f.behavior_difference, f.reconstruction
-    );
-    for (i, name) in ["A", "B"].iter().enumerate() {
-        if let Some(o) = &evaluation.open_loop[i] {
-            println!(
-                "open loop {name}:   distance {:.3} m, speed {:.4} m/s, path {:.2} m, bottom face {}",
-                o.distance,
-                o.speed,
-                o.path_length,
-                face(o.bottom_face)
-            );
-        }
-    }
-    for (i, name) in ["A", "B"].iter().enumerate() {
-        if let Some(c) = &evaluation.closed_loop[i] {
-            let error = c
-                .reconstruction
-                .map_or("not measured".to_string(), |e| format!("{:.4}", e.error));
-            let class = c
-                .classification
-                .map_or("not classified".to_string(), |c| c.class.to_string());
-            println!(
-                "closed loop {name}: F3{name} {error}, class {class}, distance {:.3} m, bottom face {}",
-                c.distance,
-                face(c.bottom_face)
-            );
-        }
-    }
-    for failure in &evaluation.failures {
-        println!("failure: {failure}");
-    }
-    let side_by_side = if threads >= 2 {
-        ", A and B side by side on 2 threads"
-    } else {
-        ""
-    };
-    println!(
-        "{} physics steps in {wall:.2} s ({:.0} steps/s{side_by_side})",
-        evaluation.physics_steps,
-        evaluation.physics_steps as f64 / wall
-    );
 }

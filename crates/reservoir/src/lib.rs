@@ -28,6 +28,7 @@ pub mod plan;
 pub mod ridge;
 mod scoring;
 mod simulations;
+pub mod structure_evaluate;
 pub mod target;
 
 /// Dimension of a reservoir measurement: 24 passive tendon lengths + 24 tendon velocities.
@@ -52,4 +53,5 @@ pub use phenotype::{
     GENE_COUNT, Gene, GeneKind, Interval, Phenotype, PhenotypeBounds, PhenotypeError,
 };
 pub use ridge::{Readout, RidgeAccumulator, RidgeConfig, RidgeError, RidgeFit, RidgeSolver};
+pub use structure_evaluate::{StructureBody, StructureEvaluator};
 pub use target::{RESERVOIR_STEP_SECONDS, Sinusoid, Target, TargetId};

@@ -1,0 +1,54 @@
+//! What `mfprc reproduce` prints about one evaluation, for people, whatever the body.
+
+use crate::run_output::face;
+use mfprc_reservoir::Evaluation;
+use std::path::Path;
+
+/// The fitness, the open and closed loops' diagnostics, the failures and the speed.
+pub(crate) fn print_evaluation(evaluation: &Evaluation, wall: f64, threads: usize, dir: &Path) {
+    let f = &evaluation.fitness;
+    println!("results in {}", dir.display());
+    println!(
+        "F1 = {:.4} m   F2 = {:.4}   F3 = {:.4}",
+        f.locomotion, f.behavior_difference, f.reconstruction
+    );
+    for (i, name) in ["A", "B"].iter().enumerate() {
+        if let Some(o) = &evaluation.open_loop[i] {
+            println!(
+                "open loop {name}:   distance {:.3} m, speed {:.4} m/s, path {:.2} m, bottom face {}",
+                o.distance,
+                o.speed,
+                o.path_length,
+                face(o.bottom_face)
+            );
+        }
+    }
+    for (i, name) in ["A", "B"].iter().enumerate() {
+        if let Some(c) = &evaluation.closed_loop[i] {
+            let error = c
+                .reconstruction
+                .map_or("not measured".to_string(), |e| format!("{:.4}", e.error));
+            let class = c
+                .classification
+                .map_or("not classified".to_string(), |c| c.class.to_string());
+            println!(
+                "closed loop {name}: F3{name} {error}, class {class}, distance {:.3} m, bottom face {}",
+                c.distance,
+                face(c.bottom_face)
+            );
+        }
+    }
+    for failure in &evaluation.failures {
+        println!("failure: {failure}");
+    }
+    let side_by_side = if threads >= 2 {
+        ", A and B side by side on 2 threads"
+    } else {
+        ""
+    };
+    println!(
+        "{} physics steps in {wall:.2} s ({:.0} steps/s{side_by_side})",
+        evaluation.physics_steps,
+        evaluation.physics_steps as f64 / wall
+    );
+}
