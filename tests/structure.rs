@@ -50,18 +50,29 @@ fn the_shipped_bodies_find_their_forms_and_draw_them() {
                 "{figure}"
             );
         }
-        // The six-bar's other commands do not run these bodies yet, and say so instead of
-        // misreading them.
+        // What runs the six-bar only (training plans, replays) refuses a structure, saying so
+        // instead of misreading it.
         let done = Command::new(MFPRC)
             .current_dir(&root)
-            .args(["reproduce", "--robot", file, "--out"])
+            .args([
+                "reproduce",
+                "--robot",
+                file,
+                "--plan",
+                "plans/paper.toml",
+                "--out",
+            ])
             .arg(out.join("reproduce"))
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&done.stderr);
         assert_eq!(done.status.code(), Some(1), "{stderr}");
-        assert!(stderr.contains("has a [structure] of its own"), "{stderr}");
-        assert!(stderr.contains("runs the six-bar only so far"), "{stderr}");
+        assert!(
+            stderr.contains(&format!(
+                "--plan and --replay run the six-bar only so far; {file} is a structure"
+            )),
+            "{stderr}"
+        );
     }
 }
 
@@ -146,4 +157,93 @@ fn a_bad_structure_is_refused_naming_the_field() {
         "{stderr}"
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+/// `mfprc reproduce --robot` and `mfprc evolve --robot` run the paper's procedure on a
+/// structure: a readout of its own dimension, objectives, a finished evolution with a front
+/// whose candidates reproduce bit for bit.
+#[test]
+fn reproduce_and_evolve_run_on_a_structure() {
+    let root = env!("CARGO_MANIFEST_DIR").to_string() + "/../..";
+    let out = scratch("pipeline");
+    let done = Command::new(MFPRC)
+        .current_dir(&root)
+        .args([
+            "reproduce",
+            "--robot",
+            "robots/prism4.toml",
+            "--steps",
+            "600",
+            "--out",
+        ])
+        .arg(out.join("reproduce"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&done.stdout);
+    assert!(
+        done.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    assert!(
+        stdout.contains("robots/prism4.toml: 4 bars, 12 cables (24 reservoir channels)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("F1 = "), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("reproduce/summary.json")).unwrap())
+            .unwrap();
+    let weights = &summary["evaluation"]["readout"]["readout"]["weights"];
+    assert_eq!(weights[0].as_array().unwrap().len(), 24);
+    assert_eq!(
+        summary["config"]["structure"]["cables"]
+            .as_array()
+            .unwrap()
+            .len(),
+        12
+    );
+
+    let done = Command::new(MFPRC)
+        .current_dir(&root)
+        .args([
+            "evolve",
+            "--robot",
+            "robots/prism3.toml",
+            "--population",
+            "4",
+        ])
+        .args([
+            "--generations",
+            "1",
+            "--steps",
+            "300",
+            "--workers",
+            "2",
+            "--out",
+        ])
+        .arg(out.join("evolve"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&done.stdout);
+    assert!(
+        done.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    assert!(stdout.contains("finished at generation 1/1"), "{stdout}");
+    let front = std::fs::read_to_string(out.join("evolve/front.csv")).unwrap();
+    let id = front.lines().nth(1).expect("a front member").split(',').next().unwrap();
+    // Its candidates come back bit for bit from the run's own config and structure.
+    let done = Command::new(MFPRC)
+        .current_dir(&root)
+        .arg("reproduce")
+        .arg("--from")
+        .arg(format!("{}:{id}", out.join("evolve").display()))
+        .arg("--out")
+        .arg(out.join("candidate"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&done.stdout);
+    assert!(done.status.success(), "{stdout}");
+    assert!(stdout.contains("reproduced bit for bit"), "{stdout}");
 }

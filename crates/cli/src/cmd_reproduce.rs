@@ -167,6 +167,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     if args.robot.is_some() {
         let file = load_robot_file(args.robot.as_deref())?;
         config.robot = file.spec;
+        config.structure = file.structure.as_ref().map(|b| b.structure.clone());
         structure = file.structure;
         if structure.is_some() && (args.plan.is_some() || args.replay.replay.is_some()) {
             anyhow::bail!(
@@ -219,8 +220,30 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     };
     phenotype.validate(&config.bounds)?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    if let (Some(body), Some(robot)) = (&structure, &args.robot) {
-        return crate::cmd_reproduce_structure::run(robot, &config, body, &phenotype, &out);
+    if config.structure.is_some() {
+        let name = args.robot.as_ref().map_or_else(
+            || {
+                format!(
+                    "{}'s structure",
+                    args.from.as_deref().unwrap_or("the config")
+                )
+            },
+            |p| p.display().to_string(),
+        );
+        let from = candidate.as_ref().map(|c| {
+            (
+                args.from.clone().unwrap_or_default(),
+                c.id,
+                c.objectives.clone(),
+            )
+        });
+        let run = crate::cmd_reproduce_structure::StructureRun {
+            name,
+            body: structure,
+            from,
+            overridden,
+        };
+        return crate::cmd_reproduce_structure::run(run, &config, &phenotype, &out);
     }
 
     let total = 2 * (config.open_loop_steps + config.closed_loop_steps) as u64;
@@ -341,38 +364,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         )?;
     }
     if let Some(from) = &summary.from {
-        let shown = |v: &[f64]| {
-            v.iter()
-                .map(|x| format!("{x}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        match (&from.stored_objectives, from.reproduced_bit_for_bit) {
-            (Some(stored), Some(true)) => println!(
-                "candidate {} of {}: stored objectives [{}] reproduced bit for bit",
-                from.candidate_id,
-                from.source,
-                shown(stored)
-            ),
-            (Some(stored), _) => {
-                let note = if overridden {
-                    " (expected: --config, --robot or --steps changed the procedure)"
-                } else {
-                    ""
-                };
-                println!(
-                    "candidate {} of {}: stored objectives [{}] differ from these [{}]{note}",
-                    from.candidate_id,
-                    from.source,
-                    shown(stored),
-                    shown(&evaluation.fitness.to_array())
-                );
-            }
-            (None, _) => println!(
-                "candidate {} of {}: its stored evaluation failed; nothing to compare",
-                from.candidate_id, from.source
-            ),
-        }
+        crate::evaluation_report::print_from(from, overridden, &evaluation.fitness.to_array());
     }
     Ok(())
 }

@@ -1,28 +1,44 @@
-//! `mfprc reproduce --robot FILE` for a structure (a robot file with a `[structure]`): the
-//! paper's procedure on that body (`StructureEvaluator`), resting on its hull face 1, with
-//! `summary.json` and the printed summary; the six-bar's CSV series, figures and replay are
-//! not written for a structure yet.
+//! `mfprc reproduce` for a structure (`--robot FILE` with a `[structure]`, or a candidate
+//! of an evolution on one): the paper's procedure on that body, resting on its hull face 1,
+//! with `summary.json`, the printed summary and, for a candidate, whether its stored
+//! objectives came back bit for bit. The six-bar's CSV series, figures and replay are not
+//! written for a structure yet.
 
+use crate::candidate::FromJson;
 use crate::robot_file::StructureBody;
 use anyhow::Context;
+use mfprc_reservoir::structure_evaluate::STRUCTURE_RESTING_FACE as RESTING_FACE;
 use mfprc_reservoir::{EvalConfig, Evaluation, Phenotype, StructureEvaluator};
+use mfprc_tensegrity::structure::MemberDefaults;
+use mfprc_tensegrity::structure::form_finding::{FormFinding, find_form};
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
 
-/// The face every structure's evaluation rests on.
-const RESTING_FACE: usize = 1;
+/// What to reproduce besides the config: the body's name for people, its form if the robot
+/// file's was found already, and the candidate it came from.
+pub(crate) struct StructureRun {
+    /// The robot file as given, or where the structure came from.
+    pub(crate) name: String,
+    /// The structure with its form, when read from `--robot`.
+    pub(crate) body: Option<StructureBody>,
+    /// `(source, candidate id, stored objectives)` with `--from`.
+    pub(crate) from: Option<(String, u64, Option<Vec<f64>>)>,
+    /// Whether --config, --robot or --steps changed the candidate's procedure.
+    pub(crate) overridden: bool,
+}
 
 /// What `summary.json` holds for a structure.
 #[derive(Serialize)]
 struct StructureSummary<'a> {
     /// The robot file, as given.
-    robot: String,
+    robot: &'a str,
     bars: usize,
     cables: usize,
     reservoir_channels: usize,
     faces: usize,
     resting_face: usize,
+    from: Option<FromJson>,
     phenotype: &'a Phenotype,
     config: &'a EvalConfig,
     evaluation: &'a Evaluation,
@@ -31,12 +47,27 @@ struct StructureSummary<'a> {
 }
 
 pub(crate) fn run(
-    robot: &Path,
+    run: StructureRun,
     config: &EvalConfig,
-    body: &StructureBody,
     phenotype: &Phenotype,
     out: &Path,
 ) -> anyhow::Result<()> {
+    let body = match run.body {
+        Some(body) => body,
+        None => {
+            let structure = config
+                .structure
+                .clone()
+                .context("a config with a structure")?;
+            let form = find_form(
+                &structure,
+                &MemberDefaults::of(&config.robot),
+                &FormFinding::default(),
+            )
+            .with_context(|| format!("in {}", run.name))?;
+            StructureBody { structure, form }
+        }
+    };
     let started = Instant::now();
     let evaluation = StructureEvaluator::new().evaluate(
         phenotype,
@@ -48,13 +79,17 @@ pub(crate) fn run(
         },
     );
     let wall = started.elapsed().as_secs_f64();
+    let got = evaluation.fitness.to_array();
     let summary = StructureSummary {
-        robot: robot.display().to_string(),
+        robot: &run.name,
         bars: body.structure.bars.len(),
         cables: body.structure.cables.len(),
         reservoir_channels: 2 * body.structure.cables.len(),
         faces: body.form.faces.len(),
         resting_face: RESTING_FACE,
+        from: run
+            .from
+            .map(|(source, id, stored)| FromJson::new(source, id, stored, &got)),
         phenotype,
         config,
         evaluation: &evaluation,
@@ -69,5 +104,8 @@ pub(crate) fn run(
         summary.robot, summary.bars, summary.cables, summary.reservoir_channels, summary.faces
     );
     crate::evaluation_report::print_evaluation(&evaluation, wall, 1, out);
+    if let Some(from) = &summary.from {
+        crate::evaluation_report::print_from(from, run.overridden, &got);
+    }
     Ok(())
 }

@@ -52,3 +52,39 @@ pub(crate) fn print_evaluation(evaluation: &Evaluation, wall: f64, threads: usiz
         evaluation.physics_steps as f64 / wall
     );
 }
+
+/// Whether a candidate's stored objectives came back, for people (`mfprc reproduce --from`).
+pub(crate) fn print_from(from: &crate::candidate::FromJson, overridden: bool, got: &[f64]) {
+    let shown = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match (&from.stored_objectives, from.reproduced_bit_for_bit) {
+        (Some(stored), Some(true)) => println!(
+            "candidate {} of {}: stored objectives [{}] reproduced bit for bit",
+            from.candidate_id,
+            from.source,
+            shown(stored)
+        ),
+        (Some(stored), _) => {
+            let note = if overridden {
+                " (expected: --config, --robot or --steps changed the procedure)"
+            } else {
+                ""
+            };
+            println!(
+                "candidate {} of {}: stored objectives [{}] differ from these [{}]{note}",
+                from.candidate_id,
+                from.source,
+                shown(stored),
+                shown(got)
+            );
+        }
+        (None, _) => println!(
+            "candidate {} of {}: its stored evaluation failed; nothing to compare",
+            from.candidate_id, from.source
+        ),
+    }
+}

@@ -17,10 +17,8 @@ pub fn load_robot_spec(path: Option<&Path>) -> anyhow::Result<RobotSpec> {
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     if mfprc_tensegrity::structure::has_structure(&text) {
         anyhow::bail!(
-            "{} has a [structure] of its own: `mfprc simulate --robot {}` simulates it and \
-             `mfprc structure {}` draws its form, but this command runs the six-bar only so far",
-            path.display(),
-            path.display(),
+            "{} has a [structure] of its own: `mfprc simulate`, `mfprc reproduce` and `mfprc \
+             evolve` take it with --robot, but this runs the six-bar only so far",
             path.display()
         );
     }

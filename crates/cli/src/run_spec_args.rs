@@ -121,11 +121,16 @@ impl SpecArgs {
         if let Some(path) = &self.robot {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("reading the robot spec {}", path.display()))?;
-            let robot: toml::Table = toml::from_str(&text)
+            let mut robot: toml::Table = toml::from_str(&text)
                 .with_context(|| format!("parsing the robot spec {}", path.display()))?;
+            // A structure's file: its `[structure]` is the evaluation's, the rest its robot.
+            let structure = robot.remove("structure");
             let ev = table_at(&mut t, "evaluation")?;
             ev.entry("kind").or_insert_with(|| "mfprc".into());
             ev.insert("robot".into(), toml::Value::Table(robot));
+            if let Some(structure) = structure {
+                ev.insert("structure".into(), structure);
+            }
         }
         if let Some(path) = &self.plan {
             let plan = crate::plan_file::load_plan(path)?;

@@ -7,6 +7,7 @@ use crate::phenotype::PhenotypeBounds;
 use crate::plan::TrainingPlan;
 use crate::ridge::RidgeConfig;
 use mfprc_tensegrity::RobotSpec;
+use mfprc_tensegrity::structure::{MemberDefaults, StructureSpec};
 use serde::{Deserialize, Serialize};
 
 /// Clipping of the closed-loop command `u = clip(y)`; the raw `y` is always what is scored.
@@ -70,6 +71,12 @@ pub struct EvalConfig {
     /// their text and their cache keys.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plan: Option<TrainingPlan>,
+    /// Another body than the six-bar (issue 23): a robot file's `[structure]`, evaluated by
+    /// [`crate::StructureEvaluator`] resting on its hull face 1, with `robot` as its member
+    /// defaults and settings. Absent when none, so the six-bar's configs keep their text and
+    /// their cache keys.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub structure: Option<StructureSpec>,
 }
 
 impl Default for EvalConfig {
@@ -85,6 +92,7 @@ impl Default for EvalConfig {
             classifier: ClassifierConfig::default(),
             bounds: PhenotypeBounds::default(),
             plan: None,
+            structure: None,
         }
     }
 }
@@ -176,6 +184,30 @@ impl EvalConfig {
             field: "robot",
             reason: e.to_string(),
         })?;
+        if let Some(structure) = &self.structure {
+            structure
+                .validate(&MemberDefaults::of(&self.robot))
+                .map_err(|e| EvalConfigError {
+                    field: "structure",
+                    reason: format!("`{}` {}", e.field, e.reason),
+                })?;
+            if structure.actuators.len() != 2 {
+                return err(
+                    "structure.actuators",
+                    format!(
+                        "the targets have two channels, so a structure needs two actuators, not {}",
+                        structure.actuators.len()
+                    ),
+                );
+            }
+            if self.plan.is_some() {
+                return err(
+                    "plan",
+                    "a training plan drives the six-bar; a structure runs the paper's procedure"
+                        .into(),
+                );
+            }
+        }
         if let Some(plan) = &self.plan {
             let named = |e: crate::plan::PlanError| EvalConfigError {
                 field: "plan",

@@ -30,7 +30,10 @@ use crate::simulations::{
     ClosedLoopRun, OpenLoopRun, Record, Simulation, bottom_face_label, closed_loop, open_loop,
     run_both,
 };
+use crate::structure_evaluate::{STRUCTURE_RESTING_FACE, StructureBody, StructureEvaluator};
 use crate::target::{Target, TargetId};
+use mfprc_tensegrity::structure::form_finding::{Form, FormFinding, find_form};
+use mfprc_tensegrity::structure::{MemberDefaults, StructureSpec};
 use mfprc_tensegrity::{ReservoirMeasurement, Robot, RobotSnapshot, RobotSpec};
 
 /// Reusable evaluation state: metric scratch, record buffers, and the resting state of the
@@ -42,6 +45,9 @@ pub struct Evaluator {
     records: [Record; 2],
     /// Whether the A and B simulations of a stage run on two threads.
     parallel_targets: bool,
+    /// A config with a `structure` is evaluated by this, with the last form found.
+    structures: StructureEvaluator,
+    form: Option<(RobotSpec, StructureSpec, Form)>,
 }
 
 /// Evaluates one phenotype with a fresh [`Evaluator`] and no observer.
@@ -58,6 +64,10 @@ fn index(target: TargetId) -> usize {
 
 /// Why the paper's procedure refuses a config that carries a training plan.
 const PLAN_ELSEWHERE: &str = "the config has a training plan: evaluate it with plan::PlanEvaluator, not the paper's procedure";
+
+/// Why training alone (subjects, studies) refuses a config with a structure.
+const STRUCTURE_ELSEWHERE: &str =
+    "the config has a structure: subjects and studies run the six-bar only so far";
 
 /// Touch samples over which [`Training::final_bottom_faces`] is taken (the final 10 s).
 pub const TRAINING_FACE_WINDOW: usize = 1000;
@@ -101,6 +111,36 @@ impl Evaluator {
         self
     }
 
+    /// The paper's procedure on `config.structure` (`crate::structure_evaluate`), its form
+    /// found once per structure and robot sections; no observer calls.
+    fn evaluate_structure(
+        &mut self,
+        phenotype: &Phenotype,
+        config: &EvalConfig,
+        structure: &StructureSpec,
+    ) -> Evaluation {
+        let cached =
+            matches!(&self.form, Some((spec, s, _)) if spec == &config.robot && s == structure);
+        if !cached {
+            let defaults = MemberDefaults::of(&config.robot);
+            match find_form(structure, &defaults, &FormFinding::default()) {
+                Ok(form) => self.form = Some((config.robot.clone(), structure.clone(), form)),
+                Err(e) => {
+                    return Evaluation::failed(EvalFailure::Resting {
+                        message: e.to_string(),
+                    });
+                }
+            }
+        }
+        let (_, _, form) = self.form.as_ref().expect("found above");
+        let body = StructureBody {
+            structure,
+            form,
+            face: STRUCTURE_RESTING_FACE,
+        };
+        self.structures.evaluate(phenotype, config, body)
+    }
+
     fn resting_state(&mut self, spec: &RobotSpec) -> Result<RobotSnapshot, String> {
         if let Some((cached, snapshot)) = &self.resting
             && cached == spec
@@ -130,6 +170,9 @@ impl Evaluator {
             return Evaluation::failed(EvalFailure::InvalidConfig {
                 message: PLAN_ELSEWHERE.into(),
             });
+        }
+        if let Some(structure) = &config.structure {
+            return self.evaluate_structure(phenotype, config, structure);
         }
         if let Err(e) = phenotype.validate(&config.bounds) {
             return Evaluation::failed(EvalFailure::InvalidPhenotype {
@@ -342,6 +385,11 @@ impl Evaluator {
         if config.plan.is_some() {
             return Err(EvalFailure::InvalidConfig {
                 message: PLAN_ELSEWHERE.into(),
+            });
+        }
+        if config.structure.is_some() {
+            return Err(EvalFailure::InvalidConfig {
+                message: STRUCTURE_ELSEWHERE.into(),
             });
         }
         phenotype

@@ -24,6 +24,9 @@ use mfprc_tensegrity::RobotSnapshot;
 use mfprc_tensegrity::structure::form_finding::Form;
 use mfprc_tensegrity::structure::{StructureRobot, StructureSpec};
 
+/// The hull face a config's structure rests on (`EvalConfig::structure`).
+pub const STRUCTURE_RESTING_FACE: usize = 1;
+
 /// A structure to evaluate: its members and form (the robot sections are the config's
 /// `robot`), and the hull face its resting state lies on.
 #[derive(Clone, Copy, Debug)]
@@ -95,7 +98,10 @@ impl StructureEvaluator {
     ) -> Result<Stopped, Stopped> {
         let fail = |failure| Box::new(Evaluation::failed(failure));
         let invalid = |message: String| fail(EvalFailure::InvalidConfig { message });
-        config.validate().map_err(|e| invalid(e.to_string()))?;
+        // The structure is `body`'s; the config's own (if any) only chose it.
+        let mut sections = config.clone();
+        sections.structure = None;
+        sections.validate().map_err(|e| invalid(e.to_string()))?;
         if config.plan.is_some() {
             return Err(invalid(
                 "a training plan drives the six-bar; a structure runs the paper's procedure".into(),

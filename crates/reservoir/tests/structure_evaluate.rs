@@ -1,8 +1,11 @@
-//! The paper's procedure on other bodies (`StructureEvaluator`): the shipped prisms train a
-//! readout on their own reservoir and close the loop; the evaluation is deterministic, and
-//! what cannot run is a recorded failure.
+//! The paper's procedure on other bodies (`StructureEvaluator`, and `Evaluator` with a
+//! config's `structure`): the shipped prisms train a readout on their own reservoir and
+//! close the loop; the evaluation is deterministic, and what cannot run is refused or
+//! recorded.
 
-use mfprc_reservoir::{EvalConfig, EvalFailure, Phenotype, StructureBody, StructureEvaluator};
+use mfprc_reservoir::{
+    EvalConfig, EvalFailure, Evaluator, Phenotype, StructureBody, StructureEvaluator, evaluate,
+};
 use mfprc_tensegrity::RobotSpec;
 use mfprc_tensegrity::structure::form_finding::{Form, FormFinding, find_form};
 use mfprc_tensegrity::structure::{MemberDefaults, StructureSpec, parse_robot_file};
@@ -20,37 +23,115 @@ fn body(file: &str) -> (RobotSpec, StructureSpec, Form) {
     (spec, structure, form)
 }
 
+fn config_for(spec: &RobotSpec, structure: &StructureSpec, steps: usize) -> EvalConfig {
+    let mut config = EvalConfig::quick(steps);
+    config.robot = spec.clone();
+    config.structure = Some(structure.clone());
+    config
+}
+
+/// Both prisms run the whole procedure: a readout of 2C weights a row, both open and closed
+/// loops recorded, finite objectives; the same inputs give the same bytes, through the
+/// structure evaluator and through `evaluate` with the config's structure.
 #[test]
-fn explore() {
-    for file in ["prism3.toml", "prism4.toml"] {
+fn the_prisms_train_a_readout_and_close_the_loop() {
+    for (file, cables) in [("prism3.toml", 9), ("prism4.toml", 12)] {
         let (spec, structure, form) = body(file);
-        let mut config = EvalConfig::default();
-        config.robot = spec;
-        let t = std::time::Instant::now();
-        let e = StructureEvaluator::new().evaluate(
-            &Phenotype::table2(),
-            &config,
-            StructureBody {
-                structure: &structure,
-                form: &form,
-                face: 1,
-            },
-        );
-        println!(
-            "{file}: {:?} failures {:?} {:.1}s steps {} open {:?} closed {:?}",
-            e.fitness,
-            e.failures,
-            t.elapsed().as_secs_f64(),
-            e.physics_steps,
-            e.open_loop,
-            e.closed_loop
+        let config = config_for(&spec, &structure, 1_500);
+        let body = StructureBody {
+            structure: &structure,
+            form: &form,
+            face: 1,
+        };
+        let direct = StructureEvaluator::new().evaluate(&Phenotype::table2(), &config, body);
+        let readout = &direct.readout.as_ref().expect("trained").readout;
+        assert_eq!(readout.dim(), 2 * cables, "{file}");
+        assert!(
+            direct
+                .open_loop
                 .iter()
-                .map(|c| c.as_ref().map(|c| (
-                    c.classification.as_ref().map(|k| format!("{:?}", k.class)),
-                    c.bottom_face,
-                    c.distance
-                )))
-                .collect::<Vec<_>>()
+                .all(|o| o.as_ref().unwrap().steps == 1_500)
+        );
+        assert!(direct.closed_loop.iter().all(Option::is_some), "{file}");
+        let f = direct.fitness.to_array();
+        assert!(f.iter().all(|v| v.is_finite()), "{file}: {f:?}");
+        assert!(direct.behavior_difference.is_some());
+        // Both open loops ran whole; Table 2's phenotype, evolved for the six-bar, may
+        // diverge in a prism's closed loop, which is a recorded outcome.
+        assert!(direct.physics_steps > 2 * 1_500 * 10, "{file}");
+        assert!(
+            direct
+                .failures
+                .iter()
+                .all(|f| matches!(f, EvalFailure::ClosedLoopDiverged { .. })),
+            "{file}: {:?}",
+            direct.failures
+        );
+        let json = |e: &mfprc_reservoir::Evaluation| serde_json::to_string(e).unwrap();
+        let again = evaluate(&Phenotype::table2(), &config);
+        assert_eq!(json(&direct), json(&again), "{file}");
+        let mut evaluator = Evaluator::new();
+        evaluator.evaluate(&Phenotype::table2(), &EvalConfig::quick(300), &mut ());
+        let reused = evaluator.evaluate(&Phenotype::table2(), &config, &mut ());
+        assert_eq!(
+            json(&direct),
+            json(&reused),
+            "{file}: after a six-bar evaluation"
         );
     }
+}
+
+#[test]
+fn what_a_structure_cannot_run_is_refused_or_recorded() {
+    let (spec, mut structure, form) = body("prism3.toml");
+    // One actuator: the targets have two channels.
+    let mut one = structure.clone();
+    one.actuators.pop();
+    let err = config_for(&spec, &one, 500).validate().unwrap_err();
+    assert_eq!(err.field, "structure.actuators");
+    let e = evaluate(&Phenotype::table2(), &config_for(&spec, &one, 500));
+    assert!(matches!(
+        &e.failures[..],
+        [EvalFailure::InvalidConfig { .. }]
+    ));
+    // A face the hull does not have is a recorded failure, not a panic.
+    let config = config_for(&spec, &structure, 500);
+    let body = StructureBody {
+        structure: &structure,
+        form: &form,
+        face: 9,
+    };
+    let e = StructureEvaluator::new().evaluate(&Phenotype::table2(), &config, body);
+    match &e.failures[..] {
+        [EvalFailure::Resting { message }] => {
+            assert!(message.contains("face 9 is not one of the structure's faces 1..=8"))
+        }
+        other => panic!("{other:?}"),
+    }
+    // Training alone (subjects, studies) is the six-bar's only.
+    let err = Evaluator::new()
+        .train(&Phenotype::table2(), &config, &mut ())
+        .unwrap_err();
+    assert!(err.to_string().contains("six-bar only"), "{err}");
+    // A bad member is refused with its field.
+    structure.cables[0].nodes = [0, 0];
+    let err = config_for(&spec, &structure, 500).validate().unwrap_err();
+    assert_eq!(err.field, "structure");
+    assert!(
+        err.reason.contains("structure.cables[0].nodes"),
+        "{}",
+        err.reason
+    );
+}
+
+/// The six-bar's configs keep their text (and so their cache keys): no `structure` key
+/// appears unless there is one.
+#[test]
+fn a_six_bar_config_has_no_structure_key() {
+    let json = serde_json::to_string(&EvalConfig::default()).unwrap();
+    assert!(!json.contains("structure"), "{json}");
+    let (spec, structure, _) = body("prism4.toml");
+    let json = serde_json::to_string(&config_for(&spec, &structure, 500)).unwrap();
+    let back: EvalConfig = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.structure.as_ref(), Some(&structure));
 }
