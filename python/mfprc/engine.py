@@ -201,7 +201,8 @@ def evaluate(
         phenotype: the targets (default the paper's Table 1).
         config: the procedure (default the paper's).
         steps: shorten both T and Tc to this many control steps (``--steps``).
-        robot: a robot file in place of the config's robot (``--robot``).
+        robot: a robot file in place of the config's robot (``--robot``): the six-bar's, or
+            a structure's (``robots/prism3.toml``), whose procedure then runs on that body.
         threads: 2 runs targets A and B side by side (the same bits, about half the wall
             time on two free cores; Ctrl-C then stops at the next stage).
 

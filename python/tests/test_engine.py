@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import mfprc
+from conftest import REPO
 from conftest import mfprc as run_mfprc
 
 STEPS = 400
@@ -70,6 +71,14 @@ def test_evaluate_has_the_bits_of_mfprc_reproduce(tmp_path: Path) -> None:
     both = mfprc.evaluate(steps=300, threads=2)
     both.pop("objectives")
     assert both == summary["evaluation"]
+    # Another body's procedure, as `mfprc reproduce --robot` runs it.
+    prism4 = REPO / "robots" / "prism4.toml"
+    run_mfprc("reproduce", "--robot", prism4, "--steps", 300, "--out", tmp_path / "p4")
+    prism = json.loads((tmp_path / "p4" / "summary.json").read_text())
+    evaluation = mfprc.evaluate(steps=300, robot=prism4)
+    evaluation.pop("objectives")
+    assert evaluation == prism["evaluation"]
+    assert len(evaluation["readout"]["readout"]["weights"][0]) == 24
 
 
 def test_a_subject_and_its_closed_loops_are_the_studys(tmp_path: Path) -> None:

@@ -65,14 +65,17 @@ pub fn config_arg(value: Option<&Bound<'_, PyAny>>) -> PyResult<EvalConfig> {
 }
 
 /// `config` with `T = Tc = steps` if given (the CLI's `--steps`), and a robot file if given
-/// (`--robot`), checked.
+/// (`--robot`: the six-bar's, or a structure's), checked.
 pub fn shaped_config(
     mut config: EvalConfig,
     steps: Option<usize>,
     robot: Option<PathBuf>,
 ) -> PyResult<EvalConfig> {
     if let Some(path) = robot {
-        config.robot = mfprc_cli::robot_file::load_robot_spec(Some(&path)).or_py()?;
+        // A structure's file sets the config's structure too, as `mfprc reproduce --robot`.
+        let file = mfprc_cli::robot_file::load_robot_file(Some(&path)).or_py()?;
+        config.robot = file.spec;
+        config.structure = file.structure.map(|b| b.structure);
     }
     if let Some(steps) = steps {
         config.open_loop_steps = steps;
