@@ -232,7 +232,13 @@ fn reproduce_and_evolve_run_on_a_structure() {
     );
     assert!(stdout.contains("finished at generation 1/1"), "{stdout}");
     let front = std::fs::read_to_string(out.join("evolve/front.csv")).unwrap();
-    let id = front.lines().nth(1).expect("a front member").split(',').next().unwrap();
+    let id = front
+        .lines()
+        .nth(1)
+        .expect("a front member")
+        .split(',')
+        .next()
+        .unwrap();
     // Its candidates come back bit for bit from the run's own config and structure.
     let done = Command::new(MFPRC)
         .current_dir(&root)
