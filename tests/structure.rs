@@ -252,4 +252,29 @@ fn reproduce_and_evolve_run_on_a_structure() {
     let stdout = String::from_utf8_lossy(&done.stdout);
     assert!(done.status.success(), "{stdout}");
     assert!(stdout.contains("reproduced bit for bit"), "{stdout}");
+    // Longer closed loops from the same training: the check that both attractors hold.
+    let done = Command::new(MFPRC)
+        .current_dir(&root)
+        .arg("reproduce")
+        .arg("--from")
+        .arg(format!("{}:{id}", out.join("evolve").display()))
+        .args(["--closed-loop-steps", "900", "--out"])
+        .arg(out.join("longer"))
+        .output()
+        .unwrap();
+    assert!(done.status.success());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("longer/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["config"]["open_loop_steps"], 300);
+    for k in 0..2 {
+        let steps = summary["evaluation"]["closed_loop"][k]["steps"]
+            .as_u64()
+            .unwrap();
+        // All 900, unless the loop diverged on the way.
+        assert!(
+            steps <= 900 && summary["config"]["closed_loop_steps"] == 900,
+            "{steps}"
+        );
+    }
 }

@@ -47,6 +47,10 @@ pub struct ReproduceArgs {
     /// Shorten both T and Tc to this many control steps (a quick look; default the config's).
     #[arg(long)]
     steps: Option<usize>,
+    /// Tc alone, after --steps: run the closed loops this long from the same training (the
+    /// check that both trained attractors hold, e.g. 80 000 steps).
+    #[arg(long)]
+    closed_loop_steps: Option<usize>,
     /// Write all 48 reservoir channels to the CSVs (default: r1-r4 and r25-r28).
     #[arg(long)]
     all_channels: bool,
@@ -180,6 +184,9 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         config.open_loop_steps = steps;
         config.closed_loop_steps = steps;
     }
+    if let Some(steps) = args.closed_loop_steps {
+        config.closed_loop_steps = steps;
+    }
     if let Some(path) = &args.plan {
         config.plan = Some(crate::plan_file::load_plan(path)?);
     }
@@ -206,7 +213,10 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         let from = candidate.map(|c| (args.from.clone().unwrap_or_default(), c.id, c.objectives));
         return crate::cmd_reproduce_plan::run(&plan, &config, &genes, &out, from);
     }
-    let overridden = args.config.is_some() || args.robot.is_some() || args.steps.is_some();
+    let overridden = args.config.is_some()
+        || args.robot.is_some()
+        || args.steps.is_some()
+        || args.closed_loop_steps.is_some();
     let phenotype = match (&args.phenotype, &candidate) {
         (Some(path), _) => {
             let text = std::fs::read_to_string(path)

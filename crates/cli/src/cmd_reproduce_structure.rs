@@ -24,7 +24,8 @@ pub(crate) struct StructureRun {
     pub(crate) body: Option<StructureBody>,
     /// `(source, candidate id, stored objectives)` with `--from`.
     pub(crate) from: Option<(String, u64, Option<Vec<f64>>)>,
-    /// Whether --config, --robot or --steps changed the candidate's procedure.
+    /// Whether --config, --robot, --steps or --closed-loop-steps changed the candidate's
+    /// procedure.
     pub(crate) overridden: bool,
 }
 

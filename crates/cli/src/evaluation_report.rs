@@ -70,7 +70,7 @@ pub(crate) fn print_from(from: &crate::candidate::FromJson, overridden: bool, go
         ),
         (Some(stored), _) => {
             let note = if overridden {
-                " (expected: --config, --robot or --steps changed the procedure)"
+                " (expected: --config, --robot, --steps or --closed-loop-steps changed the procedure)"
             } else {
                 ""
             };
