@@ -78,6 +78,50 @@ fn a_replay_plays_in_a_real_browser() {
     );
 }
 
+/// Any topology plays: a structure's replay (the square prism: 4 bars, 12 cables, 8 nodes)
+/// starts, advances, logs no error and draws the robot.
+#[test]
+fn a_structures_replay_plays_in_a_real_browser() {
+    let scratch = Scratch::new("replay-structure");
+    let page = scratch.path("prism4.html");
+    let csv = scratch.path("prism4.csv");
+    let robot = format!("{}/../../robots/prism4.toml", env!("CARGO_MANIFEST_DIR"));
+    let stdout = mfprc(&[
+        "simulate",
+        "--robot",
+        &robot,
+        "--steps",
+        "2000",
+        "--out",
+        csv.to_str().unwrap(),
+        "--replay",
+        page.to_str().unwrap(),
+    ]);
+    assert!(stdout.contains("wrote replay"), "{stdout}");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.contains("\"nodes\":8"), "the page carries the topology");
+    let (dom, stderr) = browse(&scratch, &file_url(&page, "speed=4"), 3000, &["--dump-dom"]);
+    assert!(
+        dom.contains("data-ready=\"1\""),
+        "the player did not start:\n{stderr}"
+    );
+    assert!(!dom.contains("data-error"), "the player failed: {dom}");
+    assert_eq!(console_errors(&stderr), Vec::<&str>::new());
+    let shot = scratch.path("prism4.png");
+    let (_, stderr) = browse(
+        &scratch,
+        &file_url(&page, "t=10&play=0"),
+        2000,
+        &[&format!("--screenshot={}", shot.display())],
+    );
+    assert!(shot.is_file(), "no screenshot:\n{stderr}");
+    let colours = distinct_colours(&shot);
+    assert!(
+        colours > 200,
+        "a blank-looking screenshot: {colours} colours"
+    );
+}
+
 #[test]
 fn reproduce_writes_a_replay_of_all_four_loops() {
     let scratch = Scratch::new("replay-reproduce");

@@ -1,6 +1,7 @@
 //! `mfprc simulate --robot FILE` for a structure (a robot file with a `[structure]`): the
-//! open-loop drive of `cmd_simulate` on a `StructureRobot`, with the CSV and the summary sized
-//! by the structure (r1..r(2C) for C cables, a touch bit per node, its hull's faces).
+//! open-loop drive of `cmd_simulate` on a `StructureRobot`, with the CSV, the summary and the
+//! 3D replay sized by the structure (r1..r(2C) for C cables, a touch bit per node, its hull's
+//! faces, its bars and cables drawn).
 
 use crate::cmd_simulate::{SimulateArgs, SimulationSummary, parse_drive, report};
 use crate::robot_file::StructureBody;
@@ -30,9 +31,6 @@ pub(crate) fn run(
              channels, so a structure needs exactly two actuators to be simulated"
         );
     }
-    if args.replay.replay.is_some() {
-        bail!("--replay draws the six-bar only so far; {name} is a structure");
-    }
     let faces = body.form.faces.len();
     let label = match args.face {
         None => 1,
@@ -43,6 +41,8 @@ pub(crate) fn run(
     let started = Instant::now();
     let mut robot = StructureRobot::resting_on(spec, &body.structure, &body.form, label)
         .context("building the resting state")?;
+    let mut replay = args.replay.structure_recorder(spec, body)?;
+    let segment = replay.as_mut().map(|r| r.begin("open loop", 0));
     let file = std::fs::File::create(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let mut csv = std::io::BufWriter::new(file);
@@ -101,6 +101,9 @@ pub(crate) fn run(
             write!(csv, ",{v}")?;
         }
         writeln!(csv)?;
+        if let (Some(r), Some(s)) = (replay.as_mut(), segment) {
+            r.record_nodes(s, &obs.nodes, &obs.touch, u, None, Some(u));
+        }
         let stepping = Instant::now();
         let stepped = robot.step(&u);
         physics_wall += stepping.elapsed().as_secs_f64();
@@ -137,5 +140,6 @@ pub(crate) fn run(
         (Some(f), Some([a, b, c])) => format!("{f} of {faces} (nodes {a}, {b}, {c})"),
         _ => "none (top three touching nodes are not a face)".to_string(),
     };
-    report(&args, &summary, &face_line, None)
+    let replay = replay.map(|r| r.finish());
+    report(&args, &summary, &face_line, replay.as_ref())
 }

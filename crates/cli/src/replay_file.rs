@@ -36,6 +36,19 @@ impl ReplayArgs {
         let robot = ReplayRobot::for_spec(spec).context("building the robot for the replay")?;
         Ok(Some(ReplayRecorder::new(robot, self.config()?)))
     }
+
+    /// A recorder for a structure (None without `--replay`).
+    pub fn structure_recorder(
+        &self,
+        spec: &RobotSpec,
+        body: &crate::robot_file::StructureBody,
+    ) -> anyhow::Result<Option<ReplayRecorder>> {
+        if self.replay.is_none() {
+            return Ok(None);
+        }
+        let robot = ReplayRobot::for_structure(spec, &body.structure, &body.form)?;
+        Ok(Some(ReplayRecorder::new(robot, self.config()?)))
+    }
 }
 
 /// Writes `replay` as `path` and says where and how big.

@@ -61,7 +61,8 @@
     fail('no segments recorded');
     return;
   }
-  const NODE = 12;
+  // Any topology: the robot's nodes, bars, cables and actuators come with the page.
+  const NODE = robot.nodes;
   const CH_U = 3 * NODE, CH_Y = CH_U + 2, CH_D = CH_Y + 2, CH_TOUCH = CH_D + 2, CH_FACE = CH_TOUCH + 1;
   const at = (seg, c, f) => seg.values[c * seg.frames + f];
   const node = (seg, n, f) => [0, 1, 2].map((a) => at(seg, 3 * n + a, f) * meta.position_unit);
@@ -133,11 +134,13 @@
   const grids = [floorGrid(0.5, 12, 0x97a0ab), floorGrid(1.0, 12, 0x6c7581)];
   grids.forEach((g) => scene.add(g));
 
-  const barColors = [0x1f77b4, 0xff7f0e, 0x2ca02c, 0xd62728, 0x9467bd, 0x8c564b];
+  const barColors = [0x1f77b4, 0xff7f0e, 0x2ca02c, 0xd62728, 0x9467bd, 0x8c564b,
+    0xe377c2, 0x7f7f7f, 0xbcbd22, 0x17becf];
   const r = robot.bar_radius;
-  const barGeometry = new THREE.CapsuleGeometry(r, Math.max(robot.bar_length - 2 * r, 1e-3), 6, 16);
-  const bars = barColors.map((c) => {
-    const m = new THREE.Mesh(barGeometry, new THREE.MeshStandardMaterial({ color: c, roughness: 0.6 }));
+  const bars = robot.bars.map((_, b) => {
+    const geometry = new THREE.CapsuleGeometry(r, Math.max(robot.bar_lengths[b] - 2 * r, 1e-3), 6, 16);
+    const color = barColors[b % barColors.length];
+    const m = new THREE.Mesh(geometry, new THREE.MeshStandardMaterial({ color, roughness: 0.6 }));
     scene.add(m);
     return m;
   });
@@ -204,9 +207,10 @@
   };
   // The cables' mean tension in a segment's first frame: colours are relative to it (red
   // tighter, blue slacker), since every cable is prestressed.
+  const cableTension = (seg, k, f) =>
+    robot.cable_stiffnesses[k] * (cableLength(seg, robot.cables[k], f) - robot.cable_rest_lengths[k]);
   const meanTension = segments.map((seg) => robot.cables.reduce(
-    (sum, c) => sum + robot.cable_stiffness * (cableLength(seg, c, 0) - robot.cable_rest_length), 0)
-    / robot.cables.length);
+    (sum, c, k) => sum + cableTension(seg, k, 0), 0) / robot.cables.length);
   function rebuildTrail(seg) {
     trailPositions = new Float32Array(seg.frames * 3);
     for (let f = 0; f < seg.frames; f++) {
@@ -225,13 +229,13 @@
     const seg = segments[current];
     const nodes = [];
     for (let n = 0; n < NODE; n++) nodes.push(node(seg, n, f));
-    for (let b = 0; b < 6; b++) place(bars[b], nodes[2 * b], nodes[2 * b + 1], false);
+    robot.bars.forEach(([i, j], b) => place(bars[b], nodes[i], nodes[j], false));
     const u = [signal(seg, CH_U, f), signal(seg, CH_U + 1, f)];
     const t0 = meanTension[current];
     robot.cables.forEach(([i, j], k) => {
       cablePositions.set(nodes[i], 6 * k);
       cablePositions.set(nodes[j], 6 * k + 3);
-      const tension = robot.cable_stiffness * (cableLength(seg, [i, j], f) - robot.cable_rest_length);
+      const tension = cableTension(seg, k, f);
       if (colorMode === 'tension') {
         diverging(tension - t0, 0.5 * Math.max(Math.abs(t0), 1), cableColors, 6 * k);
       } else {
@@ -245,8 +249,9 @@
       const length = place(actuators[k], nodes[i], nodes[j], true);
       const color = new Float32Array(3);
       if (colorMode === 'tension') {
-        const rest = robot.actuator_length * u[k];
-        diverging(robot.actuator_stiffness * (length - rest), robot.actuator_stiffness * 0.05, color, 0);
+        const rest = robot.actuator_lengths[k] * u[k];
+        const stiffness = robot.actuator_stiffnesses[k];
+        diverging(stiffness * (length - rest), stiffness * 0.05, color, 0);
       } else {
         diverging(u[k] - 1, 0.8, color, 0);
       }

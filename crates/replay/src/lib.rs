@@ -10,7 +10,8 @@
 //! # Encoding
 //!
 //! A segment (one simulation: an open loop, a closed loop) keeps every `every`-th control step.
-//! Each frame has [`CHANNELS`] integer channels: the 36 node coordinates in units of 0.1 mm, the
+//! Each frame has [`ReplayRobot::channels`] integer channels ([`CHANNELS`] for the six-bar):
+//! the node coordinates (36 for the six-bar's 12 nodes) in units of 0.1 mm, the
 //! commands `u1, u2`, the outputs `y1, y2` and the targets `d1, d2` in units of 1e-4 (absent
 //! values are [`ABSENT`]), the touch mask and the bottom face (0: none). The channels are
 //! stored column by column, each as its second differences over successive frames (values
@@ -27,8 +28,10 @@ pub mod evaluation;
 pub use evaluation::EvaluationReplay;
 
 use base64::Engine;
+use mfprc_tensegrity::structure::StructureSpec;
+use mfprc_tensegrity::structure::form_finding::Form;
 use mfprc_tensegrity::topology::{CABLES, FACES};
-use mfprc_tensegrity::{NODE_COUNT, Observation, RobotSpec, TouchCounter};
+use mfprc_tensegrity::{NODE_COUNT, Observation, RobotSpec, most_touching};
 use serde::Serialize;
 
 /// three.js r149 (MIT), minified, as published on npm.
@@ -41,8 +44,11 @@ const THREE_LICENSE: &str = include_str!("../vendor/three-LICENSE");
 const PLAYER_JS: &str = include_str!("../assets/replay.js");
 const PAGE_CSS: &str = include_str!("../assets/replay.css");
 
-/// Integer channels per frame (module docs).
+/// Integer channels per frame of the six-bar (module docs).
 pub const CHANNELS: usize = 3 * NODE_COUNT + 2 + 2 + 2 + 1 + 1;
+
+/// Most nodes a replay draws: the touch mask is one 31-bit channel.
+pub const MAX_NODES: usize = 31;
 /// Metres per unit of a node coordinate.
 pub const POSITION_UNIT: f64 = 1e-4;
 /// Units of `u`, `y` and `d`.
@@ -69,45 +75,117 @@ impl Default for ReplayConfig {
     }
 }
 
-/// What the page needs to know of the robot to draw it.
+/// What the page needs to know of the robot to draw it: any topology (the six-bar's, or a
+/// structure's).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ReplayRobot {
-    /// Capsule total length, m.
-    pub bar_length: f64,
-    /// Capsule radius, m.
+    /// Number of nodes (12 for the six-bar).
+    pub nodes: usize,
+    /// Each bar's end nodes.
+    pub bars: Vec<[usize; 2]>,
+    /// Each bar's capsule length, caps included, m.
+    pub bar_lengths: Vec<f64>,
+    /// Capsule radius, m (the largest, if they differ).
     pub bar_radius: f64,
-    /// The 24 passive cables' node pairs.
+    /// The passive cables' node pairs.
     pub cables: Vec<[usize; 2]>,
+    /// Each cable's rest length, m, and stiffness, N/m: tension `k (l - l_0)`.
+    pub cable_rest_lengths: Vec<f64>,
+    pub cable_stiffnesses: Vec<f64>,
     /// The 2 actuators' node pairs.
     pub actuators: [[usize; 2]; 2],
-    /// The 20 faces' nodes, in label order (label = index + 1).
+    /// Each actuator's stiffness, N/m, and `L`, the length at which `u = 1` (rest length
+    /// `L u`).
+    pub actuator_stiffnesses: [f64; 2],
+    pub actuator_lengths: [f64; 2],
+    /// The faces' nodes, in label order (label = index + 1).
     pub faces: Vec<[usize; 3]>,
-    /// Passive rest length, m, and stiffness, N/m: tension `k (l - l_0)`.
-    pub cable_rest_length: f64,
-    pub cable_stiffness: f64,
-    /// Actuator stiffness, N/m, and `L`, the length at which `u = 1` (rest length `L u`).
-    pub actuator_stiffness: f64,
-    pub actuator_length: f64,
     /// Seconds per control step.
     pub control_period: f64,
+}
+
+/// A structure a replay cannot draw.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "a replay draws structures of at most {MAX_NODES} nodes and 2 actuators; this has {nodes} nodes and {actuators} actuators"
+)]
+pub struct ReplayTooLarge {
+    /// Its nodes.
+    pub nodes: usize,
+    /// Its actuators.
+    pub actuators: usize,
 }
 
 impl ReplayRobot {
     /// The drawing data of a robot built from `spec` whose actuator length is `actuator_length`
     /// (`Robot::actuator_length`).
     pub fn new(spec: &RobotSpec, actuator_length: f64) -> ReplayRobot {
+        let bars = (0..NODE_COUNT / 2)
+            .map(|b| [2 * b, 2 * b + 1])
+            .collect::<Vec<_>>();
         ReplayRobot {
-            bar_length: spec.bars.length,
+            nodes: NODE_COUNT,
+            bar_lengths: vec![spec.bars.length; bars.len()],
+            bars,
             bar_radius: spec.bars.radius,
             cables: CABLES.to_vec(),
+            cable_rest_lengths: vec![spec.passive.rest_length; CABLES.len()],
+            cable_stiffnesses: vec![spec.passive.stiffness; CABLES.len()],
             actuators: spec.actuators.nodes,
+            actuator_stiffnesses: [spec.actuators.stiffness; 2],
+            actuator_lengths: [actuator_length; 2],
             faces: FACES.to_vec(),
-            cable_rest_length: spec.passive.rest_length,
-            cable_stiffness: spec.passive.stiffness,
-            actuator_stiffness: spec.actuators.stiffness,
-            actuator_length,
             control_period: spec.control_period(),
         }
+    }
+
+    /// The drawing data of a structure (its robot sections `spec`, its form `form`).
+    pub fn for_structure(
+        spec: &RobotSpec,
+        structure: &StructureSpec,
+        form: &Form,
+    ) -> Result<ReplayRobot, ReplayTooLarge> {
+        let nodes = structure.node_count();
+        if nodes > MAX_NODES || structure.actuators.len() != 2 || form.actuator_lengths.len() != 2 {
+            return Err(ReplayTooLarge {
+                nodes,
+                actuators: structure.actuators.len(),
+            });
+        }
+        let d = mfprc_tensegrity::structure::MemberDefaults::of(spec);
+        let actuator = |k: usize| &structure.actuators[k];
+        Ok(ReplayRobot {
+            nodes,
+            bars: structure.bars.iter().map(|b| b.nodes).collect(),
+            bar_lengths: structure.bar_lengths(&d),
+            bar_radius: structure
+                .bars
+                .iter()
+                .map(|b| b.radius.unwrap_or(d.bar_radius))
+                .fold(0.0, f64::max),
+            cables: structure.cables.iter().map(|c| c.nodes).collect(),
+            cable_rest_lengths: structure
+                .cables
+                .iter()
+                .map(|c| c.rest_length.unwrap_or(d.cable_rest_length))
+                .collect(),
+            cable_stiffnesses: structure
+                .cables
+                .iter()
+                .map(|c| c.stiffness.unwrap_or(d.cable_stiffness))
+                .collect(),
+            actuators: [actuator(0).nodes, actuator(1).nodes],
+            actuator_stiffnesses: [0, 1]
+                .map(|k| actuator(k).stiffness.unwrap_or(d.actuator_stiffness)),
+            actuator_lengths: [form.actuator_lengths[0], form.actuator_lengths[1]],
+            faces: form.faces.clone(),
+            control_period: spec.control_period(),
+        })
+    }
+
+    /// Integer channels per frame (module docs).
+    pub fn channels(&self) -> usize {
+        3 * self.nodes + 2 + 2 + 2 + 1 + 1
     }
 }
 
@@ -136,8 +214,9 @@ struct Recording {
     first_step: u64,
     steps: usize,
     columns: Vec<Vec<i32>>,
-    /// The trailing `face_window` steps' touch flags.
-    touch: VecDeque<[bool; NODE_COUNT]>,
+    /// The trailing `face_window` steps' touch flags, as node masks, and their counts.
+    touch: VecDeque<u32>,
+    touch_counts: Vec<u32>,
     has_output: bool,
     has_target: bool,
 }
@@ -181,8 +260,9 @@ impl ReplayRecorder {
             name: name.to_string(),
             first_step,
             steps: 0,
-            columns: vec![Vec::new(); CHANNELS],
+            columns: vec![Vec::new(); self.robot.channels()],
             touch: VecDeque::with_capacity(self.config.face_window + 1),
+            touch_counts: vec![0; self.robot.nodes],
             has_output: false,
             has_target: false,
         });
@@ -200,14 +280,41 @@ impl ReplayRecorder {
         y: Option<[f64; 2]>,
         d: Option<[f64; 2]>,
     ) {
+        self.record_nodes(segment, &observation.nodes, &observation.touch, u, y, d);
+    }
+
+    /// [`ReplayRecorder::record`] for any body: its node positions and touch flags (a
+    /// structure's `BodyObservation`), one per node of the replay's robot.
+    pub fn record_nodes(
+        &mut self,
+        segment: usize,
+        nodes: &[[f64; 3]],
+        touch: &[bool],
+        u: [f64; 2],
+        y: Option<[f64; 2]>,
+        d: Option<[f64; 2]>,
+    ) {
         let window = self.config.face_window;
         let every = self.config.every;
+        let faces = &self.robot.faces;
         let Some(rec) = self.recordings.get_mut(segment) else {
             return;
         };
-        rec.touch.push_back(observation.touch);
-        if rec.touch.len() > window {
-            rec.touch.pop_front();
+        let mask = touch
+            .iter()
+            .take(MAX_NODES)
+            .enumerate()
+            .fold(0u32, |m, (n, &t)| m | (u32::from(t) << n));
+        rec.touch.push_back(mask);
+        for (n, c) in rec.touch_counts.iter_mut().enumerate() {
+            *c += (mask >> n) & 1;
+        }
+        if rec.touch.len() > window
+            && let Some(old) = rec.touch.pop_front()
+        {
+            for (n, c) in rec.touch_counts.iter_mut().enumerate() {
+                *c -= (old >> n) & 1;
+            }
         }
         let step = rec.steps;
         rec.steps += 1;
@@ -219,7 +326,7 @@ impl ReplayRecorder {
             rec.columns[k].push(v);
             k += 1;
         };
-        for node in &observation.nodes {
+        for node in nodes {
             for &x in node {
                 push(rec, quantize(x, POSITION_UNIT));
             }
@@ -235,24 +342,18 @@ impl ReplayRecorder {
         for v in d.map_or([f64::NAN; 2], |d| d) {
             push(rec, quantize(v, SIGNAL_UNIT));
         }
-        let mask = observation
-            .touch
-            .iter()
-            .enumerate()
-            .fold(0i32, |m, (n, &t)| m | (i32::from(t) << n));
-        push(rec, mask);
-        // The bottom face over the trailing window, counted only for the frames kept.
-        let mut counter = TouchCounter::default();
-        for t in &rec.touch {
-            counter.add(t);
-        }
-        let face = counter.bottom_face().map_or(0, |f| i32::from(f.label()));
+        push(rec, mask as i32);
+        // The bottom face over the trailing window (Appendix D's rule on the robot's faces).
+        let counts = &rec.touch_counts;
+        let face = most_touching(counts)
+            .and_then(|top| faces.iter().position(|f| *f == top))
+            .map_or(0, |k| k as i32 + 1);
         push(rec, face);
     }
 
     fn pack(rec: Recording, every: usize) -> Segment {
         let frames = rec.columns[0].len();
-        let mut raw = Vec::with_capacity(frames * CHANNELS * 4);
+        let mut raw = Vec::with_capacity(frames * rec.columns.len() * 4);
         for column in &rec.columns {
             let (mut previous, mut previous_delta) = (0i32, 0i32);
             for &v in column {
@@ -354,7 +455,7 @@ impl Replay {
         let meta = Meta {
             title,
             robot: &self.robot,
-            channels: CHANNELS,
+            channels: self.robot.channels(),
             position_unit: POSITION_UNIT,
             signal_unit: SIGNAL_UNIT,
             absent: ABSENT,

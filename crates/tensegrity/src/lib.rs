@@ -22,7 +22,7 @@ pub mod topology;
 pub use body_state::{BarState, BodyState, TANGENT_DIM, Tangent};
 pub use equilibrium::{Equilibrium, EquilibriumError, passive_equilibrium};
 pub use robot::{Divergence, DivergenceReason, Robot, RobotError, RobotSnapshot};
-pub use sensors::{Observation, ReservoirMeasurement, TouchCounter, bottom_face};
+pub use sensors::{Observation, ReservoirMeasurement, TouchCounter, bottom_face, most_touching};
 pub use spec::{
     ActuatorSpec, BarSpec, DEFAULT_ROBOT_TOML, GroundSpec, RestingSpec, RobotSpec, SensingSpec,
     SimulationSpec, SpecError, TendonSpec,

@@ -124,7 +124,7 @@ fn top_three(counts: &[u32]) -> [usize; 3] {
 
 /// The three most frequently touching nodes, sorted, if all three touched at all: the corners
 /// of the bottom face when they are a face (Appendix D's rule, for any node count).
-pub(crate) fn most_touching(counts: &[u32]) -> Option<[usize; 3]> {
+pub fn most_touching(counts: &[u32]) -> Option<[usize; 3]> {
     if counts.len() < 3 {
         return None;
     }
