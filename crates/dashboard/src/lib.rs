@@ -557,6 +557,12 @@ async fn candidate_replay(
              (`mfprc reproduce --from DIR:{candidate}` runs the plan; docs/plans.md)"
         ));
     }
+    if config.structure.is_some() {
+        return bad_request(format!(
+            "run {id} evolves another body than the six-bar: its replays are not available \
+             yet (`mfprc reproduce --from DIR:{candidate}` evaluates it; docs/bodies.md)"
+        ));
+    }
     let phenotype = match mfprc_reservoir::Phenotype::try_from_gene_slice(&individual.genes) {
         Ok(p) => p,
         Err(e) => return bad_request(format!("candidate {candidate}'s genes: {e}")),
