@@ -99,7 +99,10 @@ fn a_structures_replay_plays_in_a_real_browser() {
     ]);
     assert!(stdout.contains("wrote replay"), "{stdout}");
     let html = std::fs::read_to_string(&page).unwrap();
-    assert!(html.contains("\"nodes\":8"), "the page carries the topology");
+    assert!(
+        html.contains("\"nodes\":8"),
+        "the page carries the topology"
+    );
     let (dom, stderr) = browse(&scratch, &file_url(&page, "speed=4"), 3000, &["--dump-dom"]);
     assert!(
         dom.contains("data-ready=\"1\""),
