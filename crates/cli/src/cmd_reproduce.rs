@@ -240,6 +240,11 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
             },
             |p| p.display().to_string(),
         );
+        if args.replay.replay.is_some() {
+            anyhow::bail!(
+                "--replay of reproduce runs the six-bar only so far; {name} is a structure"
+            );
+        }
         let from = candidate.as_ref().map(|c| {
             (
                 args.from.clone().unwrap_or_default(),
