@@ -242,7 +242,8 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         );
         if args.replay.replay.is_some() {
             anyhow::bail!(
-                "--replay of reproduce runs the six-bar only so far; {name} is a structure"
+                "--replay of reproduce draws the six-bar only so far, and this body is a \
+                 structure ({name})"
             );
         }
         let from = candidate.as_ref().map(|c| {
