@@ -145,6 +145,47 @@ async fn cluster_of_two_workers_matches_evolve_bit_for_bit() {
     );
 }
 
+/// Another body on the cluster: a run spec whose evaluation carries a structure (the
+/// triangular prism of robots/prism3.toml) runs on a worker process and ends with the same
+/// population as `mfprc evolve`.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_structures_run_on_the_cluster_matches_evolve_bit_for_bit() {
+    let scratch = Scratch::new("structure");
+    let file = format!("{}/../../robots/prism3.toml", env!("CARGO_MANIFEST_DIR"));
+    let mut robot: toml::Table = std::fs::read_to_string(file).unwrap().parse().unwrap();
+    let structure = robot.remove("structure").unwrap();
+    let mut evaluation = toml::Table::new();
+    evaluation.insert("kind".into(), "mfprc".into());
+    evaluation.insert("open_loop_steps".into(), 300.into());
+    evaluation.insert("closed_loop_steps".into(), 300.into());
+    evaluation.insert("robot".into(), toml::Value::Table(robot));
+    evaluation.insert("structure".into(), structure);
+    let mut spec = toml::Table::new();
+    spec.insert("name".into(), "prism-e2e".into());
+    spec.insert("seed".into(), 3.into());
+    let mut evolution = toml::Table::new();
+    evolution.insert("population_size".into(), 4.into());
+    evolution.insert("generations".into(), 2.into());
+    spec.insert("evolution".into(), toml::Value::Table(evolution));
+    spec.insert("evaluation".into(), toml::Value::Table(evaluation));
+    let spec = toml::to_string(&spec).unwrap();
+    let evolved = evolve(&scratch, &spec, 2, "p");
+    assert_eq!(evolved["state"], "finished");
+
+    let c = start_default_coordinator(&scratch).await;
+    let _w = start_worker(&scratch, &c.addr, None, 2, "w");
+    let mut client = client(&c.addr, None).await;
+    let run_id = submit(&mut client, &spec).await;
+    let end = follow(&mut client, run_id, |_, _| {}).await;
+    assert_eq!(end.state, mfprc_runs::RunState::Finished);
+    assert_eq!(
+        end.population_digest,
+        evolved["population_digest"].as_str().unwrap()
+    );
+    let (_, evals) = results(&mut client, run_id).await;
+    assert_eq!(evals.len(), 12);
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn one_worker_four_workers_and_evolve_agree() {
     let scratch = Scratch::new("counts");
