@@ -27,7 +27,7 @@ pub(crate) fn run(
     let motors = body.structure.actuators.len();
     if motors != 2 {
         bail!(
-            "{name} has {motors} actuators: the drive (Table 2's targets, --lissajous) has two \
+            "{name} has {motors} actuators: the drive (Table 1's targets, --lissajous) has two \
              channels, so a structure needs exactly two actuators to be simulated"
         );
     }

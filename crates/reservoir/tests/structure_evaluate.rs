@@ -56,7 +56,7 @@ fn the_prisms_train_a_readout_and_close_the_loop() {
         let f = direct.fitness.to_array();
         assert!(f.iter().all(|v| v.is_finite()), "{file}: {f:?}");
         assert!(direct.behavior_difference.is_some());
-        // Both open loops ran whole; Table 2's phenotype, evolved for the six-bar, may
+        // Both open loops ran whole; Table 1's phenotype, evolved for the six-bar, may
         // diverge in a prism's closed loop, which is a recorded outcome.
         assert!(direct.physics_steps > 2 * 1_500 * 10, "{file}");
         assert!(
