@@ -202,6 +202,25 @@ fn reproduce_and_evolve_run_on_a_structure() {
             .len(),
         12
     );
+    // The series: open loops from step 0, closed loops from step T, one row per step.
+    for (name, header, first) in [
+        (
+            "open_loop_b.csv",
+            "step,time_s,u1,u2,com_x,com_y,com_z",
+            "0,",
+        ),
+        (
+            "closed_loop_a.csv",
+            "step,time_s,y1,y2,d1,d2,com_x,com_y,com_z",
+            "600,",
+        ),
+    ] {
+        let csv = std::fs::read_to_string(out.join("reproduce").join(name)).unwrap();
+        let mut lines = csv.lines();
+        assert_eq!(lines.next(), Some(header), "{name}");
+        assert!(lines.next().unwrap().starts_with(first), "{name}");
+        assert_eq!(csv.lines().count(), 601, "{name}");
+    }
 
     let done = Command::new(MFPRC)
         .current_dir(&root)

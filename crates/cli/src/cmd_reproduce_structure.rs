@@ -1,14 +1,17 @@
 //! `mfprc reproduce` for a structure (`--robot FILE` with a `[structure]`, or a candidate
 //! of an evolution on one): the paper's procedure on that body, resting on its hull face 1,
-//! with `summary.json`, the printed summary and, for a candidate, whether its stored
-//! objectives came back bit for bit. The six-bar's CSV series, figures and replay are not
-//! written for a structure yet.
+//! with `summary.json`, the CSV series of the open loops (command, centre of mass) and of the
+//! closed loops (output, target, centre of mass), the printed summary and, for a candidate,
+//! whether its stored objectives came back bit for bit. The six-bar's reservoir channels,
+//! figures and replay are not written for a structure yet.
 
 use crate::candidate::FromJson;
 use crate::robot_file::StructureBody;
 use anyhow::Context;
 use mfprc_reservoir::structure_evaluate::STRUCTURE_RESTING_FACE as RESTING_FACE;
-use mfprc_reservoir::{EvalConfig, Evaluation, Phenotype, StructureEvaluator};
+use mfprc_reservoir::{
+    EvalConfig, Evaluation, Phenotype, StructureEvaluator, StructureTrace, Target,
+};
 use mfprc_tensegrity::structure::MemberDefaults;
 use mfprc_tensegrity::structure::form_finding::{FormFinding, find_form};
 use serde::Serialize;
@@ -70,7 +73,8 @@ pub(crate) fn run(
         }
     };
     let started = Instant::now();
-    let evaluation = StructureEvaluator::new().evaluate(
+    let mut evaluator = StructureEvaluator::new();
+    let evaluation = evaluator.evaluate(
         phenotype,
         config,
         mfprc_reservoir::StructureBody {
@@ -97,6 +101,7 @@ pub(crate) fn run(
         total_wall_s: wall,
         physics_steps_per_s: evaluation.physics_steps as f64 / wall,
     };
+    write_traces(out, &evaluator.traces(), phenotype, config)?;
     let path = out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
         .with_context(|| format!("writing {}", path.display()))?;
@@ -107,6 +112,46 @@ pub(crate) fn run(
     crate::evaluation_report::print_evaluation(&evaluation, wall, 1, out);
     if let Some(from) = &summary.from {
         crate::evaluation_report::print_from(from, run.overridden, &got);
+    }
+    Ok(())
+}
+
+/// `open_loop_{a,b}.csv` and `closed_loop_{a,b}.csv`: every control step's global step,
+/// time, command or output, target and centre of mass.
+fn write_traces(
+    out: &Path,
+    traces: &[StructureTrace<'_>; 2],
+    phenotype: &Phenotype,
+    config: &EvalConfig,
+) -> anyhow::Result<()> {
+    let targets = Target::pair(phenotype);
+    let period = config.robot.control_period();
+    for (k, name) in ["a", "b"].into_iter().enumerate() {
+        let (trace, target) = (&traces[k], &targets[k]);
+        let path = out.join(format!("open_loop_{name}.csv"));
+        let mut csv = String::from("step,time_s,u1,u2,com_x,com_y,com_z\n");
+        for (t, c) in trace.open_com.iter().enumerate() {
+            let u = target.at_step(t as i64);
+            let time = t as f64 * period;
+            csv += &format!(
+                "{t},{time:.2},{},{},{},{},{}\n",
+                u[0], u[1], c[0], c[1], c[2]
+            );
+        }
+        std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))?;
+        let path = out.join(format!("closed_loop_{name}.csv"));
+        let mut csv = String::from("step,time_s,y1,y2,d1,d2,com_x,com_y,com_z\n");
+        let first = config.open_loop_steps;
+        for (i, (y, c)) in trace.y.iter().zip(trace.closed_com).enumerate() {
+            let t = first + i;
+            let d = target.at_step(t as i64);
+            let time = t as f64 * period;
+            csv += &format!(
+                "{t},{time:.2},{},{},{},{},{},{},{}\n",
+                y[0], y[1], d[0], d[1], c[0], c[1], c[2]
+            );
+        }
+        std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
 }

@@ -53,5 +53,5 @@ pub use phenotype::{
     GENE_COUNT, Gene, GeneKind, Interval, Phenotype, PhenotypeBounds, PhenotypeError,
 };
 pub use ridge::{Readout, RidgeAccumulator, RidgeConfig, RidgeError, RidgeFit, RidgeSolver};
-pub use structure_evaluate::{StructureBody, StructureEvaluator};
+pub use structure_evaluate::{StructureBody, StructureEvaluator, StructureTrace};
 pub use target::{RESERVOIR_STEP_SECONDS, Sinusoid, Target, TargetId};

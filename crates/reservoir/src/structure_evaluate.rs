@@ -52,6 +52,18 @@ struct BodyRecord {
     closed_touch: Vec<bool>,
 }
 
+/// What one target's simulations recorded in the last evaluation (empty before any, and
+/// for the stages it did not reach).
+#[derive(Clone, Copy, Debug)]
+pub struct StructureTrace<'a> {
+    /// The open loop's centre of mass, one per control step from step 0.
+    pub open_com: &'a [[f64; 3]],
+    /// The closed loop's readout outputs, one per control step from step `T`.
+    pub y: &'a [[f64; 2]],
+    /// The closed loop's centre of mass, one per control step from step `T`.
+    pub closed_com: &'a [[f64; 3]],
+}
+
 /// How one closed loop ended.
 struct ClosedRun {
     robot: StructureRobot,
@@ -74,6 +86,18 @@ impl StructureEvaluator {
     /// An evaluator with empty buffers.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// What targets A and B recorded in the last evaluation (for CSVs and figures).
+    pub fn traces(&self) -> [StructureTrace<'_>; 2] {
+        [0, 1].map(|k| {
+            let record = &self.records[k];
+            StructureTrace {
+                open_com: &record.com,
+                y: &record.y,
+                closed_com: &record.closed_com,
+            }
+        })
     }
 
     /// Runs the whole procedure on `body` (module docs). Deterministic: the same phenotype,
