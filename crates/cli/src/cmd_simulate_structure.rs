@@ -58,29 +58,21 @@ pub(crate) fn run(
     let mut obs = robot.new_observation();
     let nodes = obs.touch.len();
     let mut com = Vec::with_capacity(args.steps as usize);
-    let mut touch: Vec<Vec<bool>> = Vec::with_capacity(args.steps as usize);
+    // One node after the other, one step after the other (`StructureRobot::touch_counts`).
+    let mut touch: Vec<bool> = Vec::with_capacity(args.steps as usize * nodes);
     let mut max_spin: f64 = 0.0;
     let mut diverged = None;
     let mut physics_wall = 0.0;
-    let counts_over = |touch: &[Vec<bool>], window: usize| {
-        let mut counts = vec![0u32; nodes];
-        for t in &touch[touch.len().saturating_sub(window)..] {
-            for (c, &on) in counts.iter_mut().zip(t) {
-                *c += u32::from(on);
-            }
-        }
-        counts
-    };
     for t in 0..args.steps {
         let u = drive.at_step(t as i64);
         let stepping = Instant::now();
         robot.observe(&mut obs);
         physics_wall += stepping.elapsed().as_secs_f64();
         com.push(obs.com);
-        touch.push(obs.touch.clone());
+        touch.extend_from_slice(&obs.touch);
         max_spin = obs.axial_spin.iter().fold(max_spin, |m, s| m.max(s.abs()));
         let face = robot
-            .bottom_face(&counts_over(&touch, FACE_WINDOW))
+            .bottom_face(&robot.touch_counts(&touch, FACE_WINDOW))
             .unwrap_or(0);
         let mask = obs
             .touch
@@ -115,7 +107,7 @@ pub(crate) fn run(
     csv.flush()?;
     let window = args.window.min(com.len());
     let distance = locomotion_distance(&com, window);
-    let counts = counts_over(&touch, window);
+    let counts = robot.touch_counts(&touch, window);
     let face = robot.bottom_face(&counts);
     let corners = face.map(|f| body.form.faces[f - 1]);
     let summary = SimulationSummary {

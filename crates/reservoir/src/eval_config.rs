@@ -43,6 +43,14 @@ pub fn clipped_command(y: [f64; 2], clip: Option<[f64; 2]>) -> [f64; 2] {
     }
 }
 
+/// Why a closed loop's readout output `y` ends it as diverged (non-finite, or `|y_i|` above
+/// `config.max_output`), or `None`: one check for every body's closed loop.
+pub(crate) fn output_diverged(y: [f64; 2], config: &EvalConfig) -> Option<String> {
+    let finite = y[0].is_finite() && y[1].is_finite();
+    (!finite || y[0].abs() > config.max_output || y[1].abs() > config.max_output)
+        .then(|| format!("readout output {y:?} beyond {}", config.max_output))
+}
+
 /// Every setting of one evaluation; `Default` is the paper's procedure.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

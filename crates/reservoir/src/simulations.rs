@@ -7,7 +7,7 @@
 //! the same order either way: B's per-step calls are buffered in a [`StepLog`] on B's thread
 //! and replayed after A's, where the serial order has them.
 
-use crate::eval_config::{EvalConfig, clipped_command};
+use crate::eval_config::{EvalConfig, clipped_command, output_diverged};
 use crate::evaluation::{EvalFailure, EvalObserver, OpenLoopSummary, Stage};
 use crate::ridge::Readout;
 use crate::scoring::open_loop_summary;
@@ -145,14 +145,8 @@ pub(crate) fn closed_loop(
     let mut max_axial_spin: f64 = 0.0;
     for t in start..start + config.closed_loop_steps as u64 {
         let y = readout.apply(&previous);
-        if !(y[0].is_finite() && y[1].is_finite())
-            || y[0].abs() > config.max_output
-            || y[1].abs() > config.max_output
-        {
-            diverged = Some((
-                t,
-                format!("readout output {y:?} beyond {}", config.max_output),
-            ));
+        if let Some(why) = output_diverged(y, config) {
+            diverged = Some((t, why));
             break;
         }
         let u = clipped_command(y, clip);

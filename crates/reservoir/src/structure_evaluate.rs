@@ -10,7 +10,7 @@
 //! plan is refused (plans drive the six-bar); the A and B simulations run one after the
 //! other; and there is no observer. The clipping policies are the same.
 
-use crate::eval_config::{Clipping, EvalConfig, clipped_command};
+use crate::eval_config::{Clipping, EvalConfig, clipped_command, output_diverged};
 use crate::evaluation::{EvalFailure, Evaluation, OpenLoopSummary};
 use crate::fitness::{Fitness, locomotion_fitness};
 use crate::metrics::{MetricScratch, behavior_difference_columns};
@@ -330,14 +330,8 @@ impl StructureEvaluator {
         let (mut diverged, mut clipped_steps, mut max_axial_spin) = (None, 0, 0.0f64);
         for t in start..start + config.closed_loop_steps as u64 {
             let y = readout.apply(&previous);
-            if !(y[0].is_finite() && y[1].is_finite())
-                || y[0].abs() > config.max_output
-                || y[1].abs() > config.max_output
-            {
-                diverged = Some((
-                    t,
-                    format!("readout output {y:?} beyond {}", config.max_output),
-                ));
+            if let Some(why) = output_diverged(y, config) {
+                diverged = Some((t, why));
                 break;
             }
             let u = clipped_command(y, clip);
@@ -379,15 +373,7 @@ impl OpenRun {
 
 /// The bottom face (its hull label) over the last `window` steps of a touch record.
 fn face_over(robot: &StructureRobot, touch: &[bool], window: usize) -> Option<u8> {
-    let nodes = robot.structure().node_count();
-    let steps = touch.len() / nodes;
-    let mut counts = vec![0u32; nodes];
-    for step in touch[(steps - window.min(steps)) * nodes..].chunks(nodes) {
-        for (c, &on) in counts.iter_mut().zip(step) {
-            *c += u32::from(on);
-        }
-    }
     robot
-        .bottom_face(&counts)
+        .bottom_face(&robot.touch_counts(touch, window))
         .map(|f| u8::try_from(f).unwrap_or(u8::MAX))
 }
