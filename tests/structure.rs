@@ -16,7 +16,11 @@ fn scratch(name: &str) -> std::path::PathBuf {
 #[test]
 fn the_shipped_bodies_find_their_forms_and_draw_them() {
     let root = env!("CARGO_MANIFEST_DIR").to_string() + "/../..";
-    for (file, faces) in [("robots/prism3.toml", 8), ("robots/prism4.toml", 12)] {
+    for (file, faces) in [
+        ("robots/prism3.toml", 8),
+        ("robots/prism4.toml", 12),
+        ("robots/twelve-bar.toml", 44),
+    ] {
         let out = scratch(file.trim_start_matches("robots/"));
         let done = Command::new(MFPRC)
             .current_dir(&root)
@@ -84,6 +88,7 @@ fn simulate_drives_a_structure_from_its_file() {
     for (file, cables, nodes, faces) in [
         ("robots/prism3.toml", 9, 6, 8),
         ("robots/prism4.toml", 12, 8, 12),
+        ("robots/twelve-bar.toml", 36, 24, 44),
     ] {
         let out = scratch(&format!("simulate-{}", file.trim_start_matches("robots/")));
         let done = Command::new(MFPRC)
@@ -119,7 +124,7 @@ fn simulate_drives_a_structure_from_its_file() {
         // A face the hull does not have is refused with the faces it has.
         let done = Command::new(MFPRC)
             .current_dir(&root)
-            .args(["simulate", "--steps", "5", "--face", "30", "--robot", file])
+            .args(["simulate", "--steps", "5", "--face", "50", "--robot", file])
             .arg("--out")
             .arg(out.join("x.csv"))
             .output()
@@ -128,7 +133,7 @@ fn simulate_drives_a_structure_from_its_file() {
         assert_eq!(done.status.code(), Some(1), "{stderr}");
         assert!(
             stderr.contains(&format!(
-                "--face 30 is not one of {file}'s faces 1..={faces}"
+                "--face 50 is not one of {file}'s faces 1..={faces}"
             )),
             "{stderr}"
         );

@@ -176,11 +176,13 @@ fn diagnose(subject: &Subject, spec: &mfprc_attractor::ClosedLoopSpec) {
         fn closed_loop_step(
             &mut self,
             step: usize,
-            observation: &mfprc_tensegrity::Observation,
+            observation: mfprc_attractor::StepObservation<'_>,
             y: [f64; 2],
             _u: [f64; 2],
         ) {
-            self.0.record(observation, y);
+            if let mfprc_attractor::StepObservation::SixBar(o) = observation {
+                self.0.record(o, y);
+            }
             if (step + 1).is_multiple_of(2000) {
                 match self.0.best_recurrence() {
                     Some((lag, period, [pos, out])) => println!(

@@ -22,10 +22,9 @@
 use std::collections::VecDeque;
 
 use mfprc_reservoir::plan::PlanEvaluator;
-use mfprc_reservoir::{
-    ClassAmong, Clipping, MetricScratch, ReservoirSample, Target, classify, classify_among,
-};
-use mfprc_tensegrity::{NODE_COUNT, Observation, Robot, TouchCounter};
+use mfprc_reservoir::{ClassAmong, Clipping, MetricScratch, Target, classify, classify_among};
+
+use crate::body::{FaceTally, LiveBody};
 
 use crate::closed_loop_result::{
     ClosedLoopDivergence, ClosedLoopResult, ParameterValue, PlanClass, TracePoint,
@@ -34,8 +33,9 @@ use crate::closed_loop_spec::{
     ClosedLoopError, ClosedLoopSpec, InitialCondition, MAX_EXTREMA, Stiffness, bad,
 };
 use crate::drive::{NoStart, Start, command_offset, drive_signal, prepare};
-use crate::early_stop::{Detector, EarlyStopRecord, Identified};
+use crate::early_stop::{Detector, Identified};
 use crate::feedback::{Feedback, feedback};
+use crate::final_window::{FinalWindow, Summary};
 use crate::lyapunov::{Lyapunov, LyapunovOf, LyapunovRecord, Rule, measure};
 use crate::observer::ClosedLoopObserver;
 use crate::study_sweep::SweepParam;
@@ -152,7 +152,10 @@ pub fn run_closed_loop_retrained(
     spec: &ClosedLoopSpec,
     scratch: &mut ClosedLoopScratch,
 ) -> Result<ClosedLoopResult, ClosedLoopError> {
-    spec.validate()?;
+    match retrained {
+        Ok(subject) => spec.validate_for(subject.bounds())?,
+        Err(_) => spec.validate()?,
+    }
     if spec.retrain.is_none() {
         return Err(bad("retrain", "must be set for a retrained closed loop"));
     }
@@ -201,7 +204,22 @@ fn run(
     observer: &mut dyn ClosedLoopObserver,
     shadow: bool,
 ) -> Result<(ClosedLoopResult, Option<ClosedLoopResult>), ClosedLoopError> {
-    spec.validate()?;
+    spec.validate_for(subject.bounds())?;
+    if subject.config.structure.is_some() {
+        // The six-bar's analyses alone (`crate::body`).
+        if spec.lyapunov.is_some() {
+            return Err(bad(
+                "lyapunov",
+                "is measured on the six-bar only: a structure's subject has no exponents yet",
+            ));
+        }
+        if spec.early_stop.is_some() {
+            return Err(bad(
+                "early_stop",
+                "identifies the six-bar's attractors only: run a structure's loops their full length",
+            ));
+        }
+    }
     if let Some(k) = spec.retrain {
         let retrained = retrain(subject, k, scratch.parallel_training);
         return after_retraining(&retrained, spec, scratch, observer, shadow);
@@ -289,7 +307,13 @@ fn drive_lyapunov(
         first_step: steps,
         offset: command_offset(subject, spec),
     };
-    measure(&start.robot, start.previous, &rule, l, LyapunovOf::Drive)
+    measure(
+        six_bar(&start.robot),
+        sample(&start.previous),
+        &rule,
+        l,
+        LyapunovOf::Drive,
+    )
 }
 
 /// The exponent of the closed loop from where it ended, under the clipping the loop ran with.
@@ -310,7 +334,26 @@ fn closed_loop_lyapunov(
         clip,
         offset: command_offset(subject, spec),
     };
-    measure(&end.robot, end.previous, &rule, l, LyapunovOf::ClosedLoop)
+    measure(
+        six_bar(&end.robot),
+        sample(&end.previous),
+        &rule,
+        l,
+        LyapunovOf::ClosedLoop,
+    )
+}
+
+/// The six-bar of a loop with an exponent (`run` refuses exponents on structures).
+fn six_bar(body: &LiveBody) -> &mfprc_tensegrity::Robot {
+    body.six_bar()
+        .expect("Lyapunov exponents are refused for structures")
+}
+
+/// A six-bar's reservoir sample as its fixed-size array.
+fn sample(previous: &[f64]) -> mfprc_reservoir::ReservoirSample {
+    let mut out = [0.0; mfprc_reservoir::RESERVOIR_DIM];
+    out.copy_from_slice(previous);
+    out
 }
 
 /// The parameter value a spec's (first) loop runs with.
@@ -322,7 +365,7 @@ fn first_value(spec: &ClosedLoopSpec) -> Option<ParameterValue> {
 }
 
 /// Sets a continuation parameter on the live simulation.
-fn set_parameter(robot: &mut Robot, param: SweepParam, value: f64) {
+fn set_parameter(robot: &mut LiveBody, param: SweepParam, value: f64) {
     match param {
         SweepParam::Gravity => robot.set_gravity(value),
         SweepParam::Friction => robot.set_ground_friction(value),
@@ -333,9 +376,9 @@ fn set_parameter(robot: &mut Robot, param: SweepParam, value: f64) {
 
 /// Where a loop that did not diverge ended: the state a continuation goes on from.
 struct LoopEnd {
-    robot: Robot,
+    robot: LiveBody,
     /// The last reservoir sample (the next output's input).
-    previous: ReservoirSample,
+    previous: Vec<f64>,
     /// The global step count reached.
     step: u64,
 }
@@ -364,13 +407,14 @@ fn from_start(
         Clipping::AfterDivergence { min, max } => Some(([min, max], start.robot.snapshot())),
         _ => None,
     };
-    let (previous, first_step, ic_face) = (start.previous, start.first_step, start.bottom_face);
+    let (first_step, ic_face) = (start.first_step, start.bottom_face);
+    let previous = start.previous;
     observer.closed_loop_start(false);
     let (mut result, mut early, mut end) = closed_loop(
         subject,
         spec,
         start.robot,
-        previous,
+        previous.clone(),
         bounds,
         scratch,
         observer,
@@ -378,8 +422,8 @@ fn from_start(
     );
     let mut physics = result.physics_steps;
     if let (Some(_), Some((clip, snapshot))) = (&result.diverged, rerun) {
-        let robot =
-            Robot::restore(&snapshot).map_err(|e| bad("initial", format!("snapshot: {e}")))?;
+        let robot = LiveBody::restore(&subject.config, &snapshot)
+            .map_err(|e| bad("initial", format!("snapshot: {e}")))?;
         observer.closed_loop_start(true);
         let first_early = early.take();
         let (rerun_result, rerun_early, rerun_end) = closed_loop(
@@ -484,6 +528,7 @@ fn continued(
     subject: &Subject,
     spec: &ClosedLoopSpec,
     found: &Identified,
+    tally: FaceTally,
     keep: usize,
     clip: Option<[f64; 2]>,
     clipped_steps: usize,
@@ -493,7 +538,7 @@ fn continued(
     let steps = spec.steps;
     let window_start = steps.saturating_sub(spec.final_window);
     let ring: Vec<[f64; 2]> = (steps - keep..steps).map(|s| found.at(s).y).collect();
-    let mut window = FinalWindow::default();
+    let mut window = FinalWindow::new(tally);
     for s in window_start..steps {
         let c = found.at(s);
         window.add(c.com, &c.touch);
@@ -515,83 +560,9 @@ fn continued(
     (result, ring)
 }
 
-/// Distance, path and bottom face over a loop's final window, accumulated step by step
-/// (simulated, or continued from an identified attractor).
-#[derive(Default)]
-struct FinalWindow {
-    touch: TouchCounter,
-    first: Option<[f64; 3]>,
-    last: [f64; 3],
-    path: f64,
-}
-
-/// What a loop's result says besides its final window.
-struct Summary {
-    clip: Option<[f64; 2]>,
-    clipped_steps: usize,
-    /// Closed-loop steps simulated.
-    simulated: usize,
-    diverged: Option<ClosedLoopDivergence>,
-    trace: Vec<TracePoint>,
-    physics_steps: u64,
-    early_stop: Option<EarlyStopRecord>,
-}
-
-impl FinalWindow {
-    /// One step of the window: the centre of mass and touch flags before it.
-    fn add(&mut self, com: [f64; 3], touch: &[bool; NODE_COUNT]) {
-        self.touch.add(touch);
-        match self.first {
-            None => self.first = Some(com),
-            Some(_) => self.path += (com[0] - self.last[0]).hypot(com[1] - self.last[1]),
-        }
-        self.last = com;
-    }
-
-    /// The result of a loop that stands for `steps` closed-loop steps (before its
-    /// classification, extrema and tail, which `run` adds from the output ring).
-    fn result(
-        self,
-        subject: &Subject,
-        spec: &ClosedLoopSpec,
-        steps: usize,
-        s: Summary,
-    ) -> ClosedLoopResult {
-        let window_start = spec.steps.saturating_sub(spec.final_window);
-        let window_len = steps.saturating_sub(window_start).max(1);
-        let (first, last) = (self.first, self.last);
-        let distance = first.map_or(0.0, |f| (last[0] - f[0]).hypot(last[1] - f[1]));
-        ClosedLoopResult {
-            initial: spec.initial,
-            stiffness: spec.stiffness,
-            retrain: spec.retrain,
-            overrides: spec.overrides,
-            steps,
-            clipping: spec.clipping,
-            clipped: s.clip.is_some(),
-            clip_triggered: false,
-            clipped_fraction: s.clipped_steps as f64 / s.simulated.max(1) as f64,
-            diverged: s.diverged,
-            initial_bottom_face: None,
-            final_bottom_face: self.touch.bottom_face().map(|f| f.label()),
-            distance,
-            speed: distance / (window_len as f64 * subject.config.robot.control_period()),
-            path_length: self.path,
-            classification: None,
-            among: None,
-            y1_maxima: Vec::new(),
-            y1_minima: Vec::new(),
-            tail: Vec::new(),
-            trace: s.trace,
-            physics_steps: s.physics_steps,
-            drive_touch: Vec::new(),
-            early_stop: s.early_stop,
-            parameter: None,
-            continued: Vec::new(),
-            lyapunov: None,
-        }
-    }
-}
+/// Where a loop that did not diverge stopped: its body, its last reservoir sample, the
+/// closed-loop steps done.
+type LiveEnd = (LiveBody, Vec<f64>, usize);
 
 /// What early identification gave in a shadowed loop: its result and output ring.
 type EarlyOutcome = (ClosedLoopResult, Vec<[f64; 2]>);
@@ -603,17 +574,13 @@ type EarlyOutcome = (ClosedLoopResult, Vec<[f64; 2]>);
 fn closed_loop(
     subject: &Subject,
     spec: &ClosedLoopSpec,
-    mut robot: Robot,
-    mut previous: ReservoirSample,
+    mut robot: LiveBody,
+    mut previous: Vec<f64>,
     clip: Option<[f64; 2]>,
     scratch: &mut ClosedLoopScratch,
     observer: &mut dyn ClosedLoopObserver,
     shadow: bool,
-) -> (
-    ClosedLoopResult,
-    Option<EarlyOutcome>,
-    Option<(Robot, ReservoirSample, usize)>,
-) {
+) -> (ClosedLoopResult, Option<EarlyOutcome>, Option<LiveEnd>) {
     let config = &subject.config;
     let classifier = &config.classifier;
     let keep = [
@@ -637,8 +604,9 @@ fn closed_loop(
     pushes.sort_by_key(|p| p.step);
     let mut next_push = 0;
     let window_start = spec.steps.saturating_sub(spec.final_window);
-    let mut window = FinalWindow::default();
-    let mut observation = Observation::default();
+    let tally = FaceTally::of(&robot);
+    let mut window = FinalWindow::new(tally.clone());
+    let mut observation = robot.new_observation();
     let mut diverged = None;
     let mut clipped_steps = 0usize;
     let mut trace = Vec::new();
@@ -656,11 +624,8 @@ fn closed_loop(
         while next_push < pushes.len() && pushes[next_push].step == i {
             let p = pushes[next_push];
             next_push += 1;
-            if let Err(e) = robot.apply_node_impulse(usize::from(p.node), p.impulse) {
-                diverged = Some(ClosedLoopDivergence {
-                    step: i,
-                    reason: e.to_string(),
-                });
+            if let Err(reason) = robot.apply_node_impulse(usize::from(p.node), p.impulse) {
+                diverged = Some(ClosedLoopDivergence { step: i, reason });
                 break;
             }
         }
@@ -676,27 +641,27 @@ fn closed_loop(
         };
         clipped_steps += usize::from(clipped != y);
         robot.observe(&mut observation);
-        observer.closed_loop_step(i, &observation, y, u);
-        if let Some(d) = &mut detector {
-            d.record(&observation, y);
+        observer.closed_loop_step(i, observation.view(), y, u);
+        if let (Some(d), Some(o)) = (&mut detector, observation.six_bar()) {
+            d.record(o, y);
         }
         if scratch.outputs.len() == keep {
             scratch.outputs.pop_front();
         }
         scratch.outputs.push_back(y);
         if i >= window_start {
-            window.add(observation.com, &observation.touch);
+            window.add(observation.com(), observation.touch());
         }
         if spec.trace_every > 0 && i % spec.trace_every == 0 {
             trace.push(TracePoint {
                 step: i,
                 y,
-                com: observation.com,
+                com: observation.com(),
                 touch: observation
-                    .touch
+                    .touch()
                     .iter()
                     .enumerate()
-                    .fold(0u16, |m, (n, &t)| m | (u16::from(t) << n)),
+                    .fold(0u64, |m, (n, &t)| m | (u64::from(t) << n)),
             });
         }
         if let Err(d) = robot.step(u) {
@@ -707,7 +672,7 @@ fn closed_loop(
             break;
         }
         done = i + 1;
-        previous = observation.measurement.0;
+        previous.copy_from_slice(observation.measurement());
         let found = match &detector {
             Some(d) if d.due(done, spec.steps, windows) && pushes.iter().all(|p| p.step < done) => {
                 d.identify()
@@ -720,6 +685,7 @@ fn closed_loop(
                 subject,
                 spec,
                 &found,
+                tally.clone(),
                 keep,
                 clip,
                 clipped_steps,

@@ -7,7 +7,6 @@ use mfprc_reservoir::{
     AttractorClass, ClassAmong, Classification, ClassificationAmong, Clipping,
     RECONSTRUCTION_ERROR_CAP,
 };
-use mfprc_tensegrity::NODE_COUNT;
 use serde::{Deserialize, Serialize};
 
 use crate::lyapunov::LyapunovRecord;
@@ -16,15 +15,16 @@ use crate::closed_loop_spec::{ClosedLoopSpec, InitialCondition, Stiffness};
 use crate::early_stop::EarlyStopRecord;
 use crate::study_sweep::SweepParam;
 
-/// The 12 touch sensors over one window `[start, end)` of an open-loop drive.
+/// The touch sensors (12 on the six-bar) over one window `[start, end)` of an open-loop drive.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TouchWindow {
     /// First drive step of the window.
     pub start: usize,
     /// One past the last drive step.
     pub end: usize,
-    /// Fraction of the window's steps in which each node (0..12) touched the floor.
-    pub rates: [f64; NODE_COUNT],
+    /// Fraction of the window's steps in which each node (0..12 on the six-bar) touched the
+    /// floor.
+    pub rates: Vec<f64>,
     /// The face of the three most frequently touching nodes (None: they form no face).
     pub bottom_face: Option<u8>,
 }
@@ -38,8 +38,8 @@ pub struct TracePoint {
     pub y: [f64; 2],
     /// Centre of mass, m.
     pub com: [f64; 3],
-    /// Touch flags of nodes 0..12 as bits.
-    pub touch: u16,
+    /// Touch flags of the nodes as bits, node n at bit n (12 on the six-bar, at most 64).
+    pub touch: u64,
 }
 
 /// Where a closed loop stopped early.

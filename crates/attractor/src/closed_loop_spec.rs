@@ -4,8 +4,9 @@
 
 use mfprc_reservoir::plan::{MAX_SEGMENTS, Overrides};
 use mfprc_reservoir::{Clipping, MAX_STEPS, TargetId};
-use mfprc_tensegrity::{Face, NODE_COUNT};
 use serde::{Deserialize, Serialize};
+
+pub use crate::body::BodyBounds;
 
 use crate::early_stop::EarlyStop;
 use crate::lyapunov::Lyapunov;
@@ -206,12 +207,12 @@ pub fn validate_clipping(field: &str, clipping: &Clipping) -> Result<(), ClosedL
     Ok(())
 }
 
-/// Checks a face label.
-pub fn validate_face(field: &str, face: u8) -> Result<(), ClosedLoopError> {
-    if Face::from_label(face).is_none() {
+/// Checks a face label against a body of `faces` faces.
+pub fn validate_face(field: &str, face: u8, faces: usize) -> Result<(), ClosedLoopError> {
+    if face == 0 || usize::from(face) > faces {
         return Err(bad(
             field,
-            format!("must be a face label in 1..=20, got {face}"),
+            format!("must be a face label in 1..={faces}, got {face}"),
         ));
     }
     Ok(())
@@ -233,6 +234,11 @@ pub fn validate_stiffness(field: &str, s: &Stiffness) -> Result<(), ClosedLoopEr
 impl ClosedLoopSpec {
     /// Checks every field; the error names it.
     pub fn validate(&self) -> Result<(), ClosedLoopError> {
+        self.validate_for(BodyBounds::SIX_BAR)
+    }
+
+    /// [`ClosedLoopSpec::validate`] for a body of `body`'s size (a structure's subject).
+    pub fn validate_for(&self, body: BodyBounds) -> Result<(), ClosedLoopError> {
         match self.initial {
             InitialCondition::Trained { .. } => {}
             InitialCondition::Segment { index } => {
@@ -243,14 +249,14 @@ impl ClosedLoopSpec {
                     ));
                 }
             }
-            InitialCondition::Rest { face } => validate_face("initial.face", face)?,
+            InitialCondition::Rest { face } => validate_face("initial.face", face, body.faces)?,
             InitialCondition::Drive { p, q, face, steps } => {
                 for (name, v) in [("initial.p", p), ("initial.q", q)] {
                     if !v.is_finite() || v.abs() > 10.0 {
                         return Err(bad(name, format!("must be finite in [-10, 10], got {v}")));
                     }
                 }
-                validate_face("initial.face", face)?;
+                validate_face("initial.face", face, body.faces)?;
                 if !(1..=MAX_STEPS).contains(&steps) {
                     return Err(bad(
                         "initial.steps",
@@ -329,10 +335,10 @@ impl ClosedLoopSpec {
                     format!("must be below steps ({}), got {}", self.steps, p.step),
                 ));
             }
-            if usize::from(p.node) >= NODE_COUNT {
+            if usize::from(p.node) >= body.nodes {
                 return Err(bad(
                     format!("pushes[{i}].node"),
-                    format!("must be in 0..{NODE_COUNT}, got {}", p.node),
+                    format!("must be in 0..{}, got {}", body.nodes, p.node),
                 ));
             }
             if !p.impulse.iter().all(|x| x.is_finite() && x.abs() <= 1e3) {

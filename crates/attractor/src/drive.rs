@@ -3,8 +3,9 @@
 //! sensors' rates and bottom face over chosen windows of the drive (Fig. 12).
 
 use mfprc_reservoir::plan::offset_command;
-use mfprc_reservoir::{RESERVOIR_DIM, ReservoirSample, Sinusoid, Target};
-use mfprc_tensegrity::{Face, Observation, Robot, TouchCounter};
+use mfprc_reservoir::{Sinusoid, Target};
+
+use crate::body::{FaceTally, LiveBody};
 
 use crate::closed_loop_result::TouchWindow;
 use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, InitialCondition, bad};
@@ -49,8 +50,9 @@ pub(crate) fn command_offset(subject: &Subject, spec: &ClosedLoopSpec) -> Option
 
 /// The prepared initial condition.
 pub(crate) struct Start {
-    pub robot: Robot,
-    pub previous: ReservoirSample,
+    pub robot: LiveBody,
+    /// The last reservoir sample (the first output's input).
+    pub previous: Vec<f64>,
     pub first_step: u64,
     pub bottom_face: Option<u8>,
     pub physics_steps: u64,
@@ -80,16 +82,16 @@ pub(crate) fn prepare(
     spec: &ClosedLoopSpec,
     observer: &mut dyn ClosedLoopObserver,
 ) -> Result<Start, NoStart> {
-    let robot_spec = &spec.overrides.apply(&subject.config.robot);
-    let mut observation = Observation::default();
+    let config = &subject.config;
+    let robot_spec = &spec.overrides.apply(&config.robot);
     let start = match spec.initial {
         InitialCondition::Trained { target } => {
             let k = Subject::index(target);
-            let robot = Robot::restore(&subject.initial_states[k])
-                .map_err(|e| bad("subject.initial_states", e.to_string()))?;
+            let robot = LiveBody::restore(config, &subject.initial_states[k])
+                .map_err(|e| bad("subject.initial_states", e))?;
             Start {
                 robot,
-                previous: subject.last_samples[k].0,
+                previous: subject.last_samples[k].clone(),
                 first_step: subject.config.open_loop_steps as u64,
                 bottom_face: subject.initial_bottom_faces[k],
                 physics_steps: 0,
@@ -111,10 +113,10 @@ pub(crate) fn prepare(
                 )
             })?;
             let robot =
-                Robot::restore(&end.state).map_err(|e| bad("subject.segments", e.to_string()))?;
+                LiveBody::restore(config, &end.state).map_err(|e| bad("subject.segments", e))?;
             Start {
                 robot,
-                previous: end.last_sample,
+                previous: end.last_sample.to_vec(),
                 first_step: end.step,
                 bottom_face: end.bottom_face,
                 physics_steps: 0,
@@ -122,43 +124,43 @@ pub(crate) fn prepare(
             }
         }
         InitialCondition::Rest { face } => {
-            let face = Face::from_label(face).ok_or_else(|| bad("initial.face", "unknown"))?;
-            let robot = Robot::resting_on(robot_spec, face)
-                .map_err(|e| bad("initial.face", format!("no resting state: {e}")))?;
+            let mut robot = LiveBody::resting_on(config, robot_spec, face)
+                .map_err(|(field, why)| bad(field, why))?;
+            let mut observation = robot.new_observation();
             robot.observe(&mut observation);
-            let mut touch = TouchCounter::default();
-            touch.add(&observation.touch);
+            let mut touch = FaceTally::of(&robot);
+            touch.add(observation.touch());
             Start {
                 robot,
-                previous: observation.measurement.0,
+                previous: observation.measurement().to_vec(),
                 first_step: 0,
-                bottom_face: touch.bottom_face().map(|f| f.label()),
+                bottom_face: touch.bottom_face(),
                 physics_steps: 0,
                 drive_touch: Vec::new(),
             }
         }
         InitialCondition::Drive { p, q, face, steps } => {
-            let face = Face::from_label(face).ok_or_else(|| bad("initial.face", "unknown"))?;
-            let mut robot = Robot::resting_on(robot_spec, face)
-                .map_err(|e| bad("initial.face", format!("no resting state: {e}")))?;
+            let mut robot = LiveBody::resting_on(config, robot_spec, face)
+                .map_err(|(field, why)| bad(field, why))?;
             let drive = drive_signal(subject, p, q);
             let offset = command_offset(subject, spec);
-            let mut touch = TouchCounter::default();
-            let mut windows = vec![TouchCounter::default(); spec.touch_windows.len()];
-            let mut previous = [0.0; RESERVOIR_DIM];
+            let mut touch = FaceTally::of(&robot);
+            let mut windows = vec![touch.clone(); spec.touch_windows.len()];
+            let mut observation = robot.new_observation();
+            let mut previous = vec![0.0; observation.measurement().len()];
             for t in 0..steps {
                 robot.observe(&mut observation);
                 if t + spec.final_window >= steps {
-                    touch.add(&observation.touch);
+                    touch.add(observation.touch());
                 }
                 for (counter, w) in windows.iter_mut().zip(&spec.touch_windows) {
                     if (w[0]..w[1]).contains(&t) {
-                        counter.add(&observation.touch);
+                        counter.add(observation.touch());
                     }
                 }
-                previous = observation.measurement.0;
+                previous.copy_from_slice(observation.measurement());
                 let u = offset_command(drive.at_step(t as i64), offset);
-                observer.drive_step(t, &observation, u);
+                observer.drive_step(t, observation.view(), u);
                 if let Err(d) = robot.step(u) {
                     return Err(NoStart::DriveDiverged {
                         step: t,
@@ -172,7 +174,7 @@ pub(crate) fn prepare(
                 robot,
                 previous,
                 first_step: steps as u64,
-                bottom_face: touch.bottom_face().map(|f| f.label()),
+                bottom_face: touch.bottom_face(),
                 physics_steps,
                 drive_touch: windows
                     .iter()
@@ -181,7 +183,7 @@ pub(crate) fn prepare(
                         start: w[0],
                         end: w[1],
                         rates: c.rates(),
-                        bottom_face: c.bottom_face().map(|f| f.label()),
+                        bottom_face: c.bottom_face(),
                     })
                     .collect(),
             }

@@ -2,8 +2,8 @@
 //! closed loop itself (`crate::closed_loop`) and a Lyapunov measurement's copies
 //! (`crate::lyapunov`).
 
+use mfprc_reservoir::clipped_command;
 use mfprc_reservoir::plan::offset_command;
-use mfprc_reservoir::{ReservoirSample, clipped_command};
 
 use crate::subject::Subject;
 
@@ -22,7 +22,7 @@ pub(crate) struct Feedback {
 #[inline]
 pub(crate) fn feedback(
     subject: &Subject,
-    previous: &ReservoirSample,
+    previous: &[f64],
     clip: Option<[f64; 2]>,
     offset: Option<[f64; 2]>,
 ) -> Result<Feedback, String> {

@@ -8,6 +8,7 @@
 //! Like the other domain crates it reads no clock, file or environment: a closed loop is a pure
 //! function of the subject's bytes and the spec, so any worker computes the same bits.
 
+pub mod body;
 pub mod catalog;
 pub mod closed_loop;
 pub mod closed_loop_result;
@@ -16,6 +17,7 @@ pub mod continuation;
 pub mod drive;
 pub mod early_stop;
 mod feedback;
+mod final_window;
 pub mod lyapunov;
 pub mod observer;
 pub mod shock;
@@ -33,6 +35,7 @@ pub mod study_zoom;
 pub mod subject;
 pub mod subject_plan;
 
+pub use body::StepObservation;
 pub use catalog::{AttractorFeatures, Catalog, CatalogEntry, CatalogMember, CatalogTolerance};
 pub use closed_loop::{
     ClosedLoopScratch, retrain, run_closed_loop, run_closed_loop_observed,
@@ -43,8 +46,8 @@ pub use closed_loop_result::{
     attractor_label, class_code, target_class_code,
 };
 pub use closed_loop_spec::{
-    ClosedLoopError, ClosedLoopSpec, Continuation, InitialCondition, MAX_CHAIN_VALUES, Push,
-    Stiffness,
+    BodyBounds, ClosedLoopError, ClosedLoopSpec, Continuation, InitialCondition, MAX_CHAIN_VALUES,
+    Push, Stiffness,
 };
 pub use continuation::{
     Branch, BranchPoint, CONTINUATION_TOLERANCE, ContinuationLoop, ContinuationStart, Continued,

@@ -28,8 +28,8 @@ use mfprc_reservoir::{Clipping, MAX_STEPS, TargetId};
 use serde::{Deserialize, Serialize};
 
 use crate::closed_loop_spec::{
-    ClosedLoopSpec, InitialCondition, Push, Stiffness, validate_clipping, validate_face,
-    validate_stiffness,
+    BodyBounds, ClosedLoopSpec, InitialCondition, Push, Stiffness, validate_clipping,
+    validate_face, validate_stiffness,
 };
 use crate::early_stop::EarlyStop;
 use crate::lyapunov::Lyapunov;
@@ -207,6 +207,33 @@ impl StudySpec {
 
     /// Checks every field the kind uses; the error names it.
     pub fn validate(&self) -> Result<(), StudyError> {
+        self.validate_for(BodyBounds::SIX_BAR)
+    }
+
+    /// [`StudySpec::validate_for`] `subject`'s body, and what its body cannot run: a
+    /// structure's subject has no Lyapunov exponents or early identification yet
+    /// (`crate::body`).
+    pub fn check_body(&self, subject: &crate::Subject) -> Result<(), StudyError> {
+        self.validate_for(subject.bounds())?;
+        if subject.config.structure.is_some() {
+            if self.kind == StudyKind::Lyapunov {
+                return Err(bad(
+                    "kind",
+                    "`lyapunov` is measured on the six-bar only: a structure's subject has no exponents yet",
+                ));
+            }
+            if self.early_stop.is_some() {
+                return Err(bad(
+                    "early_stop",
+                    "identifies the six-bar's attractors only: run a structure's loops their full length",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// [`StudySpec::validate`] for a subject whose body has `body`'s faces and nodes.
+    pub fn validate_for(&self, body: BodyBounds) -> Result<(), StudyError> {
         if self.kind == StudyKind::Spectra {
             if self.cases.is_empty() || self.cases.len() > MAX_SPECTRA_CASES {
                 return Err(bad(
@@ -218,7 +245,7 @@ impl StudySpec {
                 ));
             }
             for (i, c) in self.cases.iter().enumerate() {
-                c.validate()
+                c.validate_for(body)
                     .map_err(|e| bad(&format!("cases[{i}].{}", e.field), e.reason))?;
             }
             return Ok(());
@@ -297,7 +324,7 @@ impl StudySpec {
                 if self.kind == StudyKind::Sweep {
                     self.validate_sweep()?;
                 }
-                self.validate_faces()?;
+                self.validate_faces(body)?;
             }
             StudyKind::Basin | StudyKind::Touch => {
                 self.validate_drive()?;
@@ -308,13 +335,13 @@ impl StudySpec {
                     ));
                 }
                 if let Some(f) = self.drive_face {
-                    validate_face("", f).map_err(|e| bad("drive_face", e.reason))?;
+                    validate_face("", f, body.faces).map_err(|e| bad("drive_face", e.reason))?;
                 }
             }
-            StudyKind::Stability => self.validate_stability()?,
-            StudyKind::Continuation => self.validate_continuation()?,
-            StudyKind::Shock => self.validate_shock()?,
-            StudyKind::Lyapunov => self.validate_lyapunov()?,
+            StudyKind::Stability => self.validate_stability(body)?,
+            StudyKind::Continuation => self.validate_continuation(body)?,
+            StudyKind::Shock => self.validate_shock(body)?,
+            StudyKind::Lyapunov => self.validate_lyapunov(body)?,
             StudyKind::Switch => {
                 if self.pushes.is_empty() {
                     return Err(bad("pushes", "must hold at least one push"));
@@ -381,12 +408,12 @@ impl StudySpec {
             _ => Vec::new(),
         };
         self.job(InitialCondition::Trained { target: self.from }, pushes)
-            .validate()
+            .validate_for(body)
             .map_err(|e| bad(&e.field, e.reason))?;
         if matches!(self.kind, StudyKind::Basin | StudyKind::Touch) {
             // The drives' windows against the drive length, and a drive-only `touch` job.
             self.drive_job(self.p[0], self.q[0], 1)
-                .validate()
+                .validate_for(body)
                 .map_err(|e| bad(&e.field, e.reason))?;
         }
         Ok(())
@@ -527,12 +554,12 @@ impl StudySpec {
     }
 
     /// `faces`: at least one, each a face label, none twice.
-    pub(crate) fn validate_faces(&self) -> Result<(), StudyError> {
+    pub(crate) fn validate_faces(&self, body: BodyBounds) -> Result<(), StudyError> {
         if self.faces.is_empty() {
             return Err(bad("faces", "must name at least one face"));
         }
         for (i, &f) in self.faces.iter().enumerate() {
-            validate_face("", f).map_err(|e| bad(&format!("faces[{i}]"), e.reason))?;
+            validate_face("", f, body.faces).map_err(|e| bad(&format!("faces[{i}]"), e.reason))?;
         }
         let mut sorted = self.faces.clone();
         sorted.sort_unstable();

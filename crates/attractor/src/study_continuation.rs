@@ -20,6 +20,7 @@
 use mfprc_reservoir::TargetId;
 
 use crate::ClosedLoopSpec;
+use crate::closed_loop_spec::BodyBounds;
 use crate::closed_loop_spec::{Continuation, InitialCondition, MAX_CHAIN_VALUES};
 use crate::study::{StudyError, StudySpec, bad};
 use crate::study_sweep::SweepParam;
@@ -100,7 +101,7 @@ impl StudySpec {
 
     /// The fields a `continuation` study uses: the parameter's range and step, the draws
     /// (`samples` may be 0: the trained starts and the chains alone), `faces` and the drives.
-    pub(crate) fn validate_continuation(&self) -> Result<(), StudyError> {
+    pub(crate) fn validate_continuation(&self, body: BodyBounds) -> Result<(), StudyError> {
         self.validate_sweep()?;
         let n = self.sweep_values().len();
         if n > MAX_CHAIN_VALUES {
@@ -122,6 +123,6 @@ impl StudySpec {
             ));
         }
         // `samples` may be 0: the trained starts and the chains alone.
-        self.validate_draws(0)
+        self.validate_draws(0, body)
     }
 }

@@ -13,6 +13,7 @@
 use mfprc_reservoir::TargetId;
 
 use crate::ClosedLoopSpec;
+use crate::closed_loop_spec::BodyBounds;
 use crate::closed_loop_spec::InitialCondition;
 use crate::study::{StudyError, StudySpec, bad};
 
@@ -52,7 +53,7 @@ impl StudySpec {
     }
 
     /// The measurement's fields, the cases and the drives.
-    pub(crate) fn validate_lyapunov(&self) -> Result<(), StudyError> {
+    pub(crate) fn validate_lyapunov(&self, body: BodyBounds) -> Result<(), StudyError> {
         self.lyapunov
             .validate()
             .map_err(|(field, reason)| bad(&format!("lyapunov.{field}"), reason))?;
@@ -71,7 +72,7 @@ impl StudySpec {
                 lyapunov: Some(self.lyapunov),
                 ..c.clone()
             };
-            case.validate()
+            case.validate_for(body)
                 .map_err(|e| bad(&format!("cases[{i}].{}", e.field), e.reason))?;
             if case.steps == 0 {
                 return Err(bad(
@@ -88,7 +89,7 @@ impl StudySpec {
         }
         self.validate_drive()?;
         if let Some(f) = self.drive_face {
-            crate::closed_loop_spec::validate_face("", f)
+            crate::closed_loop_spec::validate_face("", f, body.faces)
                 .map_err(|e| bad("drive_face", e.reason))?;
         }
         Ok(())

@@ -5,6 +5,7 @@
 //! a level is an ordinary study, so it runs embedded or on a cluster like any other.
 
 use crate::ClosedLoopSpec;
+use crate::closed_loop_spec::BodyBounds;
 use crate::closed_loop_spec::{InitialCondition, Push};
 use crate::study::{StudyError, StudySpec, bad};
 
@@ -22,7 +23,7 @@ impl StudySpec {
 
     /// `pushes`: 1..=[`MAX_SHOCKS`] shocks, each valid on its own job (its field named by its
     /// index in the study's list).
-    pub(crate) fn validate_shock(&self) -> Result<(), StudyError> {
+    pub(crate) fn validate_shock(&self, body: BodyBounds) -> Result<(), StudyError> {
         if self.pushes.is_empty() || self.pushes.len() > MAX_SHOCKS {
             return Err(bad(
                 "pushes",
@@ -46,7 +47,7 @@ impl StudySpec {
                 ));
             }
             let job = self.job(InitialCondition::Trained { target: self.from }, vec![p]);
-            job.validate().map_err(|e| {
+            job.validate_for(body).map_err(|e| {
                 let field = e.field.replacen("pushes[0]", &format!("pushes[{i}]"), 1);
                 bad(&field, e.reason)
             })?;

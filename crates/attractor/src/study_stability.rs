@@ -15,6 +15,7 @@
 //! `z = 1.96` (Wilson 1927): unlike the normal approximation it stays inside `[0, 1]` and is
 //! not empty at `k = 0` or `k = n`, which small basins need.
 
+use crate::closed_loop_spec::BodyBounds;
 use crate::splitmix::{splitmix64, unit};
 use crate::study::{StudyError, StudySpec, bad};
 
@@ -138,14 +139,14 @@ pub fn basin_fractions(
 impl StudySpec {
     /// The fields a `stability` study uses: `samples` (at least one), `faces`, the drives'
     /// ranges and length; `drive_face` is refused (the face is drawn).
-    pub(crate) fn validate_stability(&self) -> Result<(), StudyError> {
-        self.validate_draws(1)
+    pub(crate) fn validate_stability(&self, body: BodyBounds) -> Result<(), StudyError> {
+        self.validate_draws(1, body)
     }
 
     /// The sampler's fields, for `stability` and `continuation`: `samples` in
     /// `least..=`[`MAX_STABILITY_SAMPLES`], no `drive_face` (the face is drawn from `faces`),
     /// the faces and the drives.
-    pub(crate) fn validate_draws(&self, least: usize) -> Result<(), StudyError> {
+    pub(crate) fn validate_draws(&self, least: usize, body: BodyBounds) -> Result<(), StudyError> {
         if !(least..=MAX_STABILITY_SAMPLES).contains(&self.samples) {
             return Err(bad(
                 "samples",
@@ -164,7 +165,7 @@ impl StudySpec {
                 ),
             ));
         }
-        self.validate_faces()?;
+        self.validate_faces(body)?;
         self.validate_drive()
     }
 }

@@ -16,7 +16,8 @@ use mfprc_reservoir::{
     EvalConfig, EvalFailure, EvalObserver, Evaluator, GENE_COUNT, Phenotype, RESERVOIR_DIM,
     Readout, TargetId,
 };
-use mfprc_tensegrity::{ReservoirMeasurement, Robot, RobotSnapshot};
+use mfprc_tensegrity::structure::StructureRobot;
+use mfprc_tensegrity::{Robot, RobotSnapshot};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -54,8 +55,9 @@ pub struct Subject {
     pub readout: Readout,
     /// `s_A^I`, `s_B^I`.
     pub initial_states: [RobotSnapshot; 2],
-    /// `r_A(T - 1)`, `r_B(T - 1)`: the first closed-loop commands are `W` times these.
-    pub last_samples: [ReservoirMeasurement; 2],
+    /// `r_A(T - 1)`, `r_B(T - 1)`: the first closed-loop commands are `W` times these (48
+    /// channels for the six-bar, two per cable for a structure).
+    pub last_samples: [Vec<f64>; 2],
     /// Bottom face over the final 1000 open-loop steps of A and B.
     pub initial_bottom_faces: [Option<u8>; 2],
     /// Teacher-forced one-step NRMSE per channel on the A and B training data.
@@ -152,6 +154,22 @@ impl Subject {
         evaluator: &mut Evaluator,
         observer: &mut dyn EvalObserver,
     ) -> Result<Subject, SubjectError> {
+        if config.structure.is_some() {
+            let training = evaluator
+                .train_structure(phenotype, config)
+                .map_err(|f| SubjectError::Training(describe_failure(&f)))?;
+            return Ok(Subject {
+                source: source.into(),
+                phenotype: *phenotype,
+                config: config.clone(),
+                readout: training.readout.readout,
+                initial_states: training.final_states,
+                last_samples: training.last_samples,
+                initial_bottom_faces: training.final_bottom_faces,
+                teacher_forced_nrmse: training.readout.teacher_forced_nrmse,
+                plan: None,
+            });
+        }
         let training = evaluator
             .train(phenotype, config, observer)
             .map_err(|f| SubjectError::Training(describe_failure(&f)))?;
@@ -161,7 +179,7 @@ impl Subject {
             config: config.clone(),
             readout: training.readout.readout,
             initial_states: training.final_states,
-            last_samples: training.last_samples,
+            last_samples: training.last_samples.map(|s| s.0.to_vec()),
             initial_bottom_faces: training.final_bottom_faces,
             teacher_forced_nrmse: training.readout.teacher_forced_nrmse,
             plan: None,
@@ -214,7 +232,7 @@ impl Subject {
             phenotype: part.phenotype(),
             readout,
             initial_states: ends.map(|e| e.state.clone()),
-            last_samples: ends.map(|e| ReservoirMeasurement(e.last_sample)),
+            last_samples: ends.map(|e| e.last_sample.to_vec()),
             initial_bottom_faces: ends.map(|e| e.bottom_face),
             teacher_forced_nrmse,
             plan: Some(part),
@@ -264,7 +282,7 @@ impl Subject {
             weights: self.readout.weights.iter().flatten().copied().collect(),
             bias: self.readout.bias,
             initial_states: self.initial_states.clone().map(|s| s.bytes),
-            last_samples: self.last_samples.map(|s| s.0.to_vec()),
+            last_samples: self.last_samples.clone(),
             initial_bottom_faces: self.initial_bottom_faces,
             teacher_forced_nrmse: self.teacher_forced_nrmse,
         };
@@ -319,25 +337,16 @@ impl Subject {
         phenotype
             .validate(&config.bounds)
             .map_err(|e| invalid("phenotype", e.to_string()))?;
-        let readout = decode_readout(&wire.weights, wire.bias)?;
-        let mut last_samples = [ReservoirMeasurement([0.0; RESERVOIR_DIM]); 2];
-        for (k, s) in wire.last_samples.iter().enumerate() {
-            if s.len() != RESERVOIR_DIM || !s.iter().all(|x| x.is_finite()) {
+        let initial_states = wire.initial_states.map(|bytes| RobotSnapshot { bytes });
+        let shape = BodyShape::of(&config, &initial_states)?;
+        let readout = decode_readout(&wire.weights, wire.bias, shape.dim)?;
+        let [a, b] = wire.last_samples;
+        let last_samples = [a, b];
+        for s in &last_samples {
+            if s.len() != shape.dim || !s.iter().all(|x| x.is_finite()) {
                 return Err(invalid(
                     "last_samples",
-                    format!("needs {RESERVOIR_DIM} finite values per target"),
-                ));
-            }
-            last_samples[k].0.copy_from_slice(s);
-        }
-        let initial_states = wire.initial_states.map(|bytes| RobotSnapshot { bytes });
-        for state in &initial_states {
-            let robot =
-                Robot::restore(state).map_err(|e| invalid("initial_states", e.to_string()))?;
-            if robot.spec() != &config.robot {
-                return Err(invalid(
-                    "initial_states",
-                    "were made with another robot than the config's".into(),
+                    format!("needs {} finite values per target", shape.dim),
                 ));
             }
         }
@@ -345,11 +354,11 @@ impl Subject {
             .initial_bottom_faces
             .iter()
             .flatten()
-            .find(|f| !(1..=20).contains(*f))
+            .find(|f| *f == &0 || usize::from(**f) > shape.faces)
         {
             return Err(invalid(
                 "initial_bottom_faces",
-                format!("face {face} is not in 1..=20"),
+                format!("face {face} is not in 1..={}", shape.faces),
             ));
         }
         Ok(Subject {
@@ -377,7 +386,7 @@ impl Subject {
             )));
         }
         let config = decode_config(&wire.config_json)?;
-        let readout = decode_readout(&wire.weights, wire.bias)?;
+        let readout = decode_readout(&wire.weights, wire.bias, RESERVOIR_DIM)?;
         let part = decode_plan(wire.genes, &config, wire.segments)
             .map_err(|(field, reason)| SubjectError::Invalid { field, reason })?;
         Ok(Subject::of_plan(
@@ -389,9 +398,82 @@ impl Subject {
         ))
     }
 
+    /// The resting face of its rest and drive starts by default: the six-bar's
+    /// `robot.resting.face`, a structure's face 1 (`STRUCTURE_RESTING_FACE`, where it trained).
+    pub fn resting_face(&self) -> u8 {
+        match &self.config.structure {
+            None => self.config.robot.resting.face.label(),
+            Some(_) => mfprc_reservoir::structure_evaluate::STRUCTURE_RESTING_FACE as u8,
+        }
+    }
+
+    /// Its body's hull faces and touch sensors (nodes): 20 and 12 for the six-bar, a
+    /// structure's read from its trained state.
+    pub fn faces_and_nodes(&self) -> (usize, usize) {
+        if self.config.structure.is_none() {
+            return (crate::body::SIX_BAR_FACES, mfprc_tensegrity::NODE_COUNT);
+        }
+        match StructureRobot::restore(&self.initial_states[0]) {
+            Ok(robot) => (robot.form().faces.len(), robot.structure().node_count()),
+            // Decoding checked it; a subject built by hand may not be.
+            Err(_) => (0, 0),
+        }
+    }
+
+    /// Its body's size, what its studies and closed loops are checked against.
+    pub fn bounds(&self) -> crate::body::BodyBounds {
+        let (faces, nodes) = self.faces_and_nodes();
+        crate::body::BodyBounds { faces, nodes }
+    }
+
     /// The content address of this subject's encoding.
     pub fn id(&self) -> SubjectId {
         SubjectId::of(&self.encode())
+    }
+}
+
+/// What a subject's body is, read from its config and trained states.
+struct BodyShape {
+    /// Reservoir channels.
+    dim: usize,
+    /// Hull faces.
+    faces: usize,
+}
+
+impl BodyShape {
+    /// Restores both states (refusing any the config's robot did not make).
+    fn of(config: &EvalConfig, states: &[RobotSnapshot; 2]) -> Result<BodyShape, SubjectError> {
+        let invalid = |reason: String| SubjectError::Invalid {
+            field: "initial_states",
+            reason,
+        };
+        let other = || invalid("were made with another robot than the config's".into());
+        let mut shape = BodyShape {
+            dim: RESERVOIR_DIM,
+            faces: crate::body::SIX_BAR_FACES,
+        };
+        for state in states {
+            match &config.structure {
+                None => {
+                    let robot = Robot::restore(state).map_err(|e| invalid(e.to_string()))?;
+                    if robot.spec() != &config.robot {
+                        return Err(other());
+                    }
+                }
+                Some(structure) => {
+                    let robot =
+                        StructureRobot::restore(state).map_err(|e| invalid(e.to_string()))?;
+                    if robot.spec() != &config.robot || robot.structure() != structure {
+                        return Err(other());
+                    }
+                    shape = BodyShape {
+                        dim: robot.measurement_dim(),
+                        faces: robot.form().faces.len(),
+                    };
+                }
+            }
+        }
+        Ok(shape)
     }
 }
 
@@ -406,25 +488,25 @@ fn decode_config(json: &str) -> Result<EvalConfig, SubjectError> {
     Ok(config)
 }
 
-/// The stored readout, checked.
-fn decode_readout(weights: &[f64], bias: [f64; 2]) -> Result<Readout, SubjectError> {
+/// The stored readout of `dim` channels, checked.
+fn decode_readout(weights: &[f64], bias: [f64; 2], dim: usize) -> Result<Readout, SubjectError> {
     let invalid = |reason: String| SubjectError::Invalid {
         field: "readout",
         reason,
     };
-    if weights.len() != 2 * RESERVOIR_DIM {
+    if weights.len() != 2 * dim {
         return Err(invalid(format!(
             "has {} weights, expected {}",
             weights.len(),
-            2 * RESERVOIR_DIM
+            2 * dim
         )));
     }
     if !weights.iter().chain(&bias).all(|w| w.is_finite()) {
         return Err(invalid("has non-finite weights".into()));
     }
-    let mut readout = Readout::zeros();
+    let mut readout = Readout::zeros_of(dim);
     for (c, row) in readout.weights.iter_mut().enumerate() {
-        row.copy_from_slice(&weights[c * RESERVOIR_DIM..(c + 1) * RESERVOIR_DIM]);
+        row.copy_from_slice(&weights[c * dim..(c + 1) * dim]);
     }
     readout.bias = bias;
     Ok(readout)

@@ -75,6 +75,10 @@ pub struct StudyArgs {
     /// else the paper's.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// The body to train on: a robot file (`robots/*.toml`); one with a `[structure]` makes a
+    /// structure's subject (docs/bodies.md). Default: the config's robot, the six-bar.
+    #[arg(long)]
+    pub robot: Option<PathBuf>,
     /// Shorten training: T = Tc = this many steps.
     #[arg(long)]
     pub train_steps: Option<usize>,
@@ -140,8 +144,8 @@ pub struct StudyArgs {
     /// `switch`, `shock`: the trained initial condition, `a` or `b`.
     #[arg(long, default_value = "b")]
     pub from: String,
-    /// `switch`: a push `STEP:NODE:X,Y,Z` (impulse in N s on node 0..11 before closed-loop
-    /// step STEP); repeat for a script.
+    /// `switch`: a push `STEP:NODE:X,Y,Z` (impulse in N s on a node of the body, 0..11 on the
+    /// six-bar, before closed-loop step STEP); repeat for a script.
     #[arg(long = "push")]
     pub pushes: Vec<String>,
     /// Trace decimation in steps (default 10 for persistence and switch, else none).
@@ -374,8 +378,22 @@ fn connect_args(args: &StudyArgs) -> Option<ConnectArgs> {
 }
 
 /// `spec` made for `subject`: a plan's subject's `persistence` runs from the end of each
-/// target's first training segment (K loops, not two).
-fn for_subject(mut spec: StudySpec, subject: &Subject) -> anyhow::Result<StudySpec> {
+/// target's first training segment (K loops, not two); a structure's `faces` are all its
+/// hull's unless `--faces` named them (`faces_given`), and its faces, push nodes and
+/// analyses are checked against its body.
+fn for_subject(
+    mut spec: StudySpec,
+    subject: &Subject,
+    faces_given: bool,
+) -> anyhow::Result<StudySpec> {
+    if subject.config.structure.is_some() {
+        let (faces, _) = subject.faces_and_nodes();
+        if !faces_given {
+            spec.faces = (1..=u8::try_from(faces).unwrap_or(u8::MAX)).collect();
+        }
+        spec.check_body(subject)
+            .map_err(|e| anyhow::anyhow!("invalid study of {}: {e}", subject.source))?;
+    }
     if let Some(plan) = &subject.config.plan
         && spec.kind == StudyKind::Persistence
         && spec.segments.is_empty()
@@ -481,6 +499,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
                 let subject = resolve_subject(&SubjectArgs {
                     subject: args.subject.clone(),
                     config: args.config.clone(),
+                    robot: args.robot.clone(),
                     train_steps: args.train_steps,
                     plan: args.plan.clone(),
                     connect: connect_args(&args),
@@ -491,7 +510,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             }
         };
         write_subject(&out, &subject, &bytes)?;
-        let spec = for_subject(spec.clone(), &subject)?;
+        let spec = for_subject(spec.clone(), &subject, args.faces.is_some())?;
         let encoded = std::sync::Arc::new(EncodedSubject::new(bytes));
         if let Some(c) = &mut catalog {
             c.check_subject(&encoded.id.to_hex(), &out.display().to_string())?;
@@ -547,8 +566,7 @@ async fn run_all(
         StudyKind::Touch => format!(
             "open-loop drives of {} steps from rest on face {}, subject {source}",
             spec.drive_steps,
-            spec.drive_face
-                .unwrap_or_else(|| subject.config.robot.resting.face.label())
+            spec.drive_face.unwrap_or_else(|| subject.resting_face())
         ),
         StudyKind::Spectra => format!(
             "final {} outputs of each closed loop as its source ran it, subject {source}",
@@ -613,7 +631,7 @@ async fn run_all(
             print_rows(spec.kind, &rows);
         }
         if let (StudyKind::Faces, Some(plan)) = (spec.kind, &subject.config.plan) {
-            let standard = subject.config.robot.resting.face.label();
+            let standard = subject.resting_face();
             if let Some(line) = plan_mapping(plan, standard, &level_spec, &rows) {
                 println!("{line}");
             }

@@ -7,12 +7,13 @@ use std::path::Path;
 
 use anyhow::Context;
 use mfprc_attractor::{
-    ClosedLoopObserver, ClosedLoopScratch, ClosedLoopSpec, InitialCondition, StudySpec, Subject,
-    drive_signal, run_closed_loop_observed,
+    ClosedLoopObserver, ClosedLoopScratch, ClosedLoopSpec, InitialCondition, StepObservation,
+    StudySpec, Subject, drive_signal, run_closed_loop_observed,
 };
 use mfprc_replay::ReplayRecorder;
 use mfprc_reservoir::Target;
-use mfprc_tensegrity::Observation;
+use mfprc_tensegrity::structure::MemberDefaults;
+use mfprc_tensegrity::structure::form_finding::{FormFinding, find_form};
 
 /// Records a closed loop's steps into replay segments.
 struct Recording<'a> {
@@ -26,9 +27,11 @@ struct Recording<'a> {
 }
 
 impl ClosedLoopObserver for Recording<'_> {
-    fn drive_step(&mut self, _step: usize, observation: &Observation, u: [f64; 2]) {
+    fn drive_step(&mut self, _step: usize, observation: StepObservation<'_>, u: [f64; 2]) {
         if let Some((segment, _)) = self.drive {
-            self.recorder.record(segment, observation, u, None, Some(u));
+            let (nodes, touch) = (observation.nodes(), observation.touch());
+            self.recorder
+                .record_nodes(segment, nodes, touch, u, None, Some(u));
         }
     }
 
@@ -44,7 +47,7 @@ impl ClosedLoopObserver for Recording<'_> {
     fn closed_loop_step(
         &mut self,
         step: usize,
-        observation: &Observation,
+        observation: StepObservation<'_>,
         y: [f64; 2],
         u: [f64; 2],
     ) {
@@ -53,7 +56,9 @@ impl ClosedLoopObserver for Recording<'_> {
             .as_ref()
             .map(|t| t.at_step((self.first_step + step as u64) as i64));
         if let Some(segment) = self.segment {
-            self.recorder.record(segment, observation, u, Some(y), d);
+            let (nodes, touch) = (observation.nodes(), observation.touch());
+            self.recorder
+                .record_nodes(segment, nodes, touch, u, Some(y), d);
         }
     }
 }
@@ -66,7 +71,7 @@ pub fn write_study_replay(
     spec: &StudySpec,
     job: usize,
 ) -> anyhow::Result<()> {
-    let jobs = spec.jobs(subject.config.robot.resting.face.label());
+    let jobs = spec.jobs(subject.resting_face());
     let Some(job_spec) = jobs.get(job).cloned() else {
         anyhow::bail!(
             "--replay-job {job}: the study has jobs 0..{}",
@@ -83,9 +88,20 @@ pub fn write_study_replay(
         }
         None => subject.config.robot.clone(),
     };
-    let mut recorder = args
-        .recorder(&robot_spec)?
-        .context("--replay-job needs --replay FILE.html")?;
+    let recorder = match &subject.config.structure {
+        None => args.recorder(&robot_spec)?,
+        Some(structure) => {
+            let defaults = MemberDefaults::of(&robot_spec);
+            let form = find_form(structure, &defaults, &FormFinding::default())
+                .map_err(|e| anyhow::anyhow!("the subject's structure: {e}"))?;
+            let body = crate::robot_file::StructureBody {
+                structure: structure.clone(),
+                form,
+            };
+            args.structure_recorder(&robot_spec, &body)?
+        }
+    };
+    let mut recorder = recorder.context("--replay-job needs --replay FILE.html")?;
     let (target, first_step, drive) = match job_spec.initial {
         InitialCondition::Trained { target } => (
             Some(Target::pair(&subject.phenotype)[Subject::index(target)]),

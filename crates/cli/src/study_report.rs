@@ -274,7 +274,7 @@ pub fn touch_grid(spec: &StudySpec, rows: &[StudyRow]) -> mfprc_figures::TouchGr
             continue;
         }
         for (k, t) in r.drive_touch.iter().enumerate().take(w) {
-            rates[k][i][j] = Some(t.rates);
+            rates[k][i][j] = Some(t.rates.clone());
             faces[k][i][j] = t.bottom_face;
         }
     }

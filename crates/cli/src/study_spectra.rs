@@ -82,7 +82,7 @@ pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
     let labels: Vec<(u64, String)> = rows.iter().map(|r| (r.job, r.attractor.clone())).collect();
     let planned = spectra_study(
         &source.study,
-        subject.config.robot.resting.face.label(),
+        subject.resting_face(),
         &labels,
         subject.config.classifier.acf_window,
     )

@@ -19,6 +19,8 @@ pub(crate) struct SubjectArgs {
     pub(crate) subject: String,
     /// `--config`.
     pub(crate) config: Option<PathBuf>,
+    /// `--robot`.
+    pub(crate) robot: Option<PathBuf>,
     /// `--train-steps`.
     pub(crate) train_steps: Option<usize>,
     /// `--plan`.
@@ -44,9 +46,13 @@ pub(crate) async fn resolve_subject(args: &SubjectArgs) -> anyhow::Result<Subjec
     let source = args.subject.clone();
     if source.ends_with(".subject") {
         let bytes = std::fs::read(&source).with_context(|| format!("reading {source}"))?;
-        if args.config.is_some() || args.train_steps.is_some() || args.plan.is_some() {
+        if args.config.is_some()
+            || args.train_steps.is_some()
+            || args.plan.is_some()
+            || args.robot.is_some()
+        {
             bail!(
-                "a .subject file is already trained: --config, --train-steps and --plan do not apply"
+                "a .subject file is already trained: --config, --robot, --train-steps and --plan do not apply"
             );
         }
         return Subject::decode(&bytes).map_err(|e| anyhow::anyhow!("{source}: {e}"));
@@ -59,6 +65,9 @@ pub(crate) async fn resolve_subject(args: &SubjectArgs) -> anyhow::Result<Subjec
     let (genes, run_config) = if crate::candidate::split(&source).is_some() {
         if plan.is_some() {
             bail!("a candidate carries its run's plan: --plan does not apply");
+        }
+        if args.robot.is_some() {
+            bail!("a candidate carries its run's robot: --robot does not apply");
         }
         let c = crate::candidate::resolve(&source, args.connect.as_ref()).await?;
         let genes = match c.phenotype {
@@ -84,6 +93,14 @@ pub(crate) async fn resolve_subject(args: &SubjectArgs) -> anyhow::Result<Subjec
         Some(path) => read_config(path)?,
         None => run_config.unwrap_or_default(),
     };
+    if let Some(path) = &args.robot {
+        let file = crate::robot_file::load_robot_file(Some(path))?;
+        config.robot = file.spec;
+        config.structure = file.structure.map(|b| b.structure);
+    }
+    if config.structure.is_some() && plan.is_some() {
+        bail!("a training plan drives the six-bar: --plan does not apply to a structure");
+    }
     if let Some(plan) = plan {
         config.plan = Some(plan);
     }

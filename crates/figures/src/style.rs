@@ -277,13 +277,13 @@ pub(crate) fn com_path(r: &ClosedLoopResult) -> Vec<(f64, f64)> {
 }
 
 /// The bottom face of a touch mask: the face of exactly three touching nodes, else None.
-pub(crate) fn touch_face(touch: u16) -> Option<u8> {
+pub(crate) fn touch_face(touch: u64) -> Option<u8> {
     if touch.count_ones() != 3 {
         return None;
     }
     let mut nodes = [0usize; 3];
     let mut k = 0;
-    for i in 0..16 {
+    for i in 0..64 {
         if touch & (1 << i) != 0 {
             if i >= NODE_COUNT {
                 return None;

@@ -47,7 +47,7 @@ fn result(
         .unwrap()
         .nodes()
         .iter()
-        .fold(0u16, |m, &n| m | (1 << n));
+        .fold(0u64, |m, &n| m | (1 << n));
     let trace = if trace {
         (0..steps)
             .step_by(20)
@@ -292,7 +292,7 @@ fn switch_figures_with_and_without_trace() {
 #[test]
 fn touch_masks_name_faces() {
     for face in Face::all() {
-        let mask = face.nodes().iter().fold(0u16, |m, &n| m | (1 << n));
+        let mask = face.nodes().iter().fold(0u64, |m, &n| m | (1 << n));
         assert_eq!(touch_face(mask), Some(face.label()));
     }
     assert_eq!(touch_face(0b11), None);
@@ -313,7 +313,7 @@ fn touch_figure_has_a_row_per_window() {
                         .map(|p| {
                             // One missing grid point; otherwise rates from 0 to 1.
                             (!(w == 1 && q == 1 && p == 2))
-                                .then(|| std::array::from_fn(|s| (s + p + q) as f64 / 14.0))
+                                .then(|| (0..12).map(|s| (s + p + q) as f64 / 14.0).collect())
                         })
                         .collect()
                 })

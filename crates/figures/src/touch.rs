@@ -14,15 +14,15 @@ use crate::error::{Result, ensure};
 use crate::panels::*;
 use crate::style::*;
 
-/// The touch windows of a `(p, q)` grid of drives: `rates[w][q_index][p_index]` the 12
-/// sensors' rates in window `w` (None: no result), `faces[w][..][..]` its bottom face.
+/// The touch windows of a `(p, q)` grid of drives: `rates[w][q_index][p_index]` the touch
+/// sensors' rates (12 on the six-bar) in window `w` (None: no result), `faces[w][..][..]` its bottom face.
 #[derive(Debug, Clone)]
 pub struct TouchGrid {
     pub ps: Vec<f64>,
     pub qs: Vec<f64>,
     /// `[start, end)` drive steps of each window.
     pub windows: Vec<[usize; 2]>,
-    pub rates: Vec<Vec<Vec<Option<[f64; NODE_COUNT]>>>>,
+    pub rates: Vec<Vec<Vec<Option<Vec<f64>>>>>,
     pub faces: Vec<Vec<Vec<Option<u8>>>>,
 }
 
@@ -48,20 +48,30 @@ impl TouchFigure<'_> {
         w: usize,
     ) -> Result<()> {
         let g = self.grid;
-        let cells: Vec<Option<[f64; NODE_COUNT]>> = g.rates[w].iter().flatten().copied().collect();
+        let cells: Vec<Option<&[f64]>> =
+            g.rates[w].iter().flatten().map(|c| c.as_deref()).collect();
         let n = cells.len().max(1) as f64;
+        // The body's touch sensors (12 on the six-bar, one per node on any structure).
+        let sensors = cells
+            .iter()
+            .flatten()
+            .map(|r| r.len())
+            .max()
+            .unwrap_or(NODE_COUNT);
         let [start, end] = g.windows[w];
         let mut ctx = map_axes(
             area,
             &format!("steps {start}..{end}: touch rate per sensor (white 0, black 1)"),
             (-0.5, n - 0.5),
-            (-0.5, NODE_COUNT as f64 - 0.5),
+            (-0.5, sensors as f64 - 0.5),
             ("grid point (q-major job order)", "touch sensor (node)"),
         )?;
         let mut rects = Vec::new();
         for (i, c) in cells.iter().enumerate() {
-            for s in 0..NODE_COUNT {
-                let color = c.map_or(COLOR_GREY, |r| rate_color(r[s]));
+            for s in 0..sensors {
+                let color = c
+                    .and_then(|r| r.get(s))
+                    .map_or(COLOR_GREY, |&r| rate_color(r));
                 let x = i as f64;
                 let y = s as f64;
                 rects.push(Rectangle::new(

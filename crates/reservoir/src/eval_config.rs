@@ -10,6 +10,10 @@ use mfprc_tensegrity::RobotSpec;
 use mfprc_tensegrity::structure::{MemberDefaults, StructureSpec};
 use serde::{Deserialize, Serialize};
 
+
+/// Touch samples over which `Training::final_bottom_faces` is taken (the final 10 s).
+pub const TRAINING_FACE_WINDOW: usize = 1000;
+
 /// Clipping of the closed-loop command `u = clip(y)`; the raw `y` is always what is scored.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case", tag = "mode", deny_unknown_fields)]

@@ -30,7 +30,10 @@ use crate::simulations::{
     ClosedLoopRun, OpenLoopRun, Record, Simulation, bottom_face_label, closed_loop, open_loop,
     run_both,
 };
-use crate::structure_evaluate::{STRUCTURE_RESTING_FACE, StructureBody, StructureEvaluator};
+use crate::eval_config::TRAINING_FACE_WINDOW;
+use crate::structure_evaluate::{
+    STRUCTURE_RESTING_FACE, StructureBody, StructureEvaluator, StructureTraining,
+};
 use crate::target::{Target, TargetId};
 use mfprc_tensegrity::structure::form_finding::{Form, FormFinding, find_form};
 use mfprc_tensegrity::structure::{MemberDefaults, StructureSpec};
@@ -67,10 +70,8 @@ const PLAN_ELSEWHERE: &str = "the config has a training plan: evaluate it with p
 
 /// Why training alone (subjects, studies) refuses a config with a structure.
 const STRUCTURE_ELSEWHERE: &str =
-    "the config has a structure: subjects and studies run the six-bar only so far";
+    "the config has a structure: train it with Evaluator::train_structure";
 
-/// Touch samples over which [`Training::final_bottom_faces`] is taken (the final 10 s).
-pub const TRAINING_FACE_WINDOW: usize = 1000;
 
 /// What [`Evaluator::train`] returns: the trained readout and where each open loop ended.
 #[derive(Clone, Debug, PartialEq)]
@@ -111,6 +112,26 @@ impl Evaluator {
         self
     }
 
+    /// `config.structure`'s form, found once per structure and robot sections.
+    fn structure_form(
+        &mut self,
+        config: &EvalConfig,
+        structure: &StructureSpec,
+    ) -> Result<&Form, EvalFailure> {
+        let cached =
+            matches!(&self.form, Some((spec, s, _)) if spec == &config.robot && s == structure);
+        if !cached {
+            let defaults = MemberDefaults::of(&config.robot);
+            let form = find_form(structure, &defaults, &FormFinding::default()).map_err(|e| {
+                EvalFailure::Resting {
+                    message: e.to_string(),
+                }
+            })?;
+            self.form = Some((config.robot.clone(), structure.clone(), form));
+        }
+        Ok(&self.form.as_ref().expect("found above").2)
+    }
+
     /// The paper's procedure on `config.structure` (`crate::structure_evaluate`), its form
     /// found once per structure and robot sections; no observer calls.
     fn evaluate_structure(
@@ -119,18 +140,8 @@ impl Evaluator {
         config: &EvalConfig,
         structure: &StructureSpec,
     ) -> Evaluation {
-        let cached =
-            matches!(&self.form, Some((spec, s, _)) if spec == &config.robot && s == structure);
-        if !cached {
-            let defaults = MemberDefaults::of(&config.robot);
-            match find_form(structure, &defaults, &FormFinding::default()) {
-                Ok(form) => self.form = Some((config.robot.clone(), structure.clone(), form)),
-                Err(e) => {
-                    return Evaluation::failed(EvalFailure::Resting {
-                        message: e.to_string(),
-                    });
-                }
-            }
+        if let Err(failure) = self.structure_form(config, structure) {
+            return Evaluation::failed(failure);
         }
         let (_, _, form) = self.form.as_ref().expect("found above");
         let body = StructureBody {
@@ -139,6 +150,32 @@ impl Evaluator {
             face: STRUCTURE_RESTING_FACE,
         };
         self.structures.evaluate(phenotype, config, body)
+    }
+
+    /// Stages 1 and 2 on `config.structure` (a structure's subject): the readout
+    /// [`Evaluator::evaluate`] fits for it, and the states its closed loops start from.
+    pub fn train_structure(
+        &mut self,
+        phenotype: &Phenotype,
+        config: &EvalConfig,
+    ) -> Result<StructureTraining, EvalFailure> {
+        config.validate().map_err(|e| EvalFailure::InvalidConfig {
+            message: e.to_string(),
+        })?;
+        let structure = config
+            .structure
+            .as_ref()
+            .ok_or_else(|| EvalFailure::InvalidConfig {
+                message: "the config has no structure".into(),
+            })?;
+        self.structure_form(config, structure)?;
+        let (_, _, form) = self.form.as_ref().expect("found above");
+        let body = StructureBody {
+            structure,
+            form,
+            face: STRUCTURE_RESTING_FACE,
+        };
+        self.structures.train(phenotype, config, body)
     }
 
     fn resting_state(&mut self, spec: &RobotSpec) -> Result<RobotSnapshot, String> {

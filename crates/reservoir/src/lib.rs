@@ -41,8 +41,10 @@ pub use classify::{
     AttractorClass, ClassAmong, Classification, ClassificationAmong, ClassifierConfig, classify,
     classify_among,
 };
-pub use eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS, clipped_command};
-pub use evaluate::{Evaluator, TRAINING_FACE_WINDOW, Training, evaluate};
+pub use eval_config::{
+    Clipping, EvalConfig, EvalConfigError, MAX_STEPS, TRAINING_FACE_WINDOW, clipped_command,
+};
+pub use evaluate::{Evaluator, Training, evaluate};
 pub use evaluation::{
     ClosedLoopSummary, EvalFailure, EvalObserver, Evaluation, OpenLoopSummary, ReadoutSummary,
     Stage,
@@ -53,5 +55,7 @@ pub use phenotype::{
     GENE_COUNT, Gene, GeneKind, Interval, Phenotype, PhenotypeBounds, PhenotypeError,
 };
 pub use ridge::{Readout, RidgeAccumulator, RidgeConfig, RidgeError, RidgeFit, RidgeSolver};
-pub use structure_evaluate::{StructureBody, StructureEvaluator, StructureTrace};
+pub use structure_evaluate::{
+    StructureBody, StructureEvaluator, StructureTrace, StructureTraining,
+};
 pub use target::{RESERVOIR_STEP_SECONDS, Sinusoid, Target, TargetId};

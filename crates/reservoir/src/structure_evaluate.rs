@@ -11,6 +11,7 @@
 //! other; and there is no observer. The clipping policies are the same.
 
 use crate::eval_config::{Clipping, EvalConfig, clipped_command, output_diverged};
+use crate::evaluation::ReadoutSummary;
 use crate::evaluation::{EvalFailure, Evaluation, OpenLoopSummary};
 use crate::fitness::{Fitness, locomotion_fitness};
 use crate::metrics::{MetricScratch, behavior_difference_columns};
@@ -82,6 +83,32 @@ pub struct StructureEvaluator {
 /// The paper's procedure failed before its closed loops could run: the objectives so far.
 type Stopped = Box<Evaluation>;
 
+/// Stages 1 and 2 done: the open loops' robots and states, F1, F2 and the readout.
+struct Trained {
+    robots: Vec<StructureRobot>,
+    initial_states: Vec<RobotSnapshot>,
+    open_physics: Vec<u64>,
+    f1: f64,
+    f2: f64,
+    readout: ReadoutSummary,
+    evaluation: Box<Evaluation>,
+}
+
+/// What [`StructureEvaluator::train`] returns (the six-bar's `Training` for a structure).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StructureTraining {
+    /// The readout and its diagnostics.
+    pub readout: ReadoutSummary,
+    /// `s_A^I`, `s_B^I`: the structure after each open loop.
+    pub final_states: [RobotSnapshot; 2],
+    /// `r_A(T - 1)`, `r_B(T - 1)`: `2C` channels each.
+    pub last_samples: [Vec<f64>; 2],
+    /// Bottom face (hull label) over the final `TRAINING_FACE_WINDOW` open-loop steps.
+    pub final_bottom_faces: [Option<u8>; 2],
+    /// Physics steps simulated.
+    pub physics_steps: u64,
+}
+
 impl StructureEvaluator {
     /// An evaluator with empty buffers.
     pub fn new() -> Self {
@@ -114,12 +141,136 @@ impl StructureEvaluator {
         }
     }
 
+    /// Stages 1 and 2 alone: both open loops and the readout (a subject's training). The
+    /// readout has the bits [`StructureEvaluator::evaluate`] fits, and a closed loop
+    /// continued from the final states with the last samples continues as `evaluate`'s does.
+    pub fn train(
+        &mut self,
+        phenotype: &Phenotype,
+        config: &EvalConfig,
+        body: StructureBody<'_>,
+    ) -> Result<StructureTraining, EvalFailure> {
+        let trained = self
+            .open_loops_and_readout(phenotype, config, body)
+            .map_err(|e| {
+                e.failures.last().cloned().unwrap_or(EvalFailure::Readout {
+                    message: "training failed".into(),
+                })
+            })?;
+        let window = crate::eval_config::TRAINING_FACE_WINDOW;
+        let dim = trained.readout.readout.dim();
+        let mut physics_steps = 0;
+        let mut faces = [None; 2];
+        let mut last_samples = [Vec::new(), Vec::new()];
+        for (k, robot) in trained.robots.iter().enumerate() {
+            let record = &self.records[k];
+            physics_steps += robot.physics_steps();
+            faces[k] = face_over(robot, &record.touch, window);
+            last_samples[k] = record.r[record.r.len() - dim..].to_vec();
+        }
+        Ok(StructureTraining {
+            readout: trained.readout,
+            final_states: [
+                trained.initial_states[0].clone(),
+                trained.initial_states[1].clone(),
+            ],
+            last_samples,
+            final_bottom_faces: faces,
+            physics_steps,
+        })
+    }
+
     fn run(
         &mut self,
         phenotype: &Phenotype,
         config: &EvalConfig,
         body: StructureBody<'_>,
     ) -> Result<Stopped, Stopped> {
+        let Trained {
+            robots,
+            initial_states,
+            open_physics,
+            f1,
+            f2,
+            readout,
+            mut evaluation,
+        } = self.open_loops_and_readout(phenotype, config, body)?;
+        let readout = readout.readout;
+        let targets = Target::pair(phenotype);
+
+        // 3. Closed loops, clipped again from s^I if the policy says so.
+        let clip_first = match config.clipping {
+            Clipping::Always { min, max } => Some([min, max]),
+            _ => None,
+        };
+        let mut runs: Vec<ClosedRun> = robots
+            .into_iter()
+            .enumerate()
+            .map(|(k, robot)| self.closed_loop(k, robot, &readout, clip_first, config))
+            .collect();
+        let mut clipped = clip_first.is_some();
+        if let (true, Clipping::AfterDivergence { min, max }) =
+            (runs.iter().any(|r| r.diverged.is_some()), config.clipping)
+        {
+            for (k, run) in runs.iter().enumerate() {
+                evaluation.physics_steps += run.robot.physics_steps() - open_physics[k];
+            }
+            let mut reruns = Vec::with_capacity(2);
+            for (k, state) in initial_states.iter().enumerate() {
+                match StructureRobot::restore(state) {
+                    Ok(robot) => {
+                        reruns.push(self.closed_loop(k, robot, &readout, Some([min, max]), config))
+                    }
+                    Err(e) => {
+                        evaluation.failures.push(EvalFailure::Resting {
+                            message: e.to_string(),
+                        });
+                        evaluation.fitness = Fitness::new(f1, f2, Fitness::WORST.reconstruction);
+                        return Err(evaluation);
+                    }
+                }
+            }
+            runs = reruns;
+            clipped = true;
+        }
+
+        // F3 and diagnostics.
+        let window = config.fitness.locomotion_window;
+        for (k, run) in runs.iter().enumerate() {
+            evaluation.physics_steps += run.robot.physics_steps() - open_physics[k];
+        }
+        let faces =
+            [0, 1].map(|k| face_over(&runs[k].robot, &self.records[k].closed_touch, window));
+        let closed = [0, 1].map(|k| {
+            let (record, run) = (&self.records[k], &runs[k]);
+            ClosedLoopRecord {
+                y: &record.y,
+                com: &record.closed_com,
+                bottom_face: faces[k],
+                diverged: run.diverged.clone(),
+                clipped_steps: run.clipped_steps,
+                max_axial_spin: run.max_axial_spin,
+            }
+        });
+        let f3 = score_closed_loops(
+            closed,
+            clipped,
+            &targets,
+            config,
+            &mut self.scratch,
+            &mut evaluation,
+        );
+        evaluation.fitness = Fitness::new(f1, f2, f3);
+        Ok(evaluation)
+    }
+
+    /// Stages 1 and 2 and the open loops' objectives, or the evaluation so far.
+    fn open_loops_and_readout(
+        &mut self,
+        phenotype: &Phenotype,
+        config: &EvalConfig,
+        body: StructureBody<'_>,
+    ) -> Result<Trained, Stopped> {
         let fail = |failure| Box::new(Evaluation::failed(failure));
         let invalid = |message: String| fail(EvalFailure::InvalidConfig { message });
         // The structure is `body`'s; the config's own (if any) only chose it.
@@ -196,9 +347,8 @@ impl StructureEvaluator {
         let records = [self.records[0].r.as_slice(), self.records[1].r.as_slice()];
         let readout = match train_readout(records, dim, &targets, config) {
             Ok(summary) => {
-                let readout = summary.readout.clone();
-                evaluation.readout = Some(summary);
-                readout
+                evaluation.readout = Some(summary.clone());
+                summary
             }
             Err(message) => {
                 evaluation.failures.push(EvalFailure::Readout { message });
@@ -206,71 +356,15 @@ impl StructureEvaluator {
                 return Err(evaluation);
             }
         };
-
-        // 3. Closed loops, clipped again from s^I if the policy says so.
-        let clip_first = match config.clipping {
-            Clipping::Always { min, max } => Some([min, max]),
-            _ => None,
-        };
-        let mut runs: Vec<ClosedRun> = robots
-            .into_iter()
-            .enumerate()
-            .map(|(k, robot)| self.closed_loop(k, robot, &readout, clip_first, config))
-            .collect();
-        let mut clipped = clip_first.is_some();
-        if let (true, Clipping::AfterDivergence { min, max }) =
-            (runs.iter().any(|r| r.diverged.is_some()), config.clipping)
-        {
-            for (k, run) in runs.iter().enumerate() {
-                evaluation.physics_steps += run.robot.physics_steps() - open_physics[k];
-            }
-            let mut reruns = Vec::with_capacity(2);
-            for (k, state) in initial_states.iter().enumerate() {
-                match StructureRobot::restore(state) {
-                    Ok(robot) => {
-                        reruns.push(self.closed_loop(k, robot, &readout, Some([min, max]), config))
-                    }
-                    Err(e) => {
-                        evaluation.failures.push(EvalFailure::Resting {
-                            message: e.to_string(),
-                        });
-                        evaluation.fitness = Fitness::new(f1, f2, Fitness::WORST.reconstruction);
-                        return Err(evaluation);
-                    }
-                }
-            }
-            runs = reruns;
-            clipped = true;
-        }
-
-        // F3 and diagnostics.
-        let window = config.fitness.locomotion_window;
-        for (k, run) in runs.iter().enumerate() {
-            evaluation.physics_steps += run.robot.physics_steps() - open_physics[k];
-        }
-        let faces =
-            [0, 1].map(|k| face_over(&runs[k].robot, &self.records[k].closed_touch, window));
-        let closed = [0, 1].map(|k| {
-            let (record, run) = (&self.records[k], &runs[k]);
-            ClosedLoopRecord {
-                y: &record.y,
-                com: &record.closed_com,
-                bottom_face: faces[k],
-                diverged: run.diverged.clone(),
-                clipped_steps: run.clipped_steps,
-                max_axial_spin: run.max_axial_spin,
-            }
-        });
-        let f3 = score_closed_loops(
-            closed,
-            clipped,
-            &targets,
-            config,
-            &mut self.scratch,
-            &mut evaluation,
-        );
-        evaluation.fitness = Fitness::new(f1, f2, f3);
-        Ok(evaluation)
+        Ok(Trained {
+            robots,
+            initial_states,
+            open_physics,
+            f1,
+            f2,
+            readout,
+            evaluation,
+        })
     }
 
     /// One open loop from the resting state into record `k`.

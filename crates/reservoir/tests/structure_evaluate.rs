@@ -108,11 +108,11 @@ fn what_a_structure_cannot_run_is_refused_or_recorded() {
         }
         other => panic!("{other:?}"),
     }
-    // Training alone (subjects, studies) is the six-bar's only.
+    // The six-bar's training refuses a structure, naming what trains one.
     let err = Evaluator::new()
         .train(&Phenotype::table2(), &config, &mut ())
         .unwrap_err();
-    assert!(err.to_string().contains("six-bar only"), "{err}");
+    assert!(err.to_string().contains("train_structure"), "{err}");
     // A bad member is refused with its field.
     structure.cables[0].nodes = [0, 0];
     let err = config_for(&spec, &structure, 500).validate().unwrap_err();

@@ -65,10 +65,13 @@ impl StudyRun {
             name,
             study,
             subject,
-            resting_face: decoded.config.robot.resting.face.label(),
-            source: decoded.source,
+            resting_face: decoded.resting_face(),
+            source: decoded.source.clone(),
         };
         run.validate()?;
+        run.study
+            .check_body(&decoded)
+            .map_err(|e| SpecError::new(e.field, e.reason))?;
         Ok(run)
     }
 

@@ -67,6 +67,57 @@ fn the_prisms_rest_on_their_faces() {
     }
 }
 
+/// The 12-bar rests on its faces too (every fourth of its 44, for time): each resting state
+/// names a face whose three nodes touch the floor (by the rule generalised to facets whose
+/// touching nodes tie). The soft sphere (its softest motion 22.9 N/m) rolls off most faces it
+/// is dropped on and settles on one of a few: docs/bodies.md counts them over all 44.
+#[test]
+fn the_twelve_bar_rests_on_its_faces() {
+    let (spec, structure, form) = body("twelve-bar.toml");
+    assert_eq!(form.faces.len(), 44);
+    let mut on_own_face = 0;
+    let mut settled = Vec::new();
+    let every = std::env::var("MFPRC_TWELVE_BAR_EVERY").map_or(4, |v| v.parse().unwrap());
+    let labels: Vec<usize> = (1..=44).step_by(every).collect();
+    for &label in &labels {
+        let mut robot = StructureRobot::resting_on(&spec, &structure, &form, label).unwrap();
+        let counts = touch_counts(&mut robot, 100, |_| [1.0, 1.0]);
+        let rests = robot.bottom_face(&counts).expect("rests on a face");
+        let got = form.faces[rests - 1];
+        assert!(got.iter().all(|&n| counts[n] > 0), "face {label}: {got:?}");
+        let asked = form.faces[label - 1];
+        let same_facet = coplanar(&form.nodes, asked, got);
+        eprintln!("twelve-bar face {label}: rests on {rests}, same facet {same_facet}");
+        on_own_face += usize::from(same_facet);
+        settled.push(rests);
+    }
+    settled.sort_unstable();
+    settled.dedup();
+    eprintln!(
+        "twelve-bar: {on_own_face} of {} on their own facet; resting faces {settled:?}",
+        labels.len()
+    );
+    assert!(on_own_face >= 3, "{on_own_face}");
+    assert!(settled.len() >= 3, "{settled:?}");
+}
+
+/// Whether the triangles `a` and `b` of the form lie in one plane (one hull facet).
+fn coplanar(nodes: &[[f64; 3]], a: [usize; 3], b: [usize; 3]) -> bool {
+    let sub = |p: [f64; 3], q: [f64; 3]| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+    let (p0, p1, p2) = (nodes[a[0]], nodes[a[1]], nodes[a[2]]);
+    let (u, v) = (sub(p1, p0), sub(p2, p0));
+    let n = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
+    let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    b.iter().all(|&k| {
+        let d = sub(nodes[k], p0);
+        ((d[0] * n[0] + d[1] * n[1] + d[2] * n[2]) / norm).abs() < 1e-6
+    })
+}
+
 /// Target A crawls the triangular prism over a metre in 30 s from face 1, where it turns
 /// over to face 6; every structure here survives the drive from every face.
 #[test]

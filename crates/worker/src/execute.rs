@@ -87,7 +87,7 @@ fn closed_loop(subject: &EncodedSubject, spec_json: &str, start: Instant) -> Job
         }
         let decoded = &cached.as_ref().expect("decoded above").1;
         let outcome = match spec.retrain {
-            Some(k) if spec.validate().is_ok() => {
+            Some(k) if spec.validate_for(decoded.bounds()).is_ok() => {
                 let shared = retrained(subject.id, decoded, k);
                 let retrained = shared.get().expect("initialised by retrained()");
                 run_closed_loop_retrained(retrained, &spec, scratch)

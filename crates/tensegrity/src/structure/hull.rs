@@ -98,6 +98,36 @@ fn cyclic_order(points: &[[f64; 3]], facet: &[usize]) -> Vec<usize> {
 /// normal pointing down (-z), and lifted so the face is at z = 0: how the structure rests on
 /// it.
 pub fn resting_on(points: &[[f64; 3]], face: [usize; 3]) -> Vec<[f64; 3]> {
+    resting_on_impl(points, face)
+}
+
+/// The bottom face (1-based label of `faces`) of touch `counts` per node: Appendix D's rule,
+/// the face of the three most often touching nodes, when they are one; otherwise (a body
+/// lying on a hull facet of more than three nodes, whose touching nodes tie) the face whose
+/// three nodes touched most in sum, the lowest label of a tie. None when nothing touched.
+pub fn bottom_face(faces: &[[usize; 3]], counts: &[u32]) -> Option<usize> {
+    let top = crate::sensors::most_touching(counts)?;
+    if let Some(k) = faces.iter().position(|&f| f == top) {
+        return Some(k + 1);
+    }
+    let touched = |f: &[usize; 3]| -> Option<u64> {
+        let c = f.map(|n| counts.get(n).copied().unwrap_or(0));
+        c.iter()
+            .all(|&c| c > 0)
+            .then(|| c.iter().map(|&c| u64::from(c)).sum())
+    };
+    let mut best: Option<(u64, usize)> = None;
+    for (k, f) in faces.iter().enumerate() {
+        if let Some(sum) = touched(f)
+            && best.is_none_or(|(b, _)| sum > b)
+        {
+            best = Some((sum, k + 1));
+        }
+    }
+    best.map(|(_, label)| label)
+}
+
+fn resting_on_impl(points: &[[f64; 3]], face: [usize; 3]) -> Vec<[f64; 3]> {
     let [a, b, c] = face.map(|v| points[v]);
     let mut normal = cross(sub(b, a), sub(c, a));
     let centroid = {

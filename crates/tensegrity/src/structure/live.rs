@@ -15,10 +15,11 @@ use super::{MemberDefaults, StructureError, StructureSpec};
 use crate::divergence::{Divergence, DivergenceReason};
 use crate::physics::{self, BarShape};
 use crate::robot::RobotSnapshot;
-use crate::sensors::most_touching;
 use crate::spec::{RobotSpec, SpecError};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
+
+mod params;
 
 /// Failure to build or restore a structure's robot.
 #[derive(Debug, thiserror::Error)]
@@ -46,6 +47,9 @@ pub enum StructureRobotError {
     /// A snapshot could not be decoded.
     #[error("invalid structure snapshot: {0}")]
     Snapshot(String),
+    /// A scripted push cannot be applied.
+    #[error("invalid perturbation: {0}")]
+    Perturbation(String),
 }
 
 /// A tendon with every value resolved.
@@ -461,17 +465,10 @@ impl StructureRobot {
         );
     }
 
-    /// The face (1-based label of `form().faces`) whose corners are the three nodes that
-    /// touched most often in `counts`, if they touched at all and are a face: Appendix D's
-    /// bottom-face rule on any hull.
+    /// The bottom face (1-based label of `form().faces`) of touch `counts`: Appendix D's rule
+    /// on any hull, generalised to facets of more than three nodes (`hull::bottom_face`).
     pub fn bottom_face(&self, counts: &[u32]) -> Option<usize> {
-        let top = most_touching(counts)?;
-        self.state
-            .form
-            .faces
-            .iter()
-            .position(|&f| f == top)
-            .map(|k| k + 1)
+        super::hull::bottom_face(&self.state.form.faces, counts)
     }
 
     /// Touch counts per node over the last `window` steps of a touch record (one node after
