@@ -78,8 +78,9 @@ fn a_replay_plays_in_a_real_browser() {
     );
 }
 
-/// Any topology plays: a structure's replay (the square prism: 4 bars, 12 cables, 8 nodes)
-/// starts, advances, logs no error and draws the robot.
+/// Any topology plays: a structure's replays (the square prism: 4 bars, 12 cables, 8 nodes),
+/// of `simulate` and of `reproduce`'s four loops; the latter starts, advances, logs no error
+/// and draws the robot.
 #[test]
 fn a_structures_replay_plays_in_a_real_browser() {
     let scratch = Scratch::new("replay-structure");
@@ -103,6 +104,21 @@ fn a_structures_replay_plays_in_a_real_browser() {
         html.contains("\"nodes\":8"),
         "the page carries the topology"
     );
+    let out = scratch.path("reproduce");
+    let stdout = mfprc(&[
+        "reproduce",
+        "--robot",
+        &robot,
+        "--steps",
+        "500",
+        "--out",
+        out.to_str().unwrap(),
+        "--replay",
+        page.to_str().unwrap(),
+    ]);
+    assert!(stdout.contains("in 4 segments"), "{stdout}");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.contains("\"nodes\":8") && html.contains("closed loop B"));
     let (dom, stderr) = browse(&scratch, &file_url(&page, "speed=4"), 3000, &["--dump-dom"]);
     assert!(
         dom.contains("data-ready=\"1\""),

@@ -54,7 +54,7 @@ fn the_shipped_bodies_find_their_forms_and_draw_them() {
                 "{figure}"
             );
         }
-        // What runs the six-bar only (training plans, replays) refuses a structure, saying so
+        // What runs the six-bar only (training plans) refuses a structure, saying so
         // instead of misreading it.
         let done = Command::new(MFPRC)
             .current_dir(&root)
@@ -73,7 +73,7 @@ fn the_shipped_bodies_find_their_forms_and_draw_them() {
         assert_eq!(done.status.code(), Some(1), "{stderr}");
         assert!(
             stderr.contains(&format!(
-                "--plan and --replay run the six-bar only so far; {file} is a structure"
+                "--plan runs the six-bar only so far; {file} is a structure"
             )),
             "{stderr}"
         );

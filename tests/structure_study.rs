@@ -106,6 +106,30 @@ fn a_structures_studies_run_embedded_with_their_figures() {
         let subject = mfprc_attractor::Subject::decode(&subject).unwrap();
         assert_eq!(subject.faces_and_nodes(), (12, 8));
     }
+    // A job of the finished basin study replays, drawn from the prism's topology.
+    let page = scratch.path("basin.html");
+    let out = scratch.path("basin");
+    let mut args = vec![
+        "basin",
+        "--grid",
+        "2",
+        "--drive-steps",
+        "200",
+        "--drive-face",
+        "12",
+    ];
+    args.extend(short);
+    args.extend([
+        "--out",
+        out.to_str().unwrap(),
+        "--replay-job",
+        "3",
+        "--replay",
+    ]);
+    args.push(page.to_str().unwrap());
+    study(&args);
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.contains("\"nodes\":8") && html.contains("drive u(p = 1, q = 1)"));
     let touch: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(scratch.path("touch").join("study.json")).unwrap(),
     )

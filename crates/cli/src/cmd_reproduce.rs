@@ -173,9 +173,9 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         config.robot = file.spec;
         config.structure = file.structure.as_ref().map(|b| b.structure.clone());
         structure = file.structure;
-        if structure.is_some() && (args.plan.is_some() || args.replay.replay.is_some()) {
+        if structure.is_some() && args.plan.is_some() {
             anyhow::bail!(
-                "--plan and --replay run the six-bar only so far; {} is a structure",
+                "--plan runs the six-bar only so far; {} is a structure",
                 args.robot.as_deref().unwrap_or(Path::new("")).display()
             );
         }
@@ -240,12 +240,10 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
             },
             |p| p.display().to_string(),
         );
-        if args.replay.replay.is_some() {
-            anyhow::bail!(
-                "--replay of reproduce draws the six-bar only so far, and this body is a \
-                 structure ({name})"
-            );
-        }
+        let replay = match &args.replay.replay {
+            Some(path) => Some((path.clone(), args.replay.config()?)),
+            None => None,
+        };
         let from = candidate.as_ref().map(|c| {
             (
                 args.from.clone().unwrap_or_default(),
@@ -258,6 +256,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
             body: structure,
             from,
             overridden,
+            replay,
         };
         return crate::cmd_reproduce_structure::run(run, &config, &phenotype, &out);
     }
@@ -373,7 +372,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
             &r.finish(),
             &format!(
                 "mfprc reproduce: {}, T = {} and Tc = {} steps",
-                args.from.as_deref().unwrap_or("Table 2"),
+                args.from.as_deref().unwrap_or("Table 1's phenotype"),
                 config.open_loop_steps,
                 config.closed_loop_steps
             ),

@@ -2,8 +2,9 @@
 //! of an evolution on one): the paper's procedure on that body, resting on its hull face 1,
 //! with `summary.json`, the CSV series of the open loops (command, centre of mass) and of the
 //! closed loops (output, target, centre of mass), the printed summary and, for a candidate,
-//! whether its stored objectives came back bit for bit. The six-bar's reservoir channels,
-//! figures and replay are not written for a structure yet.
+//! whether its stored objectives came back bit for bit, and with `--replay` its 3D replay
+//! (the four simulations, drawn from the structure's own topology). The six-bar's reservoir
+//! channels and figures are not written for a structure yet.
 
 use crate::candidate::FromJson;
 use crate::robot_file::StructureBody;
@@ -30,6 +31,8 @@ pub(crate) struct StructureRun {
     /// Whether --config, --robot, --steps or --closed-loop-steps changed the candidate's
     /// procedure.
     pub(crate) overridden: bool,
+    /// `--replay FILE.html` and its settings.
+    pub(crate) replay: Option<(std::path::PathBuf, mfprc_replay::ReplayConfig)>,
 }
 
 /// What `summary.json` holds for a structure.
@@ -72,17 +75,30 @@ pub(crate) fn run(
             StructureBody { structure, form }
         }
     };
+    let mut replay = match &run.replay {
+        Some(_) => Some(mfprc_replay::EvaluationReplay::new(
+            mfprc_replay::ReplayRobot::for_structure(&config.robot, &body.structure, &body.form)
+                .with_context(|| format!("drawing {}", run.name))?,
+            run.replay
+                .as_ref()
+                .map(|(_, c)| c.clone())
+                .unwrap_or_default(),
+            phenotype,
+            config.open_loop_steps,
+        )),
+        None => None,
+    };
     let started = Instant::now();
     let mut evaluator = StructureEvaluator::new();
-    let evaluation = evaluator.evaluate(
-        phenotype,
-        config,
-        mfprc_reservoir::StructureBody {
-            structure: &body.structure,
-            form: &body.form,
-            face: RESTING_FACE,
-        },
-    );
+    let structure_body = mfprc_reservoir::StructureBody {
+        structure: &body.structure,
+        form: &body.form,
+        face: RESTING_FACE,
+    };
+    let evaluation = match &mut replay {
+        Some(r) => evaluator.evaluate_observed(phenotype, config, structure_body, r),
+        None => evaluator.evaluate(phenotype, config, structure_body),
+    };
     let wall = started.elapsed().as_secs_f64();
     let got = evaluation.fitness.to_array();
     let summary = StructureSummary {
@@ -110,6 +126,16 @@ pub(crate) fn run(
         summary.robot, summary.bars, summary.cables, summary.reservoir_channels, summary.faces
     );
     crate::evaluation_report::print_evaluation(&evaluation, wall, 1, out);
+    if let (Some((path, _)), Some(r)) = (&run.replay, replay) {
+        crate::replay_file::write_replay(
+            path,
+            &r.finish(),
+            &format!(
+                "mfprc reproduce: {}, T = {} and Tc = {} steps",
+                run.name, config.open_loop_steps, config.closed_loop_steps
+            ),
+        )?;
+    }
     if let Some(from) = &summary.from {
         crate::evaluation_report::print_from(from, run.overridden, &got);
     }

@@ -557,18 +557,29 @@ async fn candidate_replay(
              (`mfprc reproduce --from DIR:{candidate}` runs the plan; docs/plans.md)"
         ));
     }
-    if config.structure.is_some() {
-        return bad_request(format!(
-            "run {id} evolves another body than the six-bar: its replays are not available \
-             yet (`mfprc reproduce --from DIR:{candidate}` evaluates it; docs/bodies.md)"
-        ));
-    }
     let phenotype = match mfprc_reservoir::Phenotype::try_from_gene_slice(&individual.genes) {
         Ok(p) => p,
         Err(e) => return bad_request(format!("candidate {candidate}'s genes: {e}")),
     };
     let title = format!("run {id}, candidate {candidate}: {}", spec.name);
     let page = tokio::task::spawn_blocking(move || {
+        if let Some(structure) = &config.structure {
+            // Another body (docs/bodies.md): drawn from its own topology and form.
+            let robot = mfprc_replay::ReplayRobot::for_structure_of(&config.robot, structure)
+                .map_err(|e| format!("the run's structure: {e}"))?;
+            let mut recorder = mfprc_replay::EvaluationReplay::new(
+                robot,
+                mfprc_replay::ReplayConfig::default(),
+                &phenotype,
+                config.open_loop_steps,
+            );
+            mfprc_reservoir::Evaluator::new().evaluate_structure_observed(
+                &phenotype,
+                &config,
+                &mut recorder,
+            );
+            return Ok(recorder.finish().to_html(&title));
+        }
         let robot = mfprc_replay::ReplayRobot::for_spec(&config.robot)
             .map_err(|e| format!("the run's robot: {e}"))?;
         let mut recorder = mfprc_replay::EvaluationReplay::new(

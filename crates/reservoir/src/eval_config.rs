@@ -10,7 +10,6 @@ use mfprc_tensegrity::RobotSpec;
 use mfprc_tensegrity::structure::{MemberDefaults, StructureSpec};
 use serde::{Deserialize, Serialize};
 
-
 /// Touch samples over which `Training::final_bottom_faces` is taken (the final 10 s).
 pub const TRAINING_FACE_WINDOW: usize = 1000;
 

@@ -18,6 +18,7 @@
 //! Nothing here reads clocks: progress and timings are the caller's, through [`EvalObserver`].
 
 use crate::RESERVOIR_DIM;
+use crate::eval_config::TRAINING_FACE_WINDOW;
 pub use crate::eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS};
 use crate::evaluation::{
     EvalFailure, EvalObserver, Evaluation, OpenLoopSummary, ReadoutSummary, Stage,
@@ -30,9 +31,8 @@ use crate::simulations::{
     ClosedLoopRun, OpenLoopRun, Record, Simulation, bottom_face_label, closed_loop, open_loop,
     run_both,
 };
-use crate::eval_config::TRAINING_FACE_WINDOW;
 use crate::structure_evaluate::{
-    STRUCTURE_RESTING_FACE, StructureBody, StructureEvaluator, StructureTraining,
+    STRUCTURE_RESTING_FACE, StructureBody, StructureEvaluator, StructureObserver, StructureTraining,
 };
 use crate::target::{Target, TargetId};
 use mfprc_tensegrity::structure::form_finding::{Form, FormFinding, find_form};
@@ -71,7 +71,6 @@ const PLAN_ELSEWHERE: &str = "the config has a training plan: evaluate it with p
 /// Why training alone (subjects, studies) refuses a config with a structure.
 const STRUCTURE_ELSEWHERE: &str =
     "the config has a structure: train it with Evaluator::train_structure";
-
 
 /// What [`Evaluator::train`] returns: the trained readout and where each open loop ended.
 #[derive(Clone, Debug, PartialEq)]
@@ -150,6 +149,37 @@ impl Evaluator {
             face: STRUCTURE_RESTING_FACE,
         };
         self.structures.evaluate(phenotype, config, body)
+    }
+
+    /// The paper's procedure on `config.structure`, showing every step to `observer` (a
+    /// replay records it): the bits of [`Evaluator::evaluate`] for the same config.
+    pub fn evaluate_structure_observed(
+        &mut self,
+        phenotype: &Phenotype,
+        config: &EvalConfig,
+        observer: &mut dyn StructureObserver,
+    ) -> Evaluation {
+        if let Err(e) = config.validate() {
+            return Evaluation::failed(EvalFailure::InvalidConfig {
+                message: e.to_string(),
+            });
+        }
+        let Some(structure) = &config.structure else {
+            return Evaluation::failed(EvalFailure::InvalidConfig {
+                message: "the config has no structure".into(),
+            });
+        };
+        if let Err(failure) = self.structure_form(config, structure) {
+            return Evaluation::failed(failure);
+        }
+        let (_, _, form) = self.form.as_ref().expect("found above");
+        let body = StructureBody {
+            structure,
+            form,
+            face: STRUCTURE_RESTING_FACE,
+        };
+        self.structures
+            .evaluate_observed(phenotype, config, body, observer)
     }
 
     /// Stages 1 and 2 on `config.structure` (a structure's subject): the readout

@@ -56,6 +56,6 @@ pub use phenotype::{
 };
 pub use ridge::{Readout, RidgeAccumulator, RidgeConfig, RidgeError, RidgeFit, RidgeSolver};
 pub use structure_evaluate::{
-    StructureBody, StructureEvaluator, StructureTrace, StructureTraining,
+    StructureBody, StructureEvaluator, StructureObserver, StructureTrace, StructureTraining,
 };
 pub use target::{RESERVOIR_STEP_SECONDS, Sinusoid, Target, TargetId};

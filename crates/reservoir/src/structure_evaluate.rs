@@ -23,7 +23,35 @@ use crate::scoring::{
 use crate::target::{Target, TargetId};
 use mfprc_tensegrity::RobotSnapshot;
 use mfprc_tensegrity::structure::form_finding::Form;
-use mfprc_tensegrity::structure::{StructureRobot, StructureSpec};
+use mfprc_tensegrity::structure::{BodyObservation, StructureRobot, StructureSpec};
+
+/// What a structure's evaluation shows as it runs, step by step (a replay records it): the
+/// six-bar's `EvalObserver` for a structure's `BodyObservation`. Every method defaults to
+/// nothing, `()` watches nothing, and observing never changes the evaluation.
+pub trait StructureObserver {
+    /// Open-loop step `step`: `observation` is the state before it, `u` the command.
+    fn open_loop_step(
+        &mut self,
+        _target: TargetId,
+        _step: u64,
+        _observation: &BodyObservation,
+        _u: [f64; 2],
+    ) {
+    }
+    /// Closed-loop step `step` (global): `y` the readout output, `u` the applied command (a
+    /// clipped rerun calls it again from `T`).
+    fn closed_loop_step(
+        &mut self,
+        _target: TargetId,
+        _step: u64,
+        _observation: &BodyObservation,
+        _y: [f64; 2],
+        _u: [f64; 2],
+    ) {
+    }
+}
+
+impl StructureObserver for () {}
 
 /// The hull face a config's structure rests on (`EvalConfig::structure`).
 pub const STRUCTURE_RESTING_FACE: usize = 1;
@@ -136,7 +164,19 @@ impl StructureEvaluator {
         config: &EvalConfig,
         body: StructureBody<'_>,
     ) -> Evaluation {
-        match self.run(phenotype, config, body) {
+        self.evaluate_observed(phenotype, config, body, &mut ())
+    }
+
+    /// [`StructureEvaluator::evaluate`], showing every open- and closed-loop step to
+    /// `observer` (a replay records them); observing changes no bit.
+    pub fn evaluate_observed(
+        &mut self,
+        phenotype: &Phenotype,
+        config: &EvalConfig,
+        body: StructureBody<'_>,
+        observer: &mut dyn StructureObserver,
+    ) -> Evaluation {
+        match self.run(phenotype, config, body, observer) {
             Ok(evaluation) | Err(evaluation) => *evaluation,
         }
     }
@@ -151,7 +191,7 @@ impl StructureEvaluator {
         body: StructureBody<'_>,
     ) -> Result<StructureTraining, EvalFailure> {
         let trained = self
-            .open_loops_and_readout(phenotype, config, body)
+            .open_loops_and_readout(phenotype, config, body, &mut ())
             .map_err(|e| {
                 e.failures.last().cloned().unwrap_or(EvalFailure::Readout {
                     message: "training failed".into(),
@@ -185,6 +225,7 @@ impl StructureEvaluator {
         phenotype: &Phenotype,
         config: &EvalConfig,
         body: StructureBody<'_>,
+        observer: &mut dyn StructureObserver,
     ) -> Result<Stopped, Stopped> {
         let Trained {
             robots,
@@ -194,7 +235,7 @@ impl StructureEvaluator {
             f2,
             readout,
             mut evaluation,
-        } = self.open_loops_and_readout(phenotype, config, body)?;
+        } = self.open_loops_and_readout(phenotype, config, body, observer)?;
         let readout = readout.readout;
         let targets = Target::pair(phenotype);
 
@@ -206,7 +247,7 @@ impl StructureEvaluator {
         let mut runs: Vec<ClosedRun> = robots
             .into_iter()
             .enumerate()
-            .map(|(k, robot)| self.closed_loop(k, robot, &readout, clip_first, config))
+            .map(|(k, robot)| self.closed_loop(k, robot, &readout, clip_first, config, observer))
             .collect();
         let mut clipped = clip_first.is_some();
         if let (true, Clipping::AfterDivergence { min, max }) =
@@ -219,7 +260,8 @@ impl StructureEvaluator {
             for (k, state) in initial_states.iter().enumerate() {
                 match StructureRobot::restore(state) {
                     Ok(robot) => {
-                        reruns.push(self.closed_loop(k, robot, &readout, Some([min, max]), config))
+                        let clip = Some([min, max]);
+                        reruns.push(self.closed_loop(k, robot, &readout, clip, config, observer))
                     }
                     Err(e) => {
                         evaluation.failures.push(EvalFailure::Resting {
@@ -270,6 +312,7 @@ impl StructureEvaluator {
         phenotype: &Phenotype,
         config: &EvalConfig,
         body: StructureBody<'_>,
+        observer: &mut dyn StructureObserver,
     ) -> Result<Trained, Stopped> {
         let fail = |failure| Box::new(Evaluation::failed(failure));
         let invalid = |message: String| fail(EvalFailure::InvalidConfig { message });
@@ -309,7 +352,7 @@ impl StructureEvaluator {
         let mut robots = Vec::with_capacity(2);
         for (k, id) in TargetId::BOTH.into_iter().enumerate() {
             let (robot, summary) = self
-                .open_loop(k, &resting, &targets[k], config)
+                .open_loop(k, &resting, &targets[k], config, observer)
                 .map_err(|message| fail(EvalFailure::Resting { message }))?;
             evaluation.physics_steps += robot.physics_steps();
             evaluation.open_loop[k] = Some(summary);
@@ -374,6 +417,7 @@ impl StructureEvaluator {
         resting: &RobotSnapshot,
         target: &Target,
         config: &EvalConfig,
+        observer: &mut dyn StructureObserver,
     ) -> Result<(OpenRun, OpenLoopSummary), String> {
         let record = &mut self.records[k];
         record.r.clear();
@@ -389,6 +433,7 @@ impl StructureEvaluator {
             record.r.extend_from_slice(&observation.measurement);
             record.com.push(observation.com);
             record.touch.extend_from_slice(&observation.touch);
+            observer.open_loop_step(TargetId::BOTH[k], t as u64, &observation, u);
             spin = observation
                 .axial_spin
                 .iter()
@@ -412,6 +457,7 @@ impl StructureEvaluator {
         readout: &Readout,
         clip: Option<[f64; 2]>,
         config: &EvalConfig,
+        observer: &mut dyn StructureObserver,
     ) -> ClosedRun {
         let record = &mut self.records[k];
         record.y.clear();
@@ -434,6 +480,7 @@ impl StructureEvaluator {
             record.y.push(y);
             record.closed_com.push(observation.com);
             record.closed_touch.extend_from_slice(&observation.touch);
+            observer.closed_loop_step(TargetId::BOTH[k], t, &observation, y, u);
             max_axial_spin = observation
                 .axial_spin
                 .iter()
