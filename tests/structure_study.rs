@@ -139,6 +139,29 @@ fn a_structures_studies_run_embedded_with_their_figures() {
     assert_eq!(windows[0]["rates"].as_array().unwrap().len(), 8);
 }
 
+/// The 12-bar's faces beyond the six-bar's 20 are faces of its own: accepted, run, and
+/// checked against its 44.
+#[test]
+fn the_twelve_bars_faces_beyond_twenty_are_its_own() {
+    let scratch = support::Scratch::new("structure-twelve");
+    let twelve = robot("twelve-bar.toml");
+    let out = scratch.path("faces");
+    let short = ["--train-steps", "300", "--steps", "300", "--robot", &twelve];
+    let mut args = vec!["faces", "--faces", "30,44"];
+    args.extend(short);
+    args.extend(["--out", out.to_str().unwrap()]);
+    study(&args);
+    let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    let rows = table(&csv);
+    let col = rows[0].iter().position(|h| h == "face").unwrap();
+    assert_eq!([&rows[1][col], &rows[2][col]], ["30", "44"]);
+    let mut args = vec!["faces", "--faces", "45"];
+    args.extend(short);
+    let bad = scratch.path("bad");
+    args.extend(["--out", bad.to_str().unwrap()]);
+    assert_study_refused(&args, "must be a face label in 1..=44, got 45");
+}
+
 /// What a structure lacks is refused before anything runs, naming the field.
 #[test]
 fn a_structures_study_refuses_what_its_body_lacks() {

@@ -28,6 +28,13 @@ pub struct BodyBounds {
 }
 
 impl BodyBounds {
+    /// The largest body a robot file may hold (32 bars: 64 nodes; face labels are bytes),
+    /// for checks made before the subject's body is known.
+    pub const WIDEST: BodyBounds = BodyBounds {
+        faces: u8::MAX as usize,
+        nodes: 2 * mfprc_tensegrity::structure::MAX_BARS,
+    };
+
     /// The six-bar: 20 faces, 12 nodes.
     pub const SIX_BAR: BodyBounds = BodyBounds {
         faces: SIX_BAR_FACES,

@@ -360,7 +360,15 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
         }
         spec.early_stop = Some(mfprc_attractor::EarlyStop::default());
     }
-    spec.validate()
+    // Checked against the six-bar's faces and nodes at once when the subject is surely the
+    // six-bar; a subject that may be another body is checked once trained (`for_subject`).
+    let maybe = (args.robot.is_some(), args.config.is_some());
+    let bounds = if crate::study_subject::may_be_a_structure(maybe, &args.subject) {
+        mfprc_attractor::BodyBounds::WIDEST
+    } else {
+        mfprc_attractor::BodyBounds::SIX_BAR
+    };
+    spec.validate_for(bounds)
         .map_err(|e| anyhow::anyhow!("invalid study: {e}"))?;
     Ok(spec)
 }
@@ -375,34 +383,6 @@ fn connect_args(args: &StudyArgs) -> Option<ConnectArgs> {
         tls_key: None,
         token_file: None,
     })
-}
-
-/// `spec` made for `subject`: a plan's subject's `persistence` runs from the end of each
-/// target's first training segment (K loops, not two); a structure's `faces` are all its
-/// hull's unless `--faces` named them (`faces_given`), and its faces, push nodes and
-/// analyses are checked against its body.
-fn for_subject(
-    mut spec: StudySpec,
-    subject: &Subject,
-    faces_given: bool,
-) -> anyhow::Result<StudySpec> {
-    if subject.config.structure.is_some() {
-        let (faces, _) = subject.faces_and_nodes();
-        if !faces_given {
-            spec.faces = (1..=u8::try_from(faces).unwrap_or(u8::MAX)).collect();
-        }
-        spec.check_body(subject)
-            .map_err(|e| anyhow::anyhow!("invalid study of {}: {e}", subject.source))?;
-    }
-    if let Some(plan) = &subject.config.plan
-        && spec.kind == StudyKind::Persistence
-        && spec.segments.is_empty()
-    {
-        spec.segments = plan.first_segments();
-        spec.validate()
-            .map_err(|e| anyhow::anyhow!("invalid study: {e}"))?;
-    }
-    Ok(spec)
 }
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
@@ -510,7 +490,8 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             }
         };
         write_subject(&out, &subject, &bytes)?;
-        let spec = for_subject(spec.clone(), &subject, args.faces.is_some())?;
+        let spec =
+            crate::study_subject::for_subject(spec.clone(), &subject, args.faces.is_some())?;
         let encoded = std::sync::Arc::new(EncodedSubject::new(bytes));
         if let Some(c) = &mut catalog {
             c.check_subject(&encoded.id.to_hex(), &out.display().to_string())?;

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use mfprc_attractor::Subject;
+use mfprc_attractor::{StudyKind, StudySpec, Subject};
 use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_reservoir::{EvalConfig, Evaluator, Phenotype, Readout, Target};
 use serde::Serialize;
@@ -240,4 +240,39 @@ pub(crate) fn write_subject(out: &Path, subject: &Subject, bytes: &[u8]) -> anyh
         serde_json::to_string_pretty(&json)?,
     )?;
     Ok(())
+}
+
+/// `spec` made for `subject`: a plan's subject's `persistence` runs from the end of each
+/// target's first training segment (K loops, not two); a structure's `faces` are all its
+/// hull's unless `--faces` named them (`faces_given`), and its faces, push nodes and
+/// analyses are checked against its body.
+pub(crate) fn for_subject(
+    mut spec: StudySpec,
+    subject: &Subject,
+    faces_given: bool,
+) -> anyhow::Result<StudySpec> {
+    if subject.config.structure.is_some() && !faces_given {
+        let (faces, _) = subject.faces_and_nodes();
+        spec.faces = (1..=u8::try_from(faces).unwrap_or(u8::MAX)).collect();
+    }
+    spec.check_body(subject)
+        .map_err(|e| anyhow::anyhow!("invalid study of {}: {e}", subject.source))?;
+    if let Some(plan) = &subject.config.plan
+        && spec.kind == StudyKind::Persistence
+        && spec.segments.is_empty()
+    {
+        spec.segments = plan.first_segments();
+        spec.validate()
+            .map_err(|e| anyhow::anyhow!("invalid study: {e}"))?;
+    }
+    Ok(spec)
+}
+
+/// Whether the flags may name another body than the six-bar: a robot file or a config
+/// (`robot_or_config`), a trained subject or a run's candidate.
+pub(crate) fn may_be_a_structure(robot_or_config: (bool, bool), subject: &str) -> bool {
+    robot_or_config.0
+        || robot_or_config.1
+        || subject.ends_with(".subject")
+        || crate::candidate::split(subject).is_some()
 }

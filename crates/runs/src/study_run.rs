@@ -68,10 +68,9 @@ impl StudyRun {
             resting_face: decoded.resting_face(),
             source: decoded.source.clone(),
         };
-        run.validate()?;
-        run.study
-            .check_body(&decoded)
-            .map_err(|e| SpecError::new(e.field, e.reason))?;
+        // The study is checked against the subject's own body: its faces and nodes (a
+        // structure's may be more than the six-bar's 20 and 12), and what it cannot run.
+        run.validate(&decoded)?;
         Ok(run)
     }
 
@@ -104,10 +103,10 @@ impl StudyRun {
         .expect("a study serialises to toml")
     }
 
-    fn validate(&self) -> Result<(), SpecError> {
+    fn validate(&self, subject: &Subject) -> Result<(), SpecError> {
         validate_name(&self.name)?;
         self.study
-            .validate()
+            .check_body(subject)
             .map_err(|e| SpecError::new(e.field, e.reason))?;
         let n = self.study.job_count();
         if n > MAX_STUDY_JOBS {
