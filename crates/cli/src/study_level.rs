@@ -67,7 +67,17 @@ pub async fn run_level(
     let text = run.to_toml_string();
     let started = Instant::now();
     let estimate = cost_estimate(&run.study, cluster.slots(), train_steps);
-    eprintln!("{}", estimate.text);
+    let structure = mfprc_attractor::Subject::decode(&run.subject.bytes)
+        .is_ok_and(|s| s.config.structure.is_some());
+    if structure {
+        // The model's rate is the six-bar's (docs/bodies.md has the structures' speeds).
+        eprintln!(
+            "{}; the subject is another body, whose steps cost differently",
+            estimate.text
+        );
+    } else {
+        eprintln!("{}", estimate.text);
+    }
     let (run_id, resumed) = find_or_submit(
         &mut client,
         |s| s.spec_toml == text,
