@@ -183,5 +183,4 @@ fn a_structures_study_refuses_what_its_body_lacks() {
     );
     refused(&["switch", "--push", "100:6:1,0,0"], "pushes[0].node");
     refused(&["lyapunov"], "study.kind");
-    refused(&["faces", "--early-stop"], "early_stop");
 }

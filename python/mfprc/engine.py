@@ -326,7 +326,7 @@ class Subject:
     @property
     def info(self) -> dict[str, Any]:
         """What the subject is: ``source``, ``phenotype``, ``config``, ``weights`` (``W``,
-        ``(2, 48)``), ``bias``, ``initial_bottom_faces``, ``teacher_forced_nrmse``,
+        ``(2, 48)`` on the six-bar, ``(2, 2C)`` on a structure of ``C`` cables), ``bias``, ``initial_bottom_faces``, ``teacher_forced_nrmse``,
         ``target_names``."""
         if self._info is None:
             self._info = self._native.describe()
@@ -334,7 +334,8 @@ class Subject:
 
     @property
     def weights(self) -> npt.NDArray[np.float64]:
-        """The readout ``W``, ``(2, 48)``."""
+        """The readout ``W``: ``(2, 48)`` on the six-bar, ``(2, 2C)`` on a structure of ``C``
+        cables."""
         weights: npt.NDArray[np.float64] = self.info["weights"]
         return weights
 

@@ -107,6 +107,25 @@ def test_a_subject_and_its_closed_loops_are_the_studys(tmp_path: Path) -> None:
     assert mfprc.Subject.from_bytes(trained.to_bytes()).sha256 == trained.sha256
 
 
+def test_a_structures_subject_and_its_closed_loops_are_the_studys(tmp_path: Path) -> None:
+    # Another body's subject: the square prism's, trained as `mfprc study --robot` trains it.
+    prism4 = REPO / "robots" / "prism4.toml"
+    out = tmp_path / "prism-faces"
+    run_mfprc(
+        "study", "faces", "--robot", prism4, "--train-steps", 300, "--steps", 300, "--out", out,
+    )
+    study = mfprc.load_study(out)
+    assert len(study.rows) == 12
+    trained = mfprc.Subject.train(steps=300, robot=prism4)
+    assert trained.sha256 == study.subject_sha256
+    assert trained.weights.shape == (2, 24)
+    expected = study.results()[11]
+    loop = trained.closed_loop(12, steps=300)
+    assert loop.result == expected
+    with pytest.raises(mfprc.MfprcError, match="1..=12, got 13"):
+        trained.closed_loop(13, steps=10)
+
+
 def cli_error(*args: str | Path) -> str:
     done = run_mfprc(*args, check=False)
     assert done.returncode == 1, done.stderr

@@ -4,9 +4,9 @@
 //! drives and its studies are written once. The six-bar's calls are the ones the closed loop
 //! made before this interface existed, in the same order, so its bits are unchanged.
 //!
-//! Two analyses stay the six-bar's: the Lyapunov exponents (they perturb the six-bar's body
-//! state, `mfprc_tensegrity::BodyState`) and early attractor identification (its samples are
-//! sized for 12 nodes). A structure's spec that asks for either is refused, naming the field.
+//! One analysis stays the six-bar's: the Lyapunov exponents (they perturb the six-bar's body
+//! state, `mfprc_tensegrity::BodyState`). A structure's spec that asks for one is refused,
+//! naming the field. Early identification watches either body (`crate::body_detector`).
 
 use mfprc_reservoir::EvalConfig;
 use mfprc_tensegrity::structure::form_finding::{FormFinding, find_form};

@@ -26,6 +26,7 @@ use mfprc_reservoir::{ClassAmong, Clipping, MetricScratch, Target, classify, cla
 
 use crate::body::{FaceTally, LiveBody};
 
+use crate::body_detector::{BodyDetector, BodyIdentified};
 use crate::closed_loop_result::{
     ClosedLoopDivergence, ClosedLoopResult, ParameterValue, PlanClass, TracePoint,
 };
@@ -33,7 +34,6 @@ use crate::closed_loop_spec::{
     ClosedLoopError, ClosedLoopSpec, InitialCondition, MAX_EXTREMA, Stiffness, bad,
 };
 use crate::drive::{NoStart, Start, command_offset, drive_signal, prepare};
-use crate::early_stop::{Detector, Identified};
 use crate::feedback::{Feedback, feedback};
 use crate::final_window::{FinalWindow, Summary};
 use crate::lyapunov::{Lyapunov, LyapunovOf, LyapunovRecord, Rule, measure};
@@ -205,20 +205,12 @@ fn run(
     shadow: bool,
 ) -> Result<(ClosedLoopResult, Option<ClosedLoopResult>), ClosedLoopError> {
     spec.validate_for(subject.bounds())?;
-    if subject.config.structure.is_some() {
-        // The six-bar's analyses alone (`crate::body`).
-        if spec.lyapunov.is_some() {
-            return Err(bad(
-                "lyapunov",
-                "is measured on the six-bar only: a structure's subject has no exponents yet",
-            ));
-        }
-        if spec.early_stop.is_some() {
-            return Err(bad(
-                "early_stop",
-                "identifies the six-bar's attractors only: run a structure's loops their full length",
-            ));
-        }
+    if subject.config.structure.is_some() && spec.lyapunov.is_some() {
+        // The six-bar's analysis alone (`crate::body`).
+        return Err(bad(
+            "lyapunov",
+            "is measured on the six-bar only: a structure's subject has no exponents yet",
+        ));
     }
     if let Some(k) = spec.retrain {
         let retrained = retrain(subject, k, scratch.parallel_training);
@@ -527,7 +519,7 @@ fn from_start(
 fn continued(
     subject: &Subject,
     spec: &ClosedLoopSpec,
-    found: &Identified,
+    found: &BodyIdentified,
     tally: FaceTally,
     keep: usize,
     clip: Option<[f64; 2]>,
@@ -554,7 +546,7 @@ fn continued(
             diverged: None,
             trace: Vec::new(),
             physics_steps,
-            early_stop: Some(found.record),
+            early_stop: Some(found.record()),
         },
     );
     (result, ring)
@@ -615,7 +607,7 @@ fn closed_loop(
     let mut detector = spec
         .early_stop
         .filter(|_| spec.trace_every == 0)
-        .map(Detector::new);
+        .map(|params| BodyDetector::new(params, &observation));
     let windows = keep.max(spec.final_window);
     let offset = command_offset(subject, spec);
     let mut early = None;
@@ -642,8 +634,8 @@ fn closed_loop(
         clipped_steps += usize::from(clipped != y);
         robot.observe(&mut observation);
         observer.closed_loop_step(i, observation.view(), y, u);
-        if let (Some(d), Some(o)) = (&mut detector, observation.six_bar()) {
-            d.record(o, y);
+        if let Some(d) = &mut detector {
+            d.record(&observation, y);
         }
         if scratch.outputs.len() == keep {
             scratch.outputs.pop_front();

@@ -173,26 +173,29 @@ pub enum IdentifiedKind {
     Periodic,
 }
 
-/// Position components of a sample: node positions relative to the centre of mass.
-const REL: usize = 3 * NODE_COUNT;
+/// The most nodes a detector of a structure records (`mfprc_tensegrity::structure`'s 32
+/// bars); a structure with fewer leaves the rest at zero, which changes no mismatch, yaw or
+/// interpolation.
+pub const MAX_NODES: usize = 2 * mfprc_tensegrity::structure::MAX_BARS;
 
-/// One recorded closed-loop step.
+/// One recorded closed-loop step of a body of `N` nodes: their positions relative to the
+/// centre of mass.
 #[derive(Clone, Copy, Debug)]
-struct Sample {
-    rel: [f64; REL],
+struct Sample<const N: usize> {
+    rel: [[f64; 3]; N],
     com: [f64; 3],
     y: [f64; 2],
-    touch: [bool; NODE_COUNT],
+    touch: [bool; N],
 }
 
 /// An identified attractor, able to continue the loop's outputs, centre of mass and touch
 /// flags to any later step.
 #[derive(Clone, Debug)]
-pub struct Identified {
+pub struct Identified<const N: usize = NODE_COUNT> {
     /// The record a result carries.
     pub record: EarlyStopRecord,
     /// The last recorded period (oldest first), plus one step before it for interpolation.
-    orbit: Vec<Sample>,
+    orbit: Vec<Sample<N>>,
     /// Closed-loop step of `orbit`'s last sample.
     last_step: usize,
     /// `(cos, sin)` of the yaw per period.
@@ -203,18 +206,18 @@ pub struct Identified {
 
 /// One continued step: output, centre of mass, touch flags.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Continued {
+pub struct Continued<const N: usize = NODE_COUNT> {
     /// Readout output.
     pub y: [f64; 2],
     /// Centre of mass, m.
     pub com: [f64; 3],
     /// Touch flags.
-    pub touch: [bool; NODE_COUNT],
+    pub touch: [bool; N],
 }
 
-impl Identified {
+impl<const N: usize> Identified<N> {
     /// The loop at closed-loop step `s` (any step after the last simulated one).
-    pub fn at(&self, s: usize) -> Continued {
+    pub fn at(&self, s: usize) -> Continued<N> {
         let p = self.record.period;
         let last = self.last_step as f64;
         let ahead = s as f64 - last;
@@ -268,18 +271,25 @@ impl Identified {
 
 /// Watches a closed loop and identifies its attractor (module docs).
 #[derive(Debug)]
-pub struct Detector {
+pub struct Detector<const N: usize = NODE_COUNT> {
     params: EarlyStop,
-    history: Vec<Sample>,
+    history: Vec<Sample<N>>,
     /// Index in `history` of the next sample to write.
     head: usize,
     /// Samples recorded.
     count: usize,
 }
 
-impl Detector {
+impl Detector<NODE_COUNT> {
+    /// Records closed-loop step `count` of the six-bar (steps are recorded in order from 0).
+    pub fn record(&mut self, observation: &Observation, y: [f64; 2]) {
+        self.record_nodes(&observation.nodes, observation.com, &observation.touch, y);
+    }
+}
+
+impl<const N: usize> Detector<N> {
     /// A detector with `params` (validated by the spec).
-    pub fn new(params: EarlyStop) -> Detector {
+    pub fn new(params: EarlyStop) -> Detector<N> {
         Detector {
             params,
             history: Vec::with_capacity(params.history()),
@@ -288,19 +298,24 @@ impl Detector {
         }
     }
 
-    /// Records closed-loop step `count` (steps are recorded in order from 0).
-    pub fn record(&mut self, observation: &Observation, y: [f64; 2]) {
-        let mut rel = [0.0; REL];
-        for (n, node) in observation.nodes.iter().enumerate() {
+    /// Records closed-loop step `count` of a body whose node positions, centre of mass and
+    /// touch flags are these (at most `N` nodes; the rest stay zero).
+    pub fn record_nodes(&mut self, nodes: &[[f64; 3]], com: [f64; 3], touch: &[bool], y: [f64; 2]) {
+        let mut rel = [[0.0; 3]; N];
+        for (r, node) in rel.iter_mut().zip(nodes) {
             for k in 0..3 {
-                rel[3 * n + k] = node[k] - observation.com[k];
+                r[k] = node[k] - com[k];
             }
+        }
+        let mut flags = [false; N];
+        for (f, &t) in flags.iter_mut().zip(touch) {
+            *f = t;
         }
         let sample = Sample {
             rel,
-            com: observation.com,
+            com,
             y,
-            touch: observation.touch,
+            touch: flags,
         };
         let cap = self.params.history();
         if self.history.len() < cap {
@@ -313,7 +328,7 @@ impl Detector {
     }
 
     /// The sample `back` steps before the last one (0: the last).
-    fn back(&self, back: usize) -> &Sample {
+    fn back(&self, back: usize) -> &Sample<N> {
         let cap = self.params.history();
         let len = self.history.len();
         debug_assert!(back < len);
@@ -337,21 +352,21 @@ impl Detector {
     }
 
     /// Tries to identify the attractor from what was recorded.
-    pub fn identify(&self) -> Option<Identified> {
+    pub fn identify(&self) -> Option<Identified<N>> {
         self.fixed_point().or_else(|| self.periodic())
     }
 
     /// Normalised mismatch of sample `a` against `b` turned by `(c, s)` (1 = at a tolerance).
-    fn mismatch(&self, a: &Sample, b: &Sample, turn: (f64, f64), limit: f64) -> f64 {
+    fn mismatch(&self, a: &Sample<N>, b: &Sample<N>, turn: (f64, f64), limit: f64) -> f64 {
         mismatch(&self.params, a, b, turn, limit)
     }
 
     /// The yaw turning `b`'s body-frame positions onto `a`'s, as `(cos, sin)` (2D Procrustes).
-    fn yaw(a: &Sample, b: &Sample) -> (f64, f64) {
+    fn yaw(a: &Sample<N>, b: &Sample<N>) -> (f64, f64) {
         let (mut dot, mut cross) = (0.0, 0.0);
-        for n in 0..NODE_COUNT {
-            let (ax, ay) = (a.rel[3 * n], a.rel[3 * n + 1]);
-            let (bx, by) = (b.rel[3 * n], b.rel[3 * n + 1]);
+        for n in 0..N {
+            let (ax, ay) = (a.rel[n][0], a.rel[n][1]);
+            let (bx, by) = (b.rel[n][0], b.rel[n][1]);
             dot += ax * bx + ay * by;
             cross += bx * ay - by * ax;
         }
@@ -363,7 +378,7 @@ impl Detector {
         }
     }
 
-    fn fixed_point(&self) -> Option<Identified> {
+    fn fixed_point(&self) -> Option<Identified<N>> {
         let p = &self.params;
         let w = p.fixed_window;
         if self.history.len() <= w {
@@ -376,9 +391,11 @@ impl Detector {
             for i in 0..2 {
                 worst = worst.max((last.y[i] - old.y[i]).abs() / p.fixed_output_tolerance);
             }
-            for i in 0..REL {
-                let (a, b) = (last.rel[i] + last.com[i % 3], old.rel[i] + old.com[i % 3]);
-                worst = worst.max((a - b).abs() / p.fixed_position_tolerance);
+            for (l, o) in last.rel.iter().zip(&old.rel) {
+                for i in 0..3 {
+                    let (a, b) = (l[i] + last.com[i], o[i] + old.com[i]);
+                    worst = worst.max((a - b).abs() / p.fixed_position_tolerance);
+                }
             }
             if worst > 1.0 {
                 return None;
@@ -402,7 +419,7 @@ impl Detector {
 
     /// The sample at fractional lag `lag` before the one `back` steps before the last,
     /// linearly interpolated (positions, outputs and the centre of mass).
-    fn lagged(&self, back: usize, lag: f64) -> Sample {
+    fn lagged(&self, back: usize, lag: f64) -> Sample<N> {
         let pos = back as f64 + lag;
         let i0 = pos.floor() as usize;
         let f = pos - i0 as f64;
@@ -412,8 +429,10 @@ impl Detector {
         }
         let b = self.back(i0 + 1);
         let mut out = *a;
-        for k in 0..REL {
-            out.rel[k] = a.rel[k] + f * (b.rel[k] - a.rel[k]);
+        for n in 0..N {
+            for k in 0..3 {
+                out.rel[n][k] = a.rel[n][k] + f * (b.rel[n][k] - a.rel[n][k]);
+            }
         }
         for k in 0..3 {
             out.com[k] = a.com[k] + f * (b.com[k] - a.com[k]);
@@ -448,10 +467,10 @@ impl Detector {
                 };
                 let ra = rotate(a, turn);
                 let rb = rotate(b, turn);
-                for k in 0..REL {
+                for (n, k) in (0..N).flat_map(|n| (0..3).map(move |k| (n, k))) {
                     accumulate(
-                        (s.rel[k] - ra[k]) / p.position_tolerance,
-                        (rb[k] - ra[k]) / p.position_tolerance,
+                        (s.rel[n][k] - ra[n][k]) / p.position_tolerance,
+                        (rb[n][k] - ra[n][k]) / p.position_tolerance,
                     );
                 }
                 for k in 0..2 {
@@ -525,7 +544,7 @@ impl Detector {
         Some((lag, period, worst))
     }
 
-    fn periodic(&self) -> Option<Identified> {
+    fn periodic(&self) -> Option<Identified<N>> {
         let p = &self.params;
         let len = self.history.len();
         let last = self.back(0);
@@ -567,7 +586,7 @@ impl Detector {
     }
 
     /// Checks that the orbit closed with period near `lag` over the last `periods` periods.
-    fn verify(&self, lag: usize) -> Option<Identified> {
+    fn verify(&self, lag: usize) -> Option<Identified<N>> {
         let p = &self.params;
         let span = p.span(lag);
         let last = self.back(0);
@@ -622,7 +641,7 @@ impl Detector {
             last.com[1] - (s * before.com[0] + c * before.com[1]),
         ];
         let keep = (period.ceil() as usize + 1).min(self.history.len());
-        let orbit: Vec<Sample> = (0..keep).rev().map(|b| *self.back(b)).collect();
+        let orbit: Vec<Sample<N>> = (0..keep).rev().map(|b| *self.back(b)).collect();
         Some(Identified {
             record: EarlyStopRecord {
                 simulated_steps: self.count,
@@ -642,7 +661,13 @@ impl Detector {
 
 /// Normalised mismatch of sample `a` against `b` turned by `(c, s)` under `p`'s tolerances
 /// (1 = at a tolerance); stops early once above `limit`.
-fn mismatch(p: &EarlyStop, a: &Sample, b: &Sample, (c, s): (f64, f64), limit: f64) -> f64 {
+fn mismatch<const N: usize>(
+    p: &EarlyStop,
+    a: &Sample<N>,
+    b: &Sample<N>,
+    (c, s): (f64, f64),
+    limit: f64,
+) -> f64 {
     let mut worst = 0.0f64;
     for k in 0..2 {
         worst = worst.max((a.y[k] - b.y[k]).abs() / p.output_tolerance);
@@ -651,25 +676,25 @@ fn mismatch(p: &EarlyStop, a: &Sample, b: &Sample, (c, s): (f64, f64), limit: f6
         return worst;
     }
     let inv = 1.0 / p.position_tolerance;
-    for n in 0..NODE_COUNT {
-        let (x, y, z) = (b.rel[3 * n], b.rel[3 * n + 1], b.rel[3 * n + 2]);
+    for n in 0..N {
+        let [x, y, z] = b.rel[n];
         let (xr, yr) = (c * x - s * y, s * x + c * y);
-        let d = (a.rel[3 * n] - xr)
+        let d = (a.rel[n][0] - xr)
             .abs()
-            .max((a.rel[3 * n + 1] - yr).abs())
-            .max((a.rel[3 * n + 2] - z).abs());
+            .max((a.rel[n][1] - yr).abs())
+            .max((a.rel[n][2] - z).abs());
         worst = worst.max(d * inv);
     }
     worst
 }
 
 /// Body-frame positions of `a` turned by `(c, s)` about the vertical.
-fn rotate(a: &Sample, (c, s): (f64, f64)) -> [f64; REL] {
+fn rotate<const N: usize>(a: &Sample<N>, (c, s): (f64, f64)) -> [[f64; 3]; N] {
     let mut out = a.rel;
-    for n in 0..NODE_COUNT {
-        let (x, y) = (a.rel[3 * n], a.rel[3 * n + 1]);
-        out[3 * n] = c * x - s * y;
-        out[3 * n + 1] = s * x + c * y;
+    for n in 0..N {
+        let (x, y) = (a.rel[n][0], a.rel[n][1]);
+        out[n][0] = c * x - s * y;
+        out[n][1] = s * x + c * y;
     }
     out
 }

@@ -9,6 +9,7 @@
 //! function of the subject's bytes and the spec, so any worker computes the same bits.
 
 pub mod body;
+mod body_detector;
 pub mod catalog;
 pub mod closed_loop;
 pub mod closed_loop_result;

@@ -211,23 +211,14 @@ impl StudySpec {
     }
 
     /// [`StudySpec::validate_for`] `subject`'s body, and what its body cannot run: a
-    /// structure's subject has no Lyapunov exponents or early identification yet
-    /// (`crate::body`).
+    /// structure's subject has no Lyapunov exponents yet (`crate::body`).
     pub fn check_body(&self, subject: &crate::Subject) -> Result<(), StudyError> {
         self.validate_for(subject.bounds())?;
-        if subject.config.structure.is_some() {
-            if self.kind == StudyKind::Lyapunov {
-                return Err(bad(
-                    "kind",
-                    "`lyapunov` is measured on the six-bar only: a structure's subject has no exponents yet",
-                ));
-            }
-            if self.early_stop.is_some() {
-                return Err(bad(
-                    "early_stop",
-                    "identifies the six-bar's attractors only: run a structure's loops their full length",
-                ));
-            }
+        if subject.config.structure.is_some() && self.kind == StudyKind::Lyapunov {
+            return Err(bad(
+                "kind",
+                "`lyapunov` is measured on the six-bar only: a structure's subject has no exponents yet",
+            ));
         }
         Ok(())
     }

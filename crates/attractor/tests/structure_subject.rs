@@ -1,8 +1,9 @@
 //! Subjects and closed loops of other bodies (issue 23): a structure's subject is what its
 //! evaluation trains, its closed loop from `s_X^I` continues the evaluation's bit for bit, it
-//! survives its encoding, rest and drive starts use the structure's own faces and nodes, and
-//! what a structure cannot run (faces or nodes it lacks, Lyapunov exponents, early
-//! identification) is refused naming the field.
+//! survives its encoding, rest and drive starts use the structure's own faces and nodes, early
+//! identification stops its loops where the full length gives the same label, and what a
+//! structure cannot run (faces or nodes it lacks, Lyapunov exponents) is refused naming the
+//! field.
 
 use mfprc_attractor::{
     ClosedLoopScratch, ClosedLoopSpec, Continuation, InitialCondition, Push, Stiffness, StudyKind,
@@ -247,9 +248,52 @@ fn a_structures_closed_loops_start_anywhere_on_its_body() {
     assert!(c.continued.len() <= 1);
 }
 
-/// What a structure lacks is refused, naming the field: a face or node beyond its body,
-/// Lyapunov exponents and early identification; a study of its faces is checked against
-/// them.
+/// Early identification on a structure: the shadowed loop (its full length and what early
+/// identification gives from the same steps) has one label, bottom face and distance, and
+/// `--early-stop` alone gives the shadow's early result. The square prism's loops from rest
+/// settle on fixed points that still tremble (hundreds of `y1` maxima over the final
+/// window), beyond the detector's tolerances: it runs them their full length, as it should
+/// (`early_stop/tests.rs` checks a structure-sized detector on synthetic orbits).
+#[test]
+fn early_identification_stops_a_structures_loops_with_the_full_lengths_label() {
+    let mut config = config("prism4.toml");
+    config.open_loop_steps = 4_000;
+    let subject = train(&config);
+    let mut scratch = ClosedLoopScratch::default();
+    for face in [1, 6] {
+        let spec = ClosedLoopSpec {
+            initial: InitialCondition::Rest { face },
+            steps: 6_000,
+            early_stop: Some(Default::default()),
+            clipping: Clipping::AfterDivergence { min: 0.2, max: 2.0 },
+            ..ClosedLoopSpec::default()
+        };
+        let (full, early) =
+            mfprc_attractor::run_closed_loop_shadowed(&subject, &spec, &mut scratch).unwrap();
+        assert_eq!(
+            mfprc_attractor::attractor_label(&full),
+            mfprc_attractor::attractor_label(&early),
+            "face {face}"
+        );
+        assert_eq!(
+            full.final_bottom_face, early.final_bottom_face,
+            "face {face}"
+        );
+        assert!((full.distance - early.distance).abs() < 0.01, "face {face}");
+        if let Some(record) = early.early_stop {
+            assert!(record.simulated_steps < 6_000);
+        }
+        // Stopping early is what `--early-stop` runs: the same result as the shadow's.
+        let alone = run_closed_loop(&subject, &spec, &mut scratch).unwrap();
+        assert_eq!(
+            serde_json::to_string(&alone).unwrap(),
+            serde_json::to_string(&early).unwrap()
+        );
+    }
+}
+
+/// What a structure lacks is refused, naming the field: a face or node beyond its body and
+/// Lyapunov exponents; a study of its faces is checked against them.
 #[test]
 fn a_structure_refuses_what_its_body_cannot_run() {
     let config = config("prism3.toml");
@@ -284,12 +328,6 @@ fn a_structure_refuses_what_its_body_cannot_run() {
         ..ClosedLoopSpec::default()
     };
     assert!(err(lyapunov).contains("lyapunov"));
-    let early = ClosedLoopSpec {
-        steps: 100,
-        early_stop: Some(Default::default()),
-        ..ClosedLoopSpec::default()
-    };
-    assert!(err(early).contains("early_stop"));
     let _ = &mut scratch;
 
     let mut faces = StudySpec::new(StudyKind::Faces);

@@ -174,7 +174,7 @@ impl PySubject {
         spec: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let spec: ClosedLoopSpec = from_py(spec, "closed loop")?;
-        spec.validate().or_py()?;
+        spec.validate_for(self.subject.bounds()).or_py()?;
         let subject = &self.subject;
         let (result, recorder) = interruptible(py, |stop| {
             let mut recorder = LoopRecorder {

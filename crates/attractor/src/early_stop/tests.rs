@@ -123,3 +123,33 @@ fn bad_parameters_name_their_field() {
     };
     assert_eq!(e.validate().unwrap_err().0, "early_stop.output_tolerance");
 }
+
+/// A structure's detector (room for `MAX_NODES`, its own nodes first, the rest zero) finds
+/// what the six-bar's finds on the same 12 nodes, bit for bit: the padding changes no
+/// mismatch, yaw or interpolation. A 6-node body's orbit is found too.
+#[test]
+fn a_structures_detector_finds_the_same_orbit() {
+    let (period, yaw_rate) = (137.3, 2e-4);
+    let omega = std::f64::consts::TAU / period;
+    let mut six: Detector = Detector::new(EarlyStop::default());
+    let mut wide: Detector<MAX_NODES> = Detector::new(EarlyStop::default());
+    let mut small: Detector<MAX_NODES> = Detector::new(EarlyStop::default());
+    for i in 0..3000 {
+        let t = i as f64;
+        let o = observation(omega * t, 0.0, 0.0, yaw_rate * t);
+        let y = output(omega * t, 0.0);
+        six.record(&o, y);
+        wide.record_nodes(&o.nodes, o.com, &o.touch, y);
+        small.record_nodes(&o.nodes[..6], o.com, &o.touch[..6], y);
+    }
+    let (a, b) = (six.identify().unwrap(), wide.identify().unwrap());
+    assert_eq!(a.record, b.record);
+    for s in [5000usize, 79_999] {
+        let (ca, cb) = (a.at(s), b.at(s));
+        assert_eq!((ca.y, ca.com), (cb.y, cb.com));
+        assert_eq!(&ca.touch[..], &cb.touch[..NODE_COUNT]);
+    }
+    let c = small.identify().expect("a 6-node orbit");
+    assert_eq!(c.record.kind, IdentifiedKind::Periodic);
+    assert!((c.record.period - period).abs() < 0.02, "{:?}", c.record);
+}
