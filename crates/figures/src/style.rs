@@ -156,12 +156,32 @@ pub(crate) fn result_color(r: &ClosedLoopResult) -> RGBColor {
     class_color(class_code(r) as i64)
 }
 
-/// The colour of face label 1..=20 (white for anything else).
+/// The colour of a face label: the palette's for the six-bar's 1..=20; beyond them (a
+/// structure's hull, up to 44 faces for the 12-bar) hues a golden angle apart, so that
+/// neighbouring labels differ; white for no face.
 pub(crate) fn face_color(face: Option<u8>) -> RGBColor {
     match face {
         Some(f @ 1..=20) => FACE_PALETTE[usize::from(f) - 1],
+        Some(f @ 21..) => hue_color((f64::from(f) * 137.507_764) % 360.0, 0.55, 0.85),
         _ => WHITE,
     }
+}
+
+/// An RGB colour of hue `h` (degrees), saturation `s` and value `v` (0..=1).
+fn hue_color(h: f64, s: f64, v: f64) -> RGBColor {
+    let c = v * s;
+    let x = c * (1.0 - ((h / 60.0) % 2.0 - 1.0).abs());
+    let (r, g, b) = match (h / 60.0) as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = v - c;
+    let byte = |u: f64| (255.0 * (u + m)).round().clamp(0.0, 255.0) as u8;
+    RGBColor(byte(r), byte(g), byte(b))
 }
 
 /// Black or white, whichever reads on `c`.

@@ -456,3 +456,17 @@ fn class_legends_name_the_catalogue_numbers() {
     assert!(svg.contains("A #1 #6"), "levels' numbers merged");
     assert!(svg.contains("fixed point #4"));
 }
+
+/// Faces beyond the six-bar's 20 (a structure's hull) get colours of their own, distinct from
+/// their neighbours' and from white (no face); the six-bar's 20 keep the palette.
+#[test]
+fn faces_beyond_twenty_have_colours_of_their_own() {
+    use crate::style::face_color;
+    let colours: Vec<_> = (21..=44).map(|f| face_color(Some(f))).collect();
+    for pair in colours.windows(2) {
+        assert_ne!(pair[0], pair[1]);
+    }
+    assert!(colours.iter().all(|c| *c != plotters::style::WHITE));
+    assert_eq!(face_color(None), plotters::style::WHITE);
+    assert_eq!(face_color(Some(7)), crate::style::FACE_PALETTE[6]);
+}
