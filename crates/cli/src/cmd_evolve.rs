@@ -100,7 +100,15 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
                         config.open_loop_steps,
                         config.closed_loop_steps,
                     )),
-                    "two open and two closed loops each".to_string(),
+                    if config.structure.is_some() {
+                        // The model's rates are the six-bar's (docs/bodies.md has the
+                        // structures' speeds).
+                        "two open and two closed loops each, at the six-bar's rates: \
+                         another body's steps cost differently"
+                            .to_string()
+                    } else {
+                        "two open and two closed loops each".to_string()
+                    },
                 ),
             },
             EvaluationSpec::TestProblem(_) => (None, String::new()),
