@@ -100,24 +100,23 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
                         config.open_loop_steps,
                         config.closed_loop_steps,
                     )),
-                    if config.structure.is_some() {
-                        // The model's rates are the six-bar's (docs/bodies.md has the
-                        // structures' speeds).
-                        "two open and two closed loops each, at the six-bar's rates: \
-                         another body's steps cost differently"
-                            .to_string()
-                    } else {
-                        "two open and two closed loops each".to_string()
-                    },
+                    "two open and two closed loops each".to_string(),
                 ),
             },
             EvaluationSpec::TestProblem(_) => (None, String::new()),
         };
         let estimate_s =
             per_evaluation.map(|s| remaining as f64 * s / f64::from(capacity.max(1)));
+        // The model's rates are the six-bar's (docs/bodies.md has the structures' speeds).
+        let another_body = matches!(&spec.evaluation, EvaluationSpec::Mfprc(c) if c.structure.is_some());
+        let note = if another_body {
+            "; the rates are the six-bar's, and another body's steps cost differently"
+        } else {
+            ""
+        };
         if let (Some(e), true) = (estimate_s, remaining > 0) {
             eprintln!(
-                "cost estimate: {remaining} evaluations / {capacity} at once = ~{} ({what}, at the rates measured on a 2-core machine)",
+                "cost estimate: {remaining} evaluations / {capacity} at once = ~{} ({what}, at the rates measured on a 2-core machine){note}",
                 human_seconds(e)
             );
         }
