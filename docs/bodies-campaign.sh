@@ -1,8 +1,9 @@
 #!/bin/bash
 # The measurements of docs/bodies.md ("Comparing the bodies"): run from the repository root
-# after `cargo build --release`. The two prism evolutions take about 2 h each on 2 cores, the
-# 12-bar's faces study about 20 min; every run resumes from its own database, and $O/times.log
-# collects the wall times.
+# after `cargo build --release`. The square prism's evolution is 13 368 s of evaluation
+# (about 1.9 h two at once on 2 cores), the triangular prism's is not measured, the 12-bar's
+# faces study took 1 212 s beside an evolution; every run resumes from its own database, and
+# $O/times.log collects the wall times.
 set -u
 # Paths stay relative to the repository root: the figures name their subject as given.
 B=${MFPRC_BIN:-target/release}
