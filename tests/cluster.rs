@@ -151,24 +151,7 @@ async fn cluster_of_two_workers_matches_evolve_bit_for_bit() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_structures_run_on_the_cluster_matches_evolve_bit_for_bit() {
     let scratch = Scratch::new("structure");
-    let file = format!("{}/../../robots/prism3.toml", env!("CARGO_MANIFEST_DIR"));
-    let mut robot: toml::Table = std::fs::read_to_string(file).unwrap().parse().unwrap();
-    let structure = robot.remove("structure").unwrap();
-    let mut evaluation = toml::Table::new();
-    evaluation.insert("kind".into(), "mfprc".into());
-    evaluation.insert("open_loop_steps".into(), 300.into());
-    evaluation.insert("closed_loop_steps".into(), 300.into());
-    evaluation.insert("robot".into(), toml::Value::Table(robot));
-    evaluation.insert("structure".into(), structure);
-    let mut spec = toml::Table::new();
-    spec.insert("name".into(), "prism-e2e".into());
-    spec.insert("seed".into(), 3.into());
-    let mut evolution = toml::Table::new();
-    evolution.insert("population_size".into(), 4.into());
-    evolution.insert("generations".into(), 2.into());
-    spec.insert("evolution".into(), toml::Value::Table(evolution));
-    spec.insert("evaluation".into(), toml::Value::Table(evaluation));
-    let spec = toml::to_string(&spec).unwrap();
+    let spec = prism_run_spec("prism-e2e", 3, 2);
     let evolved = evolve(&scratch, &spec, 2, "p");
     assert_eq!(evolved["state"], "finished");
 

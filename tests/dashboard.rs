@@ -237,24 +237,7 @@ async fn the_dashboard_shows_runs_behind_the_token() {
     assert_eq!(status, 200);
     assert!(body.contains("closed loop B") && body.contains("id=\"segment-3\""));
     // So does a candidate of a run on another body, drawn from its own topology.
-    let file = format!("{}/../../robots/prism3.toml", env!("CARGO_MANIFEST_DIR"));
-    let mut robot: toml::Table = std::fs::read_to_string(file).unwrap().parse().unwrap();
-    let structure = robot.remove("structure").unwrap();
-    let mut evaluation = toml::Table::new();
-    evaluation.insert("kind".into(), "mfprc".into());
-    evaluation.insert("open_loop_steps".into(), 300.into());
-    evaluation.insert("closed_loop_steps".into(), 300.into());
-    evaluation.insert("robot".into(), toml::Value::Table(robot));
-    evaluation.insert("structure".into(), structure);
-    let mut evolution = toml::Table::new();
-    evolution.insert("population_size".into(), 4.into());
-    evolution.insert("generations".into(), 1.into());
-    let mut spec = toml::Table::new();
-    spec.insert("name".into(), "prism-dash".into());
-    spec.insert("seed".into(), 5.into());
-    spec.insert("evolution".into(), toml::Value::Table(evolution));
-    spec.insert("evaluation".into(), toml::Value::Table(evaluation));
-    let spec = toml::to_string(&spec).unwrap();
+    let spec = prism_run_spec("prism-dash", 5, 1);
     let prism = submit(&mut client, &spec).await;
     wait_finished(&c.addr, Some(TOKEN), prism).await;
     let (_, _, body) = get(&http, &format!("/api/runs/{prism}"), &auth);

@@ -567,6 +567,29 @@ pub fn reference_digest(spec_toml: &str) -> String {
     population_digest(engine.population())
 }
 
+/// An MF-PRC run spec on the triangular prism (`robots/prism3.toml`: its `[structure]` is the
+/// evaluation's, the rest its robot) with T = Tc = 300 steps and a population of 4.
+pub fn prism_run_spec(name: &str, seed: i64, generations: i64) -> String {
+    let file = format!("{}/../../robots/prism3.toml", env!("CARGO_MANIFEST_DIR"));
+    let mut robot: toml::Table = std::fs::read_to_string(file).unwrap().parse().unwrap();
+    let structure = robot.remove("structure").unwrap();
+    let mut evaluation = toml::Table::new();
+    evaluation.insert("kind".into(), "mfprc".into());
+    evaluation.insert("open_loop_steps".into(), 300.into());
+    evaluation.insert("closed_loop_steps".into(), 300.into());
+    evaluation.insert("robot".into(), toml::Value::Table(robot));
+    evaluation.insert("structure".into(), structure);
+    let mut evolution = toml::Table::new();
+    evolution.insert("population_size".into(), 4.into());
+    evolution.insert("generations".into(), generations.into());
+    let mut spec = toml::Table::new();
+    spec.insert("name".into(), name.into());
+    spec.insert("seed".into(), seed.into());
+    spec.insert("evolution".into(), toml::Value::Table(evolution));
+    spec.insert("evaluation".into(), toml::Value::Table(evaluation));
+    toml::to_string(&spec).unwrap()
+}
+
 /// A test-problem spec.
 pub fn test_problem_spec(
     problem: &str,

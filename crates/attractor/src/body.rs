@@ -66,9 +66,9 @@ pub enum StepObservation<'a> {
     Structure(&'a BodyObservation),
 }
 
-impl StepObservation<'_> {
+impl<'a> StepObservation<'a> {
     /// r(t).
-    pub fn measurement(&self) -> &[f64] {
+    pub fn measurement(self) -> &'a [f64] {
         match self {
             StepObservation::SixBar(o) => &o.measurement.0,
             StepObservation::Structure(o) => &o.measurement,
@@ -76,7 +76,7 @@ impl StepObservation<'_> {
     }
 
     /// Per node: touches the floor.
-    pub fn touch(&self) -> &[bool] {
+    pub fn touch(self) -> &'a [bool] {
         match self {
             StepObservation::SixBar(o) => &o.touch,
             StepObservation::Structure(o) => &o.touch,
@@ -84,7 +84,7 @@ impl StepObservation<'_> {
     }
 
     /// Centre of mass, m.
-    pub fn com(&self) -> [f64; 3] {
+    pub fn com(self) -> [f64; 3] {
         match self {
             StepObservation::SixBar(o) => o.com,
             StepObservation::Structure(o) => o.com,
@@ -92,7 +92,7 @@ impl StepObservation<'_> {
     }
 
     /// Node positions, m.
-    pub fn nodes(&self) -> &[[f64; 3]] {
+    pub fn nodes(self) -> &'a [[f64; 3]] {
         match self {
             StepObservation::SixBar(o) => &o.nodes,
             StepObservation::Structure(o) => &o.nodes,
@@ -106,27 +106,6 @@ impl LiveObservation {
         match self {
             LiveObservation::SixBar(o) => StepObservation::SixBar(o),
             LiveObservation::Structure(o) => StepObservation::Structure(o),
-        }
-    }
-
-    pub(crate) fn measurement(&self) -> &[f64] {
-        match self {
-            LiveObservation::SixBar(o) => &o.measurement.0,
-            LiveObservation::Structure(o) => &o.measurement,
-        }
-    }
-
-    pub(crate) fn touch(&self) -> &[bool] {
-        match self {
-            LiveObservation::SixBar(o) => &o.touch,
-            LiveObservation::Structure(o) => &o.touch,
-        }
-    }
-
-    pub(crate) fn com(&self) -> [f64; 3] {
-        match self {
-            LiveObservation::SixBar(o) => o.com,
-            LiveObservation::Structure(o) => o.com,
         }
     }
 

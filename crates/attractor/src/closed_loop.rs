@@ -642,14 +642,15 @@ fn closed_loop(
         }
         scratch.outputs.push_back(y);
         if i >= window_start {
-            window.add(observation.com(), observation.touch());
+            window.add(observation.view().com(), observation.view().touch());
         }
         if spec.trace_every > 0 && i % spec.trace_every == 0 {
             trace.push(TracePoint {
                 step: i,
                 y,
-                com: observation.com(),
+                com: observation.view().com(),
                 touch: observation
+                    .view()
                     .touch()
                     .iter()
                     .enumerate()
@@ -664,7 +665,7 @@ fn closed_loop(
             break;
         }
         done = i + 1;
-        previous.copy_from_slice(observation.measurement());
+        previous.copy_from_slice(observation.view().measurement());
         let found = match &detector {
             Some(d) if d.due(done, spec.steps, windows) && pushes.iter().all(|p| p.step < done) => {
                 d.identify()

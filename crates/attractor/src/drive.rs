@@ -129,10 +129,10 @@ pub(crate) fn prepare(
             let mut observation = robot.new_observation();
             robot.observe(&mut observation);
             let mut touch = FaceTally::of(&robot);
-            touch.add(observation.touch());
+            touch.add(observation.view().touch());
             Start {
                 robot,
-                previous: observation.measurement().to_vec(),
+                previous: observation.view().measurement().to_vec(),
                 first_step: 0,
                 bottom_face: touch.bottom_face(),
                 physics_steps: 0,
@@ -147,18 +147,18 @@ pub(crate) fn prepare(
             let mut touch = FaceTally::of(&robot);
             let mut windows = vec![touch.clone(); spec.touch_windows.len()];
             let mut observation = robot.new_observation();
-            let mut previous = vec![0.0; observation.measurement().len()];
+            let mut previous = vec![0.0; observation.view().measurement().len()];
             for t in 0..steps {
                 robot.observe(&mut observation);
                 if t + spec.final_window >= steps {
-                    touch.add(observation.touch());
+                    touch.add(observation.view().touch());
                 }
                 for (counter, w) in windows.iter_mut().zip(&spec.touch_windows) {
                     if (w[0]..w[1]).contains(&t) {
-                        counter.add(observation.touch());
+                        counter.add(observation.view().touch());
                     }
                 }
-                previous.copy_from_slice(observation.measurement());
+                previous.copy_from_slice(observation.view().measurement());
                 let u = offset_command(drive.at_step(t as i64), offset);
                 observer.drive_step(t, observation.view(), u);
                 if let Err(d) = robot.step(u) {

@@ -245,7 +245,16 @@ fn a_structures_closed_loops_start_anywhere_on_its_body() {
         ..unchanged
     };
     let c = run_closed_loop(&subject, &chain, &mut scratch).unwrap();
-    assert!(c.continued.len() <= 1);
+    // The chain's second value continues from the first loop's end (unless that diverged).
+    match &c.diverged {
+        Some(_) => assert!(c.continued.is_empty()),
+        None => {
+            assert_eq!(c.continued.len(), 1);
+            let link = &c.continued[0];
+            assert_eq!(link.parameter.map(|p| p.value), Some(5.0));
+            assert_ne!(bits(&link.tail), bits(&c.tail));
+        }
+    }
 }
 
 /// Early identification on a structure: the shadowed loop (its full length and what early

@@ -111,12 +111,18 @@ impl Evaluator {
         self
     }
 
-    /// `config.structure`'s form, found once per structure and robot sections.
-    fn structure_form(
-        &mut self,
-        config: &EvalConfig,
-        structure: &StructureSpec,
-    ) -> Result<&Form, EvalFailure> {
+    /// The structure evaluator and `config.structure` as a body, resting on its face
+    /// [`STRUCTURE_RESTING_FACE`], its form found once per structure and robot sections.
+    fn structure_body<'a>(
+        &'a mut self,
+        config: &'a EvalConfig,
+    ) -> Result<(&'a mut StructureEvaluator, StructureBody<'a>), EvalFailure> {
+        let structure = config
+            .structure
+            .as_ref()
+            .ok_or_else(|| EvalFailure::InvalidConfig {
+                message: "the config has no structure".into(),
+            })?;
         let cached =
             matches!(&self.form, Some((spec, s, _)) if spec == &config.robot && s == structure);
         if !cached {
@@ -128,27 +134,13 @@ impl Evaluator {
             })?;
             self.form = Some((config.robot.clone(), structure.clone(), form));
         }
-        Ok(&self.form.as_ref().expect("found above").2)
-    }
-
-    /// The paper's procedure on `config.structure` (`crate::structure_evaluate`), its form
-    /// found once per structure and robot sections; no observer calls.
-    fn evaluate_structure(
-        &mut self,
-        phenotype: &Phenotype,
-        config: &EvalConfig,
-        structure: &StructureSpec,
-    ) -> Evaluation {
-        if let Err(failure) = self.structure_form(config, structure) {
-            return Evaluation::failed(failure);
-        }
         let (_, _, form) = self.form.as_ref().expect("found above");
         let body = StructureBody {
             structure,
             form,
             face: STRUCTURE_RESTING_FACE,
         };
-        self.structures.evaluate(phenotype, config, body)
+        Ok((&mut self.structures, body))
     }
 
     /// The paper's procedure on `config.structure`, showing every step to `observer` (a
@@ -164,22 +156,10 @@ impl Evaluator {
                 message: e.to_string(),
             });
         }
-        let Some(structure) = &config.structure else {
-            return Evaluation::failed(EvalFailure::InvalidConfig {
-                message: "the config has no structure".into(),
-            });
-        };
-        if let Err(failure) = self.structure_form(config, structure) {
-            return Evaluation::failed(failure);
+        match self.structure_body(config) {
+            Ok((evaluator, body)) => evaluator.evaluate_observed(phenotype, config, body, observer),
+            Err(failure) => Evaluation::failed(failure),
         }
-        let (_, _, form) = self.form.as_ref().expect("found above");
-        let body = StructureBody {
-            structure,
-            form,
-            face: STRUCTURE_RESTING_FACE,
-        };
-        self.structures
-            .evaluate_observed(phenotype, config, body, observer)
     }
 
     /// Stages 1 and 2 on `config.structure` (a structure's subject): the readout
@@ -192,20 +172,8 @@ impl Evaluator {
         config.validate().map_err(|e| EvalFailure::InvalidConfig {
             message: e.to_string(),
         })?;
-        let structure = config
-            .structure
-            .as_ref()
-            .ok_or_else(|| EvalFailure::InvalidConfig {
-                message: "the config has no structure".into(),
-            })?;
-        self.structure_form(config, structure)?;
-        let (_, _, form) = self.form.as_ref().expect("found above");
-        let body = StructureBody {
-            structure,
-            form,
-            face: STRUCTURE_RESTING_FACE,
-        };
-        self.structures.train(phenotype, config, body)
+        let (evaluator, body) = self.structure_body(config)?;
+        evaluator.train(phenotype, config, body)
     }
 
     fn resting_state(&mut self, spec: &RobotSpec) -> Result<RobotSnapshot, String> {
@@ -238,8 +206,12 @@ impl Evaluator {
                 message: PLAN_ELSEWHERE.into(),
             });
         }
-        if let Some(structure) = &config.structure {
-            return self.evaluate_structure(phenotype, config, structure);
+        if config.structure.is_some() {
+            // Validated above; no observer calls (a structure has its own observer).
+            return match self.structure_body(config) {
+                Ok((evaluator, body)) => evaluator.evaluate(phenotype, config, body),
+                Err(failure) => Evaluation::failed(failure),
+            };
         }
         if let Err(e) = phenotype.validate(&config.bounds) {
             return Evaluation::failed(EvalFailure::InvalidPhenotype {

@@ -49,6 +49,34 @@ pub(crate) fn new_world(sim: &SimulationSpec) -> PhysicsWorld {
     world
 }
 
+/// Changes gravity on a live world and in its spec; the same value changes nothing.
+pub(crate) fn set_gravity(world: &mut PhysicsWorld, sim: &mut SimulationSpec, gravity: f64) {
+    if gravity == sim.gravity {
+        return;
+    }
+    sim.gravity = gravity;
+    world.gravity = Vector::new(0.0, 0.0, -(gravity as Real));
+}
+
+/// Changes the friction coefficient of every bar's collider and the floor's on a live world,
+/// as the builders set both, and in the spec; the same value changes nothing (rapier would
+/// mark the colliders modified).
+pub(crate) fn set_friction(
+    world: &mut PhysicsWorld,
+    ground: &mut GroundSpec,
+    bars: &[ColliderHandle],
+    floor: ColliderHandle,
+    friction: f64,
+) {
+    if friction == ground.friction {
+        return;
+    }
+    ground.friction = friction;
+    for &c in bars.iter().chain([&floor]) {
+        world.colliders[c].set_friction(friction as Real);
+    }
+}
+
 /// The floor (a half-space at z = 0) and the bars as capsules at `nodes`, lifted so that the
 /// lowest capsule point is `height` above the floor; the floor is inserted first.
 pub(crate) fn insert_floor_and_bars(

@@ -291,25 +291,17 @@ impl Robot {
     /// Changes gravity on the live simulation (a post-learning change of the environment, as
     /// [`Robot::set_passive_stiffness`] is of the body). The same value changes nothing.
     pub fn set_gravity(&mut self, gravity: f64) {
-        if gravity == self.state.spec.simulation.gravity {
-            return;
-        }
-        self.state.spec.simulation.gravity = gravity;
-        self.state.world.gravity = Vector::new(0.0, 0.0, -(gravity as Real));
+        let st = &mut self.state;
+        physics::set_gravity(&mut st.world, &mut st.spec.simulation, gravity);
     }
 
     /// Changes the friction coefficient of the floor and of every bar on the live simulation,
     /// as [`Robot`]'s builder sets both. The same value changes nothing (rapier would mark the
     /// colliders modified).
     pub fn set_ground_friction(&mut self, friction: f64) {
-        if friction == self.state.spec.ground.friction {
-            return;
-        }
-        self.state.spec.ground.friction = friction;
         let st = &mut self.state;
-        for c in st.bar_colliders.into_iter().chain([st.ground]) {
-            st.world.colliders[c].set_friction(friction as Real);
-        }
+        let (bars, floor) = (&st.bar_colliders, st.ground);
+        physics::set_friction(&mut st.world, &mut st.spec.ground, bars, floor, friction);
     }
 
     /// An external impulse `impulse` (N s, world frame) on node `node` (0..12, a bar tip),

@@ -4,7 +4,7 @@
 //! snapshot taken afterwards restores the changed body.
 
 use super::{StructureRobot, StructureRobotError};
-use crate::physics::v3;
+use crate::physics::{self, v3};
 use rapier3d::prelude::*;
 
 impl StructureRobot {
@@ -39,24 +39,16 @@ impl StructureRobot {
 
     /// Changes gravity on the live simulation; the same value changes nothing.
     pub fn set_gravity(&mut self, gravity: f64) {
-        if gravity == self.state.spec.simulation.gravity {
-            return;
-        }
-        self.state.spec.simulation.gravity = gravity;
-        self.state.world.gravity = Vector::new(0.0, 0.0, -(gravity as Real));
+        let st = &mut self.state;
+        physics::set_gravity(&mut st.world, &mut st.spec.simulation, gravity);
     }
 
     /// Changes the friction coefficient of the floor and of every bar on the live
     /// simulation; the same value changes nothing (rapier would mark the colliders modified).
     pub fn set_ground_friction(&mut self, friction: f64) {
-        if friction == self.state.spec.ground.friction {
-            return;
-        }
-        self.state.spec.ground.friction = friction;
         let st = &mut self.state;
-        for &c in st.bar_colliders.iter().chain([&st.floor]) {
-            st.world.colliders[c].set_friction(friction as Real);
-        }
+        let (bars, floor) = (&st.bar_colliders, st.floor);
+        physics::set_friction(&mut st.world, &mut st.spec.ground, bars, floor, friction);
     }
 
     /// An impulse (N s, world frame) on node `node`, applied at once to its bar's velocities:
