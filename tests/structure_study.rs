@@ -1,6 +1,6 @@
 //! `mfprc study --robot FILE` on other bodies (issue 23): a structure's studies run embedded
 //! and on a cluster with the same bytes, over the structure's own faces and nodes, with their
-//! figures; what a structure cannot run is refused naming the field.
+//! figures; what a structure lacks is refused naming the field.
 
 mod support;
 
@@ -43,14 +43,15 @@ async fn a_structures_faces_study_on_a_cluster_with_a_sigkilled_worker_matches_e
     }
 }
 
-/// Drives, stiffness maps, parameter sweeps and pushes on the square prism, embedded: each
-/// writes its rows and figures; the touch windows have one rate per node of the prism.
+/// Drives, stiffness maps, parameter sweeps, pushes and Lyapunov exponents on the square
+/// prism, embedded: each writes its rows and figures; the touch windows have one rate per
+/// node of the prism, and every exponent comes out.
 #[test]
 fn a_structures_studies_run_embedded_with_their_figures() {
     let scratch = support::Scratch::new("structure-studies");
     let prism = robot("prism4.toml");
     let short = ["--train-steps", "300", "--steps", "400", "--robot", &prism];
-    let cases: [(&[&str], usize, &str); 5] = [
+    let cases: [(&[&str], usize, &str); 6] = [
         (
             &[
                 "basin",
@@ -92,6 +93,19 @@ fn a_structures_studies_run_embedded_with_their_figures() {
             "sweep.png",
         ),
         (&["switch", "--push", "100:7:0.5,0,0.3"], 2, "switch.png"),
+        (
+            &[
+                "lyapunov",
+                "--lyapunov-steps",
+                "200",
+                "--perturbations",
+                "2",
+                "--drive-steps",
+                "300",
+            ],
+            4,
+            "lyapunov.png",
+        ),
     ];
     for (kind, jobs, figure) in cases {
         let out = scratch.path(kind[0]);
@@ -137,6 +151,19 @@ fn a_structures_studies_run_embedded_with_their_figures() {
     let windows = &touch["rows"][0]["result"]["drive_touch"];
     assert_eq!(windows.as_array().unwrap().len(), 2, "{touch}");
     assert_eq!(windows[0]["rates"].as_array().unwrap().len(), 8);
+    let lyapunov = std::fs::read_to_string(scratch.path("lyapunov").join("lyapunov.csv")).unwrap();
+    let rows = table(&lyapunov);
+    assert_eq!(rows.len(), 5, "{lyapunov}");
+    let col = |name: &str| rows[0].iter().position(|h| h == name).unwrap();
+    let (of, exponent) = (col("of"), col("exponent_per_s"));
+    // The drives always come out; a closed loop of this short training may diverge first.
+    let drives: Vec<f64> = rows[1..]
+        .iter()
+        .filter(|r| r[of] == "drive")
+        .map(|r| r[exponent].parse().unwrap_or_else(|_| panic!("{lyapunov}")))
+        .collect();
+    assert_eq!(drives.len(), 2, "{lyapunov}");
+    assert!(drives.iter().all(|e| e.is_finite()), "{lyapunov}");
 }
 
 /// The 12-bar's faces beyond the six-bar's 20 are faces of its own: accepted, run, and
@@ -182,5 +209,5 @@ fn a_structures_study_refuses_what_its_body_lacks() {
         "study.drive_face",
     );
     refused(&["switch", "--push", "100:6:1,0,0"], "pushes[0].node");
-    refused(&["lyapunov"], "study.kind");
+    refused(&["lyapunov", "--drive-face", "9"], "study.drive_face");
 }

@@ -4,15 +4,15 @@
 //! drives and its studies are written once. The six-bar's calls are the ones the closed loop
 //! made before this interface existed, in the same order, so its bits are unchanged.
 //!
-//! One analysis stays the six-bar's: the Lyapunov exponents (they perturb the six-bar's body
-//! state, `mfprc_tensegrity::BodyState`). A structure's spec that asks for one is refused,
-//! naming the field. Early identification watches either body (`crate::body_detector`).
+//! The Lyapunov exponents perturb either body's bars (`LiveBody::bar_states`,
+//! `crate::lyapunov`); early identification watches either body (`crate::body_detector`).
 
 use mfprc_reservoir::EvalConfig;
 use mfprc_tensegrity::structure::form_finding::{FormFinding, find_form};
 use mfprc_tensegrity::structure::{BodyObservation, MemberDefaults, StructureRobot};
 use mfprc_tensegrity::{
-    Divergence, Face, NODE_COUNT, Observation, Robot, RobotSnapshot, RobotSpec, most_touching,
+    BarState, BodyState, Divergence, Face, NODE_COUNT, Observation, Robot, RobotSnapshot,
+    RobotSpec, most_touching,
 };
 
 /// The six-bar's hull: 20 faces (`mfprc_tensegrity::Face`).
@@ -252,11 +252,43 @@ impl LiveBody {
         }
     }
 
-    /// The six-bar's robot (the Lyapunov exponents perturb it).
-    pub(crate) fn six_bar(&self) -> Option<&Robot> {
+    /// The robot sections it was built from.
+    pub(crate) fn spec(&self) -> &RobotSpec {
         match self {
-            LiveBody::SixBar(r) => Some(r),
-            LiveBody::Structure(_) => None,
+            LiveBody::SixBar(r) => r.spec(),
+            LiveBody::Structure(r) => r.spec(),
+        }
+    }
+
+    /// A copy through its own snapshot: it steps on bit for bit as this body would.
+    pub(crate) fn copied(&self) -> Result<LiveBody, String> {
+        let snapshot = self.snapshot();
+        match self {
+            LiveBody::SixBar(_) => Robot::restore(&snapshot)
+                .map(|r| LiveBody::SixBar(Box::new(r)))
+                .map_err(|e| e.to_string()),
+            LiveBody::Structure(_) => StructureRobot::restore(&snapshot)
+                .map(|r| LiveBody::Structure(Box::new(r)))
+                .map_err(|e| e.to_string()),
+        }
+    }
+
+    /// Every bar's pose and velocities, in bar order (what a Lyapunov copy perturbs).
+    pub(crate) fn bar_states(&self) -> Vec<BarState> {
+        match self {
+            LiveBody::SixBar(r) => r.body_state().bars.to_vec(),
+            LiveBody::Structure(r) => r.bar_states(),
+        }
+    }
+
+    /// Sets every bar's pose and velocities (one per bar, from [`LiveBody::bar_states`]).
+    pub(crate) fn set_bar_states(&mut self, bars: &[BarState]) {
+        match self {
+            LiveBody::SixBar(r) => {
+                let bars = bars.try_into().expect("one state per bar of the six-bar");
+                r.set_body_state(&BodyState { bars });
+            }
+            LiveBody::Structure(r) => r.set_bar_states(bars),
         }
     }
 

@@ -205,13 +205,6 @@ fn run(
     shadow: bool,
 ) -> Result<(ClosedLoopResult, Option<ClosedLoopResult>), ClosedLoopError> {
     spec.validate_for(subject.bounds())?;
-    if subject.config.structure.is_some() && spec.lyapunov.is_some() {
-        // The six-bar's analysis alone (`crate::body`).
-        return Err(bad(
-            "lyapunov",
-            "is measured on the six-bar only: a structure's subject has no exponents yet",
-        ));
-    }
     if let Some(k) = spec.retrain {
         let retrained = retrain(subject, k, scratch.parallel_training);
         return after_retraining(&retrained, spec, scratch, observer, shadow);
@@ -299,13 +292,7 @@ fn drive_lyapunov(
         first_step: steps,
         offset: command_offset(subject, spec),
     };
-    measure(
-        six_bar(&start.robot),
-        sample(&start.previous),
-        &rule,
-        l,
-        LyapunovOf::Drive,
-    )
+    measure(&start.robot, &start.previous, &rule, l, LyapunovOf::Drive)
 }
 
 /// The exponent of the closed loop from where it ended, under the clipping the loop ran with.
@@ -326,26 +313,7 @@ fn closed_loop_lyapunov(
         clip,
         offset: command_offset(subject, spec),
     };
-    measure(
-        six_bar(&end.robot),
-        sample(&end.previous),
-        &rule,
-        l,
-        LyapunovOf::ClosedLoop,
-    )
-}
-
-/// The six-bar of a loop with an exponent (`run` refuses exponents on structures).
-fn six_bar(body: &LiveBody) -> &mfprc_tensegrity::Robot {
-    body.six_bar()
-        .expect("Lyapunov exponents are refused for structures")
-}
-
-/// A six-bar's reservoir sample as its fixed-size array.
-fn sample(previous: &[f64]) -> mfprc_reservoir::ReservoirSample {
-    let mut out = [0.0; mfprc_reservoir::RESERVOIR_DIM];
-    out.copy_from_slice(previous);
-    out
+    measure(&end.robot, &end.previous, &rule, l, LyapunovOf::ClosedLoop)
 }
 
 /// The parameter value a spec's (first) loop runs with.

@@ -58,6 +58,7 @@ pub use drive::drive_signal;
 pub use early_stop::{EarlyStop, EarlyStopRecord, IdentifiedKind};
 pub use lyapunov::{
     Lyapunov, LyapunovDirection, LyapunovOf, LyapunovRecord, MAX_LYAPUNOV_STEPS, project_neutral,
+    project_neutral_bars,
 };
 pub use observer::ClosedLoopObserver;
 pub use shock::{

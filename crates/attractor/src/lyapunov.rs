@@ -11,8 +11,8 @@
 //! time, per second; its running value at each renormalisation shows its convergence, and the
 //! directions' spread its finite-time uncertainty.
 //!
-//! **The distance** is that of the reservoir states `r` (the 24 tendon lengths, m, and their
-//! 24 rates, m/s: what the readout sees). It is blind to the motions that change no tendon: a
+//! **The distance** is that of the reservoir states `r` (the six-bar's 24 tendon lengths, m,
+//! and their 24 rates, m/s, or a structure's every cable's: what the readout sees). It is blind to the motions that change no tendon: a
 //! shift or turn of the whole robot on the floor, and a bar's spin about its own axis (the
 //! tendons end on the axis). Those are neutral (exponent 0: a robot at rest, moved, still
 //! rests), so they are projected out of each perturbation ([`project_neutral`]); otherwise the
@@ -24,14 +24,19 @@
 //! with its own would differ from the reference by more than the perturbation (tested in
 //! `mfprc-tensegrity`). The closed loop's one-step readout delay (`previous`, the sample the
 //! next output reads) is displaced with the same scale.
+//!
+//! **Either body.** The twins are [`LiveBody`]s, and the tangent has 12 entries per bar of
+//! whichever body the subject has; the six-bar's numbers are the ones its fixed-size
+//! `BodyState` gave, in the same order, so its exponents keep their bits.
 
 use serde::{Deserialize, Serialize};
 
+use mfprc_reservoir::Target;
 use mfprc_reservoir::plan::offset_command;
-use mfprc_reservoir::{RESERVOIR_DIM, ReservoirSample, Target};
-use mfprc_tensegrity::body_state::BAR_TANGENT_DIM;
-use mfprc_tensegrity::{BodyState, Observation, Robot, TANGENT_DIM, Tangent};
+use mfprc_tensegrity::body_state::{BAR_TANGENT_DIM, deviation_into, displace};
+use mfprc_tensegrity::{BarState, BodyState, Tangent};
 
+use crate::body::{LiveBody, LiveObservation};
 use crate::feedback::feedback;
 use crate::splitmix::{splitmix64, unit};
 use crate::subject::Subject;
@@ -192,16 +197,21 @@ pub(crate) enum Rule<'a> {
     },
 }
 
-/// A robot and its readout delay.
+/// A body and its readout delay.
 struct Twin {
-    robot: Robot,
-    previous: ReservoirSample,
+    robot: LiveBody,
+    previous: Vec<f64>,
 }
 
 impl Rule<'_> {
     /// One control step of `twin` at step `t` of the measurement; `observation` is left as
     /// the state before the step was read.
-    fn step(&self, twin: &mut Twin, t: usize, observation: &mut Observation) -> Result<(), String> {
+    fn step(
+        &self,
+        twin: &mut Twin,
+        t: usize,
+        observation: &mut LiveObservation,
+    ) -> Result<(), String> {
         let u = match self {
             Rule::ClosedLoop {
                 subject,
@@ -216,18 +226,19 @@ impl Rule<'_> {
         };
         twin.robot.observe(observation);
         twin.robot.step(u).map_err(|d| d.to_string())?;
-        twin.previous = observation.measurement.0;
+        twin.previous
+            .copy_from_slice(observation.view().measurement());
         Ok(())
     }
 }
 
 /// The reservoir state of `twin` now.
-fn state(twin: &Twin, observation: &mut Observation) -> ReservoirSample {
+fn state(twin: &mut Twin, observation: &mut LiveObservation) -> Vec<f64> {
     twin.robot.observe(observation);
-    observation.measurement.0
+    observation.view().measurement().to_vec()
 }
 
-fn distance(a: &ReservoirSample, b: &ReservoirSample) -> f64 {
+fn distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
         .map(|(x, y)| (x - y) * (x - y))
@@ -239,8 +250,15 @@ fn distance(a: &ReservoirSample, b: &ReservoirSample) -> f64 {
 /// (angle and rate), then the whole body's horizontal shift and its turn about the vertical
 /// through the bars' mean centre, with the velocities turned alike.
 pub fn project_neutral(state: &BodyState, tangent: &mut Tangent) {
-    let axes: Vec<[f64; 3]> = state.bars.iter().map(|b| axis(b.rotation)).collect();
-    let derolled = |t: &mut Tangent| {
+    project_neutral_bars(&state.bars, tangent);
+}
+
+/// [`project_neutral`] for any body's bars: `tangent` has `BAR_TANGENT_DIM` entries per bar.
+pub fn project_neutral_bars(bars: &[BarState], tangent: &mut [f64]) {
+    let dim = bars.len() * BAR_TANGENT_DIM;
+    assert_eq!(tangent.len(), dim, "a tangent of those bars");
+    let axes: Vec<[f64; 3]> = bars.iter().map(|b| axis(b.rotation)).collect();
+    let derolled = |t: &mut [f64]| {
         for (b, a) in axes.iter().enumerate() {
             for offset in [3, 9] {
                 let i = b * BAR_TANGENT_DIM + offset;
@@ -252,12 +270,12 @@ pub fn project_neutral(state: &BodyState, tangent: &mut Tangent) {
         }
     };
     derolled(tangent);
-    let n = state.bars.len() as f64;
-    let centre = [0, 1].map(|k| state.bars.iter().map(|b| b.translation[k]).sum::<f64>() / n);
-    let mut shift_x = [0.0; TANGENT_DIM];
-    let mut shift_y = [0.0; TANGENT_DIM];
-    let mut turn = [0.0; TANGENT_DIM];
-    for (b, bar) in state.bars.iter().enumerate() {
+    let n = bars.len() as f64;
+    let centre = [0, 1].map(|k| bars.iter().map(|b| b.translation[k]).sum::<f64>() / n);
+    let mut shift_x = vec![0.0; dim];
+    let mut shift_y = vec![0.0; dim];
+    let mut turn = vec![0.0; dim];
+    for (b, bar) in bars.iter().enumerate() {
         let i = b * BAR_TANGENT_DIM;
         shift_x[i] = 1.0;
         shift_y[i + 1] = 1.0;
@@ -300,9 +318,10 @@ fn axis(q: [f64; 4]) -> [f64; 3] {
     ]
 }
 
-/// Direction `k`'s random tangent: Gaussian entries from SplitMix64 keyed by `k`.
-fn random_tangent(k: usize) -> Tangent {
-    let mut out = [0.0; TANGENT_DIM];
+/// Direction `k`'s random tangent of `dim` entries: Gaussian entries from SplitMix64 keyed by
+/// `k` (the first `dim` of one sequence, whatever the body).
+fn random_tangent(k: usize, dim: usize) -> Vec<f64> {
+    let mut out = vec![0.0; dim];
     let key = splitmix64(0x4C59_4150 ^ splitmix64(k as u64));
     for (i, pair) in out.chunks_mut(2).enumerate() {
         let u1 = unit(splitmix64(key.wrapping_add(2 * i as u64))).max(1e-300);
@@ -320,22 +339,24 @@ fn random_tangent(k: usize) -> Tangent {
 /// A copy of the reference's state displaced by `tangent` times `scale`, its readout delay
 /// by `delay` times `scale`; returns it and its measured `r`-distance from the reference.
 fn displaced_copy(
-    reference: &Twin,
-    tangent: &Tangent,
-    delay: &ReservoirSample,
+    reference: &mut Twin,
+    tangent: &[f64],
+    delay: &[f64],
     scale: f64,
-    observation: &mut Observation,
+    observation: &mut LiveObservation,
 ) -> Result<(Twin, f64), String> {
     let here = state(reference, observation);
-    let mut robot = Robot::restore(&reference.robot.snapshot()).map_err(|e| e.to_string())?;
-    let t: Tangent = tangent.map(|x| x * scale);
-    robot.set_body_state(&reference.robot.body_state().displaced(&t));
-    let mut previous = reference.previous;
+    let mut robot = reference.robot.copied()?;
+    let t: Vec<f64> = tangent.iter().map(|x| x * scale).collect();
+    let mut bars = reference.robot.bar_states();
+    displace(&mut bars, &t);
+    robot.set_bar_states(&bars);
+    let mut previous = reference.previous.clone();
     for (p, d) in previous.iter_mut().zip(delay) {
         *p += d * scale;
     }
-    let twin = Twin { robot, previous };
-    let d = distance(&state(&twin, observation), &here);
+    let mut twin = Twin { robot, previous };
+    let d = distance(&state(&mut twin, observation), &here);
     if !(d.is_finite() && d > 0.0) {
         return Err(format!("the perturbation moves no tendon (distance {d})"));
     }
@@ -346,34 +367,32 @@ fn displaced_copy(
 /// its `r`-distance is `size` (found by one probe: the map from body to `r` is only locally
 /// linear, and its scale differs between positions and velocities).
 fn first_copy(
-    reference: &Twin,
+    reference: &mut Twin,
     k: usize,
     size: f64,
-    observation: &mut Observation,
+    observation: &mut LiveObservation,
 ) -> Result<(Twin, f64), String> {
-    let mut t = random_tangent(k);
-    project_neutral(&reference.robot.body_state(), &mut t);
+    let bars = reference.robot.bar_states();
+    let mut t = random_tangent(k, bars.len() * BAR_TANGENT_DIM);
+    project_neutral_bars(&bars, &mut t);
     let norm = t.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let t = t.map(|x| x / norm * size);
-    let zero = [0.0; RESERVOIR_DIM];
+    let t: Vec<f64> = t.iter().map(|x| x / norm * size).collect();
+    let zero = vec![0.0; reference.previous.len()];
     let (_, probe) = displaced_copy(reference, &t, &zero, 1.0, observation)?;
     displaced_copy(reference, &t, &zero, size / probe, observation)
 }
 
 /// The exponent of `rule` from `robot` and `previous` (module docs).
 pub(crate) fn measure(
-    robot: &Robot,
-    previous: ReservoirSample,
+    robot: &LiveBody,
+    previous: &[f64],
     rule: &Rule,
     spec: &Lyapunov,
     of: LyapunovOf,
 ) -> LyapunovRecord {
     let sim = &robot.spec().simulation;
     let dt = sim.timestep * f64::from(sim.steps_per_control);
-    let mut observation = Observation::default();
-    let start = |robot: &Robot| -> Result<Robot, String> {
-        Robot::restore(&robot.snapshot()).map_err(|e| e.to_string())
-    };
+    let mut observation = robot.new_observation();
     let mut record = LyapunovRecord {
         of,
         spec: *spec,
@@ -381,8 +400,11 @@ pub(crate) fn measure(
         directions: Vec::new(),
         failure: None,
     };
-    let mut reference = match start(robot) {
-        Ok(robot) => Twin { robot, previous },
+    let mut reference = match robot.copied() {
+        Ok(robot) => Twin {
+            robot,
+            previous: previous.to_vec(),
+        },
         Err(e) => {
             record.failure = Some(e);
             return record;
@@ -397,7 +419,7 @@ pub(crate) fn measure(
     }
     let mut copies: Vec<Copy> = (0..spec.directions)
         .map(
-            |k| match first_copy(&reference, k, spec.size, &mut observation) {
+            |k| match first_copy(&mut reference, k, spec.size, &mut observation) {
                 Ok((twin, d)) => Copy {
                     twin: Some(twin),
                     start_distance: d,
@@ -437,12 +459,14 @@ pub(crate) fn measure(
         if record.failure.is_some() {
             break;
         }
-        let here = state(&reference, &mut observation);
-        let body = reference.robot.body_state();
+        let here = state(&mut reference, &mut observation);
+        let body = reference.robot.bar_states();
         let seconds = t as f64 * dt;
         for c in copies.iter_mut() {
-            let Some(twin) = c.twin.take() else { continue };
-            let there = state(&twin, &mut observation);
+            let Some(mut twin) = c.twin.take() else {
+                continue;
+            };
+            let there = state(&mut twin, &mut observation);
             let d = distance(&there, &here);
             if !(d.is_finite() && d > 0.0) {
                 c.failure = Some(format!("distance {d} at step {t}"));
@@ -456,16 +480,17 @@ pub(crate) fn measure(
                 c.twin = Some(twin);
                 continue;
             }
-            let mut tangent = body.deviation(&twin.robot.body_state());
-            project_neutral(&body, &mut tangent);
-            let mut delay = twin.previous;
+            let mut tangent = vec![0.0; body.len() * BAR_TANGENT_DIM];
+            deviation_into(&body, &twin.robot.bar_states(), &mut tangent);
+            project_neutral_bars(&body, &mut tangent);
+            let mut delay = twin.previous.clone();
             for (x, r) in delay.iter_mut().zip(&reference.previous) {
                 *x -= r;
             }
             // Back to `size`: the neutral part removed changes no tendon, so `d` is the
             // projected tangent's distance to first order.
             match displaced_copy(
-                &reference,
+                &mut reference,
                 &tangent,
                 &delay,
                 spec.size / d,

@@ -210,17 +210,9 @@ impl StudySpec {
         self.validate_for(BodyBounds::SIX_BAR)
     }
 
-    /// [`StudySpec::validate_for`] `subject`'s body, and what its body cannot run: a
-    /// structure's subject has no Lyapunov exponents yet (`crate::body`).
+    /// [`StudySpec::validate_for`] `subject`'s body: its faces and nodes.
     pub fn check_body(&self, subject: &crate::Subject) -> Result<(), StudyError> {
-        self.validate_for(subject.bounds())?;
-        if subject.config.structure.is_some() && self.kind == StudyKind::Lyapunov {
-            return Err(bad(
-                "kind",
-                "`lyapunov` is measured on the six-bar only: a structure's subject has no exponents yet",
-            ));
-        }
-        Ok(())
+        self.validate_for(subject.bounds())
     }
 
     /// [`StudySpec::validate`] for a subject whose body has `body`'s faces and nodes.

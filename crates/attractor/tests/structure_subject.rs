@@ -1,13 +1,14 @@
 //! Subjects and closed loops of other bodies (issue 23): a structure's subject is what its
 //! evaluation trains, its closed loop from `s_X^I` continues the evaluation's bit for bit, it
 //! survives its encoding, rest and drive starts use the structure's own faces and nodes, early
-//! identification stops its loops where the full length gives the same label, and what a
-//! structure cannot run (faces or nodes it lacks, Lyapunov exponents) is refused naming the
-//! field.
+//! identification stops its loops where the full length gives the same label, its Lyapunov
+//! exponents are measured on its own bars, and what a structure lacks (faces or nodes) is
+//! refused naming the field.
 
 use mfprc_attractor::{
-    ClosedLoopScratch, ClosedLoopSpec, Continuation, InitialCondition, Push, Stiffness, StudyKind,
-    StudySpec, Subject, SweepParam, run_closed_loop, run_closed_loop_observed,
+    ClosedLoopScratch, ClosedLoopSpec, Continuation, InitialCondition, Lyapunov, LyapunovOf, Push,
+    Stiffness, StudyKind, StudySpec, Subject, SweepParam, run_closed_loop,
+    run_closed_loop_observed,
 };
 use mfprc_reservoir::{Clipping, EvalConfig, Evaluator, Phenotype, TargetId};
 use mfprc_tensegrity::structure::parse_robot_file;
@@ -301,8 +302,8 @@ fn early_identification_stops_a_structures_loops_with_the_full_lengths_label() {
     }
 }
 
-/// What a structure lacks is refused, naming the field: a face or node beyond its body and
-/// Lyapunov exponents; a study of its faces is checked against them.
+/// What a structure lacks is refused, naming the field: a face or node beyond its body; a
+/// study of its faces is checked against them.
 #[test]
 fn a_structure_refuses_what_its_body_cannot_run() {
     let config = config("prism3.toml");
@@ -331,12 +332,6 @@ fn a_structure_refuses_what_its_body_cannot_run() {
     };
     let e = err(push6);
     assert!(e.contains("pushes[0].node") && e.contains("0..6"), "{e}");
-    let lyapunov = ClosedLoopSpec {
-        steps: 100,
-        lyapunov: Some(Default::default()),
-        ..ClosedLoopSpec::default()
-    };
-    assert!(err(lyapunov).contains("lyapunov"));
     let _ = &mut scratch;
 
     let mut faces = StudySpec::new(StudyKind::Faces);
@@ -345,11 +340,76 @@ fn a_structure_refuses_what_its_body_cannot_run() {
     faces.faces = vec![1, 9];
     let e = faces.check_body(&subject).unwrap_err();
     assert_eq!(e.field, "study.faces[1]");
-    let e = StudySpec::new(StudyKind::Lyapunov)
+    let mut lyapunov = StudySpec::new(StudyKind::Lyapunov);
+    lyapunov
         .check_body(&subject)
-        .unwrap_err();
-    assert_eq!(e.field, "study.kind");
+        .expect("exponents on any body");
+    lyapunov.drive_face = Some(9);
+    assert_eq!(
+        lyapunov.check_body(&subject).unwrap_err().field,
+        "study.drive_face"
+    );
     // The six-bar's study of faces above 20 stays refused by the spec alone.
     faces.faces = vec![21];
     assert_eq!(faces.validate().unwrap_err().field, "study.faces[0]");
+}
+
+/// A structure's exponents perturb its own bars: with target B's amplitudes at their lower
+/// bound its drive barely moves the square prism, and the drive forgets its start (a negative
+/// conditional exponent); every direction comes out, its running value ends at its exponent,
+/// and the same spec gives the same bits; a closed loop from `s_A^I` gets its exponent too.
+#[test]
+fn a_structures_lyapunov_exponents_are_measured_on_its_bars() {
+    let config = config("prism4.toml");
+    let mut phenotype = Phenotype::table2();
+    phenotype.a[2] = 0.01;
+    phenotype.a[3] = 0.01;
+    let subject = Subject::train("prism", &phenotype, &config, &mut Evaluator::new(), &mut ())
+        .expect("trains");
+    let short = Lyapunov {
+        steps: 400,
+        every: 50,
+        directions: 2,
+        size: 1e-2,
+    };
+    let drive = ClosedLoopSpec {
+        initial: InitialCondition::Drive {
+            p: 1.0,
+            q: 1.0,
+            face: subject.resting_face(),
+            steps: 1500,
+        },
+        steps: 0,
+        lyapunov: Some(short),
+        ..ClosedLoopSpec::default()
+    };
+    let mut scratch = ClosedLoopScratch::default();
+    let r = run_closed_loop(&subject, &drive, &mut scratch).unwrap();
+    let record = r.lyapunov.clone().expect("measured");
+    assert_eq!(record.of, LyapunovOf::Drive);
+    assert_eq!(record.directions.len(), 2);
+    assert!(record.failure.is_none(), "{record:?}");
+    for d in &record.directions {
+        let e = d.exponent.expect("no failure");
+        let last = d.running.last().unwrap();
+        assert!((last[0] - 4.0).abs() < 1e-9, "{last:?}");
+        assert_eq!(last[1], e);
+    }
+    assert!(record.mean().unwrap() < 0.0, "{record:?}");
+    assert_eq!(run_closed_loop(&subject, &drive, &mut scratch).unwrap(), r);
+    let closed = ClosedLoopSpec {
+        initial: InitialCondition::Trained {
+            target: TargetId::A,
+        },
+        steps: 600,
+        lyapunov: Some(short),
+        ..ClosedLoopSpec::default()
+    };
+    let r = run_closed_loop(&subject, &closed, &mut scratch).unwrap();
+    // A loop that diverges has no end to measure from.
+    assert_eq!(r.lyapunov.is_some(), r.diverged.is_none(), "{r:?}");
+    if let Some(record) = r.lyapunov {
+        assert_eq!(record.of, LyapunovOf::ClosedLoop);
+        assert_eq!(record.directions.len(), 2);
+    }
 }

@@ -1,7 +1,8 @@
 //! The bars' poses and velocities as plain f64 numbers, and the tangent space around them:
 //! the deviation of one state from another and a state displaced along a tangent vector (what
 //! a finite-time Lyapunov exponent measures and renormalises, `mfprc-attractor`'s
-//! `lyapunov`). Rapier stores f32; these are exact copies of its numbers.
+//! `lyapunov`), for the six-bar as a fixed-size [`BodyState`] and for any structure's bars as
+//! slices. Rapier stores f32; these are exact copies of its numbers.
 
 use serde::{Deserialize, Serialize};
 
@@ -81,33 +82,55 @@ impl BodyState {
     /// vector of `q_other q_self^-1`).
     pub fn deviation(&self, other: &BodyState) -> Tangent {
         let mut out = [0.0; TANGENT_DIM];
-        for (b, (s, o)) in self.bars.iter().zip(&other.bars).enumerate() {
-            let d = &mut out[b * BAR_TANGENT_DIM..(b + 1) * BAR_TANGENT_DIM];
-            let rotation = log(mul(o.rotation, conjugate(s.rotation)));
-            for i in 0..3 {
-                d[i] = o.translation[i] - s.translation[i];
-                d[3 + i] = rotation[i];
-                d[6 + i] = o.linvel[i] - s.linvel[i];
-                d[9 + i] = o.angvel[i] - s.angvel[i];
-            }
-        }
+        deviation_into(&self.bars, &other.bars, &mut out);
         out
     }
 
     /// `self` displaced along `tangent` (the inverse of [`BodyState::deviation`]).
     pub fn displaced(&self, tangent: &Tangent) -> BodyState {
         let mut out = *self;
-        for (b, bar) in out.bars.iter_mut().enumerate() {
-            let d = &tangent[b * BAR_TANGENT_DIM..(b + 1) * BAR_TANGENT_DIM];
-            for i in 0..3 {
-                bar.translation[i] += d[i];
-                bar.linvel[i] += d[6 + i];
-                bar.angvel[i] += d[9 + i];
-            }
-            let q = mul(exp([d[3], d[4], d[5]]), bar.rotation);
-            let n = q.iter().map(|c| c * c).sum::<f64>().sqrt();
-            bar.rotation = q.map(|c| c / n);
-        }
+        displace(&mut out.bars, tangent);
         out
+    }
+}
+
+/// [`BodyState::deviation`] for any number of bars (a structure's,
+/// `StructureRobot::bar_states`): `BAR_TANGENT_DIM` entries per bar, written into `out`.
+pub fn deviation_into(from: &[BarState], to: &[BarState], out: &mut [f64]) {
+    assert_eq!(from.len(), to.len(), "the same bars");
+    assert_eq!(
+        out.len(),
+        from.len() * BAR_TANGENT_DIM,
+        "a tangent of those bars"
+    );
+    for (b, (s, o)) in from.iter().zip(to).enumerate() {
+        let d = &mut out[b * BAR_TANGENT_DIM..(b + 1) * BAR_TANGENT_DIM];
+        let rotation = log(mul(o.rotation, conjugate(s.rotation)));
+        for i in 0..3 {
+            d[i] = o.translation[i] - s.translation[i];
+            d[3 + i] = rotation[i];
+            d[6 + i] = o.linvel[i] - s.linvel[i];
+            d[9 + i] = o.angvel[i] - s.angvel[i];
+        }
+    }
+}
+
+/// [`BodyState::displaced`] for any number of bars, in place.
+pub fn displace(bars: &mut [BarState], tangent: &[f64]) {
+    assert_eq!(
+        tangent.len(),
+        bars.len() * BAR_TANGENT_DIM,
+        "a tangent of those bars"
+    );
+    for (b, bar) in bars.iter_mut().enumerate() {
+        let d = &tangent[b * BAR_TANGENT_DIM..(b + 1) * BAR_TANGENT_DIM];
+        for i in 0..3 {
+            bar.translation[i] += d[i];
+            bar.linvel[i] += d[6 + i];
+            bar.angvel[i] += d[9 + i];
+        }
+        let q = mul(exp([d[3], d[4], d[5]]), bar.rotation);
+        let n = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+        bar.rotation = q.map(|c| c / n);
     }
 }

@@ -9,6 +9,7 @@
 //! A bar's two nodes sit on its axis at the tips of its capsule: `ends[0]` at `+half` along
 //! the body's z axis, `ends[1]` at `-half`.
 
+use crate::body_state::BarState;
 use crate::divergence::DivergenceReason;
 use crate::spec::{GroundSpec, SimulationSpec};
 use rapier3d::prelude::*;
@@ -420,5 +421,37 @@ pub(crate) fn check_handles(
     match world.colliders.get(floor) {
         Some(c) if c.parent().is_none() => Ok(()),
         _ => bad("the floor"),
+    }
+}
+
+/// One bar's pose and velocities (exact copies of rapier's f32 numbers).
+pub(crate) fn bar_state(body: &RigidBody) -> BarState {
+    let q = body.rotation();
+    BarState {
+        translation: f3(body.translation()),
+        rotation: [q.x, q.y, q.z, q.w].map(f64::from),
+        linvel: f3(body.linvel()),
+        angvel: f3(body.angvel()),
+    }
+}
+
+/// Sets one bar's pose and velocities (rounded to rapier's f32), as a teleport; what the bar
+/// has already is left untouched, so setting its own state changes nothing.
+pub(crate) fn set_bar_state(body: &mut RigidBody, bar: &BarState) {
+    let [x, y, z, w] = bar.rotation.map(|c| c as Real);
+    let rotation = Rotation::from_xyzw(x, y, z, w);
+    body.set_translation(v3(bar.translation), true);
+    // Not normalised again in f32: the robot's own quaternion keeps its bits (rapier's are
+    // unit only to f32 rounding), and a displaced one is unit in f64 already.
+    if *body.rotation() != rotation {
+        body.set_rotation(rotation, true);
+    }
+    let linvel = v3(bar.linvel);
+    if body.linvel() != linvel {
+        body.set_linvel(linvel, true);
+    }
+    let angvel = v3(bar.angvel);
+    if body.angvel() != angvel {
+        body.set_angvel(angvel, true);
     }
 }

@@ -12,7 +12,7 @@ mod snapshot;
 use crate::contact_gate::{ContactGate, GateBudgets, GateGeometry};
 pub use crate::divergence::{Divergence, DivergenceReason};
 use crate::equilibrium::{Equilibrium, EquilibriumError, face_down, passive_equilibrium};
-use crate::physics::{self, BarShape, f3, v3};
+use crate::physics::{self, BarShape, v3};
 use crate::sensors::Observation;
 use crate::spec::{RobotSpec, SpecError};
 use crate::topology::{BAR_COUNT, CABLES, Face, NODE_COUNT};

@@ -1,7 +1,8 @@
 //! Any structure as a live robot (`StructureRobot`): the shipped prisms rest on their faces,
-//! crawl under a drive, report typed divergences and refusals, and continue bit-identically
-//! from snapshots.
+//! crawl under a drive, report typed divergences and refusals, continue bit-identically from
+//! snapshots, and take their bars' states back exactly.
 
+use mfprc_tensegrity::body_state::{BAR_TANGENT_DIM, deviation_into, displace};
 use mfprc_tensegrity::structure::form_finding::{Form, FormFinding, find_form};
 use mfprc_tensegrity::structure::{
     MemberDefaults, StructureRobot, StructureRobotError, StructureSpec, parse_robot_file,
@@ -189,6 +190,45 @@ fn snapshots_continue_bit_identically_and_garbage_is_refused() {
     // A six-bar's snapshot is not a structure's.
     let six_bar = Robot::placed(&RobotSpec::default(), Face::from_label(1).unwrap(), 0.05);
     assert!(StructureRobot::restore(&six_bar.unwrap().snapshot()).is_err());
+}
+
+/// A structure's bars read and set back (what its Lyapunov copies do): setting the state it
+/// has changes nothing, and a displaced copy starts at the tangent, to rapier's f32 rounding.
+#[test]
+fn a_structures_bar_states_set_back_change_nothing_and_displace_exactly() {
+    let (spec, structure, form) = body("prism4.toml");
+    let mut robot = StructureRobot::resting_on(&spec, &structure, &form, 2).unwrap();
+    touch_counts(&mut robot, 150, drive);
+    let mut copy = StructureRobot::restore(&robot.snapshot()).unwrap();
+    let bars = copy.bar_states();
+    assert_eq!(bars.len(), 4);
+    copy.set_bar_states(&bars);
+    assert_eq!(copy.bar_states(), bars);
+    let (mut a, mut b) = (robot.new_observation(), copy.new_observation());
+    for t in 150..350 {
+        robot.step(&drive(t)).unwrap();
+        copy.step(&drive(t)).unwrap();
+        robot.observe(&mut a);
+        copy.observe(&mut b);
+        assert_eq!(a, b, "control step {t}");
+    }
+    let here = robot.bar_states();
+    let t: Vec<f64> = (0..here.len() * BAR_TANGENT_DIM)
+        .map(|i| 1e-3 * (i as f64 * 0.61).cos())
+        .collect();
+    let mut moved = here.clone();
+    displace(&mut moved, &t);
+    let mut displaced = StructureRobot::restore(&robot.snapshot()).unwrap();
+    displaced.set_bar_states(&moved);
+    let mut d = vec![0.0; t.len()];
+    deviation_into(&here, &displaced.bar_states(), &mut d);
+    for (x, y) in d.iter().zip(&t) {
+        assert!((x - y).abs() < 1e-5, "{x} vs {y}");
+    }
+    // The nodes follow the bars at once: the sensors see the displaced body.
+    robot.observe(&mut a);
+    displaced.observe(&mut b);
+    assert_ne!(a.measurement, b.measurement);
 }
 
 #[test]

@@ -19,6 +19,7 @@ use crate::spec::{RobotSpec, SpecError};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
+mod body;
 mod params;
 
 /// Failure to build or restore a structure's robot.
