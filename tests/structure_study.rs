@@ -177,11 +177,21 @@ fn the_twelve_bars_faces_beyond_twenty_are_its_own() {
     let mut args = vec!["faces", "--faces", "30,44"];
     args.extend(short);
     args.extend(["--out", out.to_str().unwrap()]);
-    study(&args);
+    let output = study(&args);
     let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
     let rows = table(&csv);
     let col = rows[0].iter().position(|h| h == "face").unwrap();
     assert_eq!([&rows[1][col], &rows[2][col]], ["30", "44"]);
+    // Its cost estimate is scaled by its own step cost, timed against the six-bar's (a
+    // timing, so only its presence is asserted; docs/bodies.md has the measured rates).
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let ratio: f64 = stderr
+        .split("physics steps cost ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|r| r.parse().ok())
+        .unwrap_or_else(|| panic!("{stderr}"));
+    assert!(ratio.is_finite() && ratio > 0.0, "{stderr}");
     let mut args = vec!["faces", "--faces", "45"];
     args.extend(short);
     let bad = scratch.path("bad");

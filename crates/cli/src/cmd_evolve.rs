@@ -12,6 +12,7 @@ use mfprc_attractor::{evaluation_seconds, plan_evaluation_seconds};
 use mfprc_proto::pb;
 use mfprc_runs::{EvaluationSpec, RunSpec, RunState};
 
+use crate::body_cost::{ratio_note, structure_step_ratio};
 use crate::connect::fetch_results;
 use crate::embedded::{Embedded, find_or_submit};
 use crate::run_files::{RunTiming, write_results};
@@ -105,15 +106,17 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
             },
             EvaluationSpec::TestProblem(_) => (None, String::new()),
         };
-        let estimate_s =
-            per_evaluation.map(|s| remaining as f64 * s / f64::from(capacity.max(1)));
-        // The model's rates are the six-bar's (docs/bodies.md has the structures' speeds).
-        let another_body = matches!(&spec.evaluation, EvaluationSpec::Mfprc(c) if c.structure.is_some());
-        let note = if another_body {
-            "; the rates are the six-bar's, and another body's steps cost differently"
-        } else {
-            ""
+        // The model's rates are the six-bar's: another body's are scaled by its measured
+        // step cost (`crate::body_cost`).
+        let (ratio, note) = match &spec.evaluation {
+            EvaluationSpec::Mfprc(c) if c.structure.is_some() && remaining > 0 => {
+                let ratio = structure_step_ratio(c);
+                (ratio.unwrap_or(1.0), ratio_note(ratio))
+            }
+            _ => (1.0, String::new()),
         };
+        let estimate_s =
+            per_evaluation.map(|s| ratio * remaining as f64 * s / f64::from(capacity.max(1)));
         if let (Some(e), true) = (estimate_s, remaining > 0) {
             eprintln!(
                 "cost estimate: {remaining} evaluations / {capacity} at once = ~{} ({what}, at the rates measured on a 2-core machine){note}",

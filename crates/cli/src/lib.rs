@@ -8,6 +8,7 @@ pub mod cli_error;
 pub mod coordinator_daemon;
 pub mod worker_daemon;
 
+mod body_cost;
 mod candidate;
 mod catalog_store;
 pub mod cmd_client;

@@ -8,6 +8,7 @@ use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_reservoir::Clipping;
 use mfprc_runs::{RunResults, RunState, RunSummary, StudyRun};
 
+use crate::body_cost::{ratio_note, structure_step_ratio};
 use crate::connect::fetch_results;
 use crate::embedded::{Embedded, find_or_submit};
 use crate::study_files::{StudyRow, StudyTiming};
@@ -66,17 +67,20 @@ pub async fn run_level(
     let mut client = cluster.client();
     let text = run.to_toml_string();
     let started = Instant::now();
-    let estimate = cost_estimate(&run.study, cluster.slots(), train_steps);
-    let structure = mfprc_attractor::Subject::decode(&run.subject.bytes)
-        .is_ok_and(|s| s.config.structure.is_some());
-    if structure {
-        // The model's rate is the six-bar's (docs/bodies.md has the structures' speeds).
-        eprintln!(
-            "{}; the subject is another body, whose steps cost differently",
-            estimate.text
-        );
-    } else {
-        eprintln!("{}", estimate.text);
+    // The model's rate is the six-bar's; another body's is scaled by its measured step cost.
+    let ratio = mfprc_attractor::Subject::decode(&run.subject.bytes)
+        .ok()
+        .filter(|s| s.config.structure.is_some())
+        .map(|s| structure_step_ratio(&s.config));
+    let estimate = cost_estimate(
+        &run.study,
+        cluster.slots(),
+        train_steps,
+        ratio.flatten().unwrap_or(1.0),
+    );
+    match ratio {
+        Some(r) => eprintln!("{}{}", estimate.text, ratio_note(r)),
+        None => eprintln!("{}", estimate.text),
     }
     let (run_id, resumed) = find_or_submit(
         &mut client,

@@ -34,12 +34,22 @@ pub fn human_seconds(s: f64) -> String {
 }
 
 /// What a study will cost before it starts (`mfprc_attractor::StudyCost`): jobs x estimated
-/// seconds / slots.
-pub fn cost_estimate(spec: &StudySpec, slots: Option<u32>, train_steps: usize) -> CostEstimate {
+/// seconds / slots; `step_ratio` scales the six-bar's step cost to the subject's body
+/// (`crate::body_cost`; 1 for the six-bar).
+pub fn cost_estimate(
+    spec: &StudySpec,
+    slots: Option<u32>,
+    train_steps: usize,
+    step_ratio: f64,
+) -> CostEstimate {
     let cost = StudyCost::of(spec, 1, train_steps);
     // The model's basis, as measured (crates/attractor/src/study_plan.rs).
-    let per_80k = SECONDS_PER_STEP * 80_000.0;
-    let (jobs, per_job, total) = (cost.jobs, cost.seconds_per_job(), cost.seconds);
+    let per_80k = SECONDS_PER_STEP * 80_000.0 * step_ratio;
+    let (jobs, per_job, total) = (
+        cost.jobs,
+        cost.seconds_per_job() * step_ratio,
+        cost.seconds * step_ratio,
+    );
     let early = if spec.early_stop.is_some() {
         format!(
             ", early identification simulating ~{:.0} % of the closed-loop steps",
