@@ -26,4 +26,28 @@ t prism3-913-pair $B/mfprc reproduce --from $O/prism3-32x30:913 --closed-loop-st
 t prism3-913-faces $B/mfprc study faces --subject $O/prism3-32x30:913 --out $S/prism3-913-faces
 t twelve-bar-faces $B/mfprc study faces --robot robots/twelve-bar.toml --out $S/twelve-bar-faces
 t twelve-bar-quick $B/mfprc evolve --quick --robot robots/twelve-bar.toml --out $S/twelve-bar-quick
+# One budget for every body (docs/bodies.md, "At one budget"): T = Tc = 5 000, 32 x 20, seed 1;
+# the six-bar's run is the base rate. About 2 500 s for the 12-bar, 800 s for the six-bar.
+for body in sixbar twelve-bar prism4 prism3; do
+  name=$body; robot=(--robot robots/$body.toml)
+  [ $body = sixbar ] && robot=()
+  [ $body = twelve-bar ] && name=twelve
+  t $name-32x20-t5000 $B/mfprc evolve "${robot[@]}" --population 32 \
+    --generations 20 --steps 5000 --seed 1 --name $name-32x20-t5000 --out $O/$name-32x20-t5000
+done
+# The square prism with the larger budget, two seeds (about 1 800 s each).
+for seed in 1 2; do
+  suffix=; [ $seed = 2 ] && suffix=-s2
+  t prism4-64x30-t5000$suffix $B/mfprc evolve --robot robots/prism4.toml --population 64 \
+    --generations 30 --steps 5000 --seed $seed --name prism4-64x30-t5000$suffix \
+    --out $O/prism4-64x30-t5000$suffix
+done
+# The 12-bar's best reconstruction with A classified A, over the paper's length.
+t twelve-456-pair $B/mfprc reproduce --from $O/twelve-32x20-t5000:456 --closed-loop-steps 80000 \
+  --out $S/twelve-456-pair
+# The prisms' exponents (docs/bodies.md, "Studies on a structure").
+t prism4-881-lyapunov $B/mfprc study lyapunov --subject $O/prism4-32x30:881 --early-stop \
+  --workers 1 --out $S/prism4-881-lyapunov
+t prism3-913-lyapunov $B/mfprc study lyapunov --subject $O/prism3-32x30:913 --early-stop \
+  --workers 1 --out $S/prism3-913-lyapunov
 echo done >> $O/times.log
