@@ -35,7 +35,7 @@ for body in sixbar twelve-bar prism4 prism3; do
   t $name-32x20-t5000 $B/mfprc evolve "${robot[@]}" --population 32 \
     --generations 20 --steps 5000 --seed 1 --name $name-32x20-t5000 --out $O/$name-32x20-t5000
 done
-# The square prism with the larger budget, two seeds (about 1 800 s each).
+# The square prism with the larger budget, two seeds (1 778 s and 1 334 s).
 for seed in 1 2; do
   suffix=; [ $seed = 2 ] && suffix=-s2
   t prism4-64x30-t5000$suffix $B/mfprc evolve --robot robots/prism4.toml --population 64 \
@@ -45,6 +45,23 @@ done
 # The 12-bar's best reconstruction with A classified A, over the paper's length.
 t twelve-456-pair $B/mfprc reproduce --from $O/twelve-32x20-t5000:456 --closed-loop-steps 80000 \
   --out $S/twelve-456-pair
+# The square prism's near misses at 5 000 steps (docs/bodies.md, "The near misses do not last").
+R1=$O/prism4-64x30-t5000
+R2=$O/prism4-64x30-t5000-s2
+t prism4-1930-persistence $B/mfprc study persistence --subject $R1:1930 --early-stop \
+  --out $S/prism4-t5000-1930-persist
+t prism4-1930-faces $B/mfprc study faces --subject $R1:1930 --early-stop \
+  --out $S/prism4-t5000-1930-faces
+t prism4-1930-basin $B/mfprc study basin --subject $R1:1930 --grid 6 --early-stop \
+  --out $S/prism4-t5000-1930-basin
+t prism4-1862-persistence $B/mfprc study persistence --subject $R1:1862 --early-stop \
+  --out $S/prism4-t5000-1862-persist
+t prism4-s2-1791-faces $B/mfprc study faces --subject $R2:1791 --early-stop \
+  --out $S/prism4-s2-1791-faces
+t prism4-s2-1791-basin $B/mfprc study basin --subject $R2:1791 --grid 6 --early-stop \
+  --out $S/prism4-s2-1791-basin
+t prism4-s2-787-faces $B/mfprc study faces --subject $R2:787 --early-stop \
+  --out $S/prism4-s2-787-faces
 # The prisms' exponents (docs/bodies.md, "Studies on a structure").
 t prism4-881-lyapunov $B/mfprc study lyapunov --subject $O/prism4-32x30:881 --early-stop \
   --workers 1 --out $S/prism4-881-lyapunov
