@@ -16,12 +16,7 @@ fn subject() -> Subject {
     common::quick_table2()
 }
 
-const SHORT: Lyapunov = Lyapunov {
-    steps: 400,
-    every: 50,
-    directions: 2,
-    size: 1e-2,
-};
+use common::{SHORT_LYAPUNOV as SHORT, assert_short_drive_record};
 
 #[test]
 fn the_study_measures_the_trained_states_then_the_training_drives() {
@@ -97,17 +92,7 @@ fn a_training_drive_forgets_its_start_and_a_measurement_is_reproducible() {
     let mut scratch = ClosedLoopScratch::default();
     let r = run_closed_loop(&subject, &drive, &mut scratch).unwrap();
     let record = r.lyapunov.clone().expect("measured");
-    assert_eq!(record.of, LyapunovOf::Drive);
-    assert_eq!(record.directions.len(), 2);
-    assert!((record.dt - 0.01).abs() < 1e-15);
-    for d in &record.directions {
-        let e = d.exponent.expect("no failure");
-        assert!(e.is_finite());
-        // The running value's last point is the exponent, at the end of the measurement.
-        let last = d.running.last().unwrap();
-        assert!((last[0] - 4.0).abs() < 1e-9, "{last:?}");
-        assert_eq!(last[1], e);
-    }
+    assert_short_drive_record(&record);
     assert!(record.mean().unwrap() < 0.0, "{record:?}");
     // The same spec, the same bits.
     let again = run_closed_loop(&subject, &drive, &mut scratch).unwrap();

@@ -6,12 +6,13 @@
 //! refused naming the field.
 
 use mfprc_attractor::{
-    ClosedLoopScratch, ClosedLoopSpec, Continuation, InitialCondition, Lyapunov, LyapunovOf, Push,
-    Stiffness, StudyKind, StudySpec, Subject, SweepParam, run_closed_loop,
-    run_closed_loop_observed,
+    ClosedLoopScratch, ClosedLoopSpec, Continuation, InitialCondition, LyapunovOf, Push, Stiffness,
+    StudyKind, StudySpec, Subject, SweepParam, run_closed_loop, run_closed_loop_observed,
 };
 use mfprc_reservoir::{Clipping, EvalConfig, Evaluator, Phenotype, TargetId};
 use mfprc_tensegrity::structure::parse_robot_file;
+
+mod common;
 
 const STEPS: usize = 1200;
 
@@ -366,12 +367,7 @@ fn a_structures_lyapunov_exponents_are_measured_on_its_bars() {
     phenotype.a[3] = 0.01;
     let subject = Subject::train("prism", &phenotype, &config, &mut Evaluator::new(), &mut ())
         .expect("trains");
-    let short = Lyapunov {
-        steps: 400,
-        every: 50,
-        directions: 2,
-        size: 1e-2,
-    };
+    let short = common::SHORT_LYAPUNOV;
     let drive = ClosedLoopSpec {
         initial: InitialCondition::Drive {
             p: 1.0,
@@ -386,15 +382,7 @@ fn a_structures_lyapunov_exponents_are_measured_on_its_bars() {
     let mut scratch = ClosedLoopScratch::default();
     let r = run_closed_loop(&subject, &drive, &mut scratch).unwrap();
     let record = r.lyapunov.clone().expect("measured");
-    assert_eq!(record.of, LyapunovOf::Drive);
-    assert_eq!(record.directions.len(), 2);
-    assert!(record.failure.is_none(), "{record:?}");
-    for d in &record.directions {
-        let e = d.exponent.expect("no failure");
-        let last = d.running.last().unwrap();
-        assert!((last[0] - 4.0).abs() < 1e-9, "{last:?}");
-        assert_eq!(last[1], e);
-    }
+    common::assert_short_drive_record(&record);
     assert!(record.mean().unwrap() < 0.0, "{record:?}");
     assert_eq!(run_closed_loop(&subject, &drive, &mut scratch).unwrap(), r);
     let closed = ClosedLoopSpec {

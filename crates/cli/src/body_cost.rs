@@ -3,17 +3,21 @@
 //! `evaluation_seconds`) is fitted to the six-bar; a structure's steps cost differently (a
 //! quarter of the six-bar's rate for the 12-bar, docs/bodies.md), so its estimate is the
 //! model's times this ratio. The clock is read here, in the binary, never in a core crate.
+//! A body is timed once per process: a study's levels (basin zooms, shock bisections) reuse
+//! its first ratio, so their estimates agree and the timing is not paid again.
 
+use std::sync::Mutex;
 use std::time::Instant;
 
 use mfprc_reservoir::EvalConfig;
 use mfprc_reservoir::structure_evaluate::STRUCTURE_RESTING_FACE;
 use mfprc_tensegrity::structure::form_finding::{FormFinding, find_form};
-use mfprc_tensegrity::structure::{MemberDefaults, StructureRobot};
+use mfprc_tensegrity::structure::{MemberDefaults, StructureRobot, StructureSpec};
 use mfprc_tensegrity::{Robot, RobotSpec};
 
-/// Control steps timed on each body: long enough to be above the clock's noise (a few tens of
-/// milliseconds on the 12-bar), short enough to be unnoticed before a run of minutes.
+/// Control steps timed on each body: long enough to be above the clock's noise (2 000
+/// physics steps, about 70 ms on the 12-bar at its measured rate), short enough to be
+/// unnoticed before a run of minutes.
 const TIMED_STEPS: u64 = 200;
 
 /// A gentle drive that keeps the body moving (contacts come and go as they do in a run).
@@ -25,29 +29,52 @@ fn drive(t: u64) -> [f64; 2] {
     ]
 }
 
+/// The bodies timed so far in this process: each one's robot and structure sections, and its
+/// ratio.
+static TIMED: Mutex<Vec<(RobotSpec, StructureSpec, Option<f64>)>> = Mutex::new(Vec::new());
+
 /// How many times the six-bar's time one physics step of `config`'s structure takes here
 /// (None: the config is the six-bar's, or its structure cannot be built; then the estimate
-/// keeps the six-bar's rate).
+/// keeps the six-bar's rate). Timed the first time a body is asked for (module docs).
 pub fn structure_step_ratio(config: &EvalConfig) -> Option<f64> {
     let structure = config.structure.as_ref()?;
+    let mut timed = TIMED.lock().unwrap_or_else(|e| e.into_inner());
+    let same = |(robot, s, _): &&(RobotSpec, StructureSpec, Option<f64>)| {
+        *robot == config.robot && s == structure
+    };
+    if let Some((_, _, ratio)) = timed.iter().find(same) {
+        return *ratio;
+    }
+    let ratio = time_ratio(config, structure);
+    timed.push((config.robot.clone(), structure.clone(), ratio));
+    ratio
+}
+
+/// One timing of `structure` against the six-bar: each settled at rest (7 000 physics steps
+/// with the default resting spec), then `TIMED_STEPS` control steps timed.
+fn time_ratio(config: &EvalConfig, structure: &StructureSpec) -> Option<f64> {
     let defaults = MemberDefaults::of(&config.robot);
     let form = find_form(structure, &defaults, &FormFinding::default()).ok()?;
     let mut body =
         StructureRobot::resting_on(&config.robot, structure, &form, STRUCTURE_RESTING_FACE).ok()?;
-    let mut six_bar = Robot::resting(&RobotSpec::default()).ok()?;
-    let (before, started) = (six_bar.physics_steps(), Instant::now());
-    for t in 0..TIMED_STEPS {
-        six_bar.step(drive(t)).ok()?;
-    }
-    let steps = (six_bar.physics_steps() - before).max(1) as f64;
-    let six_bar_s = started.elapsed().as_secs_f64() / steps;
-    let (before, started) = (body.physics_steps(), Instant::now());
-    for t in 0..TIMED_STEPS {
-        body.step(&drive(t)).ok()?;
-    }
-    let steps = (body.physics_steps() - before).max(1) as f64;
-    let body_s = started.elapsed().as_secs_f64() / steps;
+    let six_bar_spec = RobotSpec::default();
+    let mut six_bar = Robot::resting(&six_bar_spec).ok()?;
+    let six_bar_s = seconds_per_physics_step(&six_bar_spec, |t| six_bar.step(drive(t)).is_ok())?;
+    let body_s = seconds_per_physics_step(&config.robot, |t| body.step(&drive(t)).is_ok())?;
     (six_bar_s > 0.0 && body_s.is_finite()).then(|| body_s / six_bar_s)
+}
+
+/// Wall seconds per physics step of `TIMED_STEPS` control steps made by `step` (None when
+/// one fails).
+fn seconds_per_physics_step(spec: &RobotSpec, mut step: impl FnMut(u64) -> bool) -> Option<f64> {
+    let started = Instant::now();
+    for t in 0..TIMED_STEPS {
+        if !step(t) {
+            return None;
+        }
+    }
+    let physics_steps = TIMED_STEPS * u64::from(spec.simulation.steps_per_control);
+    Some(started.elapsed().as_secs_f64() / physics_steps.max(1) as f64)
 }
 
 /// The note an estimate scaled by `ratio` carries.

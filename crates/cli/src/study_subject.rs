@@ -244,8 +244,8 @@ pub(crate) fn write_subject(out: &Path, subject: &Subject, bytes: &[u8]) -> anyh
 
 /// `spec` made for `subject`: a plan's subject's `persistence` runs from the end of each
 /// target's first training segment (K loops, not two); a structure's `faces` are all its
-/// hull's unless `--faces` named them (`faces_given`), and its faces, push nodes and
-/// analyses are checked against its body.
+/// hull's unless `--faces` named them (`faces_given`), and its faces, drive face and push
+/// nodes are checked against its body.
 pub(crate) fn for_subject(
     mut spec: StudySpec,
     subject: &Subject,

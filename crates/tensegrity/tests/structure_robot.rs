@@ -32,6 +32,19 @@ fn drive(t: u64) -> [f64; 2] {
     ]
 }
 
+/// Steps `a` and `b` alike over control steps `steps` and asserts they observe the same at
+/// every one.
+fn assert_twins(a: &mut StructureRobot, b: &mut StructureRobot, steps: std::ops::Range<u64>) {
+    let (mut oa, mut ob) = (a.new_observation(), b.new_observation());
+    for t in steps {
+        a.step(&drive(t)).unwrap();
+        b.step(&drive(t)).unwrap();
+        a.observe(&mut oa);
+        b.observe(&mut ob);
+        assert_eq!(oa, ob, "control step {t}");
+    }
+}
+
 /// Touch counts over `steps` control steps under `u(t)`.
 fn touch_counts(robot: &mut StructureRobot, steps: u64, u: impl Fn(u64) -> [f64; 2]) -> Vec<u32> {
     let mut obs = robot.new_observation();
@@ -171,14 +184,7 @@ fn snapshots_continue_bit_identically_and_garbage_is_refused() {
     let snapshot = robot.snapshot();
     let mut restored = StructureRobot::restore(&snapshot).unwrap();
     assert_eq!(restored.control_step(), 200);
-    let (mut a, mut b) = (robot.new_observation(), restored.new_observation());
-    for t in 200..600 {
-        robot.step(&drive(t)).unwrap();
-        restored.step(&drive(t)).unwrap();
-        robot.observe(&mut a);
-        restored.observe(&mut b);
-        assert_eq!(a, b, "control step {t}");
-    }
+    assert_twins(&mut robot, &mut restored, 200..600);
     for bytes in [
         vec![],
         vec![7; 40],
@@ -204,14 +210,7 @@ fn a_structures_bar_states_set_back_change_nothing_and_displace_exactly() {
     assert_eq!(bars.len(), 4);
     copy.set_bar_states(&bars);
     assert_eq!(copy.bar_states(), bars);
-    let (mut a, mut b) = (robot.new_observation(), copy.new_observation());
-    for t in 150..350 {
-        robot.step(&drive(t)).unwrap();
-        copy.step(&drive(t)).unwrap();
-        robot.observe(&mut a);
-        copy.observe(&mut b);
-        assert_eq!(a, b, "control step {t}");
-    }
+    assert_twins(&mut robot, &mut copy, 150..350);
     let here = robot.bar_states();
     let t: Vec<f64> = (0..here.len() * BAR_TANGENT_DIM)
         .map(|i| 1e-3 * (i as f64 * 0.61).cos())
@@ -225,7 +224,8 @@ fn a_structures_bar_states_set_back_change_nothing_and_displace_exactly() {
     for (x, y) in d.iter().zip(&t) {
         assert!((x - y).abs() < 1e-5, "{x} vs {y}");
     }
-    // The nodes follow the bars at once: the sensors see the displaced body.
+    // The sensors see the displaced body.
+    let (mut a, mut b) = (robot.new_observation(), displaced.new_observation());
     robot.observe(&mut a);
     displaced.observe(&mut b);
     assert_ne!(a.measurement, b.measurement);
