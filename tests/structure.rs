@@ -211,7 +211,7 @@ fn reproduce_and_evolve_run_on_a_structure() {
     for (name, header, first) in [
         (
             "open_loop_b.csv",
-            "step,time_s,u1,u2,com_x,com_y,com_z",
+            "step,time_s,u1,u2,com_x,com_y,com_z,r1,r2,r3,r4,r13,r14,r15,r16",
             "0,",
         ),
         (
@@ -225,6 +225,41 @@ fn reproduce_and_evolve_run_on_a_structure() {
         assert_eq!(lines.next(), Some(header), "{name}");
         assert!(lines.next().unwrap().starts_with(first), "{name}");
         assert_eq!(csv.lines().count(), 601, "{name}");
+    }
+    // --all-channels: every cable's length and rate in the open loops, the same values as the
+    // default columns (the first 100 steps of a shorter run are the same simulation).
+    let done = Command::new(MFPRC)
+        .current_dir(&root)
+        .args([
+            "reproduce",
+            "--robot",
+            "robots/prism4.toml",
+            "--steps",
+            "100",
+        ])
+        .args(["--all-channels", "--out"])
+        .arg(out.join("all-channels"))
+        .output()
+        .unwrap();
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let columns = |file: &std::path::Path| -> Vec<(String, String)> {
+        let csv = std::fs::read_to_string(file).unwrap();
+        let mut lines = csv.lines();
+        let header = lines.next().unwrap().split(',').map(String::from);
+        let row = lines.nth(50).unwrap().split(',').map(String::from);
+        header.zip(row).collect()
+    };
+    let all = columns(&out.join("all-channels/open_loop_a.csv"));
+    let names: Vec<&str> = all.iter().skip(7).map(|(name, _)| name.as_str()).collect();
+    let expected: Vec<String> = (1..=24).map(|c| format!("r{c}")).collect();
+    assert_eq!(names, expected);
+    for (name, value) in columns(&out.join("reproduce/open_loop_a.csv")) {
+        let same = all.iter().find(|(n, _)| *n == name).unwrap();
+        assert_eq!(&same.1, &value, "{name} at step 50");
     }
 
     let done = Command::new(MFPRC)

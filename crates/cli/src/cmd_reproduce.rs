@@ -51,7 +51,8 @@ pub struct ReproduceArgs {
     /// check that both trained attractors hold, e.g. 80 000 steps).
     #[arg(long)]
     closed_loop_steps: Option<usize>,
-    /// Write all 48 reservoir channels to the CSVs (default: r1-r4 and r25-r28).
+    /// Write every reservoir channel to the CSVs (default: the first four lengths and their
+    /// rates, r1-r4 and r25-r28 on the six-bar; a structure writes its open loops' channels).
     #[arg(long)]
     all_channels: bool,
     #[command(flatten)]
@@ -257,6 +258,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
             from,
             overridden,
             replay,
+            all_channels: args.all_channels,
         };
         return crate::cmd_reproduce_structure::run(run, &config, &phenotype, &out);
     }

@@ -1,10 +1,12 @@
 //! `mfprc reproduce` for a structure (`--robot FILE` with a `[structure]`, or a candidate
 //! of an evolution on one): the paper's procedure on that body, resting on its hull face 1,
-//! with `summary.json`, the CSV series of the open loops (command, centre of mass) and of the
-//! closed loops (output, target, centre of mass), the printed summary and, for a candidate,
-//! whether its stored objectives came back bit for bit, and with `--replay` its 3D replay
-//! (the four simulations, drawn from the structure's own topology). The six-bar's reservoir
-//! channels and figures are not written for a structure yet.
+//! with `summary.json`, the CSV series of the open loops (command, centre of mass, reservoir
+//! channels) and of the closed loops (output, target, centre of mass), the printed summary
+//! and, for a candidate, whether its stored objectives came back bit for bit, and with
+//! `--replay` its 3D replay (the four simulations, drawn from the structure's own topology).
+//! The closed loops' reservoir channels are not kept by the evaluator (a worker would hold
+//! them for nothing), so their CSVs have none; the six-bar's figures are not drawn for a
+//! structure yet.
 
 use crate::candidate::FromJson;
 use crate::robot_file::StructureBody;
@@ -33,6 +35,9 @@ pub(crate) struct StructureRun {
     pub(crate) overridden: bool,
     /// `--replay FILE.html` and its settings.
     pub(crate) replay: Option<(std::path::PathBuf, mfprc_replay::ReplayConfig)>,
+    /// `--all-channels`: every reservoir channel in the open loops' CSVs, not the first four
+    /// lengths and rates.
+    pub(crate) all_channels: bool,
 }
 
 /// What `summary.json` holds for a structure.
@@ -117,7 +122,8 @@ pub(crate) fn run(
         total_wall_s: wall,
         physics_steps_per_s: evaluation.physics_steps as f64 / wall,
     };
-    write_traces(out, &evaluator.traces(), phenotype, config)?;
+    let channels = written_channels(2 * body.structure.cables.len(), run.all_channels);
+    write_traces(out, &evaluator.traces(), &channels, phenotype, config)?;
     let path = out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
         .with_context(|| format!("writing {}", path.display()))?;
@@ -142,27 +148,58 @@ pub(crate) fn run(
     Ok(())
 }
 
+/// The reservoir channels (0-based, of `dim`) the open loops' CSVs carry: all of them, or as
+/// for the six-bar the first four cables' lengths and their rates (fewer on a body with fewer
+/// cables).
+fn written_channels(dim: usize, all: bool) -> Vec<usize> {
+    let cables = dim / 2;
+    if all {
+        (0..dim).collect()
+    } else {
+        let first = cables.min(4);
+        (0..first).chain(cables..cables + first).collect()
+    }
+}
+
 /// `open_loop_{a,b}.csv` and `closed_loop_{a,b}.csv`: every control step's global step,
-/// time, command or output, target and centre of mass.
+/// time, command or output, target and centre of mass, and in the open loops the reservoir
+/// `channels` (`r1` is the first cable's length, `r(C + 1)` its rate).
 fn write_traces(
     out: &Path,
     traces: &[StructureTrace<'_>; 2],
+    channels: &[usize],
     phenotype: &Phenotype,
     config: &EvalConfig,
 ) -> anyhow::Result<()> {
+    use std::fmt::Write as _;
     let targets = Target::pair(phenotype);
     let period = config.robot.control_period();
     for (k, name) in ["a", "b"].into_iter().enumerate() {
         let (trace, target) = (&traces[k], &targets[k]);
         let path = out.join(format!("open_loop_{name}.csv"));
-        let mut csv = String::from("step,time_s,u1,u2,com_x,com_y,com_z\n");
+        let mut csv = String::from("step,time_s,u1,u2,com_x,com_y,com_z");
+        for c in channels {
+            write!(csv, ",r{}", c + 1)?;
+        }
+        csv.push('\n');
+        let dim = trace
+            .open_r
+            .len()
+            .checked_div(trace.open_com.len())
+            .unwrap_or(0);
         for (t, c) in trace.open_com.iter().enumerate() {
             let u = target.at_step(t as i64);
             let time = t as f64 * period;
-            csv += &format!(
-                "{t},{time:.2},{},{},{},{},{}\n",
+            write!(
+                csv,
+                "{t},{time:.2},{},{},{},{},{}",
                 u[0], u[1], c[0], c[1], c[2]
-            );
+            )?;
+            let r = &trace.open_r[t * dim..(t + 1) * dim];
+            for &ch in channels {
+                write!(csv, ",{}", r[ch])?;
+            }
+            csv.push('\n');
         }
         std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))?;
         let path = out.join(format!("closed_loop_{name}.csv"));

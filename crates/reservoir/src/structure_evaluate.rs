@@ -85,6 +85,9 @@ struct BodyRecord {
 /// for the stages it did not reach).
 #[derive(Clone, Copy, Debug)]
 pub struct StructureTrace<'a> {
+    /// The open loop's reservoir r(t), one per control step from step 0, each the `2C`
+    /// channels (every cable's length, then every cable's rate) one after the other.
+    pub open_r: &'a [f64],
     /// The open loop's centre of mass, one per control step from step 0.
     pub open_com: &'a [[f64; 3]],
     /// The closed loop's readout outputs, one per control step from step `T`.
@@ -148,6 +151,7 @@ impl StructureEvaluator {
         [0, 1].map(|k| {
             let record = &self.records[k];
             StructureTrace {
+                open_r: &record.r,
                 open_com: &record.com,
                 y: &record.y,
                 closed_com: &record.closed_com,
