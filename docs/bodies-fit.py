@@ -8,7 +8,8 @@ trains it. Prints the median teacher-forced NRMSE over the phenotypes and both c
     target/python-venv/bin/python docs/bodies-fit.py SCREEN_DIR NAME [ROBOT] [COUNT]
 
 SCREEN_DIR/NAME/evaluations.csv is the screen run (docs/bodies-screen.sh); ROBOT the robot file
-(omitted: the six-bar); COUNT the phenotypes used (default 32). Needs numpy (the Python
+(omitted: the six-bar); COUNT the phenotypes used (default 32); the environment's FACE, if
+set, the face it rests on (`mfprc simulate --face`; default the robot's). Needs numpy (the Python
 package's dependency: `bash tests/run.sh` installs it into target/python-venv).
 """
 import csv
@@ -26,6 +27,8 @@ BETA = 0.01
 
 def simulate(robot, lissajous, path):
     cmd = [f"{BIN}/mfprc", "simulate", "--steps", "5000", "--lissajous", lissajous, "--out", path]
+    if os.environ.get("FACE"):
+        cmd += ["--face", os.environ["FACE"]]
     if robot:
         cmd += ["--robot", robot]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

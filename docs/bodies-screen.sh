@@ -99,6 +99,11 @@ printf '[simulation]\ngravity = 0.0\n' > $V/sixbar-g0.toml
 t fit-sixbar-g0 $PY docs/bodies-fit.py $O sixbar $V/sixbar-g0.toml 12
 t fit-p4-g0 $PY docs/bodies-fit.py $O p4-base $V/p4-g0.toml 12
 cat $O/fit-sixbar-g0.out $O/fit-p4-g0.out >> $O/screen.md
+# The square prism resting on other faces, 8 phenotypes each.
+for face in 1 2 3 5 8 12; do
+  FACE=$face t fit-p4-face$face $PY docs/bodies-fit.py $O p4-base $V/p4-base.toml 8
+  echo "face $face: $(cat $O/fit-p4-face$face.out)" >> $O/screen.md
+done
 
 # The halves do not carry over: every A half of the square prism's runs at 5 000 steps whose
 # loop A was classified A, with every B half whose loop B was classified B (250 s beside an
