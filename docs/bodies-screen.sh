@@ -35,6 +35,11 @@ variant p4-long prism4 -e 's/^length = 0.9/length = 1.2/'
 variant p4-rest15 prism4 -e 's/^rest_length = 0.25/rest_length = 0.15/'
 variant p4-rest35 prism4 -e 's/^rest_length = 0.25/rest_length = 0.35/'
 variant p3-base prism3 -e ''
+# The square prism with its other four side diagonals as cables too: four cables per node, as
+# the icosahedron has (stable with those at rest length 0.8 m; at 0.25 it is a mechanism).
+variant p4-x16 prism4 -e '/# sides$/a\
+  { nodes = [0, 7], rest_length = 0.8 }, { nodes = [2, 1], rest_length = 0.8 },\
+  { nodes = [4, 3], rest_length = 0.8 }, { nodes = [6, 5], rest_length = 0.8 },'
 # The 5-bar prism (Skelton and de Oliveira's n-bar prism, n = 5), as prism4.toml builds n = 4.
 {
   sed -n '/^\[bars\]/,/^\[structure\]/p' robots/prism4.toml | sed '$d'
@@ -99,6 +104,8 @@ printf '[simulation]\ngravity = 0.0\n' > $V/sixbar-g0.toml
 t fit-sixbar-g0 $PY docs/bodies-fit.py $O sixbar $V/sixbar-g0.toml 12
 t fit-p4-g0 $PY docs/bodies-fit.py $O p4-base $V/p4-g0.toml 12
 cat $O/fit-sixbar-g0.out $O/fit-p4-g0.out >> $O/screen.md
+t fit-p4-x16 $PY docs/bodies-fit.py $O p4-base $V/p4-x16.toml 8
+cat $O/fit-p4-x16.out >> $O/screen.md
 # The square prism resting on other faces, 8 phenotypes each.
 for face in 1 2 3 5 8 12; do
   FACE=$face t fit-p4-face$face $PY docs/bodies-fit.py $O p4-base $V/p4-base.toml 8
