@@ -84,14 +84,14 @@ for v in p4-base p4-botdiag p4-bottop p4-diag2 p4-topdiag p4-soft p4-stiff p3-ba
   six-structure; do
   screen $v 64 $V/$v.toml
 done
-for v in p4-damp20 p4-dense p4-long p4-rest15 p4-rest35 p5-base; do
+for v in p4-damp20 p4-dense p4-long p4-rest15 p4-rest35 p5-base p4-x16; do
   screen $v 32 $V/$v.toml
 done
 screen t12-base 32 robots/twelve-bar.toml
 screen p4-beta4 32 $V/p4-base.toml --set evaluation.ridge.beta=0.0001
 python3 docs/bodies-screen.py tally $O sixbar six-structure p4-base p4-botdiag p4-bottop \
   p4-diag2 p4-topdiag p4-soft p4-stiff p4-damp20 p4-dense p4-long p4-rest15 p4-rest35 p3-base \
-  p5-base t12-base p4-beta4 > $O/screen.md
+  p5-base t12-base p4-beta4 p4-x16 > $O/screen.md
 # One readout for both targets against one per target, on 32 phenotypes of each body.
 for fit in "sixbar -" "six-structure $V/six-structure.toml" "p4-base $V/p4-base.toml" \
   "p3-base $V/p3-base.toml" "p5-base $V/p5-base.toml" "t12-base robots/twelve-bar.toml"; do
