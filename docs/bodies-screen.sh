@@ -5,8 +5,9 @@
 # generation 0 of an evolution (POP random phenotypes, seed 1, T = Tc = 5 000; `--generations 1`
 # is the least evolve runs, so it evaluates 2 x POP, and only generation 0 is counted), then
 # `mfprc reproduce` of each of those candidates for the readout's teacher-forced NRMSE, then
-# docs/bodies-fit.py. About 100 s a screen of 64 and 40 s of reproduces on the 2-core machine
-# (the 12-bar's 200 s and 140 s); the whole script about 40 min.
+# docs/bodies-fit.py. A screen of 64 took 90 to 111 s on the 2-core machine (the 12-bar's of 32,
+# 198 s); its reproduces about 50 s (derived from the median evaluation, the 12-bar's 32 about
+# 130 s); the whole script about 50 min (the sum of its parts, not timed as a whole).
 set -u
 B=${MFPRC_BIN:-target/release}
 O=${OUT:-results/screen}
