@@ -118,4 +118,7 @@ done
 # evolution).
 t combos python3 docs/bodies-screen.py combos results/campaigns $O/combos \
   prism4-64x30-t5000 prism4-64x30-t5000-s2 prism4-32x20-t5000
+# The 5-bar prism evolved at 64 x 30 (3 708 s while the screens shared the cores).
+t prism5-64x30-t5000 $B/mfprc evolve --robot $V/p5-base.toml --population 64 --generations 30 \
+  --steps 5000 --seed 1 --name prism5-64x30-t5000 --out results/campaigns/prism5-64x30-t5000
 echo done >> $O/times.log
