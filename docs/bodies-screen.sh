@@ -121,4 +121,14 @@ t combos python3 docs/bodies-screen.py combos results/campaigns $O/combos \
 # The 5-bar prism evolved at 64 x 30 (3 708 s while the screens shared the cores).
 t prism5-64x30-t5000 $B/mfprc evolve --robot $V/p5-base.toml --population 64 --generations 30 \
   --steps 5000 --seed 1 --name prism5-64x30-t5000 --out results/campaigns/prism5-64x30-t5000
+# The four-per-node square prism evolved at the one budget (466 s), its best pairs over
+# 80 000 closed-loop steps and its faces study (docs/bodies.md, "A pair on another body").
+R=results/campaigns/p4-x16-32x20-t5000
+t p4-x16-evolve $B/mfprc evolve --robot robots/variants/prism4-x16.toml --population 32 \
+  --generations 20 --steps 5000 --seed 1 --name p4-x16-32x20-t5000 --out $R
+for id in 360 61 437; do
+  t p4-x16-$id-pair $B/mfprc reproduce --from $R:$id --closed-loop-steps 80000 \
+    --out results/studies/p4-x16-$id-pair
+done
+t p4-x16-360-faces $B/mfprc study faces --subject $R:360 --out results/studies/p4-x16-360-faces
 echo done >> $O/times.log
