@@ -10,7 +10,7 @@ use mfprc_reservoir::{
     EvalConfig, EvalObserver, Evaluation, Evaluator, Phenotype, RESERVOIR_STEP_SECONDS, Stage,
     Target, TargetId,
 };
-use mfprc_tensegrity::Observation;
+use mfprc_tensegrity::{MEASUREMENT_DIM, Observation};
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -61,8 +61,18 @@ pub struct ReproduceArgs {
     threads: crate::parallel::ThreadsArgs,
 }
 
-/// Channels written by default: four lengths and their four velocities.
-const DEFAULT_CHANNELS: [usize; 8] = [0, 1, 2, 3, 24, 25, 26, 27];
+/// The reservoir channels (0-based, of `dim`: the body's cable lengths, then their rates) the
+/// CSVs carry: all of them, or by default the first four cables' lengths and their rates
+/// (r1-r4 and r25-r28 on the six-bar; fewer on a body with fewer cables).
+fn written_channels(dim: usize, all: bool) -> Vec<usize> {
+    let cables = dim / 2;
+    if all {
+        (0..dim).collect()
+    } else {
+        let first = cables.min(4);
+        (0..first).chain(cables..cables + first).collect()
+    }
+}
 
 struct Recorder {
     open: [EvaluationTrace; 2],
@@ -258,7 +268,10 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
             from,
             overridden,
             replay,
-            all_channels: args.all_channels,
+            channels: written_channels(
+                2 * config.structure.as_ref().map_or(0, |s| s.cables.len()),
+                args.all_channels,
+            ),
         };
         return crate::cmd_reproduce_structure::run(run, &config, &phenotype, &out);
     }
@@ -320,11 +333,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)?)
         .with_context(|| format!("writing {}", summary_path.display()))?;
 
-    let channels: Vec<usize> = if args.all_channels {
-        (0..48).collect()
-    } else {
-        DEFAULT_CHANNELS.to_vec()
-    };
+    let channels = written_channels(MEASUREMENT_DIM, args.all_channels);
     let targets = Target::pair(&phenotype);
     // One target's two CSVs.
     let write_csvs = |id: TargetId| -> anyhow::Result<()> {

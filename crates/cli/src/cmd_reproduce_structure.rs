@@ -35,9 +35,8 @@ pub(crate) struct StructureRun {
     pub(crate) overridden: bool,
     /// `--replay FILE.html` and its settings.
     pub(crate) replay: Option<(std::path::PathBuf, mfprc_replay::ReplayConfig)>,
-    /// `--all-channels`: every reservoir channel in the open loops' CSVs, not the first four
-    /// lengths and rates.
-    pub(crate) all_channels: bool,
+    /// The reservoir channels the open loops' CSVs carry (`--all-channels`: all of them).
+    pub(crate) channels: Vec<usize>,
 }
 
 /// What `summary.json` holds for a structure.
@@ -122,8 +121,15 @@ pub(crate) fn run(
         total_wall_s: wall,
         physics_steps_per_s: evaluation.physics_steps as f64 / wall,
     };
-    let channels = written_channels(2 * body.structure.cables.len(), run.all_channels);
-    write_traces(out, &evaluator.traces(), &channels, phenotype, config)?;
+    let dim = 2 * body.structure.cables.len();
+    write_traces(
+        out,
+        &evaluator.traces(),
+        &run.channels,
+        dim,
+        phenotype,
+        config,
+    )?;
     let path = out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
         .with_context(|| format!("writing {}", path.display()))?;
@@ -148,26 +154,15 @@ pub(crate) fn run(
     Ok(())
 }
 
-/// The reservoir channels (0-based, of `dim`) the open loops' CSVs carry: all of them, or as
-/// for the six-bar the first four cables' lengths and their rates (fewer on a body with fewer
-/// cables).
-fn written_channels(dim: usize, all: bool) -> Vec<usize> {
-    let cables = dim / 2;
-    if all {
-        (0..dim).collect()
-    } else {
-        let first = cables.min(4);
-        (0..first).chain(cables..cables + first).collect()
-    }
-}
-
 /// `open_loop_{a,b}.csv` and `closed_loop_{a,b}.csv`: every control step's global step,
 /// time, command or output, target and centre of mass, and in the open loops the reservoir
-/// `channels` (`r1` is the first cable's length, `r(C + 1)` its rate).
+/// `channels` of the `dim` recorded each step (`r1` is the first cable's length, `r(C + 1)`
+/// its rate).
 fn write_traces(
     out: &Path,
     traces: &[StructureTrace<'_>; 2],
     channels: &[usize],
+    dim: usize,
     phenotype: &Phenotype,
     config: &EvalConfig,
 ) -> anyhow::Result<()> {
@@ -182,11 +177,6 @@ fn write_traces(
             write!(csv, ",r{}", c + 1)?;
         }
         csv.push('\n');
-        let dim = trace
-            .open_r
-            .len()
-            .checked_div(trace.open_com.len())
-            .unwrap_or(0);
         for (t, c) in trace.open_com.iter().enumerate() {
             let u = target.at_step(t as i64);
             let time = t as f64 * period;
