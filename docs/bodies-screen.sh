@@ -105,8 +105,11 @@ printf '[simulation]\ngravity = 0.0\n' > $V/sixbar-g0.toml
 t fit-sixbar-g0 $PY docs/bodies-fit.py $O sixbar $V/sixbar-g0.toml 12
 t fit-p4-g0 $PY docs/bodies-fit.py $O p4-base $V/p4-g0.toml 12
 cat $O/fit-sixbar-g0.out $O/fit-p4-g0.out >> $O/screen.md
+# The four-per-node prism against the six-bar on the same 8 phenotypes (the square prism's 8
+# are face 1's below).
 t fit-p4-x16 $PY docs/bodies-fit.py $O p4-base $V/p4-x16.toml 8
-cat $O/fit-p4-x16.out >> $O/screen.md
+t fit-sixbar-8 $PY docs/bodies-fit.py $O sixbar - 8
+cat $O/fit-p4-x16.out $O/fit-sixbar-8.out >> $O/screen.md
 # The square prism resting on other faces, 8 phenotypes each.
 for face in 1 2 3 5 8 12; do
   FACE=$face t fit-p4-face$face $PY docs/bodies-fit.py $O p4-base $V/p4-base.toml 8
