@@ -176,13 +176,12 @@ fn diagnose(subject: &Subject, spec: &mfprc_attractor::ClosedLoopSpec) {
         fn closed_loop_step(
             &mut self,
             step: usize,
-            observation: mfprc_attractor::StepObservation<'_>,
+            observation: &mfprc_tensegrity::BodyObservation,
             y: [f64; 2],
             _u: [f64; 2],
         ) {
-            if let mfprc_attractor::StepObservation::SixBar(o) = observation {
-                self.0.record(o, y);
-            }
+            self.0
+                .record_nodes(&observation.nodes, observation.com, &observation.touch, y);
             if (step + 1).is_multiple_of(2000) {
                 match self.0.best_recurrence() {
                     Some((lag, period, [pos, out])) => println!(

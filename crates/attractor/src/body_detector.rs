@@ -1,20 +1,22 @@
-//! Early attractor identification (`crate::early_stop`) on either body: the six-bar's
-//! detector of its 12 nodes, exactly as before bodies were generic, or a structure's of up to
-//! [`MAX_NODES`] (its nodes first, the rest zero).
+//! Early attractor identification (`crate::early_stop`) on any body, its detector sized at
+//! compile time for speed: one of 12 nodes for a body of at most 12 (the six-bar's detector,
+//! exactly as before bodies were generic), else one of up to [`MAX_NODES`] (the body's nodes
+//! first, the rest zero, which add nothing to any mismatch). The choice is by node count
+//! only, never by which robot it is.
 
-use crate::body::LiveObservation;
 use crate::early_stop::{Detector, EarlyStop, EarlyStopRecord, Identified, MAX_NODES};
+use mfprc_tensegrity::{BodyObservation, NODE_COUNT};
 
 /// A detector sized for the body it watches.
 pub(crate) enum BodyDetector {
-    SixBar(Box<Detector>),
-    Structure(Box<Detector<MAX_NODES>>),
+    Narrow(Box<Detector>),
+    Wide(Box<Detector<MAX_NODES>>),
 }
 
 /// What a [`BodyDetector`] identified.
 pub(crate) enum BodyIdentified {
-    SixBar(Identified),
-    Structure(Identified<MAX_NODES>),
+    Narrow(Identified),
+    Wide(Identified<MAX_NODES>),
 }
 
 /// One continued step: output, centre of mass, touch flags (the body's nodes first).
@@ -26,38 +28,35 @@ pub(crate) struct ContinuedStep {
 
 impl BodyDetector {
     /// A detector for the body `observation` comes from.
-    pub(crate) fn new(params: EarlyStop, observation: &LiveObservation) -> BodyDetector {
-        match observation.six_bar() {
-            Some(_) => BodyDetector::SixBar(Box::new(Detector::new(params))),
-            None => BodyDetector::Structure(Box::new(Detector::new(params))),
+    pub(crate) fn new(params: EarlyStop, observation: &BodyObservation) -> BodyDetector {
+        if observation.nodes.len() <= NODE_COUNT {
+            BodyDetector::Narrow(Box::new(Detector::new(params)))
+        } else {
+            BodyDetector::Wide(Box::new(Detector::new(params)))
         }
     }
 
     /// Records the next closed-loop step.
-    pub(crate) fn record(&mut self, observation: &LiveObservation, y: [f64; 2]) {
-        match (self, observation.six_bar()) {
-            (BodyDetector::SixBar(d), Some(o)) => d.record(o, y),
-            (BodyDetector::Structure(d), _) => {
-                let view = observation.view();
-                d.record_nodes(view.nodes(), view.com(), view.touch(), y);
-            }
-            (BodyDetector::SixBar(_), None) => unreachable!("a detector watches its own body"),
+    pub(crate) fn record(&mut self, o: &BodyObservation, y: [f64; 2]) {
+        match self {
+            BodyDetector::Narrow(d) => d.record_nodes(&o.nodes, o.com, &o.touch, y),
+            BodyDetector::Wide(d) => d.record_nodes(&o.nodes, o.com, &o.touch, y),
         }
     }
 
     /// `Detector::due`.
     pub(crate) fn due(&self, done: usize, total: usize, windows: usize) -> bool {
         match self {
-            BodyDetector::SixBar(d) => d.due(done, total, windows),
-            BodyDetector::Structure(d) => d.due(done, total, windows),
+            BodyDetector::Narrow(d) => d.due(done, total, windows),
+            BodyDetector::Wide(d) => d.due(done, total, windows),
         }
     }
 
     /// `Detector::identify`.
     pub(crate) fn identify(&self) -> Option<BodyIdentified> {
         match self {
-            BodyDetector::SixBar(d) => d.identify().map(BodyIdentified::SixBar),
-            BodyDetector::Structure(d) => d.identify().map(BodyIdentified::Structure),
+            BodyDetector::Narrow(d) => d.identify().map(BodyIdentified::Narrow),
+            BodyDetector::Wide(d) => d.identify().map(BodyIdentified::Wide),
         }
     }
 }
@@ -66,15 +65,15 @@ impl BodyIdentified {
     /// The record a result carries.
     pub(crate) fn record(&self) -> EarlyStopRecord {
         match self {
-            BodyIdentified::SixBar(i) => i.record,
-            BodyIdentified::Structure(i) => i.record,
+            BodyIdentified::Narrow(i) => i.record,
+            BodyIdentified::Wide(i) => i.record,
         }
     }
 
     /// The loop at closed-loop step `s`.
     pub(crate) fn at(&self, s: usize) -> ContinuedStep {
         match self {
-            BodyIdentified::SixBar(i) => {
+            BodyIdentified::Narrow(i) => {
                 let c = i.at(s);
                 let mut touch = [false; MAX_NODES];
                 touch[..c.touch.len()].copy_from_slice(&c.touch);
@@ -84,7 +83,7 @@ impl BodyIdentified {
                     touch,
                 }
             }
-            BodyIdentified::Structure(i) => {
+            BodyIdentified::Wide(i) => {
                 let c = i.at(s);
                 ContinuedStep {
                     y: c.y,

@@ -24,7 +24,7 @@ use std::collections::VecDeque;
 use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_reservoir::{ClassAmong, Clipping, MetricScratch, Target, classify, classify_among};
 
-use crate::body::{FaceTally, LiveBody};
+use mfprc_tensegrity::{Body, FaceTally};
 
 use crate::body_detector::{BodyDetector, BodyIdentified};
 use crate::closed_loop_result::{
@@ -325,7 +325,7 @@ fn first_value(spec: &ClosedLoopSpec) -> Option<ParameterValue> {
 }
 
 /// Sets a continuation parameter on the live simulation.
-fn set_parameter(robot: &mut LiveBody, param: SweepParam, value: f64) {
+fn set_parameter(robot: &mut Body, param: SweepParam, value: f64) {
     match param {
         SweepParam::Gravity => robot.set_gravity(value),
         SweepParam::Friction => robot.set_ground_friction(value),
@@ -336,7 +336,7 @@ fn set_parameter(robot: &mut LiveBody, param: SweepParam, value: f64) {
 
 /// Where a loop that did not diverge ended: the state a continuation goes on from.
 struct LoopEnd {
-    robot: LiveBody,
+    robot: Body,
     /// The last reservoir sample (the next output's input).
     previous: Vec<f64>,
     /// The global step count reached.
@@ -382,7 +382,9 @@ fn from_start(
     );
     let mut physics = result.physics_steps;
     if let (Some(_), Some((clip, snapshot))) = (&result.diverged, rerun) {
-        let robot = LiveBody::restore(&subject.config, &snapshot)
+        let robot = subject
+            .body_model()
+            .and_then(|model| model.restore(&snapshot))
             .map_err(|e| bad("initial", format!("snapshot: {e}")))?;
         observer.closed_loop_start(true);
         let first_early = early.take();
@@ -522,7 +524,7 @@ fn continued(
 
 /// Where a loop that did not diverge stopped: its body, its last reservoir sample, the
 /// closed-loop steps done.
-type LiveEnd = (LiveBody, Vec<f64>, usize);
+type LiveEnd = (Body, Vec<f64>, usize);
 
 /// What early identification gave in a shadowed loop: its result and output ring.
 type EarlyOutcome = (ClosedLoopResult, Vec<[f64; 2]>);
@@ -534,7 +536,7 @@ type EarlyOutcome = (ClosedLoopResult, Vec<[f64; 2]>);
 fn closed_loop(
     subject: &Subject,
     spec: &ClosedLoopSpec,
-    mut robot: LiveBody,
+    mut robot: Body,
     mut previous: Vec<f64>,
     clip: Option<[f64; 2]>,
     scratch: &mut ClosedLoopScratch,
@@ -584,7 +586,8 @@ fn closed_loop(
         while next_push < pushes.len() && pushes[next_push].step == i {
             let p = pushes[next_push];
             next_push += 1;
-            if let Err(reason) = robot.apply_node_impulse(usize::from(p.node), p.impulse) {
+            if let Err(e) = robot.apply_node_impulse(usize::from(p.node), p.impulse) {
+                let reason = e.to_string();
                 diverged = Some(ClosedLoopDivergence { step: i, reason });
                 break;
             }
@@ -601,7 +604,7 @@ fn closed_loop(
         };
         clipped_steps += usize::from(clipped != y);
         robot.observe(&mut observation);
-        observer.closed_loop_step(i, observation.view(), y, u);
+        observer.closed_loop_step(i, &observation, y, u);
         if let Some(d) = &mut detector {
             d.record(&observation, y);
         }
@@ -610,22 +613,21 @@ fn closed_loop(
         }
         scratch.outputs.push_back(y);
         if i >= window_start {
-            window.add(observation.view().com(), observation.view().touch());
+            window.add(observation.com, &observation.touch);
         }
         if spec.trace_every > 0 && i % spec.trace_every == 0 {
             trace.push(TracePoint {
                 step: i,
                 y,
-                com: observation.view().com(),
+                com: observation.com,
                 touch: observation
-                    .view()
-                    .touch()
+                    .touch
                     .iter()
                     .enumerate()
                     .fold(0u64, |m, (n, &t)| m | (u64::from(t) << n)),
             });
         }
-        if let Err(d) = robot.step(u) {
+        if let Err(d) = robot.step(&u) {
             diverged = Some(ClosedLoopDivergence {
                 step: i,
                 reason: d.to_string(),
@@ -633,7 +635,7 @@ fn closed_loop(
             break;
         }
         done = i + 1;
-        previous.copy_from_slice(observation.view().measurement());
+        previous.copy_from_slice(&observation.measurement);
         let found = match &detector {
             Some(d) if d.due(done, spec.steps, windows) && pushes.iter().all(|p| p.step < done) => {
                 d.identify()

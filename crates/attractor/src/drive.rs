@@ -5,7 +5,7 @@
 use mfprc_reservoir::plan::offset_command;
 use mfprc_reservoir::{Sinusoid, Target};
 
-use crate::body::{FaceTally, LiveBody};
+use mfprc_tensegrity::{Body, FaceTally};
 
 use crate::closed_loop_result::TouchWindow;
 use crate::closed_loop_spec::{ClosedLoopError, ClosedLoopSpec, InitialCondition, bad};
@@ -50,7 +50,7 @@ pub(crate) fn command_offset(subject: &Subject, spec: &ClosedLoopSpec) -> Option
 
 /// The prepared initial condition.
 pub(crate) struct Start {
-    pub robot: LiveBody,
+    pub robot: Body,
     /// The last reservoir sample (the first output's input).
     pub previous: Vec<f64>,
     pub first_step: u64,
@@ -84,11 +84,28 @@ pub(crate) fn prepare(
 ) -> Result<Start, NoStart> {
     let config = &subject.config;
     let robot_spec = &spec.overrides.apply(&config.robot);
+    let model = subject
+        .body_model()
+        .map_err(|e| bad("subject.initial_states", e.to_string()))?;
+    // A rest or drive start is built with the spec's overrides (a structure's form found
+    // again for them when they change it).
+    let resting_on = |face: u8| -> Result<Body, ClosedLoopError> {
+        let model = model
+            .with_spec(robot_spec)
+            .map_err(|e| bad("overrides", e.to_string()))?;
+        model
+            .check_face(face)
+            .map_err(|e| bad("initial.face", e.to_string()))?;
+        model
+            .resting_on(face)
+            .map_err(|e| bad("initial.face", format!("no resting state: {e}")))
+    };
     let start = match spec.initial {
         InitialCondition::Trained { target } => {
             let k = Subject::index(target);
-            let robot = LiveBody::restore(config, &subject.initial_states[k])
-                .map_err(|e| bad("subject.initial_states", e))?;
+            let robot = model
+                .restore(&subject.initial_states[k])
+                .map_err(|e| bad("subject.initial_states", e.to_string()))?;
             Start {
                 robot,
                 previous: subject.last_samples[k].clone(),
@@ -112,8 +129,9 @@ pub(crate) fn prepare(
                     ),
                 )
             })?;
-            let robot =
-                LiveBody::restore(config, &end.state).map_err(|e| bad("subject.segments", e))?;
+            let robot = model
+                .restore(&end.state)
+                .map_err(|e| bad("subject.segments", e.to_string()))?;
             Start {
                 robot,
                 previous: end.last_sample.to_vec(),
@@ -124,15 +142,14 @@ pub(crate) fn prepare(
             }
         }
         InitialCondition::Rest { face } => {
-            let mut robot = LiveBody::resting_on(config, robot_spec, face)
-                .map_err(|(field, why)| bad(field, why))?;
+            let mut robot = resting_on(face)?;
             let mut observation = robot.new_observation();
             robot.observe(&mut observation);
             let mut touch = FaceTally::of(&robot);
-            touch.add(observation.view().touch());
+            touch.add(&observation.touch);
             Start {
                 robot,
-                previous: observation.view().measurement().to_vec(),
+                previous: observation.measurement.clone(),
                 first_step: 0,
                 bottom_face: touch.bottom_face(),
                 physics_steps: 0,
@@ -140,28 +157,27 @@ pub(crate) fn prepare(
             }
         }
         InitialCondition::Drive { p, q, face, steps } => {
-            let mut robot = LiveBody::resting_on(config, robot_spec, face)
-                .map_err(|(field, why)| bad(field, why))?;
+            let mut robot = resting_on(face)?;
             let drive = drive_signal(subject, p, q);
             let offset = command_offset(subject, spec);
             let mut touch = FaceTally::of(&robot);
             let mut windows = vec![touch.clone(); spec.touch_windows.len()];
             let mut observation = robot.new_observation();
-            let mut previous = vec![0.0; observation.view().measurement().len()];
+            let mut previous = vec![0.0; observation.dim()];
             for t in 0..steps {
                 robot.observe(&mut observation);
                 if t + spec.final_window >= steps {
-                    touch.add(observation.view().touch());
+                    touch.add(&observation.touch);
                 }
                 for (counter, w) in windows.iter_mut().zip(&spec.touch_windows) {
                     if (w[0]..w[1]).contains(&t) {
-                        counter.add(observation.view().touch());
+                        counter.add(&observation.touch);
                     }
                 }
-                previous.copy_from_slice(observation.view().measurement());
+                previous.copy_from_slice(&observation.measurement);
                 let u = offset_command(drive.at_step(t as i64), offset);
-                observer.drive_step(t, observation.view(), u);
-                if let Err(d) = robot.step(u) {
+                observer.drive_step(t, &observation, u);
+                if let Err(d) = robot.step(&u) {
                     return Err(NoStart::DriveDiverged {
                         step: t,
                         reason: d.to_string(),

@@ -2,11 +2,11 @@
 //! whether simulated or continued from an identified attractor) and the result it makes
 //! with what the loop says besides.
 
-use crate::body::FaceTally;
 use crate::closed_loop_result::{ClosedLoopDivergence, ClosedLoopResult, TracePoint};
 use crate::closed_loop_spec::ClosedLoopSpec;
 use crate::early_stop::EarlyStopRecord;
 use crate::subject::Subject;
+use mfprc_tensegrity::FaceTally;
 
 /// Distance, path and bottom face over a loop's final window, accumulated step by step
 /// (simulated, or continued from an identified attractor).

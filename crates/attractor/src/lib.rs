@@ -36,7 +36,6 @@ pub mod study_zoom;
 pub mod subject;
 pub mod subject_plan;
 
-pub use body::StepObservation;
 pub use catalog::{AttractorFeatures, Catalog, CatalogEntry, CatalogMember, CatalogTolerance};
 pub use closed_loop::{
     ClosedLoopScratch, retrain, run_closed_loop, run_closed_loop_observed,

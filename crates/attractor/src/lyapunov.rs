@@ -25,7 +25,7 @@
 //! `mfprc-tensegrity`). The closed loop's one-step readout delay (`previous`, the sample the
 //! next output reads) is displaced with the same scale.
 //!
-//! **Either body.** The twins are [`LiveBody`]s, and the tangent has 12 entries per bar of
+//! **Any body.** The twins are `mfprc_tensegrity::Body`s, and the tangent has 12 entries per bar of
 //! whichever body the subject has; the six-bar's numbers are the ones its fixed-size
 //! `BodyState` gave, in the same order, so its exponents keep their bits.
 
@@ -36,10 +36,10 @@ use mfprc_reservoir::plan::offset_command;
 use mfprc_tensegrity::body_state::{BAR_TANGENT_DIM, deviation_into, displace};
 use mfprc_tensegrity::{BarState, BodyState, Tangent};
 
-use crate::body::{LiveBody, LiveObservation};
 use crate::feedback::feedback;
 use crate::splitmix::{splitmix64, unit};
 use crate::subject::Subject;
+use mfprc_tensegrity::{Body, BodyObservation};
 
 /// Most renormalised steps of one measurement.
 pub const MAX_LYAPUNOV_STEPS: usize = 1_000_000;
@@ -199,7 +199,7 @@ pub(crate) enum Rule<'a> {
 
 /// A body and its readout delay.
 struct Twin {
-    robot: LiveBody,
+    robot: Body,
     previous: Vec<f64>,
 }
 
@@ -210,7 +210,7 @@ impl Rule<'_> {
         &self,
         twin: &mut Twin,
         t: usize,
-        observation: &mut LiveObservation,
+        observation: &mut BodyObservation,
     ) -> Result<(), String> {
         let u = match self {
             Rule::ClosedLoop {
@@ -225,17 +225,16 @@ impl Rule<'_> {
             } => offset_command(drive.at_step((first_step + t) as i64), *offset),
         };
         twin.robot.observe(observation);
-        twin.robot.step(u).map_err(|d| d.to_string())?;
-        twin.previous
-            .copy_from_slice(observation.view().measurement());
+        twin.robot.step(&u).map_err(|d| d.to_string())?;
+        twin.previous.copy_from_slice(&observation.measurement);
         Ok(())
     }
 }
 
 /// The reservoir state of `twin` now.
-fn state(twin: &mut Twin, observation: &mut LiveObservation) -> Vec<f64> {
+fn state(twin: &mut Twin, observation: &mut BodyObservation) -> Vec<f64> {
     twin.robot.observe(observation);
-    observation.view().measurement().to_vec()
+    observation.measurement.clone()
 }
 
 fn distance(a: &[f64], b: &[f64]) -> f64 {
@@ -343,10 +342,10 @@ fn displaced_copy(
     tangent: &[f64],
     delay: &[f64],
     scale: f64,
-    observation: &mut LiveObservation,
+    observation: &mut BodyObservation,
 ) -> Result<(Twin, f64), String> {
     let here = state(reference, observation);
-    let mut robot = reference.robot.copied()?;
+    let mut robot = reference.robot.copied().map_err(|e| e.to_string())?;
     let t: Vec<f64> = tangent.iter().map(|x| x * scale).collect();
     let mut bars = reference.robot.bar_states();
     displace(&mut bars, &t);
@@ -370,7 +369,7 @@ fn first_copy(
     reference: &mut Twin,
     k: usize,
     size: f64,
-    observation: &mut LiveObservation,
+    observation: &mut BodyObservation,
 ) -> Result<(Twin, f64), String> {
     let bars = reference.robot.bar_states();
     let mut t = random_tangent(k, bars.len() * BAR_TANGENT_DIM);
@@ -384,7 +383,7 @@ fn first_copy(
 
 /// The exponent of `rule` from `robot` and `previous` (module docs).
 pub(crate) fn measure(
-    robot: &LiveBody,
+    robot: &Body,
     previous: &[f64],
     rule: &Rule,
     spec: &Lyapunov,
@@ -406,7 +405,7 @@ pub(crate) fn measure(
             previous: previous.to_vec(),
         },
         Err(e) => {
-            record.failure = Some(e);
+            record.failure = Some(e.to_string());
             return record;
         }
     };

@@ -16,8 +16,7 @@ use mfprc_reservoir::{
     EvalConfig, EvalFailure, EvalObserver, Evaluator, GENE_COUNT, Phenotype, RESERVOIR_DIM,
     Readout, TargetId,
 };
-use mfprc_tensegrity::structure::StructureRobot;
-use mfprc_tensegrity::{Robot, RobotSnapshot};
+use mfprc_tensegrity::{BodyError, BodyModel, RobotSnapshot};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -398,32 +397,39 @@ impl Subject {
         ))
     }
 
-    /// The resting face of its rest and drive starts by default: the six-bar's
-    /// `robot.resting.face`, a structure's face 1 (`STRUCTURE_RESTING_FACE`, where it trained).
+    /// The resting face of its rest and drive starts by default: its body's standard resting
+    /// face (the six-bar's `robot.resting.face`, a structure's face 1, where it trained).
     pub fn resting_face(&self) -> u8 {
-        match &self.config.structure {
-            None => self.config.robot.resting.face.label(),
-            Some(_) => mfprc_reservoir::structure_evaluate::STRUCTURE_RESTING_FACE as u8,
+        match self.body_model() {
+            Ok(model) => model.resting_face(),
+            Err(_) => self.config.robot.resting.face.label(),
         }
+    }
+
+    /// The body its closed loops run: its config's robot file, a structure's form read from
+    /// its trained state `s_A^I` (decoding checked it was made by that robot file).
+    pub fn body_model(&self) -> Result<BodyModel, BodyError> {
+        BodyModel::stored(
+            &self.config.robot,
+            self.config.structure.as_ref(),
+            &self.initial_states[0],
+        )
     }
 
     /// Its body's hull faces and touch sensors (nodes): 20 and 12 for the six-bar, a
     /// structure's read from its trained state.
     pub fn faces_and_nodes(&self) -> (usize, usize) {
-        if self.config.structure.is_none() {
-            return (crate::body::SIX_BAR_FACES, mfprc_tensegrity::NODE_COUNT);
-        }
-        match StructureRobot::restore(&self.initial_states[0]) {
-            Ok(robot) => (robot.form().faces.len(), robot.structure().node_count()),
-            // Decoding checked it; a subject built by hand may not be.
-            Err(_) => (0, 0),
-        }
+        let bounds = self.bounds();
+        (bounds.faces, bounds.nodes)
     }
 
-    /// Its body's size, what its studies and closed loops are checked against.
+    /// Its body's size, what its studies and closed loops are checked against (nothing, for
+    /// a subject built by hand whose states its robot file did not make).
     pub fn bounds(&self) -> crate::body::BodyBounds {
-        let (faces, nodes) = self.faces_and_nodes();
-        crate::body::BodyBounds { faces, nodes }
+        match self.body_model() {
+            Ok(model) => crate::body::BodyBounds::of(&model),
+            Err(_) => crate::body::BodyBounds { faces: 0, nodes: 0 },
+        }
     }
 
     /// The content address of this subject's encoding.
@@ -447,33 +453,16 @@ impl BodyShape {
             field: "initial_states",
             reason,
         };
-        let other = || invalid("were made with another robot than the config's".into());
-        let mut shape = BodyShape {
-            dim: RESERVOIR_DIM,
-            faces: crate::body::SIX_BAR_FACES,
-        };
+        let mut shape = None;
         for state in states {
-            match &config.structure {
-                None => {
-                    let robot = Robot::restore(state).map_err(|e| invalid(e.to_string()))?;
-                    if robot.spec() != &config.robot {
-                        return Err(other());
-                    }
-                }
-                Some(structure) => {
-                    let robot =
-                        StructureRobot::restore(state).map_err(|e| invalid(e.to_string()))?;
-                    if robot.spec() != &config.robot || robot.structure() != structure {
-                        return Err(other());
-                    }
-                    shape = BodyShape {
-                        dim: robot.measurement_dim(),
-                        faces: robot.form().faces.len(),
-                    };
-                }
-            }
+            let (model, _) = BodyModel::restoring(&config.robot, config.structure.as_ref(), state)
+                .map_err(|e| invalid(e.to_string()))?;
+            shape = Some(BodyShape {
+                dim: model.measurement_dim(),
+                faces: model.face_count(),
+            });
         }
-        Ok(shape)
+        Ok(shape.expect("two states"))
     }
 }
 

@@ -53,14 +53,14 @@ impl mfprc_attractor::ClosedLoopObserver for Seen {
     fn closed_loop_step(
         &mut self,
         _step: usize,
-        observation: mfprc_attractor::StepObservation<'_>,
+        observation: &mfprc_tensegrity::BodyObservation,
         y: [f64; 2],
         _u: [f64; 2],
     ) {
         self.y.push(y);
-        self.channels = observation.measurement().len();
-        self.nodes = observation.nodes().len();
-        assert_eq!(observation.touch().len(), self.nodes);
+        self.channels = observation.measurement.len();
+        self.nodes = observation.nodes.len();
+        assert_eq!(observation.touch.len(), self.nodes);
     }
 }
 

@@ -7,11 +7,12 @@ use std::path::Path;
 
 use anyhow::Context;
 use mfprc_attractor::{
-    ClosedLoopObserver, ClosedLoopScratch, ClosedLoopSpec, InitialCondition, StepObservation,
-    StudySpec, Subject, drive_signal, run_closed_loop_observed,
+    ClosedLoopObserver, ClosedLoopScratch, ClosedLoopSpec, InitialCondition, StudySpec, Subject,
+    drive_signal, run_closed_loop_observed,
 };
 use mfprc_replay::ReplayRecorder;
 use mfprc_reservoir::Target;
+use mfprc_tensegrity::BodyObservation;
 use mfprc_tensegrity::structure::MemberDefaults;
 use mfprc_tensegrity::structure::form_finding::{FormFinding, find_form};
 
@@ -27,9 +28,9 @@ struct Recording<'a> {
 }
 
 impl ClosedLoopObserver for Recording<'_> {
-    fn drive_step(&mut self, _step: usize, observation: StepObservation<'_>, u: [f64; 2]) {
+    fn drive_step(&mut self, _step: usize, observation: &BodyObservation, u: [f64; 2]) {
         if let Some((segment, _)) = self.drive {
-            let (nodes, touch) = (observation.nodes(), observation.touch());
+            let (nodes, touch) = (&observation.nodes, &observation.touch);
             self.recorder
                 .record_nodes(segment, nodes, touch, u, None, Some(u));
         }
@@ -47,7 +48,7 @@ impl ClosedLoopObserver for Recording<'_> {
     fn closed_loop_step(
         &mut self,
         step: usize,
-        observation: StepObservation<'_>,
+        observation: &BodyObservation,
         y: [f64; 2],
         u: [f64; 2],
     ) {
@@ -56,7 +57,7 @@ impl ClosedLoopObserver for Recording<'_> {
             .as_ref()
             .map(|t| t.at_step((self.first_step + step as u64) as i64));
         if let Some(segment) = self.segment {
-            let (nodes, touch) = (observation.nodes(), observation.touch());
+            let (nodes, touch) = (&observation.nodes, &observation.touch);
             self.recorder
                 .record_nodes(segment, nodes, touch, u, Some(y), d);
         }

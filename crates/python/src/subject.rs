@@ -6,12 +6,12 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use mfprc_attractor::StepObservation;
 use mfprc_attractor::{
     ClosedLoopObserver, ClosedLoopScratch, ClosedLoopSpec, Subject, SubjectId, attractor_label,
     run_closed_loop_observed,
 };
 use mfprc_reservoir::Evaluator;
+use mfprc_tensegrity::BodyObservation;
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
 use pyo3::prelude::*;
@@ -48,7 +48,7 @@ struct LoopRecorder<'a, 'b> {
 }
 
 impl ClosedLoopObserver for LoopRecorder<'_, '_> {
-    fn drive_step(&mut self, _: usize, _: StepObservation<'_>, _: [f64; 2]) {
+    fn drive_step(&mut self, _: usize, _: &BodyObservation, _: [f64; 2]) {
         self.stop.check();
     }
 
@@ -62,14 +62,14 @@ impl ClosedLoopObserver for LoopRecorder<'_, '_> {
     fn closed_loop_step(
         &mut self,
         _: usize,
-        observation: StepObservation<'_>,
+        observation: &BodyObservation,
         y: [f64; 2],
         u: [f64; 2],
     ) {
         self.stop.check();
         self.y.extend_from_slice(&y);
         self.u.extend_from_slice(&u);
-        self.com.extend_from_slice(&observation.com());
+        self.com.extend_from_slice(&observation.com);
     }
 }
 

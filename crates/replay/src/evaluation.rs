@@ -4,7 +4,7 @@
 //! (`StructureObserver`) is recorded the same way.
 
 use mfprc_reservoir::{EvalObserver, Phenotype, StructureObserver, Target, TargetId};
-use mfprc_tensegrity::structure::BodyObservation;
+use mfprc_tensegrity::BodyObservation;
 use mfprc_tensegrity::{Observation, Robot, RobotError, RobotSpec};
 
 use crate::{Replay, ReplayConfig, ReplayRecorder, ReplayRobot};

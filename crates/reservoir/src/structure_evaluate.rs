@@ -21,9 +21,10 @@ use crate::scoring::{
     ClosedLoopRecord, behaviour_objective, open_loop_summary, score_closed_loops, train_readout,
 };
 use crate::target::{Target, TargetId};
+use mfprc_tensegrity::BodyObservation;
 use mfprc_tensegrity::RobotSnapshot;
 use mfprc_tensegrity::structure::form_finding::Form;
-use mfprc_tensegrity::structure::{BodyObservation, StructureRobot, StructureSpec};
+use mfprc_tensegrity::structure::{StructureRobot, StructureSpec};
 
 /// What a structure's evaluation shows as it runs, step by step (a replay records it): the
 /// six-bar's `EvalObserver` for a structure's `BodyObservation`. Every method defaults to

@@ -7,6 +7,7 @@
 //! snapshots that continue bit-identically, live stiffness changes, and typed [`Divergence`]
 //! errors instead of NaN. No async, no I/O, no clocks.
 
+pub mod body;
 pub mod body_state;
 mod contact_gate;
 mod divergence;
@@ -19,10 +20,13 @@ mod spec;
 pub mod structure;
 pub mod topology;
 
+pub use body::{Body, BodyError, BodyFaces, BodyModel, FaceTally, STRUCTURE_RESTING_FACE};
 pub use body_state::{BarState, BodyState, TANGENT_DIM, Tangent};
 pub use equilibrium::{Equilibrium, EquilibriumError, passive_equilibrium};
 pub use robot::{Divergence, DivergenceReason, Robot, RobotError, RobotSnapshot};
-pub use sensors::{Observation, ReservoirMeasurement, TouchCounter, bottom_face, most_touching};
+pub use sensors::{
+    BodyObservation, Observation, ReservoirMeasurement, TouchCounter, bottom_face, most_touching,
+};
 pub use spec::{
     ActuatorSpec, BarSpec, DEFAULT_ROBOT_TOML, GroundSpec, RestingSpec, RobotSpec, SensingSpec,
     SimulationSpec, SpecError, TendonSpec,

@@ -63,6 +63,61 @@ pub struct Observation {
     pub axial_spin: [f64; BAR_COUNT],
 }
 
+/// What a body senses at one control step, measured at the state before the step's command
+/// acts: the six-bar's and any structure's sensors in one shape, sized by the body.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BodyObservation {
+    /// r(t): every cable's length, m, in cable order, then every cable's rate, m/s.
+    pub measurement: Vec<f64>,
+    /// Per node: touches the floor.
+    pub touch: Vec<bool>,
+    /// Centre of mass, m.
+    pub com: [f64; 3],
+    /// Node positions, m.
+    pub nodes: Vec<[f64; 3]>,
+    /// Each bar's angular velocity about its own axis, rad/s (a fidelity diagnostic: nothing
+    /// but contact friction restrains it).
+    pub axial_spin: Vec<f64>,
+}
+
+impl BodyObservation {
+    /// Zeros for a body of `dim` channels, `nodes` nodes and `bars` bars.
+    pub fn sized(dim: usize, nodes: usize, bars: usize) -> BodyObservation {
+        BodyObservation {
+            measurement: vec![0.0; dim],
+            touch: vec![false; nodes],
+            com: [0.0; 3],
+            nodes: vec![[0.0; 3]; nodes],
+            axial_spin: vec![0.0; bars],
+        }
+    }
+
+    /// The six-bar's fixed-size observation in this shape.
+    pub fn of_six_bar(o: &Observation) -> BodyObservation {
+        BodyObservation {
+            measurement: o.measurement.0.to_vec(),
+            touch: o.touch.to_vec(),
+            com: o.com,
+            nodes: o.nodes.to_vec(),
+            axial_spin: o.axial_spin.to_vec(),
+        }
+    }
+
+    /// Overwrites this (sized for the six-bar) with the six-bar's observation.
+    pub(crate) fn copy_six_bar(&mut self, o: &Observation) {
+        self.measurement.copy_from_slice(&o.measurement.0);
+        self.touch.copy_from_slice(&o.touch);
+        self.com = o.com;
+        self.nodes.copy_from_slice(&o.nodes);
+        self.axial_spin.copy_from_slice(&o.axial_spin);
+    }
+
+    /// Reservoir channels.
+    pub fn dim(&self) -> usize {
+        self.measurement.len()
+    }
+}
+
 /// Counts touches per node over a window of control steps and names the bottom face.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TouchCounter {

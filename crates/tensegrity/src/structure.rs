@@ -17,7 +17,7 @@ pub mod form_finding;
 pub mod hull;
 pub mod live;
 
-pub use live::{BodyObservation, StructureRobot, StructureRobotError};
+pub use live::{StructureRobot, StructureRobotError};
 
 use serde::{Deserialize, Serialize};
 

@@ -3,8 +3,8 @@
 //! spring-dampers between nodes, the floor, rolling friction, touch at every node, resting
 //! states on every face of its hull, control steps, snapshots that continue bit-identically.
 //!
-//! What it reports each control step ([`BodyObservation`]) is the six-bar's
-//! `Observation` sized by the structure: the reservoir measurement is every cable's length
+//! What it reports each control step ([`BodyObservation`], every body's observation) is the
+//! six-bar's `Observation` sized by the structure: the reservoir measurement is every cable's length
 //! then every cable's rate (actuators are not cables, as the six-bar's are not), a touch flag
 //! per node, the centre of mass and the nodes. Actuator `k`'s rest length is `L_k * u_k`, `L_k`
 //! its length in the form. Contact gating (`crate::contact_gate`, built for the six-bar's 15
@@ -15,6 +15,7 @@ use super::{MemberDefaults, StructureError, StructureSpec};
 use crate::divergence::{Divergence, DivergenceReason};
 use crate::physics::{self, BarShape};
 use crate::robot::RobotSnapshot;
+use crate::sensors::BodyObservation;
 use crate::spec::{RobotSpec, SpecError};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -145,22 +146,6 @@ mod structure_as_json {
         let text = String::deserialize(d)?;
         serde_json::from_str(&text).map_err(serde::de::Error::custom)
     }
-}
-
-/// What a structure senses at one control step (the six-bar's `Observation`, sized by the
-/// structure), measured at the state before the step's command acts.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct BodyObservation {
-    /// r(t): every cable's length, m, in cable order, then every cable's rate, m/s.
-    pub measurement: Vec<f64>,
-    /// Per node: touches the floor.
-    pub touch: Vec<bool>,
-    /// Centre of mass, m.
-    pub com: [f64; 3],
-    /// Node positions, m.
-    pub nodes: Vec<[f64; 3]>,
-    /// Each bar's angular velocity about its own axis, rad/s.
-    pub axial_spin: Vec<f64>,
 }
 
 /// The live simulation of a structure (module docs).
@@ -327,13 +312,7 @@ impl StructureRobot {
     /// An observation sized for this structure, to pass to [`StructureRobot::observe`].
     pub fn new_observation(&self) -> BodyObservation {
         let n = self.state.structure.node_count();
-        BodyObservation {
-            measurement: vec![0.0; self.measurement_dim()],
-            touch: vec![false; n],
-            com: [0.0; 3],
-            nodes: vec![[0.0; 3]; n],
-            axial_spin: vec![0.0; self.state.bars.len()],
-        }
+        BodyObservation::sized(self.measurement_dim(), n, self.state.bars.len())
     }
 
     /// One control step: holds actuator `k` at rest length `L_k * u[k]` for
