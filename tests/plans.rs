@@ -1,6 +1,8 @@
 //! Training plans end to end: a short K = 3 plan evolved embedded and on a 2-worker cluster
 //! with the same bytes, its candidate reproduced bit for bit, the paper's plan giving
-//! `mfprc reproduce`'s objectives, and malformed plans refused at submit with the field named.
+//! `mfprc reproduce`'s objectives, malformed plans refused at submit with the field named,
+//! and plans on the square prism and the 12-bar (reproduced, evolved embedded and on two
+//! workers with the same bytes).
 
 mod support;
 
@@ -434,4 +436,94 @@ async fn a_plan_subject_is_studied_alike_embedded_and_on_two_workers() {
         assert!(stderr.contains(says), "{args:?}: {stderr}");
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
+}
+
+/// A plan runs on any body: the three-target plan on the square prism evolves alike embedded
+/// and on two workers, its candidate reproduces bit for bit, and the paper's plan reproduces
+/// on the prism and the twelve-bar at their own reservoir dimensions (every cable's length
+/// and rate) with the paper's procedure's objectives.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_plan_runs_on_the_prism_and_the_twelve_bar() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let robot = |file: &str| format!("{root}/robots/{file}");
+    let scratch = Scratch::new("plans-bodies");
+    // `mfprc reproduce ARGS --out DIR/NAME` and its summary.json.
+    let reproduce = |args: &[&str], name: &str| -> serde_json::Value {
+        let out = scratch.path(name);
+        let mut all = vec!["reproduce"];
+        all.extend(args);
+        all.extend(["--out", out.to_str().unwrap()]);
+        mfprc(&all);
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+    };
+    let paper_plan = format!("{root}/plans/paper.toml");
+    for (file, channels, steps) in [("prism4.toml", 24, "300"), ("twelve-bar.toml", 72, "200")] {
+        let body = robot(file);
+        let body_args = ["--robot", body.as_str(), "--steps", steps];
+        let mut plan_args = vec!["--plan", paper_plan.as_str()];
+        plan_args.extend(body_args);
+        let plan = reproduce(&plan_args, &format!("plan-{file}"));
+        let weights = &plan["evaluation"]["readout"]["readout"]["weights"];
+        assert_eq!(weights[0].as_array().unwrap().len(), channels, "{file}");
+        assert_eq!(plan["evaluation"]["checks"].as_array().unwrap().len(), 2);
+        // The paper's plan is the paper's procedure, on this body too.
+        let paper = reproduce(&body_args, &format!("paper-{file}"));
+        assert_eq!(
+            plan["evaluation"]["fitness"], paper["evaluation"]["fitness"],
+            "{file}"
+        );
+        assert_eq!(
+            weights,
+            &paper["evaluation"]["readout"]["readout"]["weights"]
+        );
+    }
+
+    let plan = scratch.path("three.toml");
+    std::fs::write(&plan, THREE).unwrap();
+    let out = scratch.path("evolve");
+    let out_arg = out.to_str().unwrap();
+    mfprc(&[
+        "evolve",
+        "--plan",
+        plan.to_str().unwrap(),
+        "--robot",
+        &robot("prism4.toml"),
+        "--population",
+        "4",
+        "--generations",
+        "1",
+        "--steps",
+        "200",
+        "--workers",
+        "2",
+        "--out",
+        out_arg,
+    ]);
+    let embedded: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(embedded["state"], "finished");
+    let member = embedded["pareto_front"][0]["id"].as_u64().unwrap();
+    let (stdout, _) = mfprc(&[
+        "reproduce",
+        "--from",
+        &format!("{out_arg}:{member}"),
+        "--out",
+        scratch.path("candidate").to_str().unwrap(),
+    ]);
+    assert!(stdout.contains("reproduced bit for bit"), "{stdout}");
+
+    let spec = embedded["spec_toml"].as_str().unwrap().to_string();
+    assert!(spec.contains("structure"), "{spec}");
+    let c = start_default_coordinator(&scratch).await;
+    let _w1 = start_worker(&scratch, &c.addr, None, 1, "w1");
+    let _w2 = start_worker(&scratch, &c.addr, None, 1, "w2");
+    let mut cl = client(&c.addr, None).await;
+    let run_id = submit(&mut cl, &spec).await;
+    let end = follow(&mut cl, run_id, |_, _| {}).await;
+    assert_eq!(end.state, mfprc_runs::RunState::Finished);
+    assert_eq!(
+        end.population_digest,
+        embedded["population_digest"].as_str().unwrap(),
+        "the same bytes on two workers"
+    );
 }

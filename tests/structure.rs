@@ -1,6 +1,6 @@
 //! `mfprc structure` on the shipped bodies (issue 23): each robot file's [structure] is
 //! checked, its form found and drawn, and `mfprc simulate` drives it; a bad one is refused
-//! naming the field; and the commands that run the six-bar only refuse a structure, saying so.
+//! naming the field; and a training plan runs on each.
 
 use std::process::Command;
 
@@ -54,8 +54,7 @@ fn the_shipped_bodies_find_their_forms_and_draw_them() {
                 "{figure}"
             );
         }
-        // What runs the six-bar only (training plans) refuses a structure, saying so
-        // instead of misreading it.
+        // A training plan runs on it too, at its own reservoir dimension.
         let done = Command::new(MFPRC)
             .current_dir(&root)
             .args([
@@ -64,19 +63,16 @@ fn the_shipped_bodies_find_their_forms_and_draw_them() {
                 file,
                 "--plan",
                 "plans/paper.toml",
+                "--steps",
+                "100",
                 "--out",
             ])
             .arg(out.join("reproduce"))
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&done.stderr);
-        assert_eq!(done.status.code(), Some(1), "{stderr}");
-        assert!(
-            stderr.contains(&format!(
-                "--plan runs the six-bar only so far; {file} is a structure"
-            )),
-            "{stderr}"
-        );
+        assert_eq!(done.status.code(), Some(0), "{stderr}");
+        assert!(out.join("reproduce/checks.csv").is_file());
     }
 }
 
@@ -207,24 +203,19 @@ fn reproduce_and_evolve_run_on_a_structure() {
             .len(),
         12
     );
-    // The series: open loops from step 0, closed loops from step T, one row per step.
-    for (name, header, first) in [
-        (
-            "open_loop_b.csv",
-            "step,time_s,u1,u2,com_x,com_y,com_z,r1,r2,r3,r4,r13,r14,r15,r16",
-            "0,",
-        ),
-        (
-            "closed_loop_a.csv",
-            "step,time_s,y1,y2,d1,d2,com_x,com_y,com_z",
-            "600,",
-        ),
-    ] {
+    // The series: open loops from step 0, closed loops from step T, one row per step, in
+    // the six-bar's schema with the body's channels (r13 is the first cable's rate).
+    let header = "step,time_s,d1,d2,u1,u2,y1,y2,com_x,com_y,com_z,r1,r2,r3,r4,r13,r14,r15,r16";
+    for (name, first) in [("open_loop_b.csv", "0,"), ("closed_loop_a.csv", "600,")] {
         let csv = std::fs::read_to_string(out.join("reproduce").join(name)).unwrap();
         let mut lines = csv.lines();
         assert_eq!(lines.next(), Some(header), "{name}");
         assert!(lines.next().unwrap().starts_with(first), "{name}");
         assert_eq!(csv.lines().count(), 601, "{name}");
+    }
+    // ...and the six-bar's figures, drawn from the body's own channels.
+    for figure in ["phase_plane.png", "com_path.svg"] {
+        assert!(out.join("reproduce").join(figure).is_file(), "{figure}");
     }
     // --all-channels: every cable's length and rate in the open loops, the same values as the
     // default columns (the first 100 steps of a shorter run are the same simulation).
@@ -254,7 +245,7 @@ fn reproduce_and_evolve_run_on_a_structure() {
         header.zip(row).collect()
     };
     let all = columns(&out.join("all-channels/open_loop_a.csv"));
-    let names: Vec<&str> = all.iter().skip(7).map(|(name, _)| name.as_str()).collect();
+    let names: Vec<&str> = all.iter().skip(11).map(|(name, _)| name.as_str()).collect();
     let expected: Vec<String> = (1..=24).map(|c| format!("r{c}")).collect();
     assert_eq!(names, expected);
     for (name, value) in columns(&out.join("reproduce/open_loop_a.csv")) {

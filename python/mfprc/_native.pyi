@@ -15,7 +15,13 @@ def version() -> str: ...
 def evaluator_id() -> str: ...
 def cli_main(args: list[str]) -> int: ...
 def evaluate(
-    phenotype: Any, config: Any, steps: int | None, robot: str | None, threads: int
+    phenotype: Any,
+    config: Any,
+    steps: int | None,
+    robot: str | None,
+    threads: int,
+    plan: str | None,
+    genes: list[float] | None,
 ) -> tuple[list[float], dict[str, Any]]: ...
 def target_signal(target: str, steps: int, start: int, phenotype: Any) -> npt.NDArray[np.float64]: ...
 
@@ -35,7 +41,14 @@ class Robot:
 class Subject:
     @staticmethod
     def train(
-        phenotype: Any, config: Any, steps: int | None, robot: str | None, source: str | None, threads: int
+        phenotype: Any,
+        config: Any,
+        steps: int | None,
+        robot: str | None,
+        source: str | None,
+        threads: int,
+        plan: str | None,
+        genes: list[float] | None,
     ) -> Subject: ...
     @staticmethod
     def from_bytes(data: bytes) -> Subject: ...

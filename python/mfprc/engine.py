@@ -193,9 +193,12 @@ def evaluate(
     steps: int | None = None,
     robot: PathLike | None = None,
     threads: int = 1,
+    plan: PathLike | None = None,
+    genes: Sequence[float] | None = None,
 ) -> dict[str, Any]:
     """Runs the whole MF-PRC procedure on a phenotype, as ``mfprc reproduce`` does: the open
-    loops A and B, the ridge readout, both closed loops, the three objectives.
+    loops A and B, the ridge readout, both closed loops, the three objectives; or a training
+    plan (``plan``, as ``mfprc reproduce --plan``), on any body.
 
     Args:
         phenotype: the targets (default the paper's Table 1).
@@ -205,10 +208,15 @@ def evaluate(
             a structure's (``robots/prism3.toml``), whose procedure then runs on that body.
         threads: 2 runs targets A and B side by side (the same bits, about half the wall
             time on two free cores; Ctrl-C then stops at the next stage).
+        plan: a training plan's TOML file (``plans/*.toml``) in place of the paper's
+            procedure; its free targets take ``genes``, or the phenotype's 16 genes when it
+            has two.
+        genes: the plan's free targets' genes, in plan order.
 
     Returns:
         ``reproduce``'s ``summary.json`` ``evaluation`` (fitness, per-simulation
-        diagnostics, readout, classes, failure), with ``objectives`` added: ``[F1, F2, F3]``.
+        diagnostics, readout, classes, failure; a plan's segments and checks), with
+        ``objectives`` added: ``[F1, F2, F3]``.
 
     Raises:
         MfprcError: a bad phenotype or config, with the field named. A diverged simulation
@@ -220,6 +228,8 @@ def evaluate(
         steps,
         None if robot is None else os.fspath(robot),
         threads,
+        None if plan is None else os.fspath(plan),
+        None if genes is None else [float(g) for g in genes],
     )
     evaluation["objectives"] = objectives
     return evaluation
@@ -279,9 +289,12 @@ class Subject:
         robot: PathLike | None = None,
         source: str | None = None,
         threads: int = 1,
+        plan: PathLike | None = None,
+        genes: Sequence[float] | None = None,
     ) -> "Subject":
         """Trains a phenotype: the two open loops and the ridge readout, the same ``W`` bits
-        as :func:`evaluate` (``steps`` is ``mfprc study --train-steps``). ``source`` names it
+        as :func:`evaluate` (``steps`` is ``mfprc study --train-steps``); or a training plan's
+        segments (``plan`` and ``genes`` as in :func:`evaluate`). ``source`` names it
         (default ``table2`` for Table 1, else the file or ``python``)."""
         return cls(
             _native.Subject.train(
@@ -291,6 +304,8 @@ class Subject:
                 None if robot is None else os.fspath(robot),
                 source,
                 threads,
+                None if plan is None else os.fspath(plan),
+                None if genes is None else [float(g) for g in genes],
             )
         )
 

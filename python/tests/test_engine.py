@@ -126,6 +126,31 @@ def test_a_structures_subject_and_its_closed_loops_are_the_studys(tmp_path: Path
         trained.closed_loop(13, steps=10)
 
 
+def test_a_training_plan_runs_on_any_body_as_mfprc_reproduce_runs_it(tmp_path: Path) -> None:
+    # The paper's plan on the six-bar and on the square prism: `evaluate(plan=)` is
+    # `mfprc reproduce --plan`'s evaluation, and `Subject.train(plan=)` its readout.
+    plan = REPO / "plans" / "paper.toml"
+    for robot, channels in ((None, 48), (REPO / "robots" / "prism4.toml", 24)):
+        out = tmp_path / f"plan-{channels}"
+        args = ["reproduce", "--plan", plan, "--steps", 300, "--out", out]
+        if robot is not None:
+            args += ["--robot", robot]
+        run_mfprc(*args)
+        summary = json.loads((out / "summary.json").read_text())
+        evaluation = mfprc.evaluate(steps=300, robot=robot, plan=plan)
+        objectives = evaluation.pop("objectives")
+        assert evaluation == summary["evaluation"]
+        assert len(objectives) == 3
+        assert len(evaluation["readout"]["readout"]["weights"][0]) == channels
+        subject = mfprc.Subject.train(steps=300, robot=robot, plan=plan)
+        assert subject.weights.shape == (2, channels)
+        np.testing.assert_array_equal(
+            subject.weights, np.array(evaluation["readout"]["readout"]["weights"])
+        )
+    with pytest.raises(mfprc.MfprcError, match="genes"):
+        mfprc.evaluate(steps=100, plan=plan, genes=[0.5] * 3)
+
+
 def cli_error(*args: str | Path) -> str:
     done = run_mfprc(*args, check=False)
     assert done.returncode == 1, done.stderr

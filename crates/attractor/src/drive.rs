@@ -37,7 +37,7 @@ pub(crate) fn command_offset(subject: &Subject, spec: &ClosedLoopSpec) -> Option
     let plan = subject.config.plan.as_ref();
     match spec.initial {
         InitialCondition::Trained { target } => plan.and_then(|plan| {
-            plan.segment_command_offset(SubjectPlan::trained_segments(plan)[Subject::index(target)])
+            plan.segment_command_offset(SubjectPlan::trained_segments(plan)[target.index()])
         }),
         InitialCondition::Segment { index } => plan
             .filter(|plan| index < plan.train.len())
@@ -102,7 +102,7 @@ pub(crate) fn prepare(
     };
     let start = match spec.initial {
         InitialCondition::Trained { target } => {
-            let k = Subject::index(target);
+            let k = target.index();
             let robot = model
                 .restore(&subject.initial_states[k])
                 .map_err(|e| bad("subject.initial_states", e.to_string()))?;

@@ -13,8 +13,7 @@
 
 use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_reservoir::{
-    EvalConfig, EvalFailure, EvalObserver, Evaluator, GENE_COUNT, Phenotype, RESERVOIR_DIM,
-    Readout, TargetId,
+    EvalConfig, EvalFailure, EvalObserver, Evaluator, GENE_COUNT, Phenotype, Readout,
 };
 use mfprc_tensegrity::{BodyError, BodyModel, RobotSnapshot};
 use serde::{Deserialize, Serialize};
@@ -153,22 +152,6 @@ impl Subject {
         evaluator: &mut Evaluator,
         observer: &mut dyn EvalObserver,
     ) -> Result<Subject, SubjectError> {
-        if config.structure.is_some() {
-            let training = evaluator
-                .train_structure(phenotype, config)
-                .map_err(|f| SubjectError::Training(describe_failure(&f)))?;
-            return Ok(Subject {
-                source: source.into(),
-                phenotype: *phenotype,
-                config: config.clone(),
-                readout: training.readout.readout,
-                initial_states: training.final_states,
-                last_samples: training.last_samples,
-                initial_bottom_faces: training.final_bottom_faces,
-                teacher_forced_nrmse: training.readout.teacher_forced_nrmse,
-                plan: None,
-            });
-        }
         let training = evaluator
             .train(phenotype, config, observer)
             .map_err(|f| SubjectError::Training(describe_failure(&f)))?;
@@ -178,7 +161,7 @@ impl Subject {
             config: config.clone(),
             readout: training.readout.readout,
             initial_states: training.final_states,
-            last_samples: training.last_samples.map(|s| s.0.to_vec()),
+            last_samples: training.last_samples,
             initial_bottom_faces: training.final_bottom_faces,
             teacher_forced_nrmse: training.readout.teacher_forced_nrmse,
             plan: None,
@@ -246,14 +229,6 @@ impl Subject {
         match &self.config.plan {
             Some(plan) => plan.targets.iter().map(|t| t.name.clone()).collect(),
             None => vec!["A".into(), "B".into()],
-        }
-    }
-
-    /// The target index of `id` (0 for A, 1 for B).
-    pub fn index(id: TargetId) -> usize {
-        match id {
-            TargetId::A => 0,
-            TargetId::B => 1,
         }
     }
 
@@ -385,9 +360,9 @@ impl Subject {
             )));
         }
         let config = decode_config(&wire.config_json)?;
-        let readout = decode_readout(&wire.weights, wire.bias, RESERVOIR_DIM)?;
-        let part = decode_plan(wire.genes, &config, wire.segments)
+        let (part, dim) = decode_plan(wire.genes, &config, wire.segments)
             .map_err(|(field, reason)| SubjectError::Invalid { field, reason })?;
+        let readout = decode_readout(&wire.weights, wire.bias, dim)?;
         Ok(Subject::of_plan(
             wire.source,
             config,

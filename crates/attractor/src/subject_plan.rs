@@ -9,8 +9,8 @@
 //! first training segments. The closed loops of its studies are classified among all K targets.
 
 use mfprc_reservoir::plan::{PlanSegmentEnd, PlanTraining, TrainingPlan};
-use mfprc_reservoir::{EvalConfig, Phenotype, RESERVOIR_DIM, Target};
-use mfprc_tensegrity::{Robot, RobotSnapshot};
+use mfprc_reservoir::{EvalConfig, Phenotype, Target};
+use mfprc_tensegrity::{BodyModel, RobotSnapshot};
 use serde::{Deserialize, Serialize};
 
 /// What a plan adds to a subject (module docs).
@@ -96,12 +96,13 @@ pub(crate) struct PlanSubjectWire {
     pub(crate) teacher_forced_nrmse: [[f64; 2]; 2],
 }
 
-/// The plan part of stored segments, each checked; `Err((field, reason))`.
+/// The plan part of stored segments, each checked against the config's body, and that body's
+/// reservoir dimension; `Err((field, reason))`.
 pub(crate) fn decode_plan(
     genes: Vec<f64>,
     config: &EvalConfig,
     segments: Vec<SegmentWire>,
-) -> Result<SubjectPlan, (&'static str, String)> {
+) -> Result<(SubjectPlan, usize), (&'static str, String)> {
     let Some(plan) = &config.plan else {
         return Err(("config", "has no training plan".into()));
     };
@@ -119,38 +120,43 @@ pub(crate) fn decode_plan(
         ));
     }
     let mut ends = Vec::with_capacity(segments.len());
+    let mut dim = 0;
     for (wire, segment) in segments.into_iter().zip(&plan.train) {
         let name = &segment.name;
-        if wire.last_sample.len() != RESERVOIR_DIM
-            || !wire.last_sample.iter().all(|x| x.is_finite())
+        let state = RobotSnapshot { bytes: wire.state };
+        // A segment's robot sections may be its overrides; its shape is the config's.
+        let (model, _) = BodyModel::restoring_shape(config.structure.as_ref(), &state)
+            .map_err(|e| ("segments", format!("{name}: {e}")))?;
+        dim = model.measurement_dim();
+        if wire.last_sample.len() != dim || !wire.last_sample.iter().all(|x| x.is_finite()) {
+            return Err((
+                "segments",
+                format!("segment {name} needs {dim} finite last samples"),
+            ));
+        }
+        let faces = model.face_count();
+        if let Some(face) = wire
+            .bottom_face
+            .filter(|&f| f == 0 || usize::from(f) > faces)
         {
             return Err((
                 "segments",
-                format!("segment {name} needs {RESERVOIR_DIM} finite last samples"),
+                format!("segment {name}: face {face} is not in 1..={faces}"),
             ));
         }
-        if let Some(face) = wire.bottom_face.filter(|f| !(1..=20).contains(f)) {
-            return Err((
-                "segments",
-                format!("segment {name}: face {face} is not in 1..=20"),
-            ));
-        }
-        let state = RobotSnapshot { bytes: wire.state };
-        Robot::restore(&state).map_err(|e| ("segments", format!("{name}: {e}")))?;
-        let mut last_sample = [0.0; RESERVOIR_DIM];
-        last_sample.copy_from_slice(&wire.last_sample);
         ends.push(PlanSegmentEnd {
             name: name.clone(),
             target: plan.target_index(&segment.target).expect("validated"),
             state,
-            last_sample,
+            last_sample: wire.last_sample,
             step: wire.step,
             bottom_face: wire.bottom_face,
         });
     }
-    Ok(SubjectPlan {
+    let part = SubjectPlan {
         genes,
         targets,
         segments: ends,
-    })
+    };
+    Ok((part, dim))
 }

@@ -71,27 +71,7 @@ fn a_structures_subject_continues_its_evaluation_bit_for_bit() {
     let config = config("prism4.toml");
     let mut evaluator = Evaluator::new();
     let evaluation = evaluator.evaluate(&Phenotype::table2(), &config, &mut ());
-    let traces: Vec<Vec<[f64; 2]>> = {
-        let mut s = mfprc_reservoir::StructureEvaluator::new();
-        let structure = config.structure.clone().unwrap();
-        let form = mfprc_tensegrity::structure::form_finding::find_form(
-            &structure,
-            &mfprc_tensegrity::structure::MemberDefaults::of(&config.robot),
-            &Default::default(),
-        )
-        .unwrap();
-        let body = mfprc_reservoir::StructureBody {
-            structure: &structure,
-            form: &form,
-            face: 1,
-        };
-        let again = s.evaluate(&Phenotype::table2(), &config, body);
-        assert_eq!(
-            serde_json::to_string(&again).unwrap(),
-            serde_json::to_string(&evaluation).unwrap()
-        );
-        s.traces().iter().map(|t| t.y.to_vec()).collect()
-    };
+    let traces: Vec<Vec<[f64; 2]>> = evaluator.traces().iter().map(|t| t.y.to_vec()).collect();
     let subject = train(&config);
     let readout = &evaluation.readout.as_ref().expect("fitted").readout;
     assert_eq!(subject.readout.dim(), 24, "two channels per cable");
@@ -112,7 +92,7 @@ fn a_structures_subject_continues_its_evaluation_bit_for_bit() {
     );
     let mut scratch = ClosedLoopScratch::default();
     for target in TargetId::BOTH {
-        let k = Subject::index(target);
+        let k = target.index();
         let spec = ClosedLoopSpec {
             initial: InitialCondition::Trained { target },
             steps: STEPS,

@@ -6,7 +6,7 @@ use mfprc_attractor::{
     run_closed_loop,
 };
 use mfprc_reservoir::{Clipping, EvalConfig, EvalObserver, Evaluator, Phenotype, TargetId};
-use mfprc_tensegrity::Observation;
+use mfprc_tensegrity::BodyObservation;
 
 const STEPS: usize = 1500;
 
@@ -18,11 +18,11 @@ impl EvalObserver for Outputs {
         &mut self,
         target: TargetId,
         _step: u64,
-        _observation: &Observation,
+        _observation: &BodyObservation,
         y: [f64; 2],
         _u: [f64; 2],
     ) {
-        self.0[Subject::index(target)].push(y);
+        self.0[target.index()].push(y);
     }
 }
 
@@ -58,7 +58,7 @@ fn subject_continues_evaluate_bit_for_bit() {
     assert_eq!(w_bits(&subject.readout), w_bits(trained), "W differs");
     let mut scratch = ClosedLoopScratch::default();
     for target in TargetId::BOTH {
-        let k = Subject::index(target);
+        let k = target.index();
         let spec = ClosedLoopSpec {
             initial: InitialCondition::Trained { target },
             steps: STEPS,

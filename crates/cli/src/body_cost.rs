@@ -10,10 +10,8 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use mfprc_reservoir::EvalConfig;
-use mfprc_reservoir::structure_evaluate::STRUCTURE_RESTING_FACE;
-use mfprc_tensegrity::structure::form_finding::{FormFinding, find_form};
-use mfprc_tensegrity::structure::{MemberDefaults, StructureRobot, StructureSpec};
-use mfprc_tensegrity::{Robot, RobotSpec};
+use mfprc_tensegrity::structure::StructureSpec;
+use mfprc_tensegrity::{BodyModel, RobotSpec};
 
 /// Control steps timed on each body: long enough to be above the clock's noise (2 000
 /// physics steps, about 70 ms on the 12-bar at its measured rate), short enough to be
@@ -45,21 +43,18 @@ pub fn structure_step_ratio(config: &EvalConfig) -> Option<f64> {
     if let Some((_, _, ratio)) = timed.iter().find(same) {
         return *ratio;
     }
-    let ratio = time_ratio(config, structure);
+    let ratio = time_ratio(config);
     timed.push((config.robot.clone(), structure.clone(), ratio));
     ratio
 }
 
-/// One timing of `structure` against the six-bar: each settled at rest (7 000 physics steps
-/// with the default resting spec), then `TIMED_STEPS` control steps timed.
-fn time_ratio(config: &EvalConfig, structure: &StructureSpec) -> Option<f64> {
-    let defaults = MemberDefaults::of(&config.robot);
-    let form = find_form(structure, &defaults, &FormFinding::default()).ok()?;
-    let mut body =
-        StructureRobot::resting_on(&config.robot, structure, &form, STRUCTURE_RESTING_FACE).ok()?;
+/// One timing of the config's body against the six-bar: each settled at rest (7 000 physics
+/// steps with the default resting spec), then `TIMED_STEPS` control steps timed.
+fn time_ratio(config: &EvalConfig) -> Option<f64> {
+    let mut body = config.body_model().ok()?.resting().ok()?;
     let six_bar_spec = RobotSpec::default();
-    let mut six_bar = Robot::resting(&six_bar_spec).ok()?;
-    let six_bar_s = seconds_per_physics_step(&six_bar_spec, |t| six_bar.step(drive(t)).is_ok())?;
+    let mut six_bar = BodyModel::six_bar(&six_bar_spec).resting().ok()?;
+    let six_bar_s = seconds_per_physics_step(&six_bar_spec, |t| six_bar.step(&drive(t)).is_ok())?;
     let body_s = seconds_per_physics_step(&config.robot, |t| body.step(&drive(t)).is_ok())?;
     (six_bar_s > 0.0 && body_s.is_finite()).then(|| body_s / six_bar_s)
 }

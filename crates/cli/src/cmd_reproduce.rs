@@ -10,7 +10,7 @@ use mfprc_reservoir::{
     EvalConfig, EvalObserver, Evaluation, Evaluator, Phenotype, RESERVOIR_STEP_SECONDS, Stage,
     Target, TargetId,
 };
-use mfprc_tensegrity::{MEASUREMENT_DIM, Observation};
+use mfprc_tensegrity::BodyObservation;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -52,7 +52,8 @@ pub struct ReproduceArgs {
     #[arg(long)]
     closed_loop_steps: Option<usize>,
     /// Write every reservoir channel to the CSVs (default: the first four lengths and their
-    /// rates, r1-r4 and r25-r28 on the six-bar; a structure writes its open loops' channels).
+    /// rates, r1-r4 and r25-r28 on the six-bar, r1-r4 and r(C+1)-r(C+4) on a body of C
+    /// cables).
     #[arg(long)]
     all_channels: bool,
     #[command(flatten)]
@@ -92,13 +93,6 @@ impl Recorder {
     }
 }
 
-fn k(target: TargetId) -> usize {
-    match target {
-        TargetId::A => 0,
-        TargetId::B => 1,
-    }
-}
-
 impl EvalObserver for Recorder {
     fn stage(&mut self, stage: Stage) {
         if let Some(previous) = self.current.take() {
@@ -114,10 +108,11 @@ impl EvalObserver for Recorder {
         &mut self,
         target: TargetId,
         step: u64,
-        observation: &Observation,
+        observation: &BodyObservation,
         u: [f64; 2],
     ) {
-        self.open[k(target)].push(step, observation, u, [f64::NAN; 2]);
+        let (com, r) = (observation.com, &observation.measurement);
+        self.open[target.index()].push(step, com, r, u, [f64::NAN; 2]);
         if let Some(r) = &mut self.replay {
             r.open_loop_step(target, step, observation, u);
         }
@@ -128,11 +123,12 @@ impl EvalObserver for Recorder {
         &mut self,
         target: TargetId,
         step: u64,
-        observation: &Observation,
+        observation: &BodyObservation,
         y: [f64; 2],
         u: [f64; 2],
     ) {
-        self.closed[k(target)].push(step, observation, u, y);
+        let (com, r) = (observation.com, &observation.measurement);
+        self.closed[target.index()].push(step, com, r, u, y);
         if let Some(r) = &mut self.replay {
             r.closed_loop_step(target, step, observation, y, u);
         }
@@ -140,8 +136,31 @@ impl EvalObserver for Recorder {
     }
 }
 
+/// What `summary.json` says of a body other than the six-bar.
+#[derive(Serialize)]
+struct BodyJson {
+    /// The robot file, as given (or where the structure came from).
+    robot: String,
+    bars: usize,
+    cables: usize,
+    reservoir_channels: usize,
+    faces: usize,
+    resting_face: u8,
+}
+
+/// The robot file as people gave it, or where the config's body came from.
+fn robot_name(args: &ReproduceArgs) -> String {
+    args.robot.as_ref().map_or_else(
+        || format!("{}'s robot", args.from.as_deref().unwrap_or("the config")),
+        |p| p.display().to_string(),
+    )
+}
+
 #[derive(Serialize)]
 struct Summary<'a> {
+    /// The body, when it is not the six-bar (the six-bar's summary keeps its fields).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    body: Option<BodyJson>,
     /// The candidate it came from (`--from`), its stored objectives and whether they were
     /// reproduced bit for bit.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -178,18 +197,10 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         (None, Some(c)) => c.config.clone(),
         (None, None) => EvalConfig::default(),
     };
-    let mut structure = None;
     if args.robot.is_some() {
         let file = load_robot_file(args.robot.as_deref())?;
         config.robot = file.spec;
         config.structure = file.structure.as_ref().map(|b| b.structure.clone());
-        structure = file.structure;
-        if structure.is_some() && args.plan.is_some() {
-            anyhow::bail!(
-                "--plan runs the six-bar only so far; {} is a structure",
-                args.robot.as_deref().unwrap_or(Path::new("")).display()
-            );
-        }
     }
     if let Some(steps) = args.steps {
         config.open_loop_steps = steps;
@@ -241,41 +252,17 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     };
     phenotype.validate(&config.bounds)?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    if config.structure.is_some() {
-        let name = args.robot.as_ref().map_or_else(
-            || {
-                format!(
-                    "{}'s structure",
-                    args.from.as_deref().unwrap_or("the config")
-                )
-            },
-            |p| p.display().to_string(),
-        );
-        let replay = match &args.replay.replay {
-            Some(path) => Some((path.clone(), args.replay.config()?)),
-            None => None,
-        };
-        let from = candidate.as_ref().map(|c| {
-            (
-                args.from.clone().unwrap_or_default(),
-                c.id,
-                c.objectives.clone(),
-            )
-        });
-        let run = crate::cmd_reproduce_structure::StructureRun {
-            name,
-            body: structure,
-            from,
-            overridden,
-            replay,
-            channels: written_channels(
-                2 * config.structure.as_ref().map_or(0, |s| s.cables.len()),
-                args.all_channels,
-            ),
-        };
-        return crate::cmd_reproduce_structure::run(run, &config, &phenotype, &out);
-    }
-
+    let model = config
+        .body_model()
+        .with_context(|| format!("in {}", robot_name(&args)))?;
+    let body = model.structure().map(|_| BodyJson {
+        robot: robot_name(&args),
+        bars: model.bar_count(),
+        cables: model.cable_count(),
+        reservoir_channels: model.measurement_dim(),
+        faces: model.face_count(),
+        resting_face: model.resting_face(),
+    });
     let total = 2 * (config.open_loop_steps + config.closed_loop_steps) as u64;
     let progress = ProgressBar::new(total);
     progress.set_style(
@@ -286,7 +273,8 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     );
     let replay = match &args.replay.replay {
         Some(_) => Some(mfprc_replay::EvaluationReplay::new(
-            mfprc_replay::ReplayRobot::for_spec(&config.robot)
+            mfprc_replay::ReplayRobot::for_body(&model)
+                .map_err(anyhow::Error::msg)
                 .context("building the robot for the replay")?,
             args.replay.config()?,
             &phenotype,
@@ -320,6 +308,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         )
     });
     let summary = Summary {
+        body,
         from,
         phenotype: &phenotype,
         config: &config,
@@ -333,7 +322,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)?)
         .with_context(|| format!("writing {}", summary_path.display()))?;
 
-    let channels = written_channels(MEASUREMENT_DIM, args.all_channels);
+    let channels = written_channels(model.measurement_dim(), args.all_channels);
     let targets = Target::pair(&phenotype);
     // One target's two CSVs.
     let write_csvs = |id: TargetId| -> anyhow::Result<()> {
@@ -341,7 +330,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
             TargetId::A => "a",
             TargetId::B => "b",
         };
-        let i = k(id);
+        let i = id.index();
         write_csv(
             &out.join(format!("open_loop_{name}.csv")),
             &recorder.open[i],
@@ -375,6 +364,17 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         write_csvs(TargetId::A)?;
         write_csvs(TargetId::B)?;
         mfprc_figures::reproduce_figures(&out, &recorder.open, &recorder.closed, &targets)?;
+    }
+    if let Some(body) = &summary.body {
+        println!(
+            "{}: {} bars, {} cables ({} reservoir channels), resting on face {} of {}",
+            body.robot,
+            body.bars,
+            body.cables,
+            body.reservoir_channels,
+            body.resting_face,
+            body.faces
+        );
     }
     crate::evaluation_report::print_evaluation(&evaluation, total_wall, threads, &out);
     if let (Some(path), Some(r)) = (&args.replay.replay, recorder.replay.take()) {
@@ -427,7 +427,7 @@ fn write_csv(
             c[2]
         )?;
         for &ch in channels {
-            write!(out, ",{}", trace.r[n][ch])?;
+            write!(out, ",{}", trace.channel(n, ch))?;
         }
         writeln!(out)?;
     }

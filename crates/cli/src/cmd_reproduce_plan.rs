@@ -14,7 +14,7 @@ use mfprc_reservoir::plan::{
     PlanEvaluation, PlanEvaluator, PlanObserver, TargetGenes, TrainingPlan,
 };
 use mfprc_reservoir::{EvalConfig, Phenotype, RESERVOIR_STEP_SECONDS, Target};
-use mfprc_tensegrity::Observation;
+use mfprc_tensegrity::BodyObservation;
 use serde::Serialize;
 
 use crate::candidate::FromJson;
@@ -68,8 +68,20 @@ impl PlanObserver for Recorder {
         self.progress
             .set_message(format!("training segment {}", segment + 1));
     }
-    fn segment_step(&mut self, segment: usize, step: u64, observation: &Observation, u: [f64; 2]) {
-        self.segments[segment].push(step, observation, u, [f64::NAN; 2]);
+    fn segment_step(
+        &mut self,
+        segment: usize,
+        step: u64,
+        observation: &BodyObservation,
+        u: [f64; 2],
+    ) {
+        self.segments[segment].push(
+            step,
+            observation.com,
+            &observation.measurement,
+            u,
+            [f64::NAN; 2],
+        );
         self.progress.inc(1);
     }
     fn training(&mut self) {
@@ -85,11 +97,11 @@ impl PlanObserver for Recorder {
         &mut self,
         check: usize,
         step: u64,
-        observation: &Observation,
+        observation: &BodyObservation,
         y: [f64; 2],
         u: [f64; 2],
     ) {
-        self.checks[check].push(step, observation, u, y);
+        self.checks[check].push(step, observation.com, &observation.measurement, u, y);
         self.progress.inc(1);
     }
 }

@@ -105,7 +105,9 @@ pub(crate) fn run(args: SimulateArgs, mut spec: RobotSpec) -> anyhow::Result<()>
     let drive = parse_drive(&args)?;
     let started = Instant::now();
     let mut robot = Robot::resting(&spec).context("building the resting state")?;
-    let mut replay = args.replay.recorder(&spec)?;
+    let mut replay = args
+        .replay
+        .recorder(&mfprc_tensegrity::BodyModel::six_bar(&spec))?;
     let segment = replay.as_mut().map(|r| r.begin("open loop", 0));
     let file = std::fs::File::create(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

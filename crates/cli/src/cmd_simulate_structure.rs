@@ -41,7 +41,8 @@ pub(crate) fn run(
     let started = Instant::now();
     let mut robot = StructureRobot::resting_on(spec, &body.structure, &body.form, label)
         .context("building the resting state")?;
-    let mut replay = args.replay.structure_recorder(spec, body)?;
+    let model = mfprc_tensegrity::BodyModel::with_form(spec, &body.structure, body.form.clone());
+    let mut replay = args.replay.recorder(&model)?;
     let segment = replay.as_mut().map(|r| r.begin("open loop", 0));
     let file = std::fs::File::create(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

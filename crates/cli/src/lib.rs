@@ -16,7 +16,6 @@ mod cmd_evolve;
 mod cmd_optimize;
 mod cmd_reproduce;
 mod cmd_reproduce_plan;
-mod cmd_reproduce_structure;
 mod cmd_simulate;
 mod cmd_simulate_structure;
 mod cmd_structure;

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use mfprc_replay::{Replay, ReplayConfig, ReplayRecorder, ReplayRobot};
-use mfprc_tensegrity::RobotSpec;
+use mfprc_tensegrity::BodyModel;
 
 /// The replay flags.
 #[derive(Debug, Clone, clap::Args)]
@@ -28,25 +28,15 @@ impl ReplayArgs {
         })
     }
 
-    /// A recorder for a robot built from `spec` (None without `--replay`).
-    pub fn recorder(&self, spec: &RobotSpec) -> anyhow::Result<Option<ReplayRecorder>> {
+    /// A recorder for `model`'s body, drawn from its own topology (None without
+    /// `--replay`).
+    pub fn recorder(&self, model: &BodyModel) -> anyhow::Result<Option<ReplayRecorder>> {
         if self.replay.is_none() {
             return Ok(None);
         }
-        let robot = ReplayRobot::for_spec(spec).context("building the robot for the replay")?;
-        Ok(Some(ReplayRecorder::new(robot, self.config()?)))
-    }
-
-    /// A recorder for a structure (None without `--replay`).
-    pub fn structure_recorder(
-        &self,
-        spec: &RobotSpec,
-        body: &crate::robot_file::StructureBody,
-    ) -> anyhow::Result<Option<ReplayRecorder>> {
-        if self.replay.is_none() {
-            return Ok(None);
-        }
-        let robot = ReplayRobot::for_structure(spec, &body.structure, &body.form)?;
+        let robot = ReplayRobot::for_body(model)
+            .map_err(anyhow::Error::msg)
+            .context("building the robot for the replay")?;
         Ok(Some(ReplayRecorder::new(robot, self.config()?)))
     }
 }

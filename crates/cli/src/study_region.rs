@@ -25,10 +25,7 @@ impl Multifunction {
     pub fn of<'a>(loops: impl IntoIterator<Item = (TargetId, Stiffness, &'a str)>) -> Self {
         let mut seen: Vec<(Stiffness, [Option<bool>; 2])> = Vec::new();
         for (target, k, label) in loops {
-            let i = match target {
-                TargetId::A => 0,
-                TargetId::B => 1,
-            };
+            let i = target.index();
             let holds = label == ["A", "B"][i];
             match seen.iter_mut().find(|(s, _)| *s == k) {
                 Some((_, h)) => h[i] = Some(holds),

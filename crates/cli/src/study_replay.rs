@@ -12,9 +12,7 @@ use mfprc_attractor::{
 };
 use mfprc_replay::ReplayRecorder;
 use mfprc_reservoir::Target;
-use mfprc_tensegrity::BodyObservation;
-use mfprc_tensegrity::structure::MemberDefaults;
-use mfprc_tensegrity::structure::form_finding::{FormFinding, find_form};
+use mfprc_tensegrity::{BodyModel, BodyObservation};
 
 /// Records a closed loop's steps into replay segments.
 struct Recording<'a> {
@@ -89,23 +87,13 @@ pub fn write_study_replay(
         }
         None => subject.config.robot.clone(),
     };
-    let recorder = match &subject.config.structure {
-        None => args.recorder(&robot_spec)?,
-        Some(structure) => {
-            let defaults = MemberDefaults::of(&robot_spec);
-            let form = find_form(structure, &defaults, &FormFinding::default())
-                .map_err(|e| anyhow::anyhow!("the subject's structure: {e}"))?;
-            let body = crate::robot_file::StructureBody {
-                structure: structure.clone(),
-                form,
-            };
-            args.structure_recorder(&robot_spec, &body)?
-        }
-    };
+    let model = BodyModel::new(&robot_spec, subject.config.structure.as_ref())
+        .map_err(|e| anyhow::anyhow!("the subject's body: {e}"))?;
+    let recorder = args.recorder(&model)?;
     let mut recorder = recorder.context("--replay-job needs --replay FILE.html")?;
     let (target, first_step, drive) = match job_spec.initial {
         InitialCondition::Trained { target } => (
-            Some(Target::pair(&subject.phenotype)[Subject::index(target)]),
+            Some(Target::pair(&subject.phenotype)[target.index()]),
             subject.config.open_loop_steps as u64,
             None,
         ),

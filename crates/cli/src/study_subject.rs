@@ -98,9 +98,6 @@ pub(crate) async fn resolve_subject(args: &SubjectArgs) -> anyhow::Result<Subjec
         config.robot = file.spec;
         config.structure = file.structure.map(|b| b.structure);
     }
-    if config.structure.is_some() && plan.is_some() {
-        bail!("a training plan drives the six-bar: --plan does not apply to a structure");
-    }
     if let Some(plan) = plan {
         config.plan = Some(plan);
     }

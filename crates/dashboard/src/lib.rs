@@ -563,24 +563,10 @@ async fn candidate_replay(
     };
     let title = format!("run {id}, candidate {candidate}: {}", spec.name);
     let page = tokio::task::spawn_blocking(move || {
-        if let Some(structure) = &config.structure {
-            // Another body (docs/bodies.md): drawn from its own topology and form.
-            let robot = mfprc_replay::ReplayRobot::for_structure_of(&config.robot, structure)
-                .map_err(|e| format!("the run's structure: {e}"))?;
-            let mut recorder = mfprc_replay::EvaluationReplay::new(
-                robot,
-                mfprc_replay::ReplayConfig::default(),
-                &phenotype,
-                config.open_loop_steps,
-            );
-            mfprc_reservoir::Evaluator::new().evaluate_structure_observed(
-                &phenotype,
-                &config,
-                &mut recorder,
-            );
-            return Ok(recorder.finish().to_html(&title));
-        }
-        let robot = mfprc_replay::ReplayRobot::for_spec(&config.robot)
+        let model = config
+            .body_model()
+            .map_err(|e| format!("the run's robot: {e}"))?;
+        let robot = mfprc_replay::ReplayRobot::for_body(&model)
             .map_err(|e| format!("the run's robot: {e}"))?;
         let mut recorder = mfprc_replay::EvaluationReplay::new(
             robot,

@@ -5,7 +5,6 @@
 use std::path::Path;
 
 use mfprc_reservoir::{RESERVOIR_STEP_SECONDS, Target};
-use mfprc_tensegrity::Observation;
 
 use crate::chart::{Chart, PALETTE, Series, save};
 use crate::error::Result;
@@ -21,19 +20,47 @@ pub struct EvaluationTrace {
     pub y: Vec<[f64; 2]>,
     /// The centre of mass.
     pub com: Vec<[f64; 3]>,
-    /// The 48 reservoir channels.
-    pub r: Vec<[f64; 48]>,
+    /// The reservoir channels, [`EvaluationTrace::dim`] per step one step after the other:
+    /// every cable's length, then every cable's rate.
+    pub r: Vec<f64>,
+    /// Reservoir channels per step (48 on the six-bar; 0 before the first step).
+    pub dim: usize,
 }
 
 impl EvaluationTrace {
-    /// Appends one control step.
-    pub fn push(&mut self, step: u64, observation: &Observation, u: [f64; 2], y: [f64; 2]) {
+    /// Appends one control step: its centre of mass `com` and reservoir `r` (the body's
+    /// channels; every step has as many).
+    pub fn push(&mut self, step: u64, com: [f64; 3], r: &[f64], u: [f64; 2], y: [f64; 2]) {
         self.step.push(step);
         self.u.push(u);
         self.y.push(y);
-        self.com.push(observation.com);
-        self.r.push(observation.measurement.0);
+        self.com.push(com);
+        self.dim = r.len();
+        self.r.extend_from_slice(r);
     }
+
+    /// Channel `channel` (0-based) of step `n`.
+    pub fn channel(&self, n: usize, channel: usize) -> f64 {
+        self.r[n * self.dim + channel]
+    }
+}
+
+/// The reservoir channels the figures show: the first and sixth cable's lengths and their
+/// rates (r1, r6, r25, r30 on the six-bar's 24 cables), clamped to a body's cables.
+fn shown_channels(dim: usize) -> Vec<(usize, String, &'static str)> {
+    let cables = dim / 2;
+    let second = 5.min(cables.saturating_sub(1));
+    let mut channels = vec![(0, "length"), (second, "length")];
+    channels.dedup();
+    let rates: Vec<_> = channels
+        .iter()
+        .map(|&(c, _)| (cables + c, "velocity"))
+        .collect();
+    channels.extend(rates);
+    channels
+        .into_iter()
+        .map(|(c, kind)| (c, format!("r{} ({kind})", c + 1), kind))
+        .collect()
 }
 
 /// Writes `output_a`, `output_b`, `reservoir_a`, `reservoir_b` (closed loops that ran),
@@ -91,18 +118,14 @@ pub fn reproduce_figures(
             (1000, 500),
         )?;
         // A few reservoir channels.
-        let series = [0usize, 5, 24, 29]
+        let shown = shown_channels(trace.dim);
+        let series = shown
             .iter()
             .enumerate()
-            .map(|(c, &ch)| Series {
-                label: [
-                    "r1 (length)",
-                    "r6 (length)",
-                    "r25 (velocity)",
-                    "r30 (velocity)",
-                ][c],
+            .map(|(c, (ch, label, _))| Series {
+                label,
                 points: (tail..trace.step.len())
-                    .map(|n| (time(n), trace.r[n][ch]))
+                    .map(|n| (time(n), trace.channel(n, *ch)))
                     .collect(),
                 color: PALETTE[c + 2],
                 dashed: false,

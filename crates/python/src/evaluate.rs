@@ -3,12 +3,13 @@
 
 use std::path::PathBuf;
 
+use mfprc_reservoir::plan::{PlanEvaluator, PlanObserver};
 use mfprc_reservoir::{EvalObserver, Evaluator, Stage, TargetId};
-use mfprc_tensegrity::Observation;
+use mfprc_tensegrity::BodyObservation;
 use pyo3::prelude::*;
 
 use crate::errors::OrPyErr;
-use crate::inputs::{config_arg, phenotype_arg, shaped_config};
+use crate::inputs::{config_arg, phenotype_arg, plan_genes, planned_config, shaped_config};
 use crate::interrupt::{Stop, interruptible};
 use crate::json::to_py;
 
@@ -25,11 +26,18 @@ impl EvalObserver for StopObserver<'_, '_> {
         self.stop.check();
     }
 
-    fn open_loop_step(&mut self, _: TargetId, _: u64, _: &Observation, _: [f64; 2]) {
+    fn open_loop_step(&mut self, _: TargetId, _: u64, _: &BodyObservation, _: [f64; 2]) {
         self.stop.check();
     }
 
-    fn closed_loop_step(&mut self, _: TargetId, _: u64, _: &Observation, _: [f64; 2], _: [f64; 2]) {
+    fn closed_loop_step(
+        &mut self,
+        _: TargetId,
+        _: u64,
+        _: &BodyObservation,
+        _: [f64; 2],
+        _: [f64; 2],
+    ) {
         self.stop.check();
     }
 
@@ -38,10 +46,29 @@ impl EvalObserver for StopObserver<'_, '_> {
     }
 }
 
-/// Evaluates a phenotype: `(objectives, evaluation)`, the evaluation as `summary.json`'s
-/// `evaluation` (JSON-shaped Python objects).
+impl PlanObserver for StopObserver<'_, '_> {
+    fn segment_started(&mut self, _: usize) {
+        self.stop.check();
+    }
+
+    fn segment_step(&mut self, _: usize, _: u64, _: &BodyObservation, _: [f64; 2]) {
+        self.stop.check();
+    }
+
+    fn check_started(&mut self, _: usize) {
+        self.stop.check();
+    }
+
+    fn check_step(&mut self, _: usize, _: u64, _: &BodyObservation, _: [f64; 2], _: [f64; 2]) {
+        self.stop.check();
+    }
+}
+
+/// Evaluates a phenotype, or a training plan's free targets: `(objectives, evaluation)`,
+/// the evaluation as `summary.json`'s `evaluation` (JSON-shaped Python objects).
 #[pyfunction]
-#[pyo3(signature = (phenotype=None, config=None, steps=None, robot=None, threads=1))]
+#[pyo3(signature = (phenotype=None, config=None, steps=None, robot=None, threads=1, plan=None, genes=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate<'py>(
     py: Python<'py>,
     phenotype: Option<&Bound<'py, PyAny>>,
@@ -49,12 +76,20 @@ pub fn evaluate<'py>(
     steps: Option<usize>,
     robot: Option<PathBuf>,
     threads: usize,
+    plan: Option<PathBuf>,
+    genes: Option<Vec<f64>>,
 ) -> PyResult<(Vec<f64>, Bound<'py, PyAny>)> {
     let (phenotype, _) = phenotype_arg(phenotype)?;
-    let config = shaped_config(config_arg(config)?, steps, robot)?;
-    if config.plan.is_some() {
-        return Err(crate::errors::MfprcError::new_err(
-            "config: evaluate runs the paper's procedure; a training plan is not supported here yet (use `mfprc reproduce --plan`)",
+    let config = planned_config(shaped_config(config_arg(config)?, steps, robot)?, plan)?;
+    if let Some(plan) = &config.plan {
+        let genes = plan_genes(plan, &phenotype, genes)?;
+        let evaluation = interruptible(py, |stop| {
+            let mut observer = StopObserver { stop, steps: true };
+            PlanEvaluator::new().evaluate(plan, &genes, &config, &mut observer)
+        })?;
+        return Ok((
+            evaluation.fitness.to_array().to_vec(),
+            to_py(py, &evaluation)?,
         ));
     }
     phenotype.validate(&config.bounds).or_py()?;

@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
+use mfprc_reservoir::plan::TrainingPlan;
 use mfprc_reservoir::{EvalConfig, Phenotype};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -83,4 +84,46 @@ pub fn shaped_config(
     }
     config.validate().or_py()?;
     Ok(config)
+}
+
+/// `config` with the training plan of the TOML file `plan` if given (`--plan`), checked.
+pub fn planned_config(mut config: EvalConfig, plan: Option<PathBuf>) -> PyResult<EvalConfig> {
+    if let Some(path) = plan {
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading the training plan {}", path.display()))
+            .or_py()?;
+        let plan = TrainingPlan::from_toml_str(&text)
+            .with_context(|| format!("in {}", path.display()))
+            .or_py()?;
+        config.plan = Some(plan);
+        config.validate().or_py()?;
+    }
+    Ok(config)
+}
+
+/// The genes of `plan`'s free targets: `genes` if given, else the phenotype's 16 when the
+/// plan has two free targets (its first two targets are then d_A and d_B).
+pub fn plan_genes(
+    plan: &TrainingPlan,
+    phenotype: &Phenotype,
+    genes: Option<Vec<f64>>,
+) -> PyResult<Vec<f64>> {
+    let count = plan.gene_count();
+    let genes = match genes {
+        Some(g) => g,
+        None if count == 16 => phenotype.to_genes().to_vec(),
+        None => {
+            return Err(crate::errors::MfprcError::new_err(format!(
+                "genes: this plan has {} free targets, so give their {count} genes",
+                plan.free_targets().len()
+            )));
+        }
+    };
+    if genes.len() != count {
+        return Err(crate::errors::MfprcError::new_err(format!(
+            "genes: the plan's free targets take {count} genes, got {}",
+            genes.len()
+        )));
+    }
+    Ok(genes)
 }

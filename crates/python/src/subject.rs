@@ -11,6 +11,7 @@ use mfprc_attractor::{
     run_closed_loop_observed,
 };
 use mfprc_reservoir::Evaluator;
+use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_tensegrity::BodyObservation;
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
@@ -19,7 +20,7 @@ use pyo3::types::{PyBytes, PyDict};
 
 use crate::errors::{MfprcError, OrPyErr};
 use crate::evaluate::StopObserver;
-use crate::inputs::{config_arg, phenotype_arg, shaped_config};
+use crate::inputs::{config_arg, phenotype_arg, plan_genes, planned_config, shaped_config};
 use crate::interrupt::{Stop, interruptible};
 use crate::json::{from_py, to_py};
 
@@ -75,9 +76,11 @@ impl ClosedLoopObserver for LoopRecorder<'_, '_> {
 
 #[pymethods]
 impl PySubject {
-    /// Trains a phenotype (stages 1-2 of the procedure): `W` has `evaluate`'s bits.
+    /// Trains a phenotype (stages 1-2 of the procedure), or a training plan's free targets:
+    /// `W` has `evaluate`'s bits.
     #[staticmethod]
-    #[pyo3(signature = (phenotype=None, config=None, steps=None, robot=None, source=None, threads=1))]
+    #[pyo3(signature = (phenotype=None, config=None, steps=None, robot=None, source=None, threads=1, plan=None, genes=None))]
+    #[allow(clippy::too_many_arguments)]
     fn train(
         py: Python<'_>,
         phenotype: Option<&Bound<'_, PyAny>>,
@@ -86,19 +89,25 @@ impl PySubject {
         robot: Option<PathBuf>,
         source: Option<String>,
         threads: usize,
+        plan: Option<PathBuf>,
+        genes: Option<Vec<f64>>,
     ) -> PyResult<Self> {
         let (phenotype, named) = phenotype_arg(phenotype)?;
         let config = shaped_config(config_arg(config)?, steps, robot)
+            .and_then(|c| planned_config(c, plan))
             .map_err(|e| MfprcError::new_err(format!("training config: {e}")))?;
-        if config.plan.is_some() {
-            return Err(MfprcError::new_err(
-                "config: Subject.train trains the paper's procedure; a training plan is not supported here yet (use `mfprc study --plan`)",
-            ));
+        let source = source.unwrap_or_else(|| named.clone());
+        if let Some(plan) = &config.plan {
+            let genes = plan_genes(plan, &phenotype, genes)?;
+            let subject = interruptible(py, |_| {
+                Subject::train_plan(source, &genes, &config, &mut PlanEvaluator::new())
+            })?
+            .or_py()?;
+            return Ok(PySubject::new(subject));
         }
         phenotype
             .validate(&config.bounds)
             .map_err(|e| MfprcError::new_err(format!("phenotype of {named}: {e}")))?;
-        let source = source.unwrap_or(named);
         let parallel = threads >= 2;
         let subject = interruptible(py, |stop| {
             let mut evaluator = Evaluator::new().with_parallel_targets(parallel);

@@ -1,11 +1,9 @@
-//! A replay of a whole MF-PRC evaluation (`mfprc_reservoir::evaluate`): an [`EvalObserver`]
-//! that records the open loops A and B and the closed loops A and B as four segments, with
-//! the targets dotted under the commands and outputs; a structure's evaluation
-//! (`StructureObserver`) is recorded the same way.
+//! A replay of a whole MF-PRC evaluation (`mfprc_reservoir::evaluate`) on any body: an
+//! [`EvalObserver`] that records the open loops A and B and the closed loops A and B as four
+//! segments, with the targets dotted under the commands and outputs.
 
-use mfprc_reservoir::{EvalObserver, Phenotype, StructureObserver, Target, TargetId};
-use mfprc_tensegrity::BodyObservation;
-use mfprc_tensegrity::{Observation, Robot, RobotError, RobotSpec};
+use mfprc_reservoir::{EvalObserver, Phenotype, Target, TargetId};
+use mfprc_tensegrity::{BodyModel, BodyObservation, Robot};
 
 use crate::{Replay, ReplayConfig, ReplayRecorder, ReplayRobot};
 
@@ -18,38 +16,16 @@ pub struct EvaluationReplay {
     targets: [Target; 2],
 }
 
-fn k(target: TargetId) -> usize {
-    match target {
-        TargetId::A => 0,
-        TargetId::B => 1,
-    }
-}
-
 impl ReplayRobot {
-    /// The drawing data of the robot built from `spec` (its actuator length `L` is that of
-    /// the spec's equilibrium).
-    pub fn for_spec(spec: &RobotSpec) -> Result<ReplayRobot, RobotError> {
-        let robot = Robot::resting(spec)?;
-        Ok(ReplayRobot::new(spec, robot.actuator_length()))
-    }
-}
-
-impl ReplayRobot {
-    /// The drawing data of a config's structure built with `spec`, its form found as its
-    /// evaluation finds it.
-    pub fn for_structure_of(
-        spec: &RobotSpec,
-        structure: &mfprc_tensegrity::structure::StructureSpec,
-    ) -> Result<ReplayRobot, String> {
-        use mfprc_tensegrity::structure::MemberDefaults;
-        use mfprc_tensegrity::structure::form_finding::{FormFinding, find_form};
-        let form = find_form(
-            structure,
-            &MemberDefaults::of(spec),
-            &FormFinding::default(),
-        )
-        .map_err(|e| e.to_string())?;
-        ReplayRobot::for_structure(spec, structure, &form).map_err(|e| e.to_string())
+    /// The drawing data of `model`'s body: the six-bar's (its actuator length `L` that of
+    /// its equilibrium), or a structure's own topology and form.
+    pub fn for_body(model: &BodyModel) -> Result<ReplayRobot, String> {
+        if let (Some(structure), Some(form)) = (model.structure(), model.form()) {
+            return ReplayRobot::for_structure(model.spec(), structure, form)
+                .map_err(|e| e.to_string());
+        }
+        let robot = Robot::resting(model.spec()).map_err(|e| e.to_string())?;
+        Ok(ReplayRobot::new(model.spec(), robot.actuator_length()))
     }
 }
 
@@ -87,41 +63,10 @@ impl EvalObserver for EvaluationReplay {
         &mut self,
         target: TargetId,
         _step: u64,
-        observation: &Observation,
-        u: [f64; 2],
-    ) {
-        self.recorder
-            .record(self.segments[k(target)], observation, u, None, Some(u));
-    }
-
-    fn closed_loop_step(
-        &mut self,
-        target: TargetId,
-        step: u64,
-        observation: &Observation,
-        y: [f64; 2],
-        u: [f64; 2],
-    ) {
-        let d = self.targets[k(target)].at_step(step as i64);
-        self.recorder.record(
-            self.segments[2 + k(target)],
-            observation,
-            u,
-            Some(y),
-            Some(d),
-        );
-    }
-}
-
-impl StructureObserver for EvaluationReplay {
-    fn open_loop_step(
-        &mut self,
-        target: TargetId,
-        _step: u64,
         observation: &BodyObservation,
         u: [f64; 2],
     ) {
-        let segment = self.segments[k(target)];
+        let segment = self.segments[target.index()];
         let (nodes, touch) = (&observation.nodes, &observation.touch);
         self.recorder
             .record_nodes(segment, nodes, touch, u, None, Some(u));
@@ -135,8 +80,8 @@ impl StructureObserver for EvaluationReplay {
         y: [f64; 2],
         u: [f64; 2],
     ) {
-        let d = self.targets[k(target)].at_step(step as i64);
-        let segment = self.segments[2 + k(target)];
+        let d = self.targets[target.index()].at_step(step as i64);
+        let segment = self.segments[2 + target.index()];
         let (nodes, touch) = (&observation.nodes, &observation.touch);
         self.recorder
             .record_nodes(segment, nodes, touch, u, Some(y), Some(d));

@@ -6,8 +6,8 @@ use crate::fitness::FitnessConfig;
 use crate::phenotype::PhenotypeBounds;
 use crate::plan::TrainingPlan;
 use crate::ridge::RidgeConfig;
-use mfprc_tensegrity::RobotSpec;
 use mfprc_tensegrity::structure::{MemberDefaults, StructureSpec};
+use mfprc_tensegrity::{BodyError, BodyModel, RobotSpec};
 use serde::{Deserialize, Serialize};
 
 /// Touch samples over which `Training::final_bottom_faces` is taken (the final 10 s).
@@ -82,10 +82,10 @@ pub struct EvalConfig {
     /// their text and their cache keys.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plan: Option<TrainingPlan>,
-    /// Another body than the six-bar (issue 23): a robot file's `[structure]`, evaluated by
-    /// [`crate::StructureEvaluator`] resting on its hull face 1, with `robot` as its member
-    /// defaults and settings. Absent when none, so the six-bar's configs keep their text and
-    /// their cache keys.
+    /// Another body than the six-bar: a robot file's `[structure]`, resting on its hull face
+    /// 1 (`mfprc_tensegrity::STRUCTURE_RESTING_FACE`), with `robot` as its member defaults
+    /// and settings. Absent when none, so the six-bar's configs keep their text and their
+    /// cache keys. [`EvalConfig::body_model`] makes the body.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub structure: Option<StructureSpec>,
 }
@@ -105,6 +105,14 @@ impl Default for EvalConfig {
             plan: None,
             structure: None,
         }
+    }
+}
+
+impl EvalConfig {
+    /// The body this config evaluates: the six-bar of `robot`, or `structure` with its form
+    /// found (the one place a config's body is decided; callers cache it).
+    pub fn body_model(&self) -> Result<BodyModel, BodyError> {
+        BodyModel::new(&self.robot, self.structure.as_ref())
     }
 }
 
@@ -209,13 +217,6 @@ impl EvalConfig {
                         "the targets have two channels, so a structure needs two actuators, not {}",
                         structure.actuators.len()
                     ),
-                );
-            }
-            if self.plan.is_some() {
-                return err(
-                    "plan",
-                    "a training plan drives the six-bar; a structure runs the paper's procedure"
-                        .into(),
                 );
             }
         }

@@ -17,40 +17,42 @@
 //!
 //! Nothing here reads clocks: progress and timings are the caller's, through [`EvalObserver`].
 
-use crate::RESERVOIR_DIM;
 use crate::eval_config::TRAINING_FACE_WINDOW;
 pub use crate::eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS};
 use crate::evaluation::{
     EvalFailure, EvalObserver, Evaluation, OpenLoopSummary, ReadoutSummary, Stage,
 };
 use crate::fitness::{Fitness, locomotion_fitness};
-use crate::metrics::{MetricScratch, behavior_difference};
+use crate::metrics::{MetricScratch, behavior_difference_columns};
 use crate::phenotype::Phenotype;
 use crate::scoring::{ClosedLoopRecord, behaviour_objective, score_closed_loops, train_readout};
 use crate::simulations::{
-    ClosedLoopRun, OpenLoopRun, Record, Simulation, bottom_face_label, closed_loop, open_loop,
-    run_both,
-};
-use crate::structure_evaluate::{
-    STRUCTURE_RESTING_FACE, StructureBody, StructureEvaluator, StructureObserver, StructureTraining,
+    Bodies, ClosedLoopRun, OpenLoopRun, Record, Simulation, closed_loop, open_loop, run_both,
 };
 use crate::target::{Target, TargetId};
-use mfprc_tensegrity::structure::form_finding::{Form, FormFinding, find_form};
-use mfprc_tensegrity::structure::{MemberDefaults, StructureSpec};
-use mfprc_tensegrity::{ReservoirMeasurement, Robot, RobotSnapshot, RobotSpec};
+use mfprc_tensegrity::structure::StructureSpec;
+use mfprc_tensegrity::{Body, BodyFaces, BodyModel, RobotSnapshot, RobotSpec};
 
-/// Reusable evaluation state: metric scratch, record buffers, and the resting state of the
-/// last robot spec seen (settling costs about 7 000 physics steps, so it is cached).
+/// The body of the last config seen, and its standard resting state (finding a structure's
+/// form and settling cost thousands of physics steps, so both are cached).
+#[derive(Debug)]
+struct CachedBody {
+    robot: RobotSpec,
+    structure: Option<StructureSpec>,
+    model: Result<BodyModel, String>,
+    faces: BodyFaces,
+    resting: Option<Result<RobotSnapshot, String>>,
+}
+
+/// Reusable evaluation state: metric scratch, record buffers, and the body and resting state
+/// of the last config seen.
 #[derive(Debug, Default)]
 pub struct Evaluator {
     scratch: MetricScratch,
-    resting: Option<(RobotSpec, RobotSnapshot)>,
+    body: Option<CachedBody>,
     records: [Record; 2],
     /// Whether the A and B simulations of a stage run on two threads.
     parallel_targets: bool,
-    /// A config with a `structure` is evaluated by this, with the last form found.
-    structures: StructureEvaluator,
-    form: Option<(RobotSpec, StructureSpec, Form)>,
 }
 
 /// Evaluates one phenotype with a fresh [`Evaluator`] and no observer.
@@ -58,36 +60,48 @@ pub fn evaluate(phenotype: &Phenotype, config: &EvalConfig) -> Evaluation {
     Evaluator::default().evaluate(phenotype, config, &mut ())
 }
 
-fn index(target: TargetId) -> usize {
-    match target {
-        TargetId::A => 0,
-        TargetId::B => 1,
-    }
-}
-
 /// Why the paper's procedure refuses a config that carries a training plan.
 const PLAN_ELSEWHERE: &str = "the config has a training plan: evaluate it with plan::PlanEvaluator, not the paper's procedure";
-
-/// Why training alone (subjects, studies) refuses a config with a structure.
-const STRUCTURE_ELSEWHERE: &str =
-    "the config has a structure: train it with Evaluator::train_structure";
 
 /// What [`Evaluator::train`] returns: the trained readout and where each open loop ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Training {
     /// The readout and its diagnostics.
     pub readout: ReadoutSummary,
-    /// `s_A^I`, `s_B^I`: the robot after each open loop.
+    /// `s_A^I`, `s_B^I`: the body after each open loop.
     pub final_states: [RobotSnapshot; 2],
-    /// `r_A(T - 1)`, `r_B(T - 1)`: the last samples, from which the first closed-loop
-    /// commands are computed.
-    pub last_samples: [ReservoirMeasurement; 2],
+    /// `r_A(T - 1)`, `r_B(T - 1)`: the last samples (the body's channels each), from which
+    /// the first closed-loop commands are computed.
+    pub last_samples: [Vec<f64>; 2],
     /// Open-loop diagnostics (as in [`Evaluation::open_loop`]).
     pub open_loop: [OpenLoopSummary; 2],
     /// Bottom face over the final [`TRAINING_FACE_WINDOW`] open-loop steps.
     pub final_bottom_faces: [Option<u8>; 2],
     /// Physics steps simulated.
     pub physics_steps: u64,
+}
+
+/// What one target's simulations recorded in the last evaluation (empty before any, and
+/// for the stages it did not reach).
+#[derive(Clone, Copy, Debug)]
+pub struct Trace<'a> {
+    /// Reservoir channels per sample: every cable's length, then every cable's rate.
+    pub dim: usize,
+    /// The open loop's reservoir r(t), one sample of `dim` channels after the other, one per
+    /// control step from step 0.
+    pub open_r: &'a [f64],
+    /// The open loop's centre of mass, one per control step from step 0.
+    pub open_com: &'a [[f64; 3]],
+    /// The closed loop's readout outputs, one per control step from step `T`.
+    pub y: &'a [[f64; 2]],
+    /// The closed loop's centre of mass, one per control step from step `T`.
+    pub closed_com: &'a [[f64; 3]],
+}
+
+/// The open loops' start: the body and its resting state, or why there is none.
+struct Start {
+    resting: RobotSnapshot,
+    dim: usize,
 }
 
 impl Evaluator {
@@ -111,117 +125,108 @@ impl Evaluator {
         self
     }
 
-    /// The structure evaluator and `config.structure` as a body, resting on its face
-    /// [`STRUCTURE_RESTING_FACE`], its form found once per structure and robot sections.
-    fn structure_body<'a>(
-        &'a mut self,
-        config: &'a EvalConfig,
-    ) -> Result<(&'a mut StructureEvaluator, StructureBody<'a>), EvalFailure> {
-        let structure = config
-            .structure
-            .as_ref()
-            .ok_or_else(|| EvalFailure::InvalidConfig {
-                message: "the config has no structure".into(),
-            })?;
-        let cached =
-            matches!(&self.form, Some((spec, s, _)) if spec == &config.robot && s == structure);
-        if !cached {
-            let defaults = MemberDefaults::of(&config.robot);
-            let form = find_form(structure, &defaults, &FormFinding::default()).map_err(|e| {
-                EvalFailure::Resting {
-                    message: e.to_string(),
-                }
-            })?;
-            self.form = Some((config.robot.clone(), structure.clone(), form));
-        }
-        let (_, _, form) = self.form.as_ref().expect("found above");
-        let body = StructureBody {
-            structure,
-            form,
-            face: STRUCTURE_RESTING_FACE,
+    /// What targets A and B recorded in the last evaluation or training (for CSVs and
+    /// figures).
+    pub fn traces(&self) -> [Trace<'_>; 2] {
+        let dim = match &self.body {
+            Some(CachedBody { model: Ok(m), .. }) => m.measurement_dim(),
+            _ => 1,
         };
-        Ok((&mut self.structures, body))
+        [0, 1].map(|k| {
+            let record = &self.records[k];
+            Trace {
+                dim,
+                open_r: &record.r,
+                open_com: &record.com,
+                y: &record.y,
+                closed_com: &record.closed_com,
+            }
+        })
     }
 
-    /// The paper's procedure on `config.structure`, showing every step to `observer` (a
-    /// replay records it): the bits of [`Evaluator::evaluate`] for the same config.
-    pub fn evaluate_structure_observed(
-        &mut self,
-        phenotype: &Phenotype,
-        config: &EvalConfig,
-        observer: &mut dyn StructureObserver,
-    ) -> Evaluation {
-        if let Err(e) = config.validate() {
-            return Evaluation::failed(EvalFailure::InvalidConfig {
-                message: e.to_string(),
+    /// The config's body, built once per robot sections and structure.
+    fn cached_body(&mut self, config: &EvalConfig) -> &mut CachedBody {
+        let known = matches!(&self.body, Some(b) if b.robot == config.robot
+            && b.structure == config.structure);
+        if !known {
+            let model = config.body_model().map_err(|e| e.to_string());
+            let faces = model
+                .as_ref()
+                .map(BodyModel::faces)
+                .unwrap_or(BodyFaces::SixBar);
+            self.body = Some(CachedBody {
+                robot: config.robot.clone(),
+                structure: config.structure.clone(),
+                model,
+                faces,
+                resting: None,
             });
         }
-        match self.structure_body(config) {
-            Ok((evaluator, body)) => evaluator.evaluate_observed(phenotype, config, body, observer),
-            Err(failure) => Evaluation::failed(failure),
-        }
+        self.body.as_mut().expect("cached above")
     }
 
-    /// Stages 1 and 2 on `config.structure` (a structure's subject): the readout
-    /// [`Evaluator::evaluate`] fits for it, and the states its closed loops start from.
-    pub fn train_structure(
+    /// Checks the config and phenotype and makes the body's resting state (cached), with
+    /// the failure that stops an evaluation first.
+    fn start(
         &mut self,
         phenotype: &Phenotype,
         config: &EvalConfig,
-    ) -> Result<StructureTraining, EvalFailure> {
+        observer: &mut dyn EvalObserver,
+    ) -> Result<Start, EvalFailure> {
         config.validate().map_err(|e| EvalFailure::InvalidConfig {
             message: e.to_string(),
         })?;
-        let (evaluator, body) = self.structure_body(config)?;
-        evaluator.train(phenotype, config, body)
-    }
-
-    fn resting_state(&mut self, spec: &RobotSpec) -> Result<RobotSnapshot, String> {
-        if let Some((cached, snapshot)) = &self.resting
-            && cached == spec
-        {
-            return Ok(snapshot.clone());
+        if config.plan.is_some() {
+            return Err(EvalFailure::InvalidConfig {
+                message: PLAN_ELSEWHERE.into(),
+            });
         }
-        let robot = Robot::resting(spec).map_err(|e| e.to_string())?;
-        let snapshot = robot.snapshot();
-        self.resting = Some((spec.clone(), snapshot.clone()));
-        Ok(snapshot)
+        let body = self.cached_body(config);
+        let model = body
+            .model
+            .as_ref()
+            .map_err(|message| EvalFailure::Resting {
+                message: message.clone(),
+            })?;
+        if model.motor_count() != 2 {
+            return Err(EvalFailure::InvalidConfig {
+                message: format!(
+                    "the targets have two channels, so the structure needs two actuators, not {}",
+                    model.motor_count()
+                ),
+            });
+        }
+        let dim = model.measurement_dim();
+        phenotype
+            .validate(&config.bounds)
+            .map_err(|e| EvalFailure::InvalidPhenotype {
+                message: e.to_string(),
+            })?;
+        observer.stage(Stage::Resting);
+        let resting = body
+            .resting
+            .get_or_insert_with(|| {
+                model
+                    .resting()
+                    .map(|b| b.snapshot())
+                    .map_err(|e| e.to_string())
+            })
+            .clone()
+            .map_err(|message| EvalFailure::Resting { message })?;
+        Ok(Start { resting, dim })
     }
 
-    /// Runs the whole procedure (module docs). Deterministic: the same phenotype and config
-    /// give the same bits, whatever this evaluator evaluated before.
+    /// Runs the whole procedure (module docs) on the config's body. Deterministic: the same
+    /// phenotype and config give the same bits, whatever this evaluator evaluated before.
     pub fn evaluate(
         &mut self,
         phenotype: &Phenotype,
         config: &EvalConfig,
         observer: &mut dyn EvalObserver,
     ) -> Evaluation {
-        if let Err(e) = config.validate() {
-            return Evaluation::failed(EvalFailure::InvalidConfig {
-                message: e.to_string(),
-            });
-        }
-        if config.plan.is_some() {
-            return Evaluation::failed(EvalFailure::InvalidConfig {
-                message: PLAN_ELSEWHERE.into(),
-            });
-        }
-        if config.structure.is_some() {
-            // Validated above; no observer calls (a structure has its own observer).
-            return match self.structure_body(config) {
-                Ok((evaluator, body)) => evaluator.evaluate(phenotype, config, body),
-                Err(failure) => Evaluation::failed(failure),
-            };
-        }
-        if let Err(e) = phenotype.validate(&config.bounds) {
-            return Evaluation::failed(EvalFailure::InvalidPhenotype {
-                message: e.to_string(),
-            });
-        }
-        observer.stage(Stage::Resting);
-        let resting = match self.resting_state(&config.robot) {
-            Ok(s) => s,
-            Err(message) => return Evaluation::failed(EvalFailure::Resting { message }),
+        let Start { resting, dim } = match self.start(phenotype, config, observer) {
+            Ok(start) => start,
+            Err(failure) => return Evaluation::failed(failure),
         };
         let targets = Target::pair(phenotype);
         let mut evaluation = Evaluation::empty();
@@ -230,7 +235,7 @@ impl Evaluator {
         let mut physics_steps = 0;
 
         // 1. Open loops.
-        let mut robots: [Option<Robot>; 2] = [None, None];
+        let mut bodies: [Option<Body>; 2] = [None, None];
         let mut initial_states: [Option<RobotSnapshot>; 2] = [None, None];
         let opened = self.open_loops(
             &resting,
@@ -238,21 +243,21 @@ impl Evaluator {
             config,
             observer,
             |id, run, _, observer| {
-                let k = index(id);
+                let k = id.index();
                 open_physics[k] = run.physics_steps;
                 physics_steps += run.physics_steps;
                 evaluation.open_loop[k] = run.summary;
-                let robot = run.robot?;
+                let body = run.body?;
                 if observer.wants_initial_states()
                     || matches!(config.clipping, Clipping::AfterDivergence { .. })
                 {
-                    let state = robot.snapshot();
+                    let state = body.snapshot();
                     if observer.wants_initial_states() {
                         observer.initial_state(id, &state);
                     }
                     initial_states[k] = Some(state);
                 }
-                robots[k] = Some(robot);
+                bodies[k] = Some(body);
                 Ok(())
             },
         );
@@ -270,9 +275,10 @@ impl Evaluator {
         let f1 = locomotion_fitness(&rec_a.com, &rec_b.com, &config.fitness);
         observer.stage(Stage::Metrics);
         let f2 = behaviour_objective(
-            behavior_difference(
+            behavior_difference_columns(
                 &rec_a.r,
                 &rec_b.r,
+                dim,
                 &config.fitness.behavior,
                 &mut self.scratch,
             ),
@@ -282,7 +288,7 @@ impl Evaluator {
 
         // 2. Readout.
         observer.stage(Stage::Training);
-        let readout = match self.fit_readout(&targets, config) {
+        let readout = match self.fit_readout(&targets, dim, config) {
             Ok(summary) => {
                 let readout = summary.readout.clone();
                 evaluation.readout = Some(summary);
@@ -302,13 +308,13 @@ impl Evaluator {
             Clipping::Always { min, max } => Some([min, max]),
             _ => None,
         };
-        let first_loops: Simulation<'_, Robot, ClosedLoopRun> = &|id, robot, record, observer| {
-            closed_loop(id, robot, &readout, clip_first, config, record, observer)
+        let first_loops: Simulation<'_, Body, ClosedLoopRun> = &|id, body, record, observer| {
+            closed_loop(id, body, &readout, clip_first, config, record, observer)
         };
-        let robots = robots.map(|r| r.expect("open loop left a robot"));
+        let bodies = bodies.map(|b| b.expect("open loop left a body"));
         let (run_a, pending_b) = run_both(
             self.parallel_targets,
-            robots,
+            bodies,
             &mut self.records,
             observer,
             Stage::ClosedLoop,
@@ -326,17 +332,18 @@ impl Evaluator {
         if let (true, Clipping::AfterDivergence { min, max }) = (any_diverged, config.clipping) {
             for (k, run) in runs.iter_mut().enumerate() {
                 if let Some(r) = run.take() {
-                    physics_steps += r.robot.physics_steps() - open_physics[k];
+                    physics_steps += r.body.physics_steps() - open_physics[k];
                 }
             }
-            // Again from s^I, clipped; each restores its own robot, so a failed restore of
+            // Again from s^I, clipped; each restores its own body, so a failed restore of
             // B still comes after A's loop, as in the serial order.
+            let model = model(&self.body);
             let clipped_loops: Simulation<'_, &RobotSnapshot, Result<ClosedLoopRun, String>> =
                 &|id, state, record, observer| {
-                    let robot = Robot::restore(state).map_err(|e| e.to_string())?;
+                    let body = model.restore(state).map_err(|e| e.to_string())?;
                     Ok(closed_loop(
                         id,
-                        robot,
+                        body,
                         &readout,
                         Some([min, max]),
                         config,
@@ -381,14 +388,15 @@ impl Evaluator {
         observer.stage(Stage::Metrics);
         let runs = runs.map(|r| r.expect("closed loop ran"));
         for (k, run) in runs.iter().enumerate() {
-            physics_steps += run.robot.physics_steps() - open_physics[k];
+            physics_steps += run.body.physics_steps() - open_physics[k];
         }
+        let (faces, nodes) = faces(&self.body);
         let closed = [0, 1].map(|k| {
             let (record, run) = (&self.records[k], &runs[k]);
             ClosedLoopRecord {
                 y: &record.y,
                 com: &record.closed_com,
-                bottom_face: bottom_face_label(&record.closed_touch, window),
+                bottom_face: faces.bottom_face_over(&record.closed_touch, nodes, window),
                 diverged: run.diverged.clone(),
                 clipped_steps: run.clipped_steps,
                 max_axial_spin: run.max_axial_spin,
@@ -418,31 +426,12 @@ impl Evaluator {
         config: &EvalConfig,
         observer: &mut dyn EvalObserver,
     ) -> Result<Training, EvalFailure> {
-        config.validate().map_err(|e| EvalFailure::InvalidConfig {
-            message: e.to_string(),
-        })?;
-        if config.plan.is_some() {
-            return Err(EvalFailure::InvalidConfig {
-                message: PLAN_ELSEWHERE.into(),
-            });
-        }
-        if config.structure.is_some() {
-            return Err(EvalFailure::InvalidConfig {
-                message: STRUCTURE_ELSEWHERE.into(),
-            });
-        }
-        phenotype
-            .validate(&config.bounds)
-            .map_err(|e| EvalFailure::InvalidPhenotype {
-                message: e.to_string(),
-            })?;
-        observer.stage(Stage::Resting);
-        let resting = self
-            .resting_state(&config.robot)
-            .map_err(|message| EvalFailure::Resting { message })?;
+        let Start { resting, dim } = self.start(phenotype, config, observer)?;
         let targets = Target::pair(phenotype);
         let mut physics_steps = 0;
         let mut finals = Vec::with_capacity(2);
+        let (faces, nodes) = faces(&self.body);
+        let faces = faces.clone();
         self.open_loops(
             &resting,
             &targets,
@@ -450,20 +439,20 @@ impl Evaluator {
             observer,
             |id, run, records, _| {
                 physics_steps += run.physics_steps;
-                let robot = run.robot?;
-                let record = &records[index(id)];
+                let body = run.body?;
+                let record = &records[id.index()];
                 finals.push((
-                    robot.snapshot(),
-                    ReservoirMeasurement(*record.r.last().expect("open loop recorded")),
+                    body.snapshot(),
+                    record.last_sample(dim).to_vec(),
                     run.summary.expect("a finished open loop has a summary"),
-                    bottom_face_label(&record.touch, TRAINING_FACE_WINDOW),
+                    faces.bottom_face_over(&record.touch, nodes, TRAINING_FACE_WINDOW),
                 ));
                 Ok(())
             },
         )?;
         observer.stage(Stage::Training);
         let readout = self
-            .fit_readout(&targets, config)
+            .fit_readout(&targets, dim, config)
             .map_err(|message| EvalFailure::Readout { message })?;
         observer.stage(Stage::Done);
         let [
@@ -496,8 +485,22 @@ impl Evaluator {
             &mut dyn EvalObserver,
         ) -> Result<(), EvalFailure>,
     ) -> Result<(), EvalFailure> {
+        let (faces, nodes) = faces(&self.body);
+        let bodies = Bodies {
+            model: model(&self.body),
+            faces,
+            nodes,
+        };
         let simulation: Simulation<'_, (), OpenLoopRun> = &|id, (), record, observer| {
-            open_loop(id, resting, &targets[index(id)], config, record, observer)
+            open_loop(
+                id,
+                &bodies,
+                resting,
+                &targets[id.index()],
+                config,
+                record,
+                observer,
+            )
         };
         let (run_a, pending_b) = run_both(
             self.parallel_targets,
@@ -515,10 +518,26 @@ impl Evaluator {
     fn fit_readout(
         &mut self,
         targets: &[Target; 2],
+        dim: usize,
         config: &EvalConfig,
     ) -> Result<ReadoutSummary, String> {
         let [a, b] = &self.records;
-        let records = [a.r.as_flattened(), b.r.as_flattened()];
-        train_readout(records, RESERVOIR_DIM, targets, config)
+        train_readout([&a.r, &b.r], dim, targets, config)
     }
+}
+
+/// The cached body's model; only called once [`Evaluator::start`] has made it.
+fn model(body: &Option<CachedBody>) -> &BodyModel {
+    match body {
+        Some(CachedBody { model: Ok(m), .. }) => m,
+        _ => unreachable!("the body is built before any simulation"),
+    }
+}
+
+/// The cached body's face labels and node count.
+fn faces(body: &Option<CachedBody>) -> (&BodyFaces, usize) {
+    let b = body
+        .as_ref()
+        .expect("the body is built before any simulation");
+    (&b.faces, model(body).node_count())
 }

@@ -7,7 +7,7 @@ use crate::fitness::Fitness;
 use crate::metrics::{BehaviorDifference, ShiftedNrmse};
 use crate::ridge::{Readout, RidgeSolver};
 use crate::target::TargetId;
-use mfprc_tensegrity::{Divergence, Observation, RobotSnapshot};
+use mfprc_tensegrity::{BodyObservation, Divergence, RobotSnapshot};
 use serde::{Deserialize, Serialize};
 
 /// What went wrong in an evaluation; each is recorded, none aborts the caller.
@@ -219,7 +219,7 @@ pub trait EvalObserver {
         &mut self,
         _target: TargetId,
         _step: u64,
-        _observation: &Observation,
+        _observation: &BodyObservation,
         _u: [f64; 2],
     ) {
     }
@@ -228,7 +228,7 @@ pub trait EvalObserver {
         &mut self,
         _target: TargetId,
         _step: u64,
-        _observation: &Observation,
+        _observation: &BodyObservation,
         _y: [f64; 2],
         _u: [f64; 2],
     ) {

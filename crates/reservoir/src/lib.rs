@@ -28,7 +28,6 @@ pub mod plan;
 pub mod ridge;
 mod scoring;
 mod simulations;
-pub mod structure_evaluate;
 pub mod target;
 
 /// Dimension of a reservoir measurement: 24 passive tendon lengths + 24 tendon velocities.
@@ -44,7 +43,7 @@ pub use classify::{
 pub use eval_config::{
     Clipping, EvalConfig, EvalConfigError, MAX_STEPS, TRAINING_FACE_WINDOW, clipped_command,
 };
-pub use evaluate::{Evaluator, Training, evaluate};
+pub use evaluate::{Evaluator, Trace, Training, evaluate};
 pub use evaluation::{
     ClosedLoopSummary, EvalFailure, EvalObserver, Evaluation, OpenLoopSummary, ReadoutSummary,
     Stage,
@@ -55,7 +54,4 @@ pub use phenotype::{
     GENE_COUNT, Gene, GeneKind, Interval, Phenotype, PhenotypeBounds, PhenotypeError,
 };
 pub use ridge::{Readout, RidgeAccumulator, RidgeConfig, RidgeError, RidgeFit, RidgeSolver};
-pub use structure_evaluate::{
-    StructureBody, StructureEvaluator, StructureObserver, StructureTrace, StructureTraining,
-};
 pub use target::{RESERVOIR_STEP_SECONDS, Sinusoid, Target, TargetId};

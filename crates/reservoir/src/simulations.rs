@@ -1,7 +1,7 @@
 //! The simulations of an evaluation: one open loop, one closed loop, and running targets A
-//! and B side by side on two threads.
+//! and B side by side on two threads, on any body (`mfprc_tensegrity::Body`).
 //!
-//! A and B never share state: each restores its own robot from a snapshot and records into
+//! A and B never share state: each restores its own body from a snapshot and records into
 //! its own [`Record`], and a simulation is deterministic, so running them on two threads gives
 //! the same bits as running them one after the other. The observer must see the same calls in
 //! the same order either way: B's per-step calls are buffered in a [`StepLog`] on B's thread
@@ -12,18 +12,20 @@ use crate::evaluation::{EvalFailure, EvalObserver, OpenLoopSummary, Stage};
 use crate::ridge::Readout;
 use crate::scoring::open_loop_summary;
 use crate::target::{Target, TargetId};
-use crate::{RESERVOIR_DIM, ReservoirSample};
-use mfprc_tensegrity::{Observation, Robot, RobotSnapshot, bottom_face};
+use mfprc_tensegrity::{Body, BodyFaces, BodyModel, BodyObservation, RobotSnapshot};
 
-/// What one target's simulations recorded.
+/// What one target's simulations recorded, for a body of `dim` reservoir channels and
+/// `nodes` nodes; reused across evaluations.
 #[derive(Debug, Default)]
 pub(crate) struct Record {
-    pub(crate) r: Vec<ReservoirSample>,
+    /// r(t), one sample of `dim` channels after the other.
+    pub(crate) r: Vec<f64>,
     pub(crate) com: Vec<[f64; 3]>,
-    pub(crate) touch: Vec<[bool; 12]>,
+    /// Touch flags, one node after the other, one step after the other.
+    pub(crate) touch: Vec<bool>,
     pub(crate) y: Vec<[f64; 2]>,
     pub(crate) closed_com: Vec<[f64; 3]>,
-    pub(crate) closed_touch: Vec<[bool; 12]>,
+    pub(crate) closed_touch: Vec<bool>,
 }
 
 impl Record {
@@ -35,38 +37,45 @@ impl Record {
         self.closed_com.clear();
         self.closed_touch.clear();
     }
+
+    /// The open loop's last sample r(T - 1), of `dim` channels.
+    pub(crate) fn last_sample(&self, dim: usize) -> &[f64] {
+        &self.r[self.r.len() - dim..]
+    }
 }
 
-/// How an open loop ended: the robot, or the failure that ended it.
+/// How an open loop ended: the body, or the failure that ended it.
 pub(crate) struct OpenLoopRun {
-    pub(crate) robot: Result<Robot, EvalFailure>,
+    pub(crate) body: Result<Body, EvalFailure>,
     pub(crate) summary: Option<OpenLoopSummary>,
     pub(crate) physics_steps: u64,
 }
 
 /// How a closed loop ended.
 pub(crate) struct ClosedLoopRun {
-    pub(crate) robot: Robot,
+    pub(crate) body: Body,
     pub(crate) diverged: Option<(u64, String)>,
     pub(crate) clipped_steps: usize,
     pub(crate) max_axial_spin: f64,
 }
 
-pub(crate) fn bottom_face_label(touch: &[[bool; 12]], window: usize) -> Option<u8> {
-    bottom_face(touch, window).map(|f| f.label())
+/// The largest |axial spin| of any bar so far, given the last step's spins.
+pub(crate) fn max_spin(current: f64, axial_spin: &[f64]) -> f64 {
+    axial_spin.iter().fold(current, |m, s| m.max(s.abs()))
 }
 
-/// The largest |axial spin| of any bar so far, given the last step's observation.
-pub(crate) fn max_spin(current: f64, observation: &Observation) -> f64 {
-    observation
-        .axial_spin
-        .iter()
-        .fold(current, |m, s| m.max(s.abs()))
+/// What every simulation of one evaluation shares: the body they run and how its faces
+/// are labelled.
+pub(crate) struct Bodies<'a> {
+    pub(crate) model: &'a BodyModel,
+    pub(crate) faces: &'a BodyFaces,
+    pub(crate) nodes: usize,
 }
 
 /// One open loop from the resting state, recorded into `record`.
 pub(crate) fn open_loop(
     id: TargetId,
+    bodies: &Bodies<'_>,
     resting: &RobotSnapshot,
     target: &Target,
     config: &EvalConfig,
@@ -75,11 +84,11 @@ pub(crate) fn open_loop(
 ) -> OpenLoopRun {
     let window = config.fitness.locomotion_window;
     record.clear();
-    let mut robot = match Robot::restore(resting) {
+    let mut body = match bodies.model.restore(resting) {
         Ok(r) => r,
         Err(e) => {
             return OpenLoopRun {
-                robot: Err(EvalFailure::Resting {
+                body: Err(EvalFailure::Resting {
                     message: e.to_string(),
                 }),
                 summary: None,
@@ -87,32 +96,30 @@ pub(crate) fn open_loop(
             };
         }
     };
-    let mut observation = Observation::default();
+    let mut observation = body.new_observation();
     let mut spin: f64 = 0.0;
     let mut diverged = None;
     for t in 0..config.open_loop_steps {
         let u = target.at_step(t as i64);
-        robot.observe(&mut observation);
-        record.r.push(observation.measurement.0);
+        body.observe(&mut observation);
+        record.r.extend_from_slice(&observation.measurement);
         record.com.push(observation.com);
-        record.touch.push(observation.touch);
-        spin = max_spin(spin, &observation);
+        record.touch.extend_from_slice(&observation.touch);
+        spin = max_spin(spin, &observation.axial_spin);
         observer.open_loop_step(id, t as u64, &observation, u);
-        if let Err(d) = robot.step(u) {
+        if let Err(d) = body.step(&u) {
             diverged = Some(d);
             break;
         }
     }
-    let summary = open_loop_summary(
-        &record.com,
-        bottom_face_label(&record.touch, window),
-        spin,
-        config,
-    );
-    let physics_steps = robot.physics_steps();
+    let face = bodies
+        .faces
+        .bottom_face_over(&record.touch, bodies.nodes, window);
+    let summary = open_loop_summary(&record.com, face, spin, config);
+    let physics_steps = body.physics_steps();
     OpenLoopRun {
-        robot: match diverged {
-            None => Ok(robot),
+        body: match diverged {
+            None => Ok(body),
             Some(divergence) => Err(EvalFailure::OpenLoopDiverged {
                 target: id,
                 divergence,
@@ -123,11 +130,11 @@ pub(crate) fn open_loop(
     }
 }
 
-/// One closed loop continuing `robot` from the end of its open loop, recorded into `record`
+/// One closed loop continuing `body` from the end of its open loop, recorded into `record`
 /// (whose open-loop samples it starts from).
 pub(crate) fn closed_loop(
     id: TargetId,
-    mut robot: Robot,
+    mut body: Body,
     readout: &Readout,
     clip: Option<[f64; 2]>,
     config: &EvalConfig,
@@ -138,8 +145,8 @@ pub(crate) fn closed_loop(
     record.closed_com.clear();
     record.closed_touch.clear();
     let start = config.open_loop_steps as u64;
-    let mut previous: [f64; RESERVOIR_DIM] = *record.r.last().expect("open loop recorded");
-    let mut observation = Observation::default();
+    let mut previous = record.last_sample(readout.dim()).to_vec();
+    let mut observation = body.new_observation();
     let mut diverged = None;
     let mut clipped_steps = 0;
     let mut max_axial_spin: f64 = 0.0;
@@ -151,20 +158,20 @@ pub(crate) fn closed_loop(
         }
         let u = clipped_command(y, clip);
         clipped_steps += usize::from(u != y);
-        robot.observe(&mut observation);
+        body.observe(&mut observation);
         record.y.push(y);
         record.closed_com.push(observation.com);
-        record.closed_touch.push(observation.touch);
-        max_axial_spin = max_spin(max_axial_spin, &observation);
+        record.closed_touch.extend_from_slice(&observation.touch);
+        max_axial_spin = max_spin(max_axial_spin, &observation.axial_spin);
         observer.closed_loop_step(id, t, &observation, y, u);
-        if let Err(d) = robot.step(u) {
+        if let Err(d) = body.step(&u) {
             diverged = Some((t, d.to_string()));
             break;
         }
-        previous = observation.measurement.0;
+        previous.copy_from_slice(&observation.measurement);
     }
     ClosedLoopRun {
-        robot,
+        body,
         diverged,
         clipped_steps,
         max_axial_spin,
@@ -176,13 +183,13 @@ enum StepCall {
     Open {
         target: TargetId,
         step: u64,
-        observation: Observation,
+        observation: BodyObservation,
         u: [f64; 2],
     },
     Closed {
         target: TargetId,
         step: u64,
-        observation: Observation,
+        observation: BodyObservation,
         y: [f64; 2],
         u: [f64; 2],
     },
@@ -200,14 +207,14 @@ impl EvalObserver for StepLog {
         &mut self,
         target: TargetId,
         step: u64,
-        observation: &Observation,
+        observation: &BodyObservation,
         u: [f64; 2],
     ) {
         if self.keep {
             self.calls.push(StepCall::Open {
                 target,
                 step,
-                observation: *observation,
+                observation: observation.clone(),
                 u,
             });
         }
@@ -217,7 +224,7 @@ impl EvalObserver for StepLog {
         &mut self,
         target: TargetId,
         step: u64,
-        observation: &Observation,
+        observation: &BodyObservation,
         y: [f64; 2],
         u: [f64; 2],
     ) {
@@ -225,7 +232,7 @@ impl EvalObserver for StepLog {
             self.calls.push(StepCall::Closed {
                 target,
                 step,
-                observation: *observation,
+                observation: observation.clone(),
                 y,
                 u,
             });

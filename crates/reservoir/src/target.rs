@@ -68,6 +68,15 @@ impl TargetId {
     /// Both, in order.
     pub const BOTH: [TargetId; 2] = [TargetId::A, TargetId::B];
 
+    /// Its position in [`TargetId::BOTH`] (and in every `[_; 2]` of A and B): 0 for A, 1
+    /// for B.
+    pub fn index(self) -> usize {
+        match self {
+            TargetId::A => 0,
+            TargetId::B => 1,
+        }
+    }
+
     /// The other target.
     pub fn other(self) -> TargetId {
         match self {
@@ -87,10 +96,7 @@ pub struct Target {
 impl Target {
     /// `d_A` (channels 1, 2) or `d_B` (channels 3, 4) of `phenotype`.
     pub fn from_phenotype(phenotype: &Phenotype, id: TargetId) -> Self {
-        let first = match id {
-            TargetId::A => 0,
-            TargetId::B => 2,
-        };
+        let first = 2 * id.index();
         let channel = |i: usize| Sinusoid {
             amplitude: phenotype.a[i],
             angular_frequency: phenotype.omega[i],

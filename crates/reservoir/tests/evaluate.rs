@@ -3,7 +3,7 @@
 use mfprc_reservoir::{
     EvalConfig, EvalFailure, EvalObserver, Evaluator, Fitness, Phenotype, TargetId, evaluate,
 };
-use mfprc_tensegrity::{Observation, Robot, RobotSnapshot};
+use mfprc_tensegrity::{BodyObservation, Observation, Robot, RobotSnapshot};
 
 const STEPS: usize = 1500;
 
@@ -22,7 +22,7 @@ impl EvalObserver for Recorder {
         &mut self,
         target: TargetId,
         step: u64,
-        _o: &Observation,
+        _o: &BodyObservation,
         y: [f64; 2],
         _u: [f64; 2],
     ) {

@@ -2,7 +2,7 @@
 //! and the same observer calls, in the same order, as one after the other.
 
 use mfprc_reservoir::{Clipping, EvalConfig, EvalObserver, Evaluator, Phenotype, Stage, TargetId};
-use mfprc_tensegrity::{Observation, RobotSnapshot};
+use mfprc_tensegrity::{BodyObservation, RobotSnapshot};
 
 /// Every call an observer gets, with the numbers as bits.
 #[derive(Default, Debug, PartialEq)]
@@ -11,11 +11,11 @@ struct CallLog {
     wants_states: bool,
 }
 
-fn bits(observation: &Observation) -> u64 {
+fn bits(observation: &BodyObservation) -> u64 {
     // A cheap order-sensitive digest of everything observed.
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |x: f64| h = (h ^ x.to_bits()).wrapping_mul(0x100_0000_01b3);
-    observation.measurement.0.iter().for_each(|&x| eat(x));
+    observation.measurement.iter().for_each(|&x| eat(x));
     observation.com.iter().for_each(|&x| eat(x));
     observation.nodes.iter().flatten().for_each(|&x| eat(x));
     observation.axial_spin.iter().for_each(|&x| eat(x));
@@ -29,7 +29,7 @@ impl EvalObserver for CallLog {
     fn stage(&mut self, stage: Stage) {
         self.calls.push(format!("stage {stage}"));
     }
-    fn open_loop_step(&mut self, target: TargetId, step: u64, o: &Observation, u: [f64; 2]) {
+    fn open_loop_step(&mut self, target: TargetId, step: u64, o: &BodyObservation, u: [f64; 2]) {
         let u = u.map(f64::to_bits);
         self.calls
             .push(format!("open {target} {step} {:x} {u:?}", bits(o)));
@@ -38,7 +38,7 @@ impl EvalObserver for CallLog {
         &mut self,
         target: TargetId,
         step: u64,
-        o: &Observation,
+        o: &BodyObservation,
         y: [f64; 2],
         u: [f64; 2],
     ) {

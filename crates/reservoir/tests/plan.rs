@@ -6,7 +6,7 @@ use mfprc_reservoir::plan::{PlanEvaluator, PlanFailure, PlanObserver, TrainingPl
 use mfprc_reservoir::{
     AttractorClass, ClassAmong, Clipping, EvalConfig, Phenotype, RECONSTRUCTION_ERROR_CAP, evaluate,
 };
-use mfprc_tensegrity::Observation;
+use mfprc_tensegrity::BodyObservation;
 
 const STEPS: usize = 1200;
 
@@ -265,12 +265,12 @@ struct Commands {
 }
 
 impl PlanObserver for Commands {
-    fn segment_step(&mut self, segment: usize, step: u64, _: &Observation, u: [f64; 2]) {
+    fn segment_step(&mut self, segment: usize, step: u64, _: &BodyObservation, u: [f64; 2]) {
         if segment == 1 {
             self.segment.push((step, u));
         }
     }
-    fn check_step(&mut self, check: usize, _: u64, _: &Observation, y: [f64; 2], u: [f64; 2]) {
+    fn check_step(&mut self, check: usize, _: u64, _: &BodyObservation, y: [f64; 2], u: [f64; 2]) {
         self.check_outputs.push((check, y, u));
     }
 }

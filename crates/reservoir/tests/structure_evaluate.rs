@@ -1,11 +1,12 @@
-//! The paper's procedure on other bodies (`StructureEvaluator`, and `Evaluator` with a
-//! config's `structure`): the shipped prisms train a readout on their own reservoir and
-//! close the loop; the evaluation is deterministic, and what cannot run is refused or
-//! recorded.
+//! The paper's procedure on other bodies (`Evaluator` with a config's `structure`): the
+//! shipped prisms train a readout on their own reservoir and close the loop, with A and B
+//! side by side or one after the other and any observer; the evaluation is deterministic,
+//! and what cannot run is refused or recorded.
 
 use mfprc_reservoir::{
-    EvalConfig, EvalFailure, Evaluator, Phenotype, StructureBody, StructureEvaluator, evaluate,
+    EvalConfig, EvalFailure, EvalObserver, Evaluator, Phenotype, TargetId, evaluate,
 };
+use mfprc_tensegrity::BodyObservation;
 use mfprc_tensegrity::RobotSpec;
 use mfprc_tensegrity::structure::form_finding::{Form, FormFinding, find_form};
 use mfprc_tensegrity::structure::{MemberDefaults, StructureSpec, parse_robot_file};
@@ -36,14 +37,16 @@ fn config_for(spec: &RobotSpec, structure: &StructureSpec, steps: usize) -> Eval
 #[test]
 fn the_prisms_train_a_readout_and_close_the_loop() {
     for (file, cables) in [("prism3.toml", 9), ("prism4.toml", 12)] {
-        let (spec, structure, form) = body(file);
+        let (spec, structure, _) = body(file);
         let config = config_for(&spec, &structure, 1_500);
-        let body = StructureBody {
-            structure: &structure,
-            form: &form,
-            face: 1,
-        };
-        let direct = StructureEvaluator::new().evaluate(&Phenotype::table2(), &config, body);
+        let mut steps = Steps::default();
+        let direct = Evaluator::new().evaluate(&Phenotype::table2(), &config, &mut steps);
+        assert_eq!(
+            steps.dims,
+            vec![2 * cables],
+            "{file}: every step sized by the body"
+        );
+        assert_eq!(steps.open, [1_500, 1_500], "{file}");
         let readout = &direct.readout.as_ref().expect("trained").readout;
         assert_eq!(readout.dim(), 2 * cables, "{file}");
         assert!(
@@ -78,12 +81,55 @@ fn the_prisms_train_a_readout_and_close_the_loop() {
             json(&reused),
             "{file}: after a six-bar evaluation"
         );
+        // A and B side by side: the same bits and the same observer calls.
+        let mut side_by_side = Steps::default();
+        let parallel = Evaluator::new().with_parallel_targets(true).evaluate(
+            &Phenotype::table2(),
+            &config,
+            &mut side_by_side,
+        );
+        assert_eq!(json(&direct), json(&parallel), "{file}: side by side");
+        assert_eq!(steps, side_by_side, "{file}: the observer's calls");
+        // Training alone gives the evaluation's readout, on the body's channels.
+        let training = Evaluator::new()
+            .train(&Phenotype::table2(), &config, &mut ())
+            .unwrap();
+        assert_eq!(Some(&training.readout), direct.readout.as_ref(), "{file}");
+        assert!(training.last_samples.iter().all(|r| r.len() == 2 * cables));
+    }
+}
+
+/// What an observer saw of an evaluation: the observation sizes, the steps per open loop,
+/// and a digest of every closed-loop output in call order.
+#[derive(Default, Debug, PartialEq)]
+struct Steps {
+    dims: Vec<usize>,
+    open: [usize; 2],
+    outputs: Vec<(TargetId, u64, [u64; 2])>,
+}
+
+impl EvalObserver for Steps {
+    fn open_loop_step(&mut self, target: TargetId, _: u64, o: &BodyObservation, _: [f64; 2]) {
+        if !self.dims.contains(&o.measurement.len()) {
+            self.dims.push(o.measurement.len());
+        }
+        self.open[target.index()] += 1;
+    }
+    fn closed_loop_step(
+        &mut self,
+        target: TargetId,
+        step: u64,
+        _: &BodyObservation,
+        y: [f64; 2],
+        _: [f64; 2],
+    ) {
+        self.outputs.push((target, step, y.map(f64::to_bits)));
     }
 }
 
 #[test]
 fn what_a_structure_cannot_run_is_refused_or_recorded() {
-    let (spec, mut structure, form) = body("prism3.toml");
+    let (spec, mut structure, _) = body("prism3.toml");
     // One actuator: the targets have two channels.
     let mut one = structure.clone();
     one.actuators.pop();
@@ -94,25 +140,27 @@ fn what_a_structure_cannot_run_is_refused_or_recorded() {
         &e.failures[..],
         [EvalFailure::InvalidConfig { .. }]
     ));
-    // A face the hull does not have is a recorded failure, not a panic.
+    // A structure without a stable form is a recorded failure, not a panic.
     let config = config_for(&spec, &structure, 500);
-    let body = StructureBody {
-        structure: &structure,
-        form: &form,
-        face: 9,
-    };
-    let e = StructureEvaluator::new().evaluate(&Phenotype::table2(), &config, body);
-    match &e.failures[..] {
-        [EvalFailure::Resting { message }] => {
-            assert!(message.contains("face 9 is not one of the structure's faces 1..=8"))
-        }
-        other => panic!("{other:?}"),
+    let mut slack = config.clone();
+    for cable in &mut slack.structure.as_mut().unwrap().cables {
+        cable.rest_length = Some(10.0);
     }
-    // The six-bar's training refuses a structure, naming what trains one.
-    let err = Evaluator::new()
-        .train(&Phenotype::table2(), &config, &mut ())
-        .unwrap_err();
-    assert!(err.to_string().contains("train_structure"), "{err}");
+    if slack.validate().is_ok() {
+        let e = evaluate(&Phenotype::table2(), &slack);
+        assert!(
+            matches!(&e.failures[..], [EvalFailure::Resting { .. }]),
+            "{:?}",
+            e.failures
+        );
+        assert!(e.fitness.to_array().iter().all(|v| v.is_finite()));
+    }
+    // The procedure trains a structure as it trains the six-bar.
+    assert!(
+        Evaluator::new()
+            .train(&Phenotype::table2(), &config, &mut ())
+            .is_ok()
+    );
     // A bad member is refused with its field.
     structure.cables[0].nodes = [0, 0];
     let err = config_for(&spec, &structure, 500).validate().unwrap_err();

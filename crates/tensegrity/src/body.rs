@@ -35,7 +35,7 @@ pub enum BodyError {
     #[error(transparent)]
     Structure(#[from] StructureRobotError),
     /// The structure has no stable prestressed form.
-    #[error("the structure has no form: {0}")]
+    #[error(transparent)]
     Form(#[from] FormError),
     /// A stored body was made with other robot sections or another structure.
     #[error("was made with another robot than the config's")]
@@ -130,6 +130,30 @@ impl BodyModel {
                     return Err(BodyError::OtherRobot);
                 }
                 let model = BodyModel::with_form(spec, structure, robot.form().clone());
+                Ok((model, Body::of_structure(robot)))
+            }
+        }
+    }
+
+    /// The model a stored body of a robot file's shape was made with, and that body: the
+    /// six-bar's, or `structure`'s with the snapshot's own form. Its robot sections are the
+    /// snapshot's own (a training segment's overrides may have changed them), so only the
+    /// shape is checked: a six-bar's snapshot for no structure, that structure's otherwise.
+    pub fn restoring_shape(
+        structure: Option<&StructureSpec>,
+        snapshot: &RobotSnapshot,
+    ) -> Result<(BodyModel, Body), BodyError> {
+        match structure {
+            None => {
+                let robot = Robot::restore(snapshot)?;
+                Ok((BodyModel::six_bar(robot.spec()), Body::of_six_bar(robot)))
+            }
+            Some(structure) => {
+                let robot = StructureRobot::restore(snapshot)?;
+                if robot.structure() != structure {
+                    return Err(BodyError::OtherRobot);
+                }
+                let model = BodyModel::with_form(robot.spec(), structure, robot.form().clone());
                 Ok((model, Body::of_structure(robot)))
             }
         }
@@ -310,6 +334,20 @@ impl BodyFaces {
                 hull::bottom_face(faces, counts).map(|k| u8::try_from(k).unwrap_or(u8::MAX))
             }
         }
+    }
+
+    /// The bottom face over the last `window` steps of a touch record (one flag per node,
+    /// `nodes` per step, one step after the other): the same counts and rule as a
+    /// [`FaceTally`] of those steps.
+    pub fn bottom_face_over(&self, touch: &[bool], nodes: usize, window: usize) -> Option<u8> {
+        let steps = touch.len() / nodes;
+        let mut counts = vec![0u32; nodes];
+        for step in touch[(steps - window.min(steps)) * nodes..].chunks(nodes) {
+            for (c, &on) in counts.iter_mut().zip(step) {
+                *c += u32::from(on);
+            }
+        }
+        self.bottom_face(&counts)
     }
 
     /// How many faces there are.

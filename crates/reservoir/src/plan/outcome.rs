@@ -7,7 +7,7 @@ use crate::classify::ClassificationAmong;
 use crate::fitness::Fitness;
 use crate::metrics::ShiftedNrmse;
 use crate::ridge::{Readout, RidgeSolver};
-use mfprc_tensegrity::{Divergence, Observation};
+use mfprc_tensegrity::{BodyObservation, Divergence};
 
 /// What went wrong in a plan's evaluation; each is recorded, none aborts the caller.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -209,7 +209,13 @@ pub trait PlanObserver {
         let _ = segment;
     }
     /// One step of a training segment: the observation before `u` acts.
-    fn segment_step(&mut self, segment: usize, step: u64, observation: &Observation, u: [f64; 2]) {
+    fn segment_step(
+        &mut self,
+        segment: usize,
+        step: u64,
+        observation: &BodyObservation,
+        u: [f64; 2],
+    ) {
         let _ = (segment, step, observation, u);
     }
     /// The readout is being fitted.
@@ -223,7 +229,7 @@ pub trait PlanObserver {
         &mut self,
         check: usize,
         step: u64,
-        observation: &Observation,
+        observation: &BodyObservation,
         y: [f64; 2],
         u: [f64; 2],
     ) {

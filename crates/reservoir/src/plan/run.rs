@@ -14,17 +14,17 @@ use super::outcome::{
     SegmentSummary,
 };
 use crate::classify::{ClassAmong, classify_among};
-use crate::eval_config::{Clipping, EvalConfig, clipped_command};
+use crate::eval_config::{Clipping, EvalConfig, clipped_command, output_diverged};
 use crate::fitness::{Fitness, RECONSTRUCTION_ERROR_CAP};
 use crate::metrics::{
-    MetricScratch, behavior_difference, final_window, locomotion_distance, path_length,
+    MetricScratch, behavior_difference_columns, final_window, locomotion_distance, path_length,
     shifted_nrmse,
 };
-use crate::ridge::{Readout, RidgeAccumulator, teacher_forced_nrmse};
-use crate::simulations::{bottom_face_label, max_spin};
+use crate::ridge::{Readout, RidgeAccumulator, teacher_forced_nrmse_columns};
+use crate::simulations::max_spin;
 use crate::target::Target;
-use crate::{RESERVOIR_DIM, ReservoirSample};
-use mfprc_tensegrity::{Face, Observation, Robot, RobotSnapshot, RobotSpec};
+use mfprc_tensegrity::structure::StructureSpec;
+use mfprc_tensegrity::{Body, BodyFaces, BodyModel, RobotSnapshot, RobotSpec};
 
 /// Where one training segment ended ([`PlanEvaluator::train`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -35,8 +35,9 @@ pub struct PlanSegmentEnd {
     pub target: usize,
     /// The robot (its body is the segment's, overrides included).
     pub state: RobotSnapshot,
-    /// `r` at its last step: a continuing closed loop's first command is `W` times it.
-    pub last_sample: ReservoirSample,
+    /// `r` at its last step (the body's channels): a continuing closed loop's first command
+    /// is `W` times it.
+    pub last_sample: Vec<f64>,
     /// The global control step after its last one.
     pub step: u64,
     /// Its bottom face over the final `locomotion_window` steps.
@@ -56,12 +57,38 @@ pub struct PlanTraining {
     pub ends: Vec<PlanSegmentEnd>,
 }
 
-/// Reusable state for evaluating plans: metric scratch and the resting states made so far
-/// (one per robot and face; settling costs about 7 000 physics steps).
+/// Reusable state for evaluating plans: metric scratch, the bodies and the resting states
+/// made so far (one per robot sections and face; a structure's form and settling cost
+/// thousands of steps).
 #[derive(Debug, Default)]
 pub struct PlanEvaluator {
     scratch: MetricScratch,
-    resting: Vec<(RobotSpec, Face, RobotSnapshot)>,
+    bodies: Vec<(RobotSpec, Option<StructureSpec>, Result<BodyModel, String>)>,
+    resting: Vec<(BodyModel, u8, RobotSnapshot)>,
+}
+
+/// How a segment or check starts: its body, the last sample it continues from (none at
+/// rest), its first global step and its robot sections.
+struct Started {
+    body: Body,
+    last_sample: Option<Vec<f64>>,
+    first_step: u64,
+    spec: RobotSpec,
+}
+
+/// What every segment and check of one plan's run shares: its base body (the config's), how
+/// the body's faces are labelled, its node count and reservoir dimension.
+struct PlanBody {
+    model: BodyModel,
+    faces: BodyFaces,
+    nodes: usize,
+    dim: usize,
+}
+
+impl PlanBody {
+    fn bottom_face(&self, touch: &[bool], window: usize) -> Option<u8> {
+        self.faces.bottom_face_over(touch, self.nodes, window)
+    }
 }
 
 /// Where a training segment ended.
@@ -70,7 +97,7 @@ struct SegmentEnd {
     /// The robot.
     state: RobotSnapshot,
     /// `r` at the last step, from which a closed loop's first command is computed.
-    last_sample: ReservoirSample,
+    last_sample: Vec<f64>,
     /// The global control step after the last one.
     step: u64,
     /// Its body after its overrides (what a segment or check continuing it inherits).
@@ -79,7 +106,8 @@ struct SegmentEnd {
 
 /// What one segment recorded.
 struct SegmentRecord {
-    r: Vec<ReservoirSample>,
+    /// r(t), one sample of the body's channels after the other.
+    r: Vec<f64>,
     com: Vec<[f64; 3]>,
 }
 
@@ -99,7 +127,8 @@ struct Trained {
 struct CheckRun {
     y: Vec<[f64; 2]>,
     com: Vec<[f64; 3]>,
-    touch: Vec<[bool; 12]>,
+    /// Touch flags, one node after the other, one step after the other.
+    touch: Vec<bool>,
     first_step: u64,
     diverged: Option<(u64, String)>,
     clipped_steps: usize,
@@ -107,12 +136,12 @@ struct CheckRun {
     physics_steps: u64,
 }
 
-fn apply_live(robot: &mut Robot, overrides: &Overrides) {
+fn apply_live(body: &mut Body, overrides: &Overrides) {
     if let Some(k) = overrides.k_pas {
-        robot.set_passive_stiffness(k);
+        body.set_passive_stiffness(k);
     }
     if let Some(k) = overrides.k_act {
-        robot.set_actuator_stiffness(k);
+        body.set_actuator_stiffness(k);
     }
 }
 
@@ -122,29 +151,53 @@ impl PlanEvaluator {
         Self::default()
     }
 
-    fn resting(&mut self, spec: &RobotSpec, face: Face) -> Result<Robot, String> {
+    /// The body of `spec` with the config's structure (built once per robot sections).
+    fn model(
+        &mut self,
+        spec: &RobotSpec,
+        structure: Option<&StructureSpec>,
+    ) -> Result<BodyModel, String> {
+        if let Some((_, _, model)) = self
+            .bodies
+            .iter()
+            .find(|(s, st, _)| s == spec && st.as_ref() == structure)
+        {
+            return model.clone();
+        }
+        let model = BodyModel::new(spec, structure).map_err(|e| e.to_string());
+        // A plan visits a handful of bodies; keep the cache small anyway.
+        if self.bodies.len() >= 16 {
+            drop(self.bodies.remove(0));
+        }
+        self.bodies
+            .push((spec.clone(), structure.cloned(), model.clone()));
+        model
+    }
+
+    fn resting(&mut self, model: &BodyModel, face: u8) -> Result<Body, String> {
         let known = self
             .resting
             .iter()
-            .find(|(s, f, _)| *f == face && s == spec)
+            .find(|(m, f, _)| *f == face && m == model)
             .map(|(_, _, snapshot)| snapshot.clone());
         let snapshot = match known {
             Some(s) => s,
             None => {
-                let robot = Robot::resting_on(spec, face).map_err(|e| e.to_string())?;
-                let snapshot = robot.snapshot();
+                let body = model.resting_on(face).map_err(|e| e.to_string())?;
+                let snapshot = body.snapshot();
                 // A plan visits a handful of (body, face) pairs; keep the cache small anyway.
                 if self.resting.len() >= 64 {
                     self.resting.remove(0);
                 }
-                self.resting.push((spec.clone(), face, snapshot.clone()));
+                self.resting.push((model.clone(), face, snapshot.clone()));
                 snapshot
             }
         };
-        Robot::restore(&snapshot).map_err(|e| e.to_string())
+        model.restore(&snapshot).map_err(|e| e.to_string())
     }
 
-    /// The robot a segment or check starts with, its last sample, first step and body.
+    /// The body a segment or check starts with, its last sample, first step and robot
+    /// sections.
     fn start(
         &mut self,
         start: &Start,
@@ -152,28 +205,38 @@ impl PlanEvaluator {
         config: &EvalConfig,
         ends: &[SegmentEnd],
         plan: &TrainingPlan,
-    ) -> Result<(Robot, Option<ReservoirSample>, u64, RobotSpec), String> {
+        body: &PlanBody,
+    ) -> Result<Started, String> {
         match start {
             Start::Rest { face } => {
                 let spec = overrides.apply(&config.robot);
-                let face = match face {
-                    Some(f) => Face::from_label(*f).ok_or_else(|| format!("no face {f}"))?,
-                    None => spec.resting.face,
-                };
-                let robot = self.resting(&spec, face)?;
-                Ok((robot, None, 0, spec))
+                let model = self.model(&spec, config.structure.as_ref())?;
+                let face = face.unwrap_or_else(|| model.resting_face());
+                model.check_face(face).map_err(|e| format!("face {e}"))?;
+                let body = self.resting(&model, face)?;
+                Ok(Started {
+                    body,
+                    last_sample: None,
+                    first_step: 0,
+                    spec,
+                })
             }
             Start::After { segment } => {
                 let k = plan
                     .segment_index(segment)
                     .ok_or_else(|| format!("no segment {segment}"))?;
                 let end = &ends[k];
-                let mut robot = Robot::restore(&end.state).map_err(|e| e.to_string())?;
+                let mut robot = body.model.restore(&end.state).map_err(|e| e.to_string())?;
                 apply_live(&mut robot, overrides);
                 let mut spec = end.robot.clone();
                 spec.passive.stiffness = overrides.k_pas.unwrap_or(spec.passive.stiffness);
                 spec.actuators.stiffness = overrides.k_act.unwrap_or(spec.actuators.stiffness);
-                Ok((robot, Some(end.last_sample), end.step, spec))
+                Ok(Started {
+                    body: robot,
+                    last_sample: Some(end.last_sample.clone()),
+                    first_step: end.step,
+                    spec,
+                })
             }
         }
     }
@@ -184,6 +247,7 @@ impl PlanEvaluator {
         plan: &TrainingPlan,
         targets: &[Target],
         config: &EvalConfig,
+        body: &PlanBody,
         observer: &mut dyn PlanObserver,
     ) -> Result<Trained, (PlanFailure, u64)> {
         let firsts = plan.first_segments();
@@ -192,21 +256,27 @@ impl PlanEvaluator {
             ends: Vec::with_capacity(plan.train.len()),
             segments: Vec::with_capacity(plan.train.len()),
             kept: Vec::with_capacity(plan.train.len()),
-            accumulator: RidgeAccumulator::new(config.ridge),
+            accumulator: RidgeAccumulator::with_dim(config.ridge, body.dim),
             add_error: None,
             physics_steps: 0,
         };
-        let mut observation = Observation::default();
+        let mut observation = body.model.new_observation();
         let mut targets_next: Vec<[f64; 2]> = Vec::new();
         for (i, segment) in plan.train.iter().enumerate() {
             observer.segment_started(i);
-            let (mut robot, _, first_step, spec) = self
+            let Started {
+                body: mut robot,
+                first_step,
+                spec,
+                ..
+            } = self
                 .start(
                     &segment.start,
                     &segment.overrides,
                     config,
                     &trained.ends,
                     plan,
+                    body,
                 )
                 .map_err(|message| {
                     (
@@ -222,20 +292,20 @@ impl PlanEvaluator {
             let offset = plan.segment_command_offset(i);
             let steps = segment.steps.unwrap_or(config.open_loop_steps);
             let mut record = SegmentRecord {
-                r: Vec::with_capacity(steps),
+                r: Vec::with_capacity(steps * body.dim),
                 com: Vec::with_capacity(steps),
             };
-            let mut touch = Vec::with_capacity(window.min(steps));
+            let mut touch = Vec::with_capacity(steps * body.nodes);
             let mut spin: f64 = 0.0;
             for t in first_step..first_step + steps as u64 {
                 let u = offset_command(target.at_step(t as i64), offset);
                 robot.observe(&mut observation);
-                record.r.push(observation.measurement.0);
+                record.r.extend_from_slice(&observation.measurement);
                 record.com.push(observation.com);
-                touch.push(observation.touch);
-                spin = max_spin(spin, &observation);
+                touch.extend_from_slice(&observation.touch);
+                spin = max_spin(spin, &observation.axial_spin);
                 observer.segment_step(i, t, &observation, u);
-                if let Err(divergence) = robot.step(u) {
+                if let Err(divergence) = robot.step(&u) {
                     trained.physics_steps += robot.physics_steps() - physics_before;
                     return Err((
                         PlanFailure::SegmentDiverged {
@@ -253,7 +323,7 @@ impl PlanEvaluator {
                 name: segment.name.clone(),
                 target: segment.target.clone(),
                 first_step,
-                steps: record.r.len(),
+                steps: record.com.len(),
                 distance,
                 speed: if duration > 0.0 {
                     distance / duration
@@ -261,26 +331,26 @@ impl PlanEvaluator {
                     0.0
                 },
                 path_length: path_length(&record.com, window),
-                bottom_face: bottom_face_label(&touch, window),
+                bottom_face: body.bottom_face(&touch, window),
                 max_axial_spin: spin,
                 teacher_forced_nrmse: None,
             });
             // D holds d(t + 1) for each r(t) after the washout.
-            let used = &record.r[segment.washout..];
+            let used = &record.r[segment.washout * body.dim..];
             targets_next.clear();
-            targets_next.resize(used.len(), [0.0; 2]);
+            targets_next.resize(used.len() / body.dim, [0.0; 2]);
             target.fill(
                 (first_step + segment.washout as u64) as i64 + 1,
                 &mut targets_next,
             );
             if trained.add_error.is_none()
-                && let Err(e) = trained.accumulator.add(used, &targets_next)
+                && let Err(e) = trained.accumulator.add_columns(used, &targets_next)
             {
                 trained.add_error = Some(e.to_string());
             }
             trained.ends.push(SegmentEnd {
                 state: robot.snapshot(),
-                last_sample: *record.r.last().expect("a segment has >= 2 steps"),
+                last_sample: record.r[record.r.len() - body.dim..].to_vec(),
                 step: first_step + steps as u64,
                 robot: spec,
             });
@@ -294,6 +364,7 @@ impl PlanEvaluator {
         trained: &mut Trained,
         plan: &TrainingPlan,
         targets: &[Target],
+        dim: usize,
     ) -> Result<PlanReadout, String> {
         if let Some(e) = trained.add_error.take() {
             return Err(e);
@@ -304,15 +375,17 @@ impl PlanEvaluator {
             let Some(record) = kept else { continue };
             let segment = &plan.train[i];
             let target = &targets[plan.target_index(&segment.target).expect("validated")];
-            let used = &record.r[segment.washout..];
+            let used = &record.r[segment.washout * dim..];
             next.clear();
-            next.resize(used.len(), [0.0; 2]);
+            next.resize(used.len() / dim, [0.0; 2]);
             target.fill(
                 (trained.segments[i].first_step + segment.washout as u64) as i64 + 1,
                 &mut next,
             );
-            trained.segments[i].teacher_forced_nrmse =
-                Some(teacher_forced_nrmse(&fit.readout, used, &next).map_err(|e| e.to_string())?);
+            trained.segments[i].teacher_forced_nrmse = Some(
+                teacher_forced_nrmse_columns(&fit.readout, used, &next)
+                    .map_err(|e| e.to_string())?,
+            );
         }
         Ok(PlanReadout {
             readout: fit.readout,
@@ -334,16 +407,17 @@ impl PlanEvaluator {
         observer: &mut dyn PlanObserver,
     ) -> Result<PlanTraining, PlanFailure> {
         check_config(plan, config)?;
+        let body = self.plan_body(config)?;
         let targets =
             plan.targets_for(genes, &config.bounds)
                 .map_err(|e| PlanFailure::InvalidGenes {
                     message: e.to_string(),
                 })?;
         let mut trained = self
-            .run_segments(plan, &targets, config, observer)
+            .run_segments(plan, &targets, config, &body, observer)
             .map_err(|(failure, _)| failure)?;
         observer.training();
-        let readout = Self::fit(&mut trained, plan, &targets)
+        let readout = Self::fit(&mut trained, plan, &targets, body.dim)
             .map_err(|message| PlanFailure::Readout { message })?;
         let ends = trained
             .ends
@@ -380,6 +454,10 @@ impl PlanEvaluator {
         if let Err(failure) = check_config(plan, config) {
             return PlanEvaluation::failed(failure);
         }
+        let body = match self.plan_body(config) {
+            Ok(body) => body,
+            Err(failure) => return PlanEvaluation::failed(failure),
+        };
         let targets = match plan.targets_for(genes, &config.bounds) {
             Ok(t) => t,
             Err(e) => {
@@ -388,7 +466,7 @@ impl PlanEvaluator {
                 });
             }
         };
-        let mut trained = match self.run_segments(plan, &targets, config, observer) {
+        let mut trained = match self.run_segments(plan, &targets, config, &body, observer) {
             Ok(t) => t,
             Err((failure, physics_steps)) => {
                 let mut evaluation = PlanEvaluation::failed(failure);
@@ -423,9 +501,10 @@ impl PlanEvaluator {
         let mut f2: Option<f64> = None;
         for i in 0..targets.len() {
             for j in i + 1..targets.len() {
-                let value = match behavior_difference(
+                let value = match behavior_difference_columns(
                     &kept(i).r,
                     &kept(j).r,
+                    body.dim,
                     &config.fitness.behavior,
                     &mut self.scratch,
                 ) {
@@ -452,7 +531,7 @@ impl PlanEvaluator {
 
         // The readout.
         observer.training();
-        let fitted = Self::fit(&mut trained, plan, &targets);
+        let fitted = Self::fit(&mut trained, plan, &targets, body.dim);
         evaluation.segments = std::mem::take(&mut trained.segments);
         let readout = match fitted {
             Ok(r) => r,
@@ -480,6 +559,7 @@ impl PlanEvaluator {
                 clip_first,
                 config,
                 &trained.ends,
+                &body,
                 observer,
             ) {
                 Ok(run) => {
@@ -505,6 +585,7 @@ impl PlanEvaluator {
                     Some([min, max]),
                     config,
                     &trained.ends,
+                    &body,
                     observer,
                 ) {
                     Ok(rerun) => {
@@ -540,7 +621,7 @@ impl PlanEvaluator {
                 class: "diverged".into(),
                 distance: locomotion_distance(&run.com, window),
                 path_length: path_length(&run.com, window),
-                bottom_face: bottom_face_label(&run.touch, window),
+                bottom_face: body.bottom_face(&run.touch, window),
                 max_axial_spin: run.max_axial_spin,
             };
             let mut error = RECONSTRUCTION_ERROR_CAP;
@@ -606,6 +687,22 @@ impl PlanEvaluator {
         evaluation
     }
 
+    /// The config's body for a plan's run (a structure's form found once).
+    fn plan_body(&mut self, config: &EvalConfig) -> Result<PlanBody, PlanFailure> {
+        let model = self
+            .model(&config.robot, config.structure.as_ref())
+            .map_err(|message| PlanFailure::Resting {
+                name: "the robot".into(),
+                message,
+            })?;
+        Ok(PlanBody {
+            faces: model.faces(),
+            nodes: model.node_count(),
+            dim: model.measurement_dim(),
+            model,
+        })
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn run_check(
         &mut self,
@@ -615,12 +712,18 @@ impl PlanEvaluator {
         clip: Option<[f64; 2]>,
         config: &EvalConfig,
         ends: &[SegmentEnd],
+        body: &PlanBody,
         observer: &mut dyn PlanObserver,
     ) -> Result<CheckRun, PlanFailure> {
         let check = &plan.closed_loop[index];
         observer.check_started(index);
-        let (mut robot, last, first_step, _) = self
-            .start(&check.start, &check.overrides, config, ends, plan)
+        let Started {
+            body: mut robot,
+            last_sample: last,
+            first_step,
+            ..
+        } = self
+            .start(&check.start, &check.overrides, config, ends, plan, body)
             .map_err(|message| PlanFailure::Resting {
                 name: format!("closed loop {}", check.name),
                 message,
@@ -630,20 +733,20 @@ impl PlanEvaluator {
             .command_offset
             .or_else(|| plan.inherited_command_offset(&check.start));
         let physics_before = robot.physics_steps();
-        let mut observation = Observation::default();
-        let mut previous: [f64; RESERVOIR_DIM] = match last {
+        let mut observation = body.model.new_observation();
+        let mut previous: Vec<f64> = match last {
             Some(r) => r,
             None => {
                 // At rest: the first command reads the resting robot, like a study's.
                 robot.observe(&mut observation);
-                observation.measurement.0
+                observation.measurement.clone()
             }
         };
         let steps = check.steps.unwrap_or(config.closed_loop_steps);
         let mut run = CheckRun {
             y: Vec::with_capacity(steps),
             com: Vec::with_capacity(steps),
-            touch: Vec::with_capacity(steps),
+            touch: Vec::with_capacity(steps * body.nodes),
             first_step,
             diverged: None,
             clipped_steps: 0,
@@ -652,14 +755,8 @@ impl PlanEvaluator {
         };
         for t in first_step..first_step + steps as u64 {
             let y = readout.apply(&previous);
-            if !(y[0].is_finite() && y[1].is_finite())
-                || y[0].abs() > config.max_output
-                || y[1].abs() > config.max_output
-            {
-                run.diverged = Some((
-                    t,
-                    format!("readout output {y:?} beyond {}", config.max_output),
-                ));
+            if let Some(why) = output_diverged(y, config) {
+                run.diverged = Some((t, why));
                 break;
             }
             let clipped = clipped_command(y, clip);
@@ -668,14 +765,14 @@ impl PlanEvaluator {
             robot.observe(&mut observation);
             run.y.push(y);
             run.com.push(observation.com);
-            run.touch.push(observation.touch);
-            run.max_axial_spin = max_spin(run.max_axial_spin, &observation);
+            run.touch.extend_from_slice(&observation.touch);
+            run.max_axial_spin = max_spin(run.max_axial_spin, &observation.axial_spin);
             observer.check_step(index, t, &observation, y, u);
-            if let Err(d) = robot.step(u) {
+            if let Err(d) = robot.step(&u) {
                 run.diverged = Some((t, d.to_string()));
                 break;
             }
-            previous = observation.measurement.0;
+            previous.copy_from_slice(&observation.measurement);
         }
         run.physics_steps = robot.physics_steps() - physics_before;
         Ok(run)
