@@ -691,3 +691,77 @@ fn long_files_say_why() {
     }
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
+
+// ---------------------------------------------------------------------------------------
+// Which robot a body is
+// ---------------------------------------------------------------------------------------
+
+/// Where code outside `mfprc-tensegrity` asks whether a config's or robot file's body is a
+/// structure (`.structure.is_some()`, `.is_none()`, `.as_ref()?`, a `match` on it), by file.
+/// The body is decided where it is built (`mfprc_tensegrity::BodyModel`,
+/// `EvalConfig::body_model`); everything else should take the `Body` it gets.
+fn structure_questions() -> Vec<String> {
+    let mut found = Vec::new();
+    for krate in crates().keys().filter(|k| k.as_str() != "tensegrity") {
+        let mut files = Vec::new();
+        fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+            for entry in std::fs::read_dir(dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    walk(&path, out);
+                } else if path.extension().is_some_and(|e| e == "rs") {
+                    out.push(path);
+                }
+            }
+        }
+        walk(&root().join("crates").join(krate).join("src"), &mut files);
+        for path in files {
+            let text = strip_test_modules(&strip_literals(&read(&path)));
+            let name = path
+                .strip_prefix(root())
+                .unwrap_or(&path)
+                .display()
+                .to_string();
+            for line in text.lines().filter(|l| asks_which_robot(l)) {
+                found.push(format!("{name}: {}", line.trim()));
+            }
+        }
+    }
+    found
+}
+
+/// Whether a line of code asks if a body is a structure.
+fn asks_which_robot(line: &str) -> bool {
+    let compact: String = line.split_whitespace().collect();
+    [
+        ".structure.is_some()",
+        ".structure.is_none()",
+        ".structure.as_ref()?",
+    ]
+    .iter()
+    .any(|a| compact.contains(a))
+        || (compact.starts_with("match") && compact.ends_with("structure{"))
+}
+
+/// The count may only go down: each place left is one where a command still forks on the
+/// robot instead of running the one body (the CLI's simulate, cost estimates and default
+/// faces).
+#[test]
+fn the_structure_question_is_asked_in_few_places() {
+    let found = structure_questions();
+    assert!(
+        found.len() <= 5,
+        "{} places ask which robot a body is (at most 5):\n{}",
+        found.len(),
+        found.join("\n")
+    );
+    // The check sees what it looks for, and not a body being built.
+    assert!(asks_which_robot("    if config.structure.is_some() {"));
+    assert!(asks_which_robot("    match &file.structure {"));
+    assert!(!asks_which_robot(
+        "    config.structure = file.structure.clone();"
+    ));
+    assert!(!asks_which_robot(
+        "    BodyModel::new(&spec, config.structure.as_ref())"
+    ));
+}
