@@ -1,7 +1,7 @@
 //! What the paper's procedure computes from its records, whatever the body: the open-loop
 //! summary, F2's objective, the trained readout, and F3 with the closed-loop diagnostics.
-//! Shared by the six-bar's procedure (`evaluate`) and any structure's (`structure_evaluate`),
-//! so both train and score the same way; the reservoir's dimension is the body's.
+//! The paper's procedure (`evaluate`) computes them the same way on every body; the
+//! reservoir's dimension is the body's.
 
 use crate::classify::classify;
 use crate::eval_config::EvalConfig;
