@@ -656,19 +656,21 @@ fn the_cycle_check_sees_cycles() {
     assert!(find_cycle(&files.edges()).is_none());
 }
 
+/// Every `.rs` file below `dir`, appended to `out`.
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            walk(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
 #[test]
 fn long_files_say_why() {
     let mut problems = Vec::new();
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for entry in std::fs::read_dir(dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                walk(&path, out);
-            } else if path.extension().is_some_and(|e| e == "rs") {
-                out.push(path);
-            }
-        }
-    }
     let mut files = Vec::new();
     for krate in crates().keys() {
         walk(&root().join("crates").join(krate).join("src"), &mut files);
@@ -704,16 +706,6 @@ fn structure_questions() -> Vec<String> {
     let mut found = Vec::new();
     for krate in crates().keys().filter(|k| k.as_str() != "tensegrity") {
         let mut files = Vec::new();
-        fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-            for entry in std::fs::read_dir(dir).unwrap() {
-                let path = entry.unwrap().path();
-                if path.is_dir() {
-                    walk(&path, out);
-                } else if path.extension().is_some_and(|e| e == "rs") {
-                    out.push(path);
-                }
-            }
-        }
         walk(&root().join("crates").join(krate).join("src"), &mut files);
         for path in files {
             let text = strip_test_modules(&strip_literals(&read(&path)));
