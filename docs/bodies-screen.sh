@@ -117,11 +117,12 @@ for face in 1 2 3 5 8 12; do
 done
 
 # The halves do not carry over: every A half of the square prism's runs at 5 000 steps whose
-# loop A was classified A, with every B half whose loop B was classified B (250 s beside an
-# evolution).
+# loop A was classified A, with every B half whose loop B was classified B (250 s, not on an
+# idle machine; `t` records this run's own time in $O/timings).
 t combos python3 docs/bodies-screen.py combos results/campaigns $O/combos \
   prism4-64x30-t5000 prism4-64x30-t5000-s2 prism4-32x20-t5000
-# The 5-bar prism evolved at 64 x 30 (3 708 s while the screens shared the cores).
+# The 5-bar prism evolved at 64 x 30 (3 708 s, not on an idle machine; `t` records this run's
+# own time).
 t prism5-64x30-t5000 $B/mfprc evolve --robot $V/p5-base.toml --population 64 --generations 30 \
   --steps 5000 --seed 1 --name prism5-64x30-t5000 --out results/campaigns/prism5-64x30-t5000
 # The four-per-node square prism evolved at the one budget (466 s), its best pairs over

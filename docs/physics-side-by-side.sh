@@ -5,19 +5,19 @@
 #
 #   bash docs/physics-side-by-side.sh [ROUNDS]      (default 5 rounds; medians reported)
 #
-# Needs the MuJoCo Python package (`pip install mujoco`) and the reference model in
-# ../shared/reference/mujoco (or MFPRC_MUJOCO_REFERENCE=DIR). Both sides run pinned to one
+# Needs the MuJoCo Python package (`pip install mujoco`) and the independent MuJoCo model of
+# the robot (not part of this repository) in MFPRC_MUJOCO_REFERENCE=DIR. Both sides run pinned to one
 # core (taskset -c 0) when taskset exists.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROUNDS="${1:-5}"
-REFERENCE="${MFPRC_MUJOCO_REFERENCE:-../shared/reference/mujoco}"
+REFERENCE="${MFPRC_MUJOCO_REFERENCE:-}"
 if ! python3 -c "import mujoco" 2>/dev/null; then
   echo "the MuJoCo Python package is not installed: pip install mujoco" >&2
   exit 2
 fi
 if [ ! -f "$REFERENCE/bench_open_loop.py" ]; then
-  echo "no MuJoCo reference at $REFERENCE (set MFPRC_MUJOCO_REFERENCE)" >&2
+  echo "no MuJoCo model at '$REFERENCE': set MFPRC_MUJOCO_REFERENCE to its folder" >&2
   exit 2
 fi
 cargo build --release -q -p mfprc-cli

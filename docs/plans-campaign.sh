@@ -18,7 +18,7 @@ for job in $only; do
         --generations 40 --steps 5000 --preset default --seed 1 --out "$O/$job" ;;
     earth-moon-p32g30) t $job $M evolve --plan plans/earth-moon.toml --population 32 \
         --generations 30 --steps 5000 --preset default --seed 1 --out "$O/$job" ;;
-    # The short one this session had time for: 48 loops of 3 000 steps per evaluation.
+    # The short one that was run: 48 loops of 3 000 steps per evaluation.
     earth-moon-p16g12) t $job $M evolve --plan plans/earth-moon.toml --population 16 \
         --generations 12 --steps 3000 --preset default --seed 1 --out "$O/$job" ;;
     # The label route: the same plan and budget with a label offset on the Moon.

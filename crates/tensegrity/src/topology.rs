@@ -1,6 +1,6 @@
 //! The fixed combinatorics of the six-bar robot: bars, nodes, cables, virtual edges and faces.
 //!
-//! Numbering (shared with the MuJoCo reference in `shared/reference/mujoco`): bar `b` spans
+//! Numbering (the same as the independent MuJoCo model docs/physics.md compares with): bar `b` spans
 //! node `2b` (its +axis end) and node `2b + 1` (its -axis end). In the symmetric form with
 //! strut length `l` and pair spacing `d`, bars 0 and 1 lie along z at x = +-d/2, bars 2 and 3
 //! along x at y = +-d/2, bars 4 and 5 along y at z = +-d/2.
