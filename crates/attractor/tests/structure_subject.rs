@@ -9,7 +9,7 @@ use mfprc_attractor::{
     ClosedLoopScratch, ClosedLoopSpec, Continuation, InitialCondition, LyapunovOf, Push, Stiffness,
     StudyKind, StudySpec, Subject, SweepParam, run_closed_loop, run_closed_loop_observed,
 };
-use mfprc_reservoir::{Clipping, EvalConfig, Evaluator, Phenotype, TargetId};
+use mfprc_reservoir::{Clipping, EvalConfig, EvalObserver, Evaluator, Phenotype, TargetId};
 use mfprc_tensegrity::structure::parse_robot_file;
 
 mod common;
@@ -64,14 +64,32 @@ impl mfprc_attractor::ClosedLoopObserver for Seen {
     }
 }
 
+/// The readout outputs of an evaluation's closed loops A and B.
+#[derive(Default)]
+struct Outputs([Vec<[f64; 2]>; 2]);
+
+impl EvalObserver for Outputs {
+    fn closed_loop_step(
+        &mut self,
+        target: TargetId,
+        _: u64,
+        _: &mfprc_tensegrity::BodyObservation,
+        y: [f64; 2],
+        _: [f64; 2],
+    ) {
+        self.0[target.index()].push(y);
+    }
+}
+
 /// The square prism's subject has the evaluation's readout bits; its closed loops from
 /// `s_A^I` and `s_B^I` are the evaluation's closed loops, output for output.
 #[test]
 fn a_structures_subject_continues_its_evaluation_bit_for_bit() {
     let config = config("prism4.toml");
     let mut evaluator = Evaluator::new();
-    let evaluation = evaluator.evaluate(&Phenotype::table2(), &config, &mut ());
-    let traces: Vec<Vec<[f64; 2]>> = evaluator.traces().iter().map(|t| t.y.to_vec()).collect();
+    let mut outputs = Outputs::default();
+    let evaluation = evaluator.evaluate(&Phenotype::table2(), &config, &mut outputs);
+    let traces = outputs.0;
     let subject = train(&config);
     let readout = &evaluation.readout.as_ref().expect("fitted").readout;
     assert_eq!(subject.readout.dim(), 24, "two channels per cable");

@@ -81,24 +81,7 @@ pub struct Training {
     pub physics_steps: u64,
 }
 
-/// What one target's simulations recorded in the last evaluation (empty before any, and
-/// for the stages it did not reach).
-#[derive(Clone, Copy, Debug)]
-pub struct Trace<'a> {
-    /// Reservoir channels per sample: every cable's length, then every cable's rate.
-    pub dim: usize,
-    /// The open loop's reservoir r(t), one sample of `dim` channels after the other, one per
-    /// control step from step 0.
-    pub open_r: &'a [f64],
-    /// The open loop's centre of mass, one per control step from step 0.
-    pub open_com: &'a [[f64; 3]],
-    /// The closed loop's readout outputs, one per control step from step `T`.
-    pub y: &'a [[f64; 2]],
-    /// The closed loop's centre of mass, one per control step from step `T`.
-    pub closed_com: &'a [[f64; 3]],
-}
-
-/// The open loops' start: the body and its resting state, or why there is none.
+/// The open loops' start: the body's resting state and its reservoir dimension.
 struct Start {
     resting: RobotSnapshot,
     dim: usize,
@@ -123,25 +106,6 @@ impl Evaluator {
     pub fn with_parallel_targets(mut self, parallel: bool) -> Self {
         self.parallel_targets = parallel;
         self
-    }
-
-    /// What targets A and B recorded in the last evaluation or training (for CSVs and
-    /// figures).
-    pub fn traces(&self) -> [Trace<'_>; 2] {
-        let dim = match &self.body {
-            Some(CachedBody { model: Ok(m), .. }) => m.measurement_dim(),
-            _ => 1,
-        };
-        [0, 1].map(|k| {
-            let record = &self.records[k];
-            Trace {
-                dim,
-                open_r: &record.r,
-                open_com: &record.com,
-                y: &record.y,
-                closed_com: &record.closed_com,
-            }
-        })
     }
 
     /// The config's body, built once per robot sections and structure.

@@ -43,7 +43,7 @@ pub use classify::{
 pub use eval_config::{
     Clipping, EvalConfig, EvalConfigError, MAX_STEPS, TRAINING_FACE_WINDOW, clipped_command,
 };
-pub use evaluate::{Evaluator, Trace, Training, evaluate};
+pub use evaluate::{Evaluator, Training, evaluate};
 pub use evaluation::{
     ClosedLoopSummary, EvalFailure, EvalObserver, Evaluation, OpenLoopSummary, ReadoutSummary,
     Stage,

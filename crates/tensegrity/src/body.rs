@@ -15,7 +15,7 @@
 use crate::body_state::{BarState, BodyState};
 use crate::divergence::Divergence;
 use crate::robot::{Robot, RobotError, RobotSnapshot};
-use crate::sensors::{BodyObservation, Observation, most_touching};
+use crate::sensors::{BodyObservation, Observation, most_touching, touch_counts};
 use crate::spec::RobotSpec;
 use crate::structure::form_finding::{Form, FormError, FormFinding, find_form};
 use crate::structure::{MemberDefaults, StructureRobot, StructureRobotError, StructureSpec, hull};
@@ -340,14 +340,7 @@ impl BodyFaces {
     /// `nodes` per step, one step after the other): the same counts and rule as a
     /// [`FaceTally`] of those steps.
     pub fn bottom_face_over(&self, touch: &[bool], nodes: usize, window: usize) -> Option<u8> {
-        let steps = touch.len() / nodes;
-        let mut counts = vec![0u32; nodes];
-        for step in touch[(steps - window.min(steps)) * nodes..].chunks(nodes) {
-            for (c, &on) in counts.iter_mut().zip(step) {
-                *c += u32::from(on);
-            }
-        }
-        self.bottom_face(&counts)
+        self.bottom_face(&touch_counts(touch, nodes, window))
     }
 
     /// How many faces there are.

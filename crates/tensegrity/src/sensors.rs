@@ -187,6 +187,19 @@ pub fn most_touching(counts: &[u32]) -> Option<[usize; 3]> {
     (top.iter().all(|&n| counts[n] > 0)).then_some(top)
 }
 
+/// Touch counts per node over the last `window` steps of a touch record (one flag per node,
+/// `nodes` per step, one step after the other).
+pub(crate) fn touch_counts(touch: &[bool], nodes: usize, window: usize) -> Vec<u32> {
+    let steps = touch.len() / nodes;
+    let mut counts = vec![0u32; nodes];
+    for step in touch[(steps - window.min(steps)) * nodes..].chunks(nodes) {
+        for (c, &on) in counts.iter_mut().zip(step) {
+            *c += u32::from(on);
+        }
+    }
+    counts
+}
+
 /// The bottom face over the last `window` entries of a touch history.
 pub fn bottom_face(touch: &[[bool; NODE_COUNT]], window: usize) -> Option<Face> {
     let mut counter = TouchCounter::default();

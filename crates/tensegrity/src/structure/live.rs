@@ -454,15 +454,7 @@ impl StructureRobot {
     /// Touch counts per node over the last `window` steps of a touch record (one node after
     /// the other, one step after the other, as [`BodyObservation::touch`] is laid out).
     pub fn touch_counts(&self, touch: &[bool], window: usize) -> Vec<u32> {
-        let nodes = self.state.structure.node_count();
-        let steps = touch.len() / nodes;
-        let mut counts = vec![0u32; nodes];
-        for step in touch[(steps - window.min(steps)) * nodes..].chunks(nodes) {
-            for (c, &on) in counts.iter_mut().zip(step) {
-                *c += u32::from(on);
-            }
-        }
-        counts
+        crate::sensors::touch_counts(touch, self.state.structure.node_count(), window)
     }
 
     /// Stores the whole dynamic state.
