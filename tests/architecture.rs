@@ -735,15 +735,14 @@ fn asks_which_robot(line: &str) -> bool {
         || (compact.starts_with("match") && compact.ends_with("structure{"))
 }
 
-/// The count may only go down: each place left is one where a command still forks on the
-/// robot instead of running the one body (the CLI's simulate, cost estimates and default
-/// faces).
+/// The count may only go down: the one place left is the CLI's cost estimate, whose model
+/// is the six-bar's rates and which times any other body's step against them.
 #[test]
 fn the_structure_question_is_asked_in_few_places() {
     let found = structure_questions();
     assert!(
-        found.len() <= 5,
-        "{} places ask which robot a body is (at most 5):\n{}",
+        found.len() <= 1,
+        "{} places ask which robot a body is (at most 1):\n{}",
         found.len(),
         found.join("\n")
     );

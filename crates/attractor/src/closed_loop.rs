@@ -21,8 +21,9 @@
 
 use std::collections::VecDeque;
 
-use mfprc_reservoir::plan::PlanEvaluator;
-use mfprc_reservoir::{ClassAmong, Clipping, MetricScratch, Target, classify, classify_among};
+use mfprc_reservoir::{
+    ClassAmong, Clipping, Evaluator, MetricScratch, Target, classify, classify_among,
+};
 
 use mfprc_tensegrity::{Body, FaceTally};
 
@@ -130,7 +131,7 @@ pub fn retrain(subject: &Subject, k: Stiffness, parallel: bool) -> Result<Subjec
             subject.source.clone(),
             &part.genes,
             &config,
-            &mut PlanEvaluator::new(),
+            &mut Evaluator::new(),
         )
         .map_err(failed);
     }

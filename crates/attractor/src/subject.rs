@@ -11,7 +11,6 @@
 //! weights, restorable snapshots), so a corrupt or foreign file is refused with a message
 //! instead of failing later on a worker.
 
-use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_reservoir::{
     EvalConfig, EvalFailure, EvalObserver, Evaluator, GENE_COUNT, Phenotype, Readout,
 };
@@ -168,21 +167,21 @@ impl Subject {
         })
     }
 
-    /// Trains `config.plan` with the free targets' `genes` (`PlanEvaluator::train`: the
+    /// Trains `config.plan` with the free targets' `genes` (`Evaluator::train_plan`: the
     /// readout bits its evaluation fits, and every segment's end). The phenotype and
     /// `s_A^I`, `s_B^I` are those of the first two targets (`crate::subject_plan`).
     pub fn train_plan(
         source: impl Into<String>,
         genes: &[f64],
         config: &EvalConfig,
-        evaluator: &mut PlanEvaluator,
+        evaluator: &mut Evaluator,
     ) -> Result<Subject, SubjectError> {
         let plan = config
             .plan
             .as_ref()
             .ok_or_else(|| SubjectError::Training("the config has no training plan".into()))?;
         let training = evaluator
-            .train(plan, genes, config, &mut ())
+            .train_plan(plan, genes, config, &mut ())
             .map_err(|f| SubjectError::Training(f.to_string()))?;
         let part = SubjectPlan::of(genes, &training);
         Ok(Subject::of_plan(

@@ -8,7 +8,7 @@ use mfprc_attractor::{
     Subject, SubjectError, SweepParam, attractor_label, class_code, retrain, run_closed_loop,
 };
 use mfprc_attractor::{Stiffness, target_class_code};
-use mfprc_reservoir::plan::{Overrides, PlanEvaluator, TrainingPlan};
+use mfprc_reservoir::plan::{Overrides, TrainingPlan};
 use mfprc_reservoir::{Clipping, EvalConfig, Evaluator, Phenotype, TargetId};
 
 const STEPS: usize = 600;
@@ -27,7 +27,7 @@ fn config_with(plan: TrainingPlan) -> EvalConfig {
 fn three() -> Subject {
     let config = config_with(TrainingPlan::from_toml_str(THREE).unwrap());
     let genes = Phenotype::table2().to_genes();
-    Subject::train_plan("three", &genes, &config, &mut PlanEvaluator::new()).expect("trains")
+    Subject::train_plan("three", &genes, &config, &mut Evaluator::new()).expect("trains")
 }
 
 /// Table 2's pair trained by the paper's procedure.
@@ -56,7 +56,7 @@ fn the_paper_plan_makes_the_paper_subject() {
     let paper = paper();
     let config = config_with(TrainingPlan::paper());
     let genes = Phenotype::table2().to_genes();
-    let plan = Subject::train_plan("table2", &genes, &config, &mut PlanEvaluator::new()).unwrap();
+    let plan = Subject::train_plan("table2", &genes, &config, &mut Evaluator::new()).unwrap();
     assert_eq!(plan.phenotype, paper.phenotype);
     assert_eq!(plan.readout, paper.readout, "W differs");
     assert_eq!(plan.initial_states, paper.initial_states);
@@ -208,9 +208,8 @@ fn a_label_offset_follows_its_segment_and_the_rest_starts_that_ask_for_it() {
         TrainingPlan::from_toml_str(include_str!("../../../tests/support/labelled.toml")).unwrap();
     let config = config_with(plan.clone());
     let genes = Phenotype::table2().to_genes();
-    let evaluation = PlanEvaluator::new().evaluate(&plan, &genes, &config, &mut ());
-    let subject =
-        Subject::train_plan("labelled", &genes, &config, &mut PlanEvaluator::new()).unwrap();
+    let evaluation = Evaluator::new().evaluate_plan(&plan, &genes, &config, &mut ());
+    let subject = Subject::train_plan("labelled", &genes, &config, &mut Evaluator::new()).unwrap();
     let same = |spec: ClosedLoopSpec| ClosedLoopSpec {
         clipping: config.clipping,
         ..spec

@@ -60,19 +60,10 @@ pub fn main() -> std::process::ExitCode {
     cli_error::finish(run(Cli::parse()))
 }
 
-/// `mfprc simulate`: the robot file's body picks the drive, the six-bar's or a structure's.
-fn simulate(args: cmd_simulate::SimulateArgs) -> anyhow::Result<()> {
-    let file = crate::robot_file::load_robot_file(args.robot.as_deref())?;
-    match &file.structure {
-        None => cmd_simulate::run(args, file.spec),
-        Some(body) => crate::cmd_simulate_structure::run(args, &file.spec, body),
-    }
-}
-
 /// Runs a parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Simulate(args) => simulate(args),
+        Command::Simulate(args) => cmd_simulate::run(args),
         Command::Reproduce(args) => cmd_reproduce::run(args),
         Command::Optimize(args) => cmd_optimize::run(args),
         Command::Evolve(args) => cmd_evolve::run(args),

@@ -31,21 +31,52 @@ fn drive(t: u64) -> [f64; 2] {
 /// ratio.
 static TIMED: Mutex<Vec<(RobotSpec, StructureSpec, Option<f64>)>> = Mutex::new(Vec::new());
 
-/// How many times the six-bar's time one physics step of `config`'s structure takes here
-/// (None: the config is the six-bar's, or its structure cannot be built; then the estimate
-/// keeps the six-bar's rate). Timed the first time a body is asked for (module docs).
-pub fn structure_step_ratio(config: &EvalConfig) -> Option<f64> {
+/// How a cost estimate is scaled for a config's body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepCost {
+    /// The model's estimate times this: 1 for the six-bar (the model's own rates) and for a
+    /// structure that could not be timed.
+    pub factor: f64,
+    /// What the printed estimate adds about it (empty for the six-bar).
+    pub note: String,
+}
+
+impl Default for StepCost {
+    fn default() -> Self {
+        StepCost {
+            factor: 1.0,
+            note: String::new(),
+        }
+    }
+}
+
+/// How the estimate of a run or study on `config`'s body is scaled (module docs): a
+/// structure's step is timed against the six-bar's the first time its body is asked for.
+pub fn step_cost(config: &EvalConfig) -> StepCost {
+    match structure_step_ratio(config) {
+        None => StepCost::default(),
+        Some(ratio) => StepCost {
+            factor: ratio.unwrap_or(1.0),
+            note: ratio_note(ratio),
+        },
+    }
+}
+
+/// How many times the six-bar's time one physics step of `config`'s structure takes here:
+/// None for the six-bar, whose rate the model is; `Some(None)` when its structure cannot be
+/// built or stepped (the estimate then keeps the six-bar's rate and says so).
+fn structure_step_ratio(config: &EvalConfig) -> Option<Option<f64>> {
     let structure = config.structure.as_ref()?;
     let mut timed = TIMED.lock().unwrap_or_else(|e| e.into_inner());
     let same = |(robot, s, _): &&(RobotSpec, StructureSpec, Option<f64>)| {
         *robot == config.robot && s == structure
     };
     if let Some((_, _, ratio)) = timed.iter().find(same) {
-        return *ratio;
+        return Some(*ratio);
     }
     let ratio = time_ratio(config);
     timed.push((config.robot.clone(), structure.clone(), ratio));
-    ratio
+    Some(ratio)
 }
 
 /// One timing of the config's body against the six-bar: each settled at rest (7 000 physics
@@ -73,7 +104,7 @@ fn seconds_per_physics_step(spec: &RobotSpec, mut step: impl FnMut(u64) -> bool)
 }
 
 /// The note an estimate scaled by `ratio` carries.
-pub fn ratio_note(ratio: Option<f64>) -> String {
+fn ratio_note(ratio: Option<f64>) -> String {
     match ratio {
         Some(r) => format!(
             "; the body's physics steps cost {r:.2} times the six-bar's here (timed over {TIMED_STEPS} control steps of each), and the estimate is scaled by that"

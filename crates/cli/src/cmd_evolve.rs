@@ -12,7 +12,7 @@ use mfprc_attractor::{evaluation_seconds, plan_evaluation_seconds};
 use mfprc_proto::pb;
 use mfprc_runs::{EvaluationSpec, RunSpec, RunState};
 
-use crate::body_cost::{ratio_note, structure_step_ratio};
+use crate::body_cost::step_cost;
 use crate::connect::fetch_results;
 use crate::embedded::{Embedded, find_or_submit};
 use crate::run_files::{RunTiming, write_results};
@@ -109,9 +109,9 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
         // The model's rates are the six-bar's: another body's are scaled by its measured
         // step cost (`crate::body_cost`).
         let (ratio, note) = match &spec.evaluation {
-            EvaluationSpec::Mfprc(c) if c.structure.is_some() && remaining > 0 => {
-                let ratio = structure_step_ratio(c);
-                (ratio.unwrap_or(1.0), ratio_note(ratio))
+            EvaluationSpec::Mfprc(c) if remaining > 0 => {
+                let cost = step_cost(c);
+                (cost.factor, cost.note)
             }
             _ => (1.0, String::new()),
         };

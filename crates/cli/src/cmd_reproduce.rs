@@ -199,8 +199,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     };
     if args.robot.is_some() {
         let file = load_robot_file(args.robot.as_deref())?;
-        config.robot = file.spec;
-        config.structure = file.structure.as_ref().map(|b| b.structure.clone());
+        config.set_body(&file.body);
     }
     if let Some(steps) = args.steps {
         config.open_loop_steps = steps;

@@ -10,10 +10,8 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use mfprc_figures::{EvaluationTrace, PlanTrace};
-use mfprc_reservoir::plan::{
-    PlanEvaluation, PlanEvaluator, PlanObserver, TargetGenes, TrainingPlan,
-};
-use mfprc_reservoir::{EvalConfig, Phenotype, RESERVOIR_STEP_SECONDS, Target};
+use mfprc_reservoir::plan::{PlanEvaluation, PlanObserver, TargetGenes, TrainingPlan};
+use mfprc_reservoir::{EvalConfig, Evaluator, Phenotype, RESERVOIR_STEP_SECONDS, Target};
 use mfprc_tensegrity::BodyObservation;
 use serde::Serialize;
 
@@ -151,7 +149,7 @@ pub fn run(
         progress,
     };
     let started = Instant::now();
-    let evaluation = PlanEvaluator::new().evaluate(plan, genes, config, &mut recorder);
+    let evaluation = Evaluator::new().evaluate_plan(plan, genes, config, &mut recorder);
     let wall = started.elapsed().as_secs_f64();
     recorder.progress.finish_and_clear();
 

@@ -1,17 +1,20 @@
-//! `mfprc simulate`: open-loop drive of the robot with a Lissajous signal, CSV plus summary.
+//! `mfprc simulate`: open-loop drive of the robot file's body (the six-bar or any structure)
+//! with a Lissajous signal: a CSV sized by the body (r1..rN for its N channels, a touch bit
+//! per node, its faces), the summary and an optional 3D replay.
 
 use anyhow::{Context, bail};
 use mfprc_reservoir::metrics::{locomotion_distance, path_length};
 use mfprc_reservoir::{Phenotype, Sinusoid, Target, TargetId};
-use mfprc_tensegrity::RobotSpec;
-use mfprc_tensegrity::{Face, Observation, Robot, TouchCounter, bottom_face};
+use mfprc_tensegrity::FaceTally;
 use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Arguments of `mfprc simulate` (the six-bar's drive here, a structure's in
-/// `cmd_simulate_structure`; `app` reads the robot file and picks).
+/// Steps over which the CSV's bottom-face column is named.
+const FACE_WINDOW: usize = 100;
+
+/// Arguments of `mfprc simulate`.
 #[derive(Debug, clap::Args)]
 pub struct SimulateArgs {
     /// Robot file (TOML): the six-bar's spec, or any structure with a `[structure]`
@@ -47,7 +50,7 @@ pub struct SimulateArgs {
 
 /// What `mfprc simulate` prints.
 #[derive(Debug, Serialize)]
-pub(crate) struct SimulationSummary {
+struct SimulationSummary {
     pub(crate) control_steps: u64,
     pub(crate) diverged: Option<String>,
     pub(crate) window: usize,
@@ -65,7 +68,7 @@ pub(crate) struct SimulationSummary {
     pub(crate) physics_steps_per_s: f64,
 }
 
-pub(crate) fn parse_drive(args: &SimulateArgs) -> anyhow::Result<Target> {
+fn parse_drive(args: &SimulateArgs) -> anyhow::Result<Target> {
     if let Some(text) = &args.lissajous {
         let values: Vec<f64> = text
             .split(',')
@@ -96,18 +99,35 @@ pub(crate) fn parse_drive(args: &SimulateArgs) -> anyhow::Result<Target> {
     Ok(Target::from_phenotype(&Phenotype::table2(), id))
 }
 
-/// The six-bar's drive, `spec` read from `--robot`.
-pub(crate) fn run(args: SimulateArgs, mut spec: RobotSpec) -> anyhow::Result<()> {
-    if let Some(label) = args.face {
-        spec.resting.face =
-            Face::from_label(label).with_context(|| format!("--face {label} is not in 1..=20"))?;
+/// The drive on the robot file's body (the six-bar or a structure, `BodyModel`).
+pub(crate) fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let file = crate::robot_file::load_robot_file(args.robot.as_deref())?;
+    let spec = &file.spec;
+    let model = &file.body;
+    let name = args.robot.as_ref().map_or_else(
+        || "the built-in robot".to_string(),
+        |p| p.display().to_string(),
+    );
+    let motors = model.motor_count();
+    if motors != 2 {
+        bail!(
+            "{name} has {motors} actuators: the drive (Table 1's targets, --lissajous) has two \
+             channels, so a structure needs exactly two actuators to be simulated"
+        );
+    }
+    let label = args.face.unwrap_or_else(|| model.resting_face());
+    if model.check_face(label).is_err() {
+        bail!(
+            "--face {label} is not one of {name}'s faces 1..={}",
+            model.face_count()
+        );
     }
     let drive = parse_drive(&args)?;
     let started = Instant::now();
-    let mut robot = Robot::resting(&spec).context("building the resting state")?;
-    let mut replay = args
-        .replay
-        .recorder(&mfprc_tensegrity::BodyModel::six_bar(&spec))?;
+    let mut robot = model
+        .resting_on(label)
+        .context("building the resting state")?;
+    let mut replay = args.replay.recorder(model)?;
     let segment = replay.as_mut().map(|r| r.begin("open loop", 0));
     let file = std::fs::File::create(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
@@ -116,14 +136,17 @@ pub(crate) fn run(args: SimulateArgs, mut spec: RobotSpec) -> anyhow::Result<()>
         csv,
         "step,time_s,u1,u2,com_x,com_y,com_z,bottom_face,touch_mask"
     )?;
-    for k in 1..=48 {
+    for k in 1..=robot.measurement_dim() {
         write!(csv, ",r{k}")?;
     }
     writeln!(csv)?;
 
-    let mut obs = Observation::default();
+    let faces = model.faces();
+    let nodes = model.node_count();
+    let mut obs = robot.new_observation();
     let mut com = Vec::with_capacity(args.steps as usize);
-    let mut touch = Vec::with_capacity(args.steps as usize);
+    // One node after the other, one step after the other.
+    let mut touch: Vec<bool> = Vec::with_capacity(args.steps as usize * nodes);
     let mut max_spin: f64 = 0.0;
     let mut diverged = None;
     // The simulation's own time (stepping and sensing), not the CSV's: what `physics
@@ -135,14 +158,16 @@ pub(crate) fn run(args: SimulateArgs, mut spec: RobotSpec) -> anyhow::Result<()>
         robot.observe(&mut obs);
         physics_wall += stepping.elapsed().as_secs_f64();
         com.push(obs.com);
-        touch.push(obs.touch);
+        touch.extend_from_slice(&obs.touch);
         max_spin = obs.axial_spin.iter().fold(max_spin, |m, s| m.max(s.abs()));
-        let face = bottom_face(&touch, 100).map_or(0, Face::label);
+        let face = faces
+            .bottom_face_over(&touch, nodes, FACE_WINDOW)
+            .unwrap_or(0);
         let mask = obs
             .touch
             .iter()
             .enumerate()
-            .fold(0u32, |m, (i, &on)| m | (u32::from(on) << i));
+            .fold(0u64, |m, (i, &on)| m | (u64::from(on) << i));
         write!(
             csv,
             "{t},{:.2},{},{},{},{},{},{face},{mask}",
@@ -153,15 +178,15 @@ pub(crate) fn run(args: SimulateArgs, mut spec: RobotSpec) -> anyhow::Result<()>
             obs.com[1],
             obs.com[2]
         )?;
-        for v in obs.measurement.as_slice() {
+        for v in &obs.measurement {
             write!(csv, ",{v}")?;
         }
         writeln!(csv)?;
         if let (Some(r), Some(s)) = (replay.as_mut(), segment) {
-            r.record(s, &obs, u, None, Some(u));
+            r.record_nodes(s, &obs.nodes, &obs.touch, u, None, Some(u));
         }
         let stepping = Instant::now();
-        let stepped = robot.step(u);
+        let stepped = robot.step(&u);
         physics_wall += stepping.elapsed().as_secs_f64();
         if let Err(e) = stepped {
             diverged = Some(e.to_string());
@@ -169,37 +194,30 @@ pub(crate) fn run(args: SimulateArgs, mut spec: RobotSpec) -> anyhow::Result<()>
         }
     }
     csv.flush()?;
-    let steps_done = robot.control_step();
     let window = args.window.min(com.len());
     let distance = locomotion_distance(&com, window);
-    let mut counter = TouchCounter::default();
-    for t in &touch[touch.len() - window..] {
-        counter.add(t);
+    let mut tally = FaceTally::new(nodes, faces.clone());
+    for step in touch.chunks_exact(nodes).skip(com.len() - window) {
+        tally.add(step);
     }
-    let face = counter.bottom_face();
+    let face = tally.bottom_face();
     let summary = SimulationSummary {
-        control_steps: steps_done,
+        control_steps: robot.control_step(),
         diverged,
         window,
         distance_m: distance,
         speed_m_s: distance / (window as f64 * spec.control_period()),
         path_length_m: path_length(&com, window),
-        start_face: spec.resting.face.label(),
-        bottom_face: face.map(Face::label),
-        bottom_face_nodes: face.map(Face::nodes),
-        touch_rates: counter.rates().to_vec(),
+        start_face: label,
+        bottom_face: face,
+        bottom_face_nodes: face.and_then(|f| faces.corners(f)),
+        touch_rates: tally.rates(),
         max_axial_spin_rad_s: max_spin,
         wall_s: started.elapsed().as_secs_f64(),
         physics_steps_per_s: robot.physics_steps() as f64 / physics_wall,
     };
     let face_line = match face {
-        Some(f) => format!(
-            "{f} ({})",
-            match f.kind() {
-                mfprc_tensegrity::FaceKind::Cable => "three cables",
-                mfprc_tensegrity::FaceKind::Virtual => "two cables and a virtual edge",
-            }
-        ),
+        Some(f) => faces.describe(f),
         None => "none (top three touching nodes are not a face)".to_string(),
     };
     let replay = replay.map(|r| r.finish());
@@ -207,7 +225,7 @@ pub(crate) fn run(args: SimulateArgs, mut spec: RobotSpec) -> anyhow::Result<()>
 }
 
 /// Prints the summary, writes the replay and the summary's JSON, and fails if it diverged.
-pub(crate) fn report(
+fn report(
     args: &SimulateArgs,
     summary: &SimulationSummary,
     face_line: &str,

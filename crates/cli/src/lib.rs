@@ -17,7 +17,6 @@ mod cmd_optimize;
 mod cmd_reproduce;
 mod cmd_reproduce_plan;
 mod cmd_simulate;
-mod cmd_simulate_structure;
 mod cmd_structure;
 mod cmd_study;
 pub mod connect;

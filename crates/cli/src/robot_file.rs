@@ -2,9 +2,8 @@
 //! structure with a `[structure]` (robots/prism3.toml, ...) together with its form.
 
 use anyhow::Context;
-use mfprc_tensegrity::RobotSpec;
-use mfprc_tensegrity::structure::form_finding::{Form, FormFinding, find_form};
-use mfprc_tensegrity::structure::{MemberDefaults, StructureSpec, parse_robot_file};
+use mfprc_tensegrity::structure::parse_robot_file;
+use mfprc_tensegrity::{BodyModel, RobotSpec};
 use std::path::Path;
 
 /// The spec in `path`, or the built-in default robot. A structure's file is refused with what
@@ -25,48 +24,29 @@ pub fn load_robot_spec(path: Option<&Path>) -> anyhow::Result<RobotSpec> {
     RobotSpec::from_toml_str(&text).with_context(|| format!("in {}", path.display()))
 }
 
-/// What a robot file holds: the robot sections, and a structure if it has one.
+/// What a robot file holds: its robot sections and the body they make.
 #[derive(Debug, Clone)]
 pub struct RobotFile {
     /// The robot sections: the six-bar's whole spec, or a structure's member defaults, floor
     /// and simulation settings.
     pub spec: RobotSpec,
-    /// Its `[structure]` with the form found; `None`: the paper's six-bar.
-    pub structure: Option<StructureBody>,
-}
-
-/// A structure read from its robot file, with its form found.
-#[derive(Debug, Clone)]
-pub struct StructureBody {
-    /// Its bars, cables and actuators.
-    pub structure: StructureSpec,
-    /// Its stable prestressed form.
-    pub form: Form,
+    /// The body: the paper's six-bar, or the file's `[structure]` with its form found.
+    pub body: BodyModel,
 }
 
 /// The robot file at `path` (a structure's form found, or the refusal saying why none
 /// exists), or the built-in six-bar.
 pub fn load_robot_file(path: Option<&Path>) -> anyhow::Result<RobotFile> {
     let Some(path) = path else {
+        let spec = RobotSpec::default();
         return Ok(RobotFile {
-            spec: RobotSpec::default(),
-            structure: None,
+            body: BodyModel::six_bar(&spec),
+            spec,
         });
     };
     let name = path.display();
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {name}"))?;
     let (spec, structure) = parse_robot_file(&text).with_context(|| format!("in {name}"))?;
-    let structure = match structure {
-        None => None,
-        Some(structure) => {
-            let form = find_form(
-                &structure,
-                &MemberDefaults::of(&spec),
-                &FormFinding::default(),
-            )
-            .with_context(|| format!("in {name}"))?;
-            Some(StructureBody { structure, form })
-        }
-    };
-    Ok(RobotFile { spec, structure })
+    let body = BodyModel::new(&spec, structure.as_ref()).with_context(|| format!("in {name}"))?;
+    Ok(RobotFile { spec, body })
 }

@@ -8,7 +8,7 @@ use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_reservoir::Clipping;
 use mfprc_runs::{RunResults, RunState, RunSummary, StudyRun};
 
-use crate::body_cost::{ratio_note, structure_step_ratio};
+use crate::body_cost::step_cost;
 use crate::connect::fetch_results;
 use crate::embedded::{Embedded, find_or_submit};
 use crate::study_files::{StudyRow, StudyTiming};
@@ -68,20 +68,11 @@ pub async fn run_level(
     let text = run.to_toml_string();
     let started = Instant::now();
     // The model's rate is the six-bar's; another body's is scaled by its measured step cost.
-    let ratio = mfprc_attractor::Subject::decode(&run.subject.bytes)
-        .ok()
-        .filter(|s| s.config.structure.is_some())
-        .map(|s| structure_step_ratio(&s.config));
-    let estimate = cost_estimate(
-        &run.study,
-        cluster.slots(),
-        train_steps,
-        ratio.flatten().unwrap_or(1.0),
-    );
-    match ratio {
-        Some(r) => eprintln!("{}{}", estimate.text, ratio_note(r)),
-        None => eprintln!("{}", estimate.text),
-    }
+    let cost = mfprc_attractor::Subject::decode(&run.subject.bytes)
+        .map(|s| step_cost(&s.config))
+        .unwrap_or_default();
+    let estimate = cost_estimate(&run.study, cluster.slots(), train_steps, cost.factor);
+    eprintln!("{}{}", estimate.text, cost.note);
     let (run_id, resumed) = find_or_submit(
         &mut client,
         |s| s.spec_toml == text,

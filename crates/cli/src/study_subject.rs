@@ -7,7 +7,6 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use mfprc_attractor::{StudyKind, StudySpec, Subject};
-use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_reservoir::{EvalConfig, Evaluator, Phenotype, Readout, Target};
 use serde::Serialize;
 
@@ -95,8 +94,7 @@ pub(crate) async fn resolve_subject(args: &SubjectArgs) -> anyhow::Result<Subjec
     };
     if let Some(path) = &args.robot {
         let file = crate::robot_file::load_robot_file(Some(path))?;
-        config.robot = file.spec;
-        config.structure = file.structure.map(|b| b.structure);
+        config.set_body(&file.body);
     }
     if let Some(plan) = plan {
         config.plan = Some(plan);
@@ -146,9 +144,7 @@ pub(crate) async fn resolve_subject(args: &SubjectArgs) -> anyhow::Result<Subjec
             let mut evaluator = Evaluator::new().with_parallel_targets(parallel);
             Subject::train(source, &phenotype, &config, &mut evaluator, &mut ())
         }
-        Genes::Plan(genes) => {
-            Subject::train_plan(source, &genes, &config, &mut PlanEvaluator::new())
-        }
+        Genes::Plan(genes) => Subject::train_plan(source, &genes, &config, &mut Evaluator::new()),
     })
     .await
     .context("training thread")?
@@ -240,15 +236,15 @@ pub(crate) fn write_subject(out: &Path, subject: &Subject, bytes: &[u8]) -> anyh
 }
 
 /// `spec` made for `subject`: a plan's subject's `persistence` runs from the end of each
-/// target's first training segment (K loops, not two); a structure's `faces` are all its
-/// hull's unless `--faces` named them (`faces_given`), and its faces, drive face and push
-/// nodes are checked against its body.
+/// target's first training segment (K loops, not two); the `faces` are all the body's (the
+/// six-bar's 20, a structure's hull's) unless `--faces` named them (`faces_given`), and its
+/// faces, drive face and push nodes are checked against its body.
 pub(crate) fn for_subject(
     mut spec: StudySpec,
     subject: &Subject,
     faces_given: bool,
 ) -> anyhow::Result<StudySpec> {
-    if subject.config.structure.is_some() && !faces_given {
+    if !faces_given {
         let (faces, _) = subject.faces_and_nodes();
         spec.faces = (1..=u8::try_from(faces).unwrap_or(u8::MAX)).collect();
     }

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use mfprc_reservoir::plan::{PlanEvaluator, PlanObserver};
+use mfprc_reservoir::plan::PlanObserver;
 use mfprc_reservoir::{EvalObserver, Evaluator, Stage, TargetId};
 use mfprc_tensegrity::BodyObservation;
 use pyo3::prelude::*;
@@ -85,7 +85,7 @@ pub fn evaluate<'py>(
         let genes = plan_genes(plan, &phenotype, genes)?;
         let evaluation = interruptible(py, |stop| {
             let mut observer = StopObserver { stop, steps: true };
-            PlanEvaluator::new().evaluate(plan, &genes, &config, &mut observer)
+            Evaluator::new().evaluate_plan(plan, &genes, &config, &mut observer)
         })?;
         return Ok((
             evaluation.fitness.to_array().to_vec(),

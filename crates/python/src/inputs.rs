@@ -75,8 +75,7 @@ pub fn shaped_config(
     if let Some(path) = robot {
         // A structure's file sets the config's structure too, as `mfprc reproduce --robot`.
         let file = mfprc_cli::robot_file::load_robot_file(Some(&path)).or_py()?;
-        config.robot = file.spec;
-        config.structure = file.structure.map(|b| b.structure);
+        config.set_body(&file.body);
     }
     if let Some(steps) = steps {
         config.open_loop_steps = steps;

@@ -11,7 +11,6 @@ use mfprc_attractor::{
     run_closed_loop_observed,
 };
 use mfprc_reservoir::Evaluator;
-use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_tensegrity::BodyObservation;
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
@@ -100,7 +99,7 @@ impl PySubject {
         if let Some(plan) = &config.plan {
             let genes = plan_genes(plan, &phenotype, genes)?;
             let subject = interruptible(py, |_| {
-                Subject::train_plan(source, &genes, &config, &mut PlanEvaluator::new())
+                Subject::train_plan(source, &genes, &config, &mut Evaluator::new())
             })?
             .or_py()?;
             return Ok(PySubject::new(subject));

@@ -114,6 +114,13 @@ impl EvalConfig {
     pub fn body_model(&self) -> Result<BodyModel, BodyError> {
         BodyModel::new(&self.robot, self.structure.as_ref())
     }
+
+    /// Makes `model` the config's body: its robot sections and its structure, if any (a
+    /// robot file's body, `--robot`).
+    pub fn set_body(&mut self, model: &BodyModel) {
+        self.robot = model.spec().clone();
+        self.structure = model.structure().cloned();
+    }
 }
 
 pub use crate::limits::MAX_STEPS;

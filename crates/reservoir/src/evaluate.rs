@@ -17,6 +17,7 @@
 //!
 //! Nothing here reads clocks: progress and timings are the caller's, through [`EvalObserver`].
 
+use crate::body_cache::{BodyCache, CachedModel};
 use crate::eval_config::TRAINING_FACE_WINDOW;
 pub use crate::eval_config::{Clipping, EvalConfig, EvalConfigError, MAX_STEPS};
 use crate::evaluation::{
@@ -30,26 +31,15 @@ use crate::simulations::{
     Bodies, ClosedLoopRun, OpenLoopRun, Record, Simulation, closed_loop, open_loop, run_both,
 };
 use crate::target::{Target, TargetId};
-use mfprc_tensegrity::structure::StructureSpec;
-use mfprc_tensegrity::{Body, BodyFaces, BodyModel, RobotSnapshot, RobotSpec};
+use mfprc_tensegrity::{Body, RobotSnapshot};
 
-/// The body of the last config seen, and its standard resting state (finding a structure's
-/// form and settling cost thousands of physics steps, so both are cached).
-#[derive(Debug)]
-struct CachedBody {
-    robot: RobotSpec,
-    structure: Option<StructureSpec>,
-    model: Result<BodyModel, String>,
-    faces: BodyFaces,
-    resting: Option<Result<RobotSnapshot, String>>,
-}
-
-/// Reusable evaluation state: metric scratch, record buffers, and the body and resting state
-/// of the last config seen.
+/// Reusable evaluation state for the paper's procedure and for every training plan (module
+/// [`crate::plan`]): metric scratch, record buffers, and the bodies and resting states made
+/// so far.
 #[derive(Debug, Default)]
 pub struct Evaluator {
-    scratch: MetricScratch,
-    body: Option<CachedBody>,
+    pub(crate) scratch: MetricScratch,
+    pub(crate) bodies: BodyCache,
     records: [Record; 2],
     /// Whether the A and B simulations of a stage run on two threads.
     parallel_targets: bool,
@@ -61,7 +51,7 @@ pub fn evaluate(phenotype: &Phenotype, config: &EvalConfig) -> Evaluation {
 }
 
 /// Why the paper's procedure refuses a config that carries a training plan.
-const PLAN_ELSEWHERE: &str = "the config has a training plan: evaluate it with plan::PlanEvaluator, not the paper's procedure";
+const PLAN_ELSEWHERE: &str = "the config has a training plan: evaluate it with Evaluator::evaluate_plan, not the paper's procedure";
 
 /// What [`Evaluator::train`] returns: the trained readout and where each open loop ended.
 #[derive(Clone, Debug, PartialEq)]
@@ -81,8 +71,9 @@ pub struct Training {
     pub physics_steps: u64,
 }
 
-/// The open loops' start: the body's resting state and its reservoir dimension.
+/// The open loops' start: the body, its resting state and its reservoir dimension.
 struct Start {
+    body: CachedModel,
     resting: RobotSnapshot,
     dim: usize,
 }
@@ -108,27 +99,6 @@ impl Evaluator {
         self
     }
 
-    /// The config's body, built once per robot sections and structure.
-    fn cached_body(&mut self, config: &EvalConfig) -> &mut CachedBody {
-        let known = matches!(&self.body, Some(b) if b.robot == config.robot
-            && b.structure == config.structure);
-        if !known {
-            let model = config.body_model().map_err(|e| e.to_string());
-            let faces = model
-                .as_ref()
-                .map(BodyModel::faces)
-                .unwrap_or(BodyFaces::SixBar);
-            self.body = Some(CachedBody {
-                robot: config.robot.clone(),
-                structure: config.structure.clone(),
-                model,
-                faces,
-                resting: None,
-            });
-        }
-        self.body.as_mut().expect("cached above")
-    }
-
     /// Checks the config and phenotype and makes the body's resting state (cached), with
     /// the failure that stops an evaluation first.
     fn start(
@@ -145,13 +115,11 @@ impl Evaluator {
                 message: PLAN_ELSEWHERE.into(),
             });
         }
-        let body = self.cached_body(config);
-        let model = body
-            .model
-            .as_ref()
-            .map_err(|message| EvalFailure::Resting {
-                message: message.clone(),
-            })?;
+        let body = self
+            .bodies
+            .model(&config.robot, config.structure.as_ref())
+            .map_err(|message| EvalFailure::Resting { message })?;
+        let model = &body.model;
         if model.motor_count() != 2 {
             return Err(EvalFailure::InvalidConfig {
                 message: format!(
@@ -167,17 +135,11 @@ impl Evaluator {
                 message: e.to_string(),
             })?;
         observer.stage(Stage::Resting);
-        let resting = body
-            .resting
-            .get_or_insert_with(|| {
-                model
-                    .resting()
-                    .map(|b| b.snapshot())
-                    .map_err(|e| e.to_string())
-            })
-            .clone()
+        let resting = self
+            .bodies
+            .resting(model, model.resting_face())
             .map_err(|message| EvalFailure::Resting { message })?;
-        Ok(Start { resting, dim })
+        Ok(Start { body, resting, dim })
     }
 
     /// Runs the whole procedure (module docs) on the config's body. Deterministic: the same
@@ -188,7 +150,11 @@ impl Evaluator {
         config: &EvalConfig,
         observer: &mut dyn EvalObserver,
     ) -> Evaluation {
-        let Start { resting, dim } = match self.start(phenotype, config, observer) {
+        let Start {
+            body: cached,
+            resting,
+            dim,
+        } = match self.start(phenotype, config, observer) {
             Ok(start) => start,
             Err(failure) => return Evaluation::failed(failure),
         };
@@ -202,6 +168,7 @@ impl Evaluator {
         let mut bodies: [Option<Body>; 2] = [None, None];
         let mut initial_states: [Option<RobotSnapshot>; 2] = [None, None];
         let opened = self.open_loops(
+            &cached,
             &resting,
             &targets,
             config,
@@ -236,12 +203,12 @@ impl Evaluator {
         // F1 and F2 from the open loops.
         let window = config.fitness.locomotion_window;
         let [rec_a, rec_b] = &self.records;
-        let f1 = locomotion_fitness(&rec_a.com, &rec_b.com, &config.fitness);
+        let f1 = locomotion_fitness(&rec_a.open.com, &rec_b.open.com, &config.fitness);
         observer.stage(Stage::Metrics);
         let f2 = behaviour_objective(
             behavior_difference_columns(
-                &rec_a.r,
-                &rec_b.r,
+                &rec_a.open.r,
+                &rec_b.open.r,
                 dim,
                 &config.fitness.behavior,
                 &mut self.scratch,
@@ -275,6 +242,7 @@ impl Evaluator {
         let first_loops: Simulation<'_, Body, ClosedLoopRun> = &|id, body, record, observer| {
             closed_loop(id, body, &readout, clip_first, config, record, observer)
         };
+        let CachedModel { model, faces } = &cached;
         let bodies = bodies.map(|b| b.expect("open loop left a body"));
         let (run_a, pending_b) = run_both(
             self.parallel_targets,
@@ -291,7 +259,7 @@ impl Evaluator {
             first_loops,
         );
         let mut runs = [Some(run_a), Some(run_b)];
-        let any_diverged = runs.iter().flatten().any(|r| r.diverged.is_some());
+        let any_diverged = runs.iter().flatten().any(|r| r.end.diverged.is_some());
         let mut clipped = clip_first.is_some();
         if let (true, Clipping::AfterDivergence { min, max }) = (any_diverged, config.clipping) {
             for (k, run) in runs.iter_mut().enumerate() {
@@ -301,7 +269,6 @@ impl Evaluator {
             }
             // Again from s^I, clipped; each restores its own body, so a failed restore of
             // B still comes after A's loop, as in the serial order.
-            let model = model(&self.body);
             let clipped_loops: Simulation<'_, &RobotSnapshot, Result<ClosedLoopRun, String>> =
                 &|id, state, record, observer| {
                     let body = model.restore(state).map_err(|e| e.to_string())?;
@@ -354,13 +321,13 @@ impl Evaluator {
         for (k, run) in runs.iter().enumerate() {
             physics_steps += run.body.physics_steps() - open_physics[k];
         }
-        let (faces, nodes) = faces(&self.body);
+        let nodes = model.node_count();
         let closed = [0, 1].map(|k| {
-            let (record, run) = (&self.records[k], &runs[k]);
+            let (record, run) = (&self.records[k].closed, &runs[k].end);
             ClosedLoopRecord {
                 y: &record.y,
-                com: &record.closed_com,
-                bottom_face: faces.bottom_face_over(&record.closed_touch, nodes, window),
+                com: &record.com,
+                bottom_face: faces.bottom_face_over(&record.touch, nodes, window),
                 diverged: run.diverged.clone(),
                 clipped_steps: run.clipped_steps,
                 max_axial_spin: run.max_axial_spin,
@@ -390,13 +357,17 @@ impl Evaluator {
         config: &EvalConfig,
         observer: &mut dyn EvalObserver,
     ) -> Result<Training, EvalFailure> {
-        let Start { resting, dim } = self.start(phenotype, config, observer)?;
+        let Start {
+            body: cached,
+            resting,
+            dim,
+        } = self.start(phenotype, config, observer)?;
         let targets = Target::pair(phenotype);
         let mut physics_steps = 0;
         let mut finals = Vec::with_capacity(2);
-        let (faces, nodes) = faces(&self.body);
-        let faces = faces.clone();
+        let nodes = cached.model.node_count();
         self.open_loops(
+            &cached,
             &resting,
             &targets,
             config,
@@ -404,12 +375,14 @@ impl Evaluator {
             |id, run, records, _| {
                 physics_steps += run.physics_steps;
                 let body = run.body?;
-                let record = &records[id.index()];
+                let record = &records[id.index()].open;
                 finals.push((
                     body.snapshot(),
                     record.last_sample(dim).to_vec(),
                     run.summary.expect("a finished open loop has a summary"),
-                    faces.bottom_face_over(&record.touch, nodes, TRAINING_FACE_WINDOW),
+                    cached
+                        .faces
+                        .bottom_face_over(&record.touch, nodes, TRAINING_FACE_WINDOW),
                 ));
                 Ok(())
             },
@@ -438,6 +411,7 @@ impl Evaluator {
     /// B is then never delivered (nor its observer calls).
     fn open_loops(
         &mut self,
+        body: &CachedModel,
         resting: &RobotSnapshot,
         targets: &[Target; 2],
         config: &EvalConfig,
@@ -449,11 +423,10 @@ impl Evaluator {
             &mut dyn EvalObserver,
         ) -> Result<(), EvalFailure>,
     ) -> Result<(), EvalFailure> {
-        let (faces, nodes) = faces(&self.body);
         let bodies = Bodies {
-            model: model(&self.body),
-            faces,
-            nodes,
+            model: &body.model,
+            faces: &body.faces,
+            nodes: body.model.node_count(),
         };
         let simulation: Simulation<'_, (), OpenLoopRun> = &|id, (), record, observer| {
             open_loop(
@@ -486,22 +459,6 @@ impl Evaluator {
         config: &EvalConfig,
     ) -> Result<ReadoutSummary, String> {
         let [a, b] = &self.records;
-        train_readout([&a.r, &b.r], dim, targets, config)
+        train_readout([&a.open.r, &b.open.r], dim, targets, config)
     }
-}
-
-/// The cached body's model; only called once [`Evaluator::start`] has made it.
-fn model(body: &Option<CachedBody>) -> &BodyModel {
-    match body {
-        Some(CachedBody { model: Ok(m), .. }) => m,
-        _ => unreachable!("the body is built before any simulation"),
-    }
-}
-
-/// The cached body's face labels and node count.
-fn faces(body: &Option<CachedBody>) -> (&BodyFaces, usize) {
-    let b = body
-        .as_ref()
-        .expect("the body is built before any simulation");
-    (&b.faces, model(body).node_count())
 }

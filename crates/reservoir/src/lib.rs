@@ -16,6 +16,7 @@
 //! Everything except [`evaluate`] is pure maths: no simulation, I/O, clocks or environment. The
 //! simulation loops live in the robot crate and in [`evaluate`], which drives them.
 
+mod body_cache;
 pub mod classify;
 pub mod eval_config;
 pub mod evaluate;

@@ -5,7 +5,8 @@
 //!
 //! A plan is data ([`TrainingPlan`], TOML in `plans/*.toml`, read by
 //! [`TrainingPlan::from_toml_str`], unknown keys refused, every error naming its field); it is
-//! evaluated by [`PlanEvaluator`]. The paper's procedure is [`TrainingPlan::paper`], and with it
+//! evaluated by [`crate::Evaluator::evaluate_plan`], the evaluator of the paper's procedure, on
+//! its body cache and step loops. The paper's procedure is [`TrainingPlan::paper`], and with it
 //! the objectives are [`crate::evaluate`]'s, bit for bit.
 //!
 //! # Objectives (all maximised)
@@ -49,4 +50,4 @@ pub use outcome::{
     CheckSummary, PairDifference, PlanEvaluation, PlanFailure, PlanObserver, PlanReadout,
     SegmentSummary,
 };
-pub use run::{PlanEvaluator, PlanSegmentEnd, PlanTraining, class_name};
+pub use run::{PlanSegmentEnd, PlanTraining, class_name};

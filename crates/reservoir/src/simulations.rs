@@ -1,5 +1,7 @@
-//! The simulations of an evaluation: one open loop, one closed loop, and running targets A
-//! and B side by side on two threads, on any body (`mfprc_tensegrity::Body`).
+//! The simulations of an evaluation on any body (`mfprc_tensegrity::Body`): the one
+//! open-loop step loop ([`drive`]) and the one closed-loop step loop ([`feed_back`]) that the
+//! paper's procedure and every training plan run, and targets A and B side by side on two
+//! threads.
 //!
 //! A and B never share state: each restores its own body from a snapshot and records into
 //! its own [`Record`], and a simulation is deterministic, so running them on two threads gives
@@ -9,39 +11,62 @@
 
 use crate::eval_config::{EvalConfig, clipped_command, output_diverged};
 use crate::evaluation::{EvalFailure, EvalObserver, OpenLoopSummary, Stage};
+use crate::plan::offset_command;
 use crate::ridge::Readout;
 use crate::scoring::open_loop_summary;
 use crate::target::{Target, TargetId};
-use mfprc_tensegrity::{Body, BodyFaces, BodyModel, BodyObservation, RobotSnapshot};
+use mfprc_tensegrity::{Body, BodyFaces, BodyModel, BodyObservation, Divergence, RobotSnapshot};
+use std::ops::Range;
 
-/// What one target's simulations recorded, for a body of `dim` reservoir channels and
-/// `nodes` nodes; reused across evaluations.
+/// What a driven stretch (an open loop, a plan's training segment) records at each step:
+/// r(t), the centre of mass and the touch flags, for a body of `dim` reservoir channels and
+/// `nodes` nodes.
 #[derive(Debug, Default)]
-pub(crate) struct Record {
+pub(crate) struct Driven {
     /// r(t), one sample of `dim` channels after the other.
     pub(crate) r: Vec<f64>,
     pub(crate) com: Vec<[f64; 3]>,
     /// Touch flags, one node after the other, one step after the other.
     pub(crate) touch: Vec<bool>,
-    pub(crate) y: Vec<[f64; 2]>,
-    pub(crate) closed_com: Vec<[f64; 3]>,
-    pub(crate) closed_touch: Vec<bool>,
 }
 
-impl Record {
-    fn clear(&mut self) {
+impl Driven {
+    pub(crate) fn clear(&mut self) {
         self.r.clear();
         self.com.clear();
         self.touch.clear();
-        self.y.clear();
-        self.closed_com.clear();
-        self.closed_touch.clear();
     }
 
-    /// The open loop's last sample r(T - 1), of `dim` channels.
+    /// The last sample (`dim` channels): a continuing closed loop's first command is `W`
+    /// times it.
     pub(crate) fn last_sample(&self, dim: usize) -> &[f64] {
         &self.r[self.r.len() - dim..]
     }
+}
+
+/// What a fed-back stretch (a closed loop, a plan's check) records at each step: the
+/// readout's output y(t), the centre of mass and the touch flags.
+#[derive(Debug, Default)]
+pub(crate) struct FedBack {
+    pub(crate) y: Vec<[f64; 2]>,
+    pub(crate) com: Vec<[f64; 3]>,
+    /// Touch flags, one node after the other, one step after the other.
+    pub(crate) touch: Vec<bool>,
+}
+
+impl FedBack {
+    pub(crate) fn clear(&mut self) {
+        self.y.clear();
+        self.com.clear();
+        self.touch.clear();
+    }
+}
+
+/// What one target's simulations recorded; reused across evaluations.
+#[derive(Debug, Default)]
+pub(crate) struct Record {
+    pub(crate) open: Driven,
+    pub(crate) closed: FedBack,
 }
 
 /// How an open loop ended: the body, or the failure that ended it.
@@ -54,14 +79,108 @@ pub(crate) struct OpenLoopRun {
 /// How a closed loop ended.
 pub(crate) struct ClosedLoopRun {
     pub(crate) body: Body,
-    pub(crate) diverged: Option<(u64, String)>,
-    pub(crate) clipped_steps: usize,
-    pub(crate) max_axial_spin: f64,
+    pub(crate) end: FeedBackEnd,
 }
 
 /// The largest |axial spin| of any bar so far, given the last step's spins.
 pub(crate) fn max_spin(current: f64, axial_spin: &[f64]) -> f64 {
     axial_spin.iter().fold(current, |m, s| m.max(s.abs()))
+}
+
+/// How a driven stretch ended.
+pub(crate) struct DriveEnd {
+    /// The largest |axial spin| of any bar over the stretch.
+    pub(crate) max_axial_spin: f64,
+    /// The divergence that stopped it early.
+    pub(crate) diverged: Option<Divergence>,
+}
+
+/// The one open-loop step loop: drives `body` with `command(t)` for the global control
+/// steps `steps`, recording each state before its command acts (appended to `record`) and
+/// showing it to `on_step` with the command.
+pub(crate) fn drive(
+    body: &mut Body,
+    steps: Range<u64>,
+    command: impl Fn(u64) -> [f64; 2],
+    record: &mut Driven,
+    mut on_step: impl FnMut(u64, &BodyObservation, [f64; 2]),
+) -> DriveEnd {
+    let mut observation = body.new_observation();
+    let mut end = DriveEnd {
+        max_axial_spin: 0.0,
+        diverged: None,
+    };
+    for t in steps {
+        let u = command(t);
+        body.observe(&mut observation);
+        record.r.extend_from_slice(&observation.measurement);
+        record.com.push(observation.com);
+        record.touch.extend_from_slice(&observation.touch);
+        end.max_axial_spin = max_spin(end.max_axial_spin, &observation.axial_spin);
+        on_step(t, &observation, u);
+        if let Err(d) = body.step(&u) {
+            end.diverged = Some(d);
+            break;
+        }
+    }
+    end
+}
+
+/// How a fed-back stretch ended.
+pub(crate) struct FeedBackEnd {
+    /// The step and reason it stopped early: an output past the bound, or the physics.
+    pub(crate) diverged: Option<(u64, String)>,
+    /// Steps whose output the clip changed.
+    pub(crate) clipped_steps: usize,
+    /// The largest |axial spin| of any bar over the stretch.
+    pub(crate) max_axial_spin: f64,
+}
+
+/// The one closed-loop step loop: for the global control steps `steps`, `y(t) = W r(t - 1)`
+/// (the first from `previous`), `u(t) = y(t)` clipped to `clip` and then offset by
+/// `offset`; each state before its command acts is recorded (appended to `record`) and shown
+/// to `on_step` with `y` and `u`. Stops at the first output past the config's bound (one
+/// check, [`output_diverged`]) or physics divergence.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn feed_back(
+    body: &mut Body,
+    readout: &Readout,
+    mut previous: Vec<f64>,
+    steps: Range<u64>,
+    clip: Option<[f64; 2]>,
+    offset: Option<[f64; 2]>,
+    config: &EvalConfig,
+    record: &mut FedBack,
+    mut on_step: impl FnMut(u64, &BodyObservation, [f64; 2], [f64; 2]),
+) -> FeedBackEnd {
+    let mut observation = body.new_observation();
+    let mut end = FeedBackEnd {
+        diverged: None,
+        clipped_steps: 0,
+        max_axial_spin: 0.0,
+    };
+    for t in steps {
+        let y = readout.apply(&previous);
+        if let Some(why) = output_diverged(y, config) {
+            end.diverged = Some((t, why));
+            break;
+        }
+        let clipped = clipped_command(y, clip);
+        end.clipped_steps += usize::from(clipped != y);
+        let u = offset_command(clipped, offset);
+        body.observe(&mut observation);
+        record.y.push(y);
+        record.com.push(observation.com);
+        record.touch.extend_from_slice(&observation.touch);
+        end.max_axial_spin = max_spin(end.max_axial_spin, &observation.axial_spin);
+        on_step(t, &observation, y, u);
+        if let Err(d) = body.step(&u) {
+            end.diverged = Some((t, d.to_string()));
+            break;
+        }
+        previous.copy_from_slice(&observation.measurement);
+    }
+    end
 }
 
 /// What every simulation of one evaluation shares: the body they run and how its faces
@@ -83,7 +202,7 @@ pub(crate) fn open_loop(
     observer: &mut dyn EvalObserver,
 ) -> OpenLoopRun {
     let window = config.fitness.locomotion_window;
-    record.clear();
+    record.open.clear();
     let mut body = match bodies.model.restore(resting) {
         Ok(r) => r,
         Err(e) => {
@@ -96,29 +215,20 @@ pub(crate) fn open_loop(
             };
         }
     };
-    let mut observation = body.new_observation();
-    let mut spin: f64 = 0.0;
-    let mut diverged = None;
-    for t in 0..config.open_loop_steps {
-        let u = target.at_step(t as i64);
-        body.observe(&mut observation);
-        record.r.extend_from_slice(&observation.measurement);
-        record.com.push(observation.com);
-        record.touch.extend_from_slice(&observation.touch);
-        spin = max_spin(spin, &observation.axial_spin);
-        observer.open_loop_step(id, t as u64, &observation, u);
-        if let Err(d) = body.step(&u) {
-            diverged = Some(d);
-            break;
-        }
-    }
+    let end = drive(
+        &mut body,
+        0..config.open_loop_steps as u64,
+        |t| target.at_step(t as i64),
+        &mut record.open,
+        |t, observation, u| observer.open_loop_step(id, t, observation, u),
+    );
     let face = bodies
         .faces
-        .bottom_face_over(&record.touch, bodies.nodes, window);
-    let summary = open_loop_summary(&record.com, face, spin, config);
+        .bottom_face_over(&record.open.touch, bodies.nodes, window);
+    let summary = open_loop_summary(&record.open.com, face, end.max_axial_spin, config);
     let physics_steps = body.physics_steps();
     OpenLoopRun {
-        body: match diverged {
+        body: match end.diverged {
             None => Ok(body),
             Some(divergence) => Err(EvalFailure::OpenLoopDiverged {
                 target: id,
@@ -141,41 +251,21 @@ pub(crate) fn closed_loop(
     record: &mut Record,
     observer: &mut dyn EvalObserver,
 ) -> ClosedLoopRun {
-    record.y.clear();
-    record.closed_com.clear();
-    record.closed_touch.clear();
+    record.closed.clear();
     let start = config.open_loop_steps as u64;
-    let mut previous = record.last_sample(readout.dim()).to_vec();
-    let mut observation = body.new_observation();
-    let mut diverged = None;
-    let mut clipped_steps = 0;
-    let mut max_axial_spin: f64 = 0.0;
-    for t in start..start + config.closed_loop_steps as u64 {
-        let y = readout.apply(&previous);
-        if let Some(why) = output_diverged(y, config) {
-            diverged = Some((t, why));
-            break;
-        }
-        let u = clipped_command(y, clip);
-        clipped_steps += usize::from(u != y);
-        body.observe(&mut observation);
-        record.y.push(y);
-        record.closed_com.push(observation.com);
-        record.closed_touch.extend_from_slice(&observation.touch);
-        max_axial_spin = max_spin(max_axial_spin, &observation.axial_spin);
-        observer.closed_loop_step(id, t, &observation, y, u);
-        if let Err(d) = body.step(&u) {
-            diverged = Some((t, d.to_string()));
-            break;
-        }
-        previous.copy_from_slice(&observation.measurement);
-    }
-    ClosedLoopRun {
-        body,
-        diverged,
-        clipped_steps,
-        max_axial_spin,
-    }
+    let previous = record.open.last_sample(readout.dim()).to_vec();
+    let end = feed_back(
+        &mut body,
+        readout,
+        previous,
+        start..start + config.closed_loop_steps as u64,
+        clip,
+        None,
+        config,
+        &mut record.closed,
+        |t, observation, y, u| observer.closed_loop_step(id, t, observation, y, u),
+    );
+    ClosedLoopRun { body, end }
 }
 
 /// One buffered per-step call.

@@ -2,7 +2,8 @@
 //! refused with the field named; a K = 3 plan with rest starts, overrides and a check that
 //! expects nothing runs end to end; a label offset reaches the motors and is inherited.
 
-use mfprc_reservoir::plan::{PlanEvaluator, PlanFailure, PlanObserver, TrainingPlan};
+use mfprc_reservoir::Evaluator;
+use mfprc_reservoir::plan::{PlanFailure, PlanObserver, TrainingPlan};
 use mfprc_reservoir::{
     AttractorClass, ClassAmong, Clipping, EvalConfig, Phenotype, RECONSTRUCTION_ERROR_CAP, evaluate,
 };
@@ -19,7 +20,7 @@ fn bits(values: [f64; 3]) -> [u64; 3] {
 fn paper_plan_matches(phenotype: &Phenotype, config: &EvalConfig) {
     let expected = evaluate(phenotype, config);
     let plan = TrainingPlan::paper();
-    let got = PlanEvaluator::new().evaluate(&plan, &phenotype.to_genes(), config, &mut ());
+    let got = Evaluator::new().evaluate_plan(&plan, &phenotype.to_genes(), config, &mut ());
     assert_eq!(
         bits(got.fitness.to_array()),
         bits(expected.fitness.to_array()),
@@ -182,8 +183,8 @@ fn a_three_target_plan_runs_end_to_end() {
     );
     let config = EvalConfig::quick(STEPS);
     let genes = Phenotype::table2().to_genes();
-    let mut evaluator = PlanEvaluator::new();
-    let e = evaluator.evaluate(&plan, &genes, &config, &mut ());
+    let mut evaluator = Evaluator::new();
+    let e = evaluator.evaluate_plan(&plan, &genes, &config, &mut ());
     assert!(e.failures.is_empty(), "{:?}", e.failures);
     assert_eq!(e.segments.len(), 4);
     assert_eq!(e.checks.len(), 4);
@@ -226,8 +227,8 @@ fn a_three_target_plan_runs_end_to_end() {
         assert!(names.contains(&c.class.as_str()), "{}", c.class);
     }
     // The same bits again with a used evaluator (its resting cache), and with a fresh one.
-    let again = evaluator.evaluate(&plan, &genes, &config, &mut ());
-    let fresh = PlanEvaluator::new().evaluate(&plan, &genes, &config, &mut ());
+    let again = evaluator.evaluate_plan(&plan, &genes, &config, &mut ());
+    let fresh = Evaluator::new().evaluate_plan(&plan, &genes, &config, &mut ());
     let json = serde_json::to_string(&e).unwrap();
     assert_eq!(serde_json::to_string(&again).unwrap(), json);
     assert_eq!(serde_json::to_string(&fresh).unwrap(), json);
@@ -237,7 +238,7 @@ fn a_three_target_plan_runs_end_to_end() {
 fn genes_that_do_not_fit_the_plan_are_recorded_failures() {
     let plan = TrainingPlan::from_toml_str(THREE).unwrap();
     let config = EvalConfig::quick(STEPS);
-    let e = PlanEvaluator::new().evaluate(&plan, &[0.5; 8], &config, &mut ());
+    let e = Evaluator::new().evaluate_plan(&plan, &[0.5; 8], &config, &mut ());
     assert!(
         matches!(&e.failures[..], [PlanFailure::InvalidGenes { message }] if message.contains("need 16")),
         "{:?}",
@@ -245,7 +246,7 @@ fn genes_that_do_not_fit_the_plan_are_recorded_failures() {
     );
     let mut genes = Phenotype::table2().to_genes();
     genes[5] = 900.0; // omega_2: channel 2 of A.
-    let e = PlanEvaluator::new().evaluate(&plan, &genes, &config, &mut ());
+    let e = Evaluator::new().evaluate_plan(&plan, &genes, &config, &mut ());
     let [PlanFailure::InvalidGenes { message }] = &e.failures[..] else {
         panic!("{:?}", e.failures)
     };
@@ -295,7 +296,7 @@ fn a_label_offset_reaches_the_motors_and_is_inherited() {
     };
     let genes = Phenotype::table2().to_genes();
     let mut seen = Commands::default();
-    let e = PlanEvaluator::new().evaluate(&plan, &genes, &config, &mut seen);
+    let e = Evaluator::new().evaluate_plan(&plan, &genes, &config, &mut seen);
     assert!(e.failures.is_empty(), "{:?}", e.failures);
     // Training: u = d_B(t) + c.
     let targets = plan.targets_for(&genes, &config.bounds).unwrap();
@@ -318,7 +319,7 @@ fn a_label_offset_reaches_the_motors_and_is_inherited() {
         let mut p = plan.clone();
         p.train[1].overrides.command_offset = c;
         p.closed_loop[2].overrides.command_offset = c;
-        PlanEvaluator::new().evaluate(&p, &genes, &config, &mut ())
+        Evaluator::new().evaluate_plan(&p, &genes, &config, &mut ())
     };
     let none = unlabelled(None);
     assert_ne!(none.fitness.to_array(), e.fitness.to_array());

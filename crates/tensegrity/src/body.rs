@@ -19,7 +19,7 @@ use crate::sensors::{BodyObservation, Observation, most_touching, touch_counts};
 use crate::spec::RobotSpec;
 use crate::structure::form_finding::{Form, FormError, FormFinding, find_form};
 use crate::structure::{MemberDefaults, StructureRobot, StructureRobotError, StructureSpec, hull};
-use crate::topology::{BAR_COUNT, CABLES, FACES, Face, MEASUREMENT_DIM, NODE_COUNT};
+use crate::topology::{BAR_COUNT, CABLES, FACES, Face, FaceKind, MEASUREMENT_DIM, NODE_COUNT};
 
 /// The hull face a structure rests on when nothing else is asked (its standard resting
 /// state, where its open loops start); the six-bar's is `robot.resting.face`.
@@ -348,6 +348,32 @@ impl BodyFaces {
         match self {
             BodyFaces::SixBar => FACES.len(),
             BodyFaces::Structure(faces) => faces.len(),
+        }
+    }
+
+    /// The three nodes of face `label` (None: no such face).
+    pub fn corners(&self, label: u8) -> Option<[usize; 3]> {
+        match self {
+            BodyFaces::SixBar => Face::from_label(label).map(Face::nodes),
+            BodyFaces::Structure(faces) => faces.get(usize::from(label).checked_sub(1)?).copied(),
+        }
+    }
+
+    /// Face `label` as a person reads it: the six-bar's with what bounds it (`3 (three
+    /// cables)`), a structure's among its hull's with its nodes (`3 of 8 (nodes 0, 2, 4)`).
+    pub fn describe(&self, label: u8) -> String {
+        match (self, Face::from_label(label)) {
+            (BodyFaces::SixBar, Some(face)) => format!(
+                "{face} ({})",
+                match face.kind() {
+                    FaceKind::Cable => "three cables",
+                    FaceKind::Virtual => "two cables and a virtual edge",
+                }
+            ),
+            _ => match self.corners(label) {
+                Some([a, b, c]) => format!("{label} of {} (nodes {a}, {b}, {c})", self.count()),
+                None => format!("{label} (not a face of this body)"),
+            },
         }
     }
 }

@@ -10,13 +10,12 @@ use mfprc_attractor::{
     ClosedLoopResult, ClosedLoopScratch, ClosedLoopSpec, Stiffness, Subject, SubjectId, retrain,
     run_closed_loop, run_closed_loop_retrained,
 };
-use mfprc_reservoir::plan::PlanEvaluator;
 use mfprc_reservoir::{EvalConfig, Evaluator, GENE_COUNT, Phenotype};
 use mfprc_runs::{EncodedSubject, Job, JobResult};
 
 /// A thread's evaluators (the paper's procedure, training plans) and the last evaluation
 /// config it parsed (with its JSON).
-type ThreadEvaluator = (Evaluator, PlanEvaluator, Option<(Arc<str>, EvalConfig)>);
+type ThreadEvaluator = (Evaluator, Option<(Arc<str>, EvalConfig)>);
 
 /// A thread's closed-loop buffers and the last subject it decoded.
 type ThreadClosedLoop = (ClosedLoopScratch, Option<(SubjectId, Subject)>);
@@ -25,7 +24,7 @@ thread_local! {
     /// Each blocking thread keeps an evaluator (its resting-state cache saves about 7 000
     /// physics steps per evaluation) and the last evaluation config it parsed.
     static EVALUATOR: RefCell<ThreadEvaluator> =
-        RefCell::new((Evaluator::new(), PlanEvaluator::new(), None));
+        RefCell::new((Evaluator::new(), None));
     /// Each blocking thread keeps closed-loop scratch and the last decoded subject (a study
     /// sends the same subject with every job).
     static CLOSED_LOOP: RefCell<ThreadClosedLoop> =
@@ -160,7 +159,7 @@ pub fn execute(job: &Job) -> JobResult {
         Job::ClosedLoop { subject, spec_json } => closed_loop(subject, spec_json, start),
         Job::Mfprc { genes, config_json } => EVALUATOR.with(|cell| {
             let mut guard = cell.borrow_mut();
-            let (evaluator, plans, cached) = &mut *guard;
+            let (evaluator, cached) = &mut *guard;
             let fresh = !matches!(cached, Some((text, _)) if **text == **config_json);
             if fresh {
                 match serde_json::from_str::<EvalConfig>(config_json) {
@@ -173,7 +172,7 @@ pub fn execute(job: &Job) -> JobResult {
             let config = &cached.as_ref().expect("parsed above").1;
             if let Some(plan) = &config.plan {
                 // A malformed plan is the job's own failure (named in it), not this worker's.
-                let evaluation = plans.evaluate(plan, genes, config, &mut ());
+                let evaluation = evaluator.evaluate_plan(plan, genes, config, &mut ());
                 let failure = (!evaluation.failures.is_empty()).then(|| {
                     let all: Vec<String> = evaluation
                         .failures
@@ -276,7 +275,7 @@ mod tests {
             config_json: Arc::from(serde_json::to_string(config).unwrap()),
         };
         let r = execute(&job(&config));
-        let direct = PlanEvaluator::new().evaluate(&plan, &genes, &config, &mut ());
+        let direct = Evaluator::new().evaluate_plan(&plan, &genes, &config, &mut ());
         assert!(!r.unsupported, "{:?}", r.failure);
         assert_eq!(r.objectives, direct.fitness.to_array().to_vec());
         assert_eq!(r.diagnostics_json, serde_json::to_string(&direct).unwrap());

@@ -1,32 +1,33 @@
 //! Running a plan: its training segments in order, one ridge readout on all of their data,
 //! its closed-loop checks, the K-target classes and the three objectives.
 //!
-//! Every step is the paper's procedure's own arithmetic in its order (module `evaluate`): a
-//! segment observes, records and steps like an open loop, its samples `r(t)` are paired with
-//! `d(t + 1)` and added to the accumulator in plan order, and a check continues like a closed
-//! loop. So the paper's plan ([`TrainingPlan::paper`]) gives [`crate::evaluate`]'s bits (tested
-//! in `tests/plan.rs`), while a check restores its start from a snapshot (which continues bit
-//! for bit) instead of moving the segment's robot.
+//! These are [`Evaluator`]'s plan methods, on the same body cache and the same step loops as
+//! the paper's procedure (module `evaluate`): a segment is the one open-loop loop
+//! (`simulations::drive`), its samples `r(t)` are paired with `d(t + 1)` and added to the
+//! accumulator in plan order, and a check is the one closed-loop loop
+//! (`simulations::feed_back`). So the paper's plan ([`TrainingPlan::paper`]) gives
+//! [`crate::evaluate`]'s bits (tested in `tests/plan.rs`), while a check restores its start
+//! from a snapshot (which continues bit for bit) instead of moving the segment's robot.
 
 use super::format::{Overrides, Start, TrainingPlan, offset_command};
 use super::outcome::{
     CheckSummary, PairDifference, PlanEvaluation, PlanFailure, PlanObserver, PlanReadout,
     SegmentSummary,
 };
+use crate::body_cache::CachedModel;
 use crate::classify::{ClassAmong, classify_among};
-use crate::eval_config::{Clipping, EvalConfig, clipped_command, output_diverged};
+use crate::eval_config::{Clipping, EvalConfig};
+use crate::evaluate::Evaluator;
 use crate::fitness::{Fitness, RECONSTRUCTION_ERROR_CAP};
 use crate::metrics::{
-    MetricScratch, behavior_difference_columns, final_window, locomotion_distance, path_length,
-    shifted_nrmse,
+    behavior_difference_columns, final_window, locomotion_distance, path_length, shifted_nrmse,
 };
 use crate::ridge::{Readout, RidgeAccumulator, teacher_forced_nrmse_columns};
-use crate::simulations::max_spin;
+use crate::simulations::{Driven, FedBack, FeedBackEnd, drive, feed_back};
 use crate::target::Target;
-use mfprc_tensegrity::structure::StructureSpec;
 use mfprc_tensegrity::{Body, BodyFaces, BodyModel, RobotSnapshot, RobotSpec};
 
-/// Where one training segment ended ([`PlanEvaluator::train`]).
+/// Where one training segment ended ([`Evaluator::train_plan`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanSegmentEnd {
     /// The segment's name.
@@ -44,7 +45,7 @@ pub struct PlanSegmentEnd {
     pub bottom_face: Option<u8>,
 }
 
-/// A trained plan without its checks ([`PlanEvaluator::train`]).
+/// A trained plan without its checks ([`Evaluator::train_plan`]).
 #[derive(Clone, Debug)]
 pub struct PlanTraining {
     /// The K targets, in plan order.
@@ -55,16 +56,6 @@ pub struct PlanTraining {
     pub segments: Vec<SegmentSummary>,
     /// Where each segment ended, in plan order.
     pub ends: Vec<PlanSegmentEnd>,
-}
-
-/// Reusable state for evaluating plans: metric scratch, the bodies and the resting states
-/// made so far (one per robot sections and face; a structure's form and settling cost
-/// thousands of steps).
-#[derive(Debug, Default)]
-pub struct PlanEvaluator {
-    scratch: MetricScratch,
-    bodies: Vec<(RobotSpec, Option<StructureSpec>, Result<BodyModel, String>)>,
-    resting: Vec<(BodyModel, u8, RobotSnapshot)>,
 }
 
 /// How a segment or check starts: its body, the last sample it continues from (none at
@@ -104,19 +95,12 @@ struct SegmentEnd {
     robot: RobotSpec,
 }
 
-/// What one segment recorded.
-struct SegmentRecord {
-    /// r(t), one sample of the body's channels after the other.
-    r: Vec<f64>,
-    com: Vec<[f64; 3]>,
-}
-
 /// The training stage's outcome short of the fit.
 struct Trained {
     ends: Vec<SegmentEnd>,
     segments: Vec<SegmentSummary>,
     /// Records of each target's first segment (F1, F2, teacher forcing), by segment position.
-    kept: Vec<Option<SegmentRecord>>,
+    kept: Vec<Option<Driven>>,
     accumulator: RidgeAccumulator,
     /// An error adding a segment's data, reported when the fit is asked for.
     add_error: Option<String>,
@@ -125,14 +109,9 @@ struct Trained {
 
 /// How a check started and ran.
 struct CheckRun {
-    y: Vec<[f64; 2]>,
-    com: Vec<[f64; 3]>,
-    /// Touch flags, one node after the other, one step after the other.
-    touch: Vec<bool>,
+    record: FedBack,
+    end: FeedBackEnd,
     first_step: u64,
-    diverged: Option<(u64, String)>,
-    clipped_steps: usize,
-    max_axial_spin: f64,
     physics_steps: u64,
 }
 
@@ -145,60 +124,16 @@ fn apply_live(body: &mut Body, overrides: &Overrides) {
     }
 }
 
-impl PlanEvaluator {
-    /// An evaluator with empty caches.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// The body of `spec` with the config's structure (built once per robot sections).
-    fn model(
-        &mut self,
-        spec: &RobotSpec,
-        structure: Option<&StructureSpec>,
-    ) -> Result<BodyModel, String> {
-        if let Some((_, _, model)) = self
-            .bodies
-            .iter()
-            .find(|(s, st, _)| s == spec && st.as_ref() == structure)
-        {
-            return model.clone();
-        }
-        let model = BodyModel::new(spec, structure).map_err(|e| e.to_string());
-        // A plan visits a handful of bodies; keep the cache small anyway.
-        if self.bodies.len() >= 16 {
-            drop(self.bodies.remove(0));
-        }
-        self.bodies
-            .push((spec.clone(), structure.cloned(), model.clone()));
-        model
-    }
-
-    fn resting(&mut self, model: &BodyModel, face: u8) -> Result<Body, String> {
-        let known = self
-            .resting
-            .iter()
-            .find(|(m, f, _)| *f == face && m == model)
-            .map(|(_, _, snapshot)| snapshot.clone());
-        let snapshot = match known {
-            Some(s) => s,
-            None => {
-                let body = model.resting_on(face).map_err(|e| e.to_string())?;
-                let snapshot = body.snapshot();
-                // A plan visits a handful of (body, face) pairs; keep the cache small anyway.
-                if self.resting.len() >= 64 {
-                    self.resting.remove(0);
-                }
-                self.resting.push((model.clone(), face, snapshot.clone()));
-                snapshot
-            }
-        };
+impl Evaluator {
+    /// A resting body of `model` on `face`.
+    fn resting_body(&mut self, model: &BodyModel, face: u8) -> Result<Body, String> {
+        let snapshot = self.bodies.resting(model, face)?;
         model.restore(&snapshot).map_err(|e| e.to_string())
     }
 
     /// The body a segment or check starts with, its last sample, first step and robot
     /// sections.
-    fn start(
+    fn plan_start(
         &mut self,
         start: &Start,
         overrides: &Overrides,
@@ -210,10 +145,10 @@ impl PlanEvaluator {
         match start {
             Start::Rest { face } => {
                 let spec = overrides.apply(&config.robot);
-                let model = self.model(&spec, config.structure.as_ref())?;
+                let model = self.bodies.model(&spec, config.structure.as_ref())?.model;
                 let face = face.unwrap_or_else(|| model.resting_face());
                 model.check_face(face).map_err(|e| format!("face {e}"))?;
-                let body = self.resting(&model, face)?;
+                let body = self.resting_body(&model, face)?;
                 Ok(Started {
                     body,
                     last_sample: None,
@@ -260,7 +195,6 @@ impl PlanEvaluator {
             add_error: None,
             physics_steps: 0,
         };
-        let mut observation = body.model.new_observation();
         let mut targets_next: Vec<[f64; 2]> = Vec::new();
         for (i, segment) in plan.train.iter().enumerate() {
             observer.segment_started(i);
@@ -270,7 +204,7 @@ impl PlanEvaluator {
                 spec,
                 ..
             } = self
-                .start(
+                .plan_start(
                     &segment.start,
                     &segment.overrides,
                     config,
@@ -291,30 +225,27 @@ impl PlanEvaluator {
             let target = &targets[plan.target_index(&segment.target).expect("validated")];
             let offset = plan.segment_command_offset(i);
             let steps = segment.steps.unwrap_or(config.open_loop_steps);
-            let mut record = SegmentRecord {
+            let mut record = Driven {
                 r: Vec::with_capacity(steps * body.dim),
                 com: Vec::with_capacity(steps),
+                touch: Vec::with_capacity(steps * body.nodes),
             };
-            let mut touch = Vec::with_capacity(steps * body.nodes);
-            let mut spin: f64 = 0.0;
-            for t in first_step..first_step + steps as u64 {
-                let u = offset_command(target.at_step(t as i64), offset);
-                robot.observe(&mut observation);
-                record.r.extend_from_slice(&observation.measurement);
-                record.com.push(observation.com);
-                touch.extend_from_slice(&observation.touch);
-                spin = max_spin(spin, &observation.axial_spin);
-                observer.segment_step(i, t, &observation, u);
-                if let Err(divergence) = robot.step(&u) {
-                    trained.physics_steps += robot.physics_steps() - physics_before;
-                    return Err((
-                        PlanFailure::SegmentDiverged {
-                            segment: segment.name.clone(),
-                            divergence,
-                        },
-                        trained.physics_steps,
-                    ));
-                }
+            let end = drive(
+                &mut robot,
+                first_step..first_step + steps as u64,
+                |t| offset_command(target.at_step(t as i64), offset),
+                &mut record,
+                |t, observation, u| observer.segment_step(i, t, observation, u),
+            );
+            if let Some(divergence) = end.diverged {
+                trained.physics_steps += robot.physics_steps() - physics_before;
+                return Err((
+                    PlanFailure::SegmentDiverged {
+                        segment: segment.name.clone(),
+                        divergence,
+                    },
+                    trained.physics_steps,
+                ));
             }
             trained.physics_steps += robot.physics_steps() - physics_before;
             let distance = locomotion_distance(&record.com, window);
@@ -331,8 +262,8 @@ impl PlanEvaluator {
                     0.0
                 },
                 path_length: path_length(&record.com, window),
-                bottom_face: body.bottom_face(&touch, window),
-                max_axial_spin: spin,
+                bottom_face: body.bottom_face(&record.touch, window),
+                max_axial_spin: end.max_axial_spin,
                 teacher_forced_nrmse: None,
             });
             // D holds d(t + 1) for each r(t) after the washout.
@@ -350,7 +281,7 @@ impl PlanEvaluator {
             }
             trained.ends.push(SegmentEnd {
                 state: robot.snapshot(),
-                last_sample: record.r[record.r.len() - body.dim..].to_vec(),
+                last_sample: record.last_sample(body.dim).to_vec(),
                 step: first_step + steps as u64,
                 robot: spec,
             });
@@ -360,7 +291,7 @@ impl PlanEvaluator {
     }
 
     /// Fits the readout on the accumulated data, with each kept segment's teacher forcing.
-    fn fit(
+    fn fit_plan(
         trained: &mut Trained,
         plan: &TrainingPlan,
         targets: &[Target],
@@ -396,10 +327,10 @@ impl PlanEvaluator {
     }
 
     /// Trains `plan` with the free targets' `genes` without its checks: the targets, the
-    /// readout (the same bits as [`PlanEvaluator::evaluate`] fits) and where each segment
+    /// readout (the same bits as [`Evaluator::evaluate_plan`] fits) and where each segment
     /// ended, from which closed loops continue exactly like the plan's checks (a study's
     /// subject of a plan).
-    pub fn train(
+    pub fn train_plan(
         &mut self,
         plan: &TrainingPlan,
         genes: &[f64],
@@ -417,7 +348,7 @@ impl PlanEvaluator {
             .run_segments(plan, &targets, config, &body, observer)
             .map_err(|(failure, _)| failure)?;
         observer.training();
-        let readout = Self::fit(&mut trained, plan, &targets, body.dim)
+        let readout = Self::fit_plan(&mut trained, plan, &targets, body.dim)
             .map_err(|message| PlanFailure::Readout { message })?;
         let ends = trained
             .ends
@@ -444,7 +375,7 @@ impl PlanEvaluator {
     /// Evaluates `plan` with the free targets' `genes` (module docs of [`crate::plan`] for
     /// the objectives). Deterministic, and never fails: failures are recorded with the
     /// worst objective values they imply.
-    pub fn evaluate(
+    pub fn evaluate_plan(
         &mut self,
         plan: &TrainingPlan,
         genes: &[f64],
@@ -531,7 +462,7 @@ impl PlanEvaluator {
 
         // The readout.
         observer.training();
-        let fitted = Self::fit(&mut trained, plan, &targets, body.dim);
+        let fitted = Self::fit_plan(&mut trained, plan, &targets, body.dim);
         evaluation.segments = std::mem::take(&mut trained.segments);
         let readout = match fitted {
             Ok(r) => r,
@@ -574,9 +505,10 @@ impl PlanEvaluator {
             }
         }
         let mut clipped = clip_first.is_some();
-        if let (true, Clipping::AfterDivergence { min, max }) =
-            (runs.iter().any(|r| r.diverged.is_some()), config.clipping)
-        {
+        if let (true, Clipping::AfterDivergence { min, max }) = (
+            runs.iter().any(|r| r.end.diverged.is_some()),
+            config.clipping,
+        ) {
             for (i, run) in runs.iter_mut().enumerate() {
                 match self.run_check(
                     plan,
@@ -613,19 +545,19 @@ impl PlanEvaluator {
                 name: check.name.clone(),
                 expect: check.expect.clone(),
                 first_step: run.first_step,
-                steps: run.y.len(),
+                steps: run.record.y.len(),
                 clipped,
-                clipped_fraction: run.clipped_steps as f64 / run.y.len().max(1) as f64,
+                clipped_fraction: run.end.clipped_steps as f64 / run.record.y.len().max(1) as f64,
                 reconstruction: None,
                 classification: None,
                 class: "diverged".into(),
-                distance: locomotion_distance(&run.com, window),
-                path_length: path_length(&run.com, window),
-                bottom_face: body.bottom_face(&run.touch, window),
-                max_axial_spin: run.max_axial_spin,
+                distance: locomotion_distance(&run.record.com, window),
+                path_length: path_length(&run.record.com, window),
+                bottom_face: body.bottom_face(&run.record.touch, window),
+                max_axial_spin: run.end.max_axial_spin,
             };
             let mut error = RECONSTRUCTION_ERROR_CAP;
-            if let Some((step, reason)) = &run.diverged {
+            if let Some((step, reason)) = &run.end.diverged {
                 evaluation.failures.push(PlanFailure::CheckDiverged {
                     check: check.name.clone(),
                     step: *step,
@@ -635,7 +567,7 @@ impl PlanEvaluator {
                 let first = run.first_step as i64;
                 if let Some(k) = expect {
                     let (y, start) =
-                        final_window(&run.y, first, config.fitness.reconstruction_window);
+                        final_window(&run.record.y, first, config.fitness.reconstruction_window);
                     match shifted_nrmse(
                         y,
                         start,
@@ -658,7 +590,7 @@ impl PlanEvaluator {
                     }
                 }
                 match classify_among(
-                    &run.y,
+                    &run.record.y,
                     first,
                     &targets,
                     &config.classifier,
@@ -689,14 +621,15 @@ impl PlanEvaluator {
 
     /// The config's body for a plan's run (a structure's form found once).
     fn plan_body(&mut self, config: &EvalConfig) -> Result<PlanBody, PlanFailure> {
-        let model = self
+        let CachedModel { model, faces } = self
+            .bodies
             .model(&config.robot, config.structure.as_ref())
             .map_err(|message| PlanFailure::Resting {
                 name: "the robot".into(),
                 message,
             })?;
         Ok(PlanBody {
-            faces: model.faces(),
+            faces,
             nodes: model.node_count(),
             dim: model.measurement_dim(),
             model,
@@ -723,7 +656,7 @@ impl PlanEvaluator {
             first_step,
             ..
         } = self
-            .start(&check.start, &check.overrides, config, ends, plan, body)
+            .plan_start(&check.start, &check.overrides, config, ends, plan, body)
             .map_err(|message| PlanFailure::Resting {
                 name: format!("closed loop {}", check.name),
                 message,
@@ -733,49 +666,38 @@ impl PlanEvaluator {
             .command_offset
             .or_else(|| plan.inherited_command_offset(&check.start));
         let physics_before = robot.physics_steps();
-        let mut observation = body.model.new_observation();
-        let mut previous: Vec<f64> = match last {
+        let previous: Vec<f64> = match last {
             Some(r) => r,
             None => {
                 // At rest: the first command reads the resting robot, like a study's.
+                let mut observation = body.model.new_observation();
                 robot.observe(&mut observation);
-                observation.measurement.clone()
+                observation.measurement
             }
         };
         let steps = check.steps.unwrap_or(config.closed_loop_steps);
-        let mut run = CheckRun {
+        let mut record = FedBack {
             y: Vec::with_capacity(steps),
             com: Vec::with_capacity(steps),
             touch: Vec::with_capacity(steps * body.nodes),
-            first_step,
-            diverged: None,
-            clipped_steps: 0,
-            max_axial_spin: 0.0,
-            physics_steps: 0,
         };
-        for t in first_step..first_step + steps as u64 {
-            let y = readout.apply(&previous);
-            if let Some(why) = output_diverged(y, config) {
-                run.diverged = Some((t, why));
-                break;
-            }
-            let clipped = clipped_command(y, clip);
-            run.clipped_steps += usize::from(clipped != y);
-            let u = offset_command(clipped, offset);
-            robot.observe(&mut observation);
-            run.y.push(y);
-            run.com.push(observation.com);
-            run.touch.extend_from_slice(&observation.touch);
-            run.max_axial_spin = max_spin(run.max_axial_spin, &observation.axial_spin);
-            observer.check_step(index, t, &observation, y, u);
-            if let Err(d) = robot.step(&u) {
-                run.diverged = Some((t, d.to_string()));
-                break;
-            }
-            previous.copy_from_slice(&observation.measurement);
-        }
-        run.physics_steps = robot.physics_steps() - physics_before;
-        Ok(run)
+        let end = feed_back(
+            &mut robot,
+            readout,
+            previous,
+            first_step..first_step + steps as u64,
+            clip,
+            offset,
+            config,
+            &mut record,
+            |t, observation, y, u| observer.check_step(index, t, observation, y, u),
+        );
+        Ok(CheckRun {
+            record,
+            end,
+            first_step,
+            physics_steps: robot.physics_steps() - physics_before,
+        })
     }
 }
 
