@@ -20,8 +20,10 @@ pub mod early_stop;
 mod feedback;
 mod final_window;
 pub mod lyapunov;
+pub mod multifunction;
 pub mod observer;
 pub mod shock;
+pub mod shock_destinations;
 pub mod spectra;
 mod splitmix;
 pub mod study;
@@ -59,11 +61,13 @@ pub use lyapunov::{
     Lyapunov, LyapunovDirection, LyapunovOf, LyapunovRecord, MAX_LYAPUNOV_STEPS, project_neutral,
     project_neutral_bars,
 };
+pub use multifunction::Multifunction;
 pub use observer::ClosedLoopObserver;
 pub use shock::{
     MAX_BISECTIONS, MAX_DIRECTIONS, ShockBracket, ShockError, ShockGrid, ShockOutcome, ShockRay,
     ShockSearch, ShockSearchError, shock_outcome,
 };
+pub use shock_destinations::{ShockDestinationEntry, ShockDestinations};
 pub use spectra::{OutputSpectra, output_spectra};
 pub use study::{StudyError, StudyKind, StudySpec};
 pub use study_continuation::{CHAINS, Direction};

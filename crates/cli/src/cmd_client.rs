@@ -1,6 +1,6 @@
 //! The coordinator client commands: `mfprc submit`, `watch`, `runs`, `show`, `cancel`,
 //! `delete`, `export`, `health`. The connection is `connect`, the spec flags
-//! `run_spec_args`, what they print `run_output`, the files they write `run_files`.
+//! `run_spec_args`, what they print `run_output`, the files they write `mfprc_reports::run_files`.
 
 use std::path::PathBuf;
 
@@ -12,10 +12,10 @@ use crate::cli_error::{
     EXIT_DISCONNECTED, EXIT_RUN_CANCELLED, EXIT_RUN_FAILED, exit, status_error,
 };
 use crate::connect::{ConnectArgs, fetch_results, runtime};
-use crate::run_files::{ResultsJson, write_results};
 use crate::run_output::{print_front, print_study, print_summary};
 use crate::run_spec_args::SpecArgs;
 use crate::watch::watch;
+use mfprc_reports::run_files::{ResultsJson, write_results};
 
 /// Arguments of `mfprc submit`.
 #[derive(Debug, clap::Args)]
@@ -356,7 +356,7 @@ pub fn run_export(args: ExportArgs) -> anyhow::Result<()> {
         let mut client = args.connect.client().await?;
         let results = fetch_results(&mut client, args.run_id, true).await?;
         if results.summary.is_study() {
-            let rows = crate::study_files::write_study_files(&results, &args.out, None)?;
+            let rows = mfprc_reports::files::write_study_files(&results, &args.out, None)?;
             println!(
                 "wrote {} (study: {} {})",
                 args.out.display(),

@@ -15,11 +15,11 @@ use mfprc_runs::{EvaluationSpec, RunSpec, RunState};
 use crate::body_cost::step_cost;
 use crate::connect::fetch_results;
 use crate::embedded::{Embedded, find_or_submit};
-use crate::run_files::{RunTiming, write_results};
 use crate::run_output::print_summary;
 use crate::run_spec_args::SpecArgs;
-use crate::study_report::human_seconds;
 use crate::watch::watch;
+use mfprc_reports::report::human_seconds;
+use mfprc_reports::run_files::{RunTiming, write_results};
 
 /// Arguments of `mfprc evolve`.
 #[derive(Debug, clap::Args)]

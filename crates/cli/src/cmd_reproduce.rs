@@ -7,13 +7,11 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use mfprc_figures::EvaluationTrace;
 use mfprc_reservoir::{
-    EvalConfig, EvalObserver, Evaluation, Evaluator, Phenotype, RESERVOIR_STEP_SECONDS, Stage,
-    Target, TargetId,
+    EvalConfig, EvalObserver, Evaluation, Evaluator, Phenotype, Stage, Target, TargetId,
 };
 use mfprc_tensegrity::BodyObservation;
 use serde::Serialize;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `mfprc reproduce`.
@@ -60,19 +58,6 @@ pub struct ReproduceArgs {
     replay: crate::replay_file::ReplayArgs,
     #[command(flatten)]
     threads: crate::parallel::ThreadsArgs,
-}
-
-/// The reservoir channels (0-based, of `dim`: the body's cable lengths, then their rates) the
-/// CSVs carry: all of them, or by default the first four cables' lengths and their rates
-/// (r1-r4 and r25-r28 on the six-bar; fewer on a body with fewer cables).
-fn written_channels(dim: usize, all: bool) -> Vec<usize> {
-    let cables = dim / 2;
-    if all {
-        (0..dim).collect()
-    } else {
-        let first = cables.min(4);
-        (0..first).chain(cables..cables + first).collect()
-    }
 }
 
 struct Recorder {
@@ -232,7 +217,14 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
             (None, None, None) => PathBuf::from("results/plan"),
         };
         let from = candidate.map(|c| (args.from.clone().unwrap_or_default(), c.id, c.objectives));
-        return crate::cmd_reproduce_plan::run(&plan, &config, &genes, &out, from);
+        return crate::cmd_reproduce_plan::run(
+            &plan,
+            &config,
+            &genes,
+            &out,
+            from,
+            args.all_channels,
+        );
     }
     let overridden = args.config.is_some()
         || args.robot.is_some()
@@ -321,7 +313,8 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)?)
         .with_context(|| format!("writing {}", summary_path.display()))?;
 
-    let channels = written_channels(model.measurement_dim(), args.all_channels);
+    let channels =
+        mfprc_reports::traces::written_channels(model.measurement_dim(), args.all_channels);
     let targets = Target::pair(&phenotype);
     // One target's two CSVs.
     let write_csvs = |id: TargetId| -> anyhow::Result<()> {
@@ -330,16 +323,16 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
             TargetId::B => "b",
         };
         let i = id.index();
-        write_csv(
+        mfprc_reports::traces::write_trace_csv(
             &out.join(format!("open_loop_{name}.csv")),
             &recorder.open[i],
-            &targets[i],
+            Some(&targets[i]),
             &channels,
         )?;
-        write_csv(
+        mfprc_reports::traces::write_trace_csv(
             &out.join(format!("closed_loop_{name}.csv")),
             &recorder.closed[i],
-            &targets[i],
+            Some(&targets[i]),
             &channels,
         )
     };
@@ -391,45 +384,5 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     if let Some(from) = &summary.from {
         crate::evaluation_report::print_from(from, overridden, &evaluation.fitness.to_array());
     }
-    Ok(())
-}
-
-fn write_csv(
-    path: &Path,
-    trace: &EvaluationTrace,
-    target: &Target,
-    channels: &[usize],
-) -> anyhow::Result<()> {
-    let file =
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    let mut out = std::io::BufWriter::new(file);
-    write!(out, "step,time_s,d1,d2,u1,u2,y1,y2,com_x,com_y,com_z")?;
-    for c in channels {
-        write!(out, ",r{}", c + 1)?;
-    }
-    writeln!(out)?;
-    for (n, &step) in trace.step.iter().enumerate() {
-        let d = target.at_step(step as i64);
-        let (u, y, c) = (trace.u[n], trace.y[n], trace.com[n]);
-        write!(
-            out,
-            "{step},{:.2},{},{},{},{},{},{},{},{},{}",
-            step as f64 * RESERVOIR_STEP_SECONDS,
-            d[0],
-            d[1],
-            u[0],
-            u[1],
-            y[0],
-            y[1],
-            c[0],
-            c[1],
-            c[2]
-        )?;
-        for &ch in channels {
-            write!(out, ",{}", trace.channel(n, ch))?;
-        }
-        writeln!(out)?;
-    }
-    out.flush()?;
     Ok(())
 }

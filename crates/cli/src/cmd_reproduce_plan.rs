@@ -11,12 +11,13 @@ use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use mfprc_figures::{EvaluationTrace, PlanTrace};
 use mfprc_reservoir::plan::{PlanEvaluation, PlanObserver, TargetGenes, TrainingPlan};
-use mfprc_reservoir::{EvalConfig, Evaluator, Phenotype, RESERVOIR_STEP_SECONDS, Target};
+use mfprc_reservoir::{EvalConfig, Evaluator, Phenotype, Target};
 use mfprc_tensegrity::BodyObservation;
 use serde::Serialize;
 
 use crate::candidate::FromJson;
 use crate::run_output::face;
+use mfprc_reports::traces::{write_trace_csv, written_channels};
 
 /// The genes of a plan's free targets: a phenotype file's targets by name
 /// (`{"A": {"a": [..2], "omega": [..], "phi": [..], "b": [..]}, ...}`), or a 16-gene phenotype
@@ -124,6 +125,7 @@ pub fn run(
     genes: &[f64],
     out: &Path,
     from: Option<(String, u64, Option<Vec<f64>>)>,
+    all_channels: bool,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let total = plan
@@ -173,18 +175,24 @@ pub fn run(
     write_checks_csv(&out.join("checks.csv"), plan, &evaluation)?;
 
     let target_of = |name: &str| plan.target_index(name).map(|k| (k, &targets[k]));
+    let dim = config
+        .body_model()
+        .map_or(0, |model| model.measurement_dim());
+    let channels = written_channels(dim, all_channels);
     for (segment, trace) in plan.train.iter().zip(&recorder.segments) {
-        write_trace(
+        write_trace_csv(
             &out.join(format!("train_{}.csv", segment.name)),
             trace,
             target_of(&segment.target).map(|(_, t)| t),
+            &channels,
         )?;
     }
     for (check, trace) in plan.closed_loop.iter().zip(&recorder.checks) {
-        write_trace(
+        write_trace_csv(
             &out.join(format!("closed_loop_{}.csv", check.name)),
             trace,
             check.expect.as_deref().and_then(target_of).map(|(_, t)| t),
+            &channels,
         )?;
     }
     let segment_traces: Vec<PlanTrace> = plan
@@ -324,44 +332,6 @@ fn write_checks_csv(path: &PathBuf, plan: &TrainingPlan, e: &PlanEvaluation) -> 
         row.push(c.bottom_face.map_or(String::new(), |f| f.to_string()));
         row.push(c.clipped.to_string());
         writeln!(f, "{}", row.join(","))?;
-    }
-    f.flush()?;
-    Ok(())
-}
-
-fn write_trace(
-    path: &Path,
-    trace: &EvaluationTrace,
-    target: Option<&Target>,
-) -> anyhow::Result<()> {
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
-    );
-    writeln!(f, "step,time_s,d1,d2,u1,u2,y1,y2,com_x,com_y,com_z")?;
-    for (n, &step) in trace.step.iter().enumerate() {
-        let d = target.map_or([f64::NAN; 2], |t| t.at_step(step as i64));
-        let (u, y, c) = (trace.u[n], trace.y[n], trace.com[n]);
-        let shown = |x: f64| {
-            if x.is_nan() {
-                String::new()
-            } else {
-                x.to_string()
-            }
-        };
-        writeln!(
-            f,
-            "{step},{:.2},{},{},{},{},{},{},{},{},{}",
-            step as f64 * RESERVOIR_STEP_SECONDS,
-            shown(d[0]),
-            shown(d[1]),
-            u[0],
-            u[1],
-            shown(y[0]),
-            shown(y[1]),
-            c[0],
-            c[1],
-            c[2]
-        )?;
     }
     f.flush()?;
     Ok(())

@@ -8,25 +8,21 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use mfprc_attractor::{
-    ClosedLoopResult, Stiffness, StudyKind, StudySpec, Subject, SweepParam, zoom_box,
-};
+use mfprc_attractor::{Stiffness, StudyKind, StudySpec, Subject, SweepParam, zoom_box};
 use mfprc_reservoir::TargetId;
 use mfprc_runs::{EncodedSubject, StudyRun};
 
-use crate::catalog_store::{CatalogStore, ids_by_class};
 use crate::connect::ConnectArgs;
 use crate::embedded::Embedded;
-use crate::study_files::write_study_files;
 use crate::study_flags::{default_touch_windows, pair, parse_clip, parse_push, parse_windows};
 use crate::study_kind_arg::StudyKindArg;
 use crate::study_level::{Cluster, clipping_note, run_level, timing_line};
-use crate::study_report::{
-    basin_level, bifurcation_examples, bifurcation_slice, plan_mapping, print_rows, stiffness_map,
-    sweep_map, touch_grid,
-};
 use crate::study_subject::{SubjectArgs, resolve_subject, write_subject};
 use mfprc_figures::BasinLevel;
+use mfprc_reports::catalog_store::{CatalogStore, ids_by_class};
+use mfprc_reports::files::write_study_files;
+use mfprc_reports::level::Level;
+use mfprc_reports::report::basin_level;
 
 /// Arguments of `mfprc study`.
 #[derive(Debug, clap::Args)]
@@ -395,7 +391,11 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             ),
             (c, o) => c.as_ref().or(o.as_ref()),
         };
-        return crate::study_catalog::run(&args.of, out.map(PathBuf::as_path));
+        return mfprc_reports::folders::run(
+            &args.of,
+            out.map(PathBuf::as_path),
+            &mut std::io::stdout(),
+        );
     }
     let mut catalog = args
         .catalog
@@ -414,7 +414,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
                     "`spectra` studies the subject of --of: --subject, --config and --train-steps do not apply"
                 );
             }
-            Some(crate::study_spectra::plan(of)?)
+            Some(mfprc_reports::spectra::plan(of)?)
         }
         StudyKindArg::Study(StudyKind::Lyapunov) if !args.of.is_empty() => {
             let [of] = args.of.as_slice() else {
@@ -425,7 +425,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
                     "`lyapunov --of` studies the subject of --of: --subject, --config and --train-steps do not apply"
                 );
             }
-            let mut plan = crate::study_spectra::plan(of)?;
+            let mut plan = mfprc_reports::spectra::plan(of)?;
             let mut spec = StudySpec::new(StudyKind::Lyapunov);
             spec.cases = std::mem::take(&mut plan.spec.cases);
             spec.drive_steps = args.drive_steps;
@@ -604,155 +604,59 @@ async fn run_all(
         // What `spectra --of` and people read back: the study exactly as submitted.
         std::fs::write(dir.join("study.toml"), run.to_toml_string())
             .with_context(|| format!("writing {}", dir.join("study.toml").display()))?;
-        // A stability, continuation or lyapunov study is summed up by its own report instead.
-        if !matches!(
-            spec.kind,
-            StudyKind::Stability | StudyKind::Continuation | StudyKind::Lyapunov
-        ) {
-            print_rows(spec.kind, &rows);
-        }
-        if let (StudyKind::Faces, Some(plan)) = (spec.kind, &subject.config.plan) {
-            let standard = subject.resting_face();
-            if let Some(line) = plan_mapping(plan, standard, &level_spec, &rows) {
-                println!("{line}");
-            }
-        }
-        if matches!(spec.kind, StudyKind::Stiffness | StudyKind::Region)
-            && let Some(m) = crate::study_region::Multifunction::of_rows(&rows)
-        {
-            let trained = Stiffness {
-                passive: subject.config.robot.passive.stiffness,
-                actuator: subject.config.robot.actuators.stiffness,
-            };
-            println!("{}", m.line(trained));
-        }
+        let report = Level {
+            dir: &dir,
+            spec: &level_spec,
+            subject,
+            rows: &rows,
+            sources,
+            note: &note,
+            examples: args.examples.as_deref(),
+        };
+        mfprc_reports::level::print_summary(&report, &mut std::io::stdout())?;
         // Each row's catalogue number (empty without --catalog), and by class for legends.
         let ids = match catalog.as_deref_mut() {
-            Some(c) => c.file_level(&dir, &rows)?,
+            Some(c) => c.file_level(&dir, &rows, &mut std::io::stdout())?,
             None => Vec::new(),
         };
-        let by_class = ids_by_class(&rows, &ids);
-        let result_ids: Vec<Option<usize>> = rows
-            .iter()
-            .zip(&ids)
-            .filter(|(r, _)| r.result.is_some())
-            .map(|(_, id)| *id)
-            .collect();
-        let results_only: Vec<ClosedLoopResult> =
-            rows.iter().filter_map(|r| r.result.clone()).collect();
-        if results_only.len() < rows.len() {
+        let with_result = rows.iter().filter(|r| r.result.is_some()).count();
+        if with_result < rows.len() {
             eprintln!(
                 "{} of {} jobs have no result; the figures leave them out",
-                rows.len() - results_only.len(),
+                rows.len() - with_result,
                 rows.len()
             );
         }
-        // A plan's subject names its K targets in the legends (A and B without a plan).
-        let targets = subject.target_names();
-        match spec.kind {
-            StudyKind::Persistence => {
-                if results_only.len() == rows.len() && !rows.is_empty() {
-                    mfprc_figures::persistence_figures(&dir, &results_only, &result_ids, &note)?;
+        mfprc_reports::level::write_report(
+            &report,
+            catalog.as_deref(),
+            &ids,
+            &mut std::io::stdout(),
+        )?;
+        // A basin level's figure is drawn with the levels before it, and its classes decide
+        // the zoom into the next.
+        if spec.kind == StudyKind::Basin {
+            let mut b = basin_level(&level_spec, &rows);
+            b.targets = subject.target_names();
+            b.catalog = ids_by_class(&rows, &ids);
+            b.next_box = if level + 1 < levels {
+                zoom_box(&b.classes, &b.ps, &b.qs, args.zoom_factor)
+            } else {
+                None
+            };
+            let next = b.next_box;
+            basin_levels.push(b);
+            mfprc_figures::basin_figures(out, &basin_levels, &note)?;
+            match next {
+                Some((p, q)) => {
+                    level_spec.p = p;
+                    level_spec.q = q;
                 }
-            }
-            StudyKind::Stability => {
-                crate::study_stability::report_stability(&dir, &level_spec, &rows, &ids, &note)?;
-            }
-            StudyKind::Continuation => {
-                crate::study_continuation::report_continuation(
-                    &dir,
-                    &level_spec,
-                    &rows,
-                    catalog.as_deref(),
-                    &note,
-                )?;
-            }
-            StudyKind::Sweep => {
-                let mut map = sweep_map(&level_spec, &rows);
-                map.targets = targets.clone();
-                map.catalog = by_class.clone();
-                mfprc_figures::sweep_figures(&dir, &map, &note)?;
-            }
-            StudyKind::Faces => {
-                let faces: Vec<u8> = rows
-                    .iter()
-                    .filter(|r| r.result.is_some())
-                    .filter_map(|r| level_spec.faces.get(r.job as usize).copied())
-                    .collect();
-                mfprc_figures::faces_figures(&dir, &faces, &results_only, &result_ids, &note)?;
-            }
-            StudyKind::Switch => {
-                let steps: Vec<usize> = level_spec.pushes.iter().map(|p| p.step).collect();
-                if results_only.len() == 2 {
-                    mfprc_figures::switch_figures(&dir, &results_only, &steps, &note)?;
+                None if level + 1 < levels => {
+                    eprintln!("level {level} has no class boundary to zoom into; stopping here");
+                    break;
                 }
-            }
-            StudyKind::Stiffness | StudyKind::Region => {
-                let mut map = stiffness_map(&level_spec, &rows);
-                map.targets = targets.clone();
-                map.catalog = by_class.clone();
-                mfprc_figures::stiffness_figures(&dir, &map, &note)?;
-            }
-            StudyKind::Bifurcation => {
-                let mut slice = bifurcation_slice(&level_spec, &rows);
-                slice.targets = targets.clone();
-                slice.catalog = by_class.clone();
-                mfprc_figures::bifurcation_figures(&dir, &slice, &note)?;
-                if let Some(examples) = &args.examples {
-                    let examples = bifurcation_examples(&level_spec, &rows, examples)?;
-                    mfprc_figures::bifurcation_example_figures(
-                        &dir,
-                        level_spec.bifurcation_k_pas,
-                        &examples,
-                        &note,
-                    )?;
-                }
-            }
-            StudyKind::Touch => {
-                mfprc_figures::touch_figures(&dir, &touch_grid(&level_spec, &rows), &note)?;
-            }
-            StudyKind::Spectra => {
-                crate::study_spectra::write_spectra(&dir, subject, sources, &rows, &ids, &note)?;
-            }
-            StudyKind::Shock => unreachable!("a shock search runs in `study_shock`"),
-            StudyKind::Lyapunov => {
-                crate::study_lyapunov::report_lyapunov(
-                    &dir,
-                    &level_spec,
-                    &rows,
-                    sources,
-                    catalog.as_deref().map(|c| (c, &ids[..])),
-                    &note,
-                )?;
-            }
-            StudyKind::Basin => {
-                if !level_spec.touch_windows.is_empty() {
-                    mfprc_figures::touch_figures(&dir, &touch_grid(&level_spec, &rows), &note)?;
-                }
-                let mut b = basin_level(&level_spec, &rows);
-                b.targets = targets.clone();
-                b.catalog = by_class.clone();
-                b.next_box = if level + 1 < levels {
-                    zoom_box(&b.classes, &b.ps, &b.qs, args.zoom_factor)
-                } else {
-                    None
-                };
-                let next = b.next_box;
-                basin_levels.push(b);
-                mfprc_figures::basin_figures(out, &basin_levels, &note)?;
-                match next {
-                    Some((p, q)) => {
-                        level_spec.p = p;
-                        level_spec.q = q;
-                    }
-                    None if level + 1 < levels => {
-                        eprintln!(
-                            "level {level} has no class boundary to zoom into; stopping here"
-                        );
-                        break;
-                    }
-                    None => {}
-                }
+                None => {}
             }
         }
     }

@@ -21,7 +21,7 @@ pub fn print_study(r: &RunResults) {
         println!("error: {e}");
     }
     let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
-    for row in crate::study_files::study_rows(r) {
+    for row in mfprc_reports::files::study_rows(r) {
         *counts.entry(row.attractor).or_default() += 1;
     }
     for (label, n) in &counts {

@@ -9,7 +9,7 @@ use mfprc_attractor::StudyKind;
 pub enum StudyKindArg {
     /// A study that runs closed loops.
     Study(StudyKind),
-    /// `mfprc study catalog --of DIR...` (`crate::study_catalog`).
+    /// `mfprc study catalog --of DIR...` (`mfprc_reports::folders`).
     Catalog,
 }
 

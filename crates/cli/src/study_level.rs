@@ -11,10 +11,10 @@ use mfprc_runs::{RunResults, RunState, RunSummary, StudyRun};
 use crate::body_cost::step_cost;
 use crate::connect::fetch_results;
 use crate::embedded::{Embedded, find_or_submit};
-use crate::study_files::{StudyRow, StudyTiming};
-use crate::study_report::{cost_estimate, human_seconds};
 use crate::watch::watch;
 use mfprc_attractor::StudyKind;
+use mfprc_reports::files::{StudyRow, StudyTiming};
+use mfprc_reports::report::{cost_estimate, human_seconds};
 
 /// How a clipping policy reads in titles and notes.
 pub fn clipping_note(c: &Clipping) -> String {

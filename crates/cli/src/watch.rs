@@ -9,8 +9,8 @@ use mfprc_nsga2::{Direction, GenerationStats};
 use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_runs::RunSummary;
 
-use crate::study_report::human_seconds;
 use crate::watch_events::{RunEvents, WatchItem};
+use mfprc_reports::report::human_seconds;
 
 /// One line per completed generation: best and mean of each objective, front size, HV.
 pub fn generation_line(stats: &GenerationStats, names: &[String], dirs: &[Direction]) -> String {

@@ -9,7 +9,7 @@ use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_runs::RunSummary;
 
 use crate::cli_error::{EXIT_DISCONNECTED, exit, status_error};
-use crate::study_report::human_seconds;
+use mfprc_reports::report::human_seconds;
 
 /// What a watch sees next.
 #[derive(Debug)]

@@ -202,7 +202,7 @@ impl PyClient {
     /// A run's results as `mfprc show --json` prints them (with every evaluation).
     fn results<'py>(&self, py: Python<'py>, run_id: u64) -> PyResult<Bound<'py, PyAny>> {
         let results = self.fetch(py, run_id)?;
-        to_py(py, &mfprc_cli::run_files::ResultsJson::new(&results))
+        to_py(py, &mfprc_reports::run_files::ResultsJson::new(&results))
     }
 
     /// Cancels a run; answers its summary.
@@ -227,9 +227,9 @@ impl PyClient {
         let study = results.summary.is_study();
         py.detach(|| {
             if study {
-                mfprc_cli::study_files::write_study_files(&results, &out, None).map(|_| ())
+                mfprc_reports::files::write_study_files(&results, &out, None).map(|_| ())
             } else {
-                mfprc_cli::run_files::write_results(&results, &out, None)
+                mfprc_reports::run_files::write_results(&results, &out, None)
             }
         })
         .or_py()?;

@@ -3,12 +3,14 @@
 //! figures (basin levels, post-learning maps and bifurcation slices) built from the rows in
 //! job order.
 
+use std::io::Write;
+
 use mfprc_attractor::{
     InitialCondition, SECONDS_PER_STEP, StudyCost, StudyKind, StudySpec, class_code,
     early_stop_fraction,
 };
 
-use crate::study_files::{StudyRow, opt};
+use crate::files::{StudyRow, opt};
 use mfprc_figures::BasinLevel;
 
 /// What a study will cost, estimated before it starts.
@@ -76,7 +78,7 @@ pub fn cost_estimate(
     }
 }
 
-pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
+pub fn print_rows(kind: StudyKind, rows: &[StudyRow], say: &mut dyn Write) -> anyhow::Result<()> {
     let post_learning = matches!(
         kind,
         StudyKind::Stiffness | StudyKind::Bifurcation | StudyKind::Region
@@ -86,17 +88,19 @@ pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
     } else {
         ("p", "q")
     };
-    println!(
+    writeln!(
+        say,
         "{:>4}  {:<9} {:>7} {:>7} {:<16} {:>8} {:>8} {:>6} {:>6} {:>9}  clip",
         "job", "initial", pn, qn, "attractor", "E_A", "E_B", "face0", "face", "speed m/s"
-    );
+    )?;
     for row in rows {
         let Some(r) = &row.result else {
-            println!(
+            writeln!(
+                say,
                 "{:>4}  failed: {}",
                 row.job,
                 row.failure.as_deref().unwrap_or("no result")
-            );
+            )?;
             continue;
         };
         let (initial, p, q) = match r.initial {
@@ -111,7 +115,8 @@ pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
         };
         let c = r.classification.as_ref();
         let f = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.3}"));
-        println!(
+        writeln!(
+            say,
             "{:>4}  {:<9} {:>7} {:>7} {:<16} {:>8} {:>8} {:>6} {:>6} {:>9.3}  {}",
             row.job,
             initial,
@@ -130,22 +135,24 @@ pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
             } else {
                 "raw"
             }
-        );
+        )?;
     }
     let mut labels: Vec<&str> = rows.iter().map(|r| r.attractor.as_str()).collect();
     labels.sort_unstable();
     labels.dedup();
     if kind == StudyKind::Touch {
-        println!(
+        writeln!(
+            say,
             "{} open-loop drives: {} distinct final bottom face{} ({})",
             rows.len(),
             labels.len(),
             if labels.len() == 1 { "" } else { "s" },
             labels.join(", ")
-        );
-        return;
+        )?;
+        return Ok(());
     }
-    println!(
+    writeln!(
+        say,
         "{} {}: {} distinct attractor{} ({})",
         rows.len(),
         match kind {
@@ -156,7 +163,8 @@ pub fn print_rows(kind: StudyKind, rows: &[StudyRow]) {
         labels.len(),
         if labels.len() == 1 { "" } else { "s" },
         labels.join(", ")
-    );
+    )?;
+    Ok(())
 }
 
 /// The post-learning map of a stiffness study's rows (k_act rows, k_pas columns, A then B).

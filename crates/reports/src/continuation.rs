@@ -15,7 +15,7 @@ use mfprc_attractor::{
 use mfprc_figures::{ContinuationBranch, ContinuationChain, ContinuationChart};
 
 use crate::catalog_store::{CatalogStore, ids_cell};
-use crate::study_files::{StudyRow, opt};
+use crate::files::{StudyRow, opt};
 
 /// `y1`'s extrema of a loop, or its tail's last `y1` for a fixed point (which has none).
 fn y1_extrema(r: &ClosedLoopResult) -> Vec<f64> {
@@ -73,6 +73,7 @@ pub fn report_continuation(
     rows: &[StudyRow],
     catalog: Option<&CatalogStore>,
     note: &str,
+    say: &mut dyn Write,
 ) -> anyhow::Result<()> {
     let mut results: Vec<Option<&ClosedLoopResult>> = vec![None; spec.job_count()];
     for r in rows {
@@ -216,7 +217,7 @@ pub fn report_continuation(
     std::fs::write(dir.join("continuation.json"), json + "\n")
         .with_context(|| format!("writing {}", dir.join("continuation.json").display()))?;
 
-    print_summary(spec, &c);
+    print_summary(spec, &c, say)?;
 
     // The legend names the branches that matter most: the longest-lived, then the largest.
     let mut rank: Vec<(usize, usize, u64)> = c
@@ -289,18 +290,19 @@ pub fn report_continuation(
     Ok(())
 }
 
-fn print_summary(spec: &StudySpec, c: &Continued) {
+fn print_summary(spec: &StudySpec, c: &Continued, say: &mut dyn Write) -> anyhow::Result<()> {
     let param = spec.sweep_param;
     let unit = param.unit();
     let (lo, hi) = (c.values[0], c.values[c.values.len() - 1]);
-    println!(
+    writeln!(
+        say,
         "continuation over {} {lo}..{hi} {unit} ({} values, {} draws each, seed {}): {} branches",
         param.as_str(),
         c.values.len(),
         c.samples,
         spec.seed,
         c.branches.len()
-    );
+    )?;
     for b in &c.branches {
         let mine: Vec<_> = c.points.iter().filter(|p| p.branch == b.id).collect();
         let peak = mine.iter().map(|p| p.fraction).fold(0.0, f64::max);
@@ -323,20 +325,26 @@ fn print_summary(spec: &StudySpec, c: &Continued) {
             }
             l
         };
-        println!(
+        writeln!(
+            say,
             "  #{:<3} {born} {} {end}: {}; largest basin fraction {peak:.3}",
             b.id,
             c.values[b.first],
             labels.join(", ")
-        );
+        )?;
     }
     if c.hysteresis.is_empty() {
-        println!("  hysteresis: none (the sweeps up and down from each trained state agree)");
+        writeln!(
+            say,
+            "  hysteresis: none (the sweeps up and down from each trained state agree)"
+        )?;
     }
     for w in &c.hysteresis {
-        println!(
+        writeln!(
+            say,
             "  hysteresis from s_{}^I over {}..{} {unit}: up on #{} {}, down on #{} {}",
             w.target, w.values[0], w.values[1], w.up.0, w.up.1, w.down.0, w.down.1
-        );
+        )?;
     }
+    Ok(())
 }

@@ -11,7 +11,7 @@ use anyhow::{Context, bail};
 use mfprc_attractor::{AttractorFeatures, Catalog, CatalogTolerance, class_code};
 use serde::{Deserialize, Serialize};
 
-use crate::study_files::{StudyRow, create_file, opt};
+use crate::files::{StudyRow, create_file, opt};
 
 /// What `catalog.json` holds.
 #[derive(Serialize, Deserialize)]
@@ -22,6 +22,7 @@ struct CatalogFile {
 }
 
 /// A catalogue folder, open for filing loops.
+#[derive(Debug)]
 pub struct CatalogStore {
     /// The folder, as the user named it.
     pub dir: PathBuf,
@@ -183,16 +184,18 @@ impl CatalogStore {
         &mut self,
         dir: &Path,
         rows: &[StudyRow],
+        say: &mut dyn Write,
     ) -> anyhow::Result<Vec<Option<usize>>> {
         let before = self.catalog.entries.len();
         let ids = self.file_rows(&dir.to_string_lossy(), rows);
         write_ids(dir, self, rows, &ids)?;
         self.save()?;
-        println!(
+        writeln!(
+            say,
             "catalogue {}: {}",
             self.dir.display(),
             self.summary(&ids, before)
-        );
+        )?;
         Ok(ids)
     }
 

@@ -5,13 +5,14 @@
 //! extended by the next run into the same `--out`, so every number stays; `catalog.csv` and
 //! `members.csv`).
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use serde::Deserialize;
 
 use crate::catalog_store::CatalogStore;
-use crate::study_files::{StudyRow, read_study_json};
+use crate::files::{StudyRow, read_study_json};
 
 #[derive(Deserialize)]
 struct StudyToml {
@@ -63,7 +64,7 @@ fn study_dirs(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 }
 
 /// Runs `mfprc study catalog`.
-pub fn run(of: &[PathBuf], out: Option<&Path>) -> anyhow::Result<()> {
+pub fn run(of: &[PathBuf], out: Option<&Path>, say: &mut dyn Write) -> anyhow::Result<()> {
     if of.is_empty() {
         bail!("`mfprc study catalog` needs --of DIR..., the folders of finished studies");
     }
@@ -85,7 +86,8 @@ pub fn run(of: &[PathBuf], out: Option<&Path>) -> anyhow::Result<()> {
     store.save()?;
     let catalog = &store.catalog;
     let subject = store.subject.as_deref().unwrap_or_default();
-    println!(
+    writeln!(
+        say,
         "catalogue of subject {}: {} distinct attractors ({} new) from {loops} loops{}",
         &subject[..12.min(subject.len())],
         catalog.entries.len(),
@@ -95,17 +97,18 @@ pub fn run(of: &[PathBuf], out: Option<&Path>) -> anyhow::Result<()> {
         } else {
             String::new()
         }
-    );
+    )?;
     for e in &catalog.entries {
         let studies = e.studies();
-        println!(
+        writeln!(
+            say,
             "  {:<20} {:>5} loops, speed {:.3} m/s, in {}",
             e.name(),
             e.members.len(),
             e.features.speed,
             studies.join(", ")
-        );
+        )?;
     }
-    println!("wrote {}", out.display());
+    writeln!(say, "wrote {}", out.display())?;
     Ok(())
 }

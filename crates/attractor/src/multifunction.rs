@@ -2,10 +2,10 @@
 //! Fig. 9(c)): the stiffness points where A is reconstructed from s_A^I, B from s_B^I, and both,
 //! and how far the points where both hold reach from the trained body.
 
-use mfprc_attractor::{InitialCondition, Stiffness};
 use mfprc_reservoir::TargetId;
 
-use crate::study_files::StudyRow;
+use crate::closed_loop_result::ClosedLoopResult;
+use crate::closed_loop_spec::{InitialCondition, Stiffness};
 
 /// Where each trained attractor holds on a stiffness grid, and where both do.
 #[derive(Debug, Default, PartialEq)]
@@ -54,16 +54,18 @@ impl Multifunction {
         m
     }
 
-    /// The rows of a stiffness or region study (None for other kinds of rows).
-    pub fn of_rows(rows: &[StudyRow]) -> Option<Self> {
-        let loops: Vec<(TargetId, Stiffness, &str)> = rows
-            .iter()
-            .filter_map(|row| {
-                let r = row.result.as_ref()?;
+    /// The closed loops of a stiffness or region study, each with its attractor label
+    /// (None when none is such a loop: a loop from a trained state at a stiffness point).
+    pub fn of_results<'a>(
+        loops: impl IntoIterator<Item = (&'a ClosedLoopResult, &'a str)>,
+    ) -> Option<Self> {
+        let loops: Vec<(TargetId, Stiffness, &str)> = loops
+            .into_iter()
+            .filter_map(|(r, label)| {
                 let InitialCondition::Trained { target } = r.initial else {
                     return None;
                 };
-                Some((target, r.stiffness.or(r.retrain)?, row.attractor.as_str()))
+                Some((target, r.stiffness.or(r.retrain)?, label))
             })
             .collect();
         (!loops.is_empty()).then(|| Multifunction::of(loops))

@@ -14,7 +14,7 @@ use mfprc_attractor::{
 use mfprc_reservoir::MetricScratch;
 use serde::Deserialize;
 
-use crate::study_files::StudyRow;
+use crate::files::StudyRow;
 use mfprc_figures::AttractorSpectra;
 
 /// What a spectra study runs and where its cases come from.
@@ -74,7 +74,7 @@ pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
     let subject =
         Subject::decode(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", subject_path.display()))?;
     let json_path = dir.join("study.json");
-    let rows: Vec<StudyRow> = crate::study_files::read_study_json(
+    let rows: Vec<StudyRow> = crate::files::read_study_json(
         &std::fs::read_to_string(&json_path)
             .with_context(|| format!("reading {}", json_path.display()))?,
     )
@@ -117,6 +117,7 @@ pub fn write_spectra(
     rows: &[StudyRow],
     ids: &[Option<usize>],
     note: &str,
+    say: &mut dyn Write,
 ) -> anyhow::Result<()> {
     let classifier = &subject.config.classifier;
     let mut scratch = MetricScratch::default();
@@ -179,9 +180,9 @@ pub fn write_spectra(
             c.job,
             s.samples,
             s.acf_peak.value,
-            crate::study_files::opt(s.acf_peak.lag),
+            crate::files::opt(s.acf_peak.lag),
             s.acf_peak.value > classifier.acf_threshold,
-            crate::study_files::opt(s.dominant_hz)
+            crate::files::opt(s.dominant_hz)
         )?;
     }
     f.flush()?;
@@ -203,7 +204,8 @@ pub fn write_spectra(
     f.flush()?;
     for c in &cases {
         let s = &c.spectra;
-        println!(
+        writeln!(
+            say,
             "{:<28} job {:>5}: ACF peak {:.3}{} ({}); dominant frequency of y1 {}",
             c.label,
             c.job,
@@ -220,7 +222,7 @@ pub fn write_spectra(
             },
             s.dominant_hz
                 .map_or_else(|| "none".to_string(), |f| format!("{f:.3} Hz"))
-        );
+        )?;
     }
     mfprc_figures::spectra_figures(
         dir,

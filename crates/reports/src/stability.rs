@@ -11,7 +11,7 @@ use mfprc_attractor::{StudySpec, basin_fractions, class_code, label_order, stabi
 use mfprc_figures::{StabilityAttractor, StabilityChart};
 
 use crate::catalog_store::{ids_by_label, ids_cell};
-use crate::study_files::StudyRow;
+use crate::files::StudyRow;
 
 /// Writes the files and figure of a `stability` study and prints its fractions; `ids` are
 /// the rows' catalogue numbers (empty without a catalogue; with one, `stability.csv` gains a
@@ -22,6 +22,7 @@ pub fn report_stability(
     rows: &[StudyRow],
     ids: &[Option<usize>],
     note: &str,
+    say: &mut dyn Write,
 ) -> anyhow::Result<()> {
     let labels: Vec<String> = rows.iter().map(|r| r.attractor.clone()).collect();
     let mut order = labels.clone();
@@ -105,12 +106,14 @@ pub fn report_stability(
     f.flush()?;
 
     let n = labels.len();
-    println!(
+    writeln!(
+        say,
         "basin stability over {n} samples (seed {}): drives of {} steps from a random face, (p, q) uniform in [{}, {}] x [{}, {}]",
         spec.seed, spec.drive_steps, spec.p[0], spec.p[1], spec.q[0], spec.q[1]
-    );
+    )?;
     for b in fractions.iter().filter(|b| b.samples == n) {
-        println!(
+        writeln!(
+            say,
             "  {:<18} {:>5} of {n}  {:.3}  95 % interval [{:.3}, {:.3}]{}",
             b.attractor,
             b.count,
@@ -125,7 +128,7 @@ pub fn report_stability(
             } else {
                 String::new()
             }
-        );
+        )?;
     }
     if prefixes.len() > 1 {
         let widths: Vec<String> = prefixes
@@ -139,10 +142,13 @@ pub fn report_stability(
                 format!("{m}: {widest:.3}")
             })
             .collect();
-        println!("  widest interval by samples: {}", widths.join(", "));
+        writeln!(say, "  widest interval by samples: {}", widths.join(", "))?;
     }
     if spec.early_stop.is_none() {
-        println!("  identification times: not measured (run with --early-stop)");
+        writeln!(
+            say,
+            "  identification times: not measured (run with --early-stop)"
+        )?;
     }
     mfprc_figures::stability_figures(
         dir,
