@@ -112,6 +112,19 @@ pub fn read_study_json(text: &str) -> serde_json::Result<Vec<StudyRow>> {
     })
 }
 
+/// A finished study folder's `study.toml` (the study exactly as submitted), read as `T`; the
+/// error names the file and says where it comes from.
+pub fn read_study_toml<T: serde::de::DeserializeOwned>(dir: &Path) -> anyhow::Result<T> {
+    let path = dir.join("study.toml");
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "reading {} (written by `mfprc study` into every study folder; run the study again to get it, its results come from the cache)",
+            path.display()
+        )
+    })?;
+    toml::from_str(&text).with_context(|| format!("in {}", path.display()))
+}
+
 /// A buffered file to write a CSV or report into; the error names the path.
 pub fn create_file(path: &Path) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
     Ok(std::io::BufWriter::new(

@@ -12,7 +12,7 @@ use anyhow::{Context, bail};
 use serde::Deserialize;
 
 use crate::catalog_store::CatalogStore;
-use crate::files::{StudyRow, read_study_json};
+use crate::files::{StudyRow, read_study_json, read_study_toml};
 
 #[derive(Deserialize)]
 struct StudyToml {
@@ -21,15 +21,7 @@ struct StudyToml {
 
 /// One study folder's subject and rows.
 fn read_study(dir: &Path) -> anyhow::Result<(String, Vec<StudyRow>)> {
-    let toml_path = dir.join("study.toml");
-    let text = std::fs::read_to_string(&toml_path).with_context(|| {
-        format!(
-            "reading {} (written by `mfprc study` into every study folder)",
-            toml_path.display()
-        )
-    })?;
-    let toml: StudyToml =
-        toml::from_str(&text).with_context(|| format!("in {}", toml_path.display()))?;
+    let toml: StudyToml = read_study_toml(dir)?;
     let json_path = dir.join("study.json");
     let rows = read_study_json(
         &std::fs::read_to_string(&json_path)

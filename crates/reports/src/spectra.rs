@@ -14,7 +14,7 @@ use mfprc_attractor::{
 use mfprc_reservoir::MetricScratch;
 use serde::Deserialize;
 
-use crate::files::StudyRow;
+use crate::files::{StudyRow, read_study_toml};
 use mfprc_figures::AttractorSpectra;
 
 /// What a spectra study runs and where its cases come from.
@@ -42,15 +42,7 @@ struct SourceToml {
 /// Reads a finished study's folder (`study.toml`, `study.json`, and `subject.subject` in it
 /// or, for a zoom level, its parent) and plans one case per distinct attractor.
 pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
-    let toml_path = dir.join("study.toml");
-    let text = std::fs::read_to_string(&toml_path).with_context(|| {
-        format!(
-            "reading {} (written by `mfprc study` into every study folder; run the study again to get it, its results come from the cache)",
-            toml_path.display()
-        )
-    })?;
-    let source: SourceToml =
-        toml::from_str(&text).with_context(|| format!("in {}", toml_path.display()))?;
+    let source: SourceToml = read_study_toml(dir)?;
     let candidates: Vec<PathBuf> = [Some(dir), dir.parent()]
         .into_iter()
         .flatten()
@@ -67,7 +59,7 @@ pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
         bail!(
             "{} is subject {id}, but {} names subject {}",
             subject_path.display(),
-            toml_path.display(),
+            dir.join("study.toml").display(),
             source.subject
         );
     }
