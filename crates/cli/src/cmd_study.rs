@@ -414,7 +414,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
                     "`spectra` studies the subject of --of: --subject, --config and --train-steps do not apply"
                 );
             }
-            Some(mfprc_reports::spectra::plan(of)?)
+            Some(mfprc_reports::spectra::plan(of, &mut std::io::stderr())?)
         }
         StudyKindArg::Study(StudyKind::Lyapunov) if !args.of.is_empty() => {
             let [of] = args.of.as_slice() else {
@@ -425,7 +425,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
                     "`lyapunov --of` studies the subject of --of: --subject, --config and --train-steps do not apply"
                 );
             }
-            let mut plan = mfprc_reports::spectra::plan(of)?;
+            let mut plan = mfprc_reports::spectra::plan(of, &mut std::io::stderr())?;
             let mut spec = StudySpec::new(StudyKind::Lyapunov);
             spec.cases = std::mem::take(&mut plan.spec.cases);
             spec.drive_steps = args.drive_steps;
@@ -632,6 +632,7 @@ async fn run_all(
             catalog.as_deref(),
             &ids,
             &mut std::io::stdout(),
+            &mut std::io::stderr(),
         )?;
         // A basin level's figure is drawn with the levels before it, and its classes decide
         // the zoom into the next.

@@ -74,12 +74,14 @@ pub fn print_summary(level: &Level<'_>, say: &mut dyn Write) -> anyhow::Result<(
 /// Writes the level's figures and its kind's report files; `ids` are the rows' catalogue
 /// numbers (empty without a catalogue, `catalog`). A basin level's own figure is drawn with
 /// the levels before it (the command's, which decides the zoom); this draws its touch
-/// windows. A shock search's report is [`crate::shock::report_shock`].
+/// windows. A shock search's report is [`crate::shock::report_shock`]. Summaries go to `say`,
+/// rows a report leaves out (and why) to `warn`.
 pub fn write_report(
     level: &Level<'_>,
     catalog: Option<&CatalogStore>,
     ids: &[Option<usize>],
     say: &mut dyn Write,
+    warn: &mut dyn Write,
 ) -> anyhow::Result<()> {
     let Level {
         dir,
@@ -158,7 +160,7 @@ pub fn write_report(
             mfprc_figures::touch_figures(dir, &touch_grid(spec, rows), note)?;
         }
         StudyKind::Spectra => {
-            crate::spectra::write_spectra(dir, subject, sources, rows, ids, note, say)?;
+            crate::spectra::write_spectra(dir, subject, sources, rows, ids, note, say, warn)?;
         }
         StudyKind::Lyapunov => {
             crate::lyapunov::report_lyapunov(

@@ -9,9 +9,9 @@
 //!
 //! The science is in `mfprc-attractor` (what a study computes) and the drawing in
 //! `mfprc-figures`; this crate arranges their results into files and text. A report writes
-//! its files into the folder it is given and its summary into the writer it is given (the
-//! command passes standard output), so the same study gives the same bytes from any front
-//! end.
+//! its files into the folder it is given, its summary into one writer it is given and what it
+//! leaves out into another (the command passes standard output and standard error); it prints
+//! nothing itself, so the same study gives the same bytes from any front end.
 
 pub mod catalog_store;
 pub mod continuation;

@@ -41,7 +41,7 @@ struct SourceToml {
 
 /// Reads a finished study's folder (`study.toml`, `study.json`, and `subject.subject` in it
 /// or, for a zoom level, its parent) and plans one case per distinct attractor.
-pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
+pub fn plan(dir: &Path, warn: &mut dyn Write) -> anyhow::Result<SpectraPlan> {
     let source: SourceToml = read_study_toml(dir)?;
     let candidates: Vec<PathBuf> = [Some(dir), dir.parent()]
         .into_iter()
@@ -85,10 +85,11 @@ pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
         SpectraPlanError::Invalid(_) => anyhow::anyhow!("{e}"),
     })?;
     for (job, label, steps) in &planned.short {
-        eprintln!(
+        writeln!(
+            warn,
             "note: job {job} ({label}) ran {steps} steps, fewer than the ACF window of {}",
             subject.config.classifier.acf_window
-        );
+        )?;
     }
     let (spec, firsts) = (planned.spec, planned.sources);
     Ok(SpectraPlan {
@@ -101,7 +102,9 @@ pub fn plan(dir: &Path) -> anyhow::Result<SpectraPlan> {
 }
 
 /// Computes the spectra of a finished spectra study's rows and writes `spectra.csv` (one line
-/// per attractor), `spectra-acf.csv`, `spectra-power.csv` and the figure.
+/// per attractor), `spectra-acf.csv`, `spectra-power.csv` and the figure; the table goes to
+/// `say`, the rows left out and why to `warn`.
+#[allow(clippy::too_many_arguments)] // the level, its catalogue numbers and the two writers
 pub fn write_spectra(
     dir: &Path,
     subject: &Subject,
@@ -110,29 +113,36 @@ pub fn write_spectra(
     ids: &[Option<usize>],
     note: &str,
     say: &mut dyn Write,
+    warn: &mut dyn Write,
 ) -> anyhow::Result<()> {
     let classifier = &subject.config.classifier;
     let mut scratch = MetricScratch::default();
     let mut cases = Vec::new();
     for (k, (row, (source_job, source_label))) in rows.iter().zip(sources).enumerate() {
         let Some(r) = &row.result else {
-            eprintln!("job {} has no result; its attractor is left out", row.job);
+            writeln!(
+                warn,
+                "job {} has no result; its attractor is left out",
+                row.job
+            )?;
             continue;
         };
         let label = attractor_label(r);
         if label != *source_label {
-            eprintln!(
+            writeln!(
+                warn,
                 "warning: job {} ended in {label}, but its source job {source_job} in {source_label}",
                 row.job
-            );
+            )?;
         }
         let window = &r.tail[r.tail.len().saturating_sub(classifier.acf_window)..];
         if window.len() <= classifier.acf_min_lag {
-            eprintln!(
+            writeln!(
+                warn,
                 "job {}: only {} outputs, too few for the ACF",
                 row.job,
                 window.len()
-            );
+            )?;
             continue;
         }
         // The classifier's lag range, so the peak is the number it compared.

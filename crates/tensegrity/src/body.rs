@@ -116,23 +116,11 @@ impl BodyModel {
         structure: Option<&StructureSpec>,
         snapshot: &RobotSnapshot,
     ) -> Result<(BodyModel, Body), BodyError> {
-        match structure {
-            None => {
-                let robot = Robot::restore(snapshot)?;
-                if robot.spec() != spec {
-                    return Err(BodyError::OtherRobot);
-                }
-                Ok((BodyModel::six_bar(spec), Body::of_six_bar(robot)))
-            }
-            Some(structure) => {
-                let robot = StructureRobot::restore(snapshot)?;
-                if robot.spec() != spec || robot.structure() != structure {
-                    return Err(BodyError::OtherRobot);
-                }
-                let model = BodyModel::with_form(spec, structure, robot.form().clone());
-                Ok((model, Body::of_structure(robot)))
-            }
+        let (model, body) = BodyModel::restoring_shape(structure, snapshot)?;
+        if model.spec() != spec {
+            return Err(BodyError::OtherRobot);
         }
+        Ok((model, body))
     }
 
     /// The model a stored body of a robot file's shape was made with, and that body: the

@@ -131,3 +131,34 @@ fn faces_are_checked_against_the_body() {
     let snapshot = Body::of_six_bar(Robot::resting(six_bar.spec()).unwrap()).snapshot();
     assert!(prism.restore(&snapshot).is_err());
 }
+
+#[test]
+fn faces_are_named_by_their_nodes_on_either_body() {
+    let six_bar = BodyModel::six_bar(&RobotSpec::default()).faces();
+    for label in 1..=20u8 {
+        let face = mfprc_tensegrity::Face::from_label(label).unwrap();
+        assert_eq!(six_bar.corners(label), Some(face.nodes()));
+        let text = six_bar.describe(label);
+        assert!(
+            text.starts_with(&face.to_string())
+                && (text.ends_with("(three cables)")
+                    || text.ends_with("(two cables and a virtual edge)")),
+            "{text}"
+        );
+    }
+    assert_eq!(six_bar.corners(0), None);
+    assert_eq!(six_bar.corners(21), None);
+
+    let prism = model("prism4.toml").faces();
+    let BodyFaces::Structure(hull) = &prism else {
+        panic!("a structure's faces are its hull's");
+    };
+    let [a, b, c] = hull[0];
+    assert_eq!(prism.corners(1), Some(hull[0]));
+    assert_eq!(
+        prism.describe(1),
+        format!("1 of {} (nodes {a}, {b}, {c})", hull.len())
+    );
+    assert_eq!(prism.corners(hull.len() as u8 + 1), None);
+    assert_eq!(prism.corners(0), None);
+}
