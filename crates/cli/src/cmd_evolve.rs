@@ -13,11 +13,11 @@ use mfprc_proto::pb;
 use mfprc_runs::{EvaluationSpec, RunSpec, RunState};
 
 use crate::body_cost::step_cost;
-use crate::connect::fetch_results;
-use crate::embedded::{Embedded, find_or_submit};
 use crate::run_output::print_summary;
 use crate::run_spec_args::SpecArgs;
 use crate::watch::watch;
+use mfprc_client::connect::fetch_results;
+use mfprc_client::embedded::{Embedded, find_or_submit};
 use mfprc_reports::report::human_seconds;
 use mfprc_reports::run_files::{RunTiming, write_results};
 
@@ -56,7 +56,7 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let start = Instant::now();
-    crate::connect::runtime()?.block_on(async {
+    mfprc_client::connect::runtime()?.block_on(async {
         let embedded = Embedded::start(db.clone(), args.workers).await?;
         let dashboard = match args.http {
             Some(addr) => Some(embedded.dashboard(addr).await?),

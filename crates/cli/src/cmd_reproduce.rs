@@ -1,7 +1,7 @@
 //! `mfprc reproduce`: the whole MF-PRC procedure on the paper's phenotype (its Table 1), with a results folder
 //! (summary.json, CSV time series, PNG and SVG figures in the spirit of the paper's Fig. 3).
 
-use crate::candidate::FromJson;
+use crate::evaluation_report::FromJson;
 use crate::robot_file::load_robot_file;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -26,7 +26,7 @@ pub struct ReproduceArgs {
     #[arg(long, conflicts_with = "phenotype")]
     from: Option<String>,
     #[command(flatten)]
-    connect: crate::connect::ConnectArgs,
+    connect: mfprc_client::connect::ConnectArgs,
     /// Evaluation config (TOML, see `EvalConfig`); default: the paper's procedure.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -163,10 +163,9 @@ struct Summary<'a> {
 
 pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     let candidate = match &args.from {
-        Some(source) => Some(
-            crate::connect::runtime()?
-                .block_on(crate::candidate::resolve(source, Some(&args.connect)))?,
-        ),
+        Some(source) => Some(mfprc_client::connect::runtime()?.block_on(
+            mfprc_client::candidate::resolve(source, Some(&args.connect)),
+        )?),
         None => None,
     };
     let out = args.out.clone().unwrap_or_else(|| match &candidate {

@@ -15,7 +15,7 @@ use mfprc_reservoir::{EvalConfig, Evaluator, Phenotype, Target};
 use mfprc_tensegrity::BodyObservation;
 use serde::Serialize;
 
-use crate::candidate::FromJson;
+use crate::evaluation_report::FromJson;
 use crate::run_output::face;
 use mfprc_reports::traces::{write_trace_csv, written_channels};
 

@@ -12,12 +12,12 @@ use mfprc_attractor::{Stiffness, StudyKind, StudySpec, Subject, SweepParam, zoom
 use mfprc_reservoir::TargetId;
 use mfprc_runs::{EncodedSubject, StudyRun};
 
-use crate::connect::ConnectArgs;
-use crate::embedded::Embedded;
 use crate::study_flags::{default_touch_windows, pair, parse_clip, parse_push, parse_windows};
 use crate::study_kind_arg::StudyKindArg;
 use crate::study_level::{Cluster, clipping_note, run_level, timing_line};
 use crate::study_subject::{SubjectArgs, resolve_subject, write_subject};
+use mfprc_client::connect::ConnectArgs;
+use mfprc_client::embedded::Embedded;
 use mfprc_figures::BasinLevel;
 use mfprc_reports::catalog_store::{CatalogStore, ids_by_class};
 use mfprc_reports::files::write_study_files;
@@ -464,7 +464,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let start = Instant::now();
-    crate::connect::runtime()?.block_on(async {
+    mfprc_client::connect::runtime()?.block_on(async {
         let (subject, bytes, sources) = match spectra {
             Some(plan) => {
                 eprintln!(

@@ -54,7 +54,7 @@ pub(crate) fn print_evaluation(evaluation: &Evaluation, wall: f64, threads: usiz
 }
 
 /// Whether a candidate's stored objectives came back, for people (`mfprc reproduce --from`).
-pub(crate) fn print_from(from: &crate::candidate::FromJson, overridden: bool, got: &[f64]) {
+pub(crate) fn print_from(from: &crate::evaluation_report::FromJson, overridden: bool, got: &[f64]) {
     let shown = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x}"))
@@ -86,5 +86,34 @@ pub(crate) fn print_from(from: &crate::candidate::FromJson, overridden: bool, go
             "candidate {} of {}: its stored evaluation failed; nothing to compare",
             from.candidate_id, from.source
         ),
+    }
+}
+
+/// The candidate a reproduction came from, its stored objectives and whether they came back
+/// bit for bit (`mfprc reproduce --from`, with or without a plan).
+#[derive(serde::Serialize)]
+pub(crate) struct FromJson {
+    pub(crate) source: String,
+    pub(crate) candidate_id: u64,
+    pub(crate) stored_objectives: Option<Vec<f64>>,
+    pub(crate) reproduced_bit_for_bit: Option<bool>,
+}
+
+impl FromJson {
+    /// Compares `stored` with the objectives just computed.
+    pub(crate) fn new(
+        source: String,
+        candidate_id: u64,
+        stored: Option<Vec<f64>>,
+        got: &[f64],
+    ) -> FromJson {
+        FromJson {
+            reproduced_bit_for_bit: stored.as_ref().map(|s| {
+                s.len() == got.len() && s.iter().zip(got).all(|(a, b)| a.to_bits() == b.to_bits())
+            }),
+            source,
+            candidate_id,
+            stored_objectives: stored,
+        }
     }
 }

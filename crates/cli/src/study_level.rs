@@ -9,10 +9,10 @@ use mfprc_reservoir::Clipping;
 use mfprc_runs::{RunResults, RunState, RunSummary, StudyRun};
 
 use crate::body_cost::step_cost;
-use crate::connect::fetch_results;
-use crate::embedded::{Embedded, find_or_submit};
 use crate::watch::watch;
 use mfprc_attractor::StudyKind;
+use mfprc_client::connect::fetch_results;
+use mfprc_client::embedded::{Embedded, find_or_submit};
 use mfprc_reports::files::{StudyRow, StudyTiming};
 use mfprc_reports::report::{cost_estimate, human_seconds};
 

@@ -10,7 +10,7 @@ use mfprc_attractor::{StudyKind, StudySpec, Subject};
 use mfprc_reservoir::{EvalConfig, Evaluator, Phenotype, Readout, Target};
 use serde::Serialize;
 
-use crate::connect::ConnectArgs;
+use mfprc_client::connect::ConnectArgs;
 
 /// The flags of `mfprc study` that name its subject.
 pub(crate) struct SubjectArgs {
@@ -61,14 +61,14 @@ pub(crate) async fn resolve_subject(args: &SubjectArgs) -> anyhow::Result<Subjec
         .as_deref()
         .map(crate::plan_file::load_plan)
         .transpose()?;
-    let (genes, run_config) = if crate::candidate::split(&source).is_some() {
+    let (genes, run_config) = if mfprc_client::candidate::split(&source).is_some() {
         if plan.is_some() {
             bail!("a candidate carries its run's plan: --plan does not apply");
         }
         if args.robot.is_some() {
             bail!("a candidate carries its run's robot: --robot does not apply");
         }
-        let c = crate::candidate::resolve(&source, args.connect.as_ref()).await?;
+        let c = mfprc_client::candidate::resolve(&source, args.connect.as_ref()).await?;
         let genes = match c.phenotype {
             Some(p) => Genes::Phenotype(p),
             None => Genes::Plan(c.genes),
@@ -267,5 +267,5 @@ pub(crate) fn may_be_a_structure(robot_or_config: (bool, bool), subject: &str) -
     robot_or_config.0
         || robot_or_config.1
         || subject.ends_with(".subject")
-        || crate::candidate::split(subject).is_some()
+        || mfprc_client::candidate::split(subject).is_some()
 }

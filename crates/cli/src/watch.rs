@@ -9,7 +9,7 @@ use mfprc_nsga2::{Direction, GenerationStats};
 use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_runs::RunSummary;
 
-use crate::watch_events::{RunEvents, WatchItem};
+use mfprc_client::watch_events::{RunEvents, WatchItem};
 use mfprc_reports::report::human_seconds;
 
 /// One line per completed generation: best and mean of each objective, front size, HV.

@@ -1,5 +1,5 @@
 //! `mfprc.Client`: the project's gRPC API from Python through the CLI's own client code
-//! (`mfprc_cli::connect`, `watch_events`, the export writers), so a Python user gets the
+//! (`mfprc_client::connect`, `watch_events`, the export writers), so a Python user gets the
 //! same token and TLS handling, the same reconnecting watch, the same files and the same
 //! messages as `mfprc submit / watch / export`. One tokio runtime per client; every call
 //! blocks with the GIL released and Ctrl-C cancels it.
@@ -9,9 +9,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-use mfprc_cli::cli_error::status_error;
-use mfprc_cli::connect::{ConnectArgs, fetch_results, runtime};
-use mfprc_cli::watch_events::{RunEvents, WatchItem};
+use mfprc_client::connect::{ConnectArgs, fetch_results, runtime};
+use mfprc_client::exit::status_error;
+use mfprc_client::watch_events::{RunEvents, WatchItem};
 use mfprc_nsga2::GenerationStats;
 use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_runs::RunSummary;
@@ -171,11 +171,11 @@ impl PyClient {
         let request = pb::SubmitRunRequest {
             spec_toml,
             subject: subject.unwrap_or_default(),
-            request_id: idempotency_key.unwrap_or_else(mfprc_cli::cmd_client::new_request_id),
+            request_id: idempotency_key.unwrap_or_else(mfprc_client::submit::new_request_id),
         };
         let mut client = self.client.clone();
         let run = block_on(py, &self.runtime, async move {
-            mfprc_cli::cmd_client::submit(&mut client, request).await
+            mfprc_client::submit::submit(&mut client, request).await
         })?
         .or_py()?;
         Ok(run.run_id)
@@ -241,7 +241,7 @@ impl PyClient {
     fn health(&self, py: Python<'_>, service: String) -> PyResult<String> {
         let connect = self.connect.clone();
         let status = block_on(py, &self.runtime, async move {
-            mfprc_cli::cmd_client::health(&connect, service).await
+            mfprc_client::submit::health(&connect, service).await
         })?
         .or_py()?;
         Ok(status.as_str_name().to_string())
@@ -328,7 +328,7 @@ impl RunWatch {
     /// yielded; nothing if it finished.
     fn check_end(&self) -> PyResult<()> {
         match &self.end {
-            Some(end) => mfprc_cli::cmd_client::ended_ok(end).or_py(),
+            Some(end) => mfprc_client::submit::ended_ok(end).or_py(),
             None => Err(crate::errors::MfprcError::new_err(
                 "the watch has not seen the run's end yet",
             )),

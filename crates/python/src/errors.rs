@@ -2,7 +2,7 @@
 //! is the line `mfprc` prints after `error:` (the causes joined by `: `), and a watched run's
 //! end has the class of the CLI's exit code.
 
-use mfprc_cli::cli_error::{EXIT_DISCONNECTED, EXIT_RUN_CANCELLED, EXIT_RUN_FAILED, Exit};
+use mfprc_client::exit::{EXIT_DISCONNECTED, EXIT_RUN_CANCELLED, EXIT_RUN_FAILED, Exit};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;

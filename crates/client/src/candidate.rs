@@ -113,32 +113,3 @@ fn candidate(spec_toml: &str, rows: Vec<Row>, id: u64, what: &str) -> anyhow::Re
         objectives,
     })
 }
-
-/// The candidate a reproduction came from, its stored objectives and whether they came back
-/// bit for bit (`mfprc reproduce --from`, with or without a plan).
-#[derive(serde::Serialize)]
-pub(crate) struct FromJson {
-    pub(crate) source: String,
-    pub(crate) candidate_id: u64,
-    pub(crate) stored_objectives: Option<Vec<f64>>,
-    pub(crate) reproduced_bit_for_bit: Option<bool>,
-}
-
-impl FromJson {
-    /// Compares `stored` with the objectives just computed.
-    pub(crate) fn new(
-        source: String,
-        candidate_id: u64,
-        stored: Option<Vec<f64>>,
-        got: &[f64],
-    ) -> FromJson {
-        FromJson {
-            reproduced_bit_for_bit: stored.as_ref().map(|s| {
-                s.len() == got.len() && s.iter().zip(got).all(|(a, b)| a.to_bits() == b.to_bits())
-            }),
-            source,
-            candidate_id,
-            stored_objectives: stored,
-        }
-    }
-}

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_runs::RunSummary;
 
-use crate::cli_error::{EXIT_DISCONNECTED, exit, status_error};
+use crate::exit::{EXIT_DISCONNECTED, exit, status_error};
 use mfprc_reports::report::human_seconds;
 
 /// What a watch sees next.

@@ -8,7 +8,7 @@ use mfprc_proto::client::{ClientTls, connect};
 use mfprc_proto::{CoordinatorClient, pb};
 use mfprc_runs::RunResults;
 
-use crate::cli_error::status_error;
+use crate::exit::status_error;
 
 /// How to reach the coordinator.
 #[derive(Debug, Clone, clap::Args)]
