@@ -236,6 +236,32 @@ async fn the_dashboard_shows_runs_behind_the_token() {
     );
     assert_eq!(status, 200);
     assert!(body.contains("closed loop B") && body.contains("id=\"segment-3\""));
+    // Its closed loops with each output channel judged alone (the candidate view's lines).
+    let (status, _, body) = get(
+        &http,
+        &format!("/api/runs/{mfprc}/candidates/{candidate}/channels"),
+        &auth,
+    );
+    assert_eq!(status, 200, "{body}");
+    let judged: serde_json::Value = serde_json::from_str(&body).unwrap();
+    let loops = judged["loops"].as_array().unwrap();
+    assert_eq!(loops.len(), 2, "{judged}");
+    assert_eq!(loops[1]["name"], "B");
+    for l in loops.iter().filter(|l| !l["error"].is_null()) {
+        let channels = l["channels"].as_array().unwrap();
+        assert_eq!(channels.len(), 2, "{l}");
+        // Its own best shift is never worse than the mean's (but for rounding).
+        let own = channels[0]["own_error"].as_f64().unwrap();
+        assert!(own <= channels[0]["error"].as_f64().unwrap() + 1e-9, "{l}");
+        assert!(channels[1]["target_range"].as_f64().unwrap() > 0.0, "{l}");
+        assert!(l["strict_class"].is_string(), "{l}");
+    }
+    let (status, _, _) = get(
+        &http,
+        &format!("/api/runs/{mfprc}/candidates/99999/channels"),
+        &auth,
+    );
+    assert_eq!(status, 404);
     // So does a candidate of a run on another body, drawn from its own topology.
     let spec = prism_run_spec("prism-dash", 5, 1);
     let prism = submit(&mut client, &spec).await;

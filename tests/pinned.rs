@@ -4,6 +4,10 @@
 //! expected digest was made by the code before the procedure ran on one body type for every
 //! robot (the six-bar's `Robot` and `StructureRobot` behind `mfprc_tensegrity::Body`), so a
 //! refactoring that changes a trajectory fails here. The digest is FNV-1a over the bytes.
+//!
+//! Each channel's judging (`ShiftedNrmse::channels`, the strict class, `study.csv`'s last
+//! columns) came later and adds to these files without changing a byte of the rest: the
+//! digests are taken with it removed, and its presence is checked on its own.
 
 mod support;
 
@@ -37,11 +41,54 @@ fn mfprc(args: &[&str], out: &Path) -> String {
     stdout
 }
 
-/// The digest of `summary.json`'s evaluation in `dir`.
-fn evaluation_digest(dir: &Path) -> String {
-    let summary: serde_json::Value =
+/// The per-channel judging's keys, added to the evaluation's classifications and errors.
+const JUDGING_KEYS: [&str; 2] = ["channels", "strict_class"];
+
+/// `value` without [`JUDGING_KEYS`], and how many of them it had.
+fn without_judging(value: &mut serde_json::Value) -> usize {
+    match value {
+        serde_json::Value::Object(map) => {
+            let mut n = 0;
+            for key in JUDGING_KEYS {
+                n += usize::from(map.remove(key).is_some());
+            }
+            n + map.values_mut().map(without_judging).sum::<usize>()
+        }
+        serde_json::Value::Array(items) => items.iter_mut().map(without_judging).sum(),
+        _ => 0,
+    }
+}
+
+/// The digest of `summary.json`'s evaluation in `dir` without the channels' judging, and how
+/// many judging keys it had.
+fn evaluation_digest(dir: &Path) -> (String, usize) {
+    let mut summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    fnv(summary["evaluation"].to_string().as_bytes())
+    let judged = without_judging(&mut summary["evaluation"]);
+    (fnv(summary["evaluation"].to_string().as_bytes()), judged)
+}
+
+/// The per-channel columns `study.csv` ends with.
+const CHANNEL_COLUMNS: usize = 15;
+
+/// The digest of `study.csv` without its last [`CHANNEL_COLUMNS`] columns, which must be
+/// the channels' (`strict_class` first) and filled on every row with a class.
+fn study_digest(dir: &Path) -> String {
+    let text = std::fs::read_to_string(dir.join("study.csv")).unwrap();
+    let mut kept = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        let (old, judged) = cells.split_at(cells.len() - CHANNEL_COLUMNS);
+        if i == 0 {
+            assert_eq!(judged[0], "strict_class", "{line}");
+        } else if !cells[14].is_empty() {
+            // A classified loop (its error_a cell is filled) is judged per channel too.
+            assert!(judged.iter().all(|c| !c.is_empty()), "{line}");
+        }
+        kept.push_str(&old.join(","));
+        kept.push('\n');
+    }
+    fnv(kept.as_bytes())
 }
 
 fn file_digest(dir: &Path, name: &str) -> String {
@@ -53,8 +100,13 @@ fn table_1s_evaluation_and_the_table_2_csvs_keep_their_bits() {
     let scratch = Scratch::new("pinned-table2");
     let out = scratch.path("table2");
     mfprc(&["reproduce"], &out);
+    let (evaluation, judged) = evaluation_digest(&out);
+    assert_eq!(
+        judged, 6,
+        "F3's two errors, and each classification's two errors and strict class"
+    );
     let got = [
-        evaluation_digest(&out),
+        evaluation,
         file_digest(&out, "open_loop_a.csv"),
         file_digest(&out, "open_loop_b.csv"),
         file_digest(&out, "closed_loop_a.csv"),
@@ -90,7 +142,7 @@ fn the_quick_evolution_and_a_basin_study_keep_their_bits() {
         ],
         &basin,
     );
-    assert_eq!(file_digest(&basin, "study.csv"), BASIN);
+    assert_eq!(study_digest(&basin), BASIN);
 }
 
 #[test]
@@ -103,7 +155,7 @@ fn the_structures_evaluations_keep_their_bits() {
     ] {
         let out = scratch.path(robot.trim_start_matches("robots/"));
         mfprc(&["reproduce", "--robot", robot, "--steps", steps], &out);
-        got.push(evaluation_digest(&out));
+        got.push(evaluation_digest(&out).0);
     }
     assert_eq!(got, STRUCTURES, "prism4, then the twelve-bar");
 }

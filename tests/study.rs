@@ -214,6 +214,46 @@ fn faces_study_embedded_resumes_and_reuses_its_subject() {
     );
     let toml = std::fs::read_to_string(early.join("study.toml")).unwrap();
     assert!(toml.contains("[study.early_stop]"), "{toml}");
+
+    // With --strict-classes the class column is the strict class, every other cell the same,
+    // and the spec records it.
+    let strict = scratch.path("strict");
+    let mut args = vec!["faces", "--faces", "1,7,19", "--strict-classes"];
+    args.extend(SHORT);
+    args.extend(["--out", strict.to_str().unwrap()]);
+    let output = study(&args);
+    assert!(
+        String::from_utf8_lossy(&output.stdout).contains("by the strict rule"),
+        "{}",
+        String::from_utf8_lossy(&output.stdout)
+    );
+    let toml = std::fs::read_to_string(strict.join("study.toml")).unwrap();
+    assert!(toml.contains("strict_classes = true"), "{toml}");
+    let header: Vec<String> = csv
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .map(String::from)
+        .collect();
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (class, strict_class, attractor) =
+        (column("class"), column("strict_class"), column("attractor"));
+    let paper = csv_rows(&csv);
+    let judged = csv_rows(&std::fs::read_to_string(strict.join("study.csv")).unwrap());
+    assert_eq!(paper.len(), judged.len());
+    for (p, j) in paper.iter().zip(&judged) {
+        assert_eq!(j[class], j[strict_class], "{j:?}");
+        assert_eq!(
+            j[strict_class], p[strict_class],
+            "the strict class is the same either way"
+        );
+        for (k, (a, b)) in p.iter().zip(j).enumerate() {
+            if ![class, attractor].contains(&k) {
+                assert_eq!(a, b, "column {}", header[k]);
+            }
+        }
+    }
 }
 
 #[test]

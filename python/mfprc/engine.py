@@ -242,6 +242,10 @@ class ClosedLoop:
     Attributes:
         label: the attractor label a study groups by (``A``, ``B``, ``other@10``, ...).
         cls: the class among the targets (``A``, ``B``, ``other``, ``diverged``).
+        strict_cls: the class by the strict rule, each output channel's error under the
+            threshold (``None`` when not classified). ``result["classification"]["error_a"]
+            ["channels"]`` holds each channel alone: its error at its own best shift, its
+            range and the target's.
         result: the whole result as ``study.json`` records it (errors, faces, distance, speed,
             extrema of y1, the final outputs, ...).
         y: the readout outputs of every closed-loop step, ``(n, 2)``.
@@ -253,6 +257,7 @@ class ClosedLoop:
     label: str
     cls: str
     result: dict[str, Any] = field(repr=False)
+    strict_cls: str | None = None
     y: npt.NDArray[np.float64] = field(repr=False)
     u: npt.NDArray[np.float64] = field(repr=False)
     com: npt.NDArray[np.float64] = field(repr=False)
@@ -381,6 +386,7 @@ class Subject:
             label=out["label"],
             cls=out["result"]["classification"]["class"],
             result=out["result"],
+            strict_cls=(out["result"]["classification"] or {}).get("strict_class"),
             y=out["y"],
             u=out["u"],
             com=out["com"],

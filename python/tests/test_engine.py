@@ -65,6 +65,12 @@ def test_evaluate_has_the_bits_of_mfprc_reproduce(tmp_path: Path) -> None:
     evaluation = mfprc.evaluate(steps=300)
     objectives = evaluation.pop("objectives")
     assert evaluation == summary["evaluation"]
+    # Each closed loop's error judged per channel, and its strict class.
+    for loop in evaluation["closed_loop"]:
+        if loop["reconstruction"] is not None:
+            assert [c["shift"] >= 0 for c in loop["reconstruction"]["channels"]] == [True, True]
+        if loop["classification"] is not None:
+            assert loop["classification"]["strict_class"] in ("a", "b", "fixed_point", "periodic", "other")
     fitness = summary["evaluation"]["fitness"]
     assert objectives == [fitness["locomotion"], fitness["behavior_difference"], fitness["reconstruction"]]
     # Side by side: the same bits.
@@ -104,6 +110,11 @@ def test_a_subject_and_its_closed_loops_are_the_studys(tmp_path: Path) -> None:
         np.testing.assert_array_equal(loop.y[-len(expected["tail"]):], np.array(expected["tail"]))
     a = trained.closed_loop("a", steps=200)
     assert a.cls in ("A", "B", "other", "diverged")
+    # Each channel judged alone, and the strict class beside the paper's.
+    judged = trained.closed_loop("a", steps=300, final_window=100, strict_classes=True)
+    errors = judged.result["classification"]["error_a"]
+    assert len(errors["channels"]) == 2 and errors["channels"][1]["target_range"] > 0
+    assert judged.cls == judged.strict_cls == judged.result["classification"]["strict_class"]
     assert mfprc.Subject.from_bytes(trained.to_bytes()).sha256 == trained.sha256
 
 

@@ -58,6 +58,10 @@ def test_load_study_reads_a_basin_study(tmp_path: Path) -> None:
     assert set(study.tables) >= {"study", "jobs"}
     for (_, row), result in zip(study.rows.iterrows(), study.results()):
         assert row["error_a"] == result["classification"]["error_a"]["error"]
+        # The per-channel columns: E_1 at the mean's shift, and the strict class.
+        assert row["e1_a"] == result["classification"]["error_a"]["per_channel"][0]
+        assert row["y2_range"] == result["classification"]["error_a"]["channels"][1]["output_range"]
+        assert row["strict_class"] in (0, 1, 2, 3, 4)
         assert row["p"] == result["initial"]["p"]
     # The basin map: (p, q) -> attractor, the figure's grid.
     grid = study.rows.pivot(index="q", columns="p", values="attractor")

@@ -22,7 +22,8 @@
 use std::collections::VecDeque;
 
 use mfprc_reservoir::{
-    ClassAmong, Clipping, Evaluator, MetricScratch, Target, classify, classify_among,
+    ClassAmong, ClassifierConfig, Clipping, Evaluator, MetricScratch, Target, classify,
+    classify_among,
 };
 
 use mfprc_tensegrity::{Body, FaceTally};
@@ -414,6 +415,10 @@ fn from_start(
         };
     }
     let targets = Target::pair(&subject.phenotype);
+    let classifier = ClassifierConfig {
+        strict: subject.config.classifier.strict || spec.strict_classes,
+        ..subject.config.classifier
+    };
     let finish = |result: &mut ClosedLoopResult,
                   physics: u64,
                   ring: &[[f64; 2]],
@@ -429,31 +434,26 @@ fn from_start(
                 ring_start,
                 &targets[0],
                 &targets[1],
-                &subject.config.classifier,
+                &classifier,
                 metrics,
             )
             .ok();
             if let Some(part) = &subject.plan {
                 let names = subject.target_names();
-                result.among = classify_among(
-                    ring,
-                    ring_start,
-                    &part.targets,
-                    &subject.config.classifier,
-                    metrics,
-                )
-                .ok()
-                .map(|classification| {
-                    let target = match classification.class {
-                        ClassAmong::Target { index } => Some(names[index].clone()),
-                        _ => None,
-                    };
-                    PlanClass {
-                        target,
-                        names,
-                        classification,
-                    }
-                });
+                result.among =
+                    classify_among(ring, ring_start, &part.targets, &classifier, metrics)
+                        .ok()
+                        .map(|classification| {
+                            let target = match classification.class {
+                                ClassAmong::Target { index } => Some(names[index].clone()),
+                                _ => None,
+                            };
+                            PlanClass {
+                                target,
+                                names,
+                                classification,
+                            }
+                        });
             }
         }
         let extrema = &ring[ring.len().saturating_sub(spec.extrema_window)..];

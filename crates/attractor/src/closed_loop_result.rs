@@ -160,23 +160,48 @@ pub fn target_class_code(index: usize) -> f64 {
 /// targets by [`target_class_code`].
 pub fn class_code(result: &ClosedLoopResult) -> f64 {
     if let (None, Some(among)) = (&result.diverged, &result.among) {
-        return match among.classification.class {
-            ClassAmong::Target { index } => target_class_code(index),
-            ClassAmong::FixedPoint => 2.0,
-            ClassAmong::Periodic => 3.0,
-            ClassAmong::Other => 4.0,
-        };
+        return among_code(among.classification.class);
     }
     match (&result.diverged, &result.classification) {
         (Some(_), _) => 5.0,
         (None, None) => 6.0,
-        (None, Some(c)) => match c.class {
-            AttractorClass::A => 0.0,
-            AttractorClass::B => 1.0,
-            AttractorClass::FixedPoint => 2.0,
-            AttractorClass::Periodic => 3.0,
-            AttractorClass::Other => 4.0,
-        },
+        (None, Some(c)) => attractor_code(c.class),
+    }
+}
+
+/// [`class_code`] by the strict rule (every output channel under the threshold,
+/// `mfprc_reservoir::classify`): None where there is no strict class (no classification, or a
+/// result stored before channels were judged).
+pub fn strict_class_code(result: &ClosedLoopResult) -> Option<f64> {
+    if result.diverged.is_some() {
+        return Some(5.0);
+    }
+    if let Some(among) = &result.among {
+        return among.classification.strict_class.map(among_code);
+    }
+    result
+        .classification
+        .as_ref()?
+        .strict_class
+        .map(attractor_code)
+}
+
+fn among_code(class: ClassAmong) -> f64 {
+    match class {
+        ClassAmong::Target { index } => target_class_code(index),
+        ClassAmong::FixedPoint => 2.0,
+        ClassAmong::Periodic => 3.0,
+        ClassAmong::Other => 4.0,
+    }
+}
+
+fn attractor_code(class: AttractorClass) -> f64 {
+    match class {
+        AttractorClass::A => 0.0,
+        AttractorClass::B => 1.0,
+        AttractorClass::FixedPoint => 2.0,
+        AttractorClass::Periodic => 3.0,
+        AttractorClass::Other => 4.0,
     }
 }
 

@@ -151,6 +151,10 @@ pub struct ClosedLoopSpec {
     /// (the default): not measured.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lyapunov: Option<Lyapunov>,
+    /// Classify by the strict rule (each output channel under the threshold) whatever the
+    /// subject's classifier says; false (the default): the subject's classifier.
+    #[serde(skip_serializing_if = "crate::study::is_false")]
+    pub strict_classes: bool,
 }
 
 impl Default for ClosedLoopSpec {
@@ -173,6 +177,7 @@ impl Default for ClosedLoopSpec {
             early_stop: None,
             continuation: None,
             lyapunov: None,
+            strict_classes: false,
         }
     }
 }

@@ -45,7 +45,7 @@ pub use closed_loop::{
 };
 pub use closed_loop_result::{
     ClosedLoopDivergence, ClosedLoopResult, ParameterValue, PlanClass, TouchWindow, TracePoint,
-    attractor_label, class_code, target_class_code,
+    attractor_label, class_code, strict_class_code, target_class_code,
 };
 pub use closed_loop_spec::{
     BodyBounds, ClosedLoopError, ClosedLoopSpec, Continuation, InitialCondition, MAX_CHAIN_VALUES,

@@ -124,6 +124,12 @@ pub struct StudySpec {
     /// `lyapunov`: how each exponent is measured (`crate::lyapunov`'s defaults).
     #[serde(skip_serializing_if = "is_default_lyapunov")]
     pub lyapunov: Lyapunov,
+    /// Classify every loop by the strict rule (each output channel under the threshold;
+    /// `mfprc_reservoir::classify`) instead of the paper's mean; false (the default): the
+    /// paper's classes, bit for bit as without the field. The strict class is reported
+    /// beside the paper's either way.
+    #[serde(skip_serializing_if = "is_false")]
+    pub strict_classes: bool,
 }
 
 impl Default for StudySpec {
@@ -160,6 +166,7 @@ impl Default for StudySpec {
             seed: DEFAULT_SEED,
             early_stop: None,
             lyapunov: Lyapunov::default(),
+            strict_classes: false,
         }
     }
 }
@@ -177,6 +184,10 @@ fn is_default_samples(n: &usize) -> bool {
 
 fn is_default_seed(n: &u64) -> bool {
     *n == DEFAULT_SEED
+}
+
+pub(crate) fn is_false(b: &bool) -> bool {
+    !b
 }
 
 /// A study spec that cannot be used; `field` is dotted from the `study` table.
@@ -510,6 +521,7 @@ impl StudySpec {
             tail: self.tail,
             trace_every: self.trace_every,
             early_stop: self.early_stop,
+            strict_classes: self.strict_classes,
             ..ClosedLoopSpec::default()
         }
     }

@@ -278,6 +278,12 @@ fn print_summary(evaluation: &PlanEvaluation, wall: f64, dir: &Path) {
             c.distance,
             face(c.bottom_face)
         );
+        if let Some(r) = &c.reconstruction {
+            println!("  {}", crate::evaluation_report::channels_line(r));
+        }
+        if let Some(strict) = &c.strict_class {
+            println!("  strict class (each channel under the threshold): {strict}");
+        }
     }
     for failure in &evaluation.failures {
         println!("failure: {failure}");
@@ -308,6 +314,14 @@ fn write_checks_csv(path: &PathBuf, plan: &TrainingPlan, e: &PlanEvaluation) -> 
             "distance_m",
             "bottom_face",
             "clipped",
+            // Against the expected target, each channel alone (empty without one).
+            "strict_class",
+            "e1",
+            "e2",
+            "y1_range",
+            "y2_range",
+            "d1_range",
+            "d2_range",
         ]
         .map(String::from),
     );
@@ -331,6 +345,13 @@ fn write_checks_csv(path: &PathBuf, plan: &TrainingPlan, e: &PlanEvaluation) -> 
         row.push(c.distance.to_string());
         row.push(c.bottom_face.map_or(String::new(), |f| f.to_string()));
         row.push(c.clipped.to_string());
+        row.push(c.strict_class.clone().unwrap_or_default());
+        let e = c.reconstruction.as_ref();
+        let channels = e.and_then(|e| e.channels);
+        let cell = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+        row.extend((0..2).map(|i| cell(e.map(|e| e.per_channel[i]))));
+        row.extend((0..2).map(|i| cell(channels.map(|c| c[i].output_range))));
+        row.extend((0..2).map(|i| cell(channels.map(|c| c[i].target_range))));
         writeln!(f, "{}", row.join(","))?;
     }
     f.flush()?;

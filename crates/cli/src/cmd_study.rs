@@ -153,6 +153,11 @@ pub struct StudyArgs {
     /// their full length.
     #[arg(long)]
     pub early_stop: bool,
+    /// Classify each loop by the strict rule: every output channel's error under the
+    /// threshold, not only their mean (docs/studies.md, "Judging each channel"). The strict
+    /// class is in the files either way; this makes it the class the report counts.
+    #[arg(long)]
+    pub strict_classes: bool,
     /// Output folder (default `study-out/KIND`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -356,6 +361,7 @@ fn study_spec(args: &StudyArgs) -> anyhow::Result<StudySpec> {
         }
         spec.early_stop = Some(mfprc_attractor::EarlyStop::default());
     }
+    spec.strict_classes |= args.strict_classes;
     // Checked against the six-bar's faces and nodes at once when the subject is surely the
     // six-bar; a subject that may be another body is checked once trained (`for_subject`).
     let maybe = (args.robot.is_some(), args.config.is_some());

@@ -36,6 +36,12 @@ pub(crate) fn print_evaluation(evaluation: &Evaluation, wall: f64, threads: usiz
                 c.distance,
                 face(c.bottom_face)
             );
+            if let Some(e) = &c.reconstruction {
+                println!("  {}", channels_line(e));
+            }
+            if let Some(strict) = c.classification.and_then(|c| c.strict_class) {
+                println!("  strict class (each channel under the threshold): {strict}");
+            }
         }
     }
     for failure in &evaluation.failures {
@@ -51,6 +57,28 @@ pub(crate) fn print_evaluation(evaluation: &Evaluation, wall: f64, threads: usiz
         evaluation.physics_steps,
         evaluation.physics_steps as f64 / wall
     );
+}
+
+/// Each output channel's error against its target at the best shift of their mean, at its
+/// own best shift, and its range against the target's, with the flat ones named.
+pub(crate) fn channels_line(e: &mfprc_reservoir::metrics::ShiftedNrmse) -> String {
+    let number = |v: Option<f64>, digits: usize| v.map_or("-".into(), |v| format!("{v:.digits$}"));
+    mfprc_reservoir::judged_channels(e)
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            format!(
+                "E{n} {:.4} (own shift {}), y{n} range {} against {}{}",
+                c.error,
+                number(c.own_error, 4),
+                number(c.output_range, 3),
+                number(c.target_range, 3),
+                if c.flat { ", FLAT" } else { "" },
+                n = i + 1
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// Whether a candidate's stored objectives came back, for people (`mfprc reproduce --from`).

@@ -120,6 +120,10 @@ fn router(state: AppState) -> Router {
             "/api/runs/{id}/candidates/{candidate}/replay",
             get(candidate_replay),
         )
+        .route(
+            "/api/runs/{id}/candidates/{candidate}/channels",
+            get(candidate_channels),
+        )
         .route("/api/runs/{id}/figures/{figure}", get(evolution_figure))
         .route("/api/workers", get(workers))
         .route("/api/events", get(events))
@@ -587,6 +591,53 @@ async fn candidate_replay(
         Ok(Err(e)) => bad_request(e),
         Err(e) => (StatusCode::INTERNAL_SERVER_ERROR, format!("replay: {e}")).into_response(),
     }
+}
+
+/// A candidate's closed loops with each output channel judged alone, from its stored
+/// evaluation (`mfprc_reservoir::JudgedLoop`: the paper's and the strict class, `E_1`,
+/// `E_2`, each channel's range against its target's). It reads the run's stored evaluations,
+/// so it is asked for when a candidate is clicked, not with every refresh.
+async fn candidate_channels(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Path((id, candidate)): Path<(u64, u64)>,
+) -> Response {
+    if !authorised(state.token.as_deref(), &headers) {
+        return unauthorised();
+    }
+    let results = match state
+        .service
+        .get_results(tonic::Request::new(pb::GetResultsRequest {
+            run_id: id,
+            include_evaluations: true,
+        }))
+        .await
+    {
+        Ok(r) => r.into_inner(),
+        Err(e) => return status_response(&e),
+    };
+    let Some(evaluation) = results
+        .evaluations
+        .iter()
+        .find(|e| e.candidate_id == candidate)
+    else {
+        return json_error(
+            StatusCode::NOT_FOUND,
+            format!("run {id} has no evaluation of candidate {candidate}"),
+        );
+    };
+    let text = &evaluation.diagnostics_json;
+    let loops = if let Ok(e) = serde_json::from_str::<mfprc_reservoir::Evaluation>(text) {
+        e.judged_loops()
+    } else if let Ok(e) = serde_json::from_str::<mfprc_reservoir::plan::PlanEvaluation>(text) {
+        e.judged_loops()
+    } else {
+        return bad_request(format!(
+            "candidate {candidate} of run {id} has no closed loops to judge (a test problem, \
+             or a failed evaluation)"
+        ));
+    };
+    axum::Json(json!({"candidate_id": candidate, "loops": loops})).into_response()
 }
 
 /// `runs` events: the run list whenever it changes (checked every second), for at most

@@ -4,11 +4,11 @@
 
 use std::path::Path;
 
-use mfprc_reservoir::{RESERVOIR_STEP_SECONDS, Target};
+use mfprc_reservoir::Target;
 
 use crate::chart::{Chart, PALETTE, Series, save};
 use crate::error::Result;
-use crate::reproduce::EvaluationTrace;
+use crate::reproduce::{EvaluationTrace, flat_note, output_series};
 
 /// One recorded check or segment of a plan.
 #[derive(Debug)]
@@ -40,31 +40,14 @@ pub fn plan_figures(
         if trace.step.is_empty() {
             continue;
         }
-        let tail = trace.step.len().saturating_sub(200);
-        let time = |n: usize| trace.step[n] as f64 * RESERVOIR_STEP_SECONDS;
-        let mut series = Vec::new();
-        for ch in 0..2 {
-            series.push(Series {
-                label: ["y1", "y2"][ch],
-                points: (tail..trace.step.len())
-                    .map(|n| (time(n), trace.y[n][ch]))
-                    .collect(),
-                color: PALETTE[ch],
-                dashed: false,
-                mark_last: false,
-            });
-            if let Some((_, target)) = check.target {
-                series.push(Series {
-                    label: ["d1 (expected)", "d2 (expected)"][ch],
-                    points: (tail..trace.step.len())
-                        .map(|n| (time(n), target.at_step(trace.step[n] as i64)[ch]))
-                        .collect(),
-                    color: PALETTE[ch],
-                    dashed: true,
-                    mark_last: false,
-                });
-            }
-        }
+        let series = output_series(
+            trace,
+            check.target.map(|(_, t)| t),
+            ["d1 (expected)", "d2 (expected)"],
+        );
+        let flat = check
+            .target
+            .map_or(String::new(), |(_, t)| flat_note(trace, t));
         let class = check
             .class
             .map_or(String::new(), |c| format!(", class {c}"));
@@ -72,7 +55,10 @@ pub fn plan_figures(
             dir,
             &format!("check_{}", check.name),
             &Chart {
-                title: format!("closed loop {}{class}: output y (last 2 s)", check.name),
+                title: format!(
+                    "closed loop {}{class}: output y (last 2 s){flat}",
+                    check.name
+                ),
                 x_label: "time (s)",
                 y_label: "u",
                 series,

@@ -63,6 +63,77 @@ fn shown_channels(dim: usize) -> Vec<(usize, String, &'static str)> {
         .collect()
 }
 
+/// The last 2 s of a closed loop's outputs, each followed by its target's channel (dashed,
+/// labelled `target_labels`) when it has one.
+pub(crate) fn output_series<'a>(
+    trace: &EvaluationTrace,
+    target: Option<&Target>,
+    target_labels: [&'a str; 2],
+) -> Vec<Series<'a>> {
+    let tail = trace.step.len().saturating_sub(200);
+    let time = |n: usize| trace.step[n] as f64 * RESERVOIR_STEP_SECONDS;
+    let mut series = Vec::new();
+    for ch in 0..2 {
+        series.push(Series {
+            label: ["y1", "y2"][ch],
+            points: (tail..trace.step.len())
+                .map(|n| (time(n), trace.y[n][ch]))
+                .collect(),
+            color: PALETTE[ch],
+            dashed: false,
+            mark_last: false,
+        });
+        if let Some(target) = target {
+            series.push(Series {
+                label: target_labels[ch],
+                points: (tail..trace.step.len())
+                    .map(|n| (time(n), target.at_step(trace.step[n] as i64)[ch]))
+                    .collect(),
+                color: PALETTE[ch],
+                dashed: true,
+                mark_last: false,
+            });
+        }
+    }
+    series
+}
+
+/// Samples over which [`flat_note`] compares ranges: F3's window.
+const FLAT_WINDOW: usize = 5000;
+
+/// A title's note naming each output channel whose range over the loop's final 5000 steps is
+/// below half its target's (`mfprc_reservoir::metrics::FLAT_CHANNEL_FRACTION`): a channel the
+/// mean error can hide. Empty when both move.
+pub(crate) fn flat_note(trace: &EvaluationTrace, target: &Target) -> String {
+    let from = trace.step.len().saturating_sub(FLAT_WINDOW);
+    let range = |values: &mut dyn Iterator<Item = f64>| {
+        let (low, high) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(v), h.max(v))
+        });
+        high - low
+    };
+    let mut notes = Vec::new();
+    for ch in 0..2 {
+        let output = range(&mut trace.y[from..].iter().map(|y| y[ch]));
+        let wanted = range(
+            &mut trace.step[from..]
+                .iter()
+                .map(|&step| target.at_step(step as i64)[ch]),
+        );
+        if output < mfprc_reservoir::metrics::FLAT_CHANNEL_FRACTION * wanted {
+            notes.push(format!(
+                "y{} flat: range {output:.3} against {wanted:.3}",
+                ch + 1
+            ));
+        }
+    }
+    if notes.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", notes.join(", "))
+    }
+}
+
 /// Writes `output_a`, `output_b`, `reservoir_a`, `reservoir_b` (closed loops that ran),
 /// `phase_plane` and `com_path`, PNG + SVG, in `dir`.
 pub fn reproduce_figures(
@@ -78,38 +149,16 @@ pub fn reproduce_figures(
             continue;
         }
         // Output against target over the last 2 s of the closed loop.
-        let tail = trace.step.len().saturating_sub(200);
-        let time = |n: usize| trace.step[n] as f64 * RESERVOIR_STEP_SECONDS;
-        let mut series = Vec::new();
-        for ch in 0..2 {
-            series.push(Series {
-                label: if ch == 0 { "y1" } else { "y2" },
-                points: (tail..trace.step.len())
-                    .map(|n| (time(n), trace.y[n][ch]))
-                    .collect(),
-                color: PALETTE[ch],
-                dashed: false,
-                mark_last: false,
-            });
-            series.push(Series {
-                label: if ch == 0 {
-                    "d1 (target)"
-                } else {
-                    "d2 (target)"
-                },
-                points: (tail..trace.step.len())
-                    .map(|n| (time(n), targets[i].at_step(trace.step[n] as i64)[ch]))
-                    .collect(),
-                color: PALETTE[ch],
-                dashed: true,
-                mark_last: false,
-            });
-        }
+        let series = output_series(trace, Some(&targets[i]), ["d1 (target)", "d2 (target)"]);
         save(
             dir,
             &format!("output_{}", names[i].to_lowercase()),
             &Chart {
-                title: format!("closed loop {}: output y and target d (last 2 s)", names[i]),
+                title: format!(
+                    "closed loop {}: output y and target d (last 2 s){}",
+                    names[i],
+                    flat_note(trace, &targets[i])
+                ),
                 x_label: "time (s)",
                 y_label: "u",
                 series,
@@ -117,7 +166,9 @@ pub fn reproduce_figures(
             },
             (1000, 500),
         )?;
-        // A few reservoir channels.
+        // A few reservoir channels, over the same 2 s.
+        let tail = trace.step.len().saturating_sub(200);
+        let time = |n: usize| trace.step[n] as f64 * RESERVOIR_STEP_SECONDS;
         let shown = shown_channels(trace.dim);
         let series = shown
             .iter()

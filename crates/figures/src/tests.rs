@@ -16,6 +16,7 @@ fn classification(class: AttractorClass) -> Classification {
         error,
         shift: 0,
         per_channel: [error, error],
+        channels: None,
     };
     Classification {
         error_a: nrmse(0.05),
@@ -26,6 +27,7 @@ fn classification(class: AttractorClass) -> Classification {
             lag: Some(200),
         },
         class,
+        strict_class: None,
     }
 }
 

@@ -8,7 +8,9 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::Context;
-use mfprc_attractor::{ClosedLoopResult, InitialCondition, attractor_label, class_code};
+use mfprc_attractor::{
+    ClosedLoopResult, InitialCondition, attractor_label, class_code, strict_class_code,
+};
 use mfprc_reservoir::Clipping;
 use mfprc_runs::RunResults;
 use serde::{Deserialize, Serialize};
@@ -136,6 +138,44 @@ pub fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
     v.map_or_else(String::new, |v| v.to_string())
 }
 
+/// The per-channel columns, last in every `study.csv` (so the columns before them keep their
+/// bytes): the strict class's code, then against A and B each channel's error at the mean's
+/// best shift and at its own, then each output channel's range over the reconstruction
+/// window and each target's.
+const CHANNEL_COLUMNS: &str = ",strict_class,e1_a,e2_a,e1_b,e2_b,e1_a_own,e2_a_own,e1_b_own,e2_b_own,y1_range,y2_range,d1_range_a,d2_range_a,d1_range_b,d2_range_b";
+
+/// How many cells [`CHANNEL_COLUMNS`] names.
+const CHANNEL_CELLS: usize = 15;
+
+/// A result's cells under [`CHANNEL_COLUMNS`] (empty where it has no classification or was
+/// stored before channels were judged).
+fn channel_cells(r: &ClosedLoopResult) -> Vec<String> {
+    let c = r.classification.as_ref();
+    let errors = c.map(|c| [c.error_a, c.error_b]);
+    let channels = errors.and_then(|[a, b]| Some([a.channels?, b.channels?]));
+    let mut cells = vec![opt(strict_class_code(r).map(|code| code as i64))];
+    for k in 0..2 {
+        for i in 0..2 {
+            cells.push(opt(errors.map(|e| e[k].per_channel[i])));
+        }
+    }
+    for k in 0..2 {
+        for i in 0..2 {
+            cells.push(opt(channels.map(|ch| ch[k][i].error)));
+        }
+    }
+    for i in 0..2 {
+        cells.push(opt(channels.map(|ch| ch[0][i].output_range)));
+    }
+    for k in 0..2 {
+        for i in 0..2 {
+            cells.push(opt(channels.map(|ch| ch[k][i].target_range)));
+        }
+    }
+    debug_assert_eq!(cells.len(), CHANNEL_CELLS);
+    cells
+}
+
 /// Writes `study.csv` (deterministic columns only), `study.json` (every row in full),
 /// `jobs.csv` (worker, duration, cached: these differ between runs), for small studies
 /// `tails.csv` (the final outputs of every job), and `traces.csv` when traces were recorded.
@@ -161,7 +201,7 @@ pub fn write_study_files(
     let extra = |on: bool, cells: usize| if on { ",".repeat(cells) } else { String::new() };
     writeln!(
         f,
-        "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps,k_pas,k_act{}{}{}{}",
+        "job,initial,target,face,p,q,steps,clipping,clipped,clip_triggered,clipped_fraction,diverged_step,class,attractor,error_a,error_b,output_range,acf_peak,acf_lag,initial_bottom_face,final_bottom_face,distance,speed,path_length,y1_maxima,y1_minima,physics_steps,k_pas,k_act{}{}{}{}{}",
         if with_body {
             ",body_k_pas,body_k_act,gravity,friction"
         } else {
@@ -172,26 +212,28 @@ pub fn write_study_files(
         } else {
             ""
         },
-        if with_label { ",command_offset" } else { "" },
         if with_param {
             ",parameter,value,link"
         } else {
             ""
         },
+        if with_label { ",command_offset" } else { "" },
+        CHANNEL_COLUMNS,
     )?;
     for row in &rows {
         let Some(r) = &row.result else {
             // The job, 12 empty cells, the attractor `failed`, 15 empty cells.
             writeln!(
                 f,
-                "{}{}failed{}{}{}{}{}",
+                "{}{}failed{}{}{}{}{}{}",
                 row.job,
                 ",".repeat(13),
                 ",".repeat(15),
                 extra(with_body, 4),
                 extra(with_plan, 2),
+                extra(with_param, 3),
                 extra(with_label, 1),
-                extra(with_param, 3)
+                extra(true, CHANNEL_CELLS),
             )?;
             continue;
         };
@@ -294,6 +336,7 @@ pub fn write_study_files(
                         .map_or_else(String::new, |c| format!("{};{}", c[0], c[1])),
                 );
             }
+            cells.extend(channel_cells(r));
             writeln!(f, "{}", cells.join(","))?;
         }
     }

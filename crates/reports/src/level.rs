@@ -1,12 +1,15 @@
 //! One finished study level's report for every kind but the zoomed basin's levels and the
 //! shock search (whose levels the command runs one after the other): the printed summary
-//! (the rows' table, a plan's face mapping, the region of multifunctionality), then the
-//! kind's figures and report files.
+//! (the rows' table, the loops the strict rule classes otherwise, a plan's face mapping, the
+//! region of multifunctionality), then the kind's figures and report files.
 
 use std::io::Write;
 use std::path::Path;
 
-use mfprc_attractor::{ClosedLoopResult, Multifunction, Stiffness, StudyKind, StudySpec, Subject};
+use mfprc_attractor::{
+    ClosedLoopResult, Multifunction, Stiffness, StudyKind, StudySpec, Subject, class_code,
+    strict_class_code,
+};
 
 use crate::catalog_store::{CatalogStore, ids_by_class};
 use crate::files::StudyRow;
@@ -50,6 +53,9 @@ pub fn print_summary(level: &Level<'_>, say: &mut dyn Write) -> anyhow::Result<(
     ) {
         print_rows(spec.kind, rows, say)?;
     }
+    if let Some(line) = strict_line(rows, spec.strict_classes) {
+        writeln!(say, "{line}")?;
+    }
     if let (StudyKind::Faces, Some(plan)) = (spec.kind, &subject.config.plan) {
         let standard = subject.resting_face();
         if let Some(line) = plan_mapping(plan, standard, spec, rows) {
@@ -69,6 +75,57 @@ pub fn print_summary(level: &Level<'_>, say: &mut dyn Write) -> anyhow::Result<(
         writeln!(say, "{}", m.line(trained))?;
     }
     Ok(())
+}
+
+/// A class code in words (`mfprc_attractor::class_code`'s codes).
+fn class_word(code: f64) -> String {
+    match code as i64 {
+        0 => "A".into(),
+        1 => "B".into(),
+        2 => "fixed point".into(),
+        3 => "periodic".into(),
+        4 => "other".into(),
+        5 => "diverged".into(),
+        6 => "unclassified".into(),
+        k => format!("target {}", k - 5),
+    }
+}
+
+/// The loops whose class the other rule would change (the strict rule's, or with
+/// `--strict-classes` the paper's), for people; None when no row was judged per channel.
+fn strict_line(rows: &[StudyRow], strict: bool) -> Option<String> {
+    let mut judged = 0;
+    let mut changed = Vec::new();
+    for row in rows {
+        let Some(result) = &row.result else { continue };
+        let Some(other) = strict_class_code(result) else {
+            continue;
+        };
+        judged += 1;
+        let class = class_code(result);
+        if other != class {
+            // With --strict-classes the class is the strict one, so the other is the paper's.
+            let (paper, strict) = if strict {
+                (class_word(other), class_word(class))
+            } else {
+                (class_word(class), class_word(other))
+            };
+            changed.push(format!("job {} ({paper}, strictly {strict})", row.job));
+        }
+    }
+    if judged == 0 {
+        return None;
+    }
+    let rule = "each output channel's error under the threshold, not only their mean";
+    Some(if changed.is_empty() {
+        format!("by the strict rule ({rule}): every class the same")
+    } else {
+        format!(
+            "by the strict rule ({rule}): {} of {judged} loops class otherwise: {}",
+            changed.len(),
+            changed.join(", ")
+        )
+    })
 }
 
 /// Writes the level's figures and its kind's report files; `ids` are the rows' catalogue

@@ -15,6 +15,16 @@
 //!
 //! All diagnostics are computed whatever the class (as the reference reports them).
 //!
+//! # The strict rule
+//!
+//! Rule 1 holds the *mean* of the two channels' errors under 0.30, so an output whose second
+//! channel barely moves can still be "A" (`E_1` 0.05, `E_2` 0.35). The strict rule asks each
+//! channel's error, at the mean's best shift, to be under the threshold: among the targets
+//! that pass, the one with the smaller mean error wins (the first on a tie); rules 2-4 are
+//! unchanged. Every classification reports the strict class beside the paper's
+//! ([`Classification::strict_class`]); [`ClassifierConfig::strict`] makes it the class
+//! (default off, so every stored class keeps its bits).
+//!
 //! Short series (test runs): each window is `min(configured length, available samples)`, and
 //! the ACF's largest lag is capped at half the ACF window (the reference's default
 //! `max_lag = T // 2`, which is 5000 for `T' = 10 000`). If that leaves no lag `>= 51`, the ACF
@@ -25,6 +35,10 @@ use serde::{Deserialize, Serialize};
 use crate::metrics::{
     AcfPeak, MetricError, MetricScratch, ShiftedNrmse, acf_peak, final_window, shifted_nrmse,
 };
+
+fn is_false(b: &bool) -> bool {
+    !b
+}
 use crate::target::Target;
 
 /// The five attractor groups of Appendix C.
@@ -77,6 +91,10 @@ pub struct ClassifierConfig {
     pub acf_min_lag: usize,
     /// Largest lag searched (5000), further capped at half the ACF window.
     pub acf_max_lag: usize,
+    /// Classify by the strict rule (module docs: each channel under the threshold) instead
+    /// of the paper's mean (false).
+    #[serde(skip_serializing_if = "is_false")]
+    pub strict: bool,
 }
 
 impl Default for ClassifierConfig {
@@ -91,6 +109,7 @@ impl Default for ClassifierConfig {
             acf_threshold: 0.95,
             acf_min_lag: 51,
             acf_max_lag: 5000,
+            strict: false,
         }
     }
 }
@@ -106,8 +125,12 @@ pub struct Classification {
     pub output_range: f64,
     /// ACF peak over the periodicity window and lags.
     pub acf: AcfPeak,
-    /// The resulting class.
+    /// The resulting class (the strict rule's with [`ClassifierConfig::strict`]).
     pub class: AttractorClass,
+    /// The class by the strict rule (module docs); None in results stored before it was
+    /// computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strict_class: Option<AttractorClass>,
 }
 
 /// Classifies the closed-loop output `y`, whose first sample is at global reservoir step
@@ -123,7 +146,7 @@ pub fn classify(
     let among = classify_among(y, first_step, &[*target_a, *target_b], config, scratch)?;
     let [error_a, error_b] = [among.errors[0], among.errors[1]];
     // Rule 1 exactly as it has always been written (a NaN error compares as here).
-    let class = if error_a.error.min(error_b.error) < config.reconstruction_threshold {
+    let paper = if error_a.error.min(error_b.error) < config.reconstruction_threshold {
         if error_a.error <= error_b.error {
             AttractorClass::A
         } else {
@@ -136,12 +159,20 @@ pub fn classify(
     } else {
         AttractorClass::Other
     };
+    let strict = match among.strict_class.expect("classify_among judges strictly") {
+        ClassAmong::Target { index: 0 } => AttractorClass::A,
+        ClassAmong::Target { .. } => AttractorClass::B,
+        ClassAmong::FixedPoint => AttractorClass::FixedPoint,
+        ClassAmong::Periodic => AttractorClass::Periodic,
+        ClassAmong::Other => AttractorClass::Other,
+    };
     Ok(Classification {
         error_a,
         error_b,
         output_range: among.output_range,
         acf: among.acf,
-        class,
+        class: if config.strict { strict } else { paper },
+        strict_class: Some(strict),
     })
 }
 
@@ -173,8 +204,11 @@ pub struct ClassificationAmong {
     pub output_range: f64,
     /// ACF peak over the periodicity window and lags.
     pub acf: AcfPeak,
-    /// The resulting class.
+    /// The resulting class (the strict rule's with [`ClassifierConfig::strict`]).
     pub class: ClassAmong,
+    /// The class by the strict rule; None in results stored before it was computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strict_class: Option<ClassAmong>,
 }
 
 /// Classifies `y` (first sample at global step `first_step`) among `targets`; with the two
@@ -226,19 +260,36 @@ pub fn classify_among(
             Some((_, b)) if b <= e.error => best,
             _ => Some((k, e.error)),
         });
-    let class = match nearest {
-        Some((index, error)) if error < config.reconstruction_threshold => {
-            ClassAmong::Target { index }
+    let threshold = config.reconstruction_threshold;
+    let otherwise = || {
+        if output_range < config.fixed_point_threshold {
+            ClassAmong::FixedPoint
+        } else if acf.value > config.acf_threshold {
+            ClassAmong::Periodic
+        } else {
+            ClassAmong::Other
         }
-        _ if output_range < config.fixed_point_threshold => ClassAmong::FixedPoint,
-        _ if acf.value > config.acf_threshold => ClassAmong::Periodic,
-        _ => ClassAmong::Other,
     };
+    let paper = match nearest {
+        Some((index, error)) if error < threshold => ClassAmong::Target { index },
+        _ => otherwise(),
+    };
+    // The strict rule: the nearest of the targets whose every channel is under the threshold.
+    let strict = errors
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.worst_channel() < threshold)
+        .fold(None, |best: Option<(usize, f64)>, (k, e)| match best {
+            Some((_, b)) if b <= e.error => best,
+            _ => Some((k, e.error)),
+        })
+        .map_or_else(otherwise, |(index, _)| ClassAmong::Target { index });
     Ok(ClassificationAmong {
         errors,
         output_range,
         acf,
-        class,
+        class: if config.strict { strict } else { paper },
+        strict_class: Some(strict),
     })
 }
 
@@ -320,6 +371,53 @@ mod tests {
         let y = series(|_| [0.5 + 0.3 * noise(&mut state), 0.6 + 0.3 * noise(&mut state)]);
         let among = classify_among(&y, T0, &[a, b, c], &config, &mut scratch).unwrap();
         assert_eq!(among.class, ClassAmong::Other);
+    }
+
+    #[test]
+    fn a_flat_channel_is_a_by_the_papers_rule_and_not_by_the_strict_one() {
+        let [a, b] = Target::pair(&Phenotype::table2());
+        // y1 follows A with a lag; y2 sits at A's offset with a tiny wobble: E_1 = 0,
+        // E_2 about 0.35, their mean under 0.30.
+        let offset = a.channels[1].offset;
+        let y = series(|t| {
+            [
+                a.at_step(T0 + t as i64 - 120)[0],
+                offset + 1e-3 * (t / 7.0).sin(),
+            ]
+        });
+        let paper = run(&y);
+        assert_eq!(paper.class, AttractorClass::A, "{paper:?}");
+        assert!(paper.error_a.per_channel[1] > 0.30);
+        assert_eq!(paper.error_a.flat_channels(), [false, true]);
+        let strict = paper.strict_class.unwrap();
+        assert_ne!(strict, AttractorClass::A);
+        assert_ne!(strict, AttractorClass::B);
+        let config = ClassifierConfig {
+            strict: true,
+            ..ClassifierConfig::default()
+        };
+        let mut scratch = MetricScratch::default();
+        let c = classify(&y, T0, &a, &b, &config, &mut scratch).unwrap();
+        assert_eq!((c.class, c.strict_class), (strict, Some(strict)));
+        // Everything but the class is the same quantities.
+        assert_eq!(
+            (c.error_a, c.error_b, c.acf),
+            (paper.error_a, paper.error_b, paper.acf)
+        );
+        // Among the pair, classify_among says the same.
+        let among = classify_among(&y, T0, &[a, b], &config, &mut scratch).unwrap();
+        assert!(!matches!(among.class, ClassAmong::Target { .. }));
+        let among =
+            classify_among(&y, T0, &[a, b], &ClassifierConfig::default(), &mut scratch).unwrap();
+        assert_eq!(among.class, ClassAmong::Target { index: 0 });
+
+        // Both channels following: A by either rule.
+        let y = series(|t| a.at_step(T0 + t as i64 - 120));
+        let c = classify(&y, T0, &a, &b, &config, &mut scratch).unwrap();
+        assert_eq!(
+            (c.class, c.strict_class),
+            (AttractorClass::A, Some(AttractorClass::A))
+        );
     }
 
     #[test]

@@ -9,7 +9,9 @@
 //!   ([`crate::metrics::behavior_difference`], RMSE normalisation by default).
 //! * `F3 = -(F3A + F3B)`: `F3X` is the shifted NRMSE ([`crate::metrics::shifted_nrmse`], shifts
 //!   `0..=500`) of the closed-loop output `y_X` over its final 5000 steps against `d_X`, each
-//!   capped at [`RECONSTRUCTION_ERROR_CAP`].
+//!   capped at [`RECONSTRUCTION_ERROR_CAP`]. With [`FitnessConfig::strict_reconstruction`]
+//!   `F3X` is instead the larger channel's error at that shift, `max(E_1, E_2)`, so a
+//!   channel that does nothing cannot hide behind the other (off by default: the paper's).
 //!
 //! # Worst-case values
 //!
@@ -96,6 +98,13 @@ pub struct FitnessConfig {
     pub reconstruction_window: usize,
     /// Largest time shift of `F3` (500).
     pub reconstruction_max_shift: usize,
+    /// `F3X = max(E_1, E_2)` at the best shift instead of their mean (module docs; false).
+    #[serde(skip_serializing_if = "is_false")]
+    pub strict_reconstruction: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !b
 }
 
 impl Default for FitnessConfig {
@@ -105,6 +114,7 @@ impl Default for FitnessConfig {
             behavior: BehaviorDifferenceConfig::default(),
             reconstruction_window: 5000,
             reconstruction_max_shift: 500,
+            strict_reconstruction: false,
         }
     }
 }
@@ -138,6 +148,23 @@ pub fn reconstruction_error(
         config.reconstruction_max_shift,
         scratch,
     )
+}
+
+impl FitnessConfig {
+    /// `F3X` from a target's shifted NRMSE: its mean error (the paper's) or, with
+    /// `strict_reconstruction`, its worse channel's; capped, a NaN or infinity scoring the cap.
+    pub fn reconstruction_term(&self, error: &ShiftedNrmse) -> f64 {
+        let e = if self.strict_reconstruction {
+            error.worst_channel()
+        } else {
+            error.error
+        };
+        if e.is_finite() {
+            e.min(RECONSTRUCTION_ERROR_CAP)
+        } else {
+            RECONSTRUCTION_ERROR_CAP
+        }
+    }
 }
 
 /// `min(error, cap)`, with `None` (no usable closed loop), NaN and infinities mapped to the cap.
@@ -202,5 +229,17 @@ mod tests {
         let mut scratch = MetricScratch::default();
         let e = reconstruction_error(&y, 20_000, &target, &config, &mut scratch).unwrap();
         assert_eq!((e.error, e.shift), (0.0, 274));
+
+        // A flat second channel: the paper's F3X is the mean, the strict one the worse channel.
+        let offset = target.channels[1].offset;
+        let flat: Vec<[f64; 2]> = y.iter().map(|v| [v[0], offset]).collect();
+        let e = reconstruction_error(&flat, 20_000, &target, &config, &mut scratch).unwrap();
+        let strict = FitnessConfig {
+            strict_reconstruction: true,
+            ..config
+        };
+        assert_eq!(config.reconstruction_term(&e), e.error);
+        assert_eq!(strict.reconstruction_term(&e), e.per_channel[1]);
+        assert!(strict.reconstruction_term(&e) > 0.30 && e.error < 0.30);
     }
 }

@@ -1,7 +1,8 @@
 //! Multifunctional physical reservoir computing (MF-PRC) maths: the phenotype and its target
 //! signals, the ridge-regression readout, the analysis metrics of the paper (shifted NRMSE,
 //! autocorrelation, locomotion distance, behaviour difference), the Appendix C attractor
-//! classifier and the three fitness objectives.
+//! classifier (with each output channel judged alone, [`channels`]) and the three fitness
+//! objectives.
 //!
 //! Conventions shared by every module (the paper, Sec. III B, and the MuJoCo reference):
 //!
@@ -17,6 +18,7 @@
 //! simulation loops live in the robot crate and in [`evaluate`], which drives them.
 
 mod body_cache;
+pub mod channels;
 pub mod classify;
 pub mod eval_config;
 pub mod evaluate;
@@ -37,6 +39,7 @@ pub const RESERVOIR_DIM: usize = 48;
 /// One reservoir measurement `r(t)` (lengths `r_1..r_24`, then velocities `r_25..r_48`).
 pub type ReservoirSample = [f64; RESERVOIR_DIM];
 
+pub use channels::{JudgedChannel, JudgedLoop, judged_channels};
 pub use classify::{
     AttractorClass, ClassAmong, Classification, ClassificationAmong, ClassifierConfig, classify,
     classify_among,

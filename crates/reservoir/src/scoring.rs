@@ -155,11 +155,7 @@ pub(crate) fn score_closed_loops(
                 scratch,
             ) {
                 Ok(e) => {
-                    errors[k] = if e.error.is_finite() {
-                        e.error.min(RECONSTRUCTION_ERROR_CAP)
-                    } else {
-                        RECONSTRUCTION_ERROR_CAP
-                    };
+                    errors[k] = config.fitness.reconstruction_term(&e);
                     summary.reconstruction = Some(e);
                 }
                 Err(e) => evaluation.failures.push(EvalFailure::Metric {

@@ -181,3 +181,36 @@ fn eval_config_toml_rejects_unknown_keys_and_round_trips() {
     assert_eq!(partial.fitness.locomotion_window, 100);
     assert_eq!(partial.fitness.reconstruction_window, 5000);
 }
+
+#[test]
+fn the_strict_forms_judge_each_channel_and_change_nothing_else() {
+    let paper = EvalConfig::quick(STEPS);
+    let mut strict = paper.clone();
+    strict.fitness.strict_reconstruction = true;
+    strict.classifier.strict = true;
+    let phenotype = Phenotype::table2();
+    let a = evaluate(&phenotype, &paper);
+    let b = evaluate(&phenotype, &strict);
+    // The same loops: open-loop objectives, errors and every diagnostic but the classes.
+    assert_eq!(a.fitness.locomotion, b.fitness.locomotion);
+    assert_eq!(a.fitness.behavior_difference, b.fitness.behavior_difference);
+    let mut f3 = 0.0;
+    for (x, y) in a.closed_loop.iter().zip(&b.closed_loop) {
+        let (x, y) = (x.as_ref().unwrap(), y.as_ref().unwrap());
+        let (ex, ey) = (x.reconstruction.unwrap(), y.reconstruction.unwrap());
+        assert_eq!(ex, ey);
+        assert!(ex.channels.is_some(), "each channel judged alone");
+        f3 += ex.worst_channel().min(10.0);
+        let (cx, cy) = (x.classification.unwrap(), y.classification.unwrap());
+        assert_eq!((cx.error_a, cx.acf), (cy.error_a, cy.acf));
+        // The strict class is reported either way; the strict config makes it the class.
+        assert_eq!(cx.strict_class, cy.strict_class);
+        assert_eq!(Some(cy.class), cy.strict_class);
+    }
+    // F3 of the strict form: each target's worse channel at the mean's best shift.
+    assert_eq!(b.fitness.reconstruction, -f3);
+    assert!(b.fitness.reconstruction <= a.fitness.reconstruction);
+    // Off, the config serialises as before (no new keys), so stored specs keep their bytes.
+    let text = serde_json::to_string(&paper).unwrap();
+    assert!(!text.contains("strict"), "{text}");
+}

@@ -23,4 +23,4 @@ pub(crate) use numeric::{
     fast_fft_len, first_non_finite, min_max, squared_distance, sum_of_squares,
 };
 pub use scratch::MetricScratch;
-pub use shifted_nrmse::{ShiftedNrmse, shifted_nrmse};
+pub use shifted_nrmse::{ChannelError, FLAT_CHANNEL_FRACTION, ShiftedNrmse, shifted_nrmse};

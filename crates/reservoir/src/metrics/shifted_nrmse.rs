@@ -43,6 +43,17 @@
 //! The reported error and per-channel errors are therefore recomputed directly (plain sum of
 //! squared differences against the stored target samples) at the chosen shift, so a perfect
 //! match reports exactly 0.
+//!
+//! # Each channel alone
+//!
+//! The mean can hide a channel that does nothing: an output whose `y_2` barely moves scores
+//! `E_2` near 0.35 (an output at the target's offset), and with `E_1` near 0.05 the mean is
+//! still under Appendix C's 0.30. So the result also judges each channel alone
+//! ([`ChannelError`]): `min_s E_i(s)` at its own best shift, the output's range over the
+//! window and the target's (the normaliser of `E_i` at the mean's best shift).
+//! [`ShiftedNrmse::worst_channel`] is the larger `E_i` at the mean's shift (the strict
+//! rule's), [`ShiftedNrmse::flat_channels`] the channels whose output range is below half the
+//! target's.
 
 use crate::metrics::{MetricError, MetricScratch, first_non_finite};
 use crate::target::{RESERVOIR_STEP_SECONDS, Target};
@@ -56,6 +67,42 @@ pub struct ShiftedNrmse {
     pub shift: usize,
     /// `[E_1(s), E_2(s)]` at the best shift.
     pub per_channel: [f64; 2],
+    /// Each channel judged alone (module docs); None in results stored before it was
+    /// computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channels: Option<[ChannelError; 2]>,
+}
+
+/// One output channel against its target, alone.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ChannelError {
+    /// `min_s E_i(s)`: the channel's error at its own best shift (recomputed directly).
+    pub error: f64,
+    /// That shift (smallest on ties).
+    pub shift: usize,
+    /// `max y_i - min y_i` over the window.
+    pub output_range: f64,
+    /// The target's range over the window at the mean's best shift (`E_i`'s normaliser).
+    pub target_range: f64,
+}
+
+/// Below this fraction of the target's range, a channel counts as flat.
+pub const FLAT_CHANNEL_FRACTION: f64 = 0.5;
+
+impl ShiftedNrmse {
+    /// `max(E_1, E_2)` at the mean's best shift: what the strict rule holds under the
+    /// threshold.
+    pub fn worst_channel(&self) -> f64 {
+        self.per_channel[0].max(self.per_channel[1])
+    }
+
+    /// Whether each channel's output range is below [`FLAT_CHANNEL_FRACTION`] of the
+    /// target's (both false when the channels were not judged).
+    pub fn flat_channels(&self) -> [bool; 2] {
+        self.channels.map_or([false; 2], |channels| {
+            channels.map(|c| c.output_range < FLAT_CHANNEL_FRACTION * c.target_range.abs())
+        })
+    }
 }
 
 /// `min_s E(s)` over `s = 0..=max_shift` (see the module docs) of the window `y`, whose first
@@ -124,6 +171,8 @@ pub fn shifted_nrmse(
     }
     let nf = n as f64;
     let mut best = (f64::INFINITY, 0usize);
+    // Each channel's own best shift, ranked by the same expanded terms as the mean.
+    let mut own = [(f64::INFINITY, 0usize); 2];
     for s in 0..shifts {
         let mut total = 0.0;
         for (c, sinusoid) in target.channels.iter().enumerate() {
@@ -138,7 +187,11 @@ pub fn shifted_nrmse(
             let squared = w.uu - 2.0 * a * (cos_psi * w.us - sin_psi * w.uc)
                 + a * a * (0.5 * nf - 0.5 * (cos_2psi * w.c2 + sin_2psi * w.s2));
             let range = buffers.ranges[c][max_shift - s];
-            total += (squared.max(0.0) / nf).sqrt() / range.abs();
+            let term = (squared.max(0.0) / nf).sqrt() / range.abs();
+            total += term;
+            if term < own[c].0 {
+                own[c] = (term, s);
+            }
         }
         let error = 0.5 * total;
         if error < best.0 {
@@ -146,20 +199,35 @@ pub fn shifted_nrmse(
         }
     }
     let shift = best.1;
-    let mut per_channel = [0.0; 2];
-    for (c, value) in per_channel.iter_mut().enumerate() {
-        let shifted = &buffers.target_samples[c][max_shift - shift..max_shift - shift + n];
+    // E_i at shift s, directly.
+    let direct = |c: usize, s: usize| {
+        let shifted = &buffers.target_samples[c][max_shift - s..max_shift - s + n];
         let squared: f64 = y
             .iter()
             .zip(shifted)
             .map(|(yk, d)| (yk[c] - d).powi(2))
             .sum();
-        *value = (squared / nf).sqrt() / buffers.ranges[c][max_shift - shift].abs();
-    }
+        (squared / nf).sqrt() / buffers.ranges[c][max_shift - s].abs()
+    };
+    let per_channel = [direct(0, shift), direct(1, shift)];
+    let channels = [0, 1].map(|c| {
+        let (low, high) = y
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(v[c]), h.max(v[c]))
+            });
+        ChannelError {
+            error: direct(c, own[c].1),
+            shift: own[c].1,
+            output_range: high - low,
+            target_range: buffers.ranges[c][max_shift - shift],
+        }
+    });
     Ok(ShiftedNrmse {
         error: 0.5 * (per_channel[0] + per_channel[1]),
         shift,
         per_channel,
+        channels: Some(channels),
     })
 }
 
@@ -266,6 +334,44 @@ mod tests {
         assert_eq!(r.shift, 137);
         assert_eq!(r.error, 0.0);
         assert_eq!(r.per_channel, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn each_channel_is_judged_alone() {
+        let target = Target::from_phenotype(&Phenotype::table2(), TargetId::A);
+        let first_step = 35_000;
+        let mut scratch = MetricScratch::default();
+        // y1 lags by 100 steps, y2 by 300: each channel's own shift is its lag, error 0.
+        let y: Vec<[f64; 2]> = (0..5000)
+            .map(|k| {
+                [
+                    target.at_step(first_step + k - 100)[0],
+                    target.at_step(first_step + k - 300)[1],
+                ]
+            })
+            .collect();
+        let r = shifted_nrmse(&y, first_step, &target, 500, &mut scratch).unwrap();
+        let [c1, c2] = r.channels.unwrap();
+        assert_eq!((c1.shift, c2.shift), (100, 300));
+        assert_eq!((c1.error, c2.error), (0.0, 0.0));
+        assert!(r.per_channel[0] > 0.0 || r.per_channel[1] > 0.0);
+        assert_eq!(r.flat_channels(), [false, false]);
+
+        // A flat y2 at the target's offset: its E_2 is about 1/(2 sqrt 2) = 0.354 at any
+        // shift, its range 0, and the mean of E_1 = 0 and E_2 is under 0.30.
+        let offset = target.channels[1].offset;
+        let y: Vec<[f64; 2]> = (0..5000)
+            .map(|k| [target.at_step(first_step + k - 137)[0], offset])
+            .collect();
+        let r = shifted_nrmse(&y, first_step, &target, 500, &mut scratch).unwrap();
+        let [c1, c2] = r.channels.unwrap();
+        assert_eq!((r.shift, r.per_channel[0]), (137, 0.0));
+        assert!((r.per_channel[1] - 0.3536).abs() < 0.01, "{r:?}");
+        assert!(r.error < 0.30);
+        assert_eq!(r.worst_channel(), r.per_channel[1]);
+        assert_eq!(c2.output_range, 0.0);
+        assert!((c1.output_range - c1.target_range).abs() < 1e-3);
+        assert_eq!(r.flat_channels(), [false, true]);
     }
 
     #[test]

@@ -150,6 +150,10 @@ pub struct CheckSummary {
     pub classification: Option<ClassificationAmong>,
     /// The class as a name: a target's, `fixed point`, `periodic` or `other` (`diverged`).
     pub class: String,
+    /// The class by the strict rule (each output channel under the threshold;
+    /// `crate::classify`) as a name; None where it was not classified.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strict_class: Option<String>,
     /// COM xy distance over the final `locomotion_window` steps, m.
     pub distance: f64,
     /// Summed xy path over that window, m.

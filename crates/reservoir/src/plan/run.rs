@@ -551,6 +551,7 @@ impl Evaluator {
                 reconstruction: None,
                 classification: None,
                 class: "diverged".into(),
+                strict_class: None,
                 distance: locomotion_distance(&run.record.com, window),
                 path_length: path_length(&run.record.com, window),
                 bottom_face: body.bottom_face(&run.record.touch, window),
@@ -576,11 +577,7 @@ impl Evaluator {
                         &mut self.scratch,
                     ) {
                         Ok(e) => {
-                            error = if e.error.is_finite() {
-                                e.error.min(RECONSTRUCTION_ERROR_CAP)
-                            } else {
-                                RECONSTRUCTION_ERROR_CAP
-                            };
+                            error = config.fitness.reconstruction_term(&e);
                             summary.reconstruction = Some(e);
                         }
                         Err(e) => evaluation.failures.push(PlanFailure::Metric {
@@ -598,6 +595,7 @@ impl Evaluator {
                 ) {
                     Ok(c) => {
                         summary.class = class_name(plan, c.class);
+                        summary.strict_class = c.strict_class.map(|k| class_name(plan, k));
                         summary.classification = Some(c);
                     }
                     Err(e) => evaluation.failures.push(PlanFailure::Metric {
