@@ -102,8 +102,8 @@ fn table_1s_evaluation_and_the_table_2_csvs_keep_their_bits() {
     mfprc(&["reproduce"], &out);
     let (evaluation, judged) = evaluation_digest(&out);
     assert_eq!(
-        judged, 6,
-        "F3's two errors, and each classification's two errors and strict class"
+        judged, 8,
+        "per closed loop: F3's error, the classification's two errors and its strict class"
     );
     let got = [
         evaluation,

@@ -472,3 +472,23 @@ fn faces_beyond_twenty_have_colours_of_their_own() {
     assert_eq!(face_color(None), plotters::style::WHITE);
     assert_eq!(face_color(Some(7)), crate::style::FACE_PALETTE[6]);
 }
+
+#[test]
+fn an_output_figure_names_a_flat_channel() {
+    let target =
+        mfprc_reservoir::Target::from_phenotype(&mfprc_reservoir::Phenotype::table2(), TargetId::A);
+    let offset = target.channels[1].offset;
+    let trace = |flat: bool| {
+        let mut t = EvaluationTrace::default();
+        for step in 20_000..26_000u64 {
+            let d = target.at_step(step as i64 - 50);
+            let y = [d[0], if flat { offset + 0.01 * d[1] } else { d[1] }];
+            t.push(step, [0.0; 3], &[0.0], y, y);
+        }
+        t
+    };
+    assert_eq!(crate::reproduce::flat_note(&trace(false), &target), "");
+    let note = crate::reproduce::flat_note(&trace(true), &target);
+    assert!(note.starts_with(" (y2 flat: range "), "{note}");
+    assert!(!note.contains("y1"), "{note}");
+}
