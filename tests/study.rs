@@ -589,21 +589,27 @@ async fn stiffness_bifurcation_and_region_studies_match_on_a_cluster() {
     }
     // The bifurcation's k_act values are 360, 367.5, 375, 382.5, 390 at k_pas 375.
     let csv = std::fs::read_to_string(scratch.path("bifurcation-embedded/study.csv")).unwrap();
-    let k_act: Vec<&str> = csv
-        .lines()
-        .skip(1)
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (k_pas, k_act) = (column("k_pas"), column("k_act"));
+    let values: Vec<String> = csv_rows(&csv)
+        .iter()
         .step_by(2)
-        .map(|l| l.rsplit(',').next().unwrap())
+        .map(|r| r[k_act].clone())
         .collect();
-    assert_eq!(k_act, ["360", "367.5", "375", "382.5", "390"]);
+    assert_eq!(values, ["360", "367.5", "375", "382.5", "390"]);
     for ext in ["png", "svg"] {
         let figure = scratch.path(&format!("bifurcation-embedded/bifurcation-examples.{ext}"));
         assert!(figure.is_file(), "{} written", figure.display());
     }
     // The region retrains at the paper's Fig. 9 corners, 175 and 575 N/m.
     let csv = std::fs::read_to_string(scratch.path("region-embedded/study.csv")).unwrap();
-    let last = csv.lines().last().unwrap();
-    assert!(last.ends_with(",575,575"), "{last}");
+    let last = csv_rows(&csv).pop().unwrap();
+    assert_eq!(
+        (last[k_pas].as_str(), last[k_act].as_str()),
+        ("575", "575"),
+        "{last:?}"
+    );
 }
 
 /// The cells of a CSV's data lines.
