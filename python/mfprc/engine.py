@@ -257,11 +257,11 @@ class ClosedLoop:
     label: str
     cls: str
     result: dict[str, Any] = field(repr=False)
-    strict_cls: str | None = None
     y: npt.NDArray[np.float64] = field(repr=False)
     u: npt.NDArray[np.float64] = field(repr=False)
     com: npt.NDArray[np.float64] = field(repr=False)
     rerun: bool = False
+    strict_cls: str | None = None
 
 
 def _initial(initial: str | int | Mapping[str, Any]) -> dict[str, Any]:
