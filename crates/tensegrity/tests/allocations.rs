@@ -2,12 +2,12 @@
 //! drive, contacts changing as in an evaluation), counted by an instrumented global
 //! allocator and printed with `--nocapture`.
 //!
-//! What is left (heaptrack, docs/physics.md "Allocations"): parry3d's capsule-against-floor
-//! manifold (`contact_manifold_halfspace_pfm`) takes each manifold's point vector to track
-//! its contacts, so every floor contact grows a new one, about 3.7 allocations a physics step.
-//! The vendored rapier reuses its modified-bodies vector (`vendor/patches`), which removed
-//! one allocation and one reallocation a physics step. This test holds that line: no
-//! reallocation, and no more allocations than parry's.
+//! What is left (heaptrack, docs/physics.md "Allocations in a control step") is rapier's
+//! contact and broad-phase events: a vector of contact transitions when a floor contact
+//! begins or ends, and of deferred tree inserts, about 1.3 a control step. The vendored
+//! rapier reuses its modified-bodies vector and the vendored parry3d its floor manifolds'
+//! points (`vendor/patches`), which removed 46 allocations and 10 reallocations a control
+//! step. This test holds that line.
 
 use mfprc_tensegrity::{Observation, Robot, RobotSpec};
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
@@ -25,7 +25,7 @@ fn drive(t: u64) -> [f64; 2] {
 }
 
 #[test]
-fn a_control_step_allocates_only_in_parrys_floor_manifolds() {
+fn a_control_step_allocates_only_on_contact_events() {
     let mut robot = Robot::resting(&RobotSpec::default()).unwrap();
     for t in 0..1000 {
         robot.step(drive(t)).unwrap();
@@ -45,9 +45,9 @@ fn a_control_step_allocates_only_in_parrys_floor_manifolds() {
         stats.reallocations as f64 / steps as f64,
         stats.bytes_allocated as f64 / steps as f64
     );
-    // 37.4 a control step measured; 40 leaves room for a crawl's contact count to vary.
+    // 1.25 a control step measured (the run is deterministic, so it is always that).
     assert!(
-        stats.allocations <= 40 * steps as usize && stats.reallocations == 0,
+        stats.allocations <= 2 * steps as usize && stats.reallocations == 0,
         "{stats:?} over {steps} control steps"
     );
 }
