@@ -2,7 +2,7 @@
 # Re-judges the shipped subjects per output channel (docs/studies.md, "Judging each output
 # channel"): each subject's faces study (the 20 rest faces) and persistence study (the trained
 # states s_A^I, s_B^I, or a plan's segment ends), 80 000 closed-loop steps each, then one table.
-# Run from the repository root after `cargo build --release`; about 25 minutes on 2 cores.
+# Run from the repository root after `cargo build --release`; about 15 minutes on 2 cores.
 # Outputs go to results/channels/; the table is printed (docs/channels-table.py).
 set -u
 M=${M:-./target/release/mfprc}

@@ -76,12 +76,17 @@ const CHANNEL_COLUMNS: usize = 15;
 fn study_digest(dir: &Path) -> String {
     let text = std::fs::read_to_string(dir.join("study.csv")).unwrap();
     let mut kept = String::new();
+    let error_a = text
+        .lines()
+        .next()
+        .and_then(|header| header.split(',').position(|h| h == "error_a"))
+        .expect("an error_a column");
     for (i, line) in text.lines().enumerate() {
         let cells: Vec<&str> = line.split(',').collect();
         let (old, judged) = cells.split_at(cells.len() - CHANNEL_COLUMNS);
         if i == 0 {
             assert_eq!(judged[0], "strict_class", "{line}");
-        } else if !cells[14].is_empty() {
+        } else if !cells[error_a].is_empty() {
             // A classified loop (its error_a cell is filled) is judged per channel too.
             assert!(judged.iter().all(|c| !c.is_empty()), "{line}");
         }

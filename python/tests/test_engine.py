@@ -68,7 +68,11 @@ def test_evaluate_has_the_bits_of_mfprc_reproduce(tmp_path: Path) -> None:
     # Each closed loop's error judged per channel, and its strict class.
     for loop in evaluation["closed_loop"]:
         if loop["reconstruction"] is not None:
-            assert [c["shift"] >= 0 for c in loop["reconstruction"]["channels"]] == [True, True]
+            channels = loop["reconstruction"]["channels"]
+            assert len(channels) == 2 and all(c["target_range"] > 0 for c in channels)
+            # Each channel at its own best shift is never worse than at the mean's (but for rounding).
+            per_channel = loop["reconstruction"]["per_channel"]
+            assert all(c["error"] <= e + 1e-9 for c, e in zip(channels, per_channel))
         if loop["classification"] is not None:
             assert loop["classification"]["strict_class"] in ("a", "b", "fixed_point", "periodic", "other")
     fitness = summary["evaluation"]["fitness"]

@@ -155,6 +155,17 @@ pub fn target_class_code(index: usize) -> f64 {
     }
 }
 
+/// The codes of [`class_code`] with their names (a plan's targets take the plan's names).
+pub const CLASS_NAMES: [(i64, &str); 7] = [
+    (0, "A"),
+    (1, "B"),
+    (2, "fixed point"),
+    (3, "periodic"),
+    (4, "other"),
+    (5, "diverged"),
+    (6, "unclassified"),
+];
+
 /// Numeric code of a result's class for the cluster's objective vector and CSVs: 0 A, 1 B,
 /// 2 fixed point, 3 periodic, 4 other, 5 diverged, 6 unclassified; a plan's subject codes its
 /// targets by [`target_class_code`].

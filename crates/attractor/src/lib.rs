@@ -44,8 +44,8 @@ pub use closed_loop::{
     run_closed_loop_retrained, run_closed_loop_shadowed,
 };
 pub use closed_loop_result::{
-    ClosedLoopDivergence, ClosedLoopResult, ParameterValue, PlanClass, TouchWindow, TracePoint,
-    attractor_label, class_code, strict_class_code, target_class_code,
+    CLASS_NAMES, ClosedLoopDivergence, ClosedLoopResult, ParameterValue, PlanClass, TouchWindow,
+    TracePoint, attractor_label, class_code, strict_class_code, target_class_code,
 };
 pub use closed_loop_spec::{
     BodyBounds, ClosedLoopError, ClosedLoopSpec, Continuation, InitialCondition, MAX_CHAIN_VALUES,

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
@@ -295,10 +295,8 @@ fn print_summary(evaluation: &PlanEvaluation, wall: f64, dir: &Path) {
     );
 }
 
-fn write_checks_csv(path: &PathBuf, plan: &TrainingPlan, e: &PlanEvaluation) -> anyhow::Result<()> {
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
-    );
+fn write_checks_csv(path: &Path, plan: &TrainingPlan, e: &PlanEvaluation) -> anyhow::Result<()> {
+    let mut f = mfprc_reports::files::create_file(path)?;
     let mut header = vec![
         "check".to_string(),
         "expect".into(),

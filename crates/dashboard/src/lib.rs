@@ -385,16 +385,9 @@ async fn run(State(state): State<AppState>, headers: HeaderMap, Path(id): Path<u
         Err(e) => return status_response(&e),
     };
     let is_study = spec_info(&summary.spec_toml).0 == "study";
-    let results = match state
-        .service
-        .get_results(tonic::Request::new(pb::GetResultsRequest {
-            run_id: id,
-            include_evaluations: is_study,
-        }))
-        .await
-    {
-        Ok(r) => r.into_inner(),
-        Err(e) => return status_response(&e),
+    let results = match run_results(&state, id, is_study).await {
+        Ok(r) => r,
+        Err(response) => return response,
     };
     let front: Vec<Value> = results
         .pareto_front
@@ -439,6 +432,24 @@ struct EventsQuery {
     max_s: Option<u64>,
 }
 
+/// Run `id`'s results from the coordinator (with every evaluation if asked), or the response
+/// that says why not.
+async fn run_results(
+    state: &AppState,
+    id: u64,
+    include_evaluations: bool,
+) -> Result<pb::RunResults, Response> {
+    state
+        .service
+        .get_results(tonic::Request::new(pb::GetResultsRequest {
+            run_id: id,
+            include_evaluations,
+        }))
+        .await
+        .map(tonic::Response::into_inner)
+        .map_err(|e| status_response(&e))
+}
+
 /// `{"error": message}` with `code`: how every route answers what it cannot do.
 fn json_error(code: StatusCode, message: String) -> Response {
     (code, axum::Json(json!({"error": message}))).into_response()
@@ -468,16 +479,9 @@ async fn evolution_figure(
             ),
         );
     }
-    let results = match state
-        .service
-        .get_results(tonic::Request::new(pb::GetResultsRequest {
-            run_id: id,
-            include_evaluations: true,
-        }))
-        .await
-    {
-        Ok(r) => r.into_inner(),
-        Err(e) => return status_response(&e),
+    let results = match run_results(&state, id, true).await {
+        Ok(r) => r,
+        Err(response) => return response,
     };
     let domain = match mfprc_runs::RunResults::try_from(&results) {
         Ok(r) => r,
@@ -523,16 +527,9 @@ async fn candidate_replay(
             "a replay is running (one at a time): try again when it has ended".to_string(),
         );
     };
-    let results = match state
-        .service
-        .get_results(tonic::Request::new(pb::GetResultsRequest {
-            run_id: id,
-            include_evaluations: false,
-        }))
-        .await
-    {
-        Ok(r) => r.into_inner(),
-        Err(e) => return status_response(&e),
+    let results = match run_results(&state, id, false).await {
+        Ok(r) => r,
+        Err(response) => return response,
     };
     let Some(individual) = results
         .pareto_front
@@ -605,16 +602,9 @@ async fn candidate_channels(
     if !authorised(state.token.as_deref(), &headers) {
         return unauthorised();
     }
-    let results = match state
-        .service
-        .get_results(tonic::Request::new(pb::GetResultsRequest {
-            run_id: id,
-            include_evaluations: true,
-        }))
-        .await
-    {
-        Ok(r) => r.into_inner(),
-        Err(e) => return status_response(&e),
+    let results = match run_results(&state, id, true).await {
+        Ok(r) => r,
+        Err(response) => return response,
     };
     let Some(evaluation) = results
         .evaluations

@@ -61,15 +61,7 @@ pub(crate) const COLOR_OTHER: RGBColor = RGBColor(148, 103, 189);
 pub(crate) const COLOR_GREY: RGBColor = RGBColor(127, 127, 127);
 
 /// The class codes of `mfprc_attractor::class_code` with their legend names.
-pub(crate) const CLASS_NAMES: [(i64, &str); 7] = [
-    (0, "A"),
-    (1, "B"),
-    (2, "fixed point"),
-    (3, "periodic"),
-    (4, "other"),
-    (5, "diverged"),
-    (6, "unclassified"),
-];
+pub(crate) use mfprc_attractor::CLASS_NAMES;
 
 /// The legend of class codes for a subject with these targets (empty: A and B): a plan's
 /// targets by name (codes 0, 1, then 7 onwards: `mfprc_attractor::target_class_code`), then

@@ -57,10 +57,7 @@ fn describe_starts(starts: &[ContinuationStart], samples: usize) -> String {
 const LEGEND: usize = 12;
 
 fn create(dir: &Path, name: &str) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
-    let path = dir.join(name);
-    Ok(std::io::BufWriter::new(
-        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-    ))
+    crate::files::create_file(&dir.join(name))
 }
 
 /// Writes the files and figure of a `continuation` study and prints its branches. With the

@@ -187,9 +187,7 @@ pub fn write_study_files(
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let rows = study_rows(results);
     let path = out.join("study.csv");
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-    );
+    let mut f = create_file(&path)?;
     // Columns only studies with a built body or a plan's subject have, so every other
     // study's file keeps its bytes.
     let any =
@@ -355,9 +353,7 @@ pub fn write_study_files(
         .with_context(|| format!("writing {}", out.join("study.json").display()))?;
     let rows = file.rows;
     let path = out.join("jobs.csv");
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-    );
+    let mut f = create_file(&path)?;
     writeln!(f, "job,worker_id,duration_s,cached,failure")?;
     let mut evaluations: Vec<_> = results.evaluations.iter().collect();
     evaluations.sort_by_key(|e| e.candidate_id.0);
@@ -381,9 +377,7 @@ pub fn write_study_files(
         .any(|r| r.result.as_ref().is_some_and(|r| !r.trace.is_empty()))
     {
         let path = out.join("traces.csv");
-        let mut f = std::io::BufWriter::new(
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-        );
+        let mut f = create_file(&path)?;
         writeln!(f, "job,step,y1,y2,com_x,com_y,com_z,touch_mask")?;
         for row in &rows {
             let Some(r) = &row.result else { continue };
@@ -402,9 +396,7 @@ pub fn write_study_files(
         .any(|r| r.result.as_ref().is_some_and(|r| !r.drive_touch.is_empty()))
     {
         let path = out.join("touch.csv");
-        let mut f = std::io::BufWriter::new(
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-        );
+        let mut f = create_file(&path)?;
         let sensors: Vec<String> = (0..12).map(|s| format!("touch_rate_node_{s}")).collect();
         writeln!(
             f,
@@ -434,9 +426,7 @@ pub fn write_study_files(
     }
     if rows.len() <= 100 {
         let path = out.join("tails.csv");
-        let mut f = std::io::BufWriter::new(
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-        );
+        let mut f = create_file(&path)?;
         writeln!(f, "job,k,y1,y2")?;
         for row in &rows {
             let Some(r) = &row.result else { continue };

@@ -7,8 +7,8 @@ use std::io::Write;
 use std::path::Path;
 
 use mfprc_attractor::{
-    ClosedLoopResult, Multifunction, Stiffness, StudyKind, StudySpec, Subject, class_code,
-    strict_class_code,
+    CLASS_NAMES, ClosedLoopResult, Multifunction, Stiffness, StudyKind, StudySpec, Subject,
+    class_code, strict_class_code,
 };
 
 use crate::catalog_store::{CatalogStore, ids_by_class};
@@ -77,18 +77,27 @@ pub fn print_summary(level: &Level<'_>, say: &mut dyn Write) -> anyhow::Result<(
     Ok(())
 }
 
-/// A class code in words (`mfprc_attractor::class_code`'s codes).
-fn class_word(code: f64) -> String {
-    match code as i64 {
-        0 => "A".into(),
-        1 => "B".into(),
-        2 => "fixed point".into(),
-        3 => "periodic".into(),
-        4 => "other".into(),
-        5 => "diverged".into(),
-        6 => "unclassified".into(),
-        k => format!("target {}", k - 5),
+/// A class code of `result` in words: a plan's targets by their names, the rest by
+/// [`CLASS_NAMES`].
+fn class_word(code: f64, result: &ClosedLoopResult) -> String {
+    let code = code as i64;
+    let target = match code {
+        0 | 1 => Some(code as usize),
+        k if k >= 7 => Some((k - 5) as usize),
+        _ => None,
+    };
+    if let Some(name) = result
+        .among
+        .as_ref()
+        .zip(target)
+        .and_then(|(among, k)| among.names.get(k))
+    {
+        return name.clone();
     }
+    CLASS_NAMES
+        .iter()
+        .find(|(c, _)| *c == code)
+        .map_or_else(|| format!("class {code}"), |(_, name)| name.to_string())
 }
 
 /// The loops whose class the other rule would change (the strict rule's, or with
@@ -106,9 +115,9 @@ fn strict_line(rows: &[StudyRow], strict: bool) -> Option<String> {
         if other != class {
             // With --strict-classes the class is the strict one, so the other is the paper's.
             let (paper, strict) = if strict {
-                (class_word(other), class_word(class))
+                (class_word(other, result), class_word(class, result))
             } else {
-                (class_word(class), class_word(other))
+                (class_word(class, result), class_word(other, result))
             };
             changed.push(format!("job {} ({paper}, strictly {strict})", row.job));
         }

@@ -99,9 +99,7 @@ impl ResultsJson {
 }
 
 fn write_individuals(path: &Path, inds: &[Individual], r: &RunResults) -> anyhow::Result<()> {
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
-    );
+    let mut f = crate::files::create_file(path)?;
     let n = inds.first().map_or(0, |i| i.genes.len());
     let mfprc = r.summary.is_mfprc();
     let mut header = vec!["candidate_id".to_string(), "rank".into(), "crowding".into()];
@@ -148,9 +146,7 @@ pub fn write_results(r: &RunResults, out: &Path, timing: Option<RunTiming>) -> a
     write_individuals(&out.join("front.csv"), &r.pareto_front, r)?;
     write_individuals(&out.join("population.csv"), &r.population, r)?;
     let path = out.join("evaluations.csv");
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-    );
+    let mut f = crate::files::create_file(&path)?;
     let n = r.evaluations.first().map_or(0, |e| e.genes.len());
     let mfprc = r.summary.is_mfprc();
     let mut header: Vec<String> = [

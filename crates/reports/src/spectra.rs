@@ -162,12 +162,7 @@ pub fn write_spectra(
             spectra,
         });
     }
-    let create = |name: &str| -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
-        let path = dir.join(name);
-        Ok(std::io::BufWriter::new(
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-        ))
-    };
+    let create = |name: &str| crate::files::create_file(&dir.join(name));
     let mut f = create("spectra.csv")?;
     writeln!(
         f,

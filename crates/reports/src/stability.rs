@@ -6,7 +6,6 @@
 use std::io::Write;
 use std::path::Path;
 
-use anyhow::Context;
 use mfprc_attractor::{StudySpec, basin_fractions, class_code, label_order, stability_prefixes};
 use mfprc_figures::{StabilityAttractor, StabilityChart};
 
@@ -34,9 +33,7 @@ pub fn report_stability(
     let numbers = |label: &str| label_ids.get(label).cloned().unwrap_or_default();
 
     let path = dir.join("stability.csv");
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-    );
+    let mut f = crate::files::create_file(&path)?;
     let catalogued = !ids.is_empty();
     writeln!(
         f,
@@ -76,9 +73,7 @@ pub fn report_stability(
         .collect();
 
     let path = dir.join("convergence.csv");
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-    );
+    let mut f = crate::files::create_file(&path)?;
     writeln!(
         f,
         "attractor,samples,identified,median_step,p90_step,max_step"
