@@ -13,7 +13,7 @@ cargo build --release -p mfprc-attractor --example early_stop_validation
 bin=target/release/examples/early_stop_validation
 out=results/early-stop-validation
 mkdir -p "$out"
-for subject in phenotypes/evolved-s1-c261.json table2 phenotypes/evolved-p64g20-s1-c1082.json; do
+for subject in table2 phenotypes/evolved-p64g20-s1-c1082.json phenotypes/evolved-p64g100-s1-c4973.json phenotypes/evolved-s1-c261.json; do
   name=$(basename "$subject" .json)
   for kind in faces stiffness bifurcation basin; do
     extra=()

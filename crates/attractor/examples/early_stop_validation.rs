@@ -22,10 +22,11 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use mfprc_attractor::{
-    ClosedLoopResult, ClosedLoopScratch, StudyKind, StudySpec, Subject, attractor_label,
+    ClosedLoopResult, ClosedLoopScratch, EarlyStop, IdentifiedKind, ShadowRun, Stationary,
+    StudyKind, StudySpec, Subject, WindowStatistics, attractor_label, label_among,
     run_closed_loop_shadowed,
 };
-use mfprc_reservoir::{EvalConfig, Evaluator, Phenotype};
+use mfprc_reservoir::{ClassAmong, EvalConfig, Evaluator, Phenotype};
 
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
@@ -34,6 +35,10 @@ fn main() {
         args.drain(i..=i + 1);
         path
     });
+    if args.first().map(String::as_str) == Some("--replay") {
+        replay(args.get(1).expect("--replay DIR"), &args[2..]);
+        return;
+    }
     let source = args.first().cloned().expect("SUBJECT");
     let kind = match args.get(1).map(String::as_str) {
         Some("persistence") => StudyKind::Persistence,
@@ -90,8 +95,7 @@ fn main() {
     }
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let next = AtomicUsize::new(0);
-    let out: Mutex<Vec<Option<(ClosedLoopResult, ClosedLoopResult)>>> =
-        Mutex::new(vec![None; jobs.len()]);
+    let out: Mutex<Vec<Option<ShadowRun>>> = Mutex::new(vec![None; jobs.len()]);
     let started = std::time::Instant::now();
     std::thread::scope(|scope| {
         for _ in 0..threads {
@@ -100,72 +104,308 @@ fn main() {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = jobs.get(i) else { break };
-                    let pair =
-                        run_closed_loop_shadowed(&subject, job, &mut scratch).expect("valid");
-                    out.lock().unwrap()[i] = Some(pair);
+                    let run = run_closed_loop_shadowed(&subject, job, &mut scratch).expect("valid");
+                    out.lock().unwrap()[i] = Some(run);
                 }
             });
         }
     });
     let wall = started.elapsed().as_secs_f64();
-    let results = out.into_inner().unwrap();
-    let (mut agree, mut identified, mut full_steps, mut early_steps) = (0, 0, 0usize, 0usize);
-    let mut rows = vec![
-        "job,full,early,identified,period,simulated_steps,steps,error_a_full,error_a_early,error_b_full,error_b_early,distance_full,distance_early".to_string(),
-    ];
-    for (i, pair) in results.iter().enumerate() {
-        let (full, early) = pair.as_ref().expect("every job ran");
-        let (lf, le) = (attractor_label(full), attractor_label(early));
-        full_steps += full.steps;
-        let simulated = early.early_stop.map_or(early.steps, |e| e.simulated_steps);
-        early_steps += simulated;
-        let kind = early.early_stop.map_or("", |e| match e.kind {
-            mfprc_attractor::IdentifiedKind::FixedPoint => "fixed_point",
-            mfprc_attractor::IdentifiedKind::Periodic => "periodic",
-        });
-        if early.early_stop.is_some() {
-            identified += 1;
-        }
-        let err = |r: &ClosedLoopResult| {
-            r.classification
-                .map_or((f64::NAN, f64::NAN), |c| (c.error_a.error, c.error_b.error))
-        };
-        let (ef, ee) = (err(full), err(early));
-        if lf == le {
-            agree += 1;
-        } else {
+    let runs: Vec<ShadowRun> = out
+        .into_inner()
+        .unwrap()
+        .into_iter()
+        .map(|r| r.expect("every job ran"))
+        .collect();
+    let names = subject.target_names();
+    let rows: Vec<JobRow> = runs.iter().map(|r| JobRow::of(r, &names)).collect();
+    for (i, row) in rows.iter().enumerate() {
+        if row.full != row.early {
             println!(
-                // The labels name the final face.
-                "job {i}: full {lf} (E_A {:.4}, E_B {:.4}), early {le} (E_A {:.4}, E_B {:.4}) \
-                 after {simulated} steps, {kind} period {:.2}",
-                ef.0,
-                ef.1,
-                ee.0,
-                ee.1,
-                early.early_stop.map_or(0.0, |e| e.period)
+                "job {i}: full {} (E_A {:.4}, E_B {:.4}), early {} (E_A {:.4}, E_B {:.4}) after {} \
+                 steps, {} period {:.2}",
+                row.full,
+                row.full_values[0],
+                row.full_values[1],
+                row.early,
+                row.early_values[0],
+                row.early_values[1],
+                row.simulated_steps,
+                row.kind,
+                row.period
             );
         }
-        rows.push(format!(
-            "{i},{lf},{le},{kind},{},{simulated},{},{},{},{},{},{},{}",
-            early.early_stop.map_or(0.0, |e| e.period),
-            full.steps,
-            ef.0,
-            ee.0,
-            ef.1,
-            ee.1,
-            full.distance,
-            early.distance
-        ));
     }
     println!(
-        "{source} {}: {agree}/{} labels agree ({:.1} %), {identified} identified early, closed-loop steps {full_steps} full vs {early_steps} early ({:.1}x fewer); {wall:.0} s for the full runs",
+        "{source} {}: {}; {wall:.0} s for the full runs",
         kind.as_str(),
-        jobs.len(),
-        100.0 * agree as f64 / jobs.len() as f64,
-        full_steps as f64 / early_steps.max(1) as f64
+        summary(&rows)
     );
     if let Some(path) = csv {
-        std::fs::write(&path, rows.join("\n") + "\n").expect("writable csv");
+        let mut text = JobRow::HEADER.to_string() + "\n";
+        for (i, row) in rows.iter().enumerate() {
+            text += &row.line(i);
+        }
+        std::fs::write(&path, text).expect("writable csv");
+        let mut checks =
+            "job,step,label,class,strict_class,face,errors,output_range,acf,speed\n".to_string();
+        for (i, r) in runs.iter().enumerate() {
+            for c in &r.checks {
+                checks += &check_line(i, c, &names);
+            }
+        }
+        std::fs::write(checks_path(&path), checks).expect("writable checks csv");
+    }
+}
+
+/// The checks file beside a study's CSV.
+fn checks_path(csv: &str) -> String {
+    let stem = csv.strip_suffix(".tmp").unwrap_or(csv);
+    let stem = stem.strip_suffix(".csv").unwrap_or(stem);
+    format!("{stem}.checks")
+}
+
+/// One job of the validation: the full run, early identification with both rules, and the
+/// first rules alone.
+struct JobRow {
+    full: String,
+    early: String,
+    first_rules: String,
+    /// How the early result stopped: `fixed_point`, `periodic`, `stationary` or empty.
+    kind: &'static str,
+    period: f64,
+    simulated_steps: usize,
+    first_rules_steps: usize,
+    steps: usize,
+    /// E_A, E_B, speed.
+    full_values: [f64; 3],
+    early_values: [f64; 3],
+    first_rules_values: [f64; 3],
+}
+
+impl JobRow {
+    const HEADER: &str = "job,full,early,identified,period,simulated_steps,steps,error_a_full,\
+error_a_early,error_b_full,error_b_early,speed_full,speed_early,first_rules,first_rules_steps,\
+error_a_first_rules,error_b_first_rules,speed_first_rules";
+
+    fn of(run: &ShadowRun, _names: &[String]) -> JobRow {
+        let values = |r: &ClosedLoopResult| {
+            let (a, b) = r
+                .classification
+                .map_or((f64::NAN, f64::NAN), |c| (c.error_a.error, c.error_b.error));
+            [a, b, r.speed]
+        };
+        let simulated = |r: &ClosedLoopResult| r.early_stop.map_or(r.steps, |e| e.simulated_steps);
+        JobRow {
+            full: attractor_label(&run.full),
+            early: attractor_label(&run.early),
+            first_rules: attractor_label(&run.first_rules),
+            kind: run.early.early_stop.map_or("", |e| match e.kind {
+                IdentifiedKind::FixedPoint => "fixed_point",
+                IdentifiedKind::Periodic => "periodic",
+                IdentifiedKind::Stationary => "stationary",
+            }),
+            period: run.early.early_stop.map_or(0.0, |e| e.period),
+            simulated_steps: simulated(&run.early),
+            first_rules_steps: simulated(&run.first_rules),
+            steps: run.full.steps,
+            full_values: values(&run.full),
+            early_values: values(&run.early),
+            first_rules_values: values(&run.first_rules),
+        }
+    }
+
+    fn line(&self, i: usize) -> String {
+        let [fa, fb, fs] = self.full_values;
+        let [ea, eb, es] = self.early_values;
+        let [ra, rb, rs] = self.first_rules_values;
+        format!(
+            "{i},{},{},{},{},{},{},{fa},{ea},{fb},{eb},{fs},{es},{},{},{ra},{rb},{rs}\n",
+            self.full,
+            self.early,
+            self.kind,
+            self.period,
+            self.simulated_steps,
+            self.steps,
+            self.first_rules,
+            self.first_rules_steps
+        )
+    }
+}
+
+/// The summary line of a study's rows.
+fn summary(rows: &[JobRow]) -> String {
+    let agree = rows.iter().filter(|r| r.full == r.early).count();
+    let identified = rows.iter().filter(|r| !r.kind.is_empty()).count();
+    let full: usize = rows.iter().map(|r| r.steps).sum();
+    let early: usize = rows.iter().map(|r| r.simulated_steps).sum();
+    let mut largest = [0.0f64; 3];
+    for r in rows.iter().filter(|r| r.full == r.early) {
+        for k in 0..3 {
+            let d = (r.full_values[k] - r.early_values[k]).abs();
+            if d.is_finite() {
+                largest[k] = largest[k].max(d);
+            }
+        }
+    }
+    format!(
+        "{agree}/{} labels agree ({:.1} %), {identified} identified early, closed-loop steps \
+         {full} full vs {early} early ({:.1}x fewer); largest difference of an agreeing job: \
+         E_A {:.3}, E_B {:.3}, speed {:.4} m/s",
+        rows.len(),
+        100.0 * agree as f64 / rows.len().max(1) as f64,
+        full as f64 / early.max(1) as f64,
+        largest[0],
+        largest[1],
+        largest[2]
+    )
+}
+
+fn class_text(c: ClassAmong) -> String {
+    match c {
+        ClassAmong::Target { index } => format!("t{index}"),
+        ClassAmong::FixedPoint => "fixed_point".into(),
+        ClassAmong::Periodic => "periodic".into(),
+        ClassAmong::Other => "other".into(),
+    }
+}
+
+fn parse_class(s: &str) -> Option<ClassAmong> {
+    Some(match s {
+        "fixed_point" => ClassAmong::FixedPoint,
+        "periodic" => ClassAmong::Periodic,
+        "other" => ClassAmong::Other,
+        "" => return None,
+        t => ClassAmong::Target {
+            index: t.strip_prefix('t')?.parse().ok()?,
+        },
+    })
+}
+
+fn check_line(job: usize, c: &WindowStatistics, names: &[String]) -> String {
+    let errors: Vec<String> = c.errors.iter().map(f64::to_string).collect();
+    format!(
+        "{job},{},{},{},{},{},{},{},{},{}\n",
+        c.step,
+        label_among(c.class, names, c.face),
+        class_text(c.class),
+        c.strict_class.map_or(String::new(), class_text),
+        c.face.map_or(String::new(), |f| f.to_string()),
+        errors.join(";"),
+        c.output_range,
+        c.acf,
+        c.speed
+    )
+}
+
+/// `--replay DIR [field=value ...]`: the statistical rule with other parameters, from the
+/// checks a validation wrote (every check to the end of every job), combined with the first
+/// rules' stops as a loop combines them: one summary line per study.
+fn replay(dir: &str, settings: &[String]) {
+    let mut rule = Stationary::default();
+    let mut check_every = EarlyStop::default().check_every;
+    for s in settings {
+        let (k, v) = s.split_once('=').expect("field=value");
+        let x: f64 = v.parse().expect("a number");
+        match k {
+            "checks" => rule.checks = x as usize,
+            "error_tolerance" => rule.error_tolerance = x,
+            "acf_tolerance" => rule.acf_tolerance = x,
+            "range_tolerance" => rule.range_tolerance = x,
+            "speed_tolerance" => rule.speed_tolerance = x,
+            "check_every" => check_every = x as usize,
+            other => panic!("unknown field {other}"),
+        }
+    }
+    let classifier = mfprc_reservoir::ClassifierConfig::default();
+    let mut paths: Vec<_> = std::fs::read_dir(dir)
+        .expect("a directory")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+        .collect();
+    paths.sort();
+    for path in paths {
+        let text = std::fs::read_to_string(&path).expect("readable");
+        let checks_text = std::fs::read_to_string(checks_path(path.to_str().expect("utf-8")))
+            .expect("its checks file");
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+        let mut rows = Vec::new();
+        for line in lines {
+            let f: Vec<&str> = line.split(',').collect();
+            let num = |name: &str| f[col(name)].parse::<f64>().unwrap_or(f64::NAN);
+            let first_steps = num("first_rules_steps") as usize;
+            let steps = num("steps") as usize;
+            rows.push(JobRow {
+                full: f[col("full")].to_string(),
+                early: f[col("first_rules")].to_string(),
+                first_rules: f[col("first_rules")].to_string(),
+                kind: if first_steps < steps { "first" } else { "" },
+                period: 0.0,
+                simulated_steps: first_steps,
+                first_rules_steps: first_steps,
+                steps,
+                full_values: [num("error_a_full"), num("error_b_full"), num("speed_full")],
+                early_values: [
+                    num("error_a_first_rules"),
+                    num("error_b_first_rules"),
+                    num("speed_first_rules"),
+                ],
+                first_rules_values: [0.0; 3],
+            });
+        }
+        let mut recent: Vec<Vec<WindowStatistics>> = vec![Vec::new(); rows.len()];
+        for line in checks_text.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            let job: usize = f[0].parse().expect("job");
+            let step: usize = f[1].parse().expect("step");
+            let row = &mut rows[job];
+            if step >= row.simulated_steps || !step.is_multiple_of(check_every) {
+                continue;
+            }
+            let stats = WindowStatistics {
+                step,
+                class: parse_class(f[3]).expect("a class"),
+                strict_class: parse_class(f[4]),
+                face: f[5].parse().ok(),
+                errors: f[6]
+                    .split(';')
+                    .map(|e| e.parse().expect("an error"))
+                    .collect(),
+                output_range: f[7].parse().expect("range"),
+                acf: f[8].parse().expect("acf"),
+                speed: f[9].parse().expect("speed"),
+            };
+            let r = &mut recent[job];
+            if r.len() == rule.checks {
+                r.remove(0);
+            }
+            r.push(stats.clone());
+            if rule.holds(r, &classifier).is_some() {
+                row.early = f[2].to_string();
+                row.kind = "stationary";
+                row.simulated_steps = step;
+                row.early_values = [
+                    stats.errors[0],
+                    stats.errors.get(1).copied().unwrap_or(f64::NAN),
+                    stats.speed,
+                ];
+            }
+        }
+        for (i, row) in rows.iter().enumerate() {
+            if row.full != row.early {
+                println!(
+                    "  {} job {i}: full {}, early {} after {} steps ({})",
+                    path.display(),
+                    row.full,
+                    row.early,
+                    row.simulated_steps,
+                    row.kind
+                );
+            }
+        }
+        println!("{}: {}", path.display(), summary(&rows));
     }
 }
 

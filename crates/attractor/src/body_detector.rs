@@ -52,6 +52,14 @@ impl BodyDetector {
         }
     }
 
+    /// `Detector::replay_last`.
+    pub(crate) fn replay_last(&self, len: usize, f: impl FnMut([f64; 3], &[bool])) -> bool {
+        match self {
+            BodyDetector::Narrow(d) => d.replay_last(len, f),
+            BodyDetector::Wide(d) => d.replay_last(len, f),
+        }
+    }
+
     /// `Detector::identify`.
     pub(crate) fn identify(&self) -> Option<BodyIdentified> {
         match self {

@@ -36,10 +36,12 @@ use crate::closed_loop_spec::{
     ClosedLoopError, ClosedLoopSpec, InitialCondition, MAX_EXTREMA, Stiffness, bad,
 };
 use crate::drive::{NoStart, Start, command_offset, drive_signal, prepare};
+use crate::early_stop::{EarlyStopRecord, IdentifiedKind};
 use crate::feedback::{Feedback, feedback};
 use crate::final_window::{FinalWindow, Summary};
 use crate::lyapunov::{Lyapunov, LyapunovOf, LyapunovRecord, Rule, measure};
 use crate::observer::ClosedLoopObserver;
+use crate::stationary::{StationaryJudge, WindowStatistics};
 use crate::study_sweep::SweepParam;
 use crate::subject::Subject;
 
@@ -63,6 +65,11 @@ pub struct ClosedLoopScratch {
     metrics: MetricScratch,
     outputs: VecDeque<[f64; 2]>,
     parallel_training: bool,
+    /// A shadowed loop's statistics at every check (`ShadowRun::checks`).
+    checks: Vec<WindowStatistics>,
+    /// A shadowed loop's result by the first rules alone, before and after `finish`.
+    first_rule_raw: Option<EarlyOutcome>,
+    first_rule: Option<ClosedLoopResult>,
 }
 
 impl ClosedLoopScratch {
@@ -95,22 +102,50 @@ pub fn run_closed_loop_observed(
     run(subject, spec, scratch, observer, false).map(|(result, _)| result)
 }
 
+/// What a shadowed loop gives ([`run_closed_loop_shadowed`]).
+#[derive(Clone, Debug)]
+pub struct ShadowRun {
+    /// The loop run its full length.
+    pub full: ClosedLoopResult,
+    /// What early identification gives from the same steps (the full result when it
+    /// identified nothing).
+    pub early: ClosedLoopResult,
+    /// What the fixed-point and periodic rules alone give (the full result when they
+    /// identified nothing): `early` without the statistical rule.
+    pub first_rules: ClosedLoopResult,
+    /// The statistics of the final windows at every check of the statistical rule
+    /// (`crate::stationary`) to the end, whether or not a rule stopped before: from them the
+    /// rule's stop under any other parameters follows.
+    pub checks: Vec<WindowStatistics>,
+}
+
 /// The validation of early identification: the loop run its full length, and the result
-/// early identification gives from the same steps (the full one when it identified nothing),
-/// with `spec.early_stop`'s parameters (the defaults if None). Costs one full-length loop: the
-/// early result is what `--early-stop` computes, since it is a function of the steps before it.
+/// early identification gives from the same steps, with `spec.early_stop`'s parameters (the
+/// defaults if None). Costs one full-length loop: the early result is what `--early-stop`
+/// computes, since it is a function of the steps before it.
 pub fn run_closed_loop_shadowed(
     subject: &Subject,
     spec: &ClosedLoopSpec,
     scratch: &mut ClosedLoopScratch,
-) -> Result<(ClosedLoopResult, ClosedLoopResult), ClosedLoopError> {
+) -> Result<ShadowRun, ClosedLoopError> {
     let spec = ClosedLoopSpec {
         early_stop: Some(spec.early_stop.unwrap_or_default()),
         ..spec.clone()
     };
+    scratch.checks.clear();
+    scratch.first_rule = None;
     let (full, early) = run(subject, &spec, scratch, &mut (), true)?;
     let early = early.unwrap_or_else(|| full.clone());
-    Ok((full, early))
+    let mut first_rules = scratch.first_rule.take().unwrap_or_else(|| full.clone());
+    // A retrained or continued loop's echoes, as `run` sets them on `early`.
+    first_rules.retrain = early.retrain;
+    first_rules.parameter = early.parameter;
+    Ok(ShadowRun {
+        full,
+        early,
+        first_rules,
+        checks: std::mem::take(&mut scratch.checks),
+    })
 }
 
 /// A pre-learning job's training: `subject`'s phenotype trained anew with the robot's
@@ -377,6 +412,7 @@ fn from_start(
         spec,
         start.robot,
         previous.clone(),
+        first_step,
         bounds,
         scratch,
         observer,
@@ -395,6 +431,7 @@ fn from_start(
             spec,
             robot,
             previous,
+            first_step,
             Some(clip),
             scratch,
             observer,
@@ -428,7 +465,12 @@ fn from_start(
         result.physics_steps = physics + ic_physics;
         result.drive_touch = drive_touch.clone();
         if result.diverged.is_none() && !ring.is_empty() {
-            let ring_start = first_step as i64 + (result.steps - ring.len()) as i64;
+            // A stationary stop's ring is the simulated one, ending where the loop stopped.
+            let ring_end = match result.early_stop {
+                Some(r) if r.kind == IdentifiedKind::Stationary => r.simulated_steps,
+                _ => result.steps,
+            };
+            let ring_start = first_step as i64 + (ring_end - ring.len()) as i64;
             result.classification = classify(
                 ring,
                 ring_start,
@@ -473,6 +515,11 @@ fn from_start(
         finish(&mut e, physics, &ring, &mut scratch.metrics);
         e
     });
+    if let Some((mut e, ring)) = scratch.first_rule_raw.take() {
+        let physics = e.physics_steps;
+        finish(&mut e, physics, &ring, &mut scratch.metrics);
+        scratch.first_rule = Some(e);
+    }
     let ring = scratch.outputs.make_contiguous();
     finish(&mut result, physics, ring, &mut scratch.metrics);
     let end = end.map(|(robot, previous, done)| LoopEnd {
@@ -539,6 +586,7 @@ fn closed_loop(
     spec: &ClosedLoopSpec,
     mut robot: Body,
     mut previous: Vec<f64>,
+    first_step: u64,
     clip: Option<[f64; 2]>,
     scratch: &mut ClosedLoopScratch,
     observer: &mut dyn ClosedLoopObserver,
@@ -583,6 +631,16 @@ fn closed_loop(
     let offset = command_offset(subject, spec);
     let mut early = None;
     let mut done = 0;
+    let mut judge = detector
+        .as_ref()
+        .and_then(|_| StationaryJudge::new(subject, spec, keep));
+    // A shadowed loop goes on trying the first rules after a statistical stop, so that
+    // `ShadowRun::first_rules` is theirs alone.
+    let mut first_rule_pending = true;
+    if shadow {
+        scratch.checks.clear();
+        scratch.first_rule_raw = None;
+    }
     for i in 0..spec.steps {
         while next_push < pushes.len() && pushes[next_push].step == i {
             let p = pushes[next_push];
@@ -637,8 +695,9 @@ fn closed_loop(
         }
         done = i + 1;
         previous.copy_from_slice(&observation.measurement);
+        let settled = pushes.iter().all(|p| p.step < done);
         let found = match &detector {
-            Some(d) if d.due(done, spec.steps, windows) && pushes.iter().all(|p| p.step < done) => {
+            Some(d) if first_rule_pending && settled && d.due(done, spec.steps, windows) => {
                 d.identify()
             }
             _ => None,
@@ -661,9 +720,62 @@ fn closed_loop(
                 scratch.outputs.extend(ring);
                 return (result, None, Some((robot, previous, done)));
             }
-            early = Some((result, ring));
-            detector = None;
+            first_rule_pending = false;
+            if early.is_none() {
+                early = Some((result.clone(), ring.clone()));
+            }
+            scratch.first_rule_raw = Some((result, ring));
+            if judge.is_none() {
+                detector = None;
+            }
         }
+        let (Some(j), Some(d)) = (&mut judge, &detector) else {
+            continue;
+        };
+        if !settled || !j.due(done, spec.steps) {
+            continue;
+        }
+        let ring = scratch.outputs.make_contiguous();
+        let Some(verdict) = j.check(d, &tally, ring, first_step, done, &mut scratch.metrics) else {
+            continue;
+        };
+        if shadow {
+            let last = j.recent.last().expect("a check was just recorded");
+            scratch.checks.push(last.clone());
+        }
+        let (Some(worst), None) = (verdict, &early) else {
+            continue;
+        };
+        let record = EarlyStopRecord {
+            simulated_steps: done,
+            kind: IdentifiedKind::Stationary,
+            period: 0.0,
+            yaw_per_period: 0.0,
+            drift_per_period: 0.0,
+            mismatch: worst,
+        };
+        // The final window is the simulated one before the stop.
+        let mut last_window = FinalWindow::new(tally.clone());
+        d.replay_last(spec.final_window, |com, touch| last_window.add(com, touch));
+        let result = last_window.result_over(
+            subject,
+            spec,
+            spec.steps,
+            spec.final_window.max(1),
+            Summary {
+                clip,
+                clipped_steps,
+                simulated: done,
+                diverged: None,
+                trace: Vec::new(),
+                physics_steps: robot.physics_steps() - start_physics,
+                early_stop: Some(record),
+            },
+        );
+        if !shadow {
+            return (result, None, Some((robot, previous, done)));
+        }
+        early = Some((result, ring.to_vec()));
     }
     let result = window.result(
         subject,

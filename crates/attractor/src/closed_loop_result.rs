@@ -307,28 +307,39 @@ pub fn attractor_label(result: &ClosedLoopResult) -> String {
     if result.diverged.is_some() {
         return "diverged".into();
     }
-    let face = result
-        .final_bottom_face
-        .map_or_else(|| "none".to_string(), |f| f.to_string());
     if result.steps == 0 {
+        let face = result
+            .final_bottom_face
+            .map_or_else(|| "none".to_string(), |f| f.to_string());
         return format!("open_loop@{face}");
     }
+    let face = result.final_bottom_face;
     if let Some(among) = &result.among {
-        return match (&among.target, among.classification.class) {
-            (Some(name), _) => name.clone(),
-            (None, ClassAmong::FixedPoint) => format!("fixed_point@{face}"),
-            (None, ClassAmong::Periodic) => format!("periodic@{face}"),
-            (None, _) => format!("other@{face}"),
-        };
+        return label_among(among.classification.class, &among.names, face);
     }
     let Some(c) = &result.classification else {
         return "unclassified".into();
     };
-    match c.class {
-        AttractorClass::A => "A".into(),
-        AttractorClass::B => "B".into(),
-        AttractorClass::FixedPoint => format!("fixed_point@{face}"),
-        AttractorClass::Periodic => format!("periodic@{face}"),
-        AttractorClass::Other => format!("other@{face}"),
+    let class = match c.class {
+        AttractorClass::A => ClassAmong::Target { index: 0 },
+        AttractorClass::B => ClassAmong::Target { index: 1 },
+        AttractorClass::FixedPoint => ClassAmong::FixedPoint,
+        AttractorClass::Periodic => ClassAmong::Periodic,
+        AttractorClass::Other => ClassAmong::Other,
+    };
+    label_among(class, &["A".into(), "B".into()], face)
+}
+
+/// [`attractor_label`] of a class among targets named `names` with final bottom face `face`.
+pub fn label_among(class: ClassAmong, names: &[String], face: Option<u8>) -> String {
+    let face = face.map_or_else(|| "none".to_string(), |f| f.to_string());
+    match class {
+        ClassAmong::Target { index } => names
+            .get(index)
+            .cloned()
+            .unwrap_or_else(|| format!("target {index}")),
+        ClassAmong::FixedPoint => format!("fixed_point@{face}"),
+        ClassAmong::Periodic => format!("periodic@{face}"),
+        ClassAmong::Other => format!("other@{face}"),
     }
 }

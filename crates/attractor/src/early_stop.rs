@@ -25,15 +25,20 @@
 //!   centre of mass moved by the period's rigid motion (drift and yaw) once per period. This
 //!   is a recurrence test in the sense of Attractors.jl's `AttractorsViaRecurrences`, with the
 //!   symmetry of the floor factored out.
-//! - Anything else (quasi-periodic, chaotic, slow transients, periods beyond
-//!   [`EarlyStop::max_period`]) runs the full length, as do loops with pushes still to come or a
-//!   trace asked for.
+//! - **Stationary** (`crate::stationary`, tried where the two rules above find nothing): the
+//!   statistics of the final windows (class, face, errors, range, ACF peak, speed) have
+//!   stopped changing over the last checks and sit clear of the classifier's thresholds. The
+//!   loop's own simulated windows are its result.
+//! - Anything else (slow transients, statistics near a class boundary, a face that changes)
+//!   runs the full length, as do loops with pushes still to come or a trace asked for.
 //!
 //! Off by default: without it every closed loop is bit for bit what it was.
 
 use serde::{Deserialize, Serialize};
 
 use mfprc_tensegrity::{NODE_COUNT, Observation};
+
+use crate::stationary::Stationary;
 
 /// Early attractor identification of a closed loop; every field has the documented default.
 /// The defaults come from the recurrences measured on the studied subjects
@@ -72,6 +77,9 @@ pub struct EarlyStop {
     /// Fixed point: how far either output may have moved over the window (0.002, a fifth of
     /// the classifier's fixed-point threshold).
     pub fixed_output_tolerance: f64,
+    /// The statistical rule for orbits that repeat only in distribution (`crate::stationary`;
+    /// on, `checks = 0` turns it off).
+    pub stationary: Stationary,
 }
 
 impl Default for EarlyStop {
@@ -89,6 +97,7 @@ impl Default for EarlyStop {
             fixed_window: 2000,
             fixed_position_tolerance: 0.001,
             fixed_output_tolerance: 0.002,
+            stationary: Stationary::default(),
         }
     }
 }
@@ -121,6 +130,7 @@ impl EarlyStop {
                 return Err((field(name), format!("must be in {lo}..={hi}, got {v}")));
             }
         }
+        self.stationary.validate()?;
         if self.min_period > self.max_period {
             return Err((
                 field("min_period"),
@@ -153,13 +163,14 @@ pub struct EarlyStopRecord {
     pub simulated_steps: usize,
     /// What the state converged to.
     pub kind: IdentifiedKind,
-    /// Period in steps (1 for a fixed point).
+    /// Period in steps (1 for a fixed point, 0 for a stationary stop).
     pub period: f64,
     /// Yaw turned per period, rad.
     pub yaw_per_period: f64,
     /// Centre-of-mass displacement per period on the floor, m.
     pub drift_per_period: f64,
-    /// Largest normalised mismatch over the verified periods (at most 1).
+    /// Largest normalised mismatch over the verified periods, or of a stationary stop the
+    /// largest change or margin use in tolerances (at most 1).
     pub mismatch: f64,
 }
 
@@ -171,6 +182,9 @@ pub enum IdentifiedKind {
     FixedPoint,
     /// The state recurs in the body frame.
     Periodic,
+    /// The final windows' statistics stopped changing (`crate::stationary`); the result is
+    /// the simulated loop's own.
+    Stationary,
 }
 
 /// The most nodes a detector of a structure records (`mfprc_tensegrity::structure`'s 32
@@ -325,6 +339,19 @@ impl<const N: usize> Detector<N> {
         }
         self.head = (self.head + 1) % cap;
         self.count += 1;
+    }
+
+    /// Feeds the last `len` recorded steps, oldest first, to `f` (centre of mass, touch
+    /// flags); false (and nothing fed) when fewer were kept.
+    pub fn replay_last(&self, len: usize, mut f: impl FnMut([f64; 3], &[bool])) -> bool {
+        if len > self.history.len() {
+            return false;
+        }
+        for back in (0..len).rev() {
+            let s = self.back(back);
+            f(s.com, &s.touch);
+        }
+        true
     }
 
     /// The sample `back` steps before the last one (0: the last).

@@ -50,6 +50,14 @@ impl FinalWindow {
         self.last = com;
     }
 
+    /// The bottom face and the distance covered so far.
+    pub(crate) fn face_and_distance(&self) -> (Option<u8>, f64) {
+        let distance = self
+            .first
+            .map_or(0.0, |f| (self.last[0] - f[0]).hypot(self.last[1] - f[1]));
+        (self.touch.bottom_face(), distance)
+    }
+
     /// The result of a loop that stands for `steps` closed-loop steps (before its
     /// classification, extrema and tail, which `run` adds from the output ring).
     pub(crate) fn result(
@@ -61,6 +69,18 @@ impl FinalWindow {
     ) -> ClosedLoopResult {
         let window_start = spec.steps.saturating_sub(spec.final_window);
         let window_len = steps.saturating_sub(window_start).max(1);
+        self.result_over(subject, spec, steps, window_len, s)
+    }
+
+    /// [`FinalWindow::result`] of a window `window_len` steps long.
+    pub(crate) fn result_over(
+        self,
+        subject: &Subject,
+        spec: &ClosedLoopSpec,
+        steps: usize,
+        window_len: usize,
+        s: Summary,
+    ) -> ClosedLoopResult {
         let (first, last) = (self.first, self.last);
         let distance = first.map_or(0.0, |f| (last[0] - f[0]).hypot(last[1] - f[1]));
         ClosedLoopResult {

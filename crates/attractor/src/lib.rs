@@ -26,6 +26,7 @@ pub mod shock;
 pub mod shock_destinations;
 pub mod spectra;
 mod splitmix;
+pub mod stationary;
 pub mod study;
 pub mod study_continuation;
 pub mod study_kind;
@@ -40,12 +41,12 @@ pub mod subject_plan;
 
 pub use catalog::{AttractorFeatures, Catalog, CatalogEntry, CatalogMember, CatalogTolerance};
 pub use closed_loop::{
-    ClosedLoopScratch, retrain, run_closed_loop, run_closed_loop_observed,
+    ClosedLoopScratch, ShadowRun, retrain, run_closed_loop, run_closed_loop_observed,
     run_closed_loop_retrained, run_closed_loop_shadowed,
 };
 pub use closed_loop_result::{
     CLASS_NAMES, ClosedLoopDivergence, ClosedLoopResult, ParameterValue, PlanClass, TouchWindow,
-    TracePoint, attractor_label, class_code, strict_class_code, target_class_code,
+    TracePoint, attractor_label, class_code, label_among, strict_class_code, target_class_code,
 };
 pub use closed_loop_spec::{
     BodyBounds, ClosedLoopError, ClosedLoopSpec, Continuation, InitialCondition, MAX_CHAIN_VALUES,
@@ -69,6 +70,7 @@ pub use shock::{
 };
 pub use shock_destinations::{ShockDestinationEntry, ShockDestinations};
 pub use spectra::{OutputSpectra, output_spectra};
+pub use stationary::{Stationary, WindowStatistics};
 pub use study::{StudyError, StudyKind, StudySpec};
 pub use study_continuation::{CHAINS, Direction};
 pub use study_plan::{

@@ -277,7 +277,7 @@ fn early_identification_stops_a_structures_loops_with_the_full_lengths_label() {
             clipping: Clipping::AfterDivergence { min: 0.2, max: 2.0 },
             ..ClosedLoopSpec::default()
         };
-        let (full, early) =
+        let mfprc_attractor::ShadowRun { full, early, .. } =
             mfprc_attractor::run_closed_loop_shadowed(&subject, &spec, &mut scratch).unwrap();
         assert_eq!(
             mfprc_attractor::attractor_label(&full),
