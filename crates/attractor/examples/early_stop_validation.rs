@@ -1,12 +1,21 @@
 //! Validates early attractor identification on a study: runs each job its full length and
 //! compares its attractor label with the one `--early-stop` gives from the same steps (the
 //! early result is a function of the steps before it, so one full run shows both). Prints one
-//! line per disagreement and a summary line per study; with `--csv FILE` writes every job.
+//! line per disagreement and a summary line per study; with `--csv FILE` writes every job
+//! (the full result, the early one, and the first rules' alone) and, beside it, `*.checks`:
+//! the statistical rule's statistics at every check of every job to the end.
 //!
 //! ```sh
 //! cargo run --release -p mfprc-attractor --example early_stop_validation -- \
 //!     SUBJECT KIND [grid=N] [k=LO,HI] [k_act=LO,HI,STEP] [--csv FILE]
+//! cargo run --release -p mfprc-attractor --example early_stop_validation -- \
+//!     --replay DIR [checks=N] [error_tolerance=X] [acf_tolerance=X] [range_tolerance=X] \
+//!     [speed_tolerance=X]
 //! ```
+//!
+//! `--replay` applies the statistical rule with other parameters to the checks of every
+//! study in DIR, combined with the first rules' stops as a loop combines them (the same
+//! function a loop calls), and prints the validation table of docs/studies.md.
 //!
 //! With `DIAGNOSE_JOB=N` it runs job N alone and prints, every 2000 steps, its best integer
 //! lag, the refined period and the worst position and output mismatch over the last period in
@@ -181,12 +190,14 @@ struct JobRow {
     full_values: [f64; 3],
     early_values: [f64; 3],
     first_rules_values: [f64; 3],
+    /// The first rules' largest normalised mismatch (0 when they did not stop the loop).
+    first_rules_mismatch: f64,
 }
 
 impl JobRow {
     const HEADER: &str = "job,full,early,identified,period,simulated_steps,steps,error_a_full,\
 error_a_early,error_b_full,error_b_early,speed_full,speed_early,first_rules,first_rules_steps,\
-error_a_first_rules,error_b_first_rules,speed_first_rules";
+error_a_first_rules,error_b_first_rules,speed_first_rules,mismatch_first_rules";
 
     fn of(run: &ShadowRun, _names: &[String]) -> JobRow {
         let values = |r: &ClosedLoopResult| {
@@ -212,6 +223,7 @@ error_a_first_rules,error_b_first_rules,speed_first_rules";
             full_values: values(&run.full),
             early_values: values(&run.early),
             first_rules_values: values(&run.first_rules),
+            first_rules_mismatch: run.first_rules.early_stop.map_or(0.0, |e| e.mismatch),
         }
     }
 
@@ -220,7 +232,7 @@ error_a_first_rules,error_b_first_rules,speed_first_rules";
         let [ea, eb, es] = self.early_values;
         let [ra, rb, rs] = self.first_rules_values;
         format!(
-            "{i},{},{},{},{},{},{},{fa},{ea},{fb},{eb},{fs},{es},{},{},{ra},{rb},{rs}\n",
+            "{i},{},{},{},{},{},{},{fa},{ea},{fb},{eb},{fs},{es},{},{},{ra},{rb},{rs},{}\n",
             self.full,
             self.early,
             self.kind,
@@ -228,17 +240,15 @@ error_a_first_rules,error_b_first_rules,speed_first_rules";
             self.simulated_steps,
             self.steps,
             self.first_rules,
-            self.first_rules_steps
+            self.first_rules_steps,
+            self.first_rules_mismatch
         )
     }
 }
 
-/// The summary line of a study's rows.
-fn summary(rows: &[JobRow]) -> String {
-    let agree = rows.iter().filter(|r| r.full == r.early).count();
-    let identified = rows.iter().filter(|r| !r.kind.is_empty()).count();
-    let full: usize = rows.iter().map(|r| r.steps).sum();
-    let early: usize = rows.iter().map(|r| r.simulated_steps).sum();
+/// The largest differences of E_A, E_B and the speed between the early and the full result
+/// of a job with the same label.
+fn largest_differences(rows: &[JobRow]) -> [f64; 3] {
     let mut largest = [0.0f64; 3];
     for r in rows.iter().filter(|r| r.full == r.early) {
         for k in 0..3 {
@@ -248,6 +258,16 @@ fn summary(rows: &[JobRow]) -> String {
             }
         }
     }
+    largest
+}
+
+/// The summary line of a study's rows.
+fn summary(rows: &[JobRow]) -> String {
+    let agree = rows.iter().filter(|r| r.full == r.early).count();
+    let identified = rows.iter().filter(|r| !r.kind.is_empty()).count();
+    let full: usize = rows.iter().map(|r| r.steps).sum();
+    let early: usize = rows.iter().map(|r| r.simulated_steps).sum();
+    let largest = largest_differences(rows);
     format!(
         "{agree}/{} labels agree ({:.1} %), {identified} identified early, closed-loop steps \
          {full} full vs {early} early ({:.1}x fewer); largest difference of an agreeing job: \
@@ -324,6 +344,14 @@ fn replay(dir: &str, settings: &[String]) {
         .filter(|p| p.extension().is_some_and(|x| x == "csv"))
         .collect();
     paths.sort();
+    let mut table = vec![
+        "| subject | study | jobs | same label | stopped early (first rules + statistical) | closed-loop steps, full -> early | largest difference E_A / E_B / speed (m/s) | full run's label at 70 000 / 79 000 steps the same |".to_string(),
+        "| --- | --- | --- | --- | --- | --- | --- | --- |".to_string(),
+    ];
+    let mut replayed =
+        "study\tjob\tkind\tfull\tearly\tsimulated_steps\terror_a_full\terror_a_early\t\
+error_b_full\terror_b_early\tspeed_full\tspeed_early\n"
+            .to_string();
     for path in paths {
         let text = std::fs::read_to_string(&path).expect("readable");
         let checks_text = std::fs::read_to_string(checks_path(path.to_str().expect("utf-8")))
@@ -353,14 +381,24 @@ fn replay(dir: &str, settings: &[String]) {
                     num("speed_first_rules"),
                 ],
                 first_rules_values: [0.0; 3],
+                first_rules_mismatch: 0.0,
             });
         }
         let mut recent: Vec<Vec<WindowStatistics>> = vec![Vec::new(); rows.len()];
+        // The full run's own label at 70 000 and 79 000 steps (what a shorter run would say).
+        let mut shorter = vec![[None, None]; rows.len()];
+        // Loops the first rules stopped later and the statistical rule stopped first.
+        let mut pre_empted = 0;
         for line in checks_text.lines().skip(1) {
             let f: Vec<&str> = line.split(',').collect();
             let job: usize = f[0].parse().expect("job");
             let step: usize = f[1].parse().expect("step");
             let row = &mut rows[job];
+            for (k, at) in [70_000, 79_000].into_iter().enumerate() {
+                if step == at && row.steps == 80_000 {
+                    shorter[job][k] = Some(f[2] == row.full);
+                }
+            }
             if step >= row.simulated_steps || !step.is_multiple_of(check_every) {
                 continue;
             }
@@ -383,6 +421,20 @@ fn replay(dir: &str, settings: &[String]) {
             }
             r.push(stats.clone());
             if rule.holds(r, &classifier).is_some() {
+                if row.first_rules_steps < row.steps {
+                    pre_empted += 1;
+                    if row.first_rules != f[2] {
+                        println!(
+                            "  {} job {i}: the statistical rule says {} after {step} steps, the \
+                             first rules {} after {}",
+                            path.display(),
+                            f[2],
+                            row.first_rules,
+                            row.first_rules_steps,
+                            i = job
+                        );
+                    }
+                }
                 row.early = f[2].to_string();
                 row.kind = "stationary";
                 row.simulated_steps = step;
@@ -394,6 +446,16 @@ fn replay(dir: &str, settings: &[String]) {
             }
         }
         for (i, row) in rows.iter().enumerate() {
+            let [fa, fb, fs] = row.full_values;
+            let [ea, eb, es] = row.early_values;
+            replayed += &format!(
+                "{}\t{i}\t{}\t{}\t{}\t{}\t{fa}\t{ea}\t{fb}\t{eb}\t{fs}\t{es}\n",
+                path.display(),
+                row.kind,
+                row.full,
+                row.early,
+                row.simulated_steps
+            );
             if row.full != row.early {
                 println!(
                     "  {} job {i}: full {}, early {} after {} steps ({})",
@@ -405,8 +467,41 @@ fn replay(dir: &str, settings: &[String]) {
                 );
             }
         }
-        println!("{}: {}", path.display(), summary(&rows));
+        let same_at = |k: usize| shorter.iter().filter(|s| s[k] == Some(true)).count();
+        let name = path
+            .file_stem()
+            .map_or(String::new(), |n| n.to_string_lossy().into());
+        let (subject, kind) = name.rsplit_once('-').unwrap_or((&name, ""));
+        let count = |kind: &str| rows.iter().filter(|r| r.kind == kind).count();
+        let agree = rows.iter().filter(|r| r.full == r.early).count();
+        let full: usize = rows.iter().map(|r| r.steps).sum();
+        let early: usize = rows.iter().map(|r| r.simulated_steps).sum();
+        let largest = largest_differences(&rows);
+        table.push(format!(
+            "| {subject} | {kind} | {} | {agree} ({:.1} %) | {} + {} | {:.2} M -> {:.2} M ({:.1}x fewer) | {:.3} / {:.3} / {:.3} | {} / {} |",
+            rows.len(),
+            100.0 * agree as f64 / rows.len().max(1) as f64,
+            count("first"),
+            count("stationary"),
+            full as f64 / 1e6,
+            early as f64 / 1e6,
+            full as f64 / early.max(1) as f64,
+            largest[0],
+            largest[1],
+            largest[2],
+            same_at(0),
+            same_at(1),
+        ));
+        println!(
+            "{}: {}; {pre_empted} first-rule stops came after a statistical one",
+            path.display(),
+            summary(&rows)
+        );
     }
+    println!("{}", table.join("\n"));
+    // Every job as replayed, for a closer look (not a `.csv`, so a later replay skips it).
+    std::fs::write(std::path::Path::new(dir).join("replayed.tsv"), replayed)
+        .expect("writable replayed.tsv");
 }
 
 /// Prints the best recurrence of job `spec` every 2000 steps (`DIAGNOSE_JOB=N`).

@@ -41,7 +41,8 @@ use crate::feedback::{Feedback, feedback};
 use crate::final_window::{FinalWindow, Summary};
 use crate::lyapunov::{Lyapunov, LyapunovOf, LyapunovRecord, Rule, measure};
 use crate::observer::ClosedLoopObserver;
-use crate::stationary::{StationaryJudge, WindowStatistics};
+use crate::stationary::WindowStatistics;
+use crate::stationary_judge::StationaryJudge;
 use crate::study_sweep::SweepParam;
 use crate::subject::Subject;
 

@@ -27,6 +27,7 @@ pub mod shock_destinations;
 pub mod spectra;
 mod splitmix;
 pub mod stationary;
+mod stationary_judge;
 pub mod study;
 pub mod study_continuation;
 pub mod study_kind;

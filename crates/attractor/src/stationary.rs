@@ -23,15 +23,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use mfprc_reservoir::{
-    ClassAmong, ClassificationAmong, ClassifierConfig, MetricScratch, Target, classify_among,
-};
-use mfprc_tensegrity::FaceTally;
-
-use crate::body_detector::BodyDetector;
-use crate::closed_loop_spec::ClosedLoopSpec;
-use crate::final_window::FinalWindow;
-use crate::subject::Subject;
+use mfprc_reservoir::{ClassAmong, ClassificationAmong, ClassifierConfig};
 
 /// The statistical rule's parameters; every field has the documented default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -44,7 +36,9 @@ pub struct Stationary {
     /// distance from the classifier's `delta_E` (and from the other target's error where
     /// both are under it) (0.02).
     pub error_tolerance: f64,
-    /// The ACF peak: change, and distance from `delta_ACF` where it decides the class (0.01).
+    /// The ACF peak: change, and distance from `delta_ACF` where it decides the class (0.02:
+    /// a noisy crawl's ACF peak over 10 000 steps wanders by that much over a run, so a
+    /// margin of 0.01 let three crawls near 0.95 stop on the wrong side of it, docs/studies.md).
     pub acf_tolerance: f64,
     /// The output range, as a fraction of the larger of its mean over the checks and the
     /// fixed-point threshold: change, and distance from the threshold where it decides
@@ -59,7 +53,7 @@ impl Default for Stationary {
         Stationary {
             checks: 5,
             error_tolerance: 0.02,
-            acf_tolerance: 0.01,
+            acf_tolerance: 0.02,
             range_tolerance: 0.05,
             speed_tolerance: 0.01,
         }
@@ -220,90 +214,6 @@ impl Stationary {
     }
 }
 
-/// The statistical rule applied to a running loop: its checks so far and what they need.
-pub(crate) struct StationaryJudge {
-    rule: Stationary,
-    check_every: usize,
-    /// The output ring's full length (the classifier's longest window).
-    keep: usize,
-    final_window: usize,
-    control_period: f64,
-    targets: Vec<Target>,
-    classifier: ClassifierConfig,
-    /// The last [`Stationary::checks`] statistics, oldest first.
-    pub(crate) recent: Vec<WindowStatistics>,
-}
-
-impl StationaryJudge {
-    /// The judge of a loop of `subject` under `spec` whose output ring holds `keep` steps;
-    /// None when early identification or its statistical rule is off.
-    pub(crate) fn new(
-        subject: &Subject,
-        spec: &ClosedLoopSpec,
-        keep: usize,
-    ) -> Option<StationaryJudge> {
-        let early = spec.early_stop?;
-        if !early.stationary.enabled() {
-            return None;
-        }
-        let targets = match &subject.plan {
-            Some(part) => part.targets.clone(),
-            None => Target::pair(&subject.phenotype).to_vec(),
-        };
-        Some(StationaryJudge {
-            rule: early.stationary,
-            check_every: early.check_every,
-            keep,
-            final_window: spec.final_window,
-            control_period: subject.config.robot.control_period(),
-            targets,
-            classifier: ClassifierConfig {
-                strict: subject.config.classifier.strict || spec.strict_classes,
-                ..subject.config.classifier
-            },
-            recent: Vec::with_capacity(early.stationary.checks + 1),
-        })
-    }
-
-    /// Whether a check is due after `done` of `total` steps: on the check grid, with the
-    /// output ring and the final window full, and before the end.
-    pub(crate) fn due(&self, done: usize, total: usize) -> bool {
-        done.is_multiple_of(self.check_every)
-            && done >= self.keep.max(self.final_window).max(1)
-            && done < total
-    }
-
-    /// Computes the statistics at `done` (`ring` the outputs ending there, the loop's first
-    /// step at global step `first_step`) and applies the rule: None when they cannot be
-    /// computed, `Some(None)` when not stationary, `Some(Some(worst))` when stationary.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn check(
-        &mut self,
-        detector: &BodyDetector,
-        tally: &FaceTally,
-        ring: &[[f64; 2]],
-        first_step: u64,
-        done: usize,
-        metrics: &mut MetricScratch,
-    ) -> Option<Option<f64>> {
-        let mut window = FinalWindow::new(tally.clone());
-        if !detector.replay_last(self.final_window, |com, touch| window.add(com, touch)) {
-            return None;
-        }
-        let (face, distance) = window.face_and_distance();
-        let speed = distance / (self.final_window.max(1) as f64 * self.control_period);
-        let ring_start = first_step as i64 + (done - ring.len()) as i64;
-        let classification =
-            classify_among(ring, ring_start, &self.targets, &self.classifier, metrics).ok()?;
-        if self.recent.len() == self.rule.checks {
-            self.recent.remove(0);
-        }
-        self.recent
-            .push(WindowStatistics::new(done, &classification, face, speed));
-        Some(self.rule.holds(&self.recent, &self.classifier))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -364,7 +274,7 @@ mod tests {
             s.errors[0] = 0.31;
         }
         assert_eq!(rule.holds(&near, &c), None);
-        // Steady, but the ACF peak within 0.01 of delta_ACF = 0.95.
+        // Steady, but the ACF peak within 0.02 of delta_ACF = 0.95.
         let mut acf = base.clone();
         for s in &mut acf {
             s.acf = 0.955;

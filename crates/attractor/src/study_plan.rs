@@ -30,21 +30,22 @@ pub const RESTORE_STEPS: usize = 4;
 
 /// Fraction of its closed-loop steps a job with early identification simulates, by study
 /// kind, measured (docs/studies.md, "Early attractor identification": the simulated
-/// closed-loop steps over those the jobs stand for): the mean over the validation studies of
-/// c261, Table 1's pair and c1082, whose own fractions differ far more than the kinds do
-/// (the 12 x 12 basin: 0.06, 0.75 and 0.99). `region` is that of the whole 41 x 41 region of
-/// c261 (153.1 M of its 269.0 M closed-loop steps); `persistence` and `switch`, two loops
-/// each, and `shock`, a switch per job, a cautious half.
+/// closed-loop steps over those the jobs stand for, with both rules): the mean over the
+/// validation studies of Table 1's pair, c1082, c4973 and c261, whose own fractions differ
+/// more than the kinds do (the 12 x 12 basin: 0.35, 0.22, 0.18 and 0.06). `region` is that of
+/// the whole 41 x 41 region of c261 with the first rules alone (153.1 M of its 269.0 M
+/// closed-loop steps; with the statistical rule not measured); `persistence` and `switch`,
+/// two loops each, and `shock`, a switch per job, a cautious half.
 pub fn early_stop_fraction(kind: StudyKind) -> f64 {
     match kind {
         // `sweep` jobs are rest starts like `faces`' (its own fraction is not measured).
-        StudyKind::Faces | StudyKind::Sweep => 0.54,
+        StudyKind::Faces | StudyKind::Sweep => 0.23,
         // `stability` jobs are drives like `basin`'s (its own fraction is not measured).
         // `continuation` jobs are mostly drives (its own fraction is not measured).
-        StudyKind::Basin | StudyKind::Stability | StudyKind::Continuation => 0.60,
-        StudyKind::Stiffness => 0.63,
+        StudyKind::Basin | StudyKind::Stability | StudyKind::Continuation => 0.20,
+        StudyKind::Stiffness => 0.31,
         StudyKind::Region => 0.57,
-        StudyKind::Bifurcation => 0.66,
+        StudyKind::Bifurcation => 0.30,
         // `shock` loops are switch loops with one push (their own fraction is not measured).
         StudyKind::Persistence | StudyKind::Switch | StudyKind::Shock => 0.5,
         // Its loops reach their attractors like `persistence`'s (not measured).

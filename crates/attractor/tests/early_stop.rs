@@ -157,6 +157,15 @@ fn the_statistical_rule_stops_a_noisy_crawl_with_its_own_windows() {
         .expect("the stop is a check");
     assert!(stop >= 4);
     assert_eq!(shadow.checks.last().unwrap().step, 79_000);
+    // The rule applied to the recorded checks stops at the same check: the validation's
+    // replay under other parameters is what a loop would do.
+    let rule = EarlyStop::default().stationary;
+    let classifier = mfprc_reservoir::ClassifierConfig::default();
+    let replayed = (0..shadow.checks.len()).find(|&i| {
+        let from = (i + 1).saturating_sub(rule.checks);
+        rule.holds(&shadow.checks[from..=i], &classifier).is_some()
+    });
+    assert_eq!(replayed, Some(stop));
     let at_stop = &shadow.checks[stop];
     let c = early.classification.unwrap();
     assert_eq!(at_stop.errors, vec![c.error_a.error, c.error_b.error]);

@@ -147,10 +147,11 @@ pub struct StudyArgs {
     /// Trace decimation in steps (default 10 for persistence and switch, else none).
     #[arg(long)]
     pub trace_every: Option<usize>,
-    /// Stop each closed loop as soon as its attractor is identified (a fixed point, or an
-    /// orbit recurring in the body's frame) and compute its final windows from it; off by
-    /// default (docs/studies.md, "Early attractor identification"). Loops with a trace run
-    /// their full length.
+    /// Stop each closed loop as soon as its attractor is identified (a fixed point or an
+    /// orbit recurring in the body's frame, its final windows computed from it; or final-window
+    /// statistics that have stopped changing, its own windows kept); off by default
+    /// (docs/studies.md, "Early attractor identification"). Loops with a trace run their full
+    /// length.
     #[arg(long)]
     pub early_stop: bool,
     /// Classify each loop by the strict rule: every output channel's error under the

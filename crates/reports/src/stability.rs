@@ -6,7 +6,9 @@
 use std::io::Write;
 use std::path::Path;
 
-use mfprc_attractor::{StudySpec, basin_fractions, class_code, label_order, stability_prefixes};
+use mfprc_attractor::{
+    IdentifiedKind, StudySpec, basin_fractions, class_code, label_order, stability_prefixes,
+};
 use mfprc_figures::{StabilityAttractor, StabilityChart};
 
 use crate::catalog_store::{ids_by_label, ids_cell};
@@ -60,7 +62,11 @@ pub fn report_stability(
             let first = mine.iter().find_map(|r| r.result.as_ref());
             let mut identified_at: Vec<usize> = mine
                 .iter()
-                .filter_map(|r| r.result.as_ref()?.early_stop.map(|e| e.simulated_steps))
+                .filter_map(|r| r.result.as_ref()?.early_stop)
+                // A statistical stop is no convergence time: it comes a whole classifier
+                // window (10 000 steps) and its checks after the loop settled, whenever that was.
+                .filter(|e| e.kind != IdentifiedKind::Stationary)
+                .map(|e| e.simulated_steps)
                 .collect();
             identified_at.sort_unstable();
             StabilityAttractor {
