@@ -127,7 +127,7 @@ fn main() {
         .map(|r| r.expect("every job ran"))
         .collect();
     let names = subject.target_names();
-    let rows: Vec<JobRow> = runs.iter().map(|r| JobRow::of(r, &names)).collect();
+    let rows: Vec<JobRow> = runs.iter().map(JobRow::of).collect();
     for (i, row) in rows.iter().enumerate() {
         if row.full != row.early {
             println!(
@@ -199,7 +199,7 @@ impl JobRow {
 error_a_early,error_b_full,error_b_early,speed_full,speed_early,first_rules,first_rules_steps,\
 error_a_first_rules,error_b_first_rules,speed_first_rules,mismatch_first_rules";
 
-    fn of(run: &ShadowRun, _names: &[String]) -> JobRow {
+    fn of(run: &ShadowRun) -> JobRow {
         let values = |r: &ClosedLoopResult| {
             let (a, b) = r
                 .classification

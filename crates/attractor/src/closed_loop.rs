@@ -22,8 +22,7 @@
 use std::collections::VecDeque;
 
 use mfprc_reservoir::{
-    ClassAmong, ClassifierConfig, Clipping, Evaluator, MetricScratch, Target, classify,
-    classify_among,
+    ClassAmong, Clipping, Evaluator, MetricScratch, Target, classify, classify_among,
 };
 
 use mfprc_tensegrity::{Body, FaceTally};
@@ -453,10 +452,7 @@ fn from_start(
         };
     }
     let targets = Target::pair(&subject.phenotype);
-    let classifier = ClassifierConfig {
-        strict: subject.config.classifier.strict || spec.strict_classes,
-        ..subject.config.classifier
-    };
+    let classifier = spec.classifier(&subject.config.classifier);
     let finish = |result: &mut ClosedLoopResult,
                   physics: u64,
                   ring: &[[f64; 2]],
@@ -635,12 +631,11 @@ fn closed_loop(
     let mut judge = detector
         .as_ref()
         .and_then(|_| StationaryJudge::new(subject, spec, keep));
-    // A shadowed loop goes on trying the first rules after a statistical stop, so that
-    // `ShadowRun::first_rules` is theirs alone.
-    let mut first_rule_pending = true;
+    // A shadowed loop goes on trying the first rules after a statistical stop (until they
+    // find something, `first_rule_raw`), so that `ShadowRun::first_rules` is theirs alone.
+    scratch.first_rule_raw = None;
     if shadow {
         scratch.checks.clear();
-        scratch.first_rule_raw = None;
     }
     for i in 0..spec.steps {
         while next_push < pushes.len() && pushes[next_push].step == i {
@@ -698,7 +693,11 @@ fn closed_loop(
         previous.copy_from_slice(&observation.measurement);
         let settled = pushes.iter().all(|p| p.step < done);
         let found = match &detector {
-            Some(d) if first_rule_pending && settled && d.due(done, spec.steps, windows) => {
+            Some(d)
+                if scratch.first_rule_raw.is_none()
+                    && settled
+                    && d.due(done, spec.steps, windows) =>
+            {
                 d.identify()
             }
             _ => None,
@@ -721,7 +720,6 @@ fn closed_loop(
                 scratch.outputs.extend(ring);
                 return (result, None, Some((robot, previous, done)));
             }
-            first_rule_pending = false;
             if early.is_none() {
                 early = Some((result.clone(), ring.clone()));
             }
@@ -737,14 +735,14 @@ fn closed_loop(
             continue;
         }
         let ring = scratch.outputs.make_contiguous();
-        let Some(verdict) = j.check(d, &tally, ring, first_step, done, &mut scratch.metrics) else {
+        let Some(judged) = j.check(d, &tally, ring, first_step, done, &mut scratch.metrics) else {
             continue;
         };
         if shadow {
             let last = j.recent.last().expect("a check was just recorded");
             scratch.checks.push(last.clone());
         }
-        let (Some(worst), None) = (verdict, &early) else {
+        let (Some(worst), None) = (judged.stationary, &early) else {
             continue;
         };
         let record = EarlyStopRecord {
@@ -755,10 +753,8 @@ fn closed_loop(
             drift_per_period: 0.0,
             mismatch: worst,
         };
-        // The final window is the simulated one before the stop.
-        let mut last_window = FinalWindow::new(tally.clone());
-        d.replay_last(spec.final_window, |com, touch| last_window.add(com, touch));
-        let result = last_window.result_over(
+        // The final window is the simulated one before the stop, as the check saw it.
+        let result = judged.window.result_over(
             subject,
             spec,
             spec.steps,

@@ -3,7 +3,7 @@
 //! spec is checked ([`ClosedLoopError`] names the field). Running one is `closed_loop`.
 
 use mfprc_reservoir::plan::{MAX_SEGMENTS, Overrides};
-use mfprc_reservoir::{Clipping, MAX_STEPS, TargetId};
+use mfprc_reservoir::{ClassifierConfig, Clipping, MAX_STEPS, TargetId};
 use serde::{Deserialize, Serialize};
 
 pub use crate::body::BodyBounds;
@@ -234,6 +234,16 @@ pub fn validate_stiffness(field: &str, s: &Stiffness) -> Result<(), ClosedLoopEr
         }
     }
     Ok(())
+}
+
+impl ClosedLoopSpec {
+    /// The classifier this loop is judged by: the subject's, strict when either asks.
+    pub(crate) fn classifier(&self, subject: &ClassifierConfig) -> ClassifierConfig {
+        ClassifierConfig {
+            strict: subject.strict || self.strict_classes,
+            ..*subject
+        }
+    }
 }
 
 impl ClosedLoopSpec {

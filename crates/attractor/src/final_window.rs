@@ -50,12 +50,20 @@ impl FinalWindow {
         self.last = com;
     }
 
-    /// The bottom face and the distance covered so far.
-    pub(crate) fn face_and_distance(&self) -> (Option<u8>, f64) {
-        let distance = self
-            .first
-            .map_or(0.0, |f| (self.last[0] - f[0]).hypot(self.last[1] - f[1]));
-        (self.touch.bottom_face(), distance)
+    /// The bottom face so far.
+    pub(crate) fn bottom_face(&self) -> Option<u8> {
+        self.touch.bottom_face()
+    }
+
+    /// The distance on the floor from the window's first centre of mass to its last, m.
+    fn distance(&self) -> f64 {
+        self.first
+            .map_or(0.0, |f| (self.last[0] - f[0]).hypot(self.last[1] - f[1]))
+    }
+
+    /// The speed over a window `window_len` control steps long, m/s.
+    pub(crate) fn speed(&self, window_len: usize, control_period: f64) -> f64 {
+        self.distance() / (window_len as f64 * control_period)
     }
 
     /// The result of a loop that stands for `steps` closed-loop steps (before its
@@ -81,8 +89,6 @@ impl FinalWindow {
         window_len: usize,
         s: Summary,
     ) -> ClosedLoopResult {
-        let (first, last) = (self.first, self.last);
-        let distance = first.map_or(0.0, |f| (last[0] - f[0]).hypot(last[1] - f[1]));
         ClosedLoopResult {
             initial: spec.initial,
             stiffness: spec.stiffness,
@@ -96,8 +102,8 @@ impl FinalWindow {
             diverged: s.diverged,
             initial_bottom_face: None,
             final_bottom_face: self.touch.bottom_face(),
-            distance,
-            speed: distance / (window_len as f64 * subject.config.robot.control_period()),
+            distance: self.distance(),
+            speed: self.speed(window_len, subject.config.robot.control_period()),
             path_length: self.path,
             classification: None,
             among: None,

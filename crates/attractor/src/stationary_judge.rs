@@ -11,6 +11,14 @@ use crate::final_window::FinalWindow;
 use crate::stationary::{Stationary, WindowStatistics};
 use crate::subject::Subject;
 
+/// One check of a running loop.
+pub(crate) struct Judged {
+    /// `Some(worst)` when the last checks are stationary (`Stationary::holds`).
+    pub(crate) stationary: Option<f64>,
+    /// The final window ending at the check (a stop's result is made from it).
+    pub(crate) window: FinalWindow,
+}
+
 /// The statistical rule applied to a running loop: its checks so far and what they need.
 pub(crate) struct StationaryJudge {
     rule: Stationary,
@@ -48,10 +56,7 @@ impl StationaryJudge {
             final_window: spec.final_window,
             control_period: subject.config.robot.control_period(),
             targets,
-            classifier: ClassifierConfig {
-                strict: subject.config.classifier.strict || spec.strict_classes,
-                ..subject.config.classifier
-            },
+            classifier: spec.classifier(&subject.config.classifier),
             recent: Vec::with_capacity(early.stationary.checks + 1),
         })
     }
@@ -65,8 +70,8 @@ impl StationaryJudge {
     }
 
     /// Computes the statistics at `done` (`ring` the outputs ending there, the loop's first
-    /// step at global step `first_step`) and applies the rule: None when they cannot be
-    /// computed, `Some(None)` when not stationary, `Some(Some(worst))` when stationary.
+    /// step at global step `first_step`) and applies the rule; None when they cannot be
+    /// computed.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn check(
         &mut self,
@@ -76,13 +81,15 @@ impl StationaryJudge {
         first_step: u64,
         done: usize,
         metrics: &mut MetricScratch,
-    ) -> Option<Option<f64>> {
+    ) -> Option<Judged> {
         let mut window = FinalWindow::new(tally.clone());
         if !detector.replay_last(self.final_window, |com, touch| window.add(com, touch)) {
             return None;
         }
-        let (face, distance) = window.face_and_distance();
-        let speed = distance / (self.final_window.max(1) as f64 * self.control_period);
+        let (face, speed) = (
+            window.bottom_face(),
+            window.speed(self.final_window.max(1), self.control_period),
+        );
         let ring_start = first_step as i64 + (done - ring.len()) as i64;
         let classification =
             classify_among(ring, ring_start, &self.targets, &self.classifier, metrics).ok()?;
@@ -91,6 +98,9 @@ impl StationaryJudge {
         }
         self.recent
             .push(WindowStatistics::new(done, &classification, face, speed));
-        Some(self.rule.holds(&self.recent, &self.classifier))
+        Some(Judged {
+            stationary: self.rule.holds(&self.recent, &self.classifier),
+            window,
+        })
     }
 }
