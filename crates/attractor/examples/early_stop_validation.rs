@@ -352,6 +352,7 @@ fn replay(dir: &str, settings: &[String]) {
         "study\tjob\tkind\tfull\tearly\tsimulated_steps\terror_a_full\terror_a_early\t\
 error_b_full\terror_b_early\tspeed_full\tspeed_early\n"
             .to_string();
+    let mut stationary_differences: Vec<[f64; 3]> = Vec::new();
     for path in paths {
         let text = std::fs::read_to_string(&path).expect("readable");
         let checks_text = std::fs::read_to_string(checks_path(path.to_str().expect("utf-8")))
@@ -445,6 +446,28 @@ error_b_full\terror_b_early\tspeed_full\tspeed_early\n"
                 ];
             }
         }
+        let mut by_label: std::collections::BTreeMap<&str, (usize, usize)> = Default::default();
+        for row in rows.iter().filter(|r| r.kind == "stationary") {
+            let e = by_label.entry(row.early.as_str()).or_default();
+            e.0 += 1;
+            e.1 += usize::from(row.full != row.early);
+            if row.full == row.early {
+                let d = |k: usize| {
+                    let x = (row.full_values[k] - row.early_values[k]).abs();
+                    if x.is_finite() { x } else { 0.0 }
+                };
+                stationary_differences.push([d(0), d(1), d(2)]);
+            }
+        }
+        for (label, (n, otherwise)) in &by_label {
+            if *otherwise > 0 {
+                println!(
+                    "  {}: {n} loops stopped on {label} by the statistical rule, {otherwise} of \
+                     them end otherwise at full length",
+                    path.display()
+                );
+            }
+        }
         for (i, row) in rows.iter().enumerate() {
             let [fa, fb, fs] = row.full_values;
             let [ea, eb, es] = row.early_values;
@@ -499,6 +522,21 @@ error_b_full\terror_b_early\tspeed_full\tspeed_early\n"
         );
     }
     println!("{}", table.join("\n"));
+    // The agreeing statistical stops' differences from the full run: median, 95th percentile
+    // and largest of E_A, E_B and speed.
+    for (k, name) in ["E_A", "E_B", "speed (m/s)"].into_iter().enumerate() {
+        let mut d: Vec<f64> = stationary_differences.iter().map(|v| v[k]).collect();
+        d.sort_by(f64::total_cmp);
+        let at = |q: f64| d.get(((d.len() as f64 * q) as usize).min(d.len().saturating_sub(1)));
+        println!(
+            "statistical stops with the full run's label ({}): {name} differs by a median of \
+             {:.4}, 95 % within {:.4}, at most {:.4}",
+            d.len(),
+            at(0.5).copied().unwrap_or(f64::NAN),
+            at(0.95).copied().unwrap_or(f64::NAN),
+            d.last().copied().unwrap_or(f64::NAN)
+        );
+    }
     // Every job as replayed, for a closer look (not a `.csv`, so a later replay skips it).
     std::fs::write(std::path::Path::new(dir).join("replayed.tsv"), replayed)
         .expect("writable replayed.tsv");
