@@ -9,14 +9,12 @@
 //! function of the subject's bytes and the spec, so any worker computes the same bits.
 
 pub mod body;
-mod body_detector;
 pub mod catalog;
 pub mod closed_loop;
 pub mod closed_loop_result;
 pub mod closed_loop_spec;
 pub mod continuation;
 pub mod drive;
-pub mod early_stop;
 mod feedback;
 mod final_window;
 pub mod lyapunov;
@@ -26,7 +24,6 @@ pub mod shock;
 pub mod shock_destinations;
 pub mod spectra;
 mod splitmix;
-pub mod stationary;
 mod stationary_judge;
 pub mod study;
 pub mod study_continuation;
@@ -39,6 +36,12 @@ pub mod study_sweep;
 pub mod study_zoom;
 pub mod subject;
 pub mod subject_plan;
+
+// Early identification lives with the closed-loop step loop it stops (`mfprc_reservoir`);
+// the studies use it under its old paths.
+use mfprc_reservoir::body_detector;
+pub use mfprc_reservoir::early_stop::{self, EarlyStop, EarlyStopRecord, IdentifiedKind};
+pub use mfprc_reservoir::stationary::{self, Stationary, WindowStatistics};
 
 pub use catalog::{AttractorFeatures, Catalog, CatalogEntry, CatalogMember, CatalogTolerance};
 pub use closed_loop::{
@@ -58,7 +61,6 @@ pub use continuation::{
     HysteresisWindow, NEAR, continuation_branches, continuation_loops,
 };
 pub use drive::drive_signal;
-pub use early_stop::{EarlyStop, EarlyStopRecord, IdentifiedKind};
 pub use lyapunov::{
     Lyapunov, LyapunovDirection, LyapunovOf, LyapunovRecord, MAX_LYAPUNOV_STEPS, project_neutral,
     project_neutral_bars,
@@ -71,7 +73,6 @@ pub use shock::{
 };
 pub use shock_destinations::{ShockDestinationEntry, ShockDestinations};
 pub use spectra::{OutputSpectra, output_spectra};
-pub use stationary::{Stationary, WindowStatistics};
 pub use study::{StudyError, StudyKind, StudySpec};
 pub use study_continuation::{CHAINS, Direction};
 pub use study_plan::{

@@ -31,6 +31,10 @@ pub struct SpecArgs {
     /// Open-loop and closed-loop steps (T = Tc).
     #[arg(long)]
     pub steps: Option<i64>,
+    /// Stop each closed loop that has settled or recurs and continue it from its attractor
+    /// (`[evaluation.early_stop]` with its defaults; docs/evolution.md).
+    #[arg(long)]
+    pub early_stop: bool,
     /// Robot spec (TOML, see robots/default.toml), inlined into the run spec.
     #[arg(long)]
     pub robot: Option<PathBuf>,
@@ -117,6 +121,12 @@ impl SpecArgs {
             ev.entry("kind").or_insert_with(|| "mfprc".into());
             ev.insert("open_loop_steps".into(), v.into());
             ev.insert("closed_loop_steps".into(), v.into());
+        }
+        if self.early_stop {
+            let ev = table_at(&mut t, "evaluation")?;
+            ev.entry("kind").or_insert_with(|| "mfprc".into());
+            ev.entry("early_stop")
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         }
         if let Some(path) = &self.robot {
             let text = std::fs::read_to_string(path)

@@ -2,6 +2,7 @@
 //! clipping policy, and its validation (errors name the dotted field).
 
 use crate::classify::ClassifierConfig;
+use crate::early_stop::EarlyStop;
 use crate::fitness::FitnessConfig;
 use crate::phenotype::PhenotypeBounds;
 use crate::plan::TrainingPlan;
@@ -88,6 +89,13 @@ pub struct EvalConfig {
     /// cache keys. [`EvalConfig::body_model`] makes the body.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub structure: Option<StructureSpec>,
+    /// Early identification of the closed loops (none: every closed loop runs all `Tc`
+    /// steps). A loop, or a plan's check, whose state has settled or recurs stops simulating
+    /// and is continued from its identified attractor, so every score reads `Tc` steps
+    /// ([`crate::early_stop`]; the statistical rule is the studies' only). Absent when none, so
+    /// configs without it keep their text and their cache keys.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub early_stop: Option<EarlyStop>,
 }
 
 impl Default for EvalConfig {
@@ -104,6 +112,7 @@ impl Default for EvalConfig {
             bounds: PhenotypeBounds::default(),
             plan: None,
             structure: None,
+            early_stop: None,
         }
     }
 }
@@ -235,6 +244,14 @@ impl EvalConfig {
             plan.validate().map_err(named)?;
             plan.total_steps(self.open_loop_steps, self.closed_loop_steps)
                 .map_err(named)?;
+        }
+        if let Some(early_stop) = &self.early_stop {
+            early_stop
+                .validate()
+                .map_err(|(field, reason)| EvalConfigError {
+                    field: "early_stop",
+                    reason: format!("`{}` {reason}", field.trim_start_matches("early_stop.")),
+                })?;
         }
         let b = &self.bounds;
         for (field, iv) in [

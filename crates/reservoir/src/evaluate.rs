@@ -331,6 +331,8 @@ impl Evaluator {
                 diverged: run.diverged.clone(),
                 clipped_steps: run.clipped_steps,
                 max_axial_spin: run.max_axial_spin,
+                early_stop: run.early_stop,
+                simulated_steps: run.simulated_steps(record.y.len()),
             }
         });
         let f3 = score_closed_loops(

@@ -3,6 +3,7 @@
 //! to an [`EvalObserver`]). Shared by the procedure (`evaluate`) and its loops (`simulations`).
 
 use crate::classify::Classification;
+use crate::early_stop::EarlyStopRecord;
 use crate::fitness::Fitness;
 use crate::metrics::{BehaviorDifference, ShiftedNrmse};
 use crate::ridge::{Readout, RidgeSolver};
@@ -117,8 +118,12 @@ pub struct ClosedLoopSummary {
     pub path_length: f64,
     /// Bottom face label over that window.
     pub bottom_face: Option<u8>,
-    /// Largest |axial spin| of any bar, rad/s.
+    /// Largest |axial spin| of any bar over the simulated steps, rad/s.
     pub max_axial_spin: f64,
+    /// Where early identification stopped the simulation (the config's `early_stop`); the
+    /// later steps are the identified attractor's. Absent when it ran every step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub early_stop: Option<EarlyStopRecord>,
 }
 
 /// The trained readout and its diagnostics.

@@ -18,8 +18,10 @@
 //! simulation loops live in the robot crate and in [`evaluate`], which drives them.
 
 mod body_cache;
+pub mod body_detector;
 pub mod channels;
 pub mod classify;
+pub mod early_stop;
 pub mod eval_config;
 pub mod evaluate;
 pub mod evaluation;
@@ -31,6 +33,7 @@ pub mod plan;
 pub mod ridge;
 mod scoring;
 mod simulations;
+pub mod stationary;
 pub mod target;
 
 /// Dimension of a reservoir measurement: 24 passive tendon lengths + 24 tendon velocities.
@@ -44,6 +47,7 @@ pub use classify::{
     AttractorClass, ClassAmong, Classification, ClassificationAmong, ClassifierConfig, classify,
     classify_among,
 };
+pub use early_stop::{EarlyStop, EarlyStopRecord, IdentifiedKind};
 pub use eval_config::{
     Clipping, EvalConfig, EvalConfigError, MAX_STEPS, TRAINING_FACE_WINDOW, clipped_command,
 };

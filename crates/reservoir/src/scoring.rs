@@ -4,6 +4,7 @@
 //! reservoir's dimension is the body's.
 
 use crate::classify::classify;
+use crate::early_stop::EarlyStopRecord;
 use crate::eval_config::EvalConfig;
 use crate::evaluation::{
     ClosedLoopSummary, EvalFailure, Evaluation, OpenLoopSummary, ReadoutSummary,
@@ -111,6 +112,10 @@ pub(crate) struct ClosedLoopRecord<'a> {
     pub(crate) clipped_steps: usize,
     /// Largest |axial spin| of any bar, rad/s.
     pub(crate) max_axial_spin: f64,
+    /// Where early identification stopped it.
+    pub(crate) early_stop: Option<EarlyStopRecord>,
+    /// Steps simulated (the rest continued from the identified attractor).
+    pub(crate) simulated_steps: usize,
 }
 
 /// Writes both closed loops' summaries into `evaluation` (failures included, A before B) and
@@ -130,13 +135,14 @@ pub(crate) fn score_closed_loops(
         let mut summary = ClosedLoopSummary {
             steps: record.y.len(),
             clipped,
-            clipped_fraction: record.clipped_steps as f64 / record.y.len().max(1) as f64,
+            clipped_fraction: record.clipped_steps as f64 / record.simulated_steps.max(1) as f64,
             reconstruction: None,
             classification: None,
             distance: locomotion_distance(record.com, window),
             path_length: path_length(record.com, window),
             bottom_face: record.bottom_face,
             max_axial_spin: record.max_axial_spin,
+            early_stop: record.early_stop,
         };
         if let Some((step, reason)) = record.diverged {
             evaluation.failures.push(EvalFailure::ClosedLoopDiverged {

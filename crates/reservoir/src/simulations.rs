@@ -9,6 +9,8 @@
 //! the same order either way: B's per-step calls are buffered in a [`StepLog`] on B's thread
 //! and replayed after A's, where the serial order has them.
 
+use crate::body_detector::BodyDetector;
+use crate::early_stop::EarlyStopRecord;
 use crate::eval_config::{EvalConfig, clipped_command, output_diverged};
 use crate::evaluation::{EvalFailure, EvalObserver, OpenLoopSummary, Stage};
 use crate::plan::offset_command;
@@ -132,15 +134,35 @@ pub(crate) struct FeedBackEnd {
     pub(crate) diverged: Option<(u64, String)>,
     /// Steps whose output the clip changed.
     pub(crate) clipped_steps: usize,
-    /// The largest |axial spin| of any bar over the stretch.
+    /// The largest |axial spin| of any bar over the simulated steps.
     pub(crate) max_axial_spin: f64,
+    /// Where early identification stopped the simulation (the config's `early_stop`): the
+    /// record's later steps are the identified attractor's.
+    pub(crate) early_stop: Option<EarlyStopRecord>,
+}
+
+impl FeedBackEnd {
+    /// Steps simulated of a record of `recorded` steps (fewer where early identification
+    /// continued it).
+    pub(crate) fn simulated_steps(&self, recorded: usize) -> usize {
+        self.early_stop.map_or(recorded, |e| e.simulated_steps)
+    }
+
+    /// The fraction of the simulated commands that clipping changed.
+    pub(crate) fn clipped_fraction(&self, recorded: usize) -> f64 {
+        self.clipped_steps as f64 / self.simulated_steps(recorded).max(1) as f64
+    }
 }
 
 /// The one closed-loop step loop: for the global control steps `steps`, `y(t) = W r(t - 1)`
 /// (the first from `previous`), `u(t) = y(t)` clipped to `clip` and then offset by
 /// `offset`; each state before its command acts is recorded (appended to `record`) and shown
 /// to `on_step` with `y` and `u`. Stops at the first output past the config's bound (one
-/// check, [`output_diverged`]) or physics divergence.
+/// check, [`output_diverged`]) or physics divergence. With the config's `early_stop`, a loop
+/// whose state has settled or recurs stops simulating where it is identified (the fixed-point
+/// and periodic rules of [`crate::early_stop`]) and its record is continued to the end from
+/// the identified attractor, so the scores read the same number of steps; the observer sees
+/// the simulated steps only.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn feed_back(
     body: &mut Body,
@@ -158,7 +180,13 @@ pub(crate) fn feed_back(
         diverged: None,
         clipped_steps: 0,
         max_axial_spin: 0.0,
+        early_stop: None,
     };
+    let total = (steps.end - steps.start) as usize;
+    let first = steps.start;
+    let mut detector = config
+        .early_stop
+        .map(|params| BodyDetector::new(params, &observation));
     for t in steps {
         let y = readout.apply(&previous);
         if let Some(why) = output_diverged(y, config) {
@@ -174,11 +202,30 @@ pub(crate) fn feed_back(
         record.touch.extend_from_slice(&observation.touch);
         end.max_axial_spin = max_spin(end.max_axial_spin, &observation.axial_spin);
         on_step(t, &observation, y, u);
+        if let Some(d) = &mut detector {
+            d.record(&observation, y);
+        }
         if let Err(d) = body.step(&u) {
             end.diverged = Some((t, d.to_string()));
             break;
         }
         previous.copy_from_slice(&observation.measurement);
+        let done = (t + 1 - first) as usize;
+        let found = match &detector {
+            Some(d) if done < total && d.due(done, total, 0) => d.identify(),
+            _ => None,
+        };
+        if let Some(found) = found {
+            let nodes = observation.nodes.len();
+            for s in done..total {
+                let c = found.at(s);
+                record.y.push(c.y);
+                record.com.push(c.com);
+                record.touch.extend_from_slice(&c.touch[..nodes]);
+            }
+            end.early_stop = Some(found.record());
+            break;
+        }
     }
     end
 }

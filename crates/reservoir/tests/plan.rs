@@ -38,6 +38,7 @@ fn paper_plan_matches(phenotype: &Phenotype, config: &EvalConfig) {
         assert_eq!(check.clipped, closed.clipped);
         assert_eq!(check.bottom_face, closed.bottom_face);
         assert_eq!(check.distance.to_bits(), closed.distance.to_bits());
+        assert_eq!(check.early_stop, closed.early_stop);
         match (&check.classification, &closed.classification) {
             (Some(c), Some(e)) => {
                 assert_eq!(c.errors[0], e.error_a);

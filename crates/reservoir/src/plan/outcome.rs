@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::classify::ClassificationAmong;
+use crate::early_stop::EarlyStopRecord;
 use crate::fitness::Fitness;
 use crate::metrics::ShiftedNrmse;
 use crate::ridge::{Readout, RidgeSolver};
@@ -160,8 +161,12 @@ pub struct CheckSummary {
     pub path_length: f64,
     /// Bottom face over that window.
     pub bottom_face: Option<u8>,
-    /// Largest |axial spin| of any bar, rad/s.
+    /// Largest |axial spin| of any bar over the simulated steps, rad/s.
     pub max_axial_spin: f64,
+    /// Where early identification stopped the simulation (the config's `early_stop`); the
+    /// later steps are the identified attractor's. Absent when it ran every step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub early_stop: Option<EarlyStopRecord>,
 }
 
 /// The result of evaluating a plan: three finite objectives and everything behind them.

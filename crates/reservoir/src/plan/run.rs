@@ -547,7 +547,7 @@ impl Evaluator {
                 first_step: run.first_step,
                 steps: run.record.y.len(),
                 clipped,
-                clipped_fraction: run.end.clipped_steps as f64 / run.record.y.len().max(1) as f64,
+                clipped_fraction: run.end.clipped_fraction(run.record.y.len()),
                 reconstruction: None,
                 classification: None,
                 class: "diverged".into(),
@@ -556,6 +556,7 @@ impl Evaluator {
                 path_length: path_length(&run.record.com, window),
                 bottom_face: body.bottom_face(&run.record.touch, window),
                 max_axial_spin: run.end.max_axial_spin,
+                early_stop: run.end.early_stop,
             };
             let mut error = RECONSTRUCTION_ERROR_CAP;
             if let Some((step, reason)) = &run.end.diverged {

@@ -8,19 +8,22 @@ use crate::early_stop::{Detector, EarlyStop, EarlyStopRecord, Identified, MAX_NO
 use mfprc_tensegrity::{BodyObservation, NODE_COUNT};
 
 /// A detector sized for the body it watches.
-pub(crate) enum BodyDetector {
+#[derive(Debug)]
+pub enum BodyDetector {
     Narrow(Box<Detector>),
     Wide(Box<Detector<MAX_NODES>>),
 }
 
 /// What a [`BodyDetector`] identified.
-pub(crate) enum BodyIdentified {
+#[derive(Debug)]
+pub enum BodyIdentified {
     Narrow(Identified),
     Wide(Identified<MAX_NODES>),
 }
 
 /// One continued step: output, centre of mass, touch flags (the body's nodes first).
-pub(crate) struct ContinuedStep {
+#[derive(Debug)]
+pub struct ContinuedStep {
     pub y: [f64; 2],
     pub com: [f64; 3],
     pub touch: [bool; MAX_NODES],
@@ -28,7 +31,7 @@ pub(crate) struct ContinuedStep {
 
 impl BodyDetector {
     /// A detector for the body `observation` comes from.
-    pub(crate) fn new(params: EarlyStop, observation: &BodyObservation) -> BodyDetector {
+    pub fn new(params: EarlyStop, observation: &BodyObservation) -> BodyDetector {
         if observation.nodes.len() <= NODE_COUNT {
             BodyDetector::Narrow(Box::new(Detector::new(params)))
         } else {
@@ -37,7 +40,7 @@ impl BodyDetector {
     }
 
     /// Records the next closed-loop step.
-    pub(crate) fn record(&mut self, o: &BodyObservation, y: [f64; 2]) {
+    pub fn record(&mut self, o: &BodyObservation, y: [f64; 2]) {
         match self {
             BodyDetector::Narrow(d) => d.record_nodes(&o.nodes, o.com, &o.touch, y),
             BodyDetector::Wide(d) => d.record_nodes(&o.nodes, o.com, &o.touch, y),
@@ -45,7 +48,7 @@ impl BodyDetector {
     }
 
     /// `Detector::due`.
-    pub(crate) fn due(&self, done: usize, total: usize, windows: usize) -> bool {
+    pub fn due(&self, done: usize, total: usize, windows: usize) -> bool {
         match self {
             BodyDetector::Narrow(d) => d.due(done, total, windows),
             BodyDetector::Wide(d) => d.due(done, total, windows),
@@ -53,7 +56,7 @@ impl BodyDetector {
     }
 
     /// `Detector::replay_last`.
-    pub(crate) fn replay_last(&self, len: usize, f: impl FnMut([f64; 3], &[bool])) -> bool {
+    pub fn replay_last(&self, len: usize, f: impl FnMut([f64; 3], &[bool])) -> bool {
         match self {
             BodyDetector::Narrow(d) => d.replay_last(len, f),
             BodyDetector::Wide(d) => d.replay_last(len, f),
@@ -61,7 +64,7 @@ impl BodyDetector {
     }
 
     /// `Detector::identify`.
-    pub(crate) fn identify(&self) -> Option<BodyIdentified> {
+    pub fn identify(&self) -> Option<BodyIdentified> {
         match self {
             BodyDetector::Narrow(d) => d.identify().map(BodyIdentified::Narrow),
             BodyDetector::Wide(d) => d.identify().map(BodyIdentified::Wide),
@@ -71,7 +74,7 @@ impl BodyDetector {
 
 impl BodyIdentified {
     /// The record a result carries.
-    pub(crate) fn record(&self) -> EarlyStopRecord {
+    pub fn record(&self) -> EarlyStopRecord {
         match self {
             BodyIdentified::Narrow(i) => i.record,
             BodyIdentified::Wide(i) => i.record,
@@ -79,7 +82,7 @@ impl BodyIdentified {
     }
 
     /// The loop at closed-loop step `s`.
-    pub(crate) fn at(&self, s: usize) -> ContinuedStep {
+    pub fn at(&self, s: usize) -> ContinuedStep {
         match self {
             BodyIdentified::Narrow(i) => {
                 let c = i.at(s);

@@ -23,7 +23,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use mfprc_reservoir::{ClassAmong, ClassificationAmong, ClassifierConfig};
+use crate::classify::{ClassAmong, ClassificationAmong, ClassifierConfig};
 
 /// The statistical rule's parameters; every field has the documented default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
