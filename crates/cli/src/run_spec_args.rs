@@ -172,3 +172,52 @@ impl SpecArgs {
         Ok(toml::to_string(&self.table()?)?)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::SpecArgs;
+    use clap::Parser;
+    use mfprc_runs::{EvaluationSpec, RunSpec};
+
+    #[derive(Parser)]
+    struct Flags {
+        #[command(flatten)]
+        spec: SpecArgs,
+    }
+
+    fn spec(args: &[&str]) -> RunSpec {
+        let flags = Flags::parse_from(std::iter::once("mfprc").chain(args.iter().copied()));
+        RunSpec::from_toml_str(&flags.spec.text().unwrap()).unwrap()
+    }
+
+    fn early_stop(spec: &RunSpec) -> Option<mfprc_reservoir::EarlyStop> {
+        match &spec.evaluation {
+            EvaluationSpec::Mfprc(config) => config.early_stop,
+            EvaluationSpec::TestProblem(_) => panic!("an MF-PRC run"),
+        }
+    }
+
+    #[test]
+    fn early_stop_is_the_evaluations_and_off_unless_asked() {
+        assert_eq!(early_stop(&spec(&["--steps", "3000"])), None);
+        assert_eq!(
+            early_stop(&spec(&["--steps", "3000", "--early-stop"])),
+            Some(mfprc_reservoir::EarlyStop::default())
+        );
+        // A field set beside the flag is kept, and a bad one is refused by name.
+        let tuned = spec(&[
+            "--early-stop",
+            "--set",
+            "evaluation.early_stop.min_steps=3000",
+        ]);
+        assert_eq!(early_stop(&tuned).unwrap().min_steps, 3000);
+        let flags = Flags::parse_from([
+            "mfprc",
+            "--early-stop",
+            "--set",
+            "evaluation.early_stop.check_every=0",
+        ]);
+        let err = RunSpec::from_toml_str(&flags.spec.text().unwrap()).unwrap_err();
+        assert!(err.to_string().contains("check_every"), "{err}");
+    }
+}

@@ -103,6 +103,9 @@ pub(crate) async fn resolve_subject(args: &SubjectArgs) -> anyhow::Result<Subjec
         config.open_loop_steps = steps;
         config.closed_loop_steps = steps;
     }
+    // A study's closed loops identify their attractors with its own `--early-stop`; an
+    // evolution's setting would only make the same phenotype a different subject.
+    config.early_stop = None;
     config
         .validate()
         .map_err(|e| anyhow::anyhow!("training config: {e}"))?;
