@@ -11,6 +11,7 @@
 use mfprc_reservoir::{EarlyStop, EvalConfig, Evaluation, Evaluator, GENE_COUNT, Phenotype};
 use std::fmt::Write as _;
 use std::sync::Mutex;
+use std::time::Instant;
 
 const GENES: [&str; GENE_COUNT] = [
     "a1", "a2", "a3", "a4", "omega1", "omega2", "omega3", "omega4", "phi1", "phi2", "phi3", "phi4",
@@ -118,7 +119,8 @@ fn main() {
         ..full_config.clone()
     };
     let next = Mutex::new(0usize);
-    let rows: Mutex<Vec<(usize, Evaluation, Evaluation)>> = Mutex::new(Vec::new());
+    type Row = (usize, Evaluation, Evaluation, [f64; 2]);
+    let rows: Mutex<Vec<Row>> = Mutex::new(Vec::new());
     std::thread::scope(|scope| {
         for _ in 0..2 {
             scope.spawn(|| {
@@ -131,9 +133,15 @@ fn main() {
                     };
                     let Some(c) = candidates.get(i) else { break };
                     let phenotype = Phenotype::from_genes(&c.genes);
+                    let started = Instant::now();
                     let full = evaluator.evaluate(&phenotype, &full_config, &mut ());
+                    let full_s = started.elapsed().as_secs_f64();
+                    let started = Instant::now();
                     let early = evaluator.evaluate(&phenotype, &early_config, &mut ());
-                    rows.lock().expect("no panic").push((i, full, early));
+                    let early_s = started.elapsed().as_secs_f64();
+                    rows.lock()
+                        .expect("no panic")
+                        .push((i, full, early, [full_s, early_s]));
                     eprint!(".");
                 }
             });
@@ -146,14 +154,17 @@ fn main() {
     let mut csv = String::from(
         "candidate,f1,f2,f3_full,f3_early,df3,class_a_full,class_a_early,class_b_full,\
          class_b_early,stop_a,stop_b,simulated_a,simulated_b,physics_full,physics_early,\
-         recorded_match\n",
+         recorded_match,wall_full_s,wall_early_s\n",
     );
     let (mut classes_equal, mut loops, mut stopped) = (0usize, 0usize, 0usize);
     let (mut physics_full, mut physics_early, mut mismatched) = (0u64, 0u64, 0usize);
     let mut differences: Vec<f64> = Vec::new();
     let mut objectives_differ = 0usize;
     let mut disagreements = String::new();
-    for (i, full, early) in &rows {
+    let mut wall = [0.0f64; 2];
+    for (i, full, early, seconds) in &rows {
+        wall[0] += seconds[0];
+        wall[1] += seconds[1];
         let c = &candidates[*i];
         let recorded_match = c.recorded.map(|r| {
             let f = full.fitness;
@@ -187,7 +198,7 @@ fn main() {
         physics_early += early.physics_steps;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4}",
             c.id,
             full.fitness.locomotion,
             full.fitness.behavior_difference,
@@ -205,6 +216,8 @@ fn main() {
             full.physics_steps,
             early.physics_steps,
             recorded_match.map_or("".into(), |m| m.to_string()),
+            seconds[0],
+            seconds[1],
         );
     }
     std::fs::write(&args[2], csv).unwrap_or_else(|e| panic!("writing {}: {e}", args[2]));
@@ -230,6 +243,13 @@ fn main() {
     println!(
         "physics steps: {physics_full} full, {physics_early} with early identification ({:.2}x fewer)",
         physics_full as f64 / physics_early.max(1) as f64,
+    );
+    println!(
+        "wall time of the evaluations (one core each, two at once): {:.1} s full, {:.1} s with \
+         early identification ({:.2}x)",
+        wall[0],
+        wall[1],
+        wall[0] / wall[1].max(1e-9),
     );
     if mismatched > 0 {
         println!(

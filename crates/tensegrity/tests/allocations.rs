@@ -2,12 +2,13 @@
 //! drive, contacts changing as in an evaluation), counted by an instrumented global
 //! allocator and printed with `--nocapture`.
 //!
-//! What is left (heaptrack, docs/physics.md "Allocations in a control step") is rapier's
-//! contact and broad-phase events: a vector of contact transitions when a floor contact
-//! begins or ends, and of deferred tree inserts, about 1.3 a control step. The vendored
-//! rapier reuses its modified-bodies vector and the vendored parry3d its floor manifolds'
-//! points (`vendor/patches`), which removed 46 allocations and 10 reallocations a control
-//! step. This test holds that line.
+//! What is left (heaptrack, docs/physics.md "Allocations in a control step") is the contact
+//! manifold made anew when a pair the contact gate had filtered out comes back (its points
+//! and solver contacts grow again), about 0.4 a control step. The vendored rapier reuses its
+//! modified-bodies vector, its pair transitions and its deferred tree inserts, and the
+//! vendored parry3d its floor manifolds' points (`vendor/patches`), which removed 47
+//! allocations and 10 reallocations a control step. This test holds that line, and prints
+//! the minor page faults of the same steps where the system reports them.
 
 use mfprc_tensegrity::{Observation, Robot, RobotSpec};
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
@@ -32,6 +33,7 @@ fn a_control_step_allocates_only_on_contact_events() {
     }
     let mut obs = Observation::default();
     let steps = 2000u64;
+    let faults_before = minor_page_faults();
     let region = Region::new(GLOBAL);
     for _ in 0..steps {
         let t = robot.control_step();
@@ -39,15 +41,29 @@ fn a_control_step_allocates_only_on_contact_events() {
         robot.step(drive(t)).unwrap();
     }
     let stats = region.change();
+    if let (Some(before), Some(after)) = (faults_before, minor_page_faults()) {
+        println!(
+            "minor page faults over {steps} control steps: {}",
+            after - before
+        );
+    }
     println!(
         "per control step: {:.2} allocations, {:.2} reallocations, {:.1} bytes allocated",
         stats.allocations as f64 / steps as f64,
         stats.reallocations as f64 / steps as f64,
         stats.bytes_allocated as f64 / steps as f64
     );
-    // 1.25 a control step measured (the run is deterministic, so it is always that).
+    // 0.39 a control step measured (the run is deterministic, so it is always that).
     assert!(
-        stats.allocations <= 2 * steps as usize && stats.reallocations == 0,
+        stats.allocations <= steps as usize / 2 && stats.reallocations == 0,
         "{stats:?} over {steps} control steps"
     );
+}
+
+/// The process's minor page faults so far (`/proc/self/stat`, field 10), where Linux says.
+fn minor_page_faults() -> Option<u64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count after it.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    rest.split(' ').nth(7)?.parse().ok()
 }
