@@ -2,13 +2,12 @@
 //! drive, contacts changing as in an evaluation), counted by an instrumented global
 //! allocator and printed with `--nocapture`.
 //!
-//! What is left (heaptrack, docs/physics.md "Allocations in a control step") is the contact
-//! manifold made anew when a pair the contact gate had filtered out comes back (its points
-//! and solver contacts grow again), about 0.4 a control step. The vendored rapier reuses its
-//! modified-bodies vector, its pair transitions and its deferred tree inserts, and the
-//! vendored parry3d its floor manifolds' points (`vendor/patches`), which removed 47
-//! allocations and 10 reallocations a control step. This test holds that line, and prints
-//! the minor page faults of the same steps where the system reports them.
+//! None is left (heaptrack, docs/physics.md "Allocations in a control step"): the vendored
+//! rapier reuses its modified-bodies vector, its pair transitions, its deferred tree inserts
+//! and the manifold of a pair the contact gate filtered out and let back, and the vendored
+//! parry3d its floor manifolds' points (`vendor/patches`), which removed 48 allocations and
+//! 10 reallocations a control step. This test holds that line, and prints the minor page
+//! faults of the same steps where the system reports them.
 
 use mfprc_tensegrity::{Observation, Robot, RobotSpec};
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
@@ -26,7 +25,7 @@ fn drive(t: u64) -> [f64; 2] {
 }
 
 #[test]
-fn a_control_step_allocates_only_on_contact_events() {
+fn a_control_step_allocates_nothing_in_steady_state() {
     let mut robot = Robot::resting(&RobotSpec::default()).unwrap();
     for t in 0..1000 {
         robot.step(drive(t)).unwrap();
@@ -53,9 +52,9 @@ fn a_control_step_allocates_only_on_contact_events() {
         stats.reallocations as f64 / steps as f64,
         stats.bytes_allocated as f64 / steps as f64
     );
-    // 0.39 a control step measured (the run is deterministic, so it is always that).
+    // The run is deterministic, so this is exact on every machine.
     assert!(
-        stats.allocations <= steps as usize / 2 && stats.reallocations == 0,
+        stats.allocations == 0 && stats.reallocations == 0,
         "{stats:?} over {steps} control steps"
     );
 }
