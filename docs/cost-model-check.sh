@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The cost model against the clock (docs/studies.md, "Cost"): each study kind at a small size,
-# with and without --early-stop, and a short evolution, each run alone; prints the estimate
+# with and without --early-stop, and a short evolution with and without it, each run alone; prints the estimate
 # `mfprc` printed before it started beside the wall time it measured (both from the
 # study.json / results.json it wrote) and their ratio. Run from the repository root on an
 # otherwise idle machine; 13 min on 2 cores with the build. Results in $OUT (default
@@ -33,6 +33,7 @@ for mode in full early; do
   run continuation-$mode $M study continuation --param k_act --range 372,380,2 --samples 2 "${flag[@]}"
 done
 run evolve-p8g2 $M evolve --population 8 --generations 2
+run evolve-p8g2-early $M evolve --population 8 --generations 2 --early-stop
 python3 - "$O" <<'PY'
 import glob, json, os, sys
 print("| run | estimate | measured | measured / estimate |")

@@ -110,11 +110,55 @@ impl StudyCost {
     }
 }
 
-/// Seconds of one core one MF-PRC evaluation costs: two open loops of `open_loop_steps`
-/// (training) and two closed loops of `closed_loop_steps`, at the measured rates.
-pub fn evaluation_seconds(open_loop_steps: usize, closed_loop_steps: usize) -> f64 {
-    2.0 * open_loop_steps as f64 * SECONDS_PER_TRAINING_STEP
-        + 2.0 * closed_loop_steps as f64 * SECONDS_PER_STEP
+/// Evolutions measured alone on the 2-core machine, two evaluations at once (`mfprc evolve
+/// --preset default --seed 1`; docs/evolution.md): `(T = Tc, seconds of one core per
+/// evaluation)`. 64 x 5 generations at 5 000 steps took 225.5 s for 384 evaluations, 16 x 1 at
+/// 20 000 steps 65.0 s for 32.
+const EVOLUTIONS_MEASURED: [(f64, f64); 2] = [
+    (5_000.0, 225.5 * 2.0 / 384.0),
+    (20_000.0, 65.0 * 2.0 / 32.0),
+];
+
+/// Seconds one control step of an evaluation costs (open or closed loop), fitted to
+/// [`EVOLUTIONS_MEASURED`]: the line through its two points, an evaluation being four loops.
+pub const EVALUATION_SECONDS_PER_STEP: f64 = (EVOLUTIONS_MEASURED[1].1 - EVOLUTIONS_MEASURED[0].1)
+    / (4.0 * (EVOLUTIONS_MEASURED[1].0 - EVOLUTIONS_MEASURED[0].0));
+
+/// Seconds an evaluation costs whatever its length (the resting state, the readout's fit, F2's
+/// and F3's shifts, the classifier, the run's bookkeeping), fitted with
+/// [`EVALUATION_SECONDS_PER_STEP`].
+pub const EVALUATION_SECONDS_FIXED: f64 =
+    EVOLUTIONS_MEASURED[0].1 - 4.0 * EVOLUTIONS_MEASURED[0].0 * EVALUATION_SECONDS_PER_STEP;
+
+/// The fraction of an evaluation's closed-loop time that early identification leaves
+/// (`EvalConfig::early_stop`), measured on the campaign seed's candidates (docs/evolution.md,
+/// "Early identification in evaluations"): none saved at `Tc = 5 000` (the 2 % of steps saved
+/// pay for the detector), 81 % of the closed-loop steps simulated at 20 000; straight between.
+pub fn evaluation_early_stop_fraction(closed_loop_steps: usize) -> f64 {
+    let (short, long) = (5_000.0, 20_000.0);
+    let at_long = 0.81;
+    let t = ((closed_loop_steps as f64 - short) / (long - short)).clamp(0.0, 1.0);
+    1.0 + t * (at_long - 1.0)
+}
+
+/// Seconds of one core one MF-PRC evaluation costs: two open loops of `open_loop_steps` and
+/// two closed loops of `closed_loop_steps` at [`EVALUATION_SECONDS_PER_STEP`], the closed loops
+/// scaled by [`evaluation_early_stop_fraction`] with `early_stop`, plus
+/// [`EVALUATION_SECONDS_FIXED`].
+pub fn evaluation_seconds(
+    open_loop_steps: usize,
+    closed_loop_steps: usize,
+    early_stop: bool,
+) -> f64 {
+    let closed = if early_stop {
+        evaluation_early_stop_fraction(closed_loop_steps)
+    } else {
+        1.0
+    };
+    EVALUATION_SECONDS_FIXED
+        + 2.0
+            * (open_loop_steps as f64 + closed * closed_loop_steps as f64)
+            * EVALUATION_SECONDS_PER_STEP
 }
 
 /// Seconds one evaluation of a training plan takes on one core: every segment's and check's
@@ -276,6 +320,30 @@ pub fn spectra_study(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_evaluation_rates_are_the_measured_evolutions() {
+        for (steps, seconds) in EVOLUTIONS_MEASURED {
+            let model = evaluation_seconds(steps as usize, steps as usize, false);
+            assert!(
+                (model - seconds).abs() < 1e-9,
+                "{steps}: {model} vs {seconds}"
+            );
+        }
+        // A third measurement the fit did not see: `mfprc evolve --population 8 --generations
+        // 2` (T = Tc = 20 000) took 45 s for 24 evaluations, 3.75 s of a core each.
+        let model = evaluation_seconds(20_000, 20_000, false);
+        assert!((model / 3.75 - 1.0).abs() < 0.2, "{model}");
+        // Early identification saves nothing at 5 000 steps and a fifth of the closed loops
+        // at 20 000: 16 x 1 generations took 51.1 s with it (32 evaluations, 3.19 s each).
+        assert_eq!(
+            evaluation_seconds(5_000, 5_000, true),
+            evaluation_seconds(5_000, 5_000, false)
+        );
+        let model = evaluation_seconds(20_000, 20_000, true);
+        assert!((model / (51.1 * 2.0 / 32.0) - 1.0).abs() < 0.2, "{model}");
+        assert!(EVALUATION_SECONDS_FIXED > 0.0 && EVALUATION_SECONDS_PER_STEP > 0.0);
+    }
 
     #[test]
     fn labels_order_a_b_then_kinds_by_face() {

@@ -100,8 +100,14 @@ pub fn run(args: EvolveArgs) -> anyhow::Result<()> {
                     Some(evaluation_seconds(
                         config.open_loop_steps,
                         config.closed_loop_steps,
+                        config.early_stop.is_some(),
                     )),
-                    "two open and two closed loops each".to_string(),
+                    if config.early_stop.is_some() {
+                        "two open and two closed loops each, the closed loops stopping early"
+                            .to_string()
+                    } else {
+                        "two open and two closed loops each".to_string()
+                    },
                 ),
             },
             EvaluationSpec::TestProblem(_) => (None, String::new()),
