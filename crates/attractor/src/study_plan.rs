@@ -342,7 +342,7 @@ mod tests {
         );
         let model = evaluation_seconds(20_000, 20_000, true);
         assert!((model / (51.1 * 2.0 / 32.0) - 1.0).abs() < 0.2, "{model}");
-        assert!(EVALUATION_SECONDS_FIXED > 0.0 && EVALUATION_SECONDS_PER_STEP > 0.0);
+        const { assert!(EVALUATION_SECONDS_FIXED > 0.0 && EVALUATION_SECONDS_PER_STEP > 0.0) };
     }
 
     #[test]
