@@ -3,7 +3,7 @@
 # with and without --early-stop, and a short evolution with and without it, each run alone; prints the estimate
 # `mfprc` printed before it started beside the wall time it measured (both from the
 # study.json / results.json it wrote) and their ratio. Run from the repository root on an
-# otherwise idle machine; 13 min on 2 cores with the build. Results in $OUT (default
+# otherwise idle machine; 14 min on 2 cores with the build. Results in $OUT (default
 # results/cost-model-check/), one folder per run; a run already there is not run again.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -31,9 +31,8 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use mfprc_attractor::{
-    ClosedLoopResult, ClosedLoopScratch, EarlyStop, IdentifiedKind, ShadowRun, Stationary,
-    StudyKind, StudySpec, Subject, WindowStatistics, attractor_label, label_among,
-    run_closed_loop_shadowed,
+    ClosedLoopResult, ClosedLoopScratch, EarlyStop, ShadowRun, Stationary, StudyKind, StudySpec,
+    Subject, WindowStatistics, attractor_label, label_among, run_closed_loop_shadowed,
 };
 use mfprc_reservoir::{ClassAmong, EvalConfig, Evaluator, Phenotype};
 
@@ -211,11 +210,7 @@ error_a_first_rules,error_b_first_rules,speed_first_rules,mismatch_first_rules";
             full: attractor_label(&run.full),
             early: attractor_label(&run.early),
             first_rules: attractor_label(&run.first_rules),
-            kind: run.early.early_stop.map_or("", |e| match e.kind {
-                IdentifiedKind::FixedPoint => "fixed_point",
-                IdentifiedKind::Periodic => "periodic",
-                IdentifiedKind::Stationary => "stationary",
-            }),
+            kind: run.early.early_stop.map_or("", |e| e.kind.name()),
             period: run.early.early_stop.map_or(0.0, |e| e.period),
             simulated_steps: simulated(&run.early),
             first_rules_steps: simulated(&run.first_rules),
@@ -261,13 +256,40 @@ fn largest_differences(rows: &[JobRow]) -> [f64; 3] {
     largest
 }
 
+/// What a study's rows add up to.
+struct Totals {
+    /// Jobs whose early label is the full one.
+    agree: usize,
+    /// Jobs stopped early.
+    identified: usize,
+    /// Closed-loop steps at full length, and simulated with early identification.
+    full: usize,
+    early: usize,
+    /// `largest_differences`.
+    largest: [f64; 3],
+}
+
+impl Totals {
+    fn of(rows: &[JobRow]) -> Totals {
+        Totals {
+            agree: rows.iter().filter(|r| r.full == r.early).count(),
+            identified: rows.iter().filter(|r| !r.kind.is_empty()).count(),
+            full: rows.iter().map(|r| r.steps).sum(),
+            early: rows.iter().map(|r| r.simulated_steps).sum(),
+            largest: largest_differences(rows),
+        }
+    }
+}
+
 /// The summary line of a study's rows.
 fn summary(rows: &[JobRow]) -> String {
-    let agree = rows.iter().filter(|r| r.full == r.early).count();
-    let identified = rows.iter().filter(|r| !r.kind.is_empty()).count();
-    let full: usize = rows.iter().map(|r| r.steps).sum();
-    let early: usize = rows.iter().map(|r| r.simulated_steps).sum();
-    let largest = largest_differences(rows);
+    let Totals {
+        agree,
+        identified,
+        full,
+        early,
+        largest,
+    } = Totals::of(rows);
     format!(
         "{agree}/{} labels agree ({:.1} %), {identified} identified early, closed-loop steps \
          {full} full vs {early} early ({:.1}x fewer); largest difference of an agreeing job: \
@@ -496,10 +518,13 @@ error_b_full\terror_b_early\tspeed_full\tspeed_early\n"
             .map_or(String::new(), |n| n.to_string_lossy().into());
         let (subject, kind) = name.rsplit_once('-').unwrap_or((&name, ""));
         let count = |kind: &str| rows.iter().filter(|r| r.kind == kind).count();
-        let agree = rows.iter().filter(|r| r.full == r.early).count();
-        let full: usize = rows.iter().map(|r| r.steps).sum();
-        let early: usize = rows.iter().map(|r| r.simulated_steps).sum();
-        let largest = largest_differences(&rows);
+        let Totals {
+            agree,
+            full,
+            early,
+            largest,
+            ..
+        } = Totals::of(&rows);
         table.push(format!(
             "| {subject} | {kind} | {} | {agree} ({:.1} %) | {} + {} | {:.2} M -> {:.2} M ({:.1}x fewer) | {:.3} / {:.3} / {:.3} | {} / {} |",
             rows.len(),

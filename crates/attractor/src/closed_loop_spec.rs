@@ -244,9 +244,7 @@ impl ClosedLoopSpec {
             ..*subject
         }
     }
-}
 
-impl ClosedLoopSpec {
     /// Checks every field; the error names it.
     pub fn validate(&self) -> Result<(), ClosedLoopError> {
         self.validate_for(BodyBounds::SIX_BAR)

@@ -45,17 +45,13 @@ impl StationaryJudge {
         if !early.stationary.enabled() {
             return None;
         }
-        let targets = match &subject.plan {
-            Some(part) => part.targets.clone(),
-            None => Target::pair(&subject.phenotype).to_vec(),
-        };
         Some(StationaryJudge {
             rule: early.stationary,
             check_every: early.check_every,
             keep,
             final_window: spec.final_window,
             control_period: subject.config.robot.control_period(),
-            targets,
+            targets: subject.targets(),
             classifier: spec.classifier(&subject.config.classifier),
             recent: Vec::with_capacity(early.stationary.checks + 1),
         })

@@ -12,7 +12,7 @@
 //! instead of failing later on a worker.
 
 use mfprc_reservoir::{
-    EvalConfig, EvalFailure, EvalObserver, Evaluator, GENE_COUNT, Phenotype, Readout,
+    EvalConfig, EvalFailure, EvalObserver, Evaluator, GENE_COUNT, Phenotype, Readout, Target,
 };
 use mfprc_tensegrity::{BodyError, BodyModel, RobotSnapshot};
 use serde::{Deserialize, Serialize};
@@ -228,6 +228,15 @@ impl Subject {
         match &self.config.plan {
             Some(plan) => plan.targets.iter().map(|t| t.name.clone()).collect(),
             None => vec!["A".into(), "B".into()],
+        }
+    }
+
+    /// The targets closed loops are classified against, in [`Subject::target_names`]'s order:
+    /// a plan's K, else the phenotype's d_A, d_B.
+    pub fn targets(&self) -> Vec<Target> {
+        match &self.plan {
+            Some(part) => part.targets.clone(),
+            None => Target::pair(&self.phenotype).to_vec(),
         }
     }
 

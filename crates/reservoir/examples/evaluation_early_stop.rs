@@ -78,21 +78,14 @@ fn class_of(evaluation: &Evaluation, k: usize) -> String {
 fn simulated_of(evaluation: &Evaluation, k: usize) -> usize {
     evaluation.closed_loop[k]
         .as_ref()
-        .map_or(0, |s| s.early_stop.map_or(s.steps, |e| e.simulated_steps))
+        .map_or(0, |s| s.simulated_steps())
 }
 
 fn kind_of(evaluation: &Evaluation, k: usize) -> &'static str {
-    match evaluation.closed_loop[k]
+    evaluation.closed_loop[k]
         .as_ref()
         .and_then(|s| s.early_stop)
-    {
-        Some(e) => match e.kind {
-            mfprc_reservoir::IdentifiedKind::FixedPoint => "fixed point",
-            mfprc_reservoir::IdentifiedKind::Periodic => "periodic",
-            mfprc_reservoir::IdentifiedKind::Stationary => "stationary",
-        },
-        None => "",
-    }
+        .map_or("", |e| e.kind.name())
 }
 
 fn main() {

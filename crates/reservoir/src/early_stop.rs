@@ -187,6 +187,17 @@ pub enum IdentifiedKind {
     Stationary,
 }
 
+impl IdentifiedKind {
+    /// Its name as the JSON and the CSVs write it: `fixed_point`, `periodic`, `stationary`.
+    pub fn name(self) -> &'static str {
+        match self {
+            IdentifiedKind::FixedPoint => "fixed_point",
+            IdentifiedKind::Periodic => "periodic",
+            IdentifiedKind::Stationary => "stationary",
+        }
+    }
+}
+
 /// The most nodes a detector of a structure records (`mfprc_tensegrity::structure`'s 32
 /// bars); a structure with fewer leaves the rest at zero, which changes no mismatch, yaw or
 /// interpolation.

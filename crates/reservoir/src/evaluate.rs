@@ -329,10 +329,9 @@ impl Evaluator {
                 com: &record.com,
                 bottom_face: faces.bottom_face_over(&record.touch, nodes, window),
                 diverged: run.diverged.clone(),
-                clipped_steps: run.clipped_steps,
+                clipped_fraction: run.clipped_fraction(record.y.len()),
                 max_axial_spin: run.max_axial_spin,
                 early_stop: run.early_stop,
-                simulated_steps: run.simulated_steps(record.y.len()),
             }
         });
         let f3 = score_closed_loops(

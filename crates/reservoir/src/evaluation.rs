@@ -126,6 +126,13 @@ pub struct ClosedLoopSummary {
     pub early_stop: Option<EarlyStopRecord>,
 }
 
+impl ClosedLoopSummary {
+    /// Control steps simulated: all of them, or where early identification stopped the loop.
+    pub fn simulated_steps(&self) -> usize {
+        self.early_stop.map_or(self.steps, |e| e.simulated_steps)
+    }
+}
+
 /// The trained readout and its diagnostics.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ReadoutSummary {

@@ -108,14 +108,12 @@ pub(crate) struct ClosedLoopRecord<'a> {
     pub(crate) bottom_face: Option<u8>,
     /// The global step at which it stopped, and why.
     pub(crate) diverged: Option<(u64, String)>,
-    /// Steps whose command was clipped.
-    pub(crate) clipped_steps: usize,
+    /// The fraction of the simulated commands that clipping changed.
+    pub(crate) clipped_fraction: f64,
     /// Largest |axial spin| of any bar, rad/s.
     pub(crate) max_axial_spin: f64,
     /// Where early identification stopped it.
     pub(crate) early_stop: Option<EarlyStopRecord>,
-    /// Steps simulated (the rest continued from the identified attractor).
-    pub(crate) simulated_steps: usize,
 }
 
 /// Writes both closed loops' summaries into `evaluation` (failures included, A before B) and
@@ -135,7 +133,7 @@ pub(crate) fn score_closed_loops(
         let mut summary = ClosedLoopSummary {
             steps: record.y.len(),
             clipped,
-            clipped_fraction: record.clipped_steps as f64 / record.simulated_steps.max(1) as f64,
+            clipped_fraction: record.clipped_fraction,
             reconstruction: None,
             classification: None,
             distance: locomotion_distance(record.com, window),

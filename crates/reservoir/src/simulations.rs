@@ -142,15 +142,11 @@ pub(crate) struct FeedBackEnd {
 }
 
 impl FeedBackEnd {
-    /// Steps simulated of a record of `recorded` steps (fewer where early identification
-    /// continued it).
-    pub(crate) fn simulated_steps(&self, recorded: usize) -> usize {
-        self.early_stop.map_or(recorded, |e| e.simulated_steps)
-    }
-
-    /// The fraction of the simulated commands that clipping changed.
+    /// The fraction of the simulated commands that clipping changed, of a record of
+    /// `recorded` steps (early identification continued its steps after the stop).
     pub(crate) fn clipped_fraction(&self, recorded: usize) -> f64 {
-        self.clipped_steps as f64 / self.simulated_steps(recorded).max(1) as f64
+        let simulated = self.early_stop.map_or(recorded, |e| e.simulated_steps);
+        self.clipped_steps as f64 / simulated.max(1) as f64
     }
 }
 
